@@ -1,0 +1,57 @@
+"""boxpush: a reproducible companion to Wang & de Silva (IROS 2006), multi-robot box-pushing
+with single-agent Q-learning vs. Team Q-learning.
+
+Public API::
+
+    import boxpush
+    cfg = boxpush.Config()                                   # the paper's parameters
+    res = boxpush.train("single", seeds=[0, 1, 2], rounds=500)
+    res.log                                                  # one row per round
+    test = boxpush.evaluate(res.tables, boxpush.fig6_map(), rounds=50)
+"""
+
+from .config import ALGORITHMS, Config, ConfigError, Map, fig6_map, load_map
+from .evaluation import evaluate
+from .learners import SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
+from .reward import r_distance, r_obstacle, r_rotation, reward, rewards, total_reward
+from .state import N_STATES, decode_state, encode_state, encode_states
+from .training import Tables, Trainer, TrainResult, train
+from .world import ACTION_LAYOUT, ACTION_NAMES, N_ACTIONS, Worlds, action_geometry, random_map
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ACTION_LAYOUT",
+    "ACTION_NAMES",
+    "ALGORITHMS",
+    "N_ACTIONS",
+    "N_STATES",
+    "Config",
+    "ConfigError",
+    "Map",
+    "SingleQ",
+    "Tables",
+    "TeamQ",
+    "TrainResult",
+    "Trainer",
+    "Worlds",
+    "__version__",
+    "action_geometry",
+    "boltzmann_probabilities",
+    "decode_state",
+    "encode_state",
+    "encode_states",
+    "evaluate",
+    "fig6_map",
+    "glie_epsilon",
+    "load_map",
+    "q_update",
+    "r_distance",
+    "r_obstacle",
+    "r_rotation",
+    "random_map",
+    "reward",
+    "rewards",
+    "total_reward",
+    "train",
+]

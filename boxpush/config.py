@@ -1,0 +1,342 @@
+"""Configuration: every parameter of the paper (Sec. V) and every decision it leaves open.
+
+`Config` is frozen and typed. Each field carries a one-line docstring that says what it
+means here and where its value comes from ("paper" = Wang & de Silva 2006, Sec. V;
+"decision" = this project's choice where the paper is silent, see ``DECISIONS.md``).
+Invalid values are refused when the config is made, with a message that names the field,
+the value and the allowed range.
+
+`Map` is one fixed scene (box start, goal, obstacles), used for the Fig. 5/6/7 settings.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+ALGORITHMS = ("single", "team")
+
+
+class ConfigError(ValueError):
+    """A parameter or a map is outside what the model allows."""
+
+
+@dataclass(frozen=True)
+class Map:
+    """A fixed scene: where the box starts, where the goal is, and the obstacles.
+
+    Coordinates are arena units with the origin at the lower-left corner; angles in radians.
+    `obstacles` is a tuple of ``(x, y, radius)`` circles.
+    """
+
+    box_xy: tuple[float, float]
+    box_angle: float
+    goal_xy: tuple[float, float]
+    obstacles: tuple[tuple[float, float, float], ...] = ()
+    name: str = "map"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "box_xy", _pair(self.box_xy, "box_xy"))
+        object.__setattr__(self, "goal_xy", _pair(self.goal_xy, "goal_xy"))
+        object.__setattr__(self, "box_angle", float(self.box_angle))
+        obs = []
+        for i, o in enumerate(self.obstacles):
+            if len(o) != 3 or not all(math.isfinite(float(v)) for v in o):
+                raise ConfigError(f"map obstacle {i}: expected finite (x, y, radius), got {o!r}")
+            if float(o[2]) <= 0:
+                raise ConfigError(f"map obstacle {i}: radius must be > 0, got {o[2]}")
+            obs.append((float(o[0]), float(o[1]), float(o[2])))
+        object.__setattr__(self, "obstacles", tuple(obs))
+
+    def check(self, config: Config) -> None:
+        """Refuse a map that the world cannot hold: box outside the arena or inside an obstacle."""
+        w, h = config.arena_size
+        bx, by = self.box_xy
+        r_box = config.box_radius
+        if not (r_box <= bx <= w - r_box and r_box <= by <= h - r_box):
+            raise ConfigError(
+                f"map {self.name!r}: box start {self.box_xy} must keep the whole box inside the "
+                f"{w:g}x{h:g} arena (centre within [{r_box:.1f}, {w - r_box:.1f}] x "
+                f"[{r_box:.1f}, {h - r_box:.1f}])"
+            )
+        gx, gy = self.goal_xy
+        if not (0 <= gx <= w and 0 <= gy <= h):
+            raise ConfigError(f"map {self.name!r}: goal {self.goal_xy} is outside the {w:g}x{h:g} arena")
+        for i, (x, y, r) in enumerate(self.obstacles):
+            if _box_hits_circle(self.box_xy, self.box_angle, config.box_size, (x, y, r)):
+                raise ConfigError(f"map {self.name!r}: box start overlaps obstacle {i} at ({x:g}, {y:g}) r={r:g}")
+            if not (0 <= x <= w and 0 <= y <= h):
+                raise ConfigError(f"map {self.name!r}: obstacle {i} centre ({x:g}, {y:g}) is outside the arena")
+            for j in range(i):
+                x2, y2, r2 = self.obstacles[j]
+                if math.hypot(x - x2, y - y2) < r + r2:
+                    raise ConfigError(f"map {self.name!r}: obstacles {j} and {i} overlap")
+
+    def to_dict(self) -> dict:
+        """The map as plain JSON-ready data."""
+        return {
+            "name": self.name,
+            "box_xy": list(self.box_xy),
+            "box_angle": self.box_angle,
+            "goal_xy": list(self.goal_xy),
+            "obstacles": [list(o) for o in self.obstacles],
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Map:
+        """Build a map from `to_dict` data; unknown or missing keys are refused."""
+        keys = {"name", "box_xy", "box_angle", "goal_xy", "obstacles"}
+        if not isinstance(d, dict) or not {"box_xy", "box_angle", "goal_xy"} <= set(d) or set(d) - keys:
+            raise ConfigError(f"a map needs the keys {sorted(keys)}; got {sorted(d) if isinstance(d, dict) else d!r}")
+        try:
+            return cls(
+                box_xy=tuple(d["box_xy"]),
+                box_angle=d["box_angle"],
+                goal_xy=tuple(d["goal_xy"]),
+                obstacles=tuple(tuple(o) for o in d.get("obstacles", ())),
+                name=str(d.get("name", "map")),
+            )
+        except (TypeError, ValueError) as e:
+            if isinstance(e, ConfigError):
+                raise
+            raise ConfigError(f"malformed map: {e}") from None
+
+
+def _pair(v, name: str) -> tuple[float, float]:
+    try:
+        x, y = (float(c) for c in v)
+    except (TypeError, ValueError):
+        raise ConfigError(f"map {name}: expected two numbers, got {v!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(f"map {name}: expected finite numbers, got {v!r}")
+    return (x, y)
+
+
+def _box_hits_circle(box_xy, angle, size, circle) -> bool:
+    """Whether a rotated rectangle and a circle overlap (exact: closest point of the box)."""
+    c, s = math.cos(angle), math.sin(angle)
+    dx, dy = circle[0] - box_xy[0], circle[1] - box_xy[1]
+    lx, ly = c * dx + s * dy, -s * dx + c * dy  # circle centre in the box frame
+    hx, hy = size[0] / 2, size[1] / 2
+    qx, qy = min(max(lx, -hx), hx), min(max(ly, -hy), hy)
+    return math.hypot(lx - qx, ly - qy) < circle[2]
+
+
+def load_map(path: str | Path, config: Config | None = None) -> Map:
+    """Read a map from a JSON file and check it against `config` (default `Config()`)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such map file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ConfigError(f"{path}: not a readable JSON map ({e.__class__.__name__})") from None
+    m = Map.from_dict(data)
+    m.check(config or Config())
+    return m
+
+
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+"""The repository's ``data/`` folder (the package is installed in editable mode from it)."""
+
+
+def fig6_map() -> Map:
+    """The fixed 11-obstacle test map of Figs. 6-7, kept in ``data/maps/fig6.json``."""
+    return load_map(DATA_DIR / "maps" / "fig6.json")
+
+
+@dataclass(frozen=True)
+class Config:
+    """All parameters of the model. Defaults are the paper's values where it gives them."""
+
+    # --- learning (paper, Sec. II, III, V) ---
+    beta: float = 0.9
+    """Discount rate β of the Q update (Sec. II/III; paper: 0.9)."""
+    tau: float = 0.9
+    """Initial Boltzmann temperature τ (Sec. V lists 0.9; Sec. II says 0.99; we follow Sec. V)."""
+    tau_decay: float = 0.999
+    """Per-step factor of the τ schedule, τ ← 0.999·τ (Sec. II)."""
+    tau_min: float = 0.01
+    """Decision: floor of τ. The paper has none; 0.9·0.999^t underflows (gap 2). At 0.01 the
+    softmax over Q values of order 1 is nearly greedy but still breaks near-ties at random."""
+    tau_reset_each_round: bool = False
+    """Decision: whether τ restarts at `tau` every round. The paper's loop never resets it."""
+    epsilon: float = 0.8
+    """Learning rate ε of the Q update (Sec. II/III; paper: 0.8)."""
+    glie_c: float = 1.0
+    """Team Q GLIE schedule: a robot explores with probability glie_c / n(s)^p, n(s) the
+    visits to state s so far (Singh et al. 2000). Decision: the paper names GLIE with no
+    schedule."""
+    glie_exponent: float | None = None
+    """The power p of the GLIE schedule; None means 1/n_robots. Decision: robots explore
+    independently, so a given joint action is explored with probability ~ ε^n; only
+    Σ ε^n = ∞ makes every joint action tried infinitely often (GLIE over joint actions),
+    which c/n(s) (p = 1, the single-agent textbook choice) does not give for n ≥ 2."""
+
+    # --- reward (paper, eqs. 2-5) ---
+    c_d: float = 0.5
+    """Coefficient of the distance reward, eq. (2) (paper: 0.5)."""
+    w1: float = 0.7
+    """Weight of R_distance in eq. (5) (paper: 0.7)."""
+    w2: float = 0.05
+    """Weight of R_rotation in eq. (5) (paper: 0.05)."""
+    w3: float = 0.25
+    """Weight of R_obstacle in eq. (5) (paper: 0.25)."""
+
+    # --- physics (paper names c_f, c_t, l; their meaning here is a decision) ---
+    c_f: float = 0.2
+    """Coulomb coefficient of the box's sliding friction on the floor: the friction force is at
+    most c_f·m·g (paper: 0.2; its meaning is a decision, paper gap "Physics")."""
+    c_t: float = 0.02
+    """Coefficient of the box's spin friction: the friction torque is at most c_t·m·g·r, r the
+    half-diagonal of the box (paper: 0.02; meaning is a decision)."""
+    l: float = 10.0  # noqa: E741 - the paper's name
+    """Offset of the off-centre pushing points from the centre of a long face (paper: 10;
+    meaning is a decision): a push there turns the box with torque l·push_force."""
+    push_force: float = 10.0
+    """Force of one robot's push (decision). With box_mass·gravity = 75, friction holds 15:
+    one robot (10) cannot move the box, two (20) can."""
+    box_mass: float = 7.5
+    """Mass of the box (decision)."""
+    gravity: float = 10.0
+    """g, for the friction normal force m·g (decision; arena units per s²)."""
+    dt: float = 1.0
+    """Δt, the duration of one push = one step (decision; seconds of simulated time)."""
+
+    # --- geometry (paper, Sec. V) ---
+    arena_size: tuple[float, float] = (950.0, 700.0)
+    """Arena width and height (paper: 950×700)."""
+    box_size: tuple[float, float] = (120.0, 80.0)
+    """Box length and width (paper: 120×80)."""
+    robot_radius: float = 2.0
+    """Robots are drawn as circles of this radius (paper: 2); they are contact points."""
+    n_robots: int = 3
+    """Number of robots (paper: 3)."""
+    detection_radius: float = 150.0
+    """Radius of the detection circle around the box centre (decision; paper silent; the
+    2010 lab robots sensed 1.5 m): an obstacle counts when its disc reaches into the circle."""
+    goal_tolerance: float = 40.0
+    """The goal is reached when the box centre is this close to it (decision)."""
+
+    # --- rounds (paper, Sec. V) ---
+    max_steps: int = 5000
+    """Maximum steps per round (paper: 5,000)."""
+    rounds: int = 10000
+    """Training rounds (paper: 10,000)."""
+    sync_rounds: int = 100
+    """Decision (engine): every this many rounds the batched worlds wait for each other and
+    the pymunk Space is rebuilt; runs stop and resume only at these boundaries."""
+    n_obstacles_train: tuple[int, int] = (0, 11)
+    """Decision: each training round draws an obstacle count uniformly from this inclusive
+    range (the paper re-draws obstacles each round without saying how many)."""
+    obstacle_radius_train: tuple[float, float] = (20.0, 45.0)
+    """Decision: each training obstacle's radius is drawn uniformly from this range."""
+    min_start_goal_distance: float = 300.0
+    """Decision: a random round's goal is at least this far from the box start."""
+
+    # --- the fixed scene, if any ---
+    map: Map | None = None
+    """A fixed scene for every round (evaluation, Fig. 5); None draws a random scene each round."""
+
+    algorithm: str = "single"
+    """Learner of every robot: "single" (Sec. II, independent Q) or "team" (Sec. III, Team Q)."""
+
+    def __post_init__(self) -> None:
+        if self.algorithm not in ALGORITHMS:
+            raise ConfigError(f"Config.algorithm = {self.algorithm!r} is invalid: must be one of {ALGORITHMS}")
+
+        def need(name: str, ok: bool, allowed: str) -> None:
+            if not ok:
+                raise ConfigError(f"Config.{name} = {getattr(self, name)!r} is invalid: must be {allowed}")
+
+        for name in ("beta", "epsilon", "tau_decay"):
+            v = getattr(self, name)
+            need(name, _num(v) and 0 <= v <= 1, "a number in [0, 1]")
+        need("beta", self.beta < 1, "< 1 (discount rate, Sec. II)")
+        for name in ("w1", "w2", "w3", "c_d", "c_f", "c_t", "l", "glie_c"):
+            v = getattr(self, name)
+            need(name, _num(v) and v >= 0, "a number >= 0")
+        need("glie_exponent", self.glie_exponent is None or (_num(self.glie_exponent) and 0 < self.glie_exponent <= 1),
+             "None or a number in (0, 1]")
+        need("glie_c", self.glie_c <= 1, "in [0, 1] (it is a probability at the first visit)")
+        total = self.w1 + self.w2 + self.w3
+        if abs(total - 1.0) > 1e-9:
+            raise ConfigError(f"Config weights w1 + w2 + w3 = {total:g} is invalid: must sum to 1 (eq. 5)")
+        need("tau", _num(self.tau) and self.tau > 0, "> 0")
+        need("tau_min", _num(self.tau_min) and 0 < self.tau_min <= self.tau, "in (0, tau]")
+        for name in ("push_force", "box_mass", "gravity", "dt", "robot_radius", "detection_radius",
+                     "goal_tolerance"):
+            v = getattr(self, name)
+            need(name, _num(v) and v > 0, "a number > 0")
+        need("min_start_goal_distance", _num(self.min_start_goal_distance) and self.min_start_goal_distance >= 0,
+             "a number >= 0")
+        for name in ("n_robots", "max_steps", "rounds", "sync_rounds"):
+            v = getattr(self, name)
+            need(name, isinstance(v, int) and not isinstance(v, bool) and v >= 1, "an integer >= 1")
+        need("n_robots", 1 <= self.n_robots <= 5, "an integer in [1, 5]")
+        for name in ("arena_size", "box_size"):
+            v = getattr(self, name)
+            need(name, len(v) == 2 and all(_num(c) and c > 0 for c in v), "two numbers > 0")
+        need("box_size", self.box_size[0] >= self.box_size[1], "(length, width) with length >= width")
+        lo, hi = self.n_obstacles_train
+        need("n_obstacles_train", isinstance(lo, int) and isinstance(hi, int) and 0 <= lo <= hi <= 64,
+             "(min, max) integers with 0 <= min <= max <= 64")
+        rlo, rhi = self.obstacle_radius_train
+        need("obstacle_radius_train", _num(rlo) and _num(rhi) and 0 < rlo <= rhi, "(min, max) with 0 < min <= max")
+        need("l", self.l < self.box_size[0] / 2, f"< half the box length ({self.box_size[0] / 2:g})")
+        if self.map is not None:
+            if not isinstance(self.map, Map):
+                raise ConfigError(f"Config.map = {self.map!r} is invalid: must be a boxpush.Map or None")
+            self.map.check(self)
+
+    @property
+    def glie_power(self) -> float:
+        """The power p in ε = c / n(s)^p: `glie_exponent`, or 1/n_robots when it is None."""
+        return 1.0 / self.n_robots if self.glie_exponent is None else float(self.glie_exponent)
+
+    @property
+    def box_radius(self) -> float:
+        """Half the box diagonal: the radius of the circle that holds the box."""
+        return math.hypot(*self.box_size) / 2
+
+    @property
+    def friction_force(self) -> float:
+        """Largest sliding-friction force on the box, c_f·m·g."""
+        return self.c_f * self.box_mass * self.gravity
+
+    @property
+    def friction_torque(self) -> float:
+        """Largest spin-friction torque on the box, c_t·m·g·r."""
+        return self.c_t * self.box_mass * self.gravity * self.box_radius
+
+    def replace(self, **changes) -> Config:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        """The config as plain JSON-ready data (the map included)."""
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) }
+        d["map"] = self.map.to_dict() if self.map is not None else None
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> Config:
+        """Rebuild a config from `to_dict` data; unknown fields are refused."""
+        names = {f.name for f in dataclasses.fields(cls) }
+        unknown = set(d) - names
+        if unknown:
+            raise ConfigError(f"unknown Config fields: {sorted(unknown)}")
+        kw = dict(d)
+        for k in ("arena_size", "box_size", "n_obstacles_train", "obstacle_radius_train"):
+            if k in kw:
+                kw[k] = tuple(kw[k])
+        if kw.get("map") is not None:
+            kw["map"] = Map.from_dict(kw["map"])
+        return cls(**kw)
+
+
+def _num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -1,0 +1,58 @@
+"""Evaluation on a fixed map (Figs. 6-7): steps per round from given tables.
+
+Protocol (decision, paper gap 12): every test round starts from the same given tables and
+exploration state (τ, or the GLIE visit counts), so test rounds are independent samples of
+how a team with those tables performs. The robots go on learning within a test round, as
+the paper's robots always do (``learn=True``, the default; Fig. 5 shows untrained robots
+learning while they push); ``learn=False`` freezes the tables. "Before training" is
+`Tables.zeros`: zero tables and a fresh exploration state. Test round r of team k draws its
+robots' random streams from ``SeedSequence([seed, k, r])``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .config import Config, Map, fig6_map
+from .training import Tables, _streams, make_learner, run_rounds
+
+
+def evaluate(
+    tables: Tables,
+    scene: Map | None = None,
+    rounds: int = 100,
+    config: Config | None = None,
+    *,
+    learn: bool = True,
+    seed: int = 0,
+    batch_size: int = 32,
+) -> pd.DataFrame:
+    """Run `rounds` test rounds on `scene` (default: the 11-obstacle map of Fig. 6a) for each
+    team in `tables`. Returns one row per round: team, seed, round, steps, success, return,
+    final_distance (``seed`` is the training seed of the team's tables).
+    """
+    config = (config or tables.config).replace(algorithm=tables.algo, map=None)
+    scene = scene if scene is not None else fig6_map()
+    scene.check(config)
+    if not isinstance(rounds, int) or rounds < 1:
+        raise ValueError(f"rounds = {rounds!r} is invalid: must be an integer >= 1")
+    jobs = [(k, r) for k in range(len(tables.q)) for r in range(rounds)]
+    parts = []
+    for start in range(0, len(jobs), batch_size):
+        chunk = jobs[start : start + batch_size]
+        ks = np.array([k for k, _ in chunk])
+        keys = [[seed, k, r] for k, r in chunk]
+        streams = _streams(keys, config)
+        sub = Tables(tables.algo, tables.q[ks], config, (),
+                     None if tables.tau is None else tables.tau[ks],
+                     None if tables.visits is None else tables.visits[ks])
+        kw = {"share_tables": tables.q.shape[1] == 1} if tables.algo == "team" else {}
+        learner = make_learner(config, len(chunk), streams, sub, **kw)
+        log, _ = run_rounds(config, learner, keys, streams[0], 1, fixed_map=scene, learn=learn)
+        w = log.pop("world").to_numpy()
+        log.insert(0, "team", ks[w])
+        log.insert(1, "seed", [tables.seeds[k] if k < len(tables.seeds) else k for k in ks[w]])
+        log["round"] = [chunk[i][1] for i in w]
+        parts.append(log)
+    return pd.concat(parts, ignore_index=True).sort_values(["team", "round"], kind="stable").reset_index(drop=True)

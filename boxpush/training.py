@@ -1,0 +1,320 @@
+"""Training (Sec. V): rounds of box-pushing over many independent worlds at once.
+
+A round ends when the box centre comes within `goal_tolerance` of the goal (a termination)
+or after `max_steps` steps (a truncation). Before each training round the box, the
+obstacles and the goal are drawn anew (`world.random_map`); the robots' tables carry over.
+
+`train(algo, seeds, rounds)` runs one world per seed, all in one batch. Each seed owns its
+random streams: ``SeedSequence(seed)`` spawns one stream for its scenes and one for each
+robot. Those draws do not depend on the batch. The physics does, in its last bits: worlds
+share one pymunk Space at different offsets, so floating-point rounding differs with a
+world's place in the batch, and a trajectory that grazes an obstacle can then diverge. So:
+the same call (same seeds in the same order, same config) is bit-identical; a seed run in
+another batch follows the same scenes and random draws but need not give bit-identical
+tables. `run_seeds_separately=True` runs each seed as a batch of one, which makes every
+seed's result independent of the others at the cost of speed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .config import ALGORITHMS, Config, ConfigError, Map
+from .learners import LEARNERS, RobotStreams
+from .reward import obstacle_angle, rewards
+from .state import goal_bits, obstacle_geometry, sector_bits
+from .world import Worlds, random_map
+
+
+@dataclass
+class Tables:
+    """Learned tables of K independent teams, with the exploration state that goes with them.
+
+    q: (K, n, 8192, 6) for "single"; (K, copies, 8192, 6^n) for "team".
+    tau: (K,) temperatures ("single"); visits: (K, 8192) visit counts ("team").
+    """
+
+    algo: str
+    q: np.ndarray
+    config: Config
+    seeds: tuple[int, ...] = ()
+    tau: np.ndarray | None = None
+    visits: np.ndarray | None = None
+
+    @classmethod
+    def zeros(cls, algo: str, config: Config | None = None, k: int = 1) -> Tables:
+        """Untrained robots: zero tables and a fresh exploration state ("before training")."""
+        config = _config(algo, config)
+        learner = make_learner(config, k, _streams([0] * k, config))
+        return cls.from_learner(learner, config, tuple(range(k)))
+
+    @classmethod
+    def from_learner(cls, learner, config: Config, seeds) -> Tables:
+        state = learner.exploration_state()
+        return cls(learner.algorithm, learner.q, config, tuple(seeds), state.get("tau"), state.get("visits"))
+
+    def select(self, k: int) -> Tables:
+        """The tables of team k alone."""
+        pick = (lambda a: None if a is None else a[k : k + 1])
+        return dataclasses.replace(self, q=self.q[k : k + 1], seeds=self.seeds[k : k + 1],
+                                   tau=pick(self.tau), visits=pick(self.visits))
+
+
+@dataclass
+class TrainResult:
+    """What `train` returns: `.tables` (one team per seed), `.log` (one row per round) and,
+    when asked for, `.trace` (one row per step and world)."""
+
+    tables: Tables
+    log: pd.DataFrame
+    trace: pd.DataFrame | None = None
+
+
+def _config(algo: str, config: Config | None) -> Config:
+    if algo not in ALGORITHMS:
+        raise ConfigError(f"algo = {algo!r} is invalid: must be one of {ALGORITHMS}")
+    return (config or Config()).replace(algorithm=algo)
+
+
+def _streams(keys: Sequence, config: Config) -> tuple[list[np.random.Generator], RobotStreams]:
+    """Per world: a scene generator and one generator per robot, all spawned from its key."""
+    scene, robots = [], []
+    for key in keys:
+        children = np.random.SeedSequence(key).spawn(1 + config.n_robots)
+        scene.append(np.random.default_rng(children[0]))
+        robots.append([np.random.default_rng(c) for c in children[1:]])
+    return scene, RobotStreams(robots)
+
+
+def make_learner(config: Config, n_worlds: int, streams, tables: Tables | None = None, **kw):
+    """A learner of `config.algorithm` for n_worlds, optionally starting from `tables`."""
+    cls = LEARNERS[config.algorithm]
+    rs = streams[1]
+    if tables is None:
+        return cls(config, n_worlds, rs, **kw)
+    if tables.algo != config.algorithm:
+        raise ConfigError(f"tables are for {tables.algo!r}, config asks for {config.algorithm!r}")
+    if config.algorithm == "single":
+        return cls(config, n_worlds, rs, q=tables.q, tau=tables.tau, **kw)
+    return cls(config, n_worlds, rs, q=tables.q, visits=tables.visits, **kw)
+
+
+def run_rounds(
+    config: Config,
+    learner,
+    keys: Sequence,
+    scene_rngs: list[np.random.Generator],
+    rounds: int,
+    *,
+    fixed_map: Map | None = None,
+    learn: bool = True,
+    trace_state: int | None = None,
+    on_round: Callable[[int], None] | None = None,
+) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    """Run `rounds` rounds in each of the learner's worlds; the engine of train and evaluate.
+
+    Worlds run in lock-step; a world whose round ends starts its next one at once, and a
+    world that has done all its rounds rests until the others finish. Returns the per-round
+    log and, if `trace_state` is given, the per-step trace.
+    """
+    n_worlds = len(keys)
+    scene_for = (lambda k: fixed_map) if fixed_map is not None else (lambda k: random_map(scene_rngs[k], config))
+    max_obs = len(fixed_map.obstacles) if fixed_map is not None else config.n_obstacles_train[1]
+    worlds = Worlds(config, n_worlds, max_obstacles=max_obs)
+    for k in range(n_worlds):
+        worlds.place(k, scene_for(k))
+    learner.new_round(np.ones(n_worlds, bool))
+    done_rounds = np.zeros(n_worlds, np.int64)
+    steps = np.zeros(n_worlds, np.int64)
+    ret = np.zeros(n_worlds)
+    active = np.ones(n_worlds, bool)
+    radius = config.detection_radius
+
+    def observe():  # state code (Figs. 2-3), and the obstacle geometry ψ needs next step
+        hit, directions = obstacle_geometry(worlds.box_xy, worlds.obstacles, radius)
+        code = sector_bits(hit, directions, worlds.box_angle) | goal_bits(worlds.box_xy, worlds.box_angle,
+                                                                          worlds.goal_xy)
+        return code, hit, directions
+
+    s, hit, directions = observe()
+    dist = worlds.goal_distance()
+    log_rows: list[tuple] = []
+    trace_rows: list[dict] = []
+    while active.any():
+        a = learner.act(s, active)
+        angle_old = worlds.box_angle
+        force = worlds.push(a, active)
+        psi = obstacle_angle(force, directions, hit)  # obstacles as detected before the push
+        s2, hit, directions = observe()
+        dist2 = worlds.goal_distance()
+        r = rewards(dist, dist2, angle_old, worlds.box_angle, psi, config)
+        goal = dist2 <= config.goal_tolerance
+        if learn:
+            learner.update(s, a, r, s2, goal, active)
+        steps += active
+        ret += np.where(active, r, 0.0)
+        if trace_state is not None:
+            qs = learner.q_of_state(trace_state)
+            for k in np.flatnonzero(active):
+                trace_rows.append({"world": int(k), "round": int(done_rounds[k]), "step": int(steps[k]),
+                                   "x": worlds.box_xy[k, 0], "y": worlds.box_xy[k, 1],
+                                   "angle": worlds.box_angle[k], "reward": r[k], "state": int(s[k]),
+                                   "q": qs[k].copy()})
+        ended = active & (goal | (steps >= config.max_steps))
+        s, dist = s2, dist2
+        for k in np.flatnonzero(ended):
+            log_rows.append((k, int(done_rounds[k]), int(steps[k]), bool(goal[k]), float(ret[k]),
+                             float(dist2[k])))
+            done_rounds[k] += 1
+            steps[k] = 0
+            ret[k] = 0.0
+            if done_rounds[k] < rounds:
+                worlds.place(k, scene_for(k))
+            else:
+                active[k] = False
+        if ended.any():
+            again = ended & active
+            learner.new_round(again)
+            s, hit, directions = observe()  # worlds that did not restart observe what they did
+            dist = worlds.goal_distance()
+            if on_round is not None:
+                on_round(int(ended.sum()))
+    log = pd.DataFrame(log_rows, columns=["world", "round", "steps", "success", "return", "final_distance"])
+    log = log.sort_values(["world", "round"], kind="stable").reset_index(drop=True)
+    trace = pd.DataFrame(trace_rows) if trace_state is not None else None
+    return log, trace
+
+
+class Trainer:
+    """A training run that can stop and go on: one team per seed, trained in chunks.
+
+    Every `Config.sync_rounds` rounds the worlds wait for each other and the pymunk Space is
+    built anew, so a run is a sequence of chunks whose boundaries are the same whether or
+    not it was stopped there. Between chunks the whole state of the run is `state()`:
+    the tables, the exploration state, every generator's state, and the log so far.
+    """
+
+    def __init__(self, algo: str, seeds: Sequence[int], rounds: int | None = None,
+                 config: Config | None = None, *, share_tables: bool = True):
+        self.config = config = _config(algo, config)
+        self.seeds = tuple(int(s) for s in seeds)
+        if not self.seeds:
+            raise ConfigError("seeds is empty: give at least one seed")
+        if len(set(self.seeds)) != len(self.seeds):
+            raise ConfigError(f"seeds {self.seeds} repeat a seed: each seed is one independent run")
+        self.rounds = config.rounds if rounds is None else rounds
+        if not isinstance(self.rounds, int) or isinstance(self.rounds, bool) or self.rounds < 1:
+            raise ConfigError(f"rounds = {self.rounds!r} is invalid: must be an integer >= 1")
+        self.scene_rngs, self.streams = _streams(self.seeds, config)
+        kw = {"share_tables": share_tables} if algo == "team" else {}
+        self.learner = make_learner(config, len(self.seeds), (self.scene_rngs, self.streams), **kw)
+        self.rounds_done = 0
+        self._logs: list[pd.DataFrame] = []
+        self._traces: list[pd.DataFrame] = []
+
+    @property
+    def finished(self) -> bool:
+        return self.rounds_done >= self.rounds
+
+    def run_chunk(self, *, trace_state: int | None = None, on_round=None) -> None:
+        """Train the next `sync_rounds` rounds (fewer at the end) in every world."""
+        n = min(self.config.sync_rounds, self.rounds - self.rounds_done)
+        self.streams.restart_block()
+        log, trace = run_rounds(self.config, self.learner, self.seeds, self.scene_rngs, n,
+                                fixed_map=self.config.map, trace_state=trace_state, on_round=on_round)
+        for df in (log, trace):
+            if df is not None:
+                df.insert(0, "seed", np.asarray(self.seeds)[df.pop("world").to_numpy()])
+                df["round"] += self.rounds_done
+        self._logs.append(log)
+        if trace is not None:
+            self._traces.append(trace)
+        self.rounds_done += n
+
+    def run(self, *, trace_state: int | None = None, on_round=None, on_chunk=None) -> TrainResult:
+        """Train to the end; `on_chunk(trainer)` is called after every chunk (checkpoints)."""
+        while not self.finished:
+            self.run_chunk(trace_state=trace_state, on_round=on_round)
+            if on_chunk is not None:
+                on_chunk(self)
+        return self.result()
+
+    @property
+    def log(self) -> pd.DataFrame:
+        """One row per finished round, ordered by seed (in the order given) and round."""
+        cols = ["seed", "round", "steps", "success", "return", "final_distance"]
+        if not self._logs:
+            return pd.DataFrame({c: [] for c in cols})
+        log = pd.concat(self._logs, ignore_index=True)
+        order = {s: i for i, s in enumerate(self.seeds)}
+        return log.sort_values(["seed", "round"], key=lambda c: c.map(order) if c.name == "seed" else c,
+                               kind="stable").reset_index(drop=True)
+
+    def result(self) -> TrainResult:
+        trace = pd.concat(self._traces, ignore_index=True) if self._traces else None
+        return TrainResult(Tables.from_learner(self.learner, self.config, self.seeds), self.log, trace)
+
+    def state(self) -> dict:
+        """Everything needed to go on: arrays and JSON-ready data (no pickle)."""
+        return {
+            "rounds_done": self.rounds_done,
+            "learner": self.learner.exploration_state() | {"q": self.learner.q},
+            "scene_rngs": [g.bit_generator.state for g in self.scene_rngs],
+            "robot_rngs": [[g.bit_generator.state for g in gens] for gens in self.streams.generators],
+            "log": self.log,
+        }
+
+    def restore(self, state: dict) -> None:
+        """Go on from a `state()` taken after a chunk of a run with the same arguments."""
+        self.rounds_done = int(state["rounds_done"])
+        learner = state["learner"]
+        self.learner.q[...] = learner["q"]
+        for name in ("tau", "visits"):
+            if name in learner:
+                getattr(self.learner, name)[...] = learner[name]
+        for g, st in zip(self.scene_rngs, state["scene_rngs"]):
+            g.bit_generator.state = st
+        for gens, sts in zip(self.streams.generators, state["robot_rngs"]):
+            for g, st in zip(gens, sts):
+                g.bit_generator.state = st
+        self._logs = [state["log"]]
+        self._traces = []
+
+
+def train(
+    algo: str,
+    seeds: Sequence[int],
+    rounds: int | None = None,
+    config: Config | None = None,
+    *,
+    trace_state: int | None = None,
+    share_tables: bool = True,
+    run_seeds_separately: bool = False,
+    on_round: Callable[[int], None] | None = None,
+) -> TrainResult:
+    """Train one team per seed for `rounds` rounds (default `config.rounds`, the paper's 10,000).
+
+    Returns a `TrainResult`: ``.tables`` (a `Tables`, one team per seed), ``.log`` with
+    columns seed, round, steps, success, return, final_distance, and, with `trace_state`
+    (e.g. 5 for Fig. 5), ``.trace`` with per-step box pose, reward and the Q values of
+    that state. Scenes are random each round unless `config.map` fixes one.
+    """
+    if run_seeds_separately and len(seeds) > 1:
+        parts = [train(algo, [s], rounds, config, trace_state=trace_state, share_tables=share_tables,
+                       on_round=on_round) for s in seeds]
+        return _concat(parts)
+    trainer = Trainer(algo, seeds, rounds, config, share_tables=share_tables)
+    return trainer.run(trace_state=trace_state, on_round=on_round)
+def _concat(parts: list[TrainResult]) -> TrainResult:
+    t0 = parts[0].tables
+    cat = (lambda name: None if getattr(t0, name) is None else np.concatenate([getattr(p.tables, name) for p in parts]))
+    tables = dataclasses.replace(t0, q=cat("q"), tau=cat("tau"), visits=cat("visits"),
+                                 seeds=tuple(s for p in parts for s in p.tables.seeds))
+    log = pd.concat([p.log for p in parts], ignore_index=True)
+    trace = None if parts[0].trace is None else pd.concat([p.trace for p in parts], ignore_index=True)
+    return TrainResult(tables, log, trace)

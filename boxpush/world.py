@@ -1,0 +1,285 @@
+"""The box-pushing world (Sec. IV-V) on pymunk, batched: many independent worlds in one Space.
+
+Physics (decisions, see ``DECISIONS.md``):
+
+* The box is a 120×80 pymunk body. Planar friction with the floor uses pymunk's top-down
+  idiom: a `PivotJoint` and a `GearJoint` from the static body to the box with
+  ``max_bias = 0``; their ``max_force`` is the sliding friction c_f·m·g and the spin
+  friction c_t·m·g·r (`Config.friction_force`, `Config.friction_torque`).
+* Robots are contact points (drawn as circles of radius 2). Action a_k of a robot is a push
+  of `push_force` along the inward normal of a face at a fixed contact point
+  (`ACTION_LAYOUT`); the sum of the pushes is applied to the box as a force at its centre
+  and a torque, which is what ``apply_force_at_local_point`` would do.
+* One paper step is one push of duration Δt (`Config.dt`). Pushes are quasi-static: the
+  box starts each push at rest. A push is two pymunk steps of Δt: in the first the robots'
+  force, less what friction holds, becomes velocity; in the second the box moves with it
+  (and collides) while friction brings it back towards rest.
+* Walls and obstacles (static circles) stop the box through pymunk's collisions.
+
+Worlds sit side by side in one `pymunk.Space`, ``WORLD_SPACING`` apart along x, and are
+driven with `pymunk.batch` (one call sets the pushes of all boxes, one call reads all
+poses), which is what makes stepping hundreds of worlds cheap.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+
+from .config import Config, Map
+
+N_ACTIONS = 6
+
+# One row per action a1..a6. Contact point in the box frame = (kL·L + kl·l, kW·W) with L, W
+# half the box length and width and l the paper's l; push direction (dx, dy), box frame.
+# With these six, two robots translate the box both ways along both axes (a1+a1, a2+a2,
+# a3+a4, a5+a6) and turn it both ways (a3+a6 counter-clockwise, a4+a5 clockwise).
+ACTION_LAYOUT = np.array(
+    [
+        # kL  kl  kW   dx  dy
+        [-1, 0, 0, +1, 0],  # a1: centre of the rear short face, pushes forward (+x)
+        [+1, 0, 0, -1, 0],  # a2: centre of the front short face, pushes back (-x)
+        [0, +1, -1, 0, +1],  # a3: lower long face, l right of centre, pushes +y (turns CCW)
+        [0, -1, -1, 0, +1],  # a4: lower long face, l left of centre, pushes +y (turns CW)
+        [0, +1, +1, 0, -1],  # a5: upper long face, l right of centre, pushes -y (turns CW)
+        [0, -1, +1, 0, -1],  # a6: upper long face, l left of centre, pushes -y (turns CCW)
+    ],
+    dtype=float,
+)
+ACTION_NAMES = tuple(f"a{k + 1}" for k in range(N_ACTIONS))
+
+WORLD_SPACING = 2048.0  # arena units between the origins of neighbouring worlds
+_PARK_Y = -4096.0  # unused obstacle slots are parked here, far outside every arena
+
+
+def action_geometry(config: Config) -> tuple[np.ndarray, np.ndarray]:
+    """Contact points (6, 2) and unit push directions (6, 2) of the actions, box frame."""
+    half_l, half_w = config.box_size[0] / 2, config.box_size[1] / 2
+    k = ACTION_LAYOUT
+    points = np.stack([k[:, 0] * half_l + k[:, 1] * config.l, k[:, 2] * half_w], axis=1)
+    return points, k[:, 3:5].copy()
+
+
+def action_wrenches(config: Config) -> tuple[np.ndarray, np.ndarray]:
+    """Force (6, 2) and torque (6,) about the box centre of each action's push, box frame."""
+    points, dirs = action_geometry(config)
+    f = dirs * config.push_force
+    return f, points[:, 0] * f[:, 1] - points[:, 1] * f[:, 0]
+
+
+def push_wrench(actions, config: Config, wrenches=None) -> tuple[np.ndarray, np.ndarray]:
+    """Net force (B, 2) and torque (B,) in the box frame of the robots' actions (B, n)."""
+    f, t = action_wrenches(config) if wrenches is None else wrenches
+    return f[actions].sum(axis=1), t[actions].sum(axis=1)
+
+
+def rotate(v, angle) -> np.ndarray:
+    """Rotate 2-vectors v (B, 2) by angles (B,)."""
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.empty_like(v, dtype=float)
+    out[:, 0] = c * v[:, 0] - s * v[:, 1]
+    out[:, 1] = s * v[:, 0] + c * v[:, 1]
+    return out
+
+
+def _box_clear(box_xy, angle, size, circle, margin) -> bool:
+    c, s = math.cos(angle), math.sin(angle)
+    dx, dy = circle[0] - box_xy[0], circle[1] - box_xy[1]
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    hx, hy = size[0] / 2, size[1] / 2
+    qx, qy = min(max(lx, -hx), hx), min(max(ly, -hy), hy)
+    return math.hypot(lx - qx, ly - qy) >= circle[2] + margin
+
+
+def random_map(rng: np.random.Generator, config: Config) -> Map:
+    """Draw a training scene (Sec. V: box, obstacles and goal chosen at random each round).
+
+    The box pose is uniform over the arena (whole box inside) and all angles; the goal is
+    uniform, at least `min_start_goal_distance` from the box; the obstacle count is uniform
+    in `n_obstacles_train`, each radius uniform in `obstacle_radius_train`. Obstacles do not
+    overlap each other, keep 5 units clear of the box, and leave the goal reachable (the
+    box centre can get within the goal tolerance). Rejection sampling, at most 100 tries
+    per obstacle; an obstacle that does not fit is dropped.
+    """
+    w, h = config.arena_size
+    rb = config.box_radius
+    margin = config.goal_tolerance
+    while True:
+        box = (rng.uniform(rb, w - rb), rng.uniform(rb, h - rb))
+        goal = (rng.uniform(margin, w - margin), rng.uniform(margin, h - margin))
+        if math.dist(box, goal) >= config.min_start_goal_distance:
+            break
+    angle = rng.uniform(0.0, 2 * math.pi)
+    lo, hi = config.n_obstacles_train
+    count = int(rng.integers(lo, hi + 1))
+    rlo, rhi = config.obstacle_radius_train
+    half_w = config.box_size[1] / 2
+    obstacles: list[tuple[float, float, float]] = []
+    for _ in range(count):
+        for _try in range(100):
+            r = rng.uniform(rlo, rhi)
+            x, y = rng.uniform(r, w - r), rng.uniform(r, h - r)
+            if not _box_clear(box, angle, config.box_size, (x, y, r), 5.0):
+                continue
+            if math.dist((x, y), goal) < r + half_w + config.goal_tolerance:
+                continue
+            if any(math.dist((x, y), o[:2]) < r + o[2] for o in obstacles):
+                continue
+            obstacles.append((x, y, r))
+            break
+    return Map(box_xy=box, box_angle=angle, goal_xy=goal, obstacles=tuple(obstacles), name="random")
+
+
+class Worlds:
+    """`n_worlds` independent box-pushing worlds in one pymunk Space.
+
+    Poses are kept in world-local coordinates (origin at each arena's lower-left corner):
+    ``box_xy`` (B, 2), ``box_angle`` (B,), ``goal_xy`` (B, 2), ``obstacles`` (B, M, 3) with
+    NaN rows for unused obstacle slots.
+    """
+
+    def __init__(self, config: Config, n_worlds: int, max_obstacles: int | None = None):
+        self.config = config
+        self.n = n_worlds
+        if max_obstacles is None:
+            max_obstacles = max(config.n_obstacles_train[1], len(config.map.obstacles) if config.map else 0)
+        self.max_obstacles = max_obstacles
+        self.offsets = np.zeros((n_worlds, 2))
+        self.offsets[:, 0] = np.arange(n_worlds) * WORLD_SPACING
+        self.space = space = pymunk.Space()
+        space.iterations = 10
+        w, h = config.arena_size
+        bw, bh = config.box_size
+        moment = pymunk.moment_for_box(config.box_mass, (bw, bh))
+        self.boxes: list[pymunk.Body] = []
+        self.obstacle_shapes: list[list[pymunk.Circle]] = []
+        static = space.static_body
+        for k in range(n_worlds):
+            ox = float(self.offsets[k, 0])
+            corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
+            for a, b in zip(corners, corners[1:] + corners[:1]):
+                wall = pymunk.Segment(static, a, b, 1.0)
+                space.add(wall)
+            body = pymunk.Body(config.box_mass, moment)
+            body.position = (ox + w / 2, h / 2)
+            shape = pymunk.Poly.create_box(body, (bw, bh))
+            pivot = pymunk.PivotJoint(static, body, (0, 0), (0, 0))
+            pivot.max_bias = 0  # friction only, no positional correction
+            pivot.max_force = config.friction_force
+            gear = pymunk.GearJoint(static, body, 0.0, 1.0)
+            gear.max_bias = 0
+            gear.max_force = config.friction_torque
+            space.add(body, shape, pivot, gear)
+            self.boxes.append(body)
+            slots = []
+            for j in range(max_obstacles):
+                c = pymunk.Circle(static, 1.0, (ox + w / 2 + 4 * j, _PARK_Y))
+                space.add(c)
+                slots.append(c)
+            self.obstacle_shapes.append(slots)
+        self.box_xy = np.zeros((n_worlds, 2))
+        self.box_angle = np.zeros(n_worlds)
+        self.goal_xy = np.zeros((n_worlds, 2))
+        self.obstacles = np.full((n_worlds, max_obstacles, 3), np.nan)
+        # pymunk.batch buffers: the pushes we write and the poses we read
+        self._set_fields = (pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
+                            | pb.BodyFields.FORCE | pb.BodyFields.TORQUE)
+        lay = pb.get_body_layout(self._set_fields)
+        self._set_stride = lay.float_stride
+        self._off_v = lay[pb.BodyFields.VELOCITY][0]
+        self._off_w = lay[pb.BodyFields.ANGULAR_VELOCITY][0]
+        self._off_f = lay[pb.BodyFields.FORCE][0]
+        self._off_t = lay[pb.BodyFields.TORQUE][0]
+        # pymunk.batch walks the dynamic bodies (our boxes, in the order added) and then the
+        # space's static body, so the buffers hold one record more than there are worlds.
+        self._records = np.zeros((n_worlds + 1, self._set_stride))
+        self._set_buf = pb.Buffer()
+        self._set_buf.set_float_buf(self._records.reshape(-1))
+        self._get_fields = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
+        lay = pb.get_body_layout(self._get_fields)
+        self._off_a = lay[pb.BodyFields.ANGLE][0]
+        self._off_p = lay[pb.BodyFields.POSITION][0]
+        self._get_buf = pb.Buffer()
+        self._strides = {}
+        self._wrenches = action_wrenches(config)
+
+    def place(self, k: int, scene: Map) -> None:
+        """Put world k into a scene: box pose, goal and obstacles (unused slots parked)."""
+        if len(scene.obstacles) > self.max_obstacles:
+            raise ValueError(f"scene has {len(scene.obstacles)} obstacles; world holds {self.max_obstacles}")
+        ox, oy = self.offsets[k]
+        body = self.boxes[k]
+        body.position = (ox + scene.box_xy[0], oy + scene.box_xy[1])
+        body.angle = scene.box_angle
+        body.velocity = (0, 0)
+        body.angular_velocity = 0
+        self.space.reindex_shapes_for_body(body)
+        self.obstacles[k] = np.nan
+        w = self.config.arena_size[0]
+        for j, c in enumerate(self.obstacle_shapes[k]):
+            if j < len(scene.obstacles):
+                x, y, r = scene.obstacles[j]
+                c.unsafe_set_offset((ox + x, oy + y))
+                c.unsafe_set_radius(r)
+                self.obstacles[k, j] = (x, y, r)
+            else:
+                c.unsafe_set_offset((ox + w / 2 + 4 * j, _PARK_Y))
+                c.unsafe_set_radius(1.0)
+            self.space.reindex_shape(c)
+        self.box_xy[k] = scene.box_xy
+        self.box_angle[k] = scene.box_angle
+        self.goal_xy[k] = scene.goal_xy
+
+    def push(self, actions: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
+        """One step: every robot pushes for Δt. actions (B, n) ints; inactive worlds rest.
+
+        Returns the net force in the world frame (B, 2), which ψ of eq. (4) needs.
+        """
+        force_local, torque = push_wrench(actions, self.config, self._wrenches)
+        force = rotate(force_local, self.box_angle)
+        if active is not None:
+            force[~active] = 0.0
+            torque = np.where(active, torque, 0.0)
+        rec = self._records[: self.n]
+        rec[:, self._off_v:self._off_v + 2] = 0.0  # quasi-static: each push starts from rest
+        rec[:, self._off_w] = 0.0
+        rec[:, self._off_f:self._off_f + 2] = force
+        rec[:, self._off_t] = torque
+        pb.set_space_bodies(self.space, self._set_fields, self._set_buf)
+        # pymunk moves bodies with the velocity of the previous step before it applies forces,
+        # so a push is two steps: the first turns the force (less friction) into velocity,
+        # the second, with the robots' forces cleared, moves the box and lets friction act.
+        self.space.step(self.config.dt)
+        self.space.step(self.config.dt)
+        data = self._read(self._get_fields)
+        self.box_angle = data[:, self._off_a].copy()
+        self.box_xy = data[:, self._off_p:self._off_p + 2] - self.offsets
+        return force
+
+    def _read(self, fields) -> np.ndarray:
+        """Read `fields` of every box through pymunk.batch: (B, stride) floats."""
+        buf = self._get_buf
+        buf.clear()
+        pb.get_space_bodies(self.space, fields, buf)
+        stride = self._strides.get(fields)
+        if stride is None:
+            stride = self._strides[fields] = pb.get_body_layout(fields).float_stride
+        self._last = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(self.n + 1, stride)[: self.n]
+        return self._last
+
+    def goal_distance(self) -> np.ndarray:
+        """Distance from each box centre to its goal (B,)."""
+        d = self.goal_xy - self.box_xy
+        return np.hypot(d[:, 0], d[:, 1])
+
+    def box_corners(self) -> np.ndarray:
+        """Corners of every box in world-local coordinates (B, 4, 2), for tests and drawing."""
+        hx, hy = self.config.box_size[0] / 2, self.config.box_size[1] / 2
+        local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+        c, s = np.cos(self.box_angle)[:, None], np.sin(self.box_angle)[:, None]
+        x = c * local[None, :, 0] - s * local[None, :, 1]
+        y = s * local[None, :, 0] + c * local[None, :, 1]
+        return np.stack([x, y], axis=-1) + self.box_xy[:, None, :]

@@ -1,0 +1,40 @@
+"""Tests of boxpush.evaluation: the fixed-map test protocol of Figs. 6-7."""
+
+import numpy as np
+
+from boxpush import Config, Map, Tables, evaluate, fig6_map, train
+
+EASY = Map(box_xy=(300, 350), box_angle=0.0, goal_xy=(360, 350))
+
+
+def test_untrained_robots_fail_on_the_fig6_map():
+    """Before training (zero tables) neither learner brings the box home within 5,000 steps."""
+    for algo in ("single", "team"):
+        ev = evaluate(Tables.zeros(algo), fig6_map(), rounds=2)
+        assert (ev.steps == 5000).all() and not ev.success.any()
+
+
+def test_one_row_per_team_and_round():
+    """evaluate returns rounds rows per team, labelled with the team's training seed."""
+    res = train("single", [3, 8], 1, Config(max_steps=50))
+    ev = evaluate(res.tables, EASY, rounds=3, config=Config(max_steps=300))
+    assert len(ev) == 6 and ev.seed.tolist() == [3] * 3 + [8] * 3 and ev["round"].tolist() == [0, 1, 2] * 2
+
+
+def test_frozen_evaluation_does_not_change_the_tables():
+    """learn=False leaves the given tables untouched; every test round starts from them."""
+    res = train("team", [1], 1, Config(max_steps=100))
+    before = res.tables.q.copy()
+    evaluate(res.tables, EASY, rounds=2, learn=False, config=Config(max_steps=200))
+    evaluate(res.tables, EASY, rounds=2, learn=True, config=Config(max_steps=200))
+    assert np.array_equal(before, res.tables.q)
+
+
+def test_evaluation_is_deterministic_and_batch_size_free_of_streams():
+    """The same call gives the same steps; round r's random streams do not depend on batching."""
+    z = Tables.zeros("single")
+    a = evaluate(z, EASY, rounds=4, config=Config(max_steps=400))
+    b = evaluate(z, EASY, rounds=4, config=Config(max_steps=400))
+    assert a.equals(b)
+    c = evaluate(z, EASY, rounds=4, config=Config(max_steps=400), batch_size=1)
+    assert (c.steps == a.steps).all()

@@ -1,0 +1,148 @@
+"""Tests of boxpush.learners: Boltzmann Q (Sec. II) and Team Q with GLIE (Sec. III)."""
+
+import numpy as np
+import pytest
+
+from boxpush import Config, SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
+from boxpush.learners import RobotStreams, joint_actions, joint_index
+
+
+def streams(n_worlds, n_robots, seed=0):
+    ss = np.random.SeedSequence(seed).spawn(n_worlds * n_robots)
+    gens = [np.random.default_rng(s) for s in ss]
+    return RobotStreams([gens[b * n_robots:(b + 1) * n_robots] for b in range(n_worlds)])
+
+
+def test_boltzmann_matches_formula_and_is_stable_at_tiny_tau():
+    """P(a) = exp(Q/τ)/Σexp(Q/τ), with no overflow when Q/τ is huge."""
+    q = np.array([1.0, 2.0, 0.5])
+    p = boltzmann_probabilities(q, 0.9)
+    e = np.exp(q / 0.9)
+    assert p == pytest.approx(e / e.sum())
+    p = boltzmann_probabilities(np.array([1000.0, 999.0]), 1e-6)
+    assert np.isfinite(p).all() and p[0] == 1.0
+
+
+def test_q_update_rule():
+    """(1-ε)Q + ε(r + β max Q'), without bootstrap at a terminal step."""
+    assert q_update(2.0, 1.0, 5.0, False, 0.8, 0.9) == pytest.approx(0.2 * 2 + 0.8 * (1 + 4.5))
+    assert q_update(2.0, 1.0, 5.0, True, 0.8, 0.9) == pytest.approx(0.2 * 2 + 0.8 * 1)
+
+
+def test_glie_epsilon_decays_as_c_over_a_power_of_visits():
+    """ε(s) = c / n(s)^p, 1 at the first visit with c = 1; p defaults to 1/n_robots."""
+    assert glie_epsilon(np.array([1, 2, 10]), 1.0, 1.0).tolist() == [1.0, 0.5, 0.1]
+    assert glie_epsilon(np.array([1, 4, 100]), 1.0, 0.5).tolist() == [1.0, 0.5, 0.1]
+    assert Config(n_robots=3).glie_power == pytest.approx(1 / 3)
+    assert Config(glie_exponent=1.0).glie_power == 1.0
+
+
+def test_joint_index_round_trips():
+    """Joint actions map to 6^n indices and back."""
+    a = np.array([[0, 0, 0], [5, 5, 5], [1, 2, 3]])
+    idx = joint_index(a)
+    assert idx.tolist() == [0, 215, 1 * 36 + 2 * 6 + 3]
+    assert (joint_actions(idx, 3) == a).all()
+
+
+def test_single_q_reaches_known_values_of_a_tiny_mdp():
+    """On a 2-state, 2-action deterministic MDP, SingleQ converges to Q* from value iteration."""
+    # T[s, a] -> s', R[s, a]
+    T = np.array([[0, 1], [0, 1]])
+    R = np.array([[0.0, 1.0], [0.5, 2.0]])
+    c = Config(n_robots=1, tau=20.0, tau_min=10.0)  # Q* is about 20: keep exploring
+    qstar = np.zeros((2, 2))
+    for _ in range(2000):
+        qstar = R + c.beta * qstar.max(axis=1)[T]
+    B = 4
+    learner = SingleQ(c, B, streams(B, 1), n_states=2, n_actions=2)
+    s = np.zeros(B, np.int64)
+    on = np.ones(B, bool)
+    for _ in range(6000):
+        a = learner.act(s, on)
+        s2 = T[s, a[:, 0]]
+        learner.update(s, a, R[s, a[:, 0]], s2, np.zeros(B, bool), on)
+        s = s2
+    assert learner.q[:, 0] == pytest.approx(np.broadcast_to(qstar, (B, 2, 2)), abs=1e-6)
+
+
+def test_tau_decays_per_step_to_its_floor():
+    """τ ← 0.999·τ each step, never below tau_min."""
+    c = Config(n_robots=1)
+    learner = SingleQ(c, 1, streams(1, 1), n_states=1, n_actions=2)
+    s, on = np.zeros(1, np.int64), np.ones(1, bool)
+    for _ in range(10):
+        learner.update(s, learner.act(s, on), np.zeros(1), s, np.zeros(1, bool), on)
+    assert learner.tau[0] == pytest.approx(0.9 * 0.999**10)
+    for _ in range(10000):
+        learner.update(s, learner.act(s, on), np.zeros(1), s, np.zeros(1, bool), on)
+    assert learner.tau[0] == c.tau_min
+
+
+CLIMBING = np.array([[11.0, -30.0, 0.0], [-30.0, 7.0, 6.0], [0.0, 0.0, 5.0]])
+
+
+def play_climbing(learner, B, steps):
+    s = np.zeros(B, np.int64)
+    on = np.ones(B, bool)
+    for _ in range(steps):
+        a = learner.act(s, on)
+        learner.update(s, a, CLIMBING[a[:, 0], a[:, 1]], s, np.ones(B, bool), on)
+
+
+def test_team_q_finds_the_optimum_of_the_climbing_game_where_independent_learners_may_not():
+    """Team Q greedy joint action is (a0, a0) = 11 in every run; independent Q misses it in some."""
+    B = 20
+    c = Config(n_robots=2)
+    # a GLIE schedule whose joint exploration does not die out: c / n(s)^(1/4)
+    team = TeamQ(c.replace(glie_exponent=0.25), B, streams(B, 2, seed=1), n_states=1, n_actions=3)
+    play_climbing(team, B, 3000)
+    greedy = joint_actions(team.q[:, 0, 0].argmax(axis=-1), 2, 3)
+    assert (greedy == 0).all()
+    indep = SingleQ(c.replace(tau=10.0, tau_decay=0.998, tau_min=0.05), B, streams(B, 2, seed=1),
+                    n_states=1, n_actions=3)
+    play_climbing(indep, B, 3000)
+    own_greedy = indep.q[:, :, 0].argmax(axis=-1)  # (B, 2)
+    payoff = CLIMBING[own_greedy[:, 0], own_greedy[:, 1]]
+    assert (payoff < 11).any()
+
+
+def test_team_q_copies_stay_identical_across_robots():
+    """With one table per robot, every robot's Team Q table stays equal (licenses sharing)."""
+    B, c = 3, Config(n_robots=3)
+    learner = TeamQ(c, B, streams(B, 3, seed=2), n_states=4, n_actions=6, share_tables=False)
+    rng = np.random.default_rng(0)
+    s = np.zeros(B, np.int64)
+    on = np.ones(B, bool)
+    for _ in range(500):
+        a = learner.act(s, on)
+        s2 = rng.integers(0, 4, B)
+        learner.update(s, a, rng.normal(size=B), s2, np.zeros(B, bool), on)
+        s = s2
+    assert np.abs(learner.q).sum() > 0
+    for i in range(1, 3):
+        assert np.array_equal(learner.q[:, 0], learner.q[:, i])
+
+
+def test_team_q_robots_explore_independently_then_turn_greedy():
+    """Early on robots' actions vary (GLIE explores); after many visits they play greedily."""
+    B, c = 1, Config(n_robots=2)
+    learner = TeamQ(c, B, streams(B, 2, seed=4), n_states=1, n_actions=3)
+    learner.q[0, 0, 0, 4] = 1.0  # joint action (1, 1) is greedy
+    s, on = np.zeros(1, np.int64), np.ones(1, bool)
+    early = [tuple(learner.act(s, on)[0]) for _ in range(20)]
+    assert len(set(early)) > 1
+    for _ in range(5000):
+        learner.act(s, on)
+    late = [tuple(learner.act(s, on)[0]) for _ in range(200)]
+    assert late.count((1, 1)) >= 195
+
+
+def test_robot_streams_do_not_depend_on_the_batch():
+    """A robot's uniforms come from its own generator whatever other worlds exist."""
+    g = lambda seed: np.random.default_rng(seed)  # noqa: E731
+    one = RobotStreams([[g(1), g(2)]], block=8)
+    two = RobotStreams([[g(9), g(9)], [g(1), g(2)]], block=8)
+    a = np.array([one.next()[0] for _ in range(20)])
+    b = np.array([two.next()[1] for _ in range(20)])
+    assert np.array_equal(a, b)

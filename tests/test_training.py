@@ -1,0 +1,95 @@
+"""Tests of boxpush.training: rounds, logs, traces, determinism and resumable chunks."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from boxpush import Config, ConfigError, Map, Trainer, train
+from boxpush.training import _streams
+
+SMALL = Config(max_steps=150, sync_rounds=2)
+
+
+def assert_same(a, b):
+    assert np.array_equal(a.tables.q, b.tables.q)
+    pd.testing.assert_frame_equal(a.log, b.log)
+
+
+@pytest.mark.parametrize("algo", ["single", "team"])
+def test_same_call_gives_bit_identical_tables_and_log(algo):
+    """Two runs with the same seeds and config are identical to the last bit."""
+    assert_same(train(algo, [3, 1], 4, SMALL), train(algo, [3, 1], 4, SMALL))
+
+
+def test_log_has_one_row_per_round_with_the_documented_columns():
+    """The log has seed, round, steps, success, return; steps within the limit."""
+    res = train("single", [0, 1, 2], 5, SMALL)
+    log = res.log
+    assert list(log.columns[:5]) == ["seed", "round", "steps", "success", "return"]
+    assert len(log) == 15 and log.groupby("seed")["round"].apply(list).tolist() == [list(range(5))] * 3
+    assert log.steps.between(1, 150).all()
+    assert (log.success == (log.final_distance <= SMALL.goal_tolerance)).all()
+    assert res.tables.q.shape == (3, 3, 8192, 6) and res.tables.tau.shape == (3,)
+
+
+def test_easy_map_is_solved_and_reward_flows():
+    """With the goal just ahead, pushing robots reach it and collect positive return."""
+    easy = Map(box_xy=(300, 350), box_angle=0.0, goal_xy=(360, 350))
+    res = train("single", [0, 1], 3, Config(max_steps=2000, map=easy))
+    assert res.log.success.all() and (res.log["return"] > 0).all()
+
+
+def test_seeds_own_their_scenes_and_robot_streams():
+    """A seed's scene and robot generators are the same whatever other seeds run beside it."""
+    c = Config()
+    a = _streams([7], c)
+    b = _streams([2, 7], c)
+    assert a[0][0].random() == b[0][1].random()
+    assert np.array_equal(a[1].next()[0], b[1].next()[1])
+
+
+def test_seeds_run_separately_equal_each_seed_alone():
+    """run_seeds_separately makes a seed's result independent of its batch mates."""
+    both = train("single", [5, 6], 3, SMALL, run_seeds_separately=True)
+    alone = train("single", [6], 3, SMALL)
+    assert np.array_equal(both.tables.q[1], alone.tables.q[0])
+    pd.testing.assert_frame_equal(both.log[both.log.seed == 6].reset_index(drop=True), alone.log)
+
+
+@pytest.mark.parametrize("algo", ["single", "team"])
+def test_resume_from_state_equals_an_unbroken_run(algo):
+    """Stopping after a chunk and restoring its state ends bit-identical to a run never stopped."""
+    full = train(algo, [4, 9], 5, SMALL)
+    first = Trainer(algo, [4, 9], 5, SMALL)
+    first.run_chunk()
+    state = first.state()
+    second = Trainer(algo, [4, 9], 5, SMALL)
+    second.restore(state)
+    assert_same(second.run(), full)
+
+
+def test_trace_records_reward_pose_and_q_of_state():
+    """trace_state gives one row per step with reward, pose and Q values of that state."""
+    res = train("team", [0], 2, SMALL, trace_state=5)
+    tr = res.trace
+    assert len(tr) == res.log.steps.sum()
+    assert {"seed", "round", "step", "x", "y", "angle", "reward", "state", "q"} <= set(tr.columns)
+    assert tr.q.iloc[0].shape == (1, 216)
+
+
+def test_bad_arguments_are_refused():
+    """Unknown algorithms, empty or repeated seeds and non-positive rounds raise ConfigError."""
+    for kw in ({"algo": "nash", "seeds": [0]}, {"algo": "single", "seeds": []},
+               {"algo": "single", "seeds": [1, 1]}, {"algo": "single", "seeds": [0], "rounds": 0}):
+        with pytest.raises(ConfigError):
+            train(**{"rounds": 1, **kw})
+
+
+def test_tau_persists_across_rounds_unless_reset():
+    """τ carries over between rounds by default and restarts when tau_reset_each_round."""
+    kept = train("single", [0], 3, SMALL)
+    reset = train("single", [0], 3, SMALL.replace(tau_reset_each_round=True))
+    steps = kept.log.steps.sum()
+    assert kept.tables.tau[0] == pytest.approx(max(0.9 * 0.999**steps, SMALL.tau_min))
+    last = reset.log.steps.iloc[-1]
+    assert reset.tables.tau[0] == pytest.approx(max(0.9 * 0.999**last, SMALL.tau_min))

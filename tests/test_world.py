@@ -1,0 +1,120 @@
+"""Tests of boxpush.world: the pymunk physics of pushing, friction and collisions."""
+
+import numpy as np
+import pytest
+
+from boxpush import ACTION_LAYOUT, Config, Map, Worlds, action_geometry, random_map
+from boxpush.world import push_wrench
+
+OPEN = Map(box_xy=(475, 350), box_angle=0.3, goal_xy=(800, 600))
+
+
+def run(actions, config, steps=20, scene=OPEN):
+    """Push with the same actions (B, n) for `steps` steps; return displacement and turn."""
+    actions = np.asarray(actions)
+    w = Worlds(config, len(actions), max_obstacles=len(scene.obstacles))
+    for k in range(len(actions)):
+        w.place(k, scene)
+    for _ in range(steps):
+        w.push(actions)
+    return w.box_xy - np.asarray(scene.box_xy), w.box_angle - scene.box_angle
+
+
+def test_one_robot_cannot_move_the_box():
+    """A lone robot, whatever its action, neither translates nor turns the box."""
+    d, turn = run(np.arange(6)[:, None], Config(n_robots=1))
+    assert np.abs(d).max() < 1e-9 and np.abs(turn).max() < 1e-12
+
+
+def test_two_robots_translate_both_ways_along_both_axes():
+    """a1+a1, a2+a2, a3+a4, a5+a6 move the box forward, back, left and right of its axis."""
+    d, turn = run([[0, 0], [1, 1], [2, 3], [4, 5]], Config(n_robots=2))
+    c, s = np.cos(OPEN.box_angle), np.sin(OPEN.box_angle)
+    local = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+    signs = np.sign(np.round(local, 9))
+    assert signs.tolist() == [[1, 0], [-1, 0], [0, 1], [0, -1]]
+    assert np.abs(local).max() > 5
+
+
+def test_push_through_face_centre_translates_without_turning():
+    """Two robots at the centre of a short face move the box without any rotation."""
+    d, turn = run([[0, 0], [1, 1]], Config(n_robots=2))
+    assert np.all(np.hypot(*d.T) > 5) and np.abs(turn).max() < 1e-12
+
+
+def test_off_centre_pushes_turn_the_box_both_ways():
+    """a3+a6 turns counter-clockwise, a4+a5 clockwise, without moving the centre."""
+    d, turn = run([[2, 5], [3, 4]], Config(n_robots=2))
+    assert turn[0] > 0.01 and turn[1] < -0.01
+    assert np.abs(d).max() < 1e-9
+
+
+def test_three_robots_push_faster_than_two():
+    """More robots pushing the same way move the box further per step."""
+    d2, _ = run([[0, 0]], Config(n_robots=2))
+    d3, _ = run([[0, 0, 0]], Config(n_robots=3))
+    assert np.hypot(*d3[0]) > 2 * np.hypot(*d2[0])
+
+
+def test_action_layout_is_on_the_box_faces_pointing_inwards():
+    """Every contact point lies on a face and every push points into the box."""
+    c = Config()
+    points, dirs = action_geometry(c)
+    half = np.array(c.box_size) / 2
+    on_face = np.isclose(np.abs(points), half).any(axis=1)
+    assert on_face.all() and ACTION_LAYOUT.shape == (6, 5)
+    assert np.all((points * dirs).sum(axis=1) < 0)
+    f, t = push_wrench(np.array([[2, 5], [3, 4]]), c)
+    assert np.allclose(f, 0) and t[0] == 2 * c.l * c.push_force and t[1] == -t[0]
+
+
+def test_box_stays_in_arena_and_out_of_obstacles_under_random_actions():
+    """Random pushes never carry the box through a wall or into an obstacle.
+
+    pymunk resolves a new contact after it happens, so a box may overlap a wall or an
+    obstacle by at most one push's travel (under 3.5 units) before it is pushed back.
+    """
+    c = Config()
+    B = 16
+    w = Worlds(c, B)
+    rng = np.random.default_rng(0)
+    for k in range(B):
+        w.place(k, random_map(rng, c))
+    W, H = c.arena_size
+    hx, hy = np.array(c.box_size) / 2
+    for _ in range(1500):
+        a = rng.integers(0, 6, (B, 3))
+        a[:, 1] = a[:, 0]  # pairs of robots push together so the box moves
+        w.push(a)
+        corners = w.box_corners()
+        assert corners[..., 0].min() > -3.5 and corners[..., 0].max() < W + 3.5
+        assert corners[..., 1].min() > -3.5 and corners[..., 1].max() < H + 3.5
+        obs = w.obstacles
+        dx, dy = obs[..., 0] - w.box_xy[:, None, 0], obs[..., 1] - w.box_xy[:, None, 1]
+        cos, sin = np.cos(w.box_angle)[:, None], np.sin(w.box_angle)[:, None]
+        lx, ly = cos * dx + sin * dy, -sin * dx + cos * dy
+        gap = np.hypot(lx - np.clip(lx, -hx, hx), ly - np.clip(ly, -hy, hy)) - obs[..., 2]
+        inside = (np.abs(lx) < hx) & (np.abs(ly) < hy)
+        assert not inside.any()
+        assert np.nan_to_num(gap, nan=1.0).min() > -3.5
+
+
+def test_random_maps_are_valid_and_seeded():
+    """random_map draws scenes that pass Map.check, the same ones for the same seed."""
+    c = Config()
+    a = [random_map(np.random.default_rng(5), c) for _ in range(2)]
+    assert a[0] == a[1]
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        m = random_map(rng, c)
+        m.check(c)
+        assert np.hypot(*np.subtract(m.box_xy, m.goal_xy)) >= c.min_start_goal_distance
+        assert c.n_obstacles_train[0] <= len(m.obstacles) <= c.n_obstacles_train[1]
+
+
+def test_worlds_in_one_space_do_not_interact():
+    """A world's box moves the same whether its neighbour pushes or rests."""
+    c = Config()
+    d1, t1 = run([[0, 0, 2], [1, 1, 1]], c)
+    d2, t2 = run([[0, 0, 2], [0, 0, 0]], c)
+    assert d1[0] == pytest.approx(d2[0]) and t1[0] == pytest.approx(t2[0])
