@@ -162,8 +162,12 @@ class Config:
     tau_min: float = 0.01
     """Decision: floor of τ. The paper has none; 0.9·0.999^t underflows (gap 2). At 0.01 the
     softmax over Q values of order 1 is nearly greedy but still breaks near-ties at random."""
-    tau_reset_each_round: bool = False
-    """Decision: whether τ restarts at `tau` every round. The paper's loop never resets it."""
+    tau_reset_each_round: bool = True
+    """Decision: τ restarts at `tau` at the start of every round. The paper initialises τ
+    when the algorithm starts, and each round is a new run of it with the Q tables inherited
+    (Sec. V). Without the restart τ reaches its floor within the first round, the policy
+    freezes on whatever was tried first (standing still earns w2·0.1 + w3·1 > 0), and
+    single-agent Q stops learning (docs/decisions.md has the measurement)."""
     epsilon: float = 0.8
     """Learning rate ε of the Q update (Sec. II/III; paper: 0.8)."""
     glie_c: float = 1.0

@@ -86,9 +86,9 @@ def test_bad_arguments_are_refused():
 
 
 def test_tau_persists_across_rounds_unless_reset():
-    """τ carries over between rounds by default and restarts when tau_reset_each_round."""
-    kept = train("single", [0], 3, SMALL)
-    reset = train("single", [0], 3, SMALL.replace(tau_reset_each_round=True))
+    """τ restarts every round by default and carries over when tau_reset_each_round is off."""
+    kept = train("single", [0], 3, SMALL.replace(tau_reset_each_round=False))
+    reset = train("single", [0], 3, SMALL)
     steps = kept.log.steps.sum()
     assert kept.tables.tau[0] == pytest.approx(max(0.9 * 0.999**steps, SMALL.tau_min))
     last = reset.log.steps.iloc[-1]
