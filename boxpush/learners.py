@@ -124,23 +124,26 @@ class SingleQ:
         self.q = np.zeros((n_worlds, n, n_states, n_actions)) if q is None else np.array(q, dtype=float)
         self.tau = np.full(n_worlds, config.tau) if tau is None else np.array(tau, dtype=float)
         self.streams = streams
-        self._b = np.arange(n_worlds)[:, None]
-        self._r = np.arange(n)[None, :]
+        # Row (b, i, s) of the table is row (b·n + i)·S + s of its (B·n·S, m) view: one flat
+        # take is much cheaper than numpy's multi-array fancy indexing.
+        self._rows = self.q.reshape(-1, self.q.shape[-1])
+        self._base = (np.arange(n_worlds)[:, None] * n + np.arange(n)[None, :]) * self.q.shape[2]
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot draws its action from its Boltzmann policy at state s (B,) -> (B, n)."""
         u = self.streams.next()
-        q_s = self.q[self._b, self._r, s[:, None]]  # (B, n, 6)
+        q_s = self._rows[self._base + s[:, None]]  # (B, n, 6)
         return sample_categorical(boltzmann_probabilities(q_s, self.tau[:, None]), u)
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Each robot updates Q(s, a_i) with the shared reward; then τ ← max(0.999·τ, τ_min)."""
         c = self.config
-        b, i = self._b, self._r
-        q_sa = self.q[b, i, s[:, None], a]
-        q_next = self.q[b, i, s2[:, None]].max(axis=-1)
+        flat = self._rows.reshape(-1)
+        idx = (self._base + s[:, None]) * self.q.shape[-1] + a
+        q_sa = flat[idx]
+        q_next = self._rows[self._base + s2[:, None]].max(axis=-1)
         new = q_update(q_sa, r[:, None], q_next, terminal[:, None], c.epsilon, c.beta)
-        self.q[b, i, s[:, None], a] = np.where(active[:, None], new, q_sa)
+        flat[idx] = np.where(active[:, None], new, q_sa)
         self.tau = np.where(active, np.maximum(self.tau * c.tau_decay, c.tau_min), self.tau)
 
     def new_round(self, worlds: np.ndarray) -> None:
@@ -178,19 +181,26 @@ class TeamQ:
         self.visits = np.zeros((n_worlds, n_states), np.int64) if visits is None else np.array(visits, np.int64)
         self.streams = streams
         self._b = np.arange(n_worlds)
-        self._copy_of_robot = np.zeros(n, np.int64) if share_tables else np.arange(n)
+        copies, n_states = self.q.shape[1], self.q.shape[2]
+        # flat row views, as in SingleQ: row (b, k, s) is (b·copies + k)·S + s
+        self._rows = self.q.reshape(-1, self.n_joint)
+        self._base = (self._b[:, None] * copies + np.arange(copies)[None, :]) * n_states  # (B, copies)
+        self._vbase = self._b * n_states
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
-        """Each robot plays its part of argmax_a Q(s, a), or explores with prob. c / n(s)."""
+        """Each robot plays its part of argmax_a Q(s, a), or explores with prob. c / n(s)^p."""
         u = self.streams.next()
         n = self.config.n_robots
-        self.visits[self._b, s] += active
+        vflat = self.visits.reshape(-1)
+        vidx = self._vbase + s
+        vflat[vidx] += active
+        greedy = self._rows[self._base + s[:, None]].argmax(axis=-1)  # (B, copies)
+        digits = joint_actions(greedy, n, self.n_actions)  # (B, copies, n)
         if self.q.shape[1] == 1:  # one shared table: one argmax serves every robot
-            mine = joint_actions(self.q[self._b, 0, s].argmax(axis=-1), n, self.n_actions)
+            mine = digits[:, 0]
         else:  # robot i reads its own copy and takes digit i of that copy's argmax
-            greedy = self.q[self._b[:, None], self._copy_of_robot[None, :], s[:, None]].argmax(axis=-1)
-            mine = joint_actions(greedy, n, self.n_actions)[:, np.arange(n), np.arange(n)]
-        eps = glie_epsilon(self.visits[self._b, s], self.config.glie_c, self.config.glie_power)[:, None]
+            mine = digits[:, np.arange(n), np.arange(n)]
+        eps = glie_epsilon(vflat[vidx], self.config.glie_c, self.config.glie_power)[:, None]
         explore = u < eps
         m = self.n_actions
         random_action = np.minimum((u / np.where(explore, eps, 1.0) * m).astype(np.int64), m - 1)
@@ -200,12 +210,12 @@ class TeamQ:
         """Every copy updates Q(s, a*) for the executed joint action a* with the shared reward."""
         c = self.config
         ja = joint_index(a, self.n_actions)
-        b = self._b[:, None]
-        k = np.arange(self.q.shape[1])[None, :]
-        q_sa = self.q[b, k, s[:, None], ja[:, None]]
-        q_next = self.q[b, k, s2[:, None]].max(axis=-1)
+        flat = self._rows.reshape(-1)
+        idx = (self._base + s[:, None]) * self.n_joint + ja[:, None]  # (B, copies)
+        q_sa = flat[idx]
+        q_next = self._rows[self._base + s2[:, None]].max(axis=-1)
         new = q_update(q_sa, r[:, None], q_next, terminal[:, None], c.epsilon, c.beta)
-        self.q[b, k, s[:, None], ja[:, None]] = np.where(active[:, None], new, q_sa)
+        flat[idx] = np.where(active[:, None], new, q_sa)
 
     def new_round(self, worlds: np.ndarray) -> None:
         """Nothing restarts between rounds: the visit counts (and so GLIE's ε) carry over."""
