@@ -1,0 +1,94 @@
+"""A results cache keyed by everything that produced a result.
+
+An entry is one experiment job (`sweep.Job`: algorithm, seeds, rounds, config overrides,
+test rounds): its per-round training log and its test log, stored as one ``.npz`` (format
+``boxpush-result``, written atomically, every array checksummed; see `files`). Its key is
+the SHA-256 of the job, the full `Config` it ran with, and `code_fingerprint()`, the hash
+of the library modules that compute results and of the test map. A rerun reuses a valid
+entry; a stale entry simply has another key; a corrupt or foreign file under a key is
+detected on reading, reported, and recomputed, never used.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import DATA_DIR
+from .files import FileFormatError, _read_npz, _write_npz
+
+RESULT_FORMAT = "boxpush-result"
+DEFAULT_CACHE = DATA_DIR / "cache"
+"""Where the companion's results live: ``data/cache`` in the repository."""
+
+# the modules whose code decides the numbers of a result (not files, CLI, plotting)
+_RESULT_MODULES = ("config", "world", "state", "reward", "learners", "training", "evaluation", "sweep")
+
+
+def code_fingerprint() -> str:
+    """SHA-256 over the source of the result-producing modules and the fig6 map."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _RESULT_MODULES:
+        h.update(name.encode())
+        h.update((here / f"{name}.py").read_bytes())
+    h.update((DATA_DIR / "maps" / "fig6.json").read_bytes())
+    return h.hexdigest()
+
+
+def entry_key(job: dict, config: dict, fingerprint: str | None = None) -> str:
+    """The key of a job run with a config (both JSON-ready dicts) under a code fingerprint."""
+    blob = json.dumps({"job": job, "config": config, "code": fingerprint or code_fingerprint()},
+                      sort_keys=True, default=list)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def _columns(prefix: str, df: pd.DataFrame) -> dict[str, np.ndarray]:
+    return {f"{prefix}.{c}": df[c].to_numpy() for c in df.columns}
+
+
+def _frame(prefix: str, arrays: dict, order: list[str]) -> pd.DataFrame:
+    return pd.DataFrame({c: arrays[f"{prefix}.{c}"] for c in order})
+
+
+class ResultCache:
+    """Results of jobs in a folder, one ``<key>.npz`` each."""
+
+    def __init__(self, folder: str | Path = DEFAULT_CACHE):
+        self.folder = Path(folder)
+
+    def path(self, key: str) -> Path:
+        return self.folder / f"{key[:24]}.npz"
+
+    def get(self, key: str) -> dict[str, pd.DataFrame] | None:
+        """The stored result of `key`, or None if absent or not valid (corrupt, foreign, other key)."""
+        path = self.path(key)
+        if not path.exists():
+            return None
+        try:
+            meta, arrays = _read_npz(path, RESULT_FORMAT, "cached result")
+        except FileFormatError:
+            return None
+        if meta.get("key") != key:
+            return None
+        return {name: _frame(name, arrays, cols) for name, cols in meta["columns"].items()}
+
+    def put(self, key: str, result: dict[str, pd.DataFrame], job: dict, config: dict) -> Path:
+        """Store a result (a dict of DataFrames of numbers) under `key`, atomically."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        arrays = {}
+        for name, df in result.items():
+            arrays |= _columns(name, df)
+        meta = {"format": RESULT_FORMAT, "format_version": 1, "key": key, "job": job, "config": config,
+                "code": code_fingerprint(), "columns": {n: list(df.columns) for n, df in result.items()}}
+        path = self.path(key)
+        _write_npz(path, arrays, meta)
+        return path
+
+    def is_valid(self, key: str) -> bool:
+        """Whether a usable entry exists for `key`."""
+        return self.get(key) is not None

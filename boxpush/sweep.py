@@ -1,0 +1,171 @@
+"""Sweeps: a grid of (algorithm × seeds × config overrides) run as jobs on an executor.
+
+Each job trains one batch of seeds (so the engine's batching still pays), then runs test
+rounds on the fixed 11-obstacle map (Figs. 6-7) from the trained tables, and returns the
+two logs. Jobs run on any `concurrent.futures.Executor`: a local process pool over all
+cores by default, or a Dask cluster (``scheduler="tcp://HOST:PORT"``, via
+``distributed.Client(...).get_executor()``; workers need only boxpush installed). Results
+go into the `cache.ResultCache` the notebooks read, so a rerun skips finished jobs. A job
+that fails is retried once; if it fails again the sweep reports it with its error
+(`SweepError`) after every other job has finished and been stored.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import itertools
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+
+import pandas as pd
+
+from .cache import DEFAULT_CACHE, ResultCache, entry_key
+from .config import Config
+from .evaluation import evaluate
+from .training import Tables, train
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work: train `seeds` with `algo` for `rounds`, then test for `test_rounds`."""
+
+    algo: str
+    seeds: tuple[int, ...]
+    rounds: int
+    overrides: tuple[tuple[str, object], ...] = ()
+    test_rounds: int = 0
+    test_before: bool = False
+    """Also test untrained robots (zero tables) with the same test seeds."""
+    label: str = field(default="", compare=False)
+
+    def config(self, base: Config | None = None) -> Config:
+        """The full config this job runs with."""
+        return (base or Config()).replace(algorithm=self.algo, **dict(self.overrides))
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d.pop("label")
+        d["seeds"] = list(self.seeds)
+        d["overrides"] = [list(kv) for kv in self.overrides]
+        return d
+
+
+class SweepError(RuntimeError):
+    """Some jobs of a sweep failed twice; `.failures` maps each such job to its error."""
+
+    def __init__(self, failures: dict[Job, BaseException]):
+        self.failures = failures
+        lines = [f"{j.algo} seeds {list(j.seeds)} {dict(j.overrides)}: {type(e).__name__}: {e}"
+                 for j, e in failures.items()]
+        super().__init__(f"{len(failures)} job(s) failed twice:\n  " + "\n  ".join(lines))
+
+
+def run_job(job: Job, base: Config | None = None) -> dict[str, pd.DataFrame]:
+    """Run one job (in a worker): its training log and, if asked, its test log."""
+    config = job.config(base)
+    res = train(job.algo, job.seeds, job.rounds, config)
+    out = {"train": res.log}
+    if job.test_rounds:
+        phases = [("after", res.tables)]
+        if job.test_before:
+            zeros = dataclasses.replace(Tables.zeros(job.algo, config, len(job.seeds)), seeds=job.seeds)
+            phases.insert(0, ("before", zeros))
+        parts = []
+        for phase, tables in phases:
+            ev = evaluate(tables, None, job.test_rounds, config.replace(map=None))
+            ev.insert(0, "after", phase == "after")
+            parts.append(ev)
+        out["test"] = pd.concat(parts, ignore_index=True)
+    return out
+
+
+def make_jobs(algos: Iterable[str], seeds: Sequence[int], rounds: int,
+              grid: Mapping[str, Sequence] | None = None, *, seeds_per_job: int = 5,
+              test_rounds: int = 0, test_before: bool = False) -> list[Job]:
+    """The grid as jobs: every algorithm × every combination of override values × seed batch."""
+    grid = dict(grid or {})
+    names = sorted(grid)
+    combos = list(itertools.product(*(grid[n] for n in names))) or [()]
+    seeds = tuple(int(s) for s in seeds)
+    batches = [seeds[i:i + seeds_per_job] for i in range(0, len(seeds), seeds_per_job)]
+    return [Job(a, b, rounds, tuple(zip(names, combo)), test_rounds, test_before)
+            for a in algos for combo in combos for b in batches]
+
+
+def _executor(scheduler: str | None, workers: int | None):
+    if scheduler:
+        from distributed import Client  # optional dependency: boxpush[cluster]
+
+        client = Client(scheduler)
+        return client.get_executor(), client.close
+    pool = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count())
+    return pool, pool.shutdown
+
+
+def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | str | None = None,
+              executor: cf.Executor | None = None, scheduler: str | None = None, workers: int | None = None,
+              on_done: Callable[[Job, str], None] | None = None) -> dict[str, pd.DataFrame]:
+    """Run the jobs not yet in the cache, store their results, return all results combined.
+
+    Returns ``{"train": ..., "test": ...}``: the logs of every job, each row labelled with the
+    job's algorithm and override values. `on_done(job, how)` is told "cached", "ran",
+    "retried" or "failed" per job (progress reporting).
+    """
+    base = base or Config()
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
+    keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
+    todo = [j for j in jobs if not cache.is_valid(keys[j])]
+    for j in jobs:
+        if j not in todo and on_done:
+            on_done(j, "cached")
+    failures: dict[Job, BaseException] = {}
+    if todo:
+        own = executor is None
+        if own:
+            executor, close = _executor(scheduler, workers)
+        try:
+            pending = {executor.submit(run_job, j, base): (j, 0) for j in todo}
+            while pending:
+                done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    job, tries = pending.pop(fut)
+                    try:
+                        result = fut.result()
+                    except Exception as e:  # noqa: BLE001 - any worker failure is retried once
+                        if tries == 0:
+                            pending[executor.submit(run_job, job, base)] = (job, 1)
+                        else:
+                            failures[job] = e
+                            if on_done:
+                                on_done(job, "failed")
+                        continue
+                    cache.put(keys[job], result, job.to_dict(), job.config(base).to_dict())
+                    if on_done:
+                        on_done(job, "retried" if tries else "ran")
+        finally:
+            if own:
+                close()
+    if failures:
+        raise SweepError(failures)
+    return collect(jobs, base=base, cache=cache)
+
+
+def collect(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | None = None
+            ) -> dict[str, pd.DataFrame]:
+    """The cached results of `jobs`, combined and labelled (algo and each override as columns)."""
+    base = base or Config()
+    cache = cache or ResultCache()
+    out: dict[str, list[pd.DataFrame]] = {}
+    for j in jobs:
+        res = cache.get(entry_key(j.to_dict(), j.config(base).to_dict()))
+        if res is None:
+            raise KeyError(f"no valid cached result for {j.algo} seeds {list(j.seeds)} {dict(j.overrides)}")
+        for name, df in res.items():
+            df = df.copy()
+            df.insert(0, "algo", j.algo)
+            for k, v in j.overrides:
+                df[k] = [v] * len(df) if isinstance(v, (tuple, list)) else v
+            out.setdefault(name, []).append(df)
+    return {name: pd.concat(dfs, ignore_index=True) for name, dfs in out.items()}

@@ -1,0 +1,38 @@
+"""Tests of boxpush.cache: keys, round trips and refusal of bad entries."""
+
+import numpy as np
+import pandas as pd
+
+from boxpush.cache import ResultCache, code_fingerprint, entry_key
+
+RESULT = {"train": pd.DataFrame({"seed": np.array([1, 1]), "steps": np.array([10, 20]),
+                                 "success": np.array([True, False]), "return": np.array([0.5, -1.25])})}
+
+
+def test_key_depends_on_job_config_and_code():
+    """Changing the job, the config or the code fingerprint changes the key."""
+    k = entry_key({"algo": "single"}, {"tau": 0.9}, "abc")
+    assert k == entry_key({"algo": "single"}, {"tau": 0.9}, "abc")
+    assert k != entry_key({"algo": "team"}, {"tau": 0.9}, "abc")
+    assert k != entry_key({"algo": "single"}, {"tau": 0.8}, "abc")
+    assert k != entry_key({"algo": "single"}, {"tau": 0.9}, "abd")
+    assert len(code_fingerprint()) == 64
+
+
+def test_put_then_get_round_trips_bit_for_bit(tmp_path):
+    """A stored result reads back equal, dtypes included."""
+    cache = ResultCache(tmp_path)
+    cache.put("k1" * 16, RESULT, {"j": 1}, {"c": 2})
+    got = cache.get("k1" * 16)
+    pd.testing.assert_frame_equal(got["train"], RESULT["train"])
+
+
+def test_missing_foreign_or_mismatched_entries_are_not_used(tmp_path):
+    """No file, a non-archive, or an entry stored under another key all read as absent."""
+    cache = ResultCache(tmp_path)
+    assert cache.get("a" * 64) is None
+    cache.path("b" * 64).write_text("not an archive")
+    assert cache.get("b" * 64) is None
+    cache.put("c" * 64, RESULT, {}, {})
+    cache.path("c" * 64).rename(cache.path("d" * 64))
+    assert cache.get("d" * 64) is None

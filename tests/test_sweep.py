@@ -1,0 +1,89 @@
+"""Tests of boxpush.sweep: grids of jobs on executors, retries, and Dask."""
+
+import concurrent.futures as cf
+
+import pandas as pd
+import pytest
+
+import boxpush.sweep as sweep
+from boxpush import Config
+from boxpush.cache import ResultCache
+from boxpush.sweep import SweepError, make_jobs, run_sweep
+
+BASE = Config(max_steps=120)
+
+
+def small_jobs():
+    return make_jobs(["single", "team"], [0, 1, 2], 2, {"tau_min": [0.01, 0.2]}, seeds_per_job=2,
+                     test_rounds=1, test_before=True)
+
+
+def test_make_jobs_covers_the_grid_in_seed_batches():
+    """Every algorithm × override value × seed batch becomes one job."""
+    jobs = small_jobs()
+    assert len(jobs) == 2 * 2 * 2
+    assert {j.seeds for j in jobs} == {(0, 1), (2,)}
+    assert {dict(j.overrides)["tau_min"] for j in jobs} == {0.01, 0.2}
+
+
+def test_sweep_results_equal_direct_training_and_are_labelled(tmp_path):
+    """A sweep's training log for a job equals train() of the same seeds and config."""
+    jobs = small_jobs()
+    with cf.ThreadPoolExecutor(2) as ex:
+        res = run_sweep(jobs, base=BASE, cache=ResultCache(tmp_path), executor=ex)
+    from boxpush import train
+
+    direct = train("team", [0, 1], 2, BASE.replace(tau_min=0.2)).log
+    got = res["train"].query("algo == 'team' and tau_min == 0.2 and seed in (0, 1)")
+    pd.testing.assert_frame_equal(got.drop(columns=["algo", "tau_min"]).reset_index(drop=True), direct)
+    assert set(res["test"].after) == {False, True}
+
+
+def test_rerun_skips_finished_jobs_and_recomputes_corrupt_ones(tmp_path):
+    """Cached jobs are not run again; a damaged entry is detected and recomputed."""
+    jobs = small_jobs()[:2]
+    cache = ResultCache(tmp_path)
+    seen = []
+    with cf.ThreadPoolExecutor(1) as ex:
+        first = run_sweep(jobs, base=BASE, cache=cache, executor=ex)
+        run_sweep(jobs, base=BASE, cache=cache, executor=ex, on_done=lambda j, how: seen.append(how))
+        assert seen == ["cached", "cached"]
+        victim = sorted(tmp_path.glob("*.npz"))[0]
+        victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])  # cut short
+        seen.clear()
+        again = run_sweep(jobs, base=BASE, cache=cache, executor=ex, on_done=lambda j, how: seen.append(how))
+    assert sorted(seen) == ["cached", "ran"]
+    pd.testing.assert_frame_equal(first["train"], again["train"])
+
+
+def test_a_failing_job_is_retried_once_then_reported(tmp_path, monkeypatch):
+    """A job failing once is retried and succeeds; failing twice raises SweepError naming it."""
+    calls = {"n": 0}
+    real = sweep.run_job
+
+    def flaky(job, base=None):
+        calls["n"] += 1
+        if job.algo == "team" or calls["n"] == 1:
+            raise RuntimeError("worker lost")
+        return real(job, base)
+
+    monkeypatch.setattr(sweep, "run_job", flaky)
+    jobs = make_jobs(["single", "team"], [0], 1)
+    seen = []
+    with cf.ThreadPoolExecutor(1) as ex, pytest.raises(SweepError, match="team seeds \\[0\\].*worker lost"):
+        run_sweep(jobs, base=BASE, cache=ResultCache(tmp_path), executor=ex,
+                  on_done=lambda j, how: seen.append((j.algo, how)))
+    assert ("single", "retried") in seen and ("team", "failed") in seen
+    assert len(list(tmp_path.glob("*.npz"))) == 1  # the good job's result was kept
+
+
+def test_sweep_on_a_dask_local_cluster_equals_the_local_run(tmp_path):
+    """The same small sweep on a dask.distributed LocalCluster gives the local results."""
+    distributed = pytest.importorskip("distributed")
+    jobs = small_jobs()[:4]
+    local = run_sweep(jobs, base=BASE, cache=ResultCache(tmp_path / "local"), workers=2)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        remote = run_sweep(jobs, base=BASE, cache=ResultCache(tmp_path / "dask"), scheduler=cluster.scheduler_address)
+    for name in ("train", "test"):
+        pd.testing.assert_frame_equal(local[name], remote[name])
