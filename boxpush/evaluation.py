@@ -56,3 +56,17 @@ def evaluate(
         log["round"] = [chunk[i][1] for i in w]
         parts.append(log)
     return pd.concat(parts, ignore_index=True).sort_values(["team", "round"], kind="stable").reset_index(drop=True)
+
+
+def rounds_to_success(log: pd.DataFrame, window: int = 50, threshold: float = 0.5) -> pd.Series:
+    """Per seed, the first training round r at which the success rate of rounds
+    r - window + 1 .. r reaches `threshold`; NaN for a seed that never gets there.
+
+    `log` is a training log (columns seed, round, success).
+    """
+    def first(group: pd.DataFrame) -> float:
+        rate = group.sort_values("round")["success"].astype(float).rolling(window).mean().to_numpy()
+        hit = np.flatnonzero(rate >= threshold)
+        return float(group["round"].sort_values().to_numpy()[hit[0]]) if len(hit) else np.nan
+
+    return log.groupby("seed", sort=False)[["round", "success"]].apply(first).rename("rounds_to_success")

@@ -230,3 +230,13 @@ class TeamQ:
 
 
 LEARNERS = {"single": SingleQ, "team": TeamQ}
+
+
+def table_bytes(algo: str, n_robots: int, *, shared: bool = True, n_states: int = N_STATES,
+                n_actions: int = N_ACTIONS, itemsize: int = 8) -> int:
+    """Memory of one team's Q tables: n·S·m for "single", S·m^n per copy for "team"
+    (one copy when shared, n otherwise)."""
+    if algo == "single":
+        return n_robots * n_states * n_actions * itemsize
+    copies = 1 if shared else n_robots
+    return copies * n_states * n_actions**n_robots * itemsize

@@ -38,3 +38,15 @@ def test_evaluation_is_deterministic_and_batch_size_free_of_streams():
     assert a.equals(b)
     c = evaluate(z, EASY, rounds=4, config=Config(max_steps=400), batch_size=1)
     assert (c.steps == a.steps).all()
+
+
+def test_rounds_to_success_finds_first_window_reaching_the_threshold():
+    """The first round whose trailing window of successes reaches the threshold, per seed."""
+    import pandas as pd
+
+    from boxpush.evaluation import rounds_to_success
+
+    log = pd.DataFrame({"seed": [1] * 6 + [2] * 6, "round": list(range(6)) * 2,
+                        "success": [0, 0, 1, 1, 0, 1] + [0] * 6})
+    got = rounds_to_success(log, window=2, threshold=1.0)
+    assert got.loc[1] == 3 and np.isnan(got.loc[2])

@@ -146,3 +146,13 @@ def test_robot_streams_do_not_depend_on_the_batch():
     a = np.array([one.next()[0] for _ in range(20)])
     b = np.array([two.next()[1] for _ in range(20)])
     assert np.array_equal(a, b)
+
+
+def test_table_bytes_grow_as_six_to_the_n_for_team_q_only():
+    """Team Q's table grows as 6^n per team; single-agent Q's per robot stays fixed."""
+    from boxpush.learners import table_bytes
+
+    assert table_bytes("team", 3) == 8192 * 216 * 8
+    assert table_bytes("team", 5) == 8192 * 6**5 * 8  # 510 MB: fits shared
+    assert table_bytes("team", 3, shared=False) == 3 * table_bytes("team", 3)
+    assert table_bytes("single", 5) / 5 == table_bytes("single", 1)
