@@ -11,6 +11,7 @@ detected on reading, reported, and recomputed, never used.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import json
 from pathlib import Path
@@ -25,17 +26,36 @@ RESULT_FORMAT = "boxpush-result"
 DEFAULT_CACHE = DATA_DIR / "cache"
 """Where the companion's results live: ``data/cache`` in the repository."""
 
-# the modules whose code decides the numbers of a result (not files, CLI, plotting)
-_RESULT_MODULES = ("config", "world", "state", "reward", "learners", "training", "evaluation", "sweep")
+# The modules whose code decides the numbers of a result (not files, CLI, plotting). What a
+# sweep job does around them is in the job's own fields and `sweep.PROTOCOL`, both in the key.
+_RESULT_MODULES = ("config", "world", "state", "reward", "learners", "training", "evaluation")
+
+
+def _code_only(source: str) -> str:
+    """The module's syntax tree without docstrings (comments are not in it): its code."""
+    tree = ast.parse(source)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(body, list) and body and isinstance(body[0], ast.Expr)
+                and isinstance(body[0].value, ast.Constant) and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    # attribute docstrings (a string statement after a field) are not code either
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if isinstance(body, list):
+            node.body = [b for b in body if not (isinstance(b, ast.Expr) and isinstance(b.value, ast.Constant)
+                                                 and isinstance(b.value.value, str))] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False)
 
 
 def code_fingerprint() -> str:
-    """SHA-256 over the source of the result-producing modules and the fig6 map."""
+    """SHA-256 over the code (docstrings and comments aside) of the result-producing modules
+    and the bytes of the fig6 map."""
     h = hashlib.sha256()
     here = Path(__file__).resolve().parent
     for name in _RESULT_MODULES:
         h.update(name.encode())
-        h.update((here / f"{name}.py").read_bytes())
+        h.update(_code_only((here / f"{name}.py").read_text()).encode())
     h.update((DATA_DIR / "maps" / "fig6.json").read_bytes())
     return h.hexdigest()
 

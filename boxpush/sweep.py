@@ -26,6 +26,9 @@ from .config import Config
 from .evaluation import evaluate
 from .training import Tables, train
 
+PROTOCOL = 1
+"""Version of what `run_job` does with a job's fields; part of every cache key."""
+
 
 @dataclass(frozen=True)
 class Job:
@@ -38,6 +41,8 @@ class Job:
     test_rounds: int = 0
     test_before: bool = False
     """Also test untrained robots (zero tables) with the same test seeds."""
+    test_learn: bool = True
+    """Whether robots go on learning during test rounds (`evaluate(learn=...)`)."""
     label: str = field(default="", compare=False)
 
     def config(self, base: Config | None = None) -> Config:
@@ -49,6 +54,7 @@ class Job:
         d.pop("label")
         d["seeds"] = list(self.seeds)
         d["overrides"] = [list(kv) for kv in self.overrides]
+        d["protocol"] = PROTOCOL
         return d
 
 
@@ -74,7 +80,7 @@ def run_job(job: Job, base: Config | None = None) -> dict[str, pd.DataFrame]:
             phases.insert(0, ("before", zeros))
         parts = []
         for phase, tables in phases:
-            ev = evaluate(tables, None, job.test_rounds, config.replace(map=None))
+            ev = evaluate(tables, None, job.test_rounds, config.replace(map=None), learn=job.test_learn)
             ev.insert(0, "after", phase == "after")
             parts.append(ev)
         out["test"] = pd.concat(parts, ignore_index=True)
@@ -83,14 +89,14 @@ def run_job(job: Job, base: Config | None = None) -> dict[str, pd.DataFrame]:
 
 def make_jobs(algos: Iterable[str], seeds: Sequence[int], rounds: int,
               grid: Mapping[str, Sequence] | None = None, *, seeds_per_job: int = 5,
-              test_rounds: int = 0, test_before: bool = False) -> list[Job]:
+              test_rounds: int = 0, test_before: bool = False, test_learn: bool = True) -> list[Job]:
     """The grid as jobs: every algorithm × every combination of override values × seed batch."""
     grid = dict(grid or {})
     names = sorted(grid)
     combos = list(itertools.product(*(grid[n] for n in names))) or [()]
     seeds = tuple(int(s) for s in seeds)
     batches = [seeds[i:i + seeds_per_job] for i in range(0, len(seeds), seeds_per_job)]
-    return [Job(a, b, rounds, tuple(zip(names, combo)), test_rounds, test_before)
+    return [Job(a, b, rounds, tuple(zip(names, combo)), test_rounds, test_before, test_learn)
             for a in algos for combo in combos for b in batches]
 
 
@@ -154,7 +160,8 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
 
 def collect(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | None = None
             ) -> dict[str, pd.DataFrame]:
-    """The cached results of `jobs`, combined and labelled (algo and each override as columns)."""
+    """The cached results of `jobs`, combined and labelled (algo, label and each override as columns;
+    a job without an override has NaN there)."""
     base = base or Config()
     cache = cache or ResultCache()
     out: dict[str, list[pd.DataFrame]] = {}
@@ -165,6 +172,7 @@ def collect(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCac
         for name, df in res.items():
             df = df.copy()
             df.insert(0, "algo", j.algo)
+            df.insert(1, "label", j.label)
             for k, v in j.overrides:
                 df[k] = [v] * len(df) if isinstance(v, (tuple, list)) else v
             out.setdefault(name, []).append(df)

@@ -36,3 +36,12 @@ def test_missing_foreign_or_mismatched_entries_are_not_used(tmp_path):
     cache.put("c" * 64, RESULT, {}, {})
     cache.path("c" * 64).rename(cache.path("d" * 64))
     assert cache.get("d" * 64) is None
+
+
+def test_fingerprint_ignores_docstrings_and_comments_but_not_code():
+    """Editing prose leaves the code fingerprint alone; editing code changes it."""
+    from boxpush.cache import _code_only
+
+    base = 'def f(x):\n    """Doc."""\n    return x + 1\n'
+    assert _code_only(base) == _code_only('def f(x):\n    """Other doc."""\n    # note\n    return x + 1\n')
+    assert _code_only(base) != _code_only('def f(x):\n    """Doc."""\n    return x + 2\n')

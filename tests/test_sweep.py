@@ -35,7 +35,7 @@ def test_sweep_results_equal_direct_training_and_are_labelled(tmp_path):
 
     direct = train("team", [0, 1], 2, BASE.replace(tau_min=0.2)).log
     got = res["train"].query("algo == 'team' and tau_min == 0.2 and seed in (0, 1)")
-    pd.testing.assert_frame_equal(got.drop(columns=["algo", "tau_min"]).reset_index(drop=True), direct)
+    pd.testing.assert_frame_equal(got.drop(columns=["algo", "label", "tau_min"]).reset_index(drop=True), direct)
     assert set(res["test"].after) == {False, True}
 
 

@@ -1,0 +1,83 @@
+"""The companion's experiments: what each notebook's figures are computed from.
+
+Every experiment is a list of `sweep.Job`s at a named scale; `run(name, scale)` computes
+the missing ones through `sweep.run_sweep` (all cores, or a Dask cluster) into the results
+cache and returns the combined logs. Notebooks call `run` and plot; `make reproduce` runs
+``python -m boxpush study`` first so the notebooks only read the cache.
+
+Scales:
+
+* ``paper``: the paper's protocol, 10 seeds per condition, 10,000 training rounds of at
+  most 5,000 steps, then 50 test rounds per seed on the 11-obstacle map, before and after.
+* ``sensitivity``: the decisions that could change the verdict, one at a time, at a
+  reduced scale (5 seeds, 1,000 rounds, 20 test rounds) beside a baseline at that scale.
+* ``quick``: everything at a toy scale (3 seeds, 20 rounds, 3 test rounds) so that all
+  notebooks execute in minutes (``make reproduce QUICK=1``, and the notebook tests).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import pandas as pd
+
+from .config import Config
+from .sweep import Job, make_jobs, run_sweep
+
+SCALES = {
+    "paper": {"seeds": tuple(range(10)), "rounds": 10_000, "test_rounds": 50},
+    "sensitivity": {"seeds": tuple(range(5)), "rounds": 1_000, "test_rounds": 20},
+    "quick": {"seeds": tuple(range(3)), "rounds": 20, "test_rounds": 3},
+}
+
+SENSITIVITY = {
+    # label: (algorithms it concerns, config overrides, test_learn)
+    "baseline": (("single", "team"), {}, True),
+    "tau floor 0.1": (("single",), {"tau_min": 0.1}, True),
+    "tau never restarts": (("single",), {"tau_reset_each_round": False}, True),
+    "GLIE c/n(s) (p = 1)": (("team",), {"glie_exponent": 1.0}, True),
+    "GLIE c = 0.5": (("team",), {"glie_c": 0.5}, True),
+    "friction c_f = 0.25": (("single", "team"), {"c_f": 0.25}, True),
+    "turning offset l = 30": (("single", "team"), {"l": 30.0}, True),
+    "frozen test rounds": (("single", "team"), {}, False),
+}
+"""The decisions whose effect on the verdict the sensitivity study measures."""
+
+
+def _scale(scale: str) -> dict:
+    if scale not in SCALES:
+        raise ValueError(f"scale {scale!r} is unknown: choose one of {sorted(SCALES)}")
+    return SCALES[scale]
+
+
+def study_jobs(scale: str = "paper") -> list[Job]:
+    """Figs. 6-7: both algorithms, trained then tested before and after, one job per algorithm."""
+    s = _scale("quick" if scale == "quick" else "paper")
+    return make_jobs(["single", "team"], s["seeds"], s["rounds"], seeds_per_job=len(s["seeds"]),
+                     test_rounds=s["test_rounds"], test_before=True)
+
+
+def sensitivity_jobs(scale: str = "sensitivity") -> list[Job]:
+    """One job per (decision, algorithm) at the sensitivity (or quick) scale."""
+    s = _scale("quick" if scale == "quick" else "sensitivity")
+    jobs = []
+    for label, (algos, overrides, learn) in SENSITIVITY.items():
+        for algo in algos:
+            (job,) = make_jobs([algo], s["seeds"], s["rounds"], {k: [v] for k, v in overrides.items()},
+                               seeds_per_job=len(s["seeds"]), test_rounds=s["test_rounds"], test_before=False,
+                               test_learn=learn)
+            jobs.append(Job(job.algo, job.seeds, job.rounds, job.overrides, job.test_rounds, job.test_before,
+                            job.test_learn, label=label))
+    return jobs
+
+
+EXPERIMENTS: dict[str, Callable[[str], list[Job]]] = {"study": study_jobs, "sensitivity": sensitivity_jobs}
+
+
+def run(name: str, scale: str = "paper", *, base: Config | None = None, **sweep_kw) -> dict[str, pd.DataFrame]:
+    """Compute what is missing of experiment `name` at `scale` and return its logs.
+
+    Rows carry the job's algorithm, its label (the sensitivity study's decision) and its
+    override values.
+    """
+    return run_sweep(EXPERIMENTS[name](scale), base=base, **sweep_kw)
