@@ -81,3 +81,32 @@ def run(name: str, scale: str = "paper", *, base: Config | None = None, **sweep_
     override values.
     """
     return run_sweep(EXPERIMENTS[name](scale), base=base, **sweep_kw)
+
+
+def main(argv=None) -> int:
+    """``python -m boxpush.companion [--scale paper|quick] [--workers N] [--scheduler ADDR]``:
+    compute every experiment of the companion at a scale into the results cache."""
+    import argparse
+    import sys
+    import time
+
+    p = argparse.ArgumentParser(prog="python -m boxpush.companion", description=main.__doc__.splitlines()[0])
+    p.add_argument("--scale", choices=["paper", "quick"], default="paper")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, help="a Dask scheduler address, tcp://HOST:PORT")
+    a = p.parse_args(argv)
+    jobs = study_jobs(a.scale) + sensitivity_jobs("quick" if a.scale == "quick" else "sensitivity")
+    t0 = time.perf_counter()
+    count = {"n": 0}
+
+    def done(job: Job, how: str) -> None:
+        count["n"] += 1
+        print(f"[{count['n']}/{len(jobs)}] {time.perf_counter() - t0:7.0f}s {how:7s} {job.algo:6s} "
+              f"{job.label or 'study'} ({len(job.seeds)} seeds x {job.rounds} rounds)", file=sys.stderr, flush=True)
+
+    run_sweep(jobs, workers=a.workers, scheduler=a.scheduler, on_done=done)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
