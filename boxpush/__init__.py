@@ -11,10 +11,13 @@ Public API::
 """
 
 from .config import ALGORITHMS, Config, ConfigError, Map, fig6_map, load_map
-from .evaluation import evaluate
+from .env import BoxPushingEnv
+from .evaluation import evaluate, rounds_to_success
 from .learners import SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
+from .rendering import draw_frame, render_round, save_gif, save_png
 from .reward import r_distance, r_obstacle, r_rotation, reward, rewards, total_reward
 from .state import N_STATES, decode_state, encode_state, encode_states
+from .sweep import Job, SweepError, make_jobs, run_sweep
 from .training import Tables, Trainer, TrainResult, train
 from .world import ACTION_LAYOUT, ACTION_NAMES, N_ACTIONS, Worlds, action_geometry, random_map
 
@@ -24,6 +27,9 @@ __all__ = [
     "ACTION_LAYOUT",
     "ACTION_NAMES",
     "ALGORITHMS",
+    "BoxPushingEnv",
+    "Job",
+    "SweepError",
     "N_ACTIONS",
     "N_STATES",
     "Config",
@@ -39,19 +45,26 @@ __all__ = [
     "action_geometry",
     "boltzmann_probabilities",
     "decode_state",
+    "draw_frame",
     "encode_state",
     "encode_states",
     "evaluate",
     "fig6_map",
     "glie_epsilon",
     "load_map",
+    "make_jobs",
     "q_update",
     "r_distance",
     "r_obstacle",
     "r_rotation",
     "random_map",
+    "render_round",
     "reward",
     "rewards",
+    "rounds_to_success",
+    "run_sweep",
+    "save_gif",
+    "save_png",
     "total_reward",
     "train",
 ]
