@@ -71,7 +71,20 @@ def sensitivity_jobs(scale: str = "sensitivity") -> list[Job]:
     return jobs
 
 
-EXPERIMENTS: dict[str, Callable[[str], list[Job]]] = {"study": study_jobs, "sensitivity": sensitivity_jobs}
+ROBOTS = {"paper": {"n": (2, 3, 4, 5), "seeds": tuple(range(3)), "rounds": 300},
+          "quick": {"n": (2, 3, 4, 5), "seeds": (0,), "rounds": 3}}
+"""The n-robot study: both algorithms with n = 2..5 robots, trained on random scenes."""
+
+
+def robots_jobs(scale: str = "paper") -> list[Job]:
+    """Training runs with n = 2..5 robots, for rounds-to-success (issue: Team Q with more robots)."""
+    s = ROBOTS["quick" if scale == "quick" else "paper"]
+    return make_jobs(["single", "team"], s["seeds"], s["rounds"], {"n_robots": list(s["n"])},
+                     seeds_per_job=len(s["seeds"]))
+
+
+EXPERIMENTS: dict[str, Callable[[str], list[Job]]] = {
+    "study": study_jobs, "sensitivity": sensitivity_jobs, "robots": robots_jobs}
 
 
 def run(name: str, scale: str = "paper", *, base: Config | None = None, **sweep_kw) -> dict[str, pd.DataFrame]:
@@ -96,6 +109,7 @@ def main(argv=None) -> int:
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, tcp://HOST:PORT")
     a = p.parse_args(argv)
     jobs = study_jobs(a.scale) + sensitivity_jobs("quick" if a.scale == "quick" else "sensitivity")
+    jobs += robots_jobs(a.scale)
     t0 = time.perf_counter()
     count = {"n": 0}
 
