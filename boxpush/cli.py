@@ -1,0 +1,479 @@
+"""Command line: ``python -m boxpush train | evaluate | render`` (``--help`` on each).
+
+``train`` writes into its output folder:
+
+* ``tables.npz``: the learned tables (`boxpush.files.save_tables`);
+* ``log.csv``: one row per round and seed (`boxpush.files.save_log`);
+* ``run.json``: config, seeds, package and library versions, the command line(s), status;
+* ``checkpoint.npz`` while the run is unfinished (removed when it ends).
+
+Checkpoints. A run is a sequence of chunks of `Config.sync_rounds` rounds; a Trainer can
+only stop and go on at chunk boundaries. ``--checkpoint-every K`` therefore sets
+``sync_rounds = K`` and a checkpoint is written after every chunk (and one at round 0).
+Without the flag K is the config's ``sync_rounds`` (100 by default). K is part of the
+config: chunk boundaries rebuild the physics Space, so runs with different K may differ in
+the last bits, and a resume must use the K the run started with (it is checked).
+Ctrl-C (SIGINT) or SIGTERM stops at once, keeps the last checkpoint (the last completed
+chunk) and exits with status 130 (SIGINT) or 143 (SIGTERM); a run killed with SIGKILL
+loses at most the chunk in progress. ``train ... --resume`` goes on from the checkpoint and
+ends with the same tables and log, bit for bit, as a run never stopped. Flags left out on
+``--resume`` are taken from the checkpoint; flags given must agree with it.
+
+Errors in what was asked (a bad flag, a missing, empty or damaged file, an invalid map, an
+output folder that already holds a run) print one line on stderr and exit with status 2;
+nothing that existed is overwritten unless ``--force``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import platform
+import shlex
+import signal
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .config import ALGORITHMS, Config, ConfigError, Map, load_map
+from .evaluation import evaluate
+from .files import (
+    CHECKPOINT_NAME,
+    FORMAT_VERSION,
+    FileFormatError,
+    _version,
+    load_checkpoint,
+    load_config,
+    load_tables,
+    save_checkpoint,
+    save_log,
+    save_tables,
+    trainer_arguments,
+    trainer_from_checkpoint,
+    write_json,
+)
+from .training import Trainer
+
+RUN_FILE = "run.json"
+TABLES_FILE = "tables.npz"
+LOG_FILE = "log.csv"
+EVALUATION_FILE = "evaluation.csv"
+RESULT_FILES = (RUN_FILE, CHECKPOINT_NAME, TABLES_FILE, LOG_FILE, EVALUATION_FILE)
+"""Files whose presence marks a folder as holding a run's results."""
+
+
+TRAIN_HELP = """\
+Train one team of robots per seed, all seeds in one batch. Writes DIR/tables.npz,
+DIR/log.csv (one row per round and seed) and DIR/run.json; DIR/checkpoint.npz exists
+while the run is unfinished.
+
+A run goes in chunks of K rounds (--checkpoint-every K sets Config.sync_rounds = K); a
+checkpoint is written after every chunk. Ctrl-C or SIGTERM keeps the last checkpoint and
+exits (status 130 or 143); 'train --out DIR --resume' goes on from it and ends with the
+same tables and log, bit for bit, as a run never stopped. On --resume, flags left out are
+taken from the checkpoint and flags given must agree with it."""
+
+
+class CliError(Exception):
+    """A problem to report in one line, with the exit status to use (2: bad input)."""
+
+    def __init__(self, message: str, status: int = 2):
+        super().__init__(message)
+        self.status = status
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but an error is one line on stderr (and status 2), not usage + message."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {_one_line(message)} (see --help)\n")
+
+
+def _one_line(e) -> str:
+    return " ".join(str(e).split())
+
+
+def _count(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text!r}")
+    return v
+
+
+def _seed(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    try:
+        v = int(text)
+    except ValueError:
+        v = -1
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
+    return v
+
+
+def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
+    """The argument parser of the three commands."""
+    p = _Parser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
+                "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round.")
+    p.add_argument("--version", action="version", version=f"boxpush {_version()}")
+    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render}", required=True)
+
+    t = sub.add_parser("train", help="train one team per seed; resumable", description=TRAIN_HELP,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    t.add_argument("--algo", choices=ALGORITHMS, help="the learner: 'single' (Sec. II) or 'team' (Sec. III); "
+                   "required for a new run, overrides the config file's algorithm")
+    t.add_argument("--rounds", type=_count, metavar="N", help="training rounds (default: the config's, 10000)")
+    t.add_argument("--max-steps", type=_count, metavar="M", help="steps per round at most (default: 5000)")
+    t.add_argument("--seed", type=_seed, action="append", metavar="S",
+                   help="a seed; repeat for several independent teams (default: one seed, 0)")
+    t.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    t.add_argument("--checkpoint-every", type=_count, metavar="K",
+                   help="rounds per chunk and checkpoint: sets Config.sync_rounds = K (default: the config's, 100)")
+    t.add_argument("--config", metavar="FILE.json", help="a JSON object of Config fields; flags override it")
+    g = t.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="go on from the checkpoint in DIR (or start if DIR is new)")
+    g.add_argument("--force", action="store_true", help="replace the run already in DIR")
+    t.set_defaults(func=cmd_train)
+
+    e = sub.add_parser("evaluate", help="test tables on a fixed map (Figs. 6-7)",
+                       description="Run test rounds on a fixed map from the given tables; every round starts "
+                       "from them. Writes DIR/evaluation.csv (one row per team and round) and DIR/run.json.")
+    e.add_argument("--tables", required=True, metavar="FILE", help="tables.npz from 'train'")
+    e.add_argument("--map", required=True, metavar="FILE", help="a JSON map (e.g. data/maps/fig6.json)")
+    e.add_argument("--rounds", type=_count, required=True, metavar="N", help="test rounds per team")
+    e.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
+    e.add_argument("--max-steps", type=_count, metavar="M", help="steps per round at most (default: the tables')")
+    e.add_argument("--seed", type=_seed, default=0, metavar="S", help="seed of the test rounds (default 0)")
+    e.add_argument("--no-learn", action="store_true", help="freeze the tables during the test rounds")
+    e.add_argument("--force", action="store_true", help="replace results already in DIR")
+    e.set_defaults(func=cmd_evaluate)
+
+    r = sub.add_parser("render", help="draw one round as an animated GIF",
+                       description="Play one round on a fixed map with the given tables and save it as a GIF.")
+    r.add_argument("--tables", required=True, metavar="FILE", help="tables.npz from 'train'")
+    r.add_argument("--map", required=True, metavar="FILE", help="a JSON map (e.g. data/maps/fig6.json)")
+    r.add_argument("--out", required=True, metavar="FILE.gif", help="the animation to write")
+    r.add_argument("--team", type=_seed, default=0, metavar="K", help="which team of the tables (default 0)")
+    r.add_argument("--seed", type=_seed, default=0, metavar="S", help="seed of the round (default 0)")
+    r.add_argument("--every", type=_count, default=10, metavar="E", help="draw every E-th step (default 10)")
+    r.add_argument("--max-steps", type=_count, metavar="M", help="steps at most (default: the tables')")
+    r.add_argument("--no-learn", action="store_true", help="freeze the tables during the round")
+    r.add_argument("--force", action="store_true", help="replace FILE.gif if it exists")
+    r.set_defaults(func=cmd_render)
+    return p
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _versions() -> dict:
+    import numpy
+    import pandas
+    import pymunk
+
+    return {"boxpush": _version(), "python": platform.python_version(), "numpy": numpy.__version__,
+            "pandas": pandas.__version__, "pymunk": pymunk.version}
+
+
+def _out_folder(out: Path, force: bool, *, resume: bool = False, keep: Sequence[str] = ()) -> list[str]:
+    """The result files already in `out`; refuse them unless `force` (or `resume`).
+
+    Files named in `keep` are refused even with `force` (another command's results).
+    """
+    if out.exists() and not out.is_dir():
+        raise CliError(f"{out}: exists and is not a folder")
+    found = [n for n in RESULT_FILES if (out / n).exists()]
+    kept = [n for n in found if n in keep]
+    if kept:
+        raise CliError(f"{out}: holds a training run ({', '.join(kept)}); write to another folder")
+    if found and not (force or resume):
+        hint = "--resume to continue it or --force to replace it" if CHECKPOINT_NAME in found else \
+            "--force to replace it"
+        raise CliError(f"{out}: already holds a run ({', '.join(found)}); use {hint}")
+    return found
+
+
+def _clear(out: Path, names: Sequence[str]) -> None:
+    for n in names:
+        with contextlib.suppress(FileNotFoundError):
+            (out / n).unlink()
+
+
+def _clear_stale_temporaries(out: Path) -> None:
+    """Remove what a killed run's unfinished atomic writes left (hidden ``.name.*.tmp`` files)."""
+    for n in RESULT_FILES:
+        for p in out.glob(f".{n}.*.tmp"):
+            with contextlib.suppress(FileNotFoundError):
+                p.unlink()
+
+
+def _load_map(path: str, config: Config) -> Map:
+    try:
+        return load_map(path, config)
+    except ConfigError as e:
+        msg = _one_line(e)
+        raise ConfigError(msg if str(path) in msg else f"{path}: {msg}") from None
+
+
+class _Stopped(KeyboardInterrupt):
+    """A stop signal (SIGINT or SIGTERM) turned into an exception, as Ctrl-C is."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+class _StopSignals:
+    """While installed, SIGINT and SIGTERM raise `_Stopped`, except inside `hold()`: a signal
+    that arrives there waits for the end of the block, so a file being saved is finished.
+
+    Python runs signal handlers in the main thread whichever thread the signal reached, so a
+    flag is enough (blocking the signal with pthread_sigmask would miss other threads). A
+    signal the parent set to be ignored (a background job's SIGINT) stays ignored.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.holding = 0
+        self.pending: int | None = None
+        self.old: dict = {}
+
+    def __enter__(self) -> _StopSignals:
+        for s in self.SIGNALS:
+            if signal.getsignal(s) is not signal.SIG_IGN:
+                self.old[s] = signal.signal(s, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, h in self.old.items():
+            signal.signal(s, h)
+
+    def _handler(self, signum, frame) -> None:
+        if self.holding:
+            self.pending = self.pending or signum
+        else:
+            raise _Stopped(signum)
+
+    @contextlib.contextmanager
+    def hold(self):
+        self.holding += 1
+        try:
+            yield
+        finally:
+            self.holding -= 1
+        if not self.holding and self.pending is not None:
+            signum, self.pending = self.pending, None
+            raise _Stopped(signum)
+
+
+# --------------------------------------------------------------------------- train
+
+
+def _requested(args) -> tuple[str | None, Config]:
+    """The algo and config the flags ask for (algo None if --algo was not given)."""
+    base = load_config(args.config) if args.config else Config()
+    changes = {"max_steps": args.max_steps, "rounds": args.rounds, "sync_rounds": args.checkpoint_every,
+               "algorithm": args.algo}
+    return args.algo, base.replace(**{k: v for k, v in changes.items() if v is not None})
+
+
+def _mismatches(args, t: dict) -> list[str]:
+    """How the flags differ from the arguments of the checkpointed run."""
+    diffs = []
+    given = [("--algo", args.algo, t["algo"]), ("--rounds", args.rounds, t["rounds"]),
+             ("--max-steps", args.max_steps, t["config"].max_steps),
+             ("--checkpoint-every", args.checkpoint_every, t["config"].sync_rounds),
+             ("--seed", tuple(args.seed) if args.seed else None, tuple(t["seeds"]))]
+    for flag, asked, had in given:
+        if asked is not None and asked != had:
+            shown = " ".join(f"{flag} {s}" for s in had) if flag == "--seed" else f"{flag} {had}"
+            diffs.append(f"{flag} differs (the run has {shown})")
+    if args.config:
+        _, want = _requested(args)
+        want = want.replace(algorithm=t["algo"], rounds=args.rounds or t["config"].rounds,
+                            max_steps=args.max_steps or t["config"].max_steps,
+                            sync_rounds=args.checkpoint_every or t["config"].sync_rounds)
+        a, b = want.to_dict(), t["config"].to_dict()
+        fields = [k for k in a if a[k] != b[k]]
+        if fields:
+            diffs.append(f"--config {args.config} differs in {', '.join(fields)}")
+    return diffs
+
+
+def _run_record(trainer: Trainer, status: str, history: list) -> dict:
+    return {"format": "boxpush-run", "format_version": FORMAT_VERSION, "command": "train", "status": status,
+            "boxpush_version": _version(), "command_line": history[-1]["command_line"],
+            "algo": trainer.config.algorithm, "seeds": list(trainer.seeds), "rounds": trainer.rounds,
+            "rounds_done": trainer.rounds_done, "share_tables": trainer_arguments(trainer)["share_tables"],
+            "config": trainer.config.to_dict(),
+            "outputs": {"tables": TABLES_FILE, "log": LOG_FILE, "checkpoint": CHECKPOINT_NAME},
+            "versions": _versions(), "history": history}
+
+
+def _history(out: Path) -> list:
+    import json
+
+    try:
+        run = json.loads((out / RUN_FILE).read_text(encoding="utf-8"))
+        return list(run["history"]) if isinstance(run.get("history"), list) else []
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return []
+
+
+def cmd_train(args, argv: Sequence[str], prog: str) -> int:
+    """``train``: see the module docstring."""
+    out = Path(args.out)
+    command_line = shlex.join(["python", "-m", "boxpush", *argv])
+    found = _out_folder(out, args.force, resume=args.resume)
+    resuming = args.resume and CHECKPOINT_NAME in found
+    if args.resume and not resuming and found:
+        if TABLES_FILE in found and LOG_FILE in found:
+            print(f"{prog}: {out} holds a finished run; nothing to resume", file=sys.stderr)
+            return 0
+        raise CliError(f"{out}: holds {', '.join(found)} but no {CHECKPOINT_NAME} to resume from; "
+                       "use --force to start over")
+    if resuming:
+        state = load_checkpoint(out)
+        diffs = _mismatches(args, state["trainer"])
+        if diffs:
+            raise CliError(f"{out / CHECKPOINT_NAME}: cannot resume: {'; '.join(diffs)}; repeat the run's "
+                           "arguments, or drop --resume and use --force to start over")
+        trainer = trainer_from_checkpoint(out, state)
+        history = _history(out) + [{"command_line": command_line, "from_round": trainer.rounds_done}]
+    else:
+        algo, config = _requested(args)
+        if algo is None:
+            raise CliError("--algo is required for a new run (single or team)")
+        trainer = Trainer(algo, args.seed or [0], config.rounds, config)
+        history = [{"command_line": command_line, "from_round": 0}]
+
+    k = len(trainer.seeds)
+    bar = tqdm(total=trainer.rounds * k, initial=trainer.rounds_done * k, unit="round", file=sys.stderr,
+               desc=f"train {trainer.config.algorithm}", disable=not sys.stderr.isatty(), dynamic_ncols=True)
+    saved = {"rounds": trainer.rounds_done, "finished": False}
+    start, start_round = time.monotonic(), trainer.rounds_done
+
+    def on_chunk(tr: Trainer) -> None:
+        with stops.hold():
+            save_checkpoint(out, tr)
+            saved["rounds"] = tr.rounds_done
+        if not bar.disable:
+            log = tr.log
+            recent = log[log["round"] >= tr.rounds_done - tr.config.sync_rounds]
+            steps = log.loc[log["round"] >= start_round, "steps"].sum()
+            bar.set_postfix({"success (last chunk)": f"{recent.success.mean():.2f}",
+                             "steps/s": f"{steps / max(time.monotonic() - start, 1e-9):.0f}"})
+
+    try:
+        with _StopSignals() as stops:
+            with stops.hold():  # a stop lands after these, so the checkpoint exists
+                if not resuming:
+                    out.mkdir(parents=True, exist_ok=True)
+                    _clear(out, found)  # only with --force (refused above otherwise)
+                    save_checkpoint(out, trainer)
+                _clear_stale_temporaries(out)
+                write_json(out / RUN_FILE, _run_record(trainer, "running", history))
+            res = trainer.run(on_round=bar.update, on_chunk=on_chunk)
+            with stops.hold():
+                save_tables(out / TABLES_FILE, res.tables)
+                save_log(out / LOG_FILE, res.log, config=trainer.config, seeds=trainer.seeds)
+                write_json(out / RUN_FILE, _run_record(trainer, "finished", history))
+                (out / CHECKPOINT_NAME).unlink()
+                saved["finished"] = True
+    except KeyboardInterrupt as e:
+        if not saved["finished"]:  # (a stop that came while the results were saved is too late)
+            bar.close()
+            signum = getattr(e, "signum", signal.SIGINT)
+            print(f"{prog}: stopped by {signal.Signals(signum).name}: checkpoint at round {saved['rounds']} of "
+                  f"{trainer.rounds} in {out}; continue with --resume", file=sys.stderr)
+            return 128 + signum
+    finally:
+        bar.close()
+    rate = res.log.success.mean()
+    print(f"trained {trainer.config.algorithm} for {trainer.rounds} rounds x {k} seed(s): success rate "
+          f"{rate:.3f}; wrote {out / TABLES_FILE}, {out / LOG_FILE}, {out / RUN_FILE}")
+    return 0
+
+
+# --------------------------------------------------------------------------- evaluate, render
+
+
+def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
+    """``evaluate``: test rounds on a fixed map; writes evaluation.csv and run.json."""
+    out = Path(args.out)
+    found = _out_folder(out, args.force, keep=(CHECKPOINT_NAME, TABLES_FILE, LOG_FILE))
+    tables = load_tables(args.tables)
+    config = tables.config.replace(max_steps=args.max_steps) if args.max_steps else tables.config
+    scene = _load_map(args.map, config)
+    ev = evaluate(tables, scene, rounds=args.rounds, config=config, learn=not args.no_learn, seed=args.seed)
+    out.mkdir(parents=True, exist_ok=True)
+    _clear(out, found)
+    info = {"tables": str(args.tables), "map": scene.to_dict(), "learn": not args.no_learn, "seed": args.seed}
+    save_log(out / EVALUATION_FILE, ev, config=config, seeds=tables.seeds, info=info)
+    write_json(out / RUN_FILE, {
+        "format": "boxpush-run", "format_version": FORMAT_VERSION, "command": "evaluate", "status": "finished",
+        "boxpush_version": _version(), "command_line": shlex.join(["python", "-m", "boxpush", *argv]),
+        "algo": tables.algo, "seeds": list(tables.seeds), "rounds": args.rounds, "config": config.to_dict(),
+        **info, "outputs": {"evaluation": EVALUATION_FILE}, "versions": _versions()})
+    print(f"evaluated {len(tables.q)} team(s) x {args.rounds} rounds on map {scene.name!r}: success rate "
+          f"{ev.success.mean():.3f}, mean steps {ev.steps.mean():.1f}; wrote {out / EVALUATION_FILE}")
+    return 0
+
+
+def cmd_render(args, argv: Sequence[str], prog: str) -> int:
+    """``render``: one round as an animation, via `boxpush.rendering.render_round`."""
+    out = Path(args.out)
+    if out.is_dir():
+        raise CliError(f"{out}: is a folder; give a file name such as round.gif")
+    if out.exists() and not args.force:
+        raise CliError(f"{out}: exists; use --force to replace it")
+    if not out.parent.is_dir():
+        raise CliError(f"{out.parent}: no such folder")
+    tables = load_tables(args.tables)
+    if args.team >= len(tables.q):
+        raise CliError(f"--team {args.team}: {args.tables} holds {len(tables.q)} team(s)")
+    scene = _load_map(args.map, tables.config)
+    try:
+        from .rendering import render_round
+    except ImportError as e:
+        raise CliError(f"render is unavailable: {_one_line(e)}", status=1) from None
+    info = render_round(tables, scene, config=None, path=out, seed=args.seed, every=args.every,
+                        max_steps=args.max_steps, learn=not args.no_learn, team=args.team)  # writes atomically
+    print(f"wrote {out}: {info['frames']} frames of a {info['steps']}-step round "
+          f"({'goal reached' if info['success'] else 'goal not reached'})")
+    return 0
+
+
+# --------------------------------------------------------------------------- main
+
+
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    """Run the command line; returns the exit status (0 ok, 2 bad input, 130/143 stopped).
+
+    Every expected failure is one line on stderr, never a traceback.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if prog is None:
+        name = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
+        prog = "python -m boxpush" if name in ("__main__.py", "-c", "") else name
+    args = build_parser(prog).parse_args(argv)
+    where = f"{prog} {args.command}"
+    try:
+        return args.func(args, argv, where)
+    except KeyboardInterrupt:
+        print(f"{where}: interrupted; nothing was written", file=sys.stderr)
+        return 130
+    except CliError as e:
+        print(f"{where}: error: {_one_line(e)}", file=sys.stderr)
+        return e.status
+    except (ConfigError, FileFormatError, OSError, ValueError) as e:
+        print(f"{where}: error: {_one_line(e)}", file=sys.stderr)
+        return 2

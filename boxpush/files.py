@@ -1,0 +1,651 @@
+"""File formats: learned tables, per-round logs and training checkpoints. No pickle anywhere.
+
+Three formats, each named and versioned inside the file so that a foreign, stale, cut or
+damaged file is refused by name (`FileFormatError`) instead of being half-read:
+
+* **Tables** (``.npz``, format ``boxpush-tables``): the arrays of a `Tables` (``q`` and
+  ``tau`` or ``visits``) and a ``metadata`` entry, a JSON string holding the format name
+  and version, the package version, algo, seeds, the `Config` (``Config.to_dict``), and
+  the shape, dtype and SHA-256 of every array. `load_tables` checks all of it, and that
+  the shapes are what the algo and config imply, before it returns anything.
+* **Logs** (``.csv``, format ``boxpush-log``): one row per round. The first line is a
+  comment, ``# `` followed by one line of JSON with the format, the package version, the
+  config, the seeds, the column dtypes, the row count and the SHA-256 of the lines that
+  follow. Floats are written as ``repr`` (the shortest text that reads back to the same
+  double), so a log round-trips bit for bit. ``pandas.read_csv(path, comment="#")`` reads
+  it too.
+* **Checkpoints** (``checkpoint.npz`` in a run folder, format ``boxpush-checkpoint``):
+  a `Trainer` between two chunks, as `Trainer.state` gives it (Q, τ or the visit counts,
+  the log so far as column arrays) plus, in the JSON metadata, every generator's
+  ``bit_generator.state`` (dicts of Python ints) and the Trainer's own arguments (algo,
+  seeds, rounds, config, share_tables), so a resumed run can be rebuilt and a mismatched
+  one refused.
+
+Every write is atomic (`atomic_write`): the bytes go to a temporary file in the same
+folder, are flushed and fsync'ed, and only then renamed onto the final name with
+`os.replace`. A crash at any moment leaves either the old file or the new one under the
+final name, never a mixture.
+
+Examples
+--------
+>>> import boxpush, boxpush.files as bf
+>>> res = boxpush.train("single", seeds=[0], rounds=2, config=boxpush.Config(max_steps=20))
+>>> bf.save_tables("tables.npz", res.tables)                        # doctest: +SKIP
+>>> bf.load_tables("tables.npz").q.shape                            # doctest: +SKIP
+(1, 3, 8192, 6)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import hashlib
+import io
+import json
+import os
+import tempfile
+import zipfile
+import zlib
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import ALGORITHMS, Config, ConfigError
+from .state import N_STATES
+from .training import Tables, Trainer
+from .world import N_ACTIONS
+
+TABLES_FORMAT = "boxpush-tables"
+LOG_FORMAT = "boxpush-log"
+CHECKPOINT_FORMAT = "boxpush-checkpoint"
+FORMAT_VERSION = 1
+"""Version of all three formats written here; files of a newer version are refused."""
+
+CHECKPOINT_NAME = "checkpoint.npz"
+"""File name of a run folder's checkpoint."""
+
+LOG_DTYPES = {"seed": "int64", "round": "int64", "steps": "int64", "success": "bool",
+              "return": "float64", "final_distance": "float64"}
+"""Columns of a training log (`Trainer.log`) and their dtypes."""
+
+# What reading a damaged file can raise, from zipfile, zlib, numpy's header parser or json.
+_READ_ERRORS = (OSError, EOFError, ValueError, KeyError, TypeError, OverflowError, MemoryError,
+                zipfile.BadZipFile, zlib.error)
+
+
+class FileFormatError(ValueError):
+    """A file is missing, cut short, damaged, foreign, or does not hold what was asked for.
+
+    The message names the file and what is wrong with it.
+    """
+
+
+def _version() -> str:
+    from . import __version__  # late: the package imports this module while it is being built
+
+    return __version__
+
+
+# --------------------------------------------------------------------------- atomic writes
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[io.IOBase]:
+    """Open a temporary file beside `path`; on success fsync it and rename it onto `path`.
+
+    If the body raises (or the process dies), `path` is untouched and the temporary file
+    is removed (or, after a kill, left as a hidden ``.name.*.tmp`` file, never under
+    `path`). Text modes write UTF-8 with ``\\n`` line ends.
+
+    Parameters
+    ----------
+    path : str or Path
+        Final name of the file.
+    mode : {"wb", "w"}
+        Binary or text.
+    """
+    if mode not in ("wb", "w"):
+        raise ValueError(f"atomic_write mode must be 'wb' or 'w', got {mode!r}")
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
+        kw = {"encoding": "utf-8", "newline": ""} if mode == "w" else {}
+        with os.fdopen(fd, mode, **kw) as f:
+            fd = -1  # the file object owns it now
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if fd != -1:
+            os.close(fd)
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    """Make a rename durable (POSIX); a no-op where folders cannot be opened."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_json(path: str | Path, data) -> None:
+    """Write `data` as indented JSON, atomically."""
+    text = json.dumps(data, indent=2, sort_keys=False) + "\n"
+    with atomic_write(path, "w") as f:
+        f.write(text)
+
+
+# --------------------------------------------------------------------------- npz archives
+
+
+def _sha256(a: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(a).data).hexdigest()
+
+
+def _spec(a: np.ndarray) -> dict:
+    return {"shape": list(a.shape), "dtype": a.dtype.str, "sha256": _sha256(a)}
+
+
+def _write_npz(path: str | Path, arrays: Mapping[str, np.ndarray], meta: dict) -> None:
+    """An .npz of `arrays` plus a ``metadata`` JSON string entry, written atomically.
+
+    Members carry a fixed timestamp, so the same arrays and metadata give the same bytes.
+    """
+    arrays = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
+    for k, a in arrays.items():
+        if a.dtype.kind not in "biuf":
+            raise ValueError(f"array {k!r} has dtype {a.dtype}: only numbers and booleans are stored")
+    meta = dict(meta) | {"arrays": {k: _spec(a) for k, a in arrays.items()}}
+    entries = {"metadata": np.array(json.dumps(meta, sort_keys=True))} | arrays
+    with atomic_write(path, "wb") as f, zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, a in entries.items():
+            info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            with zf.open(info, "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, a, allow_pickle=False)
+
+
+def _member_header(npz, name: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype from an npz member's .npy header, without reading its data."""
+    with npz.zip.open(name + ".npy") as fp:
+        version = np.lib.format.read_magic(fp)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(fp)
+        elif version == (2, 0):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(fp)
+        else:
+            raise ValueError(f"unsupported .npy version {version}")
+    return tuple(shape), dtype
+
+
+def _read_npz(path: str | Path, fmt: str, what: str) -> tuple[dict, dict[str, np.ndarray]]:
+    """Metadata and arrays of an archive written by `_write_npz` in format `fmt`, all checked."""
+    path = Path(path)
+    bad = lambda why: FileFormatError(f"{path}: not a valid {what} file: {why}")
+    if not path.exists():
+        raise FileFormatError(f"{path}: no such file")
+    if path.is_dir():
+        raise FileFormatError(f"{path}: is a folder, expected a {what} file (.npz)")
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as e:
+        raise FileFormatError(f"{path}: cannot be read ({_why(e)})") from None
+    if not magic:
+        raise bad("the file is empty")
+    if magic != b"PK\x03\x04":
+        raise bad("it is not an .npz (zip) archive")
+    try:
+        npz = np.load(path, allow_pickle=False)
+    except _READ_ERRORS as e:
+        raise bad(f"not a readable .npz archive ({_why(e)})") from None
+    with npz:
+        try:
+            names = set(npz.files)
+            if "metadata" not in names:
+                raise bad(f"no metadata entry (it holds {_names(names)})")
+            raw = npz["metadata"]
+            if raw.dtype.kind != "U" or raw.ndim != 0:
+                raise bad("the metadata entry is not a JSON string")
+            meta = json.loads(str(raw[()]))
+            if not isinstance(meta, dict):
+                raise bad("the metadata is not a JSON object")
+            if meta.get("format") != fmt:
+                raise bad(f"format is {meta.get('format')!r}, expected {fmt!r}")
+            version = meta.get("format_version")
+            if not isinstance(version, int) or version < 1:
+                raise bad(f"format_version {version!r} is not a positive integer")
+            if version > FORMAT_VERSION:
+                raise bad(f"format version {version} is newer than this boxpush ({_version()}) reads "
+                          f"(up to {FORMAT_VERSION}); upgrade boxpush")
+            specs = meta.get("arrays")
+            if not isinstance(specs, dict) or set(specs) != names - {"metadata"}:
+                raise bad(f"the metadata lists arrays {_names(specs or ())} but the file holds "
+                          f"{_names(names - {'metadata'})}")
+            arrays = {}
+            for name, spec in specs.items():
+                shape, dtype = _member_header(npz, name)  # check before reading: a bad header may ask for GBs
+                want = (tuple(spec["shape"]), np.dtype(spec["dtype"]))
+                if (shape, dtype) != want:
+                    raise bad(f"array {name!r} is {dtype}{list(shape)}, its metadata says {want[1]}{list(want[0])}")
+                a = npz[name]
+                if _sha256(a) != spec["sha256"]:
+                    raise bad(f"array {name!r} does not match its checksum (the file is damaged)")
+                arrays[name] = a
+        except FileFormatError:
+            raise
+        except _READ_ERRORS as e:
+            raise bad(f"damaged or cut short ({_why(e)})") from None
+    return meta, arrays
+
+
+def _why(e: BaseException) -> str:
+    msg = " ".join(str(e).split())
+    return f"{type(e).__name__}: {msg}" if msg else type(e).__name__
+
+
+def _names(names) -> str:
+    names = sorted(names)
+    return ", ".join(names) if names else "nothing"
+
+
+# --------------------------------------------------------------------------- tables
+
+
+def _tables_problem(algo: str, q, tau, visits, config: Config, k_seeds: int,
+                    share_tables: bool | None = None) -> str | None:
+    """What is wrong with these arrays as the tables of `algo` under `config`, or None."""
+    if algo not in ALGORITHMS:
+        return f"algo {algo!r} is not one of {ALGORITHMS}"
+    n = config.n_robots
+    if q.ndim != 4:
+        return f"q has {q.ndim} axes, expected 4 (teams, robots or copies, states, actions)"
+    k = q.shape[0]
+    if k < 1 or k_seeds not in (0, k):
+        return f"q holds {k} teams but there are {k_seeds} seeds"
+    if q.dtype != np.float64:
+        return f"q has dtype {q.dtype}, expected float64"
+    if algo == "single":
+        want = (k, n, N_STATES, N_ACTIONS)
+        if q.shape != want:
+            return f"q has shape {q.shape}, expected {want} for 'single' with {n} robots"
+        if tau is None or visits is not None:
+            return "'single' tables need tau and no visits"
+        if tau.shape != (k,) or tau.dtype != np.float64:
+            return f"tau is {tau.dtype}{list(tau.shape)}, expected float64[{k}]"
+    else:
+        copies = (1, n) if share_tables is None else ((1,) if share_tables else (n,))
+        if q.shape[1] not in copies or q.shape[2:] != (N_STATES, N_ACTIONS**n):
+            want = " or ".join(str((k, c, N_STATES, N_ACTIONS**n)) for c in copies)
+            return f"q has shape {q.shape}, expected {want} for 'team' with {n} robots"
+        if visits is None or tau is not None:
+            return "'team' tables need visits and no tau"
+        if visits.shape != (k, N_STATES) or visits.dtype != np.int64:
+            return f"visits is {visits.dtype}{list(visits.shape)}, expected int64[{k}, {N_STATES}]"
+    return None
+
+
+def save_tables(path: str | Path, tables: Tables) -> None:
+    """Write `tables` to an .npz file (format ``boxpush-tables``), atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file; by convention it ends in ``.npz``.
+    tables : Tables
+        What `train` returned in ``.tables`` (or `Tables.zeros`).
+
+    Raises
+    ------
+    ValueError
+        If the arrays do not fit the algo and config (nothing is written then).
+    """
+    q = np.asarray(tables.q)
+    tau = None if tables.tau is None else np.asarray(tables.tau)
+    visits = None if tables.visits is None else np.asarray(tables.visits)
+    problem = _tables_problem(tables.algo, q, tau, visits, tables.config, len(tables.seeds))
+    if problem:
+        raise ValueError(f"cannot save tables to {path}: {problem}")
+    arrays = {"q": q} | ({"tau": tau} if tau is not None else {"visits": visits})
+    meta = {"format": TABLES_FORMAT, "format_version": FORMAT_VERSION, "boxpush_version": _version(),
+            "algo": tables.algo, "seeds": [int(s) for s in tables.seeds], "config": tables.config.to_dict()}
+    _write_npz(path, arrays, meta)
+
+
+def load_tables(path: str | Path, *, algo: str | None = None) -> Tables:
+    """Read tables written by `save_tables`, checking everything before returning.
+
+    Parameters
+    ----------
+    path : str or Path
+        An .npz file from `save_tables`.
+    algo : {"single", "team"}, optional
+        If given, tables of the other algo are refused.
+
+    Returns
+    -------
+    Tables
+
+    Raises
+    ------
+    FileFormatError
+        If the file is missing, cut short, damaged, not a tables file, of a newer format,
+        or its arrays do not have the shapes and dtypes its algo and config imply. The
+        message names the file.
+    """
+    path = Path(path)
+    meta, arrays = _read_npz(path, TABLES_FORMAT, "boxpush tables")
+    bad = lambda why: FileFormatError(f"{path}: not a valid boxpush tables file: {why}")
+    file_algo = meta.get("algo")
+    if file_algo not in ALGORITHMS:
+        raise bad(f"algo {file_algo!r} is not one of {ALGORITHMS}")
+    if algo is not None and file_algo != algo:
+        raise FileFormatError(f"{path}: holds {file_algo!r} tables, expected {algo!r}")
+    config = _config_from_meta(meta.get("config"), bad)
+    if config.algorithm != file_algo:
+        raise bad(f"its config is for {config.algorithm!r} but its algo is {file_algo!r}")
+    seeds = _seeds_from_meta(meta.get("seeds"), bad)
+    expected = {"q", "tau"} if file_algo == "single" else {"q", "visits"}
+    if set(arrays) != expected:
+        raise bad(f"'{file_algo}' tables need arrays {_names(expected)}, the file holds {_names(arrays)}")
+    problem = _tables_problem(file_algo, arrays["q"], arrays.get("tau"), arrays.get("visits"), config, len(seeds))
+    if problem:
+        raise bad(problem)
+    return Tables(file_algo, arrays["q"], config, seeds, arrays.get("tau"), arrays.get("visits"))
+
+
+def _config_from_meta(d, bad) -> Config:
+    if not isinstance(d, dict):
+        raise bad("no config in its metadata")
+    try:
+        return Config.from_dict(d)
+    except (ConfigError, TypeError, ValueError) as e:
+        raise bad(f"its config is invalid ({_why(e)})") from None
+
+
+def _seeds_from_meta(s, bad) -> tuple[int, ...]:
+    if not isinstance(s, list) or not all(isinstance(v, int) and not isinstance(v, bool) for v in s):
+        raise bad(f"seeds {s!r} is not a list of integers")
+    return tuple(s)
+
+
+def load_config(path: str | Path) -> Config:
+    """Read a `Config` from a JSON file of `Config.to_dict` fields (any subset; the rest default).
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, not JSON, or holds an unknown field or invalid value; the
+        message names the file.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such config file") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ConfigError(f"{path}: not a readable JSON config ({_why(e)})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: a config file must hold a JSON object of Config fields")
+    try:
+        return Config.from_dict(data)
+    except (ConfigError, TypeError, ValueError) as e:
+        raise ConfigError(f"{path}: {' '.join(str(e).split())}") from None
+
+
+# --------------------------------------------------------------------------- logs
+
+
+def _format_column(values: np.ndarray) -> list[str]:
+    kind = values.dtype.kind
+    if kind == "b":
+        return ["True" if v else "False" for v in values.tolist()]
+    if kind in "iu":
+        return [str(v) for v in values.tolist()]
+    if kind == "f":
+        return [repr(float(v)) for v in values.tolist()]
+    raise ValueError(f"log column of dtype {values.dtype}: only numbers and booleans are stored")
+
+
+def _log_body(log: pd.DataFrame) -> str:
+    cols = [_format_column(log[c].to_numpy()) for c in log.columns]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(log.columns)
+    w.writerows(zip(*cols))
+    return buf.getvalue()
+
+
+def save_log(path: str | Path, log: pd.DataFrame, *, config: Config | None = None,
+             seeds: Sequence[int] | None = None, info: Mapping | None = None) -> None:
+    """Write a per-round log as CSV with a one-line JSON header comment, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        Target file, by convention ending in ``.csv``.
+    log : pandas.DataFrame
+        Numeric and boolean columns, e.g. ``TrainResult.log`` or what `evaluate` returns.
+    config : Config, optional
+        The config the rounds ran with; stored in the header.
+    seeds : sequence of int, optional
+        The seeds of the run; stored in the header.
+    info : mapping, optional
+        Further JSON-ready facts to keep in the header (e.g. the tables file evaluated).
+    """
+    if not all(isinstance(c, str) for c in log.columns) or log.columns.has_duplicates:
+        raise ValueError("log columns must be distinct strings")
+    body = _log_body(log)
+    meta = {"format": LOG_FORMAT, "format_version": FORMAT_VERSION, "boxpush_version": _version(),
+            "config": None if config is None else config.to_dict(),
+            "seeds": None if seeds is None else [int(s) for s in seeds],
+            "info": dict(info or {}),
+            "columns": [[c, log[c].dtype.str] for c in log.columns], "rows": len(log),
+            "sha256": hashlib.sha256(body.encode()).hexdigest()}
+    with atomic_write(path, "w") as f:
+        f.write("# " + json.dumps(meta, sort_keys=True) + "\n")
+        f.write(body)
+
+
+def _read_log_text(path: Path) -> tuple[dict, str]:
+    if not path.exists():
+        raise FileFormatError(f"{path}: no such file")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise FileFormatError(f"{path}: not a readable boxpush log ({_why(e)})") from None
+    head, _, body = text.partition("\n")
+    bad = lambda why: FileFormatError(f"{path}: not a valid boxpush log file: {why}")
+    if not head.startswith("# "):
+        raise bad("no '# {...}' metadata line at the top")
+    try:
+        meta = json.loads(head[2:])
+    except json.JSONDecodeError as e:
+        raise bad(f"the metadata line is not JSON ({_why(e)})") from None
+    if not isinstance(meta, dict) or meta.get("format") != LOG_FORMAT:
+        raise bad(f"format is {meta.get('format') if isinstance(meta, dict) else None!r}, expected {LOG_FORMAT!r}")
+    version = meta.get("format_version")
+    if not isinstance(version, int) or not 1 <= version <= FORMAT_VERSION:
+        raise bad(f"format version {version!r} is not one this boxpush reads (1 to {FORMAT_VERSION})")
+    if hashlib.sha256(body.encode()).hexdigest() != meta.get("sha256"):
+        raise bad("the rows do not match their checksum (the file is cut short, damaged or edited)")
+    return meta, body
+
+
+def read_log_metadata(path: str | Path) -> dict:
+    """The JSON header of a log written by `save_log` (config, seeds, version, columns...)."""
+    return _read_log_text(Path(path))[0]
+
+
+def load_log(path: str | Path) -> pd.DataFrame:
+    """Read a log written by `save_log`: the same columns, dtypes and values, bit for bit.
+
+    Raises
+    ------
+    FileFormatError
+        If the file is missing, cut short, damaged or edited (checksum), or not a log.
+    """
+    path = Path(path)
+    meta, body = _read_log_text(path)
+    bad = lambda why: FileFormatError(f"{path}: not a valid boxpush log file: {why}")
+    try:
+        columns = {str(name): np.dtype(dtype) for name, dtype in meta.get("columns")}
+    except (TypeError, ValueError) as e:
+        raise bad(f"its metadata columns are malformed ({_why(e)})") from None
+    rows = list(csv.reader(io.StringIO(body)))
+    if not rows or rows[0] != list(columns):
+        raise bad(f"its header row {rows[0] if rows else []} does not match the metadata columns")
+    data = rows[1:]
+    if len(data) != meta.get("rows") or any(len(r) != len(columns) for r in data):
+        raise bad(f"expected {meta.get('rows')} rows of {len(columns)} fields")
+    out = {}
+    try:
+        for j, (name, dtype) in enumerate(columns.items()):
+            cells = [r[j] for r in data]
+            if dtype.kind == "b":
+                if not set(cells) <= {"True", "False"}:
+                    raise ValueError(f"column {name!r} is not True/False")
+                out[name] = np.array([c == "True" for c in cells], dtype)
+            elif dtype.kind in "iu":
+                out[name] = np.array([int(c) for c in cells], dtype)
+            elif dtype.kind == "f":
+                out[name] = np.array([float(c) for c in cells], dtype)
+            else:
+                raise ValueError(f"column {name!r} has unsupported dtype {dtype}")
+    except (TypeError, ValueError, OverflowError) as e:
+        raise bad(_why(e)) from None
+    return pd.DataFrame(out, columns=list(columns))
+
+
+# --------------------------------------------------------------------------- checkpoints
+
+
+def trainer_arguments(trainer: Trainer) -> dict:
+    """The arguments that rebuild `trainer`: algo, seeds, rounds, config, share_tables."""
+    q = trainer.learner.q
+    share = bool(q.shape[1] == 1) if trainer.config.algorithm == "team" else True
+    return {"algo": trainer.config.algorithm, "seeds": list(trainer.seeds), "rounds": trainer.rounds,
+            "config": trainer.config, "share_tables": getattr(trainer, "share_tables", share)}
+
+
+def save_checkpoint(directory: str | Path, trainer: Trainer) -> Path:
+    """Write ``checkpoint.npz`` in `directory`: `trainer.state()` and its arguments, atomically.
+
+    Call it between chunks (e.g. from ``Trainer.run(on_chunk=...)``): a Trainer's state is
+    only consistent there.
+
+    Returns
+    -------
+    Path
+        The checkpoint file.
+    """
+    path = Path(directory) / CHECKPOINT_NAME
+    state = trainer.state()
+    args = trainer_arguments(trainer)
+    learner = state["learner"]
+    arrays = {"q": learner["q"]} | {k: learner[k] for k in ("tau", "visits") if k in learner}
+    log = state["log"]
+    for col, dtype in LOG_DTYPES.items():
+        arrays[f"log_{col}"] = log[col].to_numpy().astype(dtype, copy=False)
+    meta = {"format": CHECKPOINT_FORMAT, "format_version": FORMAT_VERSION, "boxpush_version": _version(),
+            "trainer": args | {"config": args["config"].to_dict()},
+            "rounds_done": int(state["rounds_done"]),
+            "scene_rngs": state["scene_rngs"], "robot_rngs": state["robot_rngs"]}
+    _write_npz(path, arrays, meta)
+    return path
+
+
+def load_checkpoint(directory: str | Path) -> dict:
+    """Read the checkpoint of a run folder, checked against its own recorded arguments.
+
+    Returns
+    -------
+    dict
+        What `Trainer.restore` takes (``rounds_done``, ``learner``, ``scene_rngs``,
+        ``robot_rngs``, ``log``) plus ``trainer``: the arguments of the `Trainer` that wrote
+        it (``algo``, ``seeds`` (tuple), ``rounds``, ``config`` (a `Config`),
+        ``share_tables``).
+
+    Raises
+    ------
+    FileFormatError
+        If there is no checkpoint, or it is cut short, damaged, foreign or inconsistent.
+    """
+    path = Path(directory) / CHECKPOINT_NAME
+    meta, arrays = _read_npz(path, CHECKPOINT_FORMAT, "boxpush checkpoint")
+    bad = lambda why: FileFormatError(f"{path}: not a valid boxpush checkpoint: {why}")
+    t = meta.get("trainer")
+    if not isinstance(t, dict) or set(t) != {"algo", "seeds", "rounds", "config", "share_tables"}:
+        raise bad("the Trainer's arguments are missing from its metadata")
+    config = _config_from_meta(t["config"], bad)
+    seeds = _seeds_from_meta(t["seeds"], bad)
+    algo, rounds, share = t["algo"], t["rounds"], t["share_tables"]
+    if algo not in ALGORITHMS or config.algorithm != algo:
+        raise bad(f"algo {algo!r} does not match its config ({config.algorithm!r})")
+    if not isinstance(rounds, int) or rounds < 1 or not isinstance(share, bool) or not seeds:
+        raise bad("rounds, share_tables or seeds are malformed")
+    done = meta.get("rounds_done")
+    if not isinstance(done, int) or not 0 <= done <= rounds:
+        raise bad(f"rounds_done {done!r} is not in [0, {rounds}]")
+    learner_keys = {"q", "tau"} if algo == "single" else {"q", "visits"}
+    log_keys = {f"log_{c}" for c in LOG_DTYPES}
+    if set(arrays) != learner_keys | log_keys:
+        raise bad(f"it holds arrays {_names(arrays)}, expected {_names(learner_keys | log_keys)}")
+    problem = _tables_problem(algo, arrays["q"], arrays.get("tau"), arrays.get("visits"), config, len(seeds),
+                              share_tables=share)
+    if problem:
+        raise bad(problem)
+    n_rows = len(seeds) * done
+    for col, dtype in LOG_DTYPES.items():
+        a = arrays[f"log_{col}"]
+        if a.shape != (n_rows,) or a.dtype != np.dtype(dtype):
+            raise bad(f"log column {col!r} is {a.dtype}{list(a.shape)}, expected {dtype}[{n_rows}]")
+    scene, robot = meta.get("scene_rngs"), meta.get("robot_rngs")
+    k, n = len(seeds), config.n_robots
+    ok = (isinstance(scene, list) and len(scene) == k and all(isinstance(s, dict) for s in scene)
+          and isinstance(robot, list) and len(robot) == k
+          and all(isinstance(r, list) and len(r) == n and all(isinstance(s, dict) for s in r) for r in robot))
+    if not ok:
+        raise bad(f"generator states are not {k} scene and {k}x{n} robot states")
+    log = pd.DataFrame({c: arrays[f"log_{c}"] for c in LOG_DTYPES})
+    return {"rounds_done": done, "learner": {k: arrays[k] for k in learner_keys},
+            "scene_rngs": scene, "robot_rngs": robot, "log": log,
+            "trainer": {"algo": algo, "seeds": seeds, "rounds": rounds, "config": config, "share_tables": share}}
+
+
+def trainer_from_checkpoint(directory: str | Path, state: dict | None = None) -> Trainer:
+    """Rebuild the `Trainer` that wrote a run folder's checkpoint, restored to where it stopped.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The run folder.
+    state : dict, optional
+        What `load_checkpoint` returned, if it was read already.
+    """
+    state = load_checkpoint(directory) if state is None else state
+    t = state["trainer"]
+    trainer = Trainer(t["algo"], t["seeds"], t["rounds"], t["config"], share_tables=t["share_tables"])
+    try:
+        trainer.restore(state)
+    except (TypeError, ValueError, KeyError) as e:
+        raise FileFormatError(f"{Path(directory) / CHECKPOINT_NAME}: cannot restore its generator states "
+                              f"({_why(e)})") from None
+    return trainer

@@ -1,0 +1,264 @@
+"""Tests of the command line (`python -m boxpush`), run as real subprocesses."""
+
+import importlib.util
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+import boxpush.files as bf
+from boxpush import Config, Tables
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
+TINY = ["--algo", "single", "--rounds", "2", "--max-steps", "20"]
+KILL_RUN = ["train", "--algo", "single", "--rounds", "60", "--max-steps", "150", "--checkpoint-every", "5",
+            "--seed", "3", "--seed", "8"]
+
+
+def boxpush(*args, cwd) -> subprocess.CompletedProcess:
+    """Run ``python -m boxpush ARGS`` in `cwd`, stdin closed, output captured."""
+    return subprocess.run([sys.executable, "-m", "boxpush", *args], cwd=cwd, env=ENV, capture_output=True,
+                          text=True, stdin=subprocess.DEVNULL, timeout=120)
+
+
+def start(*args, cwd) -> subprocess.Popen:
+    """Start ``python -m boxpush ARGS`` with SIGINT at its default (Python turns it into KeyboardInterrupt)."""
+    return subprocess.Popen([sys.executable, "-m", "boxpush", *args], cwd=cwd, env=ENV, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def assert_one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> str:
+    """Exit `status`, exactly one line on stderr, no traceback; returns that line."""
+    assert r.returncode == status, (r.returncode, r.stderr)
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    return lines[0]
+
+
+def wait_for_checkpoint(folder: Path, proc: subprocess.Popen, rounds: int, timeout: float = 90.0) -> int:
+    """Poll until the checkpoint in `folder` has at least `rounds` rounds done; returns them."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if (folder / bf.CHECKPOINT_NAME).exists():
+            done = bf.load_checkpoint(folder)["rounds_done"]  # atomic replace: never a half-written file
+            if done >= rounds:
+                return done
+        assert proc.poll() is None, "the run ended before it could be stopped"
+        time.sleep(0.005)
+    raise AssertionError("no checkpoint appeared in time")
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """Valid tables and maps, and broken versions of them, in one folder."""
+    d = tmp_path_factory.mktemp("inputs")
+    bf.save_tables(d / "tables.npz", Tables.zeros("single", Config(max_steps=30), k=2))
+    data = (d / "tables.npz").read_bytes()
+    (d / "cut.npz").write_bytes(data[: len(data) // 2])
+    flipped = bytearray(data)
+    flipped[len(data) // 2] ^= 0xFF
+    (d / "flipped.npz").write_bytes(bytes(flipped))
+    (d / "empty.npz").write_bytes(b"")
+    (d / "text.npz").write_text("not tables\n")
+    easy = {"name": "easy", "box_xy": [300, 350], "box_angle": 0.0, "goal_xy": [360, 350], "obstacles": []}
+    (d / "easy.json").write_text(json.dumps(easy))
+    (d / "overlap.json").write_text(json.dumps(easy | {"obstacles": [[600, 300, 40], [630, 300, 40]]}))
+    (d / "outside.json").write_text(json.dumps(easy | {"box_xy": [2000, 350]}))
+    (d / "empty.json").write_text("")
+    (d / "bad_config.json").write_text('{"beta": 3}')
+    (d / "unknown_config.json").write_text('{"gamma": 0.5}')
+    return d
+
+
+EV = ["evaluate", "--rounds", "1", "--out", "o"]
+RENDER = ["render", "--out", "r.gif"]
+BAD_INPUT = {  # case: (arguments, what the one line must mention)
+    "unknown flag": (["train", *TINY, "--out", "o", "--bogus"], "--bogus"),
+    "unknown command": (["fly"], "fly"),
+    "no command": ([], "required"),
+    "negative rounds": (["train", "--algo", "single", "--rounds", "-5", "--out", "o"], "--rounds"),
+    "zero max steps": (["train", "--algo", "single", "--max-steps", "0", "--out", "o"], "--max-steps"),
+    "non-numeric rounds": (["train", "--algo", "single", "--rounds", "many", "--out", "o"], "many"),
+    "negative seed": (["train", *TINY, "--seed", "-1", "--out", "o"], "--seed"),
+    "repeated seed": (["train", *TINY, "--seed", "1", "--seed", "1", "--out", "o"], "repeat"),
+    "unknown algo": (["train", "--algo", "nash", "--out", "o"], "nash"),
+    "no algo": (["train", "--rounds", "2", "--out", "o"], "--algo"),
+    "resume and force": (["train", *TINY, "--out", "o", "--resume", "--force"], "--force"),
+    "missing config": (["train", *TINY, "--out", "o", "--config", "{d}/nope.json"], "{d}/nope.json"),
+    "invalid config": (["train", *TINY, "--out", "o", "--config", "{d}/bad_config.json"], "beta"),
+    "unknown config field": (["train", *TINY, "--out", "o", "--config", "{d}/unknown_config.json"], "gamma"),
+    "missing tables": ([*EV, "--tables", "{d}/nope.npz", "--map", "{d}/easy.json"], "{d}/nope.npz"),
+    "empty tables": ([*EV, "--tables", "{d}/empty.npz", "--map", "{d}/easy.json"], "{d}/empty.npz"),
+    "cut tables": ([*EV, "--tables", "{d}/cut.npz", "--map", "{d}/easy.json"], "{d}/cut.npz"),
+    "corrupt tables": ([*EV, "--tables", "{d}/flipped.npz", "--map", "{d}/easy.json"], "{d}/flipped.npz"),
+    "text as tables": ([*EV, "--tables", "{d}/text.npz", "--map", "{d}/easy.json"], "{d}/text.npz"),
+    "missing map": ([*EV, "--tables", "{d}/tables.npz", "--map", "{d}/nope.json"], "{d}/nope.json"),
+    "empty map": ([*EV, "--tables", "{d}/tables.npz", "--map", "{d}/empty.json"], "{d}/empty.json"),
+    "overlapping obstacles": ([*EV, "--tables", "{d}/tables.npz", "--map", "{d}/overlap.json"], "overlap"),
+    "box outside arena": ([*EV, "--tables", "{d}/tables.npz", "--map", "{d}/outside.json"], "{d}/outside.json"),
+    "zero eval rounds": (["evaluate", "--tables", "{d}/tables.npz", "--map", "{d}/easy.json", "--rounds", "0",
+                          "--out", "o"], "--rounds"),
+    "render bad map": ([*RENDER, "--tables", "{d}/tables.npz", "--map", "{d}/overlap.json"], "{d}/overlap.json"),
+    "render corrupt tables": ([*RENDER, "--tables", "{d}/flipped.npz", "--map", "{d}/easy.json"], "{d}/flipped.npz"),
+    "render team out of range": ([*RENDER, "--tables", "{d}/tables.npz", "--map", "{d}/easy.json", "--team", "5"],
+                                 "--team 5"),
+}
+
+
+@pytest.fixture(scope="module")
+def bad_input_runs(tmp_path_factory, files):
+    """Every BAD_INPUT case run once, each in an empty folder of its own, two at a time."""
+
+    def run(case):
+        cwd = tmp_path_factory.mktemp("bad")
+        return cwd, boxpush(*[a.format(d=files) for a in BAD_INPUT[case][0]], cwd=cwd)
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        return dict(zip(BAD_INPUT, pool.map(run, BAD_INPUT)))
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUT))
+def test_bad_input_exits_2_with_one_line_and_writes_nothing(bad_input_runs, files, case):
+    """Each kind of bad input exits 2 with one stderr line naming the problem; nothing is written."""
+    cwd, result = bad_input_runs[case]
+    line = assert_one_line_error(result)
+    assert "error" in line and BAD_INPUT[case][1].format(d=files) in line, line
+    assert not list(cwd.iterdir())
+
+
+def test_help_of_every_command(tmp_path):
+    """--help works for the program and each command, with status 0."""
+    for args in ([], ["train"], ["evaluate"], ["render"]):
+        r = boxpush(*args, "--help", cwd=tmp_path)
+        assert r.returncode == 0 and r.stdout.startswith("usage: python -m boxpush") and r.stderr == ""
+        assert "--out" in r.stdout if args else "train" in r.stdout
+
+
+def test_train_writes_tables_log_and_run_json_quietly(tmp_path):
+    """train writes tables.npz, log.csv and run.json (config, seeds, version, command line), no bar off a tty."""
+    r = boxpush("train", *TINY, "--seed", "4", "--seed", "6", "--out", "run", cwd=tmp_path)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    out = tmp_path / "run"
+    assert sorted(p.name for p in out.iterdir()) == ["log.csv", "run.json", "tables.npz"]
+    tables = bf.load_tables(out / "tables.npz")
+    assert tables.seeds == (4, 6) and tables.config.max_steps == 20
+    log = bf.load_log(out / "log.csv")
+    assert len(log) == 4 and bf.read_log_metadata(out / "log.csv")["seeds"] == [4, 6]
+    run = json.loads((out / "run.json").read_text())
+    assert run["status"] == "finished" and run["seeds"] == [4, 6] and run["boxpush_version"]
+    assert run["config"]["max_steps"] == 20 and "--seed 6" in run["command_line"]
+
+
+def test_occupied_output_folder_is_refused_unless_force(tmp_path):
+    """A second train into the same folder exits 2 and changes nothing; --force replaces the run."""
+    assert boxpush("train", *TINY, "--seed", "1", "--out", "run", cwd=tmp_path).returncode == 0
+    out = tmp_path / "run"
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    line = assert_one_line_error(boxpush("train", *TINY, "--seed", "2", "--out", "run", cwd=tmp_path))
+    assert "already holds a run" in line and "--force" in line
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert boxpush("train", *TINY, "--seed", "2", "--out", "run", "--force", cwd=tmp_path).returncode == 0
+    assert bf.load_tables(out / "tables.npz").seeds == (2,)
+    (tmp_path / "file").write_text("x")
+    assert "not a folder" in assert_one_line_error(boxpush("train", *TINY, "--out", "file", cwd=tmp_path))
+
+
+def test_evaluate_writes_its_log_and_respects_force(tmp_path, files):
+    """evaluate writes evaluation.csv and run.json; again needs --force; a training folder is never its target."""
+    args = ["evaluate", "--tables", str(files / "tables.npz"), "--map", str(files / "easy.json"), "--rounds", "2",
+            "--max-steps", "40", "--no-learn", "--out", "ev"]
+    r = boxpush(*args, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    ev = bf.load_log(tmp_path / "ev" / "evaluation.csv")
+    assert len(ev) == 4 and list(ev.columns[:3]) == ["team", "seed", "round"] and ev.steps.max() <= 40
+    run = json.loads((tmp_path / "ev" / "run.json").read_text())
+    assert run["command"] == "evaluate" and run["learn"] is False
+    assert_one_line_error(boxpush(*args, cwd=tmp_path))
+    assert boxpush(*args, "--force", cwd=tmp_path).returncode == 0
+    assert boxpush("train", *TINY, "--out", "tr", cwd=tmp_path).returncode == 0
+    kept = (tmp_path / "tr" / "tables.npz").read_bytes()
+    line = assert_one_line_error(boxpush(*args[:-1], "tr", "--force", cwd=tmp_path))
+    assert "training run" in line and (tmp_path / "tr" / "tables.npz").read_bytes() == kept
+
+
+@pytest.mark.skipif(importlib.util.find_spec("boxpush.rendering") is None, reason="boxpush.rendering not there yet")
+def test_render_writes_a_gif_and_respects_force(tmp_path, files):
+    """render writes an animated GIF via rendering.render_round; an existing file is kept without --force."""
+    args = ["render", "--tables", str(files / "tables.npz"), "--map", str(files / "easy.json"), "--max-steps", "6",
+            "--every", "3", "--out", "r.gif"]
+    r = boxpush(*args, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "r.gif").read_bytes()[:4] == b"GIF8"
+    before = (tmp_path / "r.gif").read_bytes()
+    assert "exists" in assert_one_line_error(boxpush(*args, cwd=tmp_path))
+    assert (tmp_path / "r.gif").read_bytes() == before
+
+
+def test_sigkill_then_resume_ends_bit_identical_to_an_unbroken_run(tmp_path):
+    """A run killed with SIGKILL after a checkpoint, resumed, ends with the same tables and log bytes."""
+    unbroken = start(*KILL_RUN, "--out", "full", cwd=tmp_path)  # meanwhile, on the other core
+    proc = start(*KILL_RUN, "--out", "cut", cwd=tmp_path)
+    try:
+        done = wait_for_checkpoint(tmp_path / "cut", proc, 10)
+        assert proc.poll() is None
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.kill()
+        proc.communicate()
+    assert proc.returncode == -signal.SIGKILL and done < 60
+    assert not (tmp_path / "cut" / "tables.npz").exists()
+    resumed = boxpush(*KILL_RUN, "--out", "cut", "--resume", cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    _, err = unbroken.communicate(timeout=120)
+    assert unbroken.returncode == 0, err
+    for name in ("tables.npz", "log.csv"):
+        assert (tmp_path / "cut" / name).read_bytes() == (tmp_path / "full" / name).read_bytes(), name
+    history = json.loads((tmp_path / "cut" / "run.json").read_text())["history"]
+    assert len(history) == 2 and history[1]["from_round"] >= 10
+    assert not (tmp_path / "cut" / bf.CHECKPOINT_NAME).exists() and not list((tmp_path / "cut").glob(".*"))
+
+
+def test_resume_refuses_other_arguments(tmp_path):
+    """--resume with other flags or config than the checkpoint's, or a damaged checkpoint, exits 2 with one line."""
+    tr = __import__("boxpush").Trainer("single", [3, 8], 60, Config(max_steps=150, sync_rounds=5))
+    (tmp_path / "cut").mkdir()
+    bf.save_checkpoint(tmp_path / "cut", tr)
+    before = (tmp_path / "cut" / bf.CHECKPOINT_NAME).read_bytes()
+    changed = [a if a != "60" else "50" for a in KILL_RUN]
+    line = assert_one_line_error(boxpush(*changed, "--out", "cut", "--resume", cwd=tmp_path))
+    assert "--rounds" in line and "60" in line
+    (tmp_path / "c.json").write_text('{"c_d": 0.25}')
+    line = assert_one_line_error(boxpush(*KILL_RUN, "--config", "c.json", "--out", "cut", "--resume", cwd=tmp_path))
+    assert "c_d" in line
+    assert (tmp_path / "cut" / bf.CHECKPOINT_NAME).read_bytes() == before
+    (tmp_path / "cut" / bf.CHECKPOINT_NAME).write_bytes(before[: len(before) // 2])
+    line = assert_one_line_error(boxpush("train", "--out", "cut", "--resume", cwd=tmp_path))
+    assert str(Path("cut") / bf.CHECKPOINT_NAME) in line
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_stop_signal_keeps_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
+    """SIGINT (Ctrl-C) or SIGTERM exits 130 / 143 with one line and leaves a loadable checkpoint."""
+    args = ["train", "--algo", "team", "--rounds", "500", "--max-steps", "100", "--checkpoint-every", "2",
+            "--seed", "5", "--out", "run"]
+    proc = start(*args, cwd=tmp_path)
+    try:
+        wait_for_checkpoint(tmp_path / "run", proc, 2)
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and "--resume" in err, err
+    state = bf.load_checkpoint(tmp_path / "run")
+    assert 2 <= state["rounds_done"] < 500 and f"round {state['rounds_done']} " in err
+    assert not (tmp_path / "run" / "tables.npz").exists()
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["status"] == "running"
