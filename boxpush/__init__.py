@@ -13,6 +13,7 @@ Public API::
 from .config import ALGORITHMS, Config, ConfigError, Map, fig6_map, load_map
 from .env import BoxPushingEnv
 from .evaluation import evaluate, rounds_to_success
+from .files import FileFormatError, load_log, load_tables, save_log, save_tables
 from .learners import SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
 from .rendering import draw_frame, render_round, save_gif, save_png
 from .reward import r_distance, r_obstacle, r_rotation, reward, rewards, total_reward
@@ -33,6 +34,7 @@ __all__ = [
     "N_ACTIONS",
     "N_STATES",
     "Config",
+    "FileFormatError",
     "ConfigError",
     "Map",
     "SingleQ",
@@ -51,7 +53,9 @@ __all__ = [
     "evaluate",
     "fig6_map",
     "glie_epsilon",
+    "load_log",
     "load_map",
+    "load_tables",
     "make_jobs",
     "q_update",
     "r_distance",
@@ -64,7 +68,9 @@ __all__ = [
     "rounds_to_success",
     "run_sweep",
     "save_gif",
+    "save_log",
     "save_png",
+    "save_tables",
     "total_reward",
     "train",
 ]

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import platform
 import shlex
 import signal
@@ -45,6 +46,7 @@ from .files import (
     FORMAT_VERSION,
     FileFormatError,
     _version,
+    atomic_write,
     load_checkpoint,
     load_config,
     load_tables,
@@ -123,7 +125,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     p = _Parser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
                 "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round.")
     p.add_argument("--version", action="version", version=f"boxpush {_version()}")
-    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render}", required=True)
+    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,sweep,study}", required=True)
 
     t = sub.add_parser("train", help="train one team per seed; resumable", description=TRAIN_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -167,6 +169,35 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     r.add_argument("--no-learn", action="store_true", help="freeze the tables during the round")
     r.add_argument("--force", action="store_true", help="replace FILE.gif if it exists")
     r.set_defaults(func=cmd_render)
+
+    w = sub.add_parser("sweep", help="a grid of algorithms x seeds x config values, on all cores or Dask",
+                       description="Run every (algorithm, config values, seed batch) job of a grid on a local "
+                       "process pool (default: all cores) or a Dask cluster (--scheduler). Results go into the "
+                       "results cache (default data/cache), so a rerun skips finished jobs; a failing job is "
+                       "retried once and then reported. Prints one summary row per job.")
+    w.add_argument("--algo", nargs="+", choices=ALGORITHMS, default=list(ALGORITHMS), help="algorithms (default both)")
+    w.add_argument("--seed", type=_seed, nargs="+", required=True, metavar="S", help="seeds")
+    w.add_argument("--rounds", type=_count, required=True, metavar="N", help="training rounds per job")
+    w.add_argument("--max-steps", type=_count, metavar="M", help="steps per round at most (default 5000)")
+    w.add_argument("--set", action="append", default=[], metavar="FIELD=V1,V2",
+                   help="a Config field and the values to sweep (JSON values, e.g. tau_min=0.01,0.1); repeatable")
+    w.add_argument("--seeds-per-job", type=_count, default=5, metavar="K", help="seeds batched in one job (default 5)")
+    w.add_argument("--test-rounds", type=_seed, default=0, metavar="T",
+                   help="test rounds per seed on the fig6 map after training (default 0)")
+    w.add_argument("--test-before", action="store_true", help="also test untrained robots")
+    w.add_argument("--workers", type=_count, metavar="W", help="local processes (default: all cores)")
+    w.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
+    w.add_argument("--cache", metavar="DIR", help="results cache folder (default data/cache)")
+    w.add_argument("--out", metavar="DIR", help="also write the combined train.csv and test.csv here")
+    w.set_defaults(func=cmd_sweep)
+
+    st = sub.add_parser("study", help="compute every experiment of the companion notebooks",
+                        description="Compute the companion's experiments (Figs. 6-7, the sensitivity study, "
+                        "the n-robot study) into data/cache at a scale; `make reproduce` runs this first.")
+    st.add_argument("--scale", choices=["paper", "quick"], default="paper")
+    st.add_argument("--workers", type=_count, metavar="W", help="local processes (default: all cores)")
+    st.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
+    st.set_defaults(func=cmd_study)
     return p
 
 
@@ -450,6 +481,77 @@ def cmd_render(args, argv: Sequence[str], prog: str) -> int:
     print(f"wrote {out}: {info['frames']} frames of a {info['steps']}-step round "
           f"({'goal reached' if info['success'] else 'goal not reached'})")
     return 0
+
+
+def _grid(items: Sequence[str], base: Config) -> dict[str, list]:
+    """--set FIELD=V1,V2 values as a grid, each value checked by building a Config with it."""
+    grid: dict[str, list] = {}
+    for item in items:
+        field, sep, values = item.partition("=")
+        if not sep or not field or not values:
+            raise CliError(f"--set {item!r}: expected FIELD=V1,V2,...")
+        parsed = []
+        for text in values.split(","):
+            try:
+                v = json.loads(text)
+            except json.JSONDecodeError:
+                v = text
+            parsed.append(tuple(v) if isinstance(v, list) else v)
+        for v in parsed:
+            try:
+                base.replace(**{field: v})
+            except TypeError:
+                raise CliError(f"--set {field}: Config has no field {field!r}") from None
+        grid[field] = parsed
+    return grid
+
+
+def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
+    from .sweep import make_jobs, run_sweep
+
+    base = Config() if args.max_steps is None else Config(max_steps=args.max_steps)
+    grid = _grid(args.set, base)
+    jobs = make_jobs(args.algo, args.seed, args.rounds, grid, seeds_per_job=args.seeds_per_job,
+                     test_rounds=args.test_rounds, test_before=args.test_before)
+    bar = tqdm(total=len(jobs), unit="job", disable=not sys.stderr.isatty(), desc="sweep")
+    lines = []
+
+    def done(job, how):
+        bar.update(1)
+        lines.append(f"{how}: {job.algo} seeds {list(job.seeds)} {dict(job.overrides)}")
+
+    try:
+        res = run_sweep(jobs, base=base, cache=args.cache, workers=args.workers, scheduler=args.scheduler,
+                        on_done=done)
+    finally:
+        bar.close()
+    for line in lines:
+        print(line, file=sys.stderr)
+    keys = ["algo", *grid]
+    summary = res["train"].groupby(keys, sort=False).agg(rounds=("round", "size"), success=("success", "mean"),
+                                                          steps=("steps", "mean"))
+    if "test" in res:
+        t = res["test"].groupby([*keys, "after"], sort=False)["steps"].mean().unstack("after")
+        summary = summary.join(t.rename(columns={False: "test_steps_before", True: "test_steps_after"}))
+    print(summary.to_string())
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        for name, df in res.items():
+            with atomic_write(out / f"{name}.csv", "w") as f:
+                df.to_csv(f, index=False)
+    return 0
+
+
+def cmd_study(args, argv: Sequence[str], prog: str) -> int:
+    from .companion import main as study_main
+
+    extra = ["--scale", args.scale]
+    if args.workers:
+        extra += ["--workers", str(args.workers)]
+    if args.scheduler:
+        extra += ["--scheduler", args.scheduler]
+    return study_main(extra)
 
 
 # --------------------------------------------------------------------------- main

@@ -262,3 +262,23 @@ def test_stop_signal_keeps_a_checkpoint_and_exits_cleanly(tmp_path, sig, status)
     assert 2 <= state["rounds_done"] < 500 and f"round {state['rounds_done']} " in err
     assert not (tmp_path / "run" / "tables.npz").exists()
     assert json.loads((tmp_path / "run" / "run.json").read_text())["status"] == "running"
+
+
+def test_sweep_runs_a_grid_prints_a_summary_and_reuses_the_cache(tmp_path):
+    """`sweep` runs each (algo, value, seed batch) job once, prints one row per grid point."""
+    args = ["sweep", "--algo", "single", "--seed", "0", "1", "--rounds", "2", "--max-steps", "60",
+            "--set", "tau_min=0.01,0.2", "--seeds-per-job", "2", "--workers", "1", "--cache", str(tmp_path / "c"),
+            "--out", str(tmp_path / "o")]
+    first = boxpush(*args, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert "0.01" in first.stdout and "0.20" in first.stdout and first.stderr.count("ran:") == 2
+    again = boxpush(*args, cwd=tmp_path)
+    assert again.returncode == 0 and again.stderr.count("cached:") == 2
+    assert (tmp_path / "o" / "train.csv").exists()
+
+
+@pytest.mark.parametrize("bad", [["--set", "nope=1"], ["--set", "tau_min=-1"], ["--set", "tau_min"]])
+def test_sweep_refuses_a_bad_grid_in_one_line(tmp_path, bad):
+    """An unknown field, an invalid value or a malformed --set exits 2 with one stderr line."""
+    r = boxpush("sweep", "--seed", "0", "--rounds", "1", *bad, cwd=tmp_path)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
