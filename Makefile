@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test lint bench reproduce clean
+.PHONY: venv test lint bench reproduce html clean
 
 venv: $(STAMP)
 
@@ -14,9 +14,13 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e ".[test,notebooks,cluster]"
 	touch $(STAMP)
 
+# Unit tests, then every notebook executed at quick scale under nbval: --nbval-lax fails on
+# any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
+# text does not depend on the scale) with the stored notebooks.
 test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(BIN)/python -m pytest
+	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
@@ -24,9 +28,53 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
 
-reproduce: $(STAMP)
-	@echo "make reproduce: not yet - the notebooks that regenerate the figures land with the companion issue."
-	@exit 1
+# --- the companion -----------------------------------------------------------------------
+# `make reproduce` computes every experiment into data/cache (python -m boxpush.companion,
+# all cores, progress on stderr), then executes each notebook with papermill: its text form
+# notebooks/NN_*.py is the source; jupytext converts it, papermill runs it in notebooks/,
+# nbtools.py drops papermill's injected cell and timings. One pattern rule per notebook, so
+# `make -j` runs notebooks in parallel and only stale ones rerun.
+#   make reproduce            paper scale: notebooks/NN_*.ipynb and figures/ (committed)
+#   make reproduce QUICK=1    quick scale: build/quick/notebooks and build/quick/figures
+#   make html [QUICK=1]       the executed notebooks as a static site (build/html, build/quick/html)
+ifdef QUICK
+SCALE := quick
+endif
+SCALE ?= paper
+ifeq ($(SCALE),paper)
+NB_OUT := notebooks
+FIG_DIR := figures
+HTML_DIR := build/html
+else
+NB_OUT := build/$(SCALE)/notebooks
+FIG_DIR := build/$(SCALE)/figures
+HTML_DIR := build/$(SCALE)/html
+endif
+NB_SRC := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
+NB_RUN := $(patsubst notebooks/%.py,$(NB_OUT)/%.ipynb,$(NB_SRC))
+NB_TMP := build/$(SCALE)/tmp
+EXPERIMENTS := build/$(SCALE)/experiments.done
+
+reproduce: $(NB_RUN)
+
+$(EXPERIMENTS): $(STAMP) $(wildcard boxpush/*.py) $(wildcard data/maps/*.json)
+	$(BIN)/python -m boxpush.companion --scale $(SCALE)
+	@mkdir -p $(@D) && touch $@
+
+$(NB_OUT)/%.ipynb: notebooks/%.py $(EXPERIMENTS) notebooks/nbtools.py
+	@mkdir -p $(NB_TMP) $(NB_OUT)
+	$(BIN)/jupytext --quiet --to ipynb --output $(NB_TMP)/$*.ipynb $<
+	BOXPUSH_SCALE=$(SCALE) $(BIN)/papermill --no-progress-bar --log-level WARNING --cwd notebooks \
+	    $(NB_TMP)/$*.ipynb $(NB_TMP)/$*.run.ipynb -p scale $(SCALE) -p figures_dir ../$(FIG_DIR)
+	$(BIN)/python notebooks/nbtools.py finalize $(NB_TMP)/$*.run.ipynb $@
+
+# Converts the executed notebooks as they are (run `make reproduce` first to refresh them);
+# outputs, figures included, are embedded in the pages.
+html: $(STAMP)
+	@mkdir -p $(HTML_DIR)
+	$(BIN)/jupyter nbconvert --log-level WARN --to html --output-dir $(HTML_DIR) $(NB_OUT)/[0-9][0-9]_*.ipynb
+	$(BIN)/python notebooks/nbtools.py index $(HTML_DIR) $(NB_OUT)
+	@echo "open $(HTML_DIR)/index.html"
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache build

@@ -1,0 +1,1184 @@
+"""The companion's figures, the statistics they show, and the verdict on the paper's claims.
+
+Every function that makes a figure is pure: it takes result DataFrames (`companion.run`,
+`train(...).trace`) or arrays and returns a `matplotlib.figure.Figure` built with the object
+API (never pyplot, so no global state; a notebook shows the returned figure once).
+`save_figure` writes a figure to ``FOLDER/NAME.png`` and ``.pdf`` atomically, the PDF
+without a creation date so that the same figure gives the same bytes.
+
+Statistics follow one rule throughout: the unit of replication is the seed (one trained
+team), so every interval is a 95% percentile bootstrap over seeds (`scipy.stats.bootstrap`,
+10,000 resamples, a fixed generator: the same data give the same interval). Figures draw
+each seed faintly and the mean over seeds with its interval.
+
+The worked examples of notebooks 01-03 (a 2-state MDP, the τ schedule, the climbing game,
+pushing the box with one, two and three robots) are small library calls here too, so that
+the notebooks only call and plot.
+
+`verdict_table` and `sensitivity_table` turn the measurements into reproduced / partly /
+not reproduced by the rules written in `VerdictRules`; the notebooks print those rules.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .config import Config, Map
+from .learners import (
+    RobotStreams,
+    SingleQ,
+    TeamQ,
+    boltzmann_probabilities,
+    glie_epsilon,
+    joint_actions,
+)
+from .reward import r_distance, r_obstacle, r_rotation, total_reward
+from .state import N_GOAL_BINS, N_SECTORS, decode_state, encode_state
+from .world import ACTION_NAMES, Worlds, action_geometry, action_wrenches
+
+ALGOS = ("single", "team")
+ALGO_LABELS = {"single": "single-agent Q", "team": "Team Q"}
+ALGO_COLOURS = {"single": "#1f77b4", "team": "#d62728"}
+PHASE_COLOURS = {False: "#7f7f7f", True: "#2ca02c"}  # before / after training
+CONFIDENCE = 0.95
+N_RESAMPLES = 10_000
+SEED_ALPHA = 0.3  # how faintly each seed is drawn
+OUTCOMES = ("reproduced", "partly", "not reproduced")
+
+
+# --------------------------------------------------------------------------- saving
+
+
+def save_figure(fig, name: str, folder="figures", *, dpi: int = 150) -> tuple[Path, Path]:
+    """Write `fig` to ``folder/name.png`` and ``folder/name.pdf``, each atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    name : str
+        File name without extension.
+    folder : str or Path
+        Target folder, created if missing (relative paths are relative to the working
+        directory: the notebooks run in ``notebooks/``).
+    dpi : int
+        Resolution of the PNG.
+
+    Returns
+    -------
+    (Path, Path)
+        The PNG and PDF paths, as given (relative stays relative).
+
+    Notes
+    -----
+    The PDF carries no creation date (``metadata={"CreationDate": None}``), so the same
+    figure with the same matplotlib writes the same bytes.
+    """
+    from .rendering import _write_atomically
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    png, pdf = folder / f"{name}.png", folder / f"{name}.pdf"
+    _write_atomically(png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+    _write_atomically(pdf, lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
+    return png, pdf
+
+
+def publish(fig, name: str, folder="figures", *, dpi: int = 100):
+    """Save `fig` with `save_figure` and return it as an embedded PNG image for a notebook.
+
+    A notebook cell ending in ``publish(fig, "fig6", figures_dir)`` shows the figure once
+    (as ``image/png``, which ``nbconvert --to html`` embeds), whatever the matplotlib
+    backend, and with no ``<Figure size ...>`` repr that would differ between runs.
+    """
+    import io
+
+    from IPython.display import Image
+
+    save_figure(fig, name, folder)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return Image(data=buf.getvalue(), format="png")
+
+
+def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:
+    """The scale and figure folder a notebook runs with, from its ``parameters`` cell.
+
+    ``BOXPUSH_SCALE`` in the environment wins over the cell (and over papermill's injected
+    value): nbval cannot inject parameters, so ``BOXPUSH_SCALE=quick pytest --nbval-lax``
+    is how the tests run a notebook whose stored copy was executed at paper scale. Figures
+    go to ``../figures`` at paper scale and to ``../build/<scale>/figures`` otherwise, so a
+    quick run never overwrites the committed paper-scale figures.
+    """
+    import os
+
+    from .companion import SCALES
+
+    scale = os.environ.get("BOXPUSH_SCALE", scale)
+    if scale not in SCALES or scale == "sensitivity":
+        raise ValueError(f"scale = {scale!r} is invalid: use 'paper' or 'quick'")
+    return scale, figures_dir or ("../figures" if scale == "paper" else f"../build/{scale}/figures")
+
+
+def _figure(nrows=1, ncols=1, *, figsize=(6.4, 4.0), **kw):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+# --------------------------------------------------------------------------- statistics
+
+
+def bootstrap_ci(values, statistic: Callable = np.mean, *, confidence: float = CONFIDENCE,
+                 n_resamples: int = N_RESAMPLES, seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of `statistic` over `values` (one value per seed).
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        One number per seed; NaNs are dropped.
+    statistic : callable
+        Vectorised statistic taking ``axis=`` (default the mean).
+    confidence : float
+        Coverage of the interval.
+    n_resamples : int
+        Bootstrap resamples.
+    seed : int
+        Seed of the resampling generator (the same data give the same interval).
+
+    Returns
+    -------
+    (float, float)
+        The interval; both ends equal the value when all values are equal, NaN when fewer
+        than two values remain.
+
+    Examples
+    --------
+    >>> lo, hi = bootstrap_ci([1.0, 2.0, 3.0, 4.0])
+    >>> lo <= 2.5 <= hi
+    True
+    """
+    from scipy.stats import bootstrap
+
+    x = np.asarray(values, dtype=float).ravel()
+    x = x[~np.isnan(x)]
+    if len(x) < 2:
+        return (math.nan, math.nan)
+    if np.ptp(x) == 0:
+        v = float(statistic(x))
+        return (v, v)
+    res = bootstrap((x,), statistic, confidence_level=confidence, n_resamples=n_resamples,
+                    method="percentile", rng=np.random.default_rng(seed))
+    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
+def bootstrap_diff_ci(a, b, *, confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
+                      seed: int = 0) -> tuple[float, float]:
+    """Percentile bootstrap interval of mean(a) - mean(b) for two independent sets of seeds."""
+    from scipy.stats import bootstrap
+
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a, b = a[~np.isnan(a)], b[~np.isnan(b)]
+    if len(a) < 2 or len(b) < 2:
+        return (math.nan, math.nan)
+    if np.ptp(a) == 0 and np.ptp(b) == 0:
+        v = float(a.mean() - b.mean())
+        return (v, v)
+    res = bootstrap((a, b), lambda x, y, axis=-1: x.mean(axis=axis) - y.mean(axis=axis), paired=False,
+                    confidence_level=confidence, n_resamples=n_resamples, method="percentile",
+                    rng=np.random.default_rng(seed))
+    return (float(res.confidence_interval.low), float(res.confidence_interval.high))
+
+
+def mean_band(matrix, *, confidence: float = CONFIDENCE, n_resamples: int = N_RESAMPLES,
+              seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean over seeds and its bootstrap interval at every x: matrix (n_seeds, n_x) -> three (n_x,).
+
+    Columns where all seeds agree get a zero-width band; with one seed the band is NaN.
+    """
+    from scipy.stats import bootstrap
+
+    m = np.asarray(matrix, dtype=float)
+    mean = m.mean(axis=0)
+    if m.shape[0] < 2:
+        nan = np.full_like(mean, np.nan)
+        return mean, nan, nan.copy()
+    flat = np.ptp(m, axis=0) == 0
+    lo, hi = mean.copy(), mean.copy()
+    if (~flat).any():
+        res = bootstrap((m[:, ~flat],), np.mean, axis=0, confidence_level=confidence, n_resamples=n_resamples,
+                        method="percentile", rng=np.random.default_rng(seed))
+        lo[~flat], hi[~flat] = res.confidence_interval.low, res.confidence_interval.high
+    return mean, lo, hi
+
+
+def per_seed(df: pd.DataFrame, value: str, by: Sequence[str] = ()) -> pd.DataFrame:
+    """Mean of `value` per seed (and per the columns `by`): one row per seed, the unit of replication."""
+    keys = [*by, "seed"]
+    return df.groupby(keys, sort=True, observed=True)[value].mean().reset_index()
+
+
+def binned_rounds(train: pd.DataFrame, value: str, bins: int = 100) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Training rounds in `bins` equal blocks: block centres (n_bins,), seeds (n_seeds,),
+    and the per-seed mean of `value` in each block (n_seeds, n_bins)."""
+    rounds = int(train["round"].max()) + 1
+    bins = max(1, min(bins, rounds))
+    edges = np.linspace(0, rounds, bins + 1)
+    block = np.clip(np.searchsorted(edges, train["round"].to_numpy(), side="right") - 1, 0, bins - 1)
+    table = (train.assign(block=block).groupby(["seed", "block"])[value].mean().astype(float)
+             .unstack("block").reindex(columns=range(bins)))
+    centres = (edges[:-1] + edges[1:]) / 2 - 0.5
+    return centres, table.index.to_numpy(), table.to_numpy()
+
+
+def density(values, lo: float, hi: float, grid: np.ndarray | None = None, *, bandwidth: float | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Gaussian kernel density of values bounded to [lo, hi], reflected at both bounds.
+
+    Steps per round pile up at the step limit (a failed round), where a plain kernel estimate
+    would leak half its mass past 5,000; reflection keeps it inside. The bandwidth is
+    Scott's rule, or (hi - lo)/50 when the values do not vary. Returns (grid, density).
+    """
+    x = np.asarray(values, dtype=float)
+    x = x[~np.isnan(x)]
+    grid = np.linspace(lo, hi, 401) if grid is None else np.asarray(grid, dtype=float)
+    if len(x) == 0:
+        return grid, np.zeros_like(grid)
+    sd = x.std(ddof=1) if len(x) > 1 else 0.0
+    h = bandwidth or (1.06 * sd * len(x) ** -0.2 if sd > 0 else (hi - lo) / 50)
+    h = max(h, (hi - lo) / 500)
+    pts = np.concatenate([x, 2 * lo - x, 2 * hi - x])
+    z = (grid[:, None] - pts[None, :]) / h
+    f = np.exp(-0.5 * z**2).sum(axis=1) / (len(x) * h * math.sqrt(2 * math.pi))
+    return grid, f
+
+
+# --------------------------------------------------------------------------- worked examples (Secs. II-III)
+
+
+def _streams(n_worlds: int, n_robots: int, seed: int) -> RobotStreams:
+    """One generator per robot per world, all spawned from `seed`."""
+    ss = np.random.SeedSequence(seed).spawn(n_worlds * n_robots)
+    gens = [np.random.default_rng(s) for s in ss]
+    return RobotStreams([gens[b * n_robots:(b + 1) * n_robots] for b in range(n_worlds)])
+
+
+def value_iteration(T, R, beta: float, sweeps: int = 2000) -> np.ndarray:
+    """Q* of a deterministic MDP by value iteration: Q(s, a) ← R(s, a) + β·max_a' Q(T(s, a), a').
+
+    T (S, A) next states, R (S, A) rewards. Returns Q* (S, A).
+    """
+    T, R = np.asarray(T), np.asarray(R, dtype=float)
+    q = np.zeros_like(R)
+    for _ in range(sweeps):
+        q = R + beta * q.max(axis=1)[T]
+    return q
+
+
+def learn_tiny_mdp(T, R, config: Config, steps: int, *, n_worlds: int = 4, seed: int = 0) -> np.ndarray:
+    """Run `SingleQ` (one robot) on a deterministic MDP; the Q table after every step.
+
+    T (S, A) next states, R (S, A) rewards; each of `n_worlds` independent learners starts
+    in state 0. Returns the history (steps + 1, n_worlds, S, A), row 0 the zero table.
+    """
+    T, R = np.asarray(T), np.asarray(R, dtype=float)
+    n_states, n_actions = R.shape
+    learner = SingleQ(config.replace(n_robots=1), n_worlds, _streams(n_worlds, 1, seed),
+                      n_states=n_states, n_actions=n_actions)
+    s = np.zeros(n_worlds, np.int64)
+    on = np.ones(n_worlds, bool)
+    history = [learner.q[:, 0].copy()]
+    for _ in range(steps):
+        a = learner.act(s, on)
+        s2 = T[s, a[:, 0]]
+        learner.update(s, a, R[s, a[:, 0]], s2, np.zeros(n_worlds, bool), on)
+        s = s2
+        history.append(learner.q[:, 0].copy())
+    return np.stack(history)
+
+
+def tau_history(config: Config, round_lengths: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
+    """The temperature a `SingleQ` robot uses at every step of rounds of the given lengths.
+
+    Drives the learner itself (one state, six actions, zero reward), so the schedule shown is
+    the one the experiments use: τ ← max(0.999·τ, τ_min) per step and, if
+    `config.tau_reset_each_round`, τ = `config.tau` again at each round start.
+    Returns (τ per step, index of each round's first step).
+    """
+    learner = SingleQ(config.replace(n_robots=1), 1, _streams(1, 1, 0), n_states=1)
+    s, on, zero = np.zeros(1, np.int64), np.ones(1, bool), np.zeros(1)
+    taus, starts = [], []
+    for length in round_lengths:
+        learner.new_round(on)
+        starts.append(len(taus))
+        for _ in range(int(length)):
+            taus.append(float(learner.tau[0]))
+            learner.update(s, learner.act(s, on), zero, s, np.zeros(1, bool), on)
+    return np.array(taus), np.array(starts)
+
+
+CLIMBING = np.array([[11.0, -30.0, 0.0], [-30.0, 7.0, 6.0], [0.0, 0.0, 5.0]])
+"""The climbing game (Claus & Boutilier 1998): two robots, three actions, a common payoff.
+The optimum (a0, a0) = 11 sits next to the -30 penalties; (a2, a2) = 5 is the safe choice."""
+
+
+def climbing_game(learner: str, config: Config, *, runs: int = 20, steps: int = 3000, seed: int = 1,
+                  payoff: np.ndarray = CLIMBING) -> np.ndarray:
+    """Play a repeated one-state common-payoff game; each run's greedy joint action at the end.
+
+    `learner` is "team" (`TeamQ` over joint actions, GLIE as in `config`) or "single"
+    (independent `SingleQ` robots, Boltzmann as in `config`). Every step is terminal (no
+    bootstrap: a one-shot game). Returns (runs, 2) actions: Team Q's greedy joint action,
+    or each independent robot's own greedy action.
+    """
+    config = config.replace(n_robots=2)
+    m = payoff.shape[0]
+    cls = TeamQ if learner == "team" else SingleQ
+    agent = cls(config, runs, _streams(runs, 2, seed), n_states=1, n_actions=m)
+    s, on, end = np.zeros(runs, np.int64), np.ones(runs, bool), np.ones(runs, bool)
+    for _ in range(steps):
+        a = agent.act(s, on)
+        agent.update(s, a, payoff[a[:, 0], a[:, 1]], s, end, on)
+    if learner == "team":
+        return joint_actions(agent.q[:, 0, 0].argmax(axis=-1), 2, m)
+    return agent.q[:, :, 0].argmax(axis=-1)
+
+
+def push_displacements(config: Config, combos: Sequence[Sequence[int]], steps: int = 20,
+                       scene: Map | None = None) -> pd.DataFrame:
+    """Push the box in open space with fixed actions; how far it goes per step.
+
+    Each combination (one action index per robot, 1-3 robots) runs in its own world of
+    ``config.replace(n_robots=len(combo))`` for `steps` steps. Returns one row per
+    combination: robots, actions (``a1+a1`` ...), forward and sideways travel per step in
+    the box frame (arena units), and the turn per step (degrees, counter-clockwise).
+    """
+    scene = scene or Map(box_xy=(475.0, 350.0), box_angle=0.0, goal_xy=(900.0, 650.0), name="open")
+    rows = []
+    for combo in combos:
+        combo = np.asarray(combo, dtype=np.int64)
+        cfg = config.replace(n_robots=len(combo), map=None)
+        w = Worlds(cfg, 1, max_obstacles=0)
+        w.place(0, scene)
+        for _ in range(steps):
+            w.push(combo[None, :])
+        d = w.box_xy[0] - np.asarray(scene.box_xy)
+        c, s = math.cos(scene.box_angle), math.sin(scene.box_angle)
+        rows.append({"robots": len(combo), "actions": "+".join(ACTION_NAMES[a] for a in combo),
+                     "forward": (c * d[0] + s * d[1]) / steps, "sideways": (-s * d[0] + c * d[1]) / steps,
+                     "turn_deg": math.degrees(w.box_angle[0] - scene.box_angle) / steps})
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- figures: Secs. II-III
+
+
+def mdp_convergence(history: np.ndarray, qstar: np.ndarray) -> object:
+    """Q values of a tiny MDP over learning steps against Q* (dashed).
+
+    history (T, worlds, S, A) from `learn_tiny_mdp`; qstar (S, A) from `value_iteration`.
+    Left: every Q(s, a), each world faint. Right: the largest error max|Q - Q*| per world.
+    """
+    history = np.asarray(history)
+    fig, ax = _figure(1, 2, figsize=(9.0, 3.6))
+    t = np.arange(len(history))
+    colours = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b"]
+    n_s, n_a = qstar.shape
+    for s in range(n_s):
+        for a in range(n_a):
+            c = colours[(s * n_a + a) % len(colours)]
+            for w in range(history.shape[1]):
+                ax[0, 0].plot(t, history[:, w, s, a], color=c, alpha=SEED_ALPHA, lw=0.8)
+            ax[0, 0].axhline(qstar[s, a], color=c, ls="--", lw=1.2, label=f"Q*(s{s}, a{a}) = {qstar[s, a]:.2f}")
+    ax[0, 0].set(xlabel="step", ylabel="Q(s, a)", title="Q-learning (Sec. II) on the 2-state MDP")
+    ax[0, 0].legend(fontsize=7, loc="lower right")
+    err = np.abs(history - qstar[None, None]).max(axis=(2, 3))
+    for w in range(err.shape[1]):
+        ax[0, 1].semilogy(t[1:], np.maximum(err[1:, w], 1e-12), color="black", alpha=0.5, lw=0.8)
+    ax[0, 1].set(xlabel="step", ylabel="max |Q - Q*|", title="error per learner (log scale)")
+    return fig
+
+
+def boltzmann_policy(q, taus: Sequence[float]) -> object:
+    """P(a_k) of the Boltzmann policy (Sec. II) for one state's Q values at several τ."""
+    q = np.asarray(q, dtype=float)
+    fig, ax = _figure(figsize=(6.4, 3.4))
+    width = 0.8 / len(taus)
+    x = np.arange(len(q))
+    for i, tau in enumerate(taus):
+        p = boltzmann_probabilities(q, np.float64(tau))
+        ax[0, 0].bar(x + (i - (len(taus) - 1) / 2) * width, p, width, label=f"τ = {tau:g}")
+    ax[0, 0].set_xticks(x, [f"a{k + 1}\nQ={v:g}" for k, v in enumerate(q)])
+    ax[0, 0].set(ylabel="P(a_k)", ylim=(0, 1), title="Boltzmann action selection: high τ explores, low τ is greedy")
+    ax[0, 0].legend(fontsize=8)
+    return fig
+
+
+def tau_schedule(with_restart: tuple[np.ndarray, np.ndarray], without_restart: tuple[np.ndarray, np.ndarray],
+                 tau_min: float) -> object:
+    """τ per step over a few rounds, with the per-round restart (this project) and without.
+
+    Each argument is a `tau_history` result; the floor `tau_min` is drawn dashed.
+    """
+    fig, ax = _figure(1, 2, figsize=(9.0, 3.4), sharey=True)
+    for a, (taus, starts), title in ((ax[0, 0], with_restart, "τ restarts every round (chosen)"),
+                                     (ax[0, 1], without_restart, "τ never restarts")):
+        a.semilogy(np.arange(len(taus)), taus, color="#1f77b4")
+        for s in starts[1:]:
+            a.axvline(s, color="grey", lw=0.6, ls=":")
+        a.axhline(tau_min, color="#d62728", ls="--", lw=1, label=f"floor τ_min = {tau_min:g}")
+        a.set(xlabel="step (dotted: a new round)", title=title)
+        a.legend(fontsize=8)
+    ax[0, 0].set_ylabel("τ (log scale)")
+    return fig
+
+
+def table_growth(n_robots: Sequence[int], single_bytes: Sequence[int], team_bytes: Sequence[int]) -> object:
+    """Memory of one team's Q tables against the number of robots (log scale)."""
+    fig, ax = _figure(figsize=(6.0, 3.6))
+    n = np.asarray(n_robots)
+    for b, algo in ((single_bytes, "single"), (team_bytes, "team")):
+        b = np.asarray(b, dtype=float)
+        ax[0, 0].semilogy(n, b, "o-", color=ALGO_COLOURS[algo], label=ALGO_LABELS[algo])
+        for x, y in zip(n, b):
+            ax[0, 0].annotate(_bytes(y), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    ax[0, 0].set(xlabel="robots n", ylabel="bytes (float64, one team)", xticks=n,
+                 title="Q tables: n·8192·6 (single) vs 8192·6ⁿ (Team Q)")
+    ax[0, 0].legend(fontsize=8)
+    return fig
+
+
+def _bytes(b: float) -> str:
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if b >= size:
+            return f"{b / size:.3g} {unit}"
+    return f"{b:.0f} B"
+
+
+def glie_schedules(visits: np.ndarray, c: float, n_robots: int) -> object:
+    """The GLIE exploration schedule ε = c / n(s)^p for p = 1 and p = 1/n.
+
+    Left: each robot's ε. Right: Σ εⁿ over visits, the expected number of times all n
+    robots explore at once, which must diverge for every joint action to be tried
+    infinitely often: it does for p = 1/n, not for p = 1 (n ≥ 2).
+    """
+    visits = np.asarray(visits)
+    fig, ax = _figure(1, 2, figsize=(9.0, 3.4))
+    for p, label, colour in ((1.0, "p = 1 (textbook c/n(s))", "#7f7f7f"),
+                             (1.0 / n_robots, f"p = 1/n = 1/{n_robots} (chosen)", "#d62728")):
+        eps = glie_epsilon(visits, c, p)
+        ax[0, 0].loglog(visits, eps, color=colour, label=label)
+        ax[0, 1].semilogx(visits, np.cumsum(eps**n_robots), color=colour, label=label)
+    ax[0, 0].set(xlabel="visits n(s)", ylabel="ε", title="each robot explores with probability ε")
+    ax[0, 1].set(xlabel="visits n(s)", ylabel=f"Σ ε^{n_robots}", title=f"all {n_robots} robots explore at once")
+    ax[0, 0].legend(fontsize=8)
+    return fig
+
+
+def climbing_outcomes(results: dict[str, np.ndarray], payoff: np.ndarray = CLIMBING) -> object:
+    """The climbing game's payoffs and where each learner's greedy joint action ends.
+
+    `results` maps a label to (runs, 2) final actions (`climbing_game`). Left: the payoff
+    matrix. Right: the share of runs whose greedy joint action earns each payoff.
+    """
+    m = payoff.shape[0]
+    fig, ax = _figure(1, 2, figsize=(9.5, 3.6), width_ratios=[1, 1.6])
+    im = ax[0, 0].imshow(payoff, cmap="RdYlGn", vmin=-30, vmax=11)
+    for i in range(m):
+        for j in range(m):
+            ax[0, 0].text(j, i, f"{payoff[i, j]:g}", ha="center", va="center", fontsize=10)
+    ax[0, 0].set(xticks=range(m), yticks=range(m), xlabel="robot 1's action", ylabel="robot 0's action",
+                 title="common payoff")
+    im.axes.figure.colorbar(im, ax=ax[0, 0], shrink=0.8)
+    values = np.unique(payoff)[::-1]
+    width = 0.8 / len(results)
+    for i, (label, acts) in enumerate(results.items()):
+        got = payoff[acts[:, 0], acts[:, 1]]
+        share = [(got == v).mean() for v in values]
+        ax[0, 1].bar(np.arange(len(values)) + (i - (len(results) - 1) / 2) * width, share, width, label=label)
+    ax[0, 1].set_xticks(np.arange(len(values)), [f"{v:g}" for v in values])
+    ax[0, 1].set(xlabel="payoff of the final greedy joint action", ylabel="share of runs", ylim=(0, 1.05),
+                 title="where learning ends")
+    ax[0, 1].legend(fontsize=8)
+    return fig
+
+
+# --------------------------------------------------------------------------- figures: the world (Sec. IV)
+
+
+def _draw_box(ax, config: Config, box_xy, box_angle, **kw):
+    from matplotlib.patches import Polygon
+
+    from .rendering import box_corners
+
+    corners = box_corners(config, box_xy, box_angle)
+    style = {"facecolor": "#c8a165", "edgecolor": "#5a3d1a", "lw": 1.2, "zorder": 4} | kw
+    ax.add_patch(Polygon(corners, closed=True, **style))
+    ax.plot(corners[1:3, 0], corners[1:3, 1], color="#5a3d1a", lw=3, zorder=5)  # the front face (+x)
+
+
+def draw_map(ax, scene: Map, config: Config, *, box: bool = True) -> None:
+    """Draw a scene on `ax`: arena, obstacles, goal with its tolerance, and the box start."""
+    from matplotlib.patches import Circle, Rectangle
+
+    w, h = config.arena_size
+    ax.add_patch(Rectangle((0, 0), w, h, facecolor="#fafafa", edgecolor="black", lw=1.2, zorder=0))
+    for x, y, r in scene.obstacles:
+        ax.add_patch(Circle((x, y), r, facecolor="#7f7f7f", edgecolor="#404040", zorder=2))
+    ax.add_patch(Circle(scene.goal_xy, config.goal_tolerance, facecolor="#2ca02c", alpha=0.15,
+                        edgecolor="#2ca02c", ls="--", zorder=1))
+    ax.plot(*scene.goal_xy, marker="*", ms=12, color="#2ca02c", zorder=3, ls="none")
+    if box:
+        _draw_box(ax, config, scene.box_xy, scene.box_angle, alpha=0.6)
+    ax.set(xlim=(-10, w + 10), ylim=(-10, h + 10), aspect="equal", xticks=[], yticks=[])
+    for side in ax.spines.values():
+        side.set_visible(False)
+
+
+def scene_map(scene: Map, config: Config, title: str | None = None) -> object:
+    """A scene on its own (Fig. 6a): arena, obstacles, goal and box start."""
+    fig, ax = _figure(figsize=(6.4, 4.9))
+    draw_map(ax[0, 0], scene, config)
+    ax[0, 0].set_title(title or f"map {scene.name!r}: {len(scene.obstacles)} obstacles")
+    return fig
+
+
+def state_code(config: Config, scene: Map) -> object:
+    """The 13-bit state of a scene (Figs. 2-3), as the library computes it.
+
+    Left: the box, its detection circle cut into 8 sectors counted counter-clockwise from
+    the box's long axis (sector k sets bit 5 + k; occupied sectors shaded), and the goal
+    angle θ of eq. (1). Right: the code, bits 12..0.
+    """
+    from matplotlib.patches import Arc, Circle, Rectangle, Wedge
+
+    from .rendering import occupied_sectors
+
+    code = encode_state(scene.box_xy, scene.box_angle, scene.goal_xy, scene.obstacles, config.detection_radius)
+    sectors, goal_bin = decode_state(code)
+    _, hit = occupied_sectors(config, scene.box_xy, scene.box_angle, scene.obstacles)
+    fig, ax = _figure(1, 2, figsize=(10.5, 4.6), width_ratios=[1.25, 1])
+    a = ax[0, 0]
+    r_det = config.detection_radius
+    bx, by = scene.box_xy
+    base = math.degrees(scene.box_angle)
+    width = 360.0 / N_SECTORS
+    for k in range(N_SECTORS):
+        occ = k in sectors
+        a.add_patch(Wedge((bx, by), r_det, base + k * width, base + (k + 1) * width, facecolor="#ffbf00" if occ
+                          else "none", alpha=0.45 if occ else 1, edgecolor="#888888", lw=0.7, ls=":"))
+        mid = math.radians(base + (k + 0.5) * width)
+        a.text(bx + 0.8 * r_det * math.cos(mid), by + 0.8 * r_det * math.sin(mid), f"bit {5 + k}",
+               ha="center", va="center", fontsize=7, color="#555555")
+    for (x, y, r), seen in zip(scene.obstacles, hit):
+        a.add_patch(Circle((x, y), r, facecolor="#7f7f7f", edgecolor="#b35900" if seen else "#404040",
+                           lw=2 if seen else 0.8, zorder=2))
+    _draw_box(a, config, scene.box_xy, scene.box_angle)
+    gx, gy = scene.goal_xy
+    a.plot(gx, gy, marker="*", ms=14, color="#2ca02c", zorder=6)
+    a.annotate("", xy=(gx, gy), xytext=(bx, by), arrowprops={"arrowstyle": "->", "color": "#2ca02c"}, zorder=6)
+    axis_len = 1.15 * r_det
+    a.plot([bx, bx + axis_len * math.cos(scene.box_angle)], [by, by + axis_len * math.sin(scene.box_angle)],
+           color="black", lw=0.8, ls="--", zorder=6)
+    theta = math.degrees(math.atan2(gy - by, gx - bx)) - base
+    theta %= 360.0
+    a.add_patch(Arc((bx, by), 0.9 * r_det, 0.9 * r_det, angle=0, theta1=base, theta2=base + theta, color="#2ca02c",
+                    lw=1.5, zorder=6))
+    mid = math.radians(base + theta / 2)
+    a.text(bx + 0.62 * r_det * math.cos(mid), by + 0.62 * r_det * math.sin(mid), f"θ = {theta:.1f}°",
+           color="#1a6b1a", fontsize=9, ha="center", va="center", zorder=7,
+           bbox={"facecolor": "white", "alpha": 0.8, "lw": 0, "pad": 1})
+    pad = r_det * 1.3
+    xs = [bx - pad, bx + pad, gx]
+    ys = [by - pad, by + pad, gy]
+    a.set(xlim=(min(xs) - 20, max(xs) + 20), ylim=(min(ys) - 20, max(ys) + 20), aspect="equal",
+          xticks=[], yticks=[], title=f"detection radius {r_det:g}: sectors from the box's long axis")
+    b = ax[0, 1]
+    bits = [(code >> i) & 1 for i in range(12, -1, -1)]
+    for j, v in enumerate(bits):
+        i = 12 - j
+        colour = "#ffbf00" if i >= 5 else "#9fd49f"
+        b.add_patch(Rectangle((j, 0), 1, 1, facecolor=colour if v else "white", edgecolor="black"))
+        b.text(j + 0.5, 0.5, str(v), ha="center", va="center", fontsize=12)
+        b.text(j + 0.5, -0.35, str(i), ha="center", va="center", fontsize=7)
+    b.text(4.0, 1.45, "obstacle sectors (bits 5-12)", ha="center", fontsize=9)
+    b.text(10.5, 1.45, "goal bin (bits 0-4)", ha="center", fontsize=9)
+    b.text(6.5, -1.2, f"sectors {sectors or 'none'}; goal bin INT({theta:.1f}/{360 / N_GOAL_BINS:g}) = {goal_bin}"
+           f"\nstate = {code} = 0b{code:013b}", ha="center", va="center", fontsize=9)
+    b.set(xlim=(-0.3, 13.3), ylim=(-1.8, 2.0), aspect="equal")
+    b.axis("off")
+    return fig
+
+
+def action_layout(config: Config) -> object:
+    """The six pushing actions of Fig. 4: contact points and push directions in the box frame,
+    from `world.ACTION_LAYOUT` via `world.action_geometry`, and each action's force and torque."""
+    points, dirs = action_geometry(config)
+    force, torque = action_wrenches(config)
+    fig, ax = _figure(figsize=(6.4, 4.6))
+    a = ax[0, 0]
+    _draw_box(a, config, (0.0, 0.0), 0.0, alpha=0.5)
+    arrow = 28.0
+    for k, ((px, py), (dx, dy)) in enumerate(zip(points, dirs)):
+        tail = (px - dx * arrow, py - dy * arrow)
+        a.annotate("", xy=(px, py), xytext=tail, arrowprops={"arrowstyle": "-|>", "color": "#d62728", "lw": 1.5})
+        a.plot(px, py, "o", color="black", ms=3)
+        off = 1.5 * arrow
+        side = 0.0 if dx else (1.0 if px > 0 else -1.0)  # labels of the off-centre pushes fan out sideways
+        t = 0.0 if abs(torque[k]) < 1e-9 else torque[k]
+        a.text(px - dx * off + side * 14, py - dy * off, f"{ACTION_NAMES[k]}\ntorque {t:+.0f}", ha="center",
+               va="center", fontsize=8)
+    a.annotate("", xy=(config.box_size[0] / 2 - 8, 0), xytext=(-config.box_size[0] / 2 + 8, 0),
+               arrowprops={"arrowstyle": "->", "color": "grey", "ls": "--"})
+    a.text(0, 4, "long axis (box frame +x)", fontsize=7, color="grey", ha="center")
+    half = config.box_size[0] / 2 + 70
+    a.set(xlim=(-half, half + 30), ylim=(-half * 0.75, half * 0.75), aspect="equal",
+          title=f"six actions (Fig. 4): push {config.push_force:g} each, off-centre by l = {config.l:g}")
+    a.set_xlabel("box frame x", fontsize=8)
+    a.set_ylabel("box frame y", fontsize=8)
+    return fig
+
+
+def reward_terms(config: Config) -> object:
+    """Each reward term over its variable: eq. (2) R_distance over Dist_old - Dist_new, eq. (3)
+    R_rotation over α2 - α1, eq. (4) R_obstacle over ψ, and eq. (5) R over the distance
+    gained for a few ψ (no rotation)."""
+    fig, ax = _figure(2, 2, figsize=(9.0, 6.2))
+    gain = np.linspace(-3, 3, 121)
+    ax[0, 0].plot(gain, r_distance(gain, 0.0, config.c_d), color="black")
+    ax[0, 0].set(xlabel="Dist_old - Dist_new (arena units per step)", ylabel="R_distance",
+                 title=f"eq. (2): c_d = {config.c_d:g}")
+    turn = np.linspace(-90, 90, 361)
+    ax[0, 1].plot(turn, r_rotation(0.0, np.radians(turn)), color="black")
+    zero = math.degrees(math.acos(0.9))
+    for z in (-zero, zero):
+        ax[0, 1].axvline(z, color="grey", ls=":", lw=0.8)
+    ax[0, 1].axhline(0, color="grey", lw=0.6)
+    ax[0, 1].set(xlabel="α2 - α1 (degrees per step)", ylabel="R_rotation",
+                 title=f"eq. (3): positive only for |Δα| < {zero:.2f}°")
+    psi = np.linspace(0, math.pi, 181)
+    ax[1, 0].plot(np.degrees(psi), r_obstacle(psi), color="black", label="obstacle detected")
+    ax[1, 0].axhline(float(r_obstacle(np.nan)), color="#2ca02c", ls="--", label="no obstacle: 1.0")
+    ax[1, 0].set(xlabel="ψ, net force vs. nearest obstacle (degrees)", ylabel="R_obstacle", title="eq. (4)")
+    ax[1, 0].legend(fontsize=8)
+    for p, label in ((None, "no obstacle"), (math.pi, "ψ = 180°"), (math.pi / 2, "ψ = 90°"), (0.0, "ψ = 0°")):
+        r_obs = r_obstacle(np.nan if p is None else p)
+        r = total_reward(r_distance(gain, 0.0, config.c_d), r_rotation(0.0, 0.0), r_obs, config.w1, config.w2,
+                         config.w3)
+        ax[1, 1].plot(gain, r, label=label)
+    ax[1, 1].axhline(0, color="grey", lw=0.6)
+    ax[1, 1].set(xlabel="Dist_old - Dist_new (no rotation)", ylabel="R",
+                 title=f"eq. (5): w = {config.w1:g}, {config.w2:g}, {config.w3:g}")
+    ax[1, 1].legend(fontsize=8)
+    return fig
+
+
+def push_table(displacements: pd.DataFrame) -> object:
+    """Travel and turn per step of each pushing combination (`push_displacements`), by robot count."""
+    fig, ax = _figure(1, 2, figsize=(9.5, 3.8), sharey=True)
+    y = np.arange(len(displacements))
+    colours = {1: "#7f7f7f", 2: "#1f77b4", 3: "#2ca02c"}
+    c = [colours.get(n, "black") for n in displacements["robots"]]
+    travel = np.hypot(displacements["forward"], displacements["sideways"])
+    ax[0, 0].barh(y, travel, color=c)
+    ax[0, 1].barh(y, displacements["turn_deg"], color=c)
+    ax[0, 0].set_yticks(y, [f"{n} robot{'s' if n > 1 else ''}: {a}" for n, a in
+                            zip(displacements["robots"], displacements["actions"])], fontsize=8)
+    ax[0, 0].invert_yaxis()
+    ax[0, 0].set(xlabel="box travel per step (arena units)", title="one robot cannot move the box")
+    ax[0, 1].set(xlabel="turn per step (degrees, CCW +)", title="two can push and turn it")
+    ax[0, 1].axvline(0, color="grey", lw=0.6)
+    return fig
+
+
+# --------------------------------------------------------------------------- Fig. 5
+
+
+def trace_q(trace: pd.DataFrame) -> np.ndarray:
+    """The traced state's Q values of every trace row as one array (rows, *q.shape)."""
+    return np.stack(trace["q"].to_numpy())
+
+
+def most_visited_state(trace: pd.DataFrame, seed: int) -> int:
+    """The state a seed's round spends most steps in (ties: the smallest code)."""
+    counts = trace.loc[trace["seed"] == seed, "state"].value_counts()
+    best = counts.max()
+    return int(counts[counts == best].index.min())
+
+
+def settle_ratio(trace: pd.DataFrame, state: int, seed: int) -> tuple[float, int]:
+    """How much the updates of `state`'s Q values shrink over a round (Fig. 5 b).
+
+    The size of an update is Σ|ΔQ| over the state's entries between consecutive trace rows
+    at a step spent in `state` (the trace records Q after each step's update). The ratio is
+    the mean update size over the last third of the visits divided by that over the first
+    third: below 1 the values settle, about 1 or above they keep moving. Returns (ratio,
+    visits); NaN when there are fewer than 6 visits or the first third changes nothing.
+    """
+    rows = trace[trace["seed"] == seed].sort_values("step")
+    q = trace_q(rows).reshape(len(rows), -1)
+    prev = np.vstack([np.zeros((1, q.shape[1])), q[:-1]])
+    size = np.abs(q - prev).sum(axis=1)[rows["state"].to_numpy() == state]
+    n = len(size)
+    if n < 6:
+        return math.nan, n
+    third = n // 3
+    first, last = size[:third].mean(), size[-third:].mean()
+    return (math.nan if first == 0 else float(last / first)), n
+
+
+def fig5_summary(results: dict, state: int = 5) -> pd.DataFrame:
+    """One row per algorithm and seed of the Fig. 5 runs: steps, success, visits to `state`,
+    its settle ratio, and the most visited state. `results` maps algo to `train(...)` results
+    made with ``trace_state=state``."""
+    rows = []
+    for algo, res in results.items():
+        for _, r in res.log.iterrows():
+            seed = int(r["seed"])
+            ratio, visits = settle_ratio(res.trace, state, seed)
+            rows.append({"algo": algo, "seed": seed, "steps": int(r["steps"]), "success": bool(r["success"]),
+                         "visits": visits, "settle_ratio": ratio,
+                         "most_visited": most_visited_state(res.trace, seed)})
+    return pd.DataFrame(rows)
+
+
+def fig5(results: dict, scene: Map, config: Config, seed: int, state: int = 5,
+         extra: dict | None = None) -> object:
+    """Fig. 5 for both algorithms: (a) the box's path, (b) the Q history of `state`,
+    (c) the reward per step.
+
+    `results` maps algo to a `train(...)` result of one round on `scene` with
+    ``trace_state=state``; `seed` is drawn bold, the other seeds faintly. `extra` maps algo
+    to (state, result) traced at another state (e.g. the most visited one), drawn as a
+    fourth row.
+    """
+    algos = [a for a in ALGOS if a in results]
+    nrows = 4 if extra else 3
+    fig, ax = _figure(nrows, len(algos), figsize=(5.2 * len(algos), 3.3 * nrows + 1.2),
+                      height_ratios=[1.35] + [1] * (nrows - 1))
+    for j, algo in enumerate(algos):
+        res = results[algo]
+        tr = res.trace
+        label = ALGO_LABELS[algo]
+        col = j + 1
+        a = ax[0, j]
+        draw_map(a, scene, config)
+        for s, g in tr.groupby("seed"):
+            bold = s == seed
+            a.plot(g["x"], g["y"], color=ALGO_COLOURS[algo] if bold else "black", lw=1.4 if bold else 0.6,
+                   alpha=1 if bold else SEED_ALPHA, zorder=5 if bold else 3)
+        ok = res.log.set_index("seed")["success"]
+        a.set_title(f"(a{col}) {label}: box paths, seed {seed} bold\n"
+                    f"{int(ok.sum())}/{len(ok)} seeds reach the goal in one round", fontsize=9)
+        _q_history(ax[1, j], tr, seed, state, algo, f"(b{col})")
+        _reward_history(ax[2, j], tr, seed, f"(c{col}) {label}")
+        if extra and algo in extra:
+            s2, res2 = extra[algo]
+            _q_history(ax[3, j], res2.trace, seed, s2, algo, f"(b{col}')")
+    return fig
+
+
+def _q_history(ax, trace: pd.DataFrame, seed: int, state: int, algo: str, tag: str) -> None:
+    rows = trace[trace["seed"] == seed].sort_values("step")
+    q = trace_q(rows)
+    steps = rows["step"].to_numpy()
+    visits = int((rows["state"] == state).sum())
+    if algo == "single":  # (steps, robots, 6): colour = action, line style = robot
+        styles = ["-", "--", ":", "-.", (0, (1, 3))]
+        for i in range(q.shape[1]):
+            for k in range(q.shape[2]):
+                ax.plot(steps, q[:, i, k], color=f"C{k}", ls=styles[i % len(styles)], lw=0.9,
+                        label=ACTION_NAMES[k] if i == 0 else None)
+        ax.legend(fontsize=6, ncol=3, title="action (robot: -, --, :)", title_fontsize=6)
+    else:  # (steps, 1, 216): the joint actions ever updated
+        flat = q[:, 0, :]
+        used = np.flatnonzero(np.abs(flat).max(axis=0) > 0)
+        for k in used:
+            ax.plot(steps, flat[:, k], lw=0.9)
+        ax.text(0.01, 0.97, f"{len(used)} of {flat.shape[1]} joint actions updated", transform=ax.transAxes,
+                va="top", fontsize=7)
+    ax.set(xlabel="step", ylabel=f"Q(s = {state}, ·)")
+    ax.set_title(f"{tag} Q history of state {state}: {visits} visits (seed {seed})", fontsize=9)
+
+
+def _reward_history(ax, trace: pd.DataFrame, seed: int, title: str, window: int = 50) -> None:
+    for s, g in trace.groupby("seed"):
+        g = g.sort_values("step")
+        if s == seed:
+            ax.plot(g["step"], g["reward"], color="black", lw=0.3, alpha=0.5)
+        smooth = g["reward"].rolling(window, min_periods=1).mean()
+        ax.plot(g["step"], smooth, color="#d62728" if s == seed else "grey", lw=1.2 if s == seed else 0.6,
+                alpha=1 if s == seed else SEED_ALPHA)
+    ax.axhline(0, color="grey", lw=0.6)
+    ax.set(xlabel="step", ylabel="reward R (eq. 5)")
+    ax.set_title(f"{title}: reward per step (red: {window}-step mean; grey: other seeds)", fontsize=9)
+
+
+# --------------------------------------------------------------------------- Figs. 6-7
+
+
+def steps_before_after(test: pd.DataFrame, algo: str, max_steps: int = 5000) -> object:
+    """Figs. 6 b-d / 7 a-c: steps per test round before and after training, and their density.
+
+    `test` is the study's test log (columns algo, after, seed, round, steps). Each seed is a
+    faint line; the bold line is the mean over seeds per test round; the shaded band and the
+    label give the mean over seeds with its 95% bootstrap interval. The density panel pools
+    every test round (bold) and draws each seed's own density faintly.
+    """
+    d = test[test["algo"] == algo]
+    fig, ax = _figure(1, 3, figsize=(13.0, 3.8))
+    label = ALGO_LABELS[algo]
+    for j, after in enumerate((False, True)):
+        a = ax[0, j]
+        part = d[d["after"] == after]
+        wide = part.pivot_table(index="seed", columns="round", values="steps")
+        for _, row in wide.iterrows():
+            a.plot(wide.columns, row.to_numpy(), color=PHASE_COLOURS[after], alpha=SEED_ALPHA, lw=0.8, marker=".",
+                   ms=3)
+        a.plot(wide.columns, wide.mean(axis=0).to_numpy(), color="black", lw=1.5, label="mean over seeds")
+        seeds = per_seed(part, "steps")["steps"].to_numpy()
+        m = seeds.mean()
+        lo, hi = bootstrap_ci(seeds)
+        a.axhspan(lo, hi, color=PHASE_COLOURS[after], alpha=0.2)
+        a.axhline(m, color=PHASE_COLOURS[after], lw=1.2, ls="--",
+                  label=f"{m:,.0f} steps [{lo:,.0f}, {hi:,.0f}]")
+        fail = 1 - part["success"].mean()
+        a.xaxis.get_major_locator().set_params(integer=True)
+        a.set(ylim=(0, max_steps * 1.05), xlabel="test round", ylabel="steps per round",
+              title=f"{'AFTER' if after else 'BEFORE'} training: {len(seeds)} seeds, {fail:.0%} failed")
+        a.legend(fontsize=7, loc="lower right")
+    a = ax[0, 2]
+    for after in (False, True):
+        part = d[d["after"] == after]
+        for _, g in part.groupby("seed"):
+            x, f = density(g["steps"], 0, max_steps)
+            a.plot(x, f, color=PHASE_COLOURS[after], alpha=SEED_ALPHA, lw=0.7)
+        x, f = density(part["steps"], 0, max_steps)
+        a.plot(x, f, color=PHASE_COLOURS[after], lw=2, ls="-" if after else "--",
+               label="after training" if after else "before training")
+    a.set(xlabel="steps per round", ylabel="density", xlim=(0, max_steps),
+          title="density (reflected at 0 and the step limit)")
+    a.legend(fontsize=8)
+    fig.suptitle(f"{label} on the 11-obstacle map: test rounds before and after training", fontsize=11)
+    return fig
+
+
+def learning_curve(train: pd.DataFrame, algos: Sequence[str] = ALGOS, bins: int = 100) -> object:
+    """Steps and success rate over training rounds: each seed faint (block means of rounds),
+    the mean over seeds bold with its 95% bootstrap band."""
+    fig, ax = _figure(1, 2, figsize=(11.0, 3.8))
+    for algo in algos:
+        d = train[train["algo"] == algo]
+        if d.empty:
+            continue
+        for a, value, scale in ((ax[0, 0], "steps", 1.0), (ax[0, 1], "success", 1.0)):
+            x, _, m = binned_rounds(d.assign(success=d["success"].astype(float)), value, bins)
+            m = m * scale
+            for row in m:
+                a.plot(x, row, color=ALGO_COLOURS[algo], alpha=SEED_ALPHA, lw=0.7)
+            mean, lo, hi = mean_band(m)
+            a.plot(x, mean, color=ALGO_COLOURS[algo], lw=2, label=f"{ALGO_LABELS[algo]} ({len(m)} seeds)")
+            a.fill_between(x, lo, hi, color=ALGO_COLOURS[algo], alpha=0.2, lw=0)
+    rounds = int(train["round"].max()) + 1
+    per = max(1, rounds // max(1, min(bins, rounds)))
+    ax[0, 0].set(xlabel="training round", ylabel=f"steps per round (mean of {per} rounds)",
+                 title="training rounds: steps (random scenes)")
+    ax[0, 1].set(xlabel="training round", ylabel="success rate", ylim=(-0.02, 1.02), title="success rate")
+    ax[0, 0].legend(fontsize=8)
+    return fig
+
+
+def compare_conditions(test: pd.DataFrame, value: str = "steps") -> object:
+    """Per-seed mean `value` of the test rounds for each algorithm before and after training:
+    each seed a dot, the mean over seeds with its 95% bootstrap interval."""
+    fig, ax = _figure(figsize=(6.4, 3.8))
+    a = ax[0, 0]
+    ticks, labels = [], []
+    rng = np.random.default_rng(0)
+    for i, algo in enumerate(ALGOS):
+        for j, after in enumerate((False, True)):
+            part = test[(test["algo"] == algo) & (test["after"] == after)]
+            if part.empty:
+                continue
+            x0 = i * 2.5 + j
+            seeds = per_seed(part, value)[value].to_numpy(dtype=float)
+            a.scatter(x0 + rng.uniform(-0.12, 0.12, len(seeds)), seeds, color=ALGO_COLOURS[algo],
+                      alpha=0.5, s=14)
+            lo, hi = bootstrap_ci(seeds)
+            a.errorbar([x0 + 0.3], [seeds.mean()], yerr=[[seeds.mean() - lo], [hi - seeds.mean()]], fmt="s",
+                       color="black", capsize=4, ms=5)
+            ticks.append(x0 + 0.15)
+            labels.append(f"{ALGO_LABELS[algo]}\n{'after' if after else 'before'}")
+    a.set_xticks(ticks, labels, fontsize=8)
+    a.set(ylabel=f"mean {value} per test round (one dot per seed)",
+          title="the study: per-seed means, mean over seeds with 95% interval")
+    return fig
+
+
+# --------------------------------------------------------------------------- verdict
+
+
+@dataclass(frozen=True)
+class VerdictRules:
+    """The thresholds that turn measurements into reproduced / partly / not reproduced.
+
+    Every interval is a 95% bootstrap interval over seeds. Effects are relative drops in
+    mean steps per round, (before - after) / before, computed per seed.
+    """
+
+    simple_success: float = 0.5
+    """Fig. 5 claim: an algorithm is effective in a simple environment when more than this
+    share of untrained teams reach the goal within one round."""
+    single_drop: float = 0.5
+    """Single-Q claim (5,000 → ~1,000 steps, a drop of ~80%): the drop must exclude 0 and
+    reach this share to count as the paper's effect."""
+    team_margin: float = 0.2
+    """Team Q claim (no improvement): a drop below this share is "no improvement"."""
+    settle: float = 1.0
+    """Q-convergence claim: the settle ratio (late over early update size) must be below this."""
+    confidence: float = CONFIDENCE
+
+
+def judge_above(estimate: float, low: float, high: float, threshold: float) -> str:
+    """A claim that a quantity exceeds `threshold`: reproduced when the whole interval does,
+    partly when only the estimate does, not reproduced when the estimate does not."""
+    if not np.isfinite(estimate):
+        return "not reproduced"
+    if estimate > threshold:
+        return "reproduced" if low > threshold else "partly"
+    return "not reproduced"
+
+
+def judge_below(estimate: float, low: float, high: float, threshold: float) -> str:
+    """The mirror of `judge_above`: a claim that a quantity stays below `threshold`."""
+    return judge_above(-estimate, -high, -low, -threshold)
+
+
+def judge_effect(estimate: float, low: float, high: float, magnitude: float) -> str:
+    """A claimed effect of a given size: reproduced when the interval excludes 0 and the
+    estimate reaches `magnitude`; partly when only one of the two holds; not otherwise."""
+    if not np.isfinite(estimate):
+        return "not reproduced"
+    hits = int(low > 0) + int(estimate >= magnitude)
+    return OUTCOMES[2 - hits]
+
+
+def combine(verdicts: Sequence[str]) -> str:
+    """A claim about both algorithms: reproduced if both parts are, not reproduced if neither
+    part is even partly, partly otherwise."""
+    verdicts = list(verdicts)
+    if all(v == "reproduced" for v in verdicts):
+        return "reproduced"
+    if all(v == "not reproduced" for v in verdicts):
+        return "not reproduced"
+    return "partly"
+
+
+def relative_drop(before: pd.DataFrame, after: pd.DataFrame, value: str = "steps") -> np.ndarray:
+    """Per seed, (mean before - mean after) / mean before of `value`; seeds present in both."""
+    b = per_seed(before, value).set_index("seed")[value]
+    a = per_seed(after, value).set_index("seed")[value]
+    common = b.index.intersection(a.index)
+    return ((b[common] - a[common]) / b[common]).to_numpy(dtype=float)
+
+
+def training_drop(train: pd.DataFrame, share: float = 0.1) -> np.ndarray:
+    """Per seed, the relative drop in mean steps from the first to the last `share` of training rounds."""
+    rounds = int(train["round"].max()) + 1
+    k = max(1, int(round(share * rounds)))
+    first = train[train["round"] < k]
+    last = train[train["round"] >= rounds - k]
+    return relative_drop(first, last)
+
+
+def _fmt(est: float, ci: tuple[float, float], pct: bool = False) -> str:
+    if pct:
+        return f"{est:+.0%} [{ci[0]:+.0%}, {ci[1]:+.0%}]"
+    return f"{est:,.2f} [{ci[0]:,.2f}, {ci[1]:,.2f}]"
+
+
+def _mean_ci(values) -> tuple[float, tuple[float, float]]:
+    v = np.asarray(values, dtype=float)
+    v = v[~np.isnan(v)]
+    return (float(v.mean()) if len(v) else math.nan), bootstrap_ci(v)
+
+
+def claim_after_training(test: pd.DataFrame, rules: VerdictRules = VerdictRules()) -> dict:
+    """Single-Q better than Team Q after training: difference of mean steps (team - single), per seed."""
+    after = test[test["after"]]
+    single = per_seed(after[after["algo"] == "single"], "steps")["steps"].to_numpy(dtype=float)
+    team = per_seed(after[after["algo"] == "team"], "steps")["steps"].to_numpy(dtype=float)
+    est = float(team.mean() - single.mean()) if len(single) and len(team) else math.nan
+    lo, hi = bootstrap_diff_ci(team, single, confidence=rules.confidence)
+    return {"estimate": est, "ci_low": lo, "ci_high": hi,
+            "measured": f"Team Q - single-Q steps after training: {est:+,.0f} [{lo:+,.0f}, {hi:+,.0f}] "
+                        f"(single {single.mean():,.0f}, Team Q {team.mean():,.0f})",
+            "rule": "reproduced if the interval of (Team Q - single) lies above 0; partly if only the "
+                    "estimate does; else not reproduced",
+            "verdict": judge_above(est, lo, hi, 0.0)}
+
+
+def claim_single_improves(drops: np.ndarray, rules: VerdictRules = VerdictRules(), what: str = "test") -> dict:
+    """Single-Q improves with training: relative drop in steps, per seed."""
+    est, (lo, hi) = _mean_ci(drops)
+    return {"estimate": est, "ci_low": lo, "ci_high": hi,
+            "measured": f"drop in steps ({what}): {_fmt(est, (lo, hi), pct=True)}",
+            "rule": f"reproduced if the drop's interval excludes 0 and the drop is >= {rules.single_drop:.0%}; "
+                    "partly if only one holds; else not reproduced",
+            "verdict": judge_effect(est, lo, hi, rules.single_drop)}
+
+
+def claim_team_flat(drops: np.ndarray, rules: VerdictRules = VerdictRules(), what: str = "test") -> dict:
+    """Team Q does not improve with training: relative drop in steps, per seed."""
+    est, (lo, hi) = _mean_ci(drops)
+    return {"estimate": est, "ci_low": lo, "ci_high": hi,
+            "measured": f"drop in steps ({what}): {_fmt(est, (lo, hi), pct=True)}",
+            "rule": f"reproduced if the whole interval of the drop is below {rules.team_margin:.0%}; "
+                    "partly if only the estimate is; else not reproduced",
+            "verdict": judge_below(est, lo, hi, rules.team_margin)}
+
+
+def verdict_table(test: pd.DataFrame, fig5: pd.DataFrame, rules: VerdictRules = VerdictRules()) -> pd.DataFrame:
+    """The paper's claims (Secs. V-VI), one per row, each judged from the data by its rule.
+
+    Parameters
+    ----------
+    test : DataFrame
+        The study's test log: algo, after, seed, round, steps, success (`companion.run("study")["test"]`).
+    fig5 : DataFrame
+        `fig5_summary` of the untrained Fig. 5 runs: algo, seed, success, settle_ratio.
+    rules : VerdictRules
+        The thresholds.
+
+    Returns
+    -------
+    DataFrame
+        Columns claim, paper, measured, rule, verdict, estimate, ci_low, ci_high (the numbers
+        behind the verdict; for two-algorithm claims, those of the weaker algorithm).
+    """
+    rows = []
+
+    def per_algo(values: dict[str, np.ndarray], judge, threshold, fmt) -> dict:
+        parts, verdicts, worst = [], [], None
+        for algo in ALGOS:
+            est, (lo, hi) = _mean_ci(values.get(algo, []))
+            v = judge(est, lo, hi, threshold)
+            verdicts.append(v)
+            parts.append(f"{ALGO_LABELS[algo]} {fmt(est, lo, hi)} -> {v}")
+            if worst is None or OUTCOMES.index(v) > OUTCOMES.index(worst[3]):
+                worst = (est, lo, hi, v)
+        return {"estimate": worst[0], "ci_low": worst[1], "ci_high": worst[2], "measured": "; ".join(parts),
+                "verdict": combine(verdicts)}
+
+    success = {a: fig5.loc[fig5["algo"] == a, "success"].to_numpy(dtype=float) for a in ALGOS}
+    r = per_algo(success, judge_above, rules.simple_success, lambda e, lo, hi: f"{e:.0%} [{lo:.0%}, {hi:.0%}]")
+    rows.append({"claim": "Both algorithms are effective in a simple environment",
+                 "paper": "Fig. 5 (a): untrained robots push the box to the goal with either algorithm (one run each)",
+                 **r, "measured": "success in one untrained round: " + r["measured"],
+                 "rule": f"per algorithm: reproduced if the success rate's interval lies above "
+                         f"{rules.simple_success:.0%}, partly if only the estimate does; the claim is reproduced "
+                         "if both are, not reproduced if neither is even partly, partly otherwise"})
+    before, after = test[~test["after"]], test[test["after"]]
+    drops = {a: relative_drop(before[before["algo"] == a], after[after["algo"] == a]) for a in ALGOS}
+    rows.append({"claim": "Single-agent Q improves with training on the 11-obstacle map",
+                 "paper": "Fig. 6: steps per round fall from ~5,000 to ~1,000 after 10,000 training rounds",
+                 **claim_single_improves(drops["single"], rules, "before -> after, per seed")})
+    rows.append({"claim": "Team Q does not improve with training",
+                 "paper": "Fig. 7: steps per round stay near 5,000 before and after training",
+                 **claim_team_flat(drops["team"], rules, "before -> after, per seed")})
+    rows.append({"claim": "Single-agent Q does better than Team Q after training",
+                 "paper": "Figs. 6 d vs 7 c: single-Q's density sits at fewer steps",
+                 **claim_after_training(test, rules)})
+    ratios = {a: np.log(np.clip(fig5.loc[fig5["algo"] == a, "settle_ratio"].to_numpy(dtype=float), 1e-9, None))
+              for a in ALGOS}
+    r = per_algo(ratios, judge_below, math.log(rules.settle),
+                 lambda e, lo, hi: f"{math.exp(e):.2f} [{math.exp(lo):.2f}, {math.exp(hi):.2f}]"
+                 if np.isfinite(e) and np.isfinite(lo) else "n/a")
+    rows.append({"claim": "The Q values converge",
+                 "paper": "Fig. 5 (b): the Q values of state 5 settle to fixed values within one round",
+                 **r, "estimate": math.exp(r["estimate"]) if np.isfinite(r["estimate"]) else math.nan,
+                 "ci_low": math.exp(r["ci_low"]) if np.isfinite(r["ci_low"]) else math.nan,
+                 "ci_high": math.exp(r["ci_high"]) if np.isfinite(r["ci_high"]) else math.nan,
+                 "measured": "settle ratio of state 5 (late / early update size, geometric mean over seeds): "
+                             + r["measured"],
+                 "rule": f"per algorithm: reproduced if the ratio's interval lies below {rules.settle:g}, partly if "
+                         "only the estimate does; combined as for Fig. 5 (a)"})
+    cols = ["claim", "paper", "measured", "rule", "verdict", "estimate", "ci_low", "ci_high"]
+    return pd.DataFrame(rows)[cols]
+
+
+def sensitivity_table(sens: dict[str, pd.DataFrame], rules: VerdictRules = VerdictRules(),
+                      baseline: str = "baseline") -> pd.DataFrame:
+    """For every decision of the sensitivity study, the two verdicts that matter.
+
+    For label L, an algorithm L does not concern is taken from the baseline. Measured:
+    single-Q better than Team Q after training (mean steps of the test rounds, Team Q -
+    single); improvement with training (relative drop in mean steps from the first to the
+    last 10% of training rounds: the sensitivity jobs test only after training). Columns:
+    label, algos (which the decision concerns), after_training (measured), after_verdict,
+    single_improves, single_verdict, team_improves, team_verdict, changes (which verdicts
+    differ from the baseline's).
+    """
+    train, test = sens["train"], sens["test"]
+    labels = list(dict.fromkeys(train["label"]))
+    rows = []
+    for label in labels:
+        own = set(train.loc[train["label"] == label, "algo"])
+
+        def pick(df, algo, label=label, own=own):
+            return df[(df["label"] == (label if algo in own else baseline)) & (df["algo"] == algo)]
+
+        t = pd.concat([pick(test, a) for a in ALGOS]).assign(after=True)
+        after = claim_after_training(t, rules)
+        single = claim_single_improves(training_drop(pick(train, "single")), rules, "training, first -> last 10%")
+        team = claim_team_flat(training_drop(pick(train, "team")), rules, "training, first -> last 10%")
+        rows.append({"label": label, "algos": ", ".join(a for a in ALGOS if a in own),
+                     "after_training": after["measured"].split(": ", 1)[1], "after_verdict": after["verdict"],
+                     "single_improves": single["measured"].split(": ", 1)[1], "single_verdict": single["verdict"],
+                     "team_improves": team["measured"].split(": ", 1)[1], "team_verdict": team["verdict"]})
+    out = pd.DataFrame(rows)
+    base = out[out["label"] == baseline]
+    names = {"after_verdict": "single vs Team Q", "single_verdict": "single improves", "team_verdict": "Team Q flat"}
+    if len(base):
+        b = base.iloc[0]
+        out["changes"] = [", ".join(n for c, n in names.items() if r[c] != b[c]) or "no"
+                          for _, r in out.iterrows()]
+    return out
+
+
+def sensitivity_figure(sens: dict[str, pd.DataFrame], baseline: str = "baseline") -> object:
+    """Mean steps per test round after training for every decision of the sensitivity study:
+    each seed a dot, the mean over seeds with its 95% bootstrap interval, per algorithm."""
+    test = sens["test"]
+    labels = list(dict.fromkeys(sens["train"]["label"]))
+    fig, ax = _figure(figsize=(8.0, 0.55 * len(labels) + 1.6))
+    a = ax[0, 0]
+    rng = np.random.default_rng(0)
+    for i, label in enumerate(labels):
+        for j, algo in enumerate(ALGOS):
+            part = test[(test["label"] == label) & (test["algo"] == algo)]
+            if part.empty:
+                continue
+            y = i + (j - 0.5) * 0.3
+            seeds = per_seed(part, "steps")["steps"].to_numpy(dtype=float)
+            a.scatter(seeds, y + rng.uniform(-0.05, 0.05, len(seeds)), color=ALGO_COLOURS[algo], alpha=0.4, s=10)
+            lo, hi = bootstrap_ci(seeds)
+            a.errorbar([seeds.mean()], [y], xerr=[[seeds.mean() - lo], [hi - seeds.mean()]], fmt="s",
+                       color=ALGO_COLOURS[algo], capsize=3, ms=4, label=ALGO_LABELS[algo] if i == 0 else None)
+    a.set_yticks(range(len(labels)), labels, fontsize=8)
+    a.invert_yaxis()
+    a.set(xlabel="mean steps per test round after training (one dot per seed)",
+          title="sensitivity: each decision changed alone")
+    handles, names = a.get_legend_handles_labels()
+    if handles:
+        a.legend(fontsize=8, loc="best")
+    return fig

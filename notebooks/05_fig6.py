@@ -1,0 +1,81 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 05 · Fig. 6: single-agent Q before and after training (Sec. V-B)
+#
+# The paper trains single-agent Q for 10,000 rounds on random scenes (Sec. V) and compares
+# test rounds on "the same tricky environment with eleven obstacles" (Fig. 6 a) before and
+# after: (b) steps per round before training, (c) after, (d) their density. It reports that
+# "the total number of steps per round is decreased from 5,000 to 1,000" (5,000 is the step
+# limit: a failed round).
+#
+# The study (`companion.run("study", scale)`) does this for 10 seeds at paper scale: each
+# seed trains its own team, then plays 50 test rounds on `data/maps/fig6.json` from its
+# trained tables ("after") and 50 from zero tables ("before"). Test rounds start from the
+# same tables each time and the robots go on learning within a round, as the paper's robots
+# always do (gap 12, `docs/decisions.md`). At quick scale the same code runs 3 seeds,
+# 20 training rounds and 3 test rounds, which only checks that everything runs.
+
+# %% tags=["parameters"]
+import os
+
+scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": Figs. 6-7 as in the paper; "quick": a smoke test
+figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
+algo = "single"
+
+# %%
+from boxpush import Config, companion, fig6_map
+from boxpush import figures as F
+
+scale, figures_dir = F.resolve_parameters(scale, figures_dir)
+print(f"scale: {scale}; figures: {figures_dir}")
+study = companion.run("study", scale)  # read from data/cache; computed only if missing
+train, test = study["train"], study["test"]
+print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training rounds; "
+      f"{test['round'].max() + 1} test rounds per seed before and after")
+
+# %%
+F.publish(F.scene_map(fig6_map(), Config(), "Fig. 6 (a): the test map, 11 obstacles"), "fig6a", figures_dir)
+
+# %% [markdown]
+# ## Steps per test round, before and after training (Fig. 6 b-d)
+#
+# Each seed is a faint line; the dashed line and band are the mean over seeds and its 95%
+# bootstrap interval (the seed, one trained team, is the unit of replication). The density
+# pools every test round; it is reflected at 0 and at the 5,000-step limit so that the
+# failed rounds piled at the limit stay inside it.
+
+# %%
+F.publish(F.steps_before_after(test, algo), "fig6", figures_dir)
+
+# %%
+summary = (test[test["algo"] == algo].groupby("after")
+           .agg(rounds=("steps", "size"), mean_steps=("steps", "mean"), success=("success", "mean")))
+summary.index = summary.index.map({False: "before", True: "after"})
+for phase in ("before", "after"):
+    seeds = F.per_seed(test[(test["algo"] == algo) & (test["after"] == (phase == "after"))], "steps")["steps"]
+    lo, hi = F.bootstrap_ci(seeds)
+    summary.loc[phase, "95% interval"] = f"[{lo:,.0f}, {hi:,.0f}]"
+summary.round(3)
+
+# %% [markdown]
+# ## Learning curve
+#
+# The paper shows only the two ends. The training log shows the way between: steps and
+# success per training round (on random scenes, so noisier than the test), in blocks of
+# rounds, each seed faint and the mean over seeds with its 95% bootstrap band.
+
+# %%
+F.publish(F.learning_curve(train, [algo]), "fig6_learning_curve", figures_dir)
+
+# %% [markdown]
+# Whether this reproduces the paper's claim is decided in notebook 07, by a rule written
+# there and computed from these numbers.

@@ -1,0 +1,100 @@
+"""Build helpers for the companion notebooks (called by the Makefile; not a notebook).
+
+``python notebooks/nbtools.py finalize EXECUTED OUT``
+    Turn a notebook executed by papermill into the file that is kept: drop papermill's
+    ``injected-parameters`` cell (the parameters are kept in the notebook's metadata, and
+    ``BOXPUSH_SCALE`` reproduces them under nbval), and drop run timestamps and durations,
+    so that the kept notebook's code cells are exactly those of its ``.py`` twin (jupytext
+    pairing then opens it without "more recent" errors) and a rerun changes only what the
+    run changed. Written atomically.
+
+``python notebooks/nbtools.py index HTML_DIR``
+    Write ``HTML_DIR/index.html`` listing the notebooks converted there, by title.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import nbformat
+
+TIMING = ("start_time", "end_time", "duration", "input_path", "output_path")
+
+
+def finalize(executed: str, out: str) -> None:
+    """Strip the injected-parameters cell and run timings from `executed`, write it to `out`."""
+    nb = nbformat.read(executed, as_version=4)
+    nb.cells = [c for c in nb.cells if "injected-parameters" not in c.get("metadata", {}).get("tags", [])]
+    for cell in nb.cells:
+        cell.metadata.pop("papermill", None)
+        cell.metadata.pop("execution", None)
+    pm = nb.metadata.get("papermill", {})
+    for key in TIMING:
+        pm.pop(key, None)
+    pm.pop("environment_variables", None)
+    target = Path(out)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        nbformat.write(nb, tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def title(notebook: Path) -> str:
+    """The first markdown heading of a notebook, else its file name."""
+    nb = nbformat.read(notebook, as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "markdown":
+            for line in cell.source.splitlines():
+                if line.startswith("#"):
+                    return line.lstrip("#").strip()
+    return notebook.stem
+
+
+def index(html_dir: str, notebooks_dir: str) -> None:
+    """Write html_dir/index.html: one link per converted notebook, titled from its source."""
+    out = Path(html_dir)
+    items = []
+    for page in sorted(out.glob("[0-9][0-9]_*.html")):
+        source = Path(notebooks_dir) / f"{page.stem}.ipynb"
+        name = title(source) if source.exists() else page.stem
+        items.append(f'  <li><a href="{html.escape(page.name)}">{html.escape(name)}</a></li>')
+    body = "\n".join(items)
+    (out / "index.html").write_text(f"""<!DOCTYPE html>
+<html lang="en">
+<head><meta charset="utf-8"><title>boxpush: the companion notebooks</title>
+<style>body {{ font-family: sans-serif; max-width: 46em; margin: 3em auto; line-height: 1.5; }}</style>
+</head>
+<body>
+<h1>boxpush: a companion to Wang &amp; de Silva, IROS 2006</h1>
+<p>Multi-robot box-pushing: single-agent Q vs. Team Q. The executed notebooks, in reading order:</p>
+<ol>
+{body}
+</ol>
+</body>
+</html>
+""", encoding="utf-8")
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) == 3 and argv[0] == "finalize":
+        finalize(argv[1], argv[2])
+    elif len(argv) == 3 and argv[0] == "index":
+        index(argv[1], argv[2])
+    else:
+        print(__doc__, file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))

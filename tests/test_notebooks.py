@@ -1,0 +1,92 @@
+"""Tests of the companion notebooks as files: pairing, parameters, outputs fit to commit.
+
+Executing them is nbval's job (`make test`: ``BOXPUSH_SCALE=quick pytest --nbval-lax
+notebooks``); these tests only read the files, so they are fast.
+"""
+
+import json
+import re
+from pathlib import Path
+
+import jupytext
+import nbformat
+import pytest
+
+NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
+SOURCES = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.py"))
+ROOT = NOTEBOOKS.parent
+
+
+def cells(nb, kind):
+    """Sources of the cells of one kind, papermill's injected cell aside."""
+    return [c.source.strip() for c in nb.cells
+            if c.cell_type == kind and "injected-parameters" not in c.metadata.get("tags", [])]
+
+
+def test_there_are_eight_notebooks_each_with_its_ipynb():
+    """notebooks/ holds the eight NN_*.py sources, and every source has an .ipynb twin and vice versa."""
+    assert len(SOURCES) == 8
+    assert {p.stem for p in SOURCES} == {p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")}
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_py_and_ipynb_agree_in_code(source):
+    """The code cells of the .py source and of its paired .ipynb are the same, in order."""
+    text = jupytext.read(source)
+    stored = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+    assert cells(text, "code") == cells(stored, "code"), (
+        f"{source.name} and its .ipynb differ in code: rerun `make reproduce` (or, for a change that "
+        f"cannot alter outputs, `jupytext --update --to ipynb notebooks/{source.name}`)")
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_py_and_ipynb_agree_in_text(source):
+    """The markdown cells of the .py source and of its .ipynb are the same (the HTML site shows the .ipynb)."""
+    text = jupytext.read(source)
+    stored = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+    assert cells(text, "markdown") == cells(stored, "markdown"), (
+        f"run `jupytext --update --to ipynb notebooks/{source.name}` to copy the text into the .ipynb")
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_paired_as_ipynb_and_py_percent(source):
+    """Both files carry the jupytext pairing ipynb,py:percent."""
+    for nb in (jupytext.read(source), nbformat.read(source.with_suffix(".ipynb"), as_version=4)):
+        assert nb.metadata["jupytext"]["formats"] == "ipynb,py:percent"
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_first_code_cell_is_the_papermill_parameters_cell(source):
+    """The first code cell is tagged `parameters`, defines scale from BOXPUSH_SCALE and figures_dir."""
+    nb = jupytext.read(source)
+    first = next(c for c in nb.cells if c.cell_type == "code")
+    assert "parameters" in first.metadata.get("tags", [])
+    assert 'scale = os.environ.get("BOXPUSH_SCALE", "paper")' in first.source
+    assert re.search(r"^figures_dir = None", first.source, re.M)
+    assert "resolve_parameters(scale, figures_dir)" in "\n".join(cells(nb, "code"))
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_stored_notebook_ran_cleanly_and_is_fit_to_commit(source):
+    """The stored .ipynb is executed, without errors, without papermill's injected cell or
+    timings, and without absolute paths of this machine (tracebacks, warnings) in its outputs."""
+    path = source.with_suffix(".ipynb")
+    nb = nbformat.read(path, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(c.execution_count is not None for c in code), "not executed: run `make reproduce`"
+    assert not [o for c in code for o in c.outputs if o.output_type == "error"]
+    assert not [c for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    assert "start_time" not in nb.metadata.get("papermill", {})
+    raw = path.read_text(encoding="utf-8")
+    for leak in (str(ROOT), "site-packages", "/home/", "/tmp/", "/root/"):
+        assert leak not in raw, f"{path.name} contains {leak!r}"
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_checked_cells_print_only_text(source):
+    """Cells whose output nbval compares (NBVAL_CHECK_OUTPUT) print text only: no figures, no stderr."""
+    nb = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+    for c in nb.cells:
+        if c.cell_type == "code" and "NBVAL_CHECK_OUTPUT" in c.source:
+            for o in c.outputs:
+                assert o.output_type == "stream" and o.name == "stdout", json.dumps(o)[:200]
