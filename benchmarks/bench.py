@@ -8,8 +8,10 @@ For each algorithm and batch size, in a fresh subprocess (so peak memory is its 
   one push needs, for all worlds, with nothing else around them,
 * the ratio of the two (what the code around the physics costs), rounds/s, peak RSS.
 
-Usage: ``python benchmarks/bench.py [--batches 1 16 64 256] [--algos single team]``
-(``make bench``). Prints a Markdown table.
+Usage: ``python benchmarks/bench.py [--batches 1 16 64 256] [--algos single team]
+[--robots 3]`` (``make bench``); ``--robots 2 3 4 5 --batches 16`` measures the n-robot
+scaling. Prints a Markdown table. The rounds/s column is for the benchmark's 400-step
+round limit, not the paper's 5,000.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float) 
     import numpy as np
 
     import boxpush
+    import boxpush.learners
 
     config = boxpush.Config(max_steps=400, sync_rounds=1, n_robots=n_robots)
     trainer = boxpush.Trainer(algo, list(range(batch)), 10**9, config)
@@ -77,6 +80,7 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float) 
         "raw_pymunk_us": raw_cost * 1e6,
         "ratio": step_cost / raw_cost,
         "rounds_per_s": statistics.median(round_rates),
+        "table_mb": boxpush.learners.table_bytes(algo, n_robots) / 2**20,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
 
@@ -85,23 +89,24 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--algos", nargs="+", default=["single", "team"])
     p.add_argument("--batches", nargs="+", type=int, default=[1, 16, 64, 256])
-    p.add_argument("--robots", type=int, default=3)
+    p.add_argument("--robots", type=int, nargs="+", default=[3], help="numbers of robots n (default 3)")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--seconds", type=float, default=1.5, help="length of one timed repeat")
     p.add_argument("--one", nargs=2, metavar=("ALGO", "BATCH"), help=argparse.SUPPRESS)
     p.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
     a = p.parse_args(argv)
     if a.one:
-        print(json.dumps(measure(a.one[0], int(a.one[1]), a.repeats, a.robots, a.seconds)))
+        print(json.dumps(measure(a.one[0], int(a.one[1]), a.repeats, a.robots[0], a.seconds)))
         return
     rows = []
-    for algo in a.algos:
-        for batch in a.batches:
-            cmd = [sys.executable, __file__, "--one", algo, str(batch), "--repeats", str(a.repeats),
-                   "--robots", str(a.robots), "--seconds", str(a.seconds)]
-            out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
-            rows.append(json.loads(out.strip().splitlines()[-1]))
-            print(f"  measured {algo} batch {batch}", file=sys.stderr, flush=True)
+    for n in a.robots:
+        for algo in a.algos:
+            for batch in a.batches:
+                cmd = [sys.executable, __file__, "--one", algo, str(batch), "--repeats", str(a.repeats),
+                       "--robots", str(n), "--seconds", str(a.seconds)]
+                out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
+                rows.append(json.loads(out.strip().splitlines()[-1]))
+                print(f"  measured {algo} n={n} batch {batch}", file=sys.stderr, flush=True)
     if a.json:
         for r in rows:
             print(json.dumps(r))
@@ -112,12 +117,13 @@ def main(argv=None) -> None:
     print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
           f"numpy {numpy.__version__}, pymunk {pymunk.version}; one process, one core; medians of "
           f"{a.repeats} repeats\n")
-    print("| algo | n | batch | world-steps/s | µs/world-step | raw pymunk µs | ratio | rounds/s | peak MB |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| algo | n | batch | world-steps/s | µs/world-step | raw pymunk µs | ratio | rounds/s | "
+          "table MB/team | peak MB |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['algo']} | {r['n_robots']} | {r['batch']} | {r['world_steps_per_s']:,.0f} | "
               f"{r['us_per_world_step']:.2f} | {r['raw_pymunk_us']:.2f} | {r['ratio']:.1f} | "
-              f"{r['rounds_per_s']:.1f} | {r['peak_rss_mb']:,.0f} |")
+              f"{r['rounds_per_s']:.1f} | {r['table_mb']:,.1f} | {r['peak_rss_mb']:,.0f} |")
 
 
 if __name__ == "__main__":
