@@ -104,7 +104,7 @@ def publish(fig, name: str, folder="figures", *, dpi: int = 100):
     save_figure(fig, name, folder)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
-    return Image(data=buf.getvalue(), format="png")
+    return Image(data=buf.getvalue(), format="png", alt=f"figure {name}")
 
 
 def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:
@@ -865,6 +865,7 @@ def steps_before_after(test: pd.DataFrame, algo: str, max_steps: int = 5000) -> 
         x, f = density(part["steps"], 0, max_steps)
         a.plot(x, f, color=PHASE_COLOURS[after], lw=2, ls="-" if after else "--",
                label="after training" if after else "before training")
+    a.set_ylim(bottom=0)
     a.set(xlabel="steps per round", ylabel="density", xlim=(0, max_steps),
           title="density (reflected at 0 and the step limit)")
     a.legend(fontsize=8)
@@ -1155,30 +1156,45 @@ def sensitivity_table(sens: dict[str, pd.DataFrame], rules: VerdictRules = Verdi
     return out
 
 
-def sensitivity_figure(sens: dict[str, pd.DataFrame], baseline: str = "baseline") -> object:
-    """Mean steps per test round after training for every decision of the sensitivity study:
-    each seed a dot, the mean over seeds with its 95% bootstrap interval, per algorithm."""
-    test = sens["test"]
-    labels = list(dict.fromkeys(sens["train"]["label"]))
-    fig, ax = _figure(figsize=(8.0, 0.55 * len(labels) + 1.6))
-    a = ax[0, 0]
+def sensitivity_figure(sens: dict[str, pd.DataFrame], max_steps: int = 5000) -> object:
+    """The sensitivity study, one row per decision, per algorithm: left, the mean steps per
+    test round after training; right, the relative drop in steps from the first to the last
+    10% of training rounds. Each seed a dot, the mean over seeds with its 95% bootstrap interval."""
+    test, train = sens["test"], sens["train"]
+    labels = list(dict.fromkeys(train["label"]))
+    fig, ax = _figure(1, 2, figsize=(11.0, 0.55 * len(labels) + 1.8), sharey=True)
     rng = np.random.default_rng(0)
+
+    def row(a, i, j, algo, values, first):
+        y = i + (j - 0.5) * 0.3
+        values = np.asarray(values, dtype=float)
+        if len(values) == 0:
+            return
+        a.scatter(values, y + rng.uniform(-0.05, 0.05, len(values)), color=ALGO_COLOURS[algo], alpha=0.4, s=10)
+        m = float(np.nanmean(values))
+        lo, hi = bootstrap_ci(values)
+        err = [[m - lo], [hi - m]] if np.isfinite(lo) else None
+        a.errorbar([m], [y], xerr=err, fmt="s", color=ALGO_COLOURS[algo], capsize=3, ms=4,
+                   label=ALGO_LABELS[algo] if first else None)
+
+    seen = set()
     for i, label in enumerate(labels):
         for j, algo in enumerate(ALGOS):
             part = test[(test["label"] == label) & (test["algo"] == algo)]
             if part.empty:
                 continue
-            y = i + (j - 0.5) * 0.3
-            seeds = per_seed(part, "steps")["steps"].to_numpy(dtype=float)
-            a.scatter(seeds, y + rng.uniform(-0.05, 0.05, len(seeds)), color=ALGO_COLOURS[algo], alpha=0.4, s=10)
-            lo, hi = bootstrap_ci(seeds)
-            a.errorbar([seeds.mean()], [y], xerr=[[seeds.mean() - lo], [hi - seeds.mean()]], fmt="s",
-                       color=ALGO_COLOURS[algo], capsize=3, ms=4, label=ALGO_LABELS[algo] if i == 0 else None)
-    a.set_yticks(range(len(labels)), labels, fontsize=8)
-    a.invert_yaxis()
-    a.set(xlabel="mean steps per test round after training (one dot per seed)",
-          title="sensitivity: each decision changed alone")
-    handles, names = a.get_legend_handles_labels()
-    if handles:
-        a.legend(fontsize=8, loc="best")
+            first = algo not in seen
+            seen.add(algo)
+            row(ax[0, 0], i, j, algo, per_seed(part, "steps")["steps"], first)
+            row(ax[0, 1], i, j, algo, training_drop(train[(train["label"] == label) & (train["algo"] == algo)]),
+                False)
+    ax[0, 0].set_yticks(range(len(labels)), labels, fontsize=8)
+    ax[0, 0].invert_yaxis()
+    ax[0, 0].set(xlim=(0, max_steps * 1.02), xlabel="mean steps per test round after training",
+                 title="after training (test map)")
+    ax[0, 1].axvline(0, color="grey", lw=0.6)
+    ax[0, 1].set(xlabel="drop in steps, first to last 10% of training rounds", title="improvement with training")
+    ax[0, 1].xaxis.set_major_formatter(lambda v, _: f"{v:.0%}")
+    ax[0, 0].legend(fontsize=8, loc="lower left")
+    fig.suptitle("sensitivity: each decision changed alone (one dot per seed)", fontsize=11)
     return fig

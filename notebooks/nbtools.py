@@ -5,8 +5,8 @@
     ``injected-parameters`` cell (the parameters are kept in the notebook's metadata, and
     ``BOXPUSH_SCALE`` reproduces them under nbval), and drop run timestamps and durations,
     so that the kept notebook's code cells are exactly those of its ``.py`` twin (jupytext
-    pairing then opens it without "more recent" errors) and a rerun changes only what the
-    run changed. Written atomically.
+    pairing then opens it without "more recent" errors); cell ids are numbered, so that a
+    rerun changes only what the run changed. Written atomically.
 
 ``python notebooks/nbtools.py index HTML_DIR``
     Write ``HTML_DIR/index.html`` listing the notebooks converted there, by title.
@@ -29,9 +29,10 @@ def finalize(executed: str, out: str) -> None:
     """Strip the injected-parameters cell and run timings from `executed`, write it to `out`."""
     nb = nbformat.read(executed, as_version=4)
     nb.cells = [c for c in nb.cells if "injected-parameters" not in c.get("metadata", {}).get("tags", [])]
-    for cell in nb.cells:
+    for i, cell in enumerate(nb.cells):
         cell.metadata.pop("papermill", None)
         cell.metadata.pop("execution", None)
+        cell.id = f"cell-{i:02d}"  # jupytext draws random ids; fixed ones keep reruns diff-free
     pm = nb.metadata.get("papermill", {})
     for key in TIMING:
         pm.pop(key, None)
