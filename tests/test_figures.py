@@ -266,6 +266,7 @@ def test_save_figure_writes_png_and_deterministic_pdf(tmp_path):
 
 def test_publish_returns_an_embeddable_png(tmp_path):
     """publish saves the figure and returns an IPython PNG image of it."""
+    pytest.importorskip("IPython")
     img = F.publish(F.boltzmann_policy([1.0, 0.0], [1.0]), "y", tmp_path)
     assert img.data[:4] == b"\x89PNG" and (tmp_path / "y.pdf").exists()
 
