@@ -10,7 +10,8 @@ Scales:
 * ``paper``: the paper's protocol, 10 seeds per condition, 10,000 training rounds of at
   most 5,000 steps, then 50 test rounds per seed on the 11-obstacle map, before and after.
 * ``sensitivity``: the decisions that could change the verdict, one at a time, at a
-  reduced scale (5 seeds, 1,000 rounds, 20 test rounds) beside a baseline at that scale.
+  reduced scale (5 seeds, 400 rounds, 20 test rounds) beside a baseline at that scale:
+  ~20 CPU-minutes for the twelve jobs on this 2-core machine.
 * ``quick``: everything at a toy scale (3 seeds, 20 rounds, 3 test rounds) so that all
   notebooks execute in minutes (``make reproduce QUICK=1``, and the notebook tests).
 """
@@ -26,7 +27,7 @@ from .sweep import Job, make_jobs, run_sweep
 
 SCALES = {
     "paper": {"seeds": tuple(range(10)), "rounds": 10_000, "test_rounds": 50},
-    "sensitivity": {"seeds": tuple(range(5)), "rounds": 1_000, "test_rounds": 20},
+    "sensitivity": {"seeds": tuple(range(5)), "rounds": 400, "test_rounds": 20},
     "quick": {"seeds": tuple(range(3)), "rounds": 20, "test_rounds": 3},
 }
 
@@ -71,7 +72,7 @@ def sensitivity_jobs(scale: str = "sensitivity") -> list[Job]:
     return jobs
 
 
-ROBOTS = {"paper": {"n": (2, 3, 4, 5), "seeds": tuple(range(3)), "rounds": 300},
+ROBOTS = {"paper": {"n": (2, 3, 4, 5), "seeds": tuple(range(3)), "rounds": 200},
           "quick": {"n": (2, 3, 4, 5), "seeds": (0,), "rounds": 3}}
 """The n-robot study: both algorithms with n = 2..5 robots, trained on random scenes."""
 

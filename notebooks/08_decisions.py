@@ -82,7 +82,7 @@ pd.DataFrame({"value": [str(getattr(config, f)) for f in fields if f in known]},
 # ## The sensitivity study
 #
 # `companion.SENSITIVITY` lists the decisions whose effect is measured, each changed alone
-# from the baseline, at a reduced scale (5 seeds, 1,000 training rounds, 20 test rounds
+# from the baseline, at a reduced scale (5 seeds, 400 training rounds, 20 test rounds
 # after training; at quick scale 3 seeds, 20 rounds, 3 test rounds). A decision that
 # concerns one algorithm is run for that algorithm only; the other comes from the baseline.
 
