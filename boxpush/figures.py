@@ -1198,3 +1198,57 @@ def sensitivity_figure(sens: dict[str, pd.DataFrame], max_steps: int = 5000) -> 
     ax[0, 0].legend(fontsize=8, loc="lower left")
     fig.suptitle("sensitivity: each decision changed alone (one dot per seed)", fontsize=11)
     return fig
+
+
+def robots_summary(train: pd.DataFrame, window: int = 50, threshold: float = 0.5) -> pd.DataFrame:
+    """Per algorithm, robot count and seed: rounds to success (`evaluation.rounds_to_success`),
+    the success rate and mean steps over all training rounds, and the table memory."""
+    from .evaluation import rounds_to_success
+    from .learners import table_bytes
+
+    rows = []
+    for (algo, n), g in train.groupby(["algo", "n_robots"], sort=True):
+        rts = rounds_to_success(g, window=window, threshold=threshold)
+        for seed, r in rts.items():
+            gs = g[g.seed == seed]
+            rows.append({"algo": algo, "n_robots": int(n), "seed": int(seed), "rounds_to_success": r,
+                         "success": gs.success.mean(), "steps": gs.steps.mean(),
+                         "table_mb": table_bytes(algo, int(n)) / 2**20})
+    return pd.DataFrame(rows)
+
+
+def robots_scaling(summary: pd.DataFrame, speed: pd.DataFrame | None = None, rounds: int | None = None) -> object:
+    """Team Q vs single-agent Q with n = 2..5 robots: table memory, training speed (from
+    the benchmark, if given) and rounds to success (each seed faint; never = drawn at `rounds`)."""
+    panels = 3 if speed is not None else 2
+    fig, ax = _figure(1, panels, figsize=(4.2 * panels, 3.6))
+    for algo in ALGOS:
+        s = summary[summary.algo == algo]
+        if s.empty:
+            continue
+        c, lab = ALGO_COLOURS[algo], ALGO_LABELS[algo]
+        mem = s.groupby("n_robots").table_mb.first()
+        ax[0, 0].semilogy(mem.index, mem.values, "o-", color=c, label=lab)
+        k = 1
+        if speed is not None:
+            sp = speed[speed.algo == algo].sort_values("n_robots")
+            ax[0, 1].plot(sp.n_robots, sp.world_steps_per_s / 1e3, "o-", color=c, label=lab)
+            k = 2
+        r = s.rounds_to_success.fillna(rounds if rounds is not None else np.nan)
+        jitter = (0.06 if algo == "team" else -0.06)
+        ax[0, k].scatter(s.n_robots + jitter, r, color=c, alpha=SEED_ALPHA, s=18)
+        med = r.groupby(s.n_robots).median()
+        ax[0, k].plot(med.index + jitter, med.values, "o-", color=c, label=f"{lab} (median)")
+    ax[0, 0].set(xlabel="robots n", ylabel="MB per team (log)", title="Q-table memory")
+    if speed is not None:
+        ax[0, 1].set(xlabel="robots n", ylabel="thousand world-steps/s", title="training speed (benchmark)")
+    title = "rounds to 50% success in 50"
+    if rounds is not None:
+        ax[0, -1].axhline(rounds, color="0.6", lw=0.8, ls=":")
+        title += f"\n(dotted: not within {rounds})"
+    ax[0, -1].set(xlabel="robots n", ylabel="training round")
+    ax[0, -1].set_title(title, fontsize=10)
+    for a in ax[0]:
+        a.legend(fontsize=7)
+        a.set_xticks(sorted(summary.n_robots.unique()))
+    return fig

@@ -22,7 +22,7 @@
 # %% tags=["parameters"]
 import os
 
-scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; nothing here depends on it
+scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick": only the n-robot section uses it
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 
 # %%
@@ -163,3 +163,32 @@ F.publish(F.climbing_outcomes(outcomes), "02_climbing", figures_dir)
 #   logarithm, so the difference between p = 1/n and p = 1 builds up slowly; a smaller power
 #   (p = 1/4) explores enough within 3,000 plays. Notebook 08 measures what the schedule
 #   does in box-pushing.
+
+# %% [markdown]
+# ## More robots: does Team Q's learning space explode?
+#
+# The introduction argues that Team Q's learning space explodes with the number of robots
+# while single-agent Q's stays fixed. `companion.run("robots", scale)` trains both learners
+# with n = 2, 3, 4 and 5 robots on random scenes (3 seeds, 200 rounds at paper scale) and
+# we count the rounds until a team first succeeds in half of 50 consecutive rounds. The
+# training speed comes from the benchmark (`python benchmarks/bench.py --robots 2 3 4 5
+# --batches 16 --json > data/bench_robots.jsonl`, 16 worlds in one batch, one core).
+# A 5-robot Team Q table has 8192 × 7776 entries, 510 MB per team in float64; it fits
+# because a team's robots share one provably identical table.
+
+# %%
+from pathlib import Path
+
+from boxpush import companion
+
+robots = companion.run("robots", scale)["train"]
+summary = F.robots_summary(robots)
+bench_file = Path("../data/bench_robots.jsonl")
+speed = pd.read_json(bench_file, lines=True) if bench_file.exists() else None
+rounds = companion.ROBOTS["quick" if scale == "quick" else "paper"]["rounds"]
+print(summary.groupby(["algo", "n_robots"])[["table_mb", "success", "steps", "rounds_to_success"]]
+      .agg({"table_mb": "first", "success": "mean", "steps": "mean", "rounds_to_success": "median"})
+      .round(2).to_string())
+
+# %%
+F.publish(F.robots_scaling(summary, speed, rounds), "02_robots", figures_dir)

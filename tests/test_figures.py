@@ -280,3 +280,18 @@ def test_resolve_parameters_lets_the_environment_win(monkeypatch):
     with pytest.raises(ValueError, match="scale"):
         monkeypatch.setenv("BOXPUSH_SCALE", "huge")
         F.resolve_parameters("paper", None)
+
+
+def test_robots_summary_and_figure_from_a_training_log():
+    """robots_summary gives one row per algo, n and seed; robots_scaling draws it."""
+    import pandas as pd
+
+    from boxpush import figures as F
+
+    rows = [{"algo": a, "n_robots": n, "seed": s, "round": r, "steps": 100, "success": r >= 60}
+            for a in ("single", "team") for n in (2, 3) for s in (0, 1) for r in range(100)]
+    summary = F.robots_summary(pd.DataFrame(rows))
+    assert len(summary) == 8 and (summary.rounds_to_success == 84).all()
+    speed = pd.DataFrame({"algo": ["single", "team"] * 2, "n_robots": [2, 2, 3, 3],
+                          "world_steps_per_s": [1e5, 9e4, 8e4, 7e4]})
+    assert F.robots_scaling(summary, speed, rounds=100) is not None
