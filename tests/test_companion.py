@@ -1,0 +1,42 @@
+"""Tests of boxpush.companion: the experiments behind the notebooks' figures."""
+
+import pytest
+
+from boxpush import companion
+
+
+def test_study_is_the_papers_protocol_at_paper_scale():
+    """The Figs. 6-7 study trains 10 seeds x 10,000 rounds per algorithm and tests before and after."""
+    jobs = companion.study_jobs("paper")
+    assert [j.algo for j in jobs] == ["single", "team"]
+    assert all(len(j.seeds) == 10 and j.rounds == 10_000 and j.test_before and j.test_rounds == 50 for j in jobs)
+
+
+def test_sensitivity_changes_one_decision_per_labelled_job():
+    """Each sensitivity job carries its decision's label and only that decision's overrides."""
+    jobs = companion.sensitivity_jobs("sensitivity")
+    labels = {j.label for j in jobs}
+    assert labels == set(companion.SENSITIVITY)
+    for j in jobs:
+        algos, overrides, learn = companion.SENSITIVITY[j.label]
+        assert j.algo in algos and dict(j.overrides) == overrides and j.test_learn == learn
+
+
+def test_robots_study_covers_two_to_five_robots_for_both_algorithms():
+    """The n-robot study has one job per algorithm and robot count."""
+    jobs = companion.robots_jobs("paper")
+    assert sorted((j.algo, dict(j.overrides)["n_robots"]) for j in jobs) == sorted(
+        (a, n) for a in ("single", "team") for n in (2, 3, 4, 5))
+
+
+def test_unknown_scale_is_refused():
+    """A scale that is not defined raises a ValueError naming the choices."""
+    with pytest.raises(ValueError, match="unknown"):
+        companion._scale("huge")
+
+
+def test_quick_study_returns_labelled_train_and_test_logs():
+    """run('study', 'quick') gives both logs with the algorithm on every row (read from data/cache)."""
+    res = companion.run("study", "quick")
+    assert set(res) == {"train", "test"}
+    assert set(res["train"].algo) == {"single", "team"} and set(res["test"].after) == {False, True}
