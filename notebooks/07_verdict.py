@@ -109,6 +109,32 @@ with pd.option_context("display.max_colwidth", None):
     display(second[["claim", "measured", "rule", "verdict"]])
 
 # %% [markdown]
+# ## Is the 11-obstacle map solvable at all?
+#
+# Neither learner ever brings the box home on the map of Fig. 6 (a). That could be the
+# learners or the map. `boxpush.planner` answers it without learning: a breadth-first
+# search in the box's configuration space (5-unit grid, 15° turns, 1 unit clear of every
+# obstacle) finds a path, and a scripted team of three robots follows it with the same six
+# pushes in the same pymunk world, turning the box on the spot with a3+a6+a3 or a4+a5+a4
+# and translating it with pushes that do not turn it.
+
+# %%
+# NBVAL_CHECK_OUTPUT
+import numpy as np
+
+from boxpush import fig6_map, planner
+
+path = planner.plan(fig6_map())
+scripted = planner.follow(path, fig6_map())
+turns = sorted({int(round(a)) for a in np.degrees(path[:, 2])})
+print(f"plan: {len(path)} waypoints, box orientations used (degrees): {turns}")
+print(f"scripted team: success {scripted['success']} after {scripted['steps']} steps (limit 5,000)")
+
+# %% [markdown]
+# So the map can be solved within the step limit with the six pushes, but only by turning
+# the box through narrow gaps (the gaps are 85-155 units wide for a box 80 wide); the
+# learners' failure there is the learners'.
+#
 # ## Summary
 
 # %%
