@@ -544,14 +544,10 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
 
 
 def cmd_study(args, argv: Sequence[str], prog: str) -> int:
-    from .companion import main as study_main
+    from .companion import run_all
 
-    extra = ["--scale", args.scale]
-    if args.workers:
-        extra += ["--workers", str(args.workers)]
-    if args.scheduler:
-        extra += ["--scheduler", args.scheduler]
-    return study_main(extra)
+    run_all(args.scale, workers=args.workers, scheduler=args.scheduler)
+    return 0
 
 
 # --------------------------------------------------------------------------- main

@@ -101,16 +101,23 @@ def main(argv=None) -> int:
     """``python -m boxpush.companion [--scale paper|quick] [--workers N] [--scheduler ADDR]``:
     compute every experiment of the companion at a scale into the results cache."""
     import argparse
-    import sys
-    import time
 
     p = argparse.ArgumentParser(prog="python -m boxpush.companion", description=main.__doc__.splitlines()[0])
     p.add_argument("--scale", choices=["paper", "quick"], default="paper")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, tcp://HOST:PORT")
     a = p.parse_args(argv)
-    jobs = study_jobs(a.scale) + sensitivity_jobs("quick" if a.scale == "quick" else "sensitivity")
-    jobs += robots_jobs(a.scale)
+    run_all(a.scale, workers=a.workers, scheduler=a.scheduler)
+    return 0
+
+
+def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str | None = None) -> None:
+    """Compute every experiment of the companion at `scale`, reporting each job on stderr."""
+    import sys
+    import time
+
+    jobs = study_jobs(scale) + sensitivity_jobs("quick" if scale == "quick" else "sensitivity")
+    jobs += robots_jobs(scale)
     t0 = time.perf_counter()
     count = {"n": 0}
 
@@ -119,8 +126,7 @@ def main(argv=None) -> int:
         print(f"[{count['n']}/{len(jobs)}] {time.perf_counter() - t0:7.0f}s {how:7s} {job.algo:6s} "
               f"{job.label or 'study'} ({len(job.seeds)} seeds x {job.rounds} rounds)", file=sys.stderr, flush=True)
 
-    run_sweep(jobs, workers=a.workers, scheduler=a.scheduler, on_done=done)
-    return 0
+    run_sweep(jobs, workers=workers, scheduler=scheduler, on_done=done)
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ import collections
 import numpy as np
 
 from .config import Config, Map
-from .world import Worlds, push_wrench
+from .world import Worlds, push_wrench, rotate
 
 TURN_CCW, TURN_CW = (2, 5, 2), (3, 4, 3)
 TRANSLATIONS = ((0, 0, 0), (1, 1, 1), (2, 3, 2), (4, 5, 4), (0, 0, 2), (0, 0, 4), (1, 1, 2), (1, 1, 4))
@@ -98,7 +98,7 @@ def follow(path: np.ndarray, scene: Map, config: Config | None = None, *, reach:
     config = config or Config()
     if config.n_robots != 3:
         raise ValueError("the scripted team has exactly three robots")
-    force = np.array([push_wrench(np.array([a]), config)[0][0] for a in TRANSLATIONS])
+    force = push_wrench(np.array(TRANSLATIONS), config)[0]  # box frame, one row per push
     world = Worlds(config, 1, max_obstacles=len(scene.obstacles))
     world.place(0, scene)
     k = 0
@@ -112,8 +112,7 @@ def follow(path: np.ndarray, scene: Map, config: Config | None = None, *, reach:
             action = TURN_CCW if turn > 0 else TURN_CW
         else:
             d = path[k, :2] - p
-            c, s = np.cos(angle), np.sin(angle)
-            world_force = np.column_stack([c * force[:, 0] - s * force[:, 1], s * force[:, 0] + c * force[:, 1]])
+            world_force = rotate(force, np.full(len(force), angle))
             action = TRANSLATIONS[int(np.argmax(world_force @ d / np.hypot(*world_force.T)))]
         world.push(np.array([action]))
         distance = float(world.goal_distance()[0])
