@@ -7,6 +7,7 @@ dependencies:
   - numpy>=1.26,<3
   - pandas>=2.1,<4
   - pymunk>=7.0,<8
+  - numba>=0.61
   - scipy>=1.11,<2
   - pettingzoo>=1.24,<2
   - gymnasium>=1.0,<2

@@ -28,7 +28,7 @@ DEFAULT_CACHE = DATA_DIR / "cache"
 
 # The modules whose code decides the numbers of a result (not files, CLI, plotting). What a
 # sweep job does around them is in the job's own fields and `sweep.PROTOCOL`, both in the key.
-_RESULT_MODULES = ("config", "world", "state", "reward", "learners", "training", "evaluation")
+_RESULT_MODULES = ("config", "world", "state", "reward", "kernels", "learners", "training", "evaluation")
 
 
 def _code_only(source: str) -> str:
@@ -112,3 +112,21 @@ class ResultCache:
     def is_valid(self, key: str) -> bool:
         """Whether a usable entry exists for `key`."""
         return self.get(key) is not None
+
+    def prune(self) -> list[Path]:
+        """Delete the entries made by other code (another fingerprint) or unreadable; return them.
+
+        Such entries can never be used again (their key names other code), so this only frees
+        space: after a change to the engine, the old results go."""
+        fingerprint, gone = code_fingerprint(), []
+        for path in sorted(self.folder.glob("*.npz")):
+            try:
+                meta, _ = _read_npz(path, RESULT_FORMAT, "cached result")
+                keep = meta.get("code") == fingerprint
+            except FileFormatError:
+                keep = False
+            if not keep:
+                path.unlink()
+                gone.append(path)
+        return gone
+

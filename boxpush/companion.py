@@ -8,16 +8,17 @@ cache and returns the combined logs. Notebooks call `run` and plot; `make reprod
 Scales:
 
 * ``paper``: the paper's protocol, 10 seeds per condition, 10,000 training rounds of at
-  most 5,000 steps, then 50 test rounds per seed on the 11-obstacle map, before and after.
-* ``sensitivity``: the decisions that could change the verdict, one at a time, at a
-  reduced scale (5 seeds, 400 rounds, 20 test rounds) beside a baseline at that scale:
-  ~20 CPU-minutes for the twelve jobs on this 2-core machine.
+  most 5,000 steps, then 50 test rounds per seed on the 11-obstacle map. The Figs. 6-7
+  study tests before and after training; the sensitivity study runs every decision that
+  could change the verdict, one at a time, at this same scale, its baseline being the
+  Figs. 6-7 study itself (the same jobs, so the same cache entries).
 * ``quick``: everything at a toy scale (3 seeds, 20 rounds, 3 test rounds) so that all
   notebooks execute in minutes (``make reproduce QUICK=1``, and the notebook tests).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import pandas as pd
@@ -27,7 +28,6 @@ from .sweep import Job, make_jobs, run_sweep
 
 SCALES = {
     "paper": {"seeds": tuple(range(10)), "rounds": 10_000, "test_rounds": 50},
-    "sensitivity": {"seeds": tuple(range(5)), "rounds": 400, "test_rounds": 20},
     "quick": {"seeds": tuple(range(3)), "rounds": 20, "test_rounds": 3},
 }
 
@@ -53,22 +53,24 @@ def _scale(scale: str) -> dict:
 
 def study_jobs(scale: str = "paper") -> list[Job]:
     """Figs. 6-7: both algorithms, trained then tested before and after, one job per algorithm."""
-    s = _scale("quick" if scale == "quick" else "paper")
+    s = _scale(scale)
     return make_jobs(["single", "team"], s["seeds"], s["rounds"], seeds_per_job=len(s["seeds"]),
                      test_rounds=s["test_rounds"], test_before=True)
 
 
-def sensitivity_jobs(scale: str = "sensitivity") -> list[Job]:
-    """One job per (decision, algorithm) at the sensitivity (or quick) scale."""
-    s = _scale("quick" if scale == "quick" else "sensitivity")
+def sensitivity_jobs(scale: str = "paper") -> list[Job]:
+    """One job per (decision, algorithm) at `scale`; the baseline is the Figs. 6-7 study."""
+    s = _scale(scale)
     jobs = []
     for label, (algos, overrides, learn) in SENSITIVITY.items():
+        if not overrides and learn:  # the baseline: the study's own jobs, relabelled
+            jobs += [dataclasses.replace(j, label=label) for j in study_jobs(scale) if j.algo in algos]
+            continue
         for algo in algos:
             (job,) = make_jobs([algo], s["seeds"], s["rounds"], {k: [v] for k, v in overrides.items()},
                                seeds_per_job=len(s["seeds"]), test_rounds=s["test_rounds"], test_before=False,
                                test_learn=learn)
-            jobs.append(Job(job.algo, job.seeds, job.rounds, job.overrides, job.test_rounds, job.test_before,
-                            job.test_learn, label=label))
+            jobs.append(dataclasses.replace(job, label=label))
     return jobs
 
 
@@ -116,8 +118,7 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     import sys
     import time
 
-    jobs = study_jobs(scale) + sensitivity_jobs("quick" if scale == "quick" else "sensitivity")
-    jobs += robots_jobs(scale)
+    jobs = list(dict.fromkeys(study_jobs(scale) + sensitivity_jobs(scale) + robots_jobs(scale)))
     t0 = time.perf_counter()
     count = {"n": 0}
 

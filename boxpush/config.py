@@ -66,7 +66,7 @@ class Map:
         if not (0 <= gx <= w and 0 <= gy <= h):
             raise ConfigError(f"map {self.name!r}: goal {self.goal_xy} is outside the {w:g}x{h:g} arena")
         for i, (x, y, r) in enumerate(self.obstacles):
-            if _box_hits_circle(self.box_xy, self.box_angle, config.box_size, (x, y, r)):
+            if box_circle_gap(self.box_xy, self.box_angle, config.box_size, (x, y, r)) < 0:
                 raise ConfigError(f"map {self.name!r}: box start overlaps obstacle {i} at ({x:g}, {y:g}) r={r:g}")
             if not (0 <= x <= w and 0 <= y <= h):
                 raise ConfigError(f"map {self.name!r}: obstacle {i} centre ({x:g}, {y:g}) is outside the arena")
@@ -115,14 +115,15 @@ def _pair(v, name: str) -> tuple[float, float]:
     return (x, y)
 
 
-def _box_hits_circle(box_xy, angle, size, circle) -> bool:
-    """Whether a rotated rectangle and a circle overlap (exact: closest point of the box)."""
+def box_circle_gap(box_xy, angle, size, circle) -> float:
+    """Distance between a rotated rectangle and a circle's edge, negative when they overlap
+    (exact: from the closest point of the box to the circle centre, less the radius)."""
     c, s = math.cos(angle), math.sin(angle)
     dx, dy = circle[0] - box_xy[0], circle[1] - box_xy[1]
     lx, ly = c * dx + s * dy, -s * dx + c * dy  # circle centre in the box frame
     hx, hy = size[0] / 2, size[1] / 2
     qx, qy = min(max(lx, -hx), hx), min(max(ly, -hy), hy)
-    return math.hypot(lx - qx, ly - qy) < circle[2]
+    return math.hypot(lx - qx, ly - qy) - circle[2]
 
 
 def load_map(path: str | Path, config: Config | None = None) -> Map:

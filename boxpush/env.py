@@ -17,9 +17,10 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
+from . import kernels
 from .config import Config, ConfigError, Map
-from .reward import obstacle_angle, r_distance, r_obstacle, r_rotation, rewards
-from .state import N_STATES, goal_bits, obstacle_geometry, sector_bits
+from .reward import obstacle_angle, r_distance, r_obstacle, r_rotation
+from .state import N_STATES
 from .world import ACTION_NAMES, N_ACTIONS, Worlds, random_map
 
 DEFAULT_SEED = 0
@@ -30,13 +31,12 @@ def observe(worlds: Worlds, config: Config) -> tuple[np.ndarray, np.ndarray, np.
     """State codes of every world (Figs. 2-3, eq. 1) and the obstacle geometry ψ needs.
 
     Returns the 13-bit codes (B,), which obstacles reach into the detection circle (B, M)
-    and their world-frame directions from the box centre (B, M), as `training.run_rounds`
-    computes them.
+    and their world-frame directions from the box centre (B, M): `kernels.observe_worlds`,
+    the engine's own observation.
     """
-    hit, directions = obstacle_geometry(worlds.box_xy, worlds.obstacles, config.detection_radius)
-    code = sector_bits(hit, directions, worlds.box_angle) | goal_bits(worlds.box_xy, worlds.box_angle,
-                                                                      worlds.goal_xy)
-    return code, hit, directions
+    m = worlds.obstacles.shape[1]
+    hit, directions = np.zeros((worlds.n, m), bool), np.zeros((worlds.n, m))
+    return kernels.observe_worlds(worlds, hit, directions), hit, directions
 
 
 class BoxPushingEnv(ParallelEnv):
@@ -202,10 +202,13 @@ class BoxPushingEnv(ParallelEnv):
         c, w = self.config, self.worlds
         angle_old = w.box_angle
         force = w.push(a)
-        psi = obstacle_angle(force, self._directions, self._hit)  # obstacles as detected before the push
-        s2, self._hit, self._directions = observe(w, c)
         dist2 = w.goal_distance()
-        r = float(rewards(self._dist, dist2, angle_old, w.box_angle, psi, c)[0])
+        r_all = np.zeros(1)  # eqs. (2)-(5) as the engine computes them; ψ from before the push
+        kernels.psi_and_reward(force, self._directions, self._hit, self._dist, dist2, angle_old, w.box_angle,
+                               c.c_d, c.w1, c.w2, c.w3, r_all)
+        r = float(r_all[0])
+        psi = obstacle_angle(force, self._directions, self._hit)  # for the info dict
+        s2, self._hit, self._directions = observe(w, c)
         terms = (float(r_distance(self._dist[0], dist2[0], c.c_d)),
                  float(r_rotation(angle_old[0], w.box_angle[0])), float(r_obstacle(psi[0])))
         goal = bool(dist2[0] <= c.goal_tolerance)

@@ -121,7 +121,7 @@ def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:
     from .companion import SCALES
 
     scale = os.environ.get("BOXPUSH_SCALE", scale)
-    if scale not in SCALES or scale == "sensitivity":
+    if scale not in SCALES:
         raise ValueError(f"scale = {scale!r} is invalid: use 'paper' or 'quick'")
     return scale, figures_dir or ("../figures" if scale == "paper" else f"../build/{scale}/figures")
 
@@ -1124,12 +1124,14 @@ def sensitivity_table(sens: dict[str, pd.DataFrame], rules: VerdictRules = Verdi
     For label L, an algorithm L does not concern is taken from the baseline. Measured:
     single-Q better than Team Q after training (mean steps of the test rounds, Team Q -
     single); improvement with training (relative drop in mean steps from the first to the
-    last 10% of training rounds: the sensitivity jobs test only after training). Columns:
+    last 10% of training rounds, the same measure for every decision, since only the
+    baseline also tests before training). Columns:
     label, algos (which the decision concerns), after_training (measured), after_verdict,
     single_improves, single_verdict, team_improves, team_verdict, changes (which verdicts
     differ from the baseline's).
     """
     train, test = sens["train"], sens["test"]
+    test = test[test["after"].astype(bool)]  # the baseline (the Figs. 6-7 study) also tests before
     labels = list(dict.fromkeys(train["label"]))
     rows = []
     for label in labels:
@@ -1161,6 +1163,7 @@ def sensitivity_figure(sens: dict[str, pd.DataFrame], max_steps: int = 5000) -> 
     test round after training; right, the relative drop in steps from the first to the last
     10% of training rounds. Each seed a dot, the mean over seeds with its 95% bootstrap interval."""
     test, train = sens["test"], sens["train"]
+    test = test[test["after"].astype(bool)]
     labels = list(dict.fromkeys(train["label"]))
     fig, ax = _figure(1, 2, figsize=(11.0, 0.55 * len(labels) + 1.8), sharey=True)
     rng = np.random.default_rng(0)

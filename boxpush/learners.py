@@ -14,6 +14,11 @@ Team Q assumes it observes) and the shared reward. Arrays have a leading world a
   the joint action actually executed:
   Q(s, a*) ← (1 - ε)·Q(s, a*) + ε·(r + β·max_a Q(s', a)).
 
+The per-step loops (the draws, the greedy joint action, the updates) run in the compiled
+kernels of `boxpush.kernels`; the array functions below (`boltzmann_probabilities`,
+`sample_categorical`, `q_update`, `glie_epsilon`, `joint_index`) are the equations they
+compute, and the reference the kernels are tested against.
+
 Decision: a terminal step (the goal reached) does not bootstrap, r + 0; a step cut by the
 step limit does, since the task itself had not ended.
 
@@ -28,6 +33,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernels
 from .config import Config
 from .state import N_STATES
 from .world import N_ACTIONS
@@ -132,19 +138,15 @@ class SingleQ:
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot draws its action from its Boltzmann policy at state s (B,) -> (B, n)."""
         u = self.streams.next()
-        q_s = self._rows[self._base + s[:, None]]  # (B, n, 6)
-        return sample_categorical(boltzmann_probabilities(q_s, self.tau[:, None]), u)
+        out = np.empty(self._base.shape, np.int64)
+        kernels.single_act(self._rows, self._base, s, self.tau, u, out)
+        return out
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Each robot updates Q(s, a_i) with the shared reward; then τ ← max(0.999·τ, τ_min)."""
         c = self.config
-        flat = self._rows.reshape(-1)
-        idx = (self._base + s[:, None]) * self.q.shape[-1] + a
-        q_sa = flat[idx]
-        q_next = self._rows[self._base + s2[:, None]].max(axis=-1)
-        new = q_update(q_sa, r[:, None], q_next, terminal[:, None], c.epsilon, c.beta)
-        flat[idx] = np.where(active[:, None], new, q_sa)
-        self.tau = np.where(active, np.maximum(self.tau * c.tau_decay, c.tau_min), self.tau)
+        kernels.q_learn(self._rows, self._base, s, a, r, s2, terminal, active, c.epsilon, c.beta)
+        kernels.decay_tau(self.tau, active, c.tau_decay, c.tau_min)
 
     def new_round(self, worlds: np.ndarray) -> None:
         """Start of a round in the given worlds: τ restarts only if `tau_reset_each_round`."""
@@ -190,32 +192,17 @@ class TeamQ:
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot plays its part of argmax_a Q(s, a), or explores with prob. c / n(s)^p."""
         u = self.streams.next()
-        n = self.config.n_robots
-        vflat = self.visits.reshape(-1)
-        vidx = self._vbase + s
-        vflat[vidx] += active
-        greedy = self._rows[self._base + s[:, None]].argmax(axis=-1)  # (B, copies)
-        digits = joint_actions(greedy, n, self.n_actions)  # (B, copies, n)
-        if self.q.shape[1] == 1:  # one shared table: one argmax serves every robot
-            mine = digits[:, 0]
-        else:  # robot i reads its own copy and takes digit i of that copy's argmax
-            mine = digits[:, np.arange(n), np.arange(n)]
-        eps = glie_epsilon(vflat[vidx], self.config.glie_c, self.config.glie_power)[:, None]
-        explore = u < eps
-        m = self.n_actions
-        random_action = np.minimum((u / np.where(explore, eps, 1.0) * m).astype(np.int64), m - 1)
-        return np.where(explore, random_action, mine)
+        out = np.empty((len(s), self.config.n_robots), np.int64)
+        kernels.team_act(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
+                         float(self.config.glie_c), float(self.config.glie_power), self.n_actions, out)
+        return out
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Every copy updates Q(s, a*) for the executed joint action a* with the shared reward."""
         c = self.config
-        ja = joint_index(a, self.n_actions)
-        flat = self._rows.reshape(-1)
-        idx = (self._base + s[:, None]) * self.n_joint + ja[:, None]  # (B, copies)
-        q_sa = flat[idx]
-        q_next = self._rows[self._base + s2[:, None]].max(axis=-1)
-        new = q_update(q_sa, r[:, None], q_next, terminal[:, None], c.epsilon, c.beta)
-        flat[idx] = np.where(active[:, None], new, q_sa)
+        cols = np.empty(self._base.shape, np.int64)
+        kernels.joint_columns(a, self.n_actions, self._base.shape[1], cols)
+        kernels.q_learn(self._rows, self._base, s, cols, r, s2, terminal, active, c.epsilon, c.beta)
 
     def new_round(self, worlds: np.ndarray) -> None:
         """Nothing restarts between rounds: the visit counts (and so GLIE's ε) carry over."""

@@ -122,7 +122,7 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     base = base or Config()
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
     keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
-    todo = [j for j in jobs if not cache.is_valid(keys[j])]
+    todo = [j for j in dict.fromkeys(jobs) if not cache.is_valid(keys[j])]  # equal jobs run once
     for j in jobs:
         if j not in todo and on_done:
             on_done(j, "cached")

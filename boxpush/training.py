@@ -24,10 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from . import kernels
 from .config import ALGORITHMS, Config, ConfigError, Map
 from .learners import LEARNERS, RobotStreams
-from .reward import obstacle_angle, rewards
-from .state import goal_bits, obstacle_geometry, sector_bits
 from .world import Worlds, random_map
 
 
@@ -133,31 +132,32 @@ def run_rounds(
     steps = np.zeros(n_worlds, np.int64)
     ret = np.zeros(n_worlds)
     active = np.ones(n_worlds, bool)
-    radius = config.detection_radius
+    hit = np.zeros((n_worlds, max_obs), bool)  # obstacle geometry of the state just observed,
+    directions = np.zeros((n_worlds, max_obs))  # which ψ (eq. 4) needs at the next push
+    r = np.zeros(n_worlds)
+    ended = np.zeros(n_worlds, bool)
 
-    def observe():  # state code (Figs. 2-3), and the obstacle geometry ψ needs next step
-        hit, directions = obstacle_geometry(worlds.box_xy, worlds.obstacles, radius)
-        code = sector_bits(hit, directions, worlds.box_angle) | goal_bits(worlds.box_xy, worlds.box_angle,
-                                                                          worlds.goal_xy)
-        return code, hit, directions
+    def observe():  # state code (Figs. 2-3, eq. 1) of every world, and its obstacle geometry
+        return kernels.observe_worlds(worlds, hit, directions)
 
-    s, hit, directions = observe()
+    s = observe()
     dist = worlds.goal_distance()
     log_rows: list[tuple] = []
     trace_rows: list[dict] = []
-    while active.any():
+    n_active = n_worlds
+    while n_active:
         a = learner.act(s, active)
         angle_old = worlds.box_angle
         force = worlds.push(a, active)
-        psi = obstacle_angle(force, directions, hit)  # obstacles as detected before the push
-        s2, hit, directions = observe()
         dist2 = worlds.goal_distance()
-        r = rewards(dist, dist2, angle_old, worlds.box_angle, psi, config)
+        # eqs. (2)-(5), ψ from the obstacles as detected before the push
+        kernels.psi_and_reward(force, directions, hit, dist, dist2, angle_old, worlds.box_angle,
+                               config.c_d, config.w1, config.w2, config.w3, r)
+        s2 = observe()
         goal = dist2 <= config.goal_tolerance
         if learn:
             learner.update(s, a, r, s2, goal, active)
-        steps += active
-        ret += np.where(active, r, 0.0)
+        n_ended = kernels.tally(active, goal, r, steps, ret, config.max_steps, ended)
         if trace_state is not None:
             qs = learner.q_of_state(trace_state)
             for k in np.flatnonzero(active):
@@ -165,25 +165,24 @@ def run_rounds(
                                    "x": worlds.box_xy[k, 0], "y": worlds.box_xy[k, 1],
                                    "angle": worlds.box_angle[k], "reward": r[k], "state": int(s[k]),
                                    "q": qs[k].copy()})
-        ended = active & (goal | (steps >= config.max_steps))
         s, dist = s2, dist2
-        for k in np.flatnonzero(ended):
-            log_rows.append((k, int(done_rounds[k]), int(steps[k]), bool(goal[k]), float(ret[k]),
-                             float(dist2[k])))
-            done_rounds[k] += 1
-            steps[k] = 0
-            ret[k] = 0.0
-            if done_rounds[k] < rounds:
-                worlds.place(k, scene_for(k))
-            else:
-                active[k] = False
-        if ended.any():
-            again = ended & active
-            learner.new_round(again)
-            s, hit, directions = observe()  # worlds that did not restart observe what they did
+        if n_ended:
+            for k in np.flatnonzero(ended):
+                log_rows.append((k, int(done_rounds[k]), int(steps[k]), bool(goal[k]), float(ret[k]),
+                                 float(dist2[k])))
+                done_rounds[k] += 1
+                steps[k] = 0
+                ret[k] = 0.0
+                if done_rounds[k] < rounds:
+                    worlds.place(k, scene_for(k))
+                else:
+                    active[k] = False
+                    n_active -= 1
+            learner.new_round(ended & active)
+            s = observe()  # worlds that did not restart observe what they did
             dist = worlds.goal_distance()
             if on_round is not None:
-                on_round(int(ended.sum()))
+                on_round(n_ended)
     log = pd.DataFrame(log_rows, columns=["world", "round", "steps", "success", "return", "final_distance"])
     log = log.sort_values(["world", "round"], kind="stable").reset_index(drop=True)
     trace = pd.DataFrame(trace_rows) if trace_state is not None else None

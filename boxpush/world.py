@@ -9,7 +9,8 @@ Physics (decisions, see ``DECISIONS.md``):
 * Robots are contact points (drawn as circles of radius 2). Action a_k of a robot is a push
   of `push_force` along the inward normal of a face at a fixed contact point
   (`ACTION_LAYOUT`); the sum of the pushes is applied to the box as a force at its centre
-  and a torque, which is what ``apply_force_at_local_point`` would do.
+  and a torque, which is what ``apply_force_at_local_point`` would do (`push_wrench` and
+  `rotate` are the formulas; `kernels.push_forces` computes them in the step).
 * One paper step is one push of duration Δt (`Config.dt`). Pushes are quasi-static: the
   box starts each push at rest. A push is two pymunk steps of Δt: in the first the robots'
   force, less what friction holds, becomes velocity; in the second the box moves with it
@@ -29,7 +30,8 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from .config import Config, Map
+from . import kernels
+from .config import Config, Map, box_circle_gap
 
 N_ACTIONS = 6
 
@@ -85,15 +87,6 @@ def rotate(v, angle) -> np.ndarray:
     return out
 
 
-def _box_clear(box_xy, angle, size, circle, margin) -> bool:
-    c, s = math.cos(angle), math.sin(angle)
-    dx, dy = circle[0] - box_xy[0], circle[1] - box_xy[1]
-    lx, ly = c * dx + s * dy, -s * dx + c * dy
-    hx, hy = size[0] / 2, size[1] / 2
-    qx, qy = min(max(lx, -hx), hx), min(max(ly, -hy), hy)
-    return math.hypot(lx - qx, ly - qy) >= circle[2] + margin
-
-
 def random_map(rng: np.random.Generator, config: Config) -> Map:
     """Draw a training scene (Sec. V: box, obstacles and goal chosen at random each round).
 
@@ -122,7 +115,7 @@ def random_map(rng: np.random.Generator, config: Config) -> Map:
         for _try in range(100):
             r = rng.uniform(rlo, rhi)
             x, y = rng.uniform(r, w - r), rng.uniform(r, h - r)
-            if not _box_clear(box, angle, config.box_size, (x, y, r), 5.0):
+            if box_circle_gap(box, angle, config.box_size, (x, y, r)) < 5.0:
                 continue
             if math.dist((x, y), goal) < r + half_w + config.goal_tolerance:
                 continue
@@ -205,6 +198,9 @@ class Worlds:
         self._get_buf = pb.Buffer()
         self._strides = {}
         self._wrenches = action_wrenches(config)
+        self._force = self._records[:n_worlds, self._off_f:self._off_f + 2]  # views the kernel fills
+        self._torque = self._records[:n_worlds, self._off_t]
+        self._all = np.ones(n_worlds, bool)
 
     def place(self, k: int, scene: Map) -> None:
         """Put world k into a scene: box pose, goal and obstacles (unused slots parked)."""
@@ -238,17 +234,12 @@ class Worlds:
 
         Returns the net force in the world frame (B, 2), which ψ of eq. (4) needs.
         """
-        force_local, torque = push_wrench(actions, self.config, self._wrenches)
-        force = rotate(force_local, self.box_angle)
-        if active is not None:
-            force[~active] = 0.0
-            torque = np.where(active, torque, 0.0)
-        rec = self._records[: self.n]
-        rec[:, self._off_v:self._off_v + 2] = 0.0  # quasi-static: each push starts from rest
-        rec[:, self._off_w] = 0.0
-        rec[:, self._off_f:self._off_f + 2] = force
-        rec[:, self._off_t] = torque
+        # the robots' net push, written straight into the pymunk.batch records; their
+        # velocity fields stay zero from __init__ (quasi-static: each push starts from rest)
+        kernels.push_forces(actions, self._all if active is None else active, self.box_angle,
+                            self._wrenches[0], self._wrenches[1], self._force, self._torque)
         pb.set_space_bodies(self.space, self._set_fields, self._set_buf)
+        force = self._force.copy()
         # pymunk moves bodies with the velocity of the previous step before it applies forces,
         # so a push is two steps: the first turns the force (less friction) into velocity,
         # the second, with the robots' forces cleared, moves the box and lets friction act.
@@ -272,8 +263,9 @@ class Worlds:
 
     def goal_distance(self) -> np.ndarray:
         """Distance from each box centre to its goal (B,)."""
-        d = self.goal_xy - self.box_xy
-        return np.hypot(d[:, 0], d[:, 1])
+        out = np.empty(self.n)
+        kernels.goal_distance(self.box_xy, self.goal_xy, out)
+        return out
 
     def box_corners(self) -> np.ndarray:
         """Corners of every box in world-local coordinates (B, 4, 2), for tests and drawing."""

@@ -95,7 +95,7 @@ F.publish(F.compare_conditions(test), "verdict_conditions", figures_dir)
 # The test rounds measure improvement on the one 11-obstacle map. The training log measures
 # it on the random scenes the robots trained on: the relative drop in mean steps per round
 # from the first to the last 10% of training rounds, judged by the same rules. This is
-# also the measure notebook 08 uses, since the sensitivity runs test only after training.
+# also the measure notebook 08 uses, since its variants test only after training.
 
 # %%
 train_log = study["train"]

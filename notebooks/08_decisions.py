@@ -20,7 +20,7 @@
 # %% tags=["parameters"]
 import os
 
-scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": the sensitivity scale; "quick": a smoke test
+scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 rounds; "quick": a smoke test
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 decisions_path = "../docs/decisions.md"
 
@@ -82,9 +82,12 @@ pd.DataFrame({"value": [str(getattr(config, f)) for f in fields if f in known]},
 # ## The sensitivity study
 #
 # `companion.SENSITIVITY` lists the decisions whose effect is measured, each changed alone
-# from the baseline, at a reduced scale (5 seeds, 400 training rounds, 20 test rounds
-# after training; at quick scale 3 seeds, 20 rounds, 3 test rounds). A decision that
-# concerns one algorithm is run for that algorithm only; the other comes from the baseline.
+# from the baseline, at the paper's scale: 10 seeds, 10,000 training rounds, then 50 test
+# rounds per seed on the 11-obstacle map after training (at quick scale 3 seeds, 20
+# rounds, 3 test rounds). The baseline is the Figs. 6-7 study of notebooks 05-07 itself.
+# A decision that concerns one algorithm is run for that algorithm only; the other comes
+# from the baseline. "Frozen test rounds" trains exactly as the baseline does (the same
+# seeds, so the same tables) and only tests without learning.
 
 # %%
 plan = pd.DataFrame([{"decision": label, "algorithms": ", ".join(algos),
@@ -95,7 +98,7 @@ plan
 
 # %%
 sens = companion.run("sensitivity", scale)
-s = companion.SCALES["quick" if scale == "quick" else "sensitivity"]
+s = companion.SCALES[scale]
 print(f"{len(s['seeds'])} seeds x {s['rounds']:,} training rounds, {s['test_rounds']} test rounds per seed")
 
 # %% [markdown]

@@ -45,3 +45,18 @@ def test_fingerprint_ignores_docstrings_and_comments_but_not_code():
     base = 'def f(x):\n    """Doc."""\n    return x + 1\n'
     assert _code_only(base) == _code_only('def f(x):\n    """Other doc."""\n    # note\n    return x + 1\n')
     assert _code_only(base) != _code_only('def f(x):\n    """Doc."""\n    return x + 2\n')
+
+
+def test_prune_deletes_only_entries_of_other_code_or_unreadable(tmp_path, monkeypatch):
+    """Entries of the current code stay; those of another fingerprint and damaged files go."""
+    import boxpush.cache as cache_mod
+
+    cache = ResultCache(tmp_path)
+    monkeypatch.setattr(cache_mod, "code_fingerprint", lambda: "old")
+    cache.put("a" * 64, RESULT, {}, {})
+    monkeypatch.setattr(cache_mod, "code_fingerprint", lambda: "new")
+    cache.put("b" * 64, RESULT, {}, {})
+    cache.path("c" * 64).write_text("not an archive")
+    gone = cache.prune()
+    assert gone == [cache.path("a" * 64), cache.path("c" * 64)]
+    assert cache.get("b" * 64) is not None and len(list(tmp_path.glob("*.npz"))) == 1

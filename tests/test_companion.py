@@ -14,7 +14,7 @@ def test_study_is_the_papers_protocol_at_paper_scale():
 
 def test_sensitivity_changes_one_decision_per_labelled_job():
     """Each sensitivity job carries its decision's label and only that decision's overrides."""
-    jobs = companion.sensitivity_jobs("sensitivity")
+    jobs = companion.sensitivity_jobs("paper")
     labels = {j.label for j in jobs}
     assert labels == set(companion.SENSITIVITY)
     for j in jobs:

@@ -1,0 +1,227 @@
+"""Compiled kernels (numba) of one training step: the same maths as the array functions of
+`state`, `reward`, `world` and `learners`, fused into a few loops over the batch.
+
+Why: at the batch sizes a study uses (10 seeds per job) a step of the array code is about
+a hundred small numpy calls, ~170 µs of fixed cost against ~15 µs of pymunk. Each kernel
+here replaces one stage of the step (act, push forces, observe-and-reward, learn) with one
+call. The array functions stay the reference: they carry the paper's equations, serve the
+PettingZoo environment, and `tests/test_kernels.py` checks every kernel against them.
+
+Every kernel writes into arrays the caller owns and draws nothing at random: the uniforms
+come from `learners.RobotStreams`, so the seeding is the array code's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+TWO_PI = 2.0 * math.pi
+SECTOR_WIDTH = TWO_PI / 8  # Fig. 3: eight equal sectors
+GOAL_BIN_DEG = 360.0 / 32  # eq. (1): INT(θ / (360/32))
+RAD_TO_DEG = 180.0 / math.pi
+
+_jit = njit(cache=True, nogil=True)
+
+
+@_jit
+def observe(box_xy, box_angle, goal_xy, obstacles, radius, code, hit, directions):
+    """State code (Figs. 2-3, eq. 1) and obstacle geometry of every world, in place.
+
+    As `state.obstacle_geometry` + `state.sector_bits` | `state.goal_bits`:
+    code (B,) int64, hit (B, N) bool, directions (B, N) world-frame angles.
+    """
+    for b in range(box_xy.shape[0]):
+        bx, by, ang = box_xy[b, 0], box_xy[b, 1], box_angle[b]
+        bits = 0
+        for j in range(obstacles.shape[1]):
+            dx = obstacles[b, j, 0] - bx
+            dy = obstacles[b, j, 1] - by
+            h = math.hypot(dx, dy) - obstacles[b, j, 2] <= radius  # NaN rows compare False
+            hit[b, j] = h
+            directions[b, j] = math.atan2(dy, dx)
+            if h:
+                phi = (directions[b, j] - ang) % TWO_PI
+                bits |= 1 << (5 + min(int(phi / SECTOR_WIDTH), 7))
+        theta = (math.atan2(goal_xy[b, 1] - by, goal_xy[b, 0] - bx) - ang) % TWO_PI
+        code[b] = bits | min(int(theta * RAD_TO_DEG / GOAL_BIN_DEG), 31)
+
+
+@_jit
+def goal_distance(box_xy, goal_xy, out):
+    """Distance from each box centre to its goal, in place (B,)."""
+    for b in range(box_xy.shape[0]):
+        out[b] = math.hypot(goal_xy[b, 0] - box_xy[b, 0], goal_xy[b, 1] - box_xy[b, 1])
+
+
+@_jit
+def push_forces(actions, active, box_angle, wrench_force, wrench_torque, force, torque):
+    """Net push of each world's robots, as `world.push_wrench` then `world.rotate`.
+
+    actions (B, n); wrench_force (6, 2) and wrench_torque (6,) per action in the box frame.
+    Writes the world-frame force (B, 2) and the torque (B,); zero where a world rests.
+    """
+    for b in range(actions.shape[0]):
+        fx = fy = t = 0.0
+        if active[b]:
+            for i in range(actions.shape[1]):
+                k = actions[b, i]
+                fx += wrench_force[k, 0]
+                fy += wrench_force[k, 1]
+                t += wrench_torque[k]
+        c, s = math.cos(box_angle[b]), math.sin(box_angle[b])
+        force[b, 0] = c * fx - s * fy
+        force[b, 1] = s * fx + c * fy
+        torque[b] = t
+
+
+@_jit
+def psi_and_reward(force, directions, hit, dist_old, dist_new, angle_old, angle_new,
+                   c_d, w1, w2, w3, out):
+    """Eqs. (2)-(5) of every world with ψ from the obstacles detected before the push, in place.
+
+    As `reward.obstacle_angle` then `reward.rewards`: ψ is the angle from the net force to
+    the nearest detected obstacle direction (π/2 for a zero force); no detection, R_obstacle 1.
+    """
+    for b in range(force.shape[0]):
+        fx, fy = force[b, 0], force[b, 1]
+        f_ang = math.atan2(fy, fx)
+        psi = math.inf
+        seen = False
+        for j in range(hit.shape[1]):
+            if hit[b, j]:
+                seen = True
+                d = abs((directions[b, j] - f_ang + math.pi) % TWO_PI - math.pi)
+                psi = min(psi, d)
+        if fx == 0.0 and fy == 0.0:
+            psi = math.pi / 2
+        r_obs = 1.5 * (math.sin(psi / 2) - 0.3) if seen else 1.0  # eq. (4)
+        r_dist = (dist_old[b] - dist_new[b]) * c_d  # eq. (2)
+        r_rot = math.cos(angle_new[b] - angle_old[b]) - 0.9  # eq. (3)
+        out[b] = w1 * r_dist + w2 * r_rot + w3 * r_obs  # eq. (5)
+
+
+@_jit
+def single_act(rows, base, s, tau, u, out):
+    """Boltzmann draw of every robot (Sec. II), as `learners.boltzmann_probabilities` then
+    `learners.sample_categorical`. rows (R, m) flat table view; base (B, n) row offsets."""
+    m = rows.shape[1]
+    p = np.empty(m)
+    cdf = np.empty(m)
+    for b in range(base.shape[0]):
+        for i in range(base.shape[1]):
+            row = base[b, i] + s[b]
+            z_max = -math.inf
+            for k in range(m):
+                z_max = max(z_max, rows[row, k] / tau[b])
+            total = 0.0
+            for k in range(m):
+                p[k] = math.exp(rows[row, k] / tau[b] - z_max)
+                total += p[k]
+            cdf[0] = p[0] / total
+            for k in range(1, m):
+                cdf[k] = cdf[k - 1] + p[k] / total
+            threshold = u[b, i] * cdf[m - 1]
+            count = 0
+            for k in range(m):
+                count += threshold >= cdf[k]
+            out[b, i] = min(count, m - 1)
+
+
+@_jit
+def q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta):
+    """The Q update of Secs. II-III on every table row (b, k) of state s and column cols[b, k],
+    as `learners.q_update`: no bootstrap at a terminal step, nothing where a world rests."""
+    m = rows.shape[1]
+    for b in range(base.shape[0]):
+        if not active[b]:
+            continue
+        for k in range(base.shape[1]):
+            row, nxt = base[b, k] + s[b], base[b, k] + s2[b]
+            q_next = -math.inf
+            for j in range(m):
+                q_next = max(q_next, rows[nxt, j])
+            target = r[b] + (0.0 if terminal[b] else beta * q_next)
+            col = cols[b, k]
+            rows[row, col] = (1.0 - epsilon) * rows[row, col] + epsilon * target
+
+
+@_jit
+def team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, out):
+    """Team Q's move (Sec. III): count the visit, then each robot plays its digit of the
+    greedy joint action (ties to the lowest index) or, with prob. c / n(s)^p, explores.
+
+    rows (R, 6^n) flat table view; base (B, copies); with one copy every robot reads it,
+    otherwise robot i reads copy i. visits flat (B·S,), vbase (B,) offsets.
+    """
+    n = out.shape[1]
+    m_joint = rows.shape[1]
+    shared = base.shape[1] == 1
+    for b in range(base.shape[0]):
+        v = vbase[b] + s[b]
+        if active[b]:
+            visits[v] += 1
+        eps = glie_c / max(visits[v], 1) ** glie_power
+        greedy = -1
+        for i in range(n):
+            if greedy < 0 or not shared:
+                row = base[b, 0 if shared else i] + s[b]
+                greedy, best = 0, rows[row, 0]
+                for j in range(1, m_joint):
+                    if rows[row, j] > best:
+                        greedy, best = j, rows[row, j]
+            digit = greedy
+            for _ in range(n - 1 - i):
+                digit //= n_actions
+            digit %= n_actions
+            if u[b, i] < eps:
+                out[b, i] = min(int(u[b, i] / eps * n_actions), n_actions - 1)
+            else:
+                out[b, i] = digit
+
+
+@_jit
+def joint_columns(actions, n_actions, copies, out):
+    """Joint action index of each world (robot 0 the most significant digit), repeated for
+    every table copy: out (B, copies), as `learners.joint_index`."""
+    for b in range(actions.shape[0]):
+        idx = 0
+        for i in range(actions.shape[1]):
+            idx = idx * n_actions + actions[b, i]
+        for k in range(copies):
+            out[b, k] = idx
+
+
+@_jit
+def decay_tau(tau, active, decay, floor):
+    """τ ← max(decay·τ, τ_min) in every active world (Sec. II), in place."""
+    for b in range(tau.shape[0]):
+        if active[b]:
+            tau[b] = max(tau[b] * decay, floor)
+
+
+@_jit
+def tally(active, goal, r, steps, ret, max_steps, ended):
+    """Count the step and its reward in every active world; mark the rounds that end
+    (goal reached or step limit). Returns how many ended."""
+    count = 0
+    for b in range(active.shape[0]):
+        e = False
+        if active[b]:
+            steps[b] += 1
+            ret[b] += r[b]
+            e = goal[b] or steps[b] >= max_steps
+        ended[b] = e
+        count += e
+    return count
+
+
+def observe_worlds(worlds, hit, directions) -> np.ndarray:
+    """`observe` on a `world.Worlds`: the state codes (B,), filling its obstacle geometry
+    into hit (B, M) and directions (B, M). The one observation of the engine and the env."""
+    code = np.empty(worlds.n, np.int64)
+    observe(worlds.box_xy, worlds.box_angle, worlds.goal_xy, worlds.obstacles, worlds.config.detection_radius,
+            code, hit, directions)
+    return code

@@ -1,0 +1,172 @@
+"""Tests of boxpush.kernels: each compiled kernel agrees with the array functions it replaces."""
+
+import math
+
+import numpy as np
+import pytest
+
+from boxpush import Config, kernels
+from boxpush.learners import boltzmann_probabilities, glie_epsilon, joint_actions, joint_index, q_update, \
+    sample_categorical
+from boxpush.reward import obstacle_angle, rewards
+from boxpush.state import goal_bits, obstacle_geometry, sector_bits
+from boxpush.world import action_wrenches, push_wrench, rotate
+
+B, M = 64, 11
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(7)
+
+
+def scenes(rng):
+    box = rng.uniform(100, 800, (B, 2))
+    angle = rng.uniform(-10, 10, B)  # any real angle, not only [0, 2π)
+    goal = rng.uniform(0, 900, (B, 2))
+    obstacles = np.column_stack([rng.uniform(0, 950, (B * M, 2)), rng.uniform(20, 60, B * M)]).reshape(B, M, 3)
+    obstacles[rng.random((B, M)) < 0.3] = np.nan  # padding rows
+    return box, angle, goal, obstacles
+
+
+def test_observe_gives_the_state_code_and_geometry_of_the_array_functions(rng):
+    """State code (Figs. 2-3, eq. 1), detections and directions equal the `state` functions'."""
+    box, angle, goal, obstacles = scenes(rng)
+    code, hit, directions = np.empty(B, np.int64), np.empty((B, M), bool), np.empty((B, M))
+    kernels.observe(box, angle, goal, obstacles, 150.0, code, hit, directions)
+    ref_hit, ref_dir = obstacle_geometry(box, obstacles, 150.0)
+    ref_code = sector_bits(ref_hit, ref_dir, angle) | goal_bits(box, angle, goal)
+    assert ref_hit.any() and not ref_hit.all()
+    np.testing.assert_array_equal(hit, ref_hit)
+    np.testing.assert_allclose(directions, ref_dir, rtol=1e-15, atol=0)  # NaN where padded, in both
+    np.testing.assert_array_equal(code, ref_code)
+
+
+def test_goal_distance_is_the_euclidean_distance(rng):
+    """Distance box centre to goal, as np.hypot."""
+    box, _, goal, _ = scenes(rng)
+    out = np.empty(B)
+    kernels.goal_distance(box, goal, out)
+    np.testing.assert_allclose(out, np.hypot(*(goal - box).T), rtol=1e-15)
+
+
+def test_push_forces_are_the_rotated_wrench_and_zero_where_a_world_rests(rng):
+    """World-frame force and torque equal push_wrench + rotate; resting worlds get nothing."""
+    c = Config()
+    actions = rng.integers(0, 6, (B, 3))
+    active = rng.random(B) < 0.8
+    angle = rng.uniform(-4, 4, B)
+    f, t = action_wrenches(c)
+    force, torque = np.empty((B, 2)), np.empty(B)
+    kernels.push_forces(actions, active, angle, f, t, force, torque)
+    ref_f, ref_t = push_wrench(actions, c)
+    ref_f = rotate(ref_f, angle)
+    ref_f[~active], ref_t[~active] = 0.0, 0.0
+    np.testing.assert_allclose(force, ref_f, rtol=1e-13, atol=1e-12)
+    np.testing.assert_array_equal(torque, ref_t)
+
+
+def test_psi_and_reward_equal_eqs_2_to_5_of_the_array_functions(rng):
+    """R of eq. (5), with ψ from the pre-push detections; zero force and no detection included."""
+    c = Config()
+    box, angle, goal, obstacles = scenes(rng)
+    hit, directions = obstacle_geometry(box, obstacles, 150.0)
+    hit[:5] = False  # no obstacle detected: R_obstacle = 1
+    force = rng.normal(0, 10, (B, 2))
+    force[5:8] = 0.0  # no net push: ψ = π/2
+    d_old, d_new = rng.uniform(0, 900, B), rng.uniform(0, 900, B)
+    a_new = angle + rng.normal(0, 0.3, B)
+    out = np.empty(B)
+    kernels.psi_and_reward(force, directions, hit, d_old, d_new, angle, a_new, c.c_d, c.w1, c.w2, c.w3, out)
+    ref = rewards(d_old, d_new, angle, a_new, obstacle_angle(force, directions, hit), c)
+    np.testing.assert_allclose(out, ref, rtol=1e-13, atol=1e-13)
+
+
+def test_single_act_draws_what_the_boltzmann_policy_draws(rng):
+    """Each robot's action is the inverse-CDF draw of its Boltzmann probabilities at its state."""
+    n, S = 3, 40
+    q = rng.normal(0, 3, (B, n, S, 6))
+    s = rng.integers(0, S, B)
+    tau = rng.uniform(0.05, 2.0, B)
+    u = rng.random((B, n))
+    rows = q.reshape(-1, 6)
+    base = (np.arange(B)[:, None] * n + np.arange(n)) * S
+    out = np.empty((B, n), np.int64)
+    kernels.single_act(rows, base, s, tau, u, out)
+    q_s = q[np.arange(B), :, s]
+    ref = sample_categorical(boltzmann_probabilities(q_s, tau[:, None]), u)
+    np.testing.assert_array_equal(out, ref)
+
+
+def test_q_learn_applies_the_update_rule_only_where_worlds_are_active(rng):
+    """Q(s,a) ← (1-ε)Q + ε(r + β max Q(s')), no bootstrap at the goal, resting worlds untouched."""
+    n, S = 3, 8
+    q = rng.normal(0, 1, (B, n, S, 6))
+    ref = q.copy()
+    s, s2 = rng.integers(0, S, B), rng.integers(0, S, B)
+    a = rng.integers(0, 6, (B, n))
+    r = rng.normal(0, 1, B)
+    terminal, active = rng.random(B) < 0.2, rng.random(B) < 0.8
+    base = (np.arange(B)[:, None] * n + np.arange(n)) * S
+    kernels.q_learn(q.reshape(-1, 6), base, s, a, r, s2, terminal, active, 0.8, 0.9)
+    for b in np.flatnonzero(active):
+        for i in range(n):
+            q_next = ref[b, i, s2[b]].max()
+            ref[b, i, s[b], a[b, i]] = q_update(ref[b, i, s[b], a[b, i]], r[b], q_next, terminal[b], 0.8, 0.9)
+    np.testing.assert_array_equal(q, ref)
+
+
+@pytest.mark.parametrize("copies", [1, 3])
+def test_team_act_plays_the_greedy_digit_or_explores_at_the_glie_rate(rng, copies):
+    """Visits count up; each robot plays its digit of argmax Q(s,·) of its copy, or explores below ε."""
+    n, S, m = 3, 6, 6
+    q = rng.normal(0, 1, (B, copies, S, m**n))
+    q[:4] = 0.0  # all ties: the lowest joint index
+    visits = rng.integers(0, 5, (B, S))
+    ref_visits = visits.copy()
+    s = rng.integers(0, S, B)
+    active = rng.random(B) < 0.8
+    u = rng.random((B, n))
+    base = (np.arange(B)[:, None] * copies + np.arange(copies)) * S
+    out = np.empty((B, n), np.int64)
+    kernels.team_act(q.reshape(-1, m**n), base, visits.reshape(-1), np.arange(B) * S, s, active, u, 1.0, 1 / 3,
+                     m, out)
+    ref_visits[np.arange(B), s] += active
+    np.testing.assert_array_equal(visits, ref_visits)
+    eps = glie_epsilon(ref_visits[np.arange(B), s], 1.0, 1 / 3)[:, None]
+    digits = joint_actions(q[np.arange(B), :, s].argmax(axis=-1), n, m)  # (B, copies, n)
+    mine = digits[:, 0] if copies == 1 else digits[:, np.arange(n), np.arange(n)]
+    explore = u < eps
+    ref = np.where(explore, np.minimum((u / eps * m).astype(np.int64), m - 1), mine)
+    assert explore.any() and not explore.all()
+    np.testing.assert_array_equal(out, ref)
+
+
+def test_joint_columns_is_the_joint_index_for_every_copy(rng):
+    """Robot 0 is the most significant digit; every copy gets the same column."""
+    a = rng.integers(0, 6, (B, 3))
+    out = np.empty((B, 2), np.int64)
+    kernels.joint_columns(a, 6, 2, out)
+    np.testing.assert_array_equal(out, np.repeat(joint_index(a)[:, None], 2, axis=1))
+
+
+def test_decay_tau_multiplies_down_to_the_floor_in_active_worlds():
+    """τ ← max(0.999·τ, τ_min) where active, unchanged elsewhere."""
+    tau = np.array([0.9, 0.01001, 0.5])  # 0.01001 · 0.999 is below the floor
+    kernels.decay_tau(tau, np.array([True, True, False]), 0.999, 0.01)
+    assert tau.tolist() == [0.9 * 0.999, 0.01, 0.5]
+
+
+def test_tally_counts_steps_and_returns_and_ends_rounds_at_goal_or_limit():
+    """Active worlds add a step and the reward; a round ends at the goal or at max_steps."""
+    active = np.array([True, True, True, False])
+    goal = np.array([True, False, False, True])
+    steps, ret, ended = np.array([3, 4, 9, 9]), np.zeros(4), np.zeros(4, bool)
+    n = kernels.tally(active, goal, np.array([1.0, 2.0, 3.0, 4.0]), steps, ret, 10, ended)
+    assert n == 2 and ended.tolist() == [True, False, True, False]
+    assert steps.tolist() == [4, 5, 10, 9] and ret.tolist() == [1.0, 2.0, 3.0, 0.0]
+
+
+def test_constants_are_the_papers_bins():
+    """Eight 45° sectors (Fig. 3) and 32 goal bins of 11.25° (eq. 1)."""
+    assert kernels.SECTOR_WIDTH == pytest.approx(math.pi / 4) and kernels.GOAL_BIN_DEG == 11.25
