@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 
 from boxpush import Config, kernels
-from boxpush.learners import boltzmann_probabilities, glie_epsilon, joint_actions, joint_index, q_update, \
-    sample_categorical
+from boxpush.learners import (
+    boltzmann_probabilities,
+    glie_epsilon,
+    joint_actions,
+    joint_index,
+    q_update,
+    sample_categorical,
+)
 from boxpush.reward import obstacle_angle, rewards
 from boxpush.state import goal_bits, obstacle_geometry, sector_bits
 from boxpush.world import action_wrenches, push_wrench, rotate
