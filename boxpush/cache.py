@@ -3,9 +3,11 @@
 An entry is one experiment job (`sweep.Job`: algorithm, seeds, rounds, config overrides,
 test rounds): its per-round training log and its test log, stored as one ``.npz`` (format
 ``boxpush-result``, written atomically, every array checksummed; see `files`). Its key is
-the SHA-256 of the job, the full `Config` it ran with, and `code_fingerprint()`, the hash
-of the library modules that compute results and of the test map. A rerun reuses a valid
-entry; a stale entry simply has another key; a corrupt or foreign file under a key is
+the SHA-256 of the job, the full `Config` it ran with, and `results_fingerprint()`: the
+`RESULTS_VERSION` of the built-in engine and learners (pinned by the golden battery of
+tests/test_golden.py, so a change of numbers cannot pass unnoticed, while a refactor or a
+speed-up that leaves every number alone keeps the cache), the fig6 map, and the code of a
+learner registered from outside the package. A rerun reuses a valid entry; a stale entry simply has another key; a corrupt or foreign file under a key is
 detected on reading, reported, and recomputed, never used.
 """
 
@@ -13,7 +15,9 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import inspect
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,11 +31,16 @@ DEFAULT_CACHE = DATA_DIR / "cache" if (DATA_DIR / "cache").is_dir() else Path("d
 """Where the companion's results live: ``data/cache`` in the repository (a source checkout or
 an editable install); installed from a wheel, ``data/cache`` under the working directory."""
 
-# The modules whose code decides the numbers of a result (not files, CLI, plotting). What a
-# sweep job does around them is in the job's own fields and `sweep.PROTOCOL`, both in the key.
-_RESULT_MODULES = ("config", "registry", "world", "state", "reward", "kernels", "step", "learners", "training",
-                   "evaluation")
-"""Modules (a name is a file ``name.py`` or a package folder ``name/``, all its ``.py`` files)."""
+RESULTS_VERSION = 1
+"""The version of the numbers the built-in engine and learners compute. Bump it when a change
+alters any result: every cached result and stored table of the older version is then retired
+(`ResultCache.prune`). `tests/test_golden.py` pins the outputs of a battery of short runs of
+every built-in learner under every decision the studies vary, and fails on any change with
+this instruction. Version 1 is the code of commit cafdeb1; its paper-scale single and Team Q
+training logs are bit-identical to those of the a71b900 engine (docs/decisions.md, "Results
+versions"), whose entries were re-keyed as version 1."""
+
+_FINGERPRINTS: dict[tuple, str] = {}  # memoised per (algorithm, its class): a source parse costs ~ms
 
 
 def _code_only(source: str) -> str:
@@ -51,40 +60,56 @@ def _code_only(source: str) -> str:
     return ast.dump(tree, include_attributes=False)
 
 
-_FINGERPRINTS: dict[tuple, str] = {}  # by the files' (path, mtime, size): parsing costs ~0.5 s
+def _learner_source(algorithm: str | None) -> str:
+    """"" for a built-in learner (RESULTS_VERSION covers it); for a learner registered from
+    outside the package, the code of the module that defines it (docstrings aside), so that
+    editing a user's learner retires its results; its qualified name when the source is not
+    readable (a class typed into a console)."""
+    if not algorithm:
+        return ""
+    from .registry import get_learner, is_learner
+
+    if not is_learner(algorithm):
+        return ""
+    cls = get_learner(algorithm)
+    if cls.__module__.split(".")[0] == __name__.split(".")[0]:
+        return ""
+    try:
+        source = inspect.getsource(sys.modules[cls.__module__])
+    except (OSError, TypeError, KeyError):
+        return f"{cls.__module__}.{cls.__qualname__}"
+    try:
+        return _code_only(source)
+    except SyntaxError:
+        return source
 
 
-def code_fingerprint() -> str:
-    """SHA-256 over the code (docstrings and comments aside) of the result-producing modules
-    and the bytes of the fig6 map (memoised while none of those files changes)."""
-    here = Path(__file__).resolve().parent
-    files = _module_files(here) + [Path(str(_maps_dir() / "fig6.json"))]
-    stamp = tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size) for f in files)
+def results_fingerprint(algorithm: str | None = None) -> str:
+    """SHA-256 of `RESULTS_VERSION`, the bytes of the fig6 map and, for a learner registered
+    from outside the package, that learner's code: what a result's numbers depend on beyond
+    its job and config."""
+    cls = None
+    if algorithm:
+        from .registry import get_learner, is_learner
+
+        cls = get_learner(algorithm) if is_learner(algorithm) else None
+    fig6 = Path(str(_maps_dir() / "fig6.json"))
+    stamp = (algorithm, cls, fig6.stat().st_mtime_ns, fig6.stat().st_size)
     if stamp not in _FINGERPRINTS:
-        _FINGERPRINTS[stamp] = _fingerprint(here)
+        h = hashlib.sha256(f"boxpush results version {RESULTS_VERSION}".encode())
+        h.update(fig6.read_bytes())
+        own = _learner_source(algorithm)
+        if own:
+            h.update(b"learner:" + own.encode())
+        _FINGERPRINTS[stamp] = h.hexdigest()
     return _FINGERPRINTS[stamp]
 
 
-def _module_files(here: Path) -> list[Path]:
-    """The files of `_RESULT_MODULES`: ``name.py``, or every ``.py`` of the package ``name/``."""
-    out = []
-    for name in _RESULT_MODULES:
-        out += [here / f"{name}.py"] if (here / f"{name}.py").exists() else sorted((here / name).glob("*.py"))
-    return out
-
-
-def _fingerprint(here: Path) -> str:
-    h = hashlib.sha256()
-    for path in _module_files(here):
-        h.update(path.relative_to(here).as_posix().encode())
-        h.update(_code_only(path.read_text()).encode())
-    h.update((_maps_dir() / "fig6.json").read_bytes())
-    return h.hexdigest()
-
-
 def entry_key(job: dict, config: dict, fingerprint: str | None = None) -> str:
-    """The key of a job run with a config (both JSON-ready dicts) under a code fingerprint."""
-    blob = json.dumps({"job": job, "config": config, "code": fingerprint or code_fingerprint()},
+    """The key of a job run with a config (both JSON-ready dicts) under a results fingerprint
+    (by default that of the config's algorithm, `results_fingerprint`)."""
+    fingerprint = fingerprint or results_fingerprint(config.get("algorithm") if isinstance(config, dict) else None)
+    blob = json.dumps({"job": job, "config": config, "code": fingerprint},
                       sort_keys=True, default=list)
     return hashlib.sha256(blob.encode()).hexdigest()
 
@@ -132,7 +157,7 @@ class ResultCache:
         for name, df in result.items():
             arrays |= _columns(name, df)
         meta = {"format": RESULT_FORMAT, "format_version": 1, "key": key, "job": job, "config": config,
-                "code": code_fingerprint(), "columns": {n: list(df.columns) for n, df in result.items()}}
+                "code": results_fingerprint(config.get("algorithm")), "columns": {n: list(df.columns) for n, df in result.items()}}
         path = self.path(key)
         _write_npz(path, arrays, meta)
         return path
@@ -142,16 +167,19 @@ class ResultCache:
         return self.get(key) is not None
 
     def prune(self) -> list[Path]:
-        """Delete the entries made by other code (another fingerprint) or unreadable; return them.
+        """Delete the entries of another results version (another fingerprint) or unreadable;
+        return them.
 
-        Such entries can never be used again (their key names other code), so this only frees
-        space: after a change to the engine, the old results go."""
-        fingerprint, gone = code_fingerprint(), []
+        Such entries can never be used again (their key names other results), so this only
+        frees space: after `RESULTS_VERSION` is bumped, the old results go."""
+        gone = []
         for path in sorted(self.folder.glob("*.npz")):
             try:
                 meta, _ = _read_npz(path, RESULT_FORMAT, "cached result", finite=False)
-                keep = meta.get("code") == fingerprint
-            except FileFormatError:
+                config = meta.get("config")
+                algo = config.get("algorithm") if isinstance(config, dict) else None
+                keep = meta.get("code") == results_fingerprint(algo if isinstance(algo, str) else None)
+            except (FileFormatError, KeyError, TypeError, ValueError):
                 keep = False
             if not keep:
                 path.unlink()

@@ -3,7 +3,7 @@
 import numpy as np
 import pandas as pd
 
-from boxpush.cache import ResultCache, code_fingerprint, entry_key
+from boxpush.cache import ResultCache, entry_key, results_fingerprint
 
 RESULT = {"train": pd.DataFrame({"seed": np.array([1, 1]), "steps": np.array([10, 20]),
                                  "success": np.array([True, False]), "return": np.array([0.5, -1.25])})}
@@ -16,7 +16,7 @@ def test_key_depends_on_job_config_and_code():
     assert k != entry_key({"algo": "team"}, {"tau": 0.9}, "abc")
     assert k != entry_key({"algo": "single"}, {"tau": 0.8}, "abc")
     assert k != entry_key({"algo": "single"}, {"tau": 0.9}, "abd")
-    assert len(code_fingerprint()) == 64
+    assert len(results_fingerprint()) == 64
 
 
 def test_put_then_get_round_trips_bit_for_bit(tmp_path):
@@ -48,13 +48,13 @@ def test_fingerprint_ignores_docstrings_and_comments_but_not_code():
 
 
 def test_prune_deletes_only_entries_of_other_code_or_unreadable(tmp_path, monkeypatch):
-    """Entries of the current code stay; those of another fingerprint and damaged files go."""
+    """Entries of the current results version stay; those of another fingerprint and damaged files go."""
     import boxpush.cache as cache_mod
 
     cache = ResultCache(tmp_path)
-    monkeypatch.setattr(cache_mod, "code_fingerprint", lambda: "old")
+    monkeypatch.setattr(cache_mod, "results_fingerprint", lambda algo=None: "old")
     cache.put("a" * 64, RESULT, {}, {})
-    monkeypatch.setattr(cache_mod, "code_fingerprint", lambda: "new")
+    monkeypatch.setattr(cache_mod, "results_fingerprint", lambda algo=None: "new")
     cache.put("b" * 64, RESULT, {}, {})
     cache.path("c" * 64).write_text("not an archive")
     gone = cache.prune()
@@ -62,11 +62,35 @@ def test_prune_deletes_only_entries_of_other_code_or_unreadable(tmp_path, monkey
     assert cache.get("b" * 64) is not None and len(list(tmp_path.glob("*.npz"))) == 1
 
 
-def test_code_fingerprint_is_memoised_but_equals_a_fresh_computation():
-    """The memoised fingerprint is the one computed from the files now."""
-    from pathlib import Path
+def test_fingerprint_names_the_results_version(monkeypatch):
+    """Bumping RESULTS_VERSION changes every key; a built-in learner adds nothing of its code."""
+    import boxpush.cache as cache_mod
 
-    from boxpush import cache
+    before = {a: results_fingerprint(a) for a in (None, "single", "team", "lenient")}
+    assert len(set(before.values())) == 1  # built-in learners: the version covers them
+    monkeypatch.setattr(cache_mod, "RESULTS_VERSION", cache_mod.RESULTS_VERSION + 1)
+    monkeypatch.setattr(cache_mod, "_FINGERPRINTS", {})
+    assert results_fingerprint("single") != before["single"]
 
-    here = Path(cache.__file__).resolve().parent
-    assert cache.code_fingerprint() == cache.code_fingerprint() == cache._fingerprint(here)
+
+def test_a_user_learners_code_is_in_its_fingerprint(tmp_path, monkeypatch):
+    """Editing a learner registered from outside the package retires its results; prose edits do not."""
+    import importlib
+    import sys
+
+    import boxpush.cache as cache_mod
+    from boxpush import registry
+
+    monkeypatch.syspath_prepend(str(tmp_path))
+    src = ("from boxpush.learners.single_q import SingleQ\n"
+           "class Mine(SingleQ):\n    \"\"\"Doc {doc}.\"\"\"\n    algorithm = 'mine_fp'\n    k = {k}\n")
+    prints = []
+    for i, (doc, k) in enumerate([("a", 1), ("b", 1), ("a", 2)]):
+        (tmp_path / f"mine_fp{i}.py").write_text(src.format(doc=doc, k=k))
+        mod = importlib.import_module(f"mine_fp{i}")
+        monkeypatch.setitem(registry._LEARNERS, "mine_fp", mod.Mine)
+        monkeypatch.setattr(cache_mod, "_FINGERPRINTS", {})
+        prints.append(results_fingerprint("mine_fp"))
+        sys.modules.pop(f"mine_fp{i}")
+    assert prints[0] == prints[1] != prints[2]
+    assert prints[0] != results_fingerprint("single")

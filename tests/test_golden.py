@@ -1,0 +1,55 @@
+"""The golden battery: short runs of every built-in learner under every decision the studies
+vary, hashed. It pins the results that `cache.RESULTS_VERSION` names: a change to the code
+that alters any of them fails here, and must bump the version (which retires every cached
+result) and record the new digests."""
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from boxpush import Config, fig6_map, train
+from boxpush.cache import RESULTS_VERSION
+from boxpush.evaluation import evaluate
+
+# sha256 per learner of `battery(algo)`, recorded with the code of commit cafdeb1 (the code
+# whose paper-scale results data/cache holds). x86_64, CPython 3.11, numpy 2.x, pymunk 7.x.
+GOLDEN = {
+    1: {"single": "47aaa914bb2775793a2c91e3e39ef0dc9594d1fbcc038648ccccd357647aaa22",
+        "team": "607a513b23c0f2ec18216db6f0f9ae142bf79763eedae9d198e846e1990e8b89",
+        "distributed": "c297df5a67ad68bbb67d8a55739b74a37cd4f571f177d333e03285731b4303cc",
+        "hysteretic": "8bd75dd94bd77f7bf8a40ccc31c16900c58d1c710c0a5373adbaff4056c92554",
+        "lenient": "dad89f502a85397b03e7ecbb4819742072295a0bac6fe0c647a34d34e71fdcc5"},
+}
+
+VARIANTS = ({}, {"tau_reset_each_round": False}, {"tau_min": 0.1}, {"glie_exponent": 1.0}, {"glie_c": 0.5},
+            {"team_tie_break": "random"}, {"l": 30.0}, {"c_f": 0.25})
+"""The decisions of the sensitivity study and the multiverse (each a Config override)."""
+
+
+def battery(algo: str) -> str:
+    """Train 2 seeds x 4 rounds of <= 150 steps under every variant; test 2 rounds on fig6 and
+    on random 11-obstacle scenes under every exploration mode, learning on and off; hash it all."""
+    h = hashlib.sha256()
+    for over in VARIANTS:
+        config = Config(max_steps=150, sync_rounds=2).replace(**over)
+        res = train(algo, [0, 5], rounds=4, config=config)
+        h.update(res.log.to_csv(index=False).encode())
+        for name in sorted(res.tables.arrays):
+            h.update(name.encode())
+            h.update(np.ascontiguousarray(res.tables.arrays[name]).tobytes())
+        for scene in (fig6_map(), "random"):
+            for exploration in ("train", "floor", "greedy"):
+                for learn in (True, False):
+                    cfg = res.tables.config.replace(n_obstacles_train=(11, 11))
+                    ev = evaluate(res.tables, scene, 2, cfg, learn=learn, exploration=exploration)
+                    h.update(ev.to_csv(index=False).encode())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("algo", ["single", "team", "distributed", "hysteretic", "lenient"])
+def test_results_are_those_the_results_version_names(algo):
+    """Every built-in learner's battery hashes to the digest recorded for RESULTS_VERSION."""
+    got = battery(algo)
+    assert got == GOLDEN[RESULTS_VERSION].get(algo), (
+        f"{algo}: results changed ({got}). If intended, bump cache.RESULTS_VERSION and record the new digests.")
