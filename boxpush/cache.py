@@ -1,14 +1,16 @@
 """A results cache keyed by everything that produced a result.
 
-An entry is one experiment job (`sweep.Job`: algorithm, seeds, rounds, config overrides,
-test rounds): its per-round training log and its test log, stored as one ``.npz`` (format
-``boxpush-result``, written atomically, every array checksummed; see `files`). Its key is
+An entry is one result: the per-round training log of one training (`sweep.train_key`;
+every job that shares it reads it), a job's test log (`sweep.Job`), or a multiverse test
+unit, stored as one ``.npz`` (format ``boxpush-result``, LZMA, written atomically, every
+array checksummed; see `files`). Its key is
 the SHA-256 of the job, the full `Config` it ran with, and `results_fingerprint()`: the
 `RESULTS_VERSION` of the built-in engine and learners (pinned by the golden battery of
 tests/test_golden.py, so a change of numbers cannot pass unnoticed, while a refactor or a
 speed-up that leaves every number alone keeps the cache), the fig6 map, and the code of a
-learner registered from outside the package. A rerun reuses a valid entry; a stale entry simply has another key; a corrupt or foreign file under a key is
-detected on reading, reported, and recomputed, never used.
+learner registered from outside the package. A rerun reuses a valid entry; a stale entry
+simply has another key; a corrupt or foreign file under a key is detected on reading,
+reported, and recomputed, never used.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import hashlib
 import inspect
 import json
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -157,9 +160,10 @@ class ResultCache:
         for name, df in result.items():
             arrays |= _columns(name, df)
         meta = {"format": RESULT_FORMAT, "format_version": 1, "key": key, "job": job, "config": config,
-                "code": results_fingerprint(config.get("algorithm")), "columns": {n: list(df.columns) for n, df in result.items()}}
+                "code": results_fingerprint(config.get("algorithm")),
+                "columns": {n: list(df.columns) for n, df in result.items()}}
         path = self.path(key)
-        _write_npz(path, arrays, meta)
+        _write_npz(path, arrays, meta, zipfile.ZIP_LZMA)
         return path
 
     def is_valid(self, key: str) -> bool:

@@ -181,10 +181,13 @@ def _spec(a: np.ndarray) -> dict:
     return {"shape": list(a.shape), "dtype": a.dtype.str, "sha256": _sha256(a)}
 
 
-def _write_npz(path: str | Path, arrays: Mapping[str, np.ndarray], meta: dict) -> None:
+def _write_npz(path: str | Path, arrays: Mapping[str, np.ndarray], meta: dict,
+               compression: int = zipfile.ZIP_DEFLATED) -> None:
     """An .npz of `arrays` plus a ``metadata`` JSON string entry, written atomically.
 
     Members carry a fixed timestamp, so the same arrays and metadata give the same bytes.
+    `compression` is a `zipfile` method (numpy reads any of them): deflate by default (fast);
+    the results cache uses LZMA (logs of floats come out ~16% smaller, for a slower write).
     """
     arrays = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
     for k, a in arrays.items():
@@ -192,10 +195,10 @@ def _write_npz(path: str | Path, arrays: Mapping[str, np.ndarray], meta: dict) -
             raise ValueError(f"array {k!r} has dtype {a.dtype}: only numbers and booleans are stored")
     meta = dict(meta) | {"arrays": {k: _spec(a) for k, a in arrays.items()}}
     entries = {"metadata": np.array(json.dumps(meta, sort_keys=True))} | arrays
-    with atomic_write(path, "wb") as f, zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+    with atomic_write(path, "wb") as f, zipfile.ZipFile(f, "w", compression=compression) as zf:
         for name, a in entries.items():
             info = zipfile.ZipInfo(name + ".npy", date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
+            info.compress_type = compression
             info.external_attr = 0o644 << 16
             with zf.open(info, "w", force_zip64=True) as member:
                 np.lib.format.write_array(member, a, allow_pickle=False)

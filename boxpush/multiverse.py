@@ -44,8 +44,9 @@ from .tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: 
 from .training import Tables, train
 from .verdict import CLAIMS, Rules, judge_world, normalise
 
-PROTOCOL = 1
-"""Version of what `run_unit` does with a unit; part of every test unit's cache key."""
+PROTOCOL = 2
+"""Version of what `run_unit` does with a unit; part of every test unit's cache key (2: the
+log keeps the columns `run_multiverse` documents, without team and return)."""
 
 PROTOCOLS = {"restart": "train", "floor": "floor", "greedy": "greedy"}
 """The test protocols of issue 9 -> the learners' test-time exploration modes
@@ -110,14 +111,21 @@ def training_job(algo: str, decision: str, scale: str = "paper", seeds: Sequence
     return Job(algo, seeds, s["rounds"] * factor, tuple(sorted(overrides.items())), label=decision)
 
 
-def trained_tables(job: Job, base: Config | None = None, store: TableStore | None = None) -> Tables:
-    """The tables of `job`, from the store or trained now (and stored)."""
+def trained_tables(job: Job, base: Config | None = None, store: TableStore | None = None,
+                   cache: ResultCache | None = None) -> Tables:
+    """The tables of `job`, from the store or trained now (and stored). When it trains and a
+    results `cache` is given, the training log goes there too (under `sweep.train_key`), so a
+    study job with the same training (the sensitivity study's) finds it done."""
     store = store or TableStore()
     key = tables_key(job, base)
     tables = store.get(key)
     if tables is None:
-        tables = train(job.algo, job.seeds, job.rounds, job.config(base)).tables
+        res = train(job.algo, job.seeds, job.rounds, job.config(base))
+        tables = res.tables
         store.put(key, tables)
+        if cache is not None and not cache.is_valid(key):
+            what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
+            cache.put(key, {"train": res.log}, {"kind": "train", **what}, job.config(base).to_dict())
     return tables
 
 
@@ -161,12 +169,18 @@ class TestUnit:
 
 def plan(scale: str = "paper", *, seeds: Sequence[int] | None = None, config: Config | None = None,
          families: Sequence[str] = FAMILY_NAMES, protocols: Sequence[str] = tuple(PROTOCOLS),
-         learn: Sequence[bool] = (True, False)) -> tuple[list[Job], list[TestUnit]]:
-    """Every training job and test unit of the multiverse at `scale` (decisions the Config
-    cannot express yet are left out; `available_decisions`)."""
+         learn: Sequence[bool] = (True, False), decisions: Sequence[str] | None = None
+         ) -> tuple[list[Job], list[TestUnit]]:
+    """Every training job and test unit of the multiverse at `scale`, decision by decision in
+    the order of `DECISIONS` (or of `decisions`, a subset; decisions the Config cannot
+    express yet are left out, `available_decisions`)."""
     s = _scale(scale)
-    jobs = [training_job(a, d, scale, seeds) for d, (algos, *_) in available_decisions(config).items()
-            for a in algos]
+    known = available_decisions(config)
+    for d in decisions or ():
+        if d not in DECISIONS:
+            raise ValueError(f"decision {d!r} is unknown: choose among {sorted(DECISIONS)}")
+    chosen = [d for d in (decisions or known) if d in known]
+    jobs = [training_job(a, d, scale, seeds) for d in chosen for a in known[d][0]]
     units = []
     for job in jobs:
         for fam in families:
@@ -193,14 +207,15 @@ def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.D
     for i, scene in _family_maps(unit):
         ev = evaluate(tables, scene, unit.rounds_per_map, config, learn=unit.learn,
                       exploration=PROTOCOLS[unit.protocol])
+        ev = ev.drop(columns=["team", "return"])  # the seed names the team; no verdict reads the return
         ev.insert(0, "map", i)
         ev["start_distance"] = math.dist(scene.box_xy, scene.goal_xy)
         parts.append(ev)
     return pd.concat(parts, ignore_index=True)
 
 
-def _train_worker(job: Job, base: Config | None, folder: str) -> str:
-    trained_tables(job, base, TableStore(folder))
+def _train_worker(job: Job, base: Config | None, folder: str, cache_folder: str) -> str:
+    trained_tables(job, base, TableStore(folder), ResultCache(cache_folder))
     return job.label
 
 
@@ -209,7 +224,7 @@ def _stored_tables(job: Job, base: Config | None, folder: str) -> Tables:
     return trained_tables(job, base, TableStore(folder))
 
 
-def _test_worker(unit: TestUnit, base: Config | None, folder: str) -> pd.DataFrame:
+def _test_worker(unit: TestUnit, base: Config | None, folder: str, cache_folder: str) -> pd.DataFrame:
     tables = _stored_tables(unit.job, base, folder) if unit.after else None
     return run_unit(unit, tables, base)
 
@@ -221,27 +236,56 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
 
     Columns: decision, algo, family, protocol, learn, after, map, seed, round, steps,
     success, final_distance, contact_steps, start_distance. ``workers=0`` runs in this
-    process. `on_done(kind, label)` reports each unit computed.
+    process. `on_done(kind, label)` reports each piece computed. Work goes decision by
+    decision (`plan`'s order): a free worker takes the first piece that can run (a training,
+    or a test unit whose tables exist), so a run stopped early leaves whole decisions behind.
     """
     base = base or Config()
     store = store or TableStore()
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache) if cache else ResultCache()
     jobs, units = plan(scale, seeds=seeds, config=base, **plan_kw)
-    todo_jobs = [j for j in jobs if not store.has(tables_key(j, base))]
     keys = {u: u.key(base) for u in units}
     todo_units = list({keys[u]: u for u in units if not cache.is_valid(keys[u])}.values())
+    untrained = {j for j in jobs if not store.has(tables_key(j, base))}
+    work = []
+    for j in jobs:  # in plan order: a job's training, then its test units
+        work += [("train", j)] if j in untrained else []
+        work += [("test", u) for u in todo_units if u.job == j]
+    folders = (str(store.folder), str(cache.folder))
     pool = None if workers == 0 else cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count())
+    slots = 1 if pool is None else pool._max_workers
+    running: dict = {}
     try:
-        for job, _ in _results(pool, _train_worker, todo_jobs, base, str(store.folder)):
-            if on_done:
-                on_done("trained", job.label)
-        for u, df in _results(pool, _test_worker, todo_units, base, str(store.folder)):
-            cache.put(keys[u], {"test": df}, {"unit": keys[u]}, u.test_config(base).to_dict())  # kept at once
-            if on_done:
-                on_done("tested", f"{u.job.algo} {u.job.label} {u.family} {u.protocol} learn={u.learn}")
+        while work or running:
+            while work and len(running) < slots:
+                pick = next((w for w in work if w[0] == "train" or not w[1].after or w[1].job not in untrained),
+                            None)
+                if pick is None:  # every test left waits for a training under way
+                    break
+                work.remove(pick)
+                fn = _train_worker if pick[0] == "train" else _test_worker
+                if pool is None:
+                    fut = cf.Future()
+                    fut.set_result(fn(pick[1], base, *folders))
+                else:
+                    fut = pool.submit(fn, pick[1], base, *folders)
+                running[fut] = pick
+            finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                kind, item = running.pop(fut)
+                out = fut.result()
+                if kind == "train":
+                    untrained.discard(item)
+                    if on_done:
+                        on_done("trained", f"{item.algo} {item.label}")
+                    continue
+                cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
+                if on_done:
+                    on_done("tested", f"{item.job.algo} {item.job.label} {item.family} {item.protocol} "
+                            f"learn={item.learn} {'after' if item.after else 'before'}")
     finally:
         if pool:
-            pool.shutdown()
+            pool.shutdown(cancel_futures=True)
     parts = []
     for u in units:
         df = cache.get(keys[u])["test"]
@@ -250,18 +294,6 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
             df.insert(0, k, v)
         parts.append(df)
     return pd.concat(parts, ignore_index=True)
-
-
-def _results(pool, fn, items, *args):
-    """(item, fn(item, *args)) for every item: as each finishes in `pool`, or one after the
-    other in this process when `pool` is None."""
-    if pool is None:
-        for item in items:
-            yield item, fn(item, *args)
-        return
-    futures = {pool.submit(fn, item, *args): item for item in items}
-    for fut in cf.as_completed(futures):
-        yield futures[fut], fut.result()
 
 
 WORLD = ("family", "protocol", "learn", "decision")

@@ -30,6 +30,7 @@ from . import schedule
 from .cache import DEFAULT_CACHE, ResultCache, entry_key
 from .config import Config
 from .evaluation import evaluate
+from .tablestore import TableStore, tables_key
 from .training import Tables, train
 
 PROTOCOL = 1
@@ -78,28 +79,44 @@ class SweepError(RuntimeError):
         super().__init__(f"{len(failures)} job(s) failed twice:\n  " + "\n  ".join(lines))
 
 
-def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None) -> dict[str, pd.DataFrame]:
-    """Run one job (in a worker): its training log and, if asked, its test log. With
-    `keep_tables` (a folder) the trained tables are kept there too (`tablestore.TableStore`)."""
-    config = job.config(base)
-    res = train(job.algo, job.seeds, job.rounds, config)
-    if keep_tables is not None:
-        from .tablestore import TableStore, tables_key
+def train_key(job: Job, base: Config | None = None) -> str:
+    """The key of a job's training part (algorithm, seeds, rounds, overrides, full config):
+    jobs that differ only in their test rounds share it, their training log (kept once in the
+    results cache under this key) and their trained tables (`tablestore.TableStore`)."""
+    return tables_key(job, base)
 
-        TableStore(keep_tables).put(tables_key(job, base), res.tables)
-    out = {"train": res.log}
+
+def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None,
+            trained: bool = False) -> dict[str, pd.DataFrame]:
+    """Run one job (in a worker): its training log and, if asked, its test log.
+
+    With `keep_tables` (a folder) the trained tables are kept there (`tablestore.TableStore`)
+    and, when `trained` (the job's training log is cached already), taken from there instead of
+    training again; the result then holds no training log. Without stored tables the job trains
+    (bit-identical to the first time)."""
+    config = job.config(base)
+    store = TableStore(keep_tables) if keep_tables is not None else None
+    key = train_key(job, base)
+    tables = store.get(key) if store is not None and trained and job.test_rounds else None
+    out = {}
+    if tables is None and not (trained and not job.test_rounds):
+        res = train(job.algo, job.seeds, job.rounds, config)
+        tables = res.tables
+        out["train"] = res.log
+        if store is not None:
+            store.put(key, tables)
     if job.test_rounds:
-        phases = [("after", res.tables)]
+        phases = [("after", tables)]
         if job.test_before:
             zeros = dataclasses.replace(Tables.zeros(job.algo, config, len(job.seeds)), seeds=job.seeds)
             phases.insert(0, ("before", zeros))
         parts = []
-        for phase, tables in phases:
+        for phase, t in phases:
             if job.test_obstacles is None:
-                ev = evaluate(tables, None, job.test_rounds, config.replace(map=None), learn=job.test_learn)
+                ev = evaluate(t, None, job.test_rounds, config.replace(map=None), learn=job.test_learn)
             else:
                 k = job.test_obstacles
-                ev = evaluate(tables, "random", job.test_rounds,
+                ev = evaluate(t, "random", job.test_rounds,
                               config.replace(map=None, n_obstacles_train=(k, k)), learn=job.test_learn)
             ev.insert(0, "after", phase == "after")
             parts.append(ev)
@@ -107,11 +124,11 @@ def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None
     return out
 
 
-def _timed_job(job: Job, base: Config | None = None, keep_tables: str | None = None
+def _timed_job(job: Job, base: Config | None = None, keep_tables: str | None = None, trained: bool = False
                ) -> tuple[dict[str, pd.DataFrame], dict]:
     """`run_job` in a worker, with who ran it and when (wall clock), for the schedule's tail."""
     start = time.time()
-    result = run_job(job, base, **({"keep_tables": keep_tables} if keep_tables is not None else {}))
+    result = run_job(job, base, keep_tables, trained)
     return result, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
 
 
@@ -160,6 +177,22 @@ def _executor(scheduler: str | None, workers: int | None):
     return pool, close, n
 
 
+_NO_TEST = pd.DataFrame()  # the own entry of a job without test rounds
+
+
+def _parts(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
+    """The cached training log and test log of a job (None where missing): the training log is
+    kept once per training (under `train_key`), the job's own entry holds its test log."""
+    own = cache.get(key)
+    return (cache.get(tkey) or {}).get("train"), None if own is None else own.get("test", _NO_TEST)
+
+
+def _done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool]:
+    """(training log cached, job complete: its own entry exists too)."""
+    train_log, test = _parts(cache, job, key, tkey)
+    return train_log is not None, train_log is not None and test is not None
+
+
 def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | str | None = None,
               executor: cf.Executor | None = None, scheduler: str | None = None, workers: int | None = None,
               on_done: Callable[[Job, str], None] | None = None,
@@ -170,11 +203,17 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     job's algorithm and override values. `on_done(job, how)` is told "cached", "ran",
     "retried" or "failed" per job (progress reporting); a `schedule.Progress` is told the
     plan, each job with its timing, and the end (it prints the ETA and the tail).
+
+    Jobs that share their training (`train_key`: they differ only in their test rounds) train
+    once: the first runs, the others wait for it and then test the tables it kept in `tables`
+    (a `TableStore` folder; without one, they train again and must get the same log).
     """
     base = base or Config()
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
     keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
-    todo = [j for j in dict.fromkeys(jobs) if not cache.is_valid(keys[j])]  # equal jobs run once
+    tkeys = {j: train_key(j, base) for j in jobs}
+    state = {j: _done(cache, j, keys[j], tkeys[j]) for j in dict.fromkeys(jobs)}
+    todo = [j for j, (_, complete) in state.items() if not complete]  # equal jobs run once
     steps = schedule.StepsPerRound.from_cache(cache.folder) if todo else None
     costs = {j: schedule.job_cost(j, base, steps) for j in todo}
     todo = schedule.longest_first(todo, costs)
@@ -182,12 +221,33 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     n_workers = int(getattr(executor, "_max_workers", 0) or workers or 1)
     if own:
         executor, close, n_workers = _executor(scheduler, workers)
+    # one leader per training; its followers are submitted when it has finished
+    leaders: dict[str, Job] = {}
+    followers: dict[str, list[Job]] = {}
+    for j in todo:
+        if tkeys[j] in leaders:
+            followers.setdefault(tkeys[j], []).append(j)
+        else:
+            leaders[tkeys[j]] = j
 
     def report(job: Job, how: str, timing: dict | None = None) -> None:
         if on_done:
             on_done(job, how)
         if progress is not None:
             progress.done(job, how, timing)
+
+    def store(job: Job, result: dict[str, pd.DataFrame]) -> None:
+        log = result.get("train")
+        if log is not None:
+            known = (cache.get(tkeys[job]) or {}).get("train")
+            if known is None:
+                what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
+                cache.put(tkeys[job], {"train": log}, {"kind": "train", **what}, job.config(base).to_dict())
+            elif not known.equals(log):
+                raise RuntimeError(f"{job.algo} seeds {list(job.seeds)}: training again gave another log "
+                                   "than the cached one (the engine is not deterministic here)")
+        own_part = {k: v for k, v in result.items() if k != "train"}
+        cache.put(keys[job], own_part, job.to_dict(), job.config(base).to_dict())
 
     failures: dict[Job, BaseException] = {}
     interrupted = True
@@ -197,22 +257,35 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
         for j in jobs:
             if j not in todo:
                 report(j, "cached")
-        pending = {executor.submit(_timed_job, j, base, tables): (j, 0) for j in todo}  # all at once, in order
+
+        def submit(job: Job, tries: int) -> None:
+            trained = state[job][0] or job not in leaders.values()  # a follower's leader has trained
+            pending[executor.submit(_timed_job, job, base, tables, trained)] = (job, tries)
+
+        pending: dict = {}
+        for j in leaders.values():  # all at once, longest first
+            submit(j, 0)
         while pending:
             done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             for fut in done:
                 job, tries = pending.pop(fut)
                 try:
                     result, timing = fut.result()
+                    store(job, result)
                 except Exception as e:  # noqa: BLE001 - any worker failure is retried once
                     if tries == 0:
-                        pending[executor.submit(_timed_job, job, base, tables)] = (job, 1)
+                        submit(job, 1)
                     else:
                         failures[job] = e
                         report(job, "failed")
+                        for f in followers.pop(tkeys[job], []) if leaders.get(tkeys[job]) == job else []:
+                            failures[f] = e
+                            report(f, "failed")
                     continue
-                cache.put(keys[job], result, job.to_dict(), job.config(base).to_dict())
                 report(job, "retried" if tries else "ran", timing)
+                if leaders.get(tkeys[job]) == job:
+                    for f in followers.pop(tkeys[job], []):
+                        submit(f, 0)
         interrupted = False
     finally:
         if own:
@@ -232,9 +305,10 @@ def collect(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCac
     cache = cache or ResultCache()
     out: dict[str, list[pd.DataFrame]] = {}
     for j in jobs:
-        res = cache.get(entry_key(j.to_dict(), j.config(base).to_dict()))
-        if res is None:
+        train_log, test = _parts(cache, j, entry_key(j.to_dict(), j.config(base).to_dict()), train_key(j, base))
+        if train_log is None or test is None:
             raise KeyError(f"no valid cached result for {j.algo} seeds {list(j.seeds)} {dict(j.overrides)}")
+        res = {"train": train_log} | ({"test": test} if j.test_rounds else {})
         for name, df in res.items():
             df = df.copy()
             df.insert(0, "algo", j.algo)

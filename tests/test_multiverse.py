@@ -1,5 +1,7 @@
 """Tests of boxpush.multiverse: the worlds, the tables store, and the pipeline at quick scale."""
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -103,3 +105,25 @@ def test_unknown_variant_or_algorithm_is_one_clear_error():
         M.study_tables("single", "quick", "no such decision")
     with pytest.raises(ValueError, match="concerns"):
         M.training_job("single", "3x training", "quick")
+
+
+def test_plan_takes_a_subset_of_decisions_in_order():
+    """`decisions` picks decisions (jobs in the order asked); an unknown one is refused."""
+    jobs, units = M.plan("quick", decisions=["tie-break random", "baseline"])
+    assert [(j.algo, j.label) for j in jobs] == [("team", "tie-break random"), ("single", "baseline"),
+                                                 ("team", "baseline")]
+    assert {u.job.label for u in units} == {"tie-break random", "baseline"}
+    with pytest.raises(ValueError, match="unknown"):
+        M.plan("quick", decisions=["nope"])
+
+
+def test_trained_tables_leave_their_training_log_for_the_studies(tmp_path):
+    """Training in the multiverse caches the log under the sweep's training key: a study job finds it done."""
+    from boxpush.sweep import _done, train_key
+
+    job = M.training_job("single", "baseline", "quick", seeds=(0,))
+    cache = ResultCache(tmp_path / "c")
+    M.trained_tables(job, TINY, M.TableStore(tmp_path / "t"), cache)
+    study = dataclasses.replace(job, test_rounds=0)
+    assert _done(cache, study, "no own entry", train_key(study, TINY)) == (True, False)
+    assert len(cache.get(train_key(study, TINY))["train"]) == job.rounds

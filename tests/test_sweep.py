@@ -61,11 +61,11 @@ def test_a_failing_job_is_retried_once_then_reported(tmp_path, monkeypatch):
     calls = {"single": 0, "team": 0}
     real = sweep.run_job
 
-    def flaky(job, base=None):  # team always fails, single's first try fails (in any order)
+    def flaky(job, base=None, *rest):  # team always fails, single's first try fails (in any order)
         calls[job.algo] += 1
         if job.algo == "team" or calls["single"] == 1:
             raise RuntimeError("worker lost")
-        return real(job, base)
+        return real(job, base, *rest)
 
     monkeypatch.setattr(sweep, "run_job", flaky)
     jobs = make_jobs(["single", "team"], [0], 1)
@@ -74,7 +74,7 @@ def test_a_failing_job_is_retried_once_then_reported(tmp_path, monkeypatch):
         run_sweep(jobs, base=BASE, cache=ResultCache(tmp_path), executor=ex,
                   on_done=lambda j, how: seen.append((j.algo, how)))
     assert ("single", "retried") in seen and ("team", "failed") in seen
-    assert len(list(tmp_path.glob("*.npz"))) == 1  # the good job's result was kept
+    assert len(list(tmp_path.glob("*.npz"))) == 2  # the good job's result was kept: its training log and its own entry
 
 
 def test_sweep_on_a_dask_local_cluster_equals_the_local_run(tmp_path):
@@ -107,3 +107,56 @@ def test_random_scene_tests_are_part_of_the_job_key_and_fig6_keys_are_unchanged(
     (rand,) = make_jobs(["single"], [0], 5, test_rounds=2, test_obstacles=11)
     assert "test_obstacles" not in fig6.to_dict() and rand.to_dict()["test_obstacles"] == 11
     assert fig6 != rand
+
+
+def _counting_train(monkeypatch):
+    calls = []
+    real = sweep.train
+
+    def counted(algo, seeds, rounds, config):
+        calls.append(algo)
+        return real(algo, seeds, rounds, config)
+
+    monkeypatch.setattr(sweep, "train", counted)
+    return calls
+
+
+def test_jobs_sharing_a_training_train_once_and_test_its_stored_tables(tmp_path, monkeypatch):
+    """Two jobs that differ only in their test rounds train once; the second tests the kept tables."""
+    from boxpush.evaluation import evaluate
+    from boxpush.training import train
+
+    calls = _counting_train(monkeypatch)
+    a = sweep.Job("single", (0, 1), 2, test_rounds=1)
+    b = sweep.Job("single", (0, 1), 2, test_rounds=2, test_learn=False)
+    with cf.ThreadPoolExecutor(2) as ex:
+        out = run_sweep([a, b], base=BASE, cache=ResultCache(tmp_path / "c"), executor=ex,
+                        tables=str(tmp_path / "t"))
+    assert calls == ["single"]
+    tables = train("single", [0, 1], 2, BASE).tables
+    want = evaluate(tables, None, 2, BASE, learn=False)
+    got = out["test"].iloc[2:].reset_index(drop=True)  # rows of a (2 seeds x 1 round), then of b
+    assert len(out["train"]) == 2 * 2 * 2  # each job's rows of the one training log
+    pd.testing.assert_frame_equal(got[list(want.columns)], want, check_dtype=False)
+
+
+def test_without_a_table_store_a_shared_training_runs_again_and_must_match(tmp_path, monkeypatch):
+    """No store: the follower retrains; a log that differs from the cached one is an error, not a result."""
+    calls = _counting_train(monkeypatch)
+    a = sweep.Job("single", (0,), 2, test_rounds=1)
+    b = sweep.Job("single", (0,), 2, test_rounds=2)
+    cache = ResultCache(tmp_path)
+    with cf.ThreadPoolExecutor(1) as ex:
+        run_sweep([a, b], base=BASE, cache=cache, executor=ex)
+    assert calls == ["single", "single"]
+    real = sweep.train
+
+    def drifting(algo, seeds, rounds, config):
+        res = real(algo, seeds, rounds, config)
+        res.log["steps"] += 1
+        return res
+
+    monkeypatch.setattr(sweep, "train", drifting)
+    c = sweep.Job("single", (0,), 2, test_rounds=3)
+    with cf.ThreadPoolExecutor(1) as ex, pytest.raises(SweepError, match="another log"):
+        run_sweep([c], base=BASE, cache=cache, executor=ex)
