@@ -145,19 +145,31 @@ def single_act(rows, base, s, tau, u, out):
 
 
 @_jit
+def row_max(rows, row):
+    """max_a rows[row, a], scanned in column order (-inf for no column)."""
+    best = -math.inf
+    for j in range(rows.shape[1]):
+        best = max(best, rows[row, j])
+    return best
+
+
+@_jit
+def td_target(rows, nxt, r, terminal, beta):
+    """The bootstrapped target of every Q update here, r + β·max_a Q(s', a) (Secs. II-III),
+    with no bootstrap at a terminal step (the goal): the one place the learners compute it."""
+    return r + (0.0 if terminal else beta * row_max(rows, nxt))
+
+
+@_jit
 def q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta):
     """The Q update of Secs. II-III on every table row (b, k) of state s and column cols[b, k],
     as `learners.q_update`: no bootstrap at a terminal step, nothing where a world rests."""
-    m = rows.shape[1]
     for b in range(base.shape[0]):
         if not active[b]:
             continue
         for k in range(base.shape[1]):
             row, nxt = base[b, k] + s[b], base[b, k] + s2[b]
-            q_next = -math.inf
-            for j in range(m):
-                q_next = max(q_next, rows[nxt, j])
-            target = r[b] + (0.0 if terminal[b] else beta * q_next)
+            target = td_target(rows, nxt, r[b], terminal[b], beta)
             col = cols[b, k]
             rows[row, col] = (1.0 - epsilon) * rows[row, col] + epsilon * target
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..kernels import row_max, td_target
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
@@ -44,18 +45,13 @@ def _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
 @njit(cache=True, nogil=True)
 def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
     """The optimistic update and the strict-improvement policy rule, every robot of every active world."""
-    m = rows.shape[1]
     for b in range(base.shape[0]):
         if not active[b]:
             continue
         for i in range(base.shape[1]):
             row, nxt = base[b, i] + s[b], base[b, i] + s2[b]
-            old_max = -np.inf
-            next_max = -np.inf
-            for j in range(m):
-                old_max = max(old_max, rows[row, j])
-                next_max = max(next_max, rows[nxt, j])
-            target = r[b] + (0.0 if terminal[b] else beta * next_max)
+            old_max = row_max(rows, row)
+            target = td_target(rows, nxt, r[b], terminal[b], beta)
             k = a[b, i]
             if target > rows[row, k]:
                 rows[row, k] = target

@@ -16,6 +16,7 @@ import math
 
 from numba import njit
 
+from ..kernels import td_target
 from ..registry import register_learner
 from .single_q import SingleQ
 
@@ -23,17 +24,13 @@ from .single_q import SingleQ
 @njit(cache=True, nogil=True)
 def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
     """The hysteretic update of Q(s, a_i) for every robot of every active world."""
-    m = rows.shape[1]
     for b in range(base.shape[0]):
         if not active[b]:
             continue
         for i in range(base.shape[1]):
             row, nxt = base[b, i] + s[b], base[b, i] + s2[b]
-            q_next = -math.inf
-            for j in range(m):
-                q_next = max(q_next, rows[nxt, j])
             k = a[b, i]
-            delta = r[b] + (0.0 if terminal[b] else beta * q_next) - rows[row, k]
+            delta = td_target(rows, nxt, r[b], terminal[b], beta) - rows[row, k]
             rows[row, k] += (alpha if delta >= 0.0 else decrease) * delta
 
 

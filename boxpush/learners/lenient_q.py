@@ -40,6 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..kernels import td_target
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
@@ -115,14 +116,12 @@ def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, the
             continue
         for i in range(base.shape[1]):
             row, nxt = base[b, i] + s[b], base[b, i] + s2[b]
-            next_max = -math.inf
             next_temp = 0.0
             for j in range(m):
-                next_max = max(next_max, rows[nxt, j])
                 next_temp += temps[nxt, j]
             next_temp /= m
             k = a[b, i]
-            target = r[b] + (0.0 if terminal[b] else beta * next_max)
+            target = td_target(rows, nxt, r[b], terminal[b], beta)
             delta = target - rows[row, k]
             t = temps[row, k]
             if delta >= 0.0:
