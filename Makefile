@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test lint bench reproduce multiverse html docs-check clean
+.PHONY: venv test lint bench reproduce html docs-check clean
 
 venv: $(STAMP)
 
@@ -65,12 +65,6 @@ reproduce: $(NB_RUN)
 $(EXPERIMENTS): $(STAMP) $(wildcard boxpush/*.py boxpush/learners/*.py) $(wildcard boxpush/data/maps/*.json boxpush/data/maps/families/*.json)
 	$(BIN)/python -m boxpush.companion --scale $(SCALE)
 	@mkdir -p $(@D) && touch $@
-
-# The pre-registered multiverse of issue 9 (map families x test protocols x decisions) into
-# data/cache; not yet part of `reproduce`, since no notebook reads it yet (paper scale: an
-# estimated 3-4.5 h on 2 cores).
-multiverse: $(STAMP)
-	$(BIN)/python -m boxpush.companion --scale $(SCALE) --multiverse
 
 $(NB_OUT)/%.ipynb: notebooks/%.py $(EXPERIMENTS) notebooks/nbtools.py
 	@mkdir -p $(NB_TMP) $(NB_OUT)

@@ -265,9 +265,9 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
                     "nothing is cached); quick: a smoke test of every experiment (minutes) (default paper)")
     st.add_argument("--workers", type=_workers, metavar="W", help="local processes (default: all cores)")
     st.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
-    st.add_argument("--multiverse", action="store_true",
-                    help="also run the pre-registered multiverse of map families x test protocols x decisions "
-                    "(boxpush.multiverse; paper scale: an estimated 3-4.5 h more on 2 cores)")
+    st.add_argument("--no-multiverse", action="store_true",
+                    help="skip the pre-registered multiverse of map families x test protocols x decisions that "
+                    "notebooks 05-08 read (boxpush.multiverse; the longest part at paper scale)")
     st.set_defaults(func=cmd_study)
     return p
 
@@ -741,7 +741,7 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
     if args.scheduler:
         _check_scheduler(args.scheduler)
     try:
-        run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=args.multiverse)
+        run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse)
     except SweepError as e:
         job, err = next(iter(e.failures.items()))
         raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)}: "

@@ -127,16 +127,16 @@ def main(argv=None) -> int:
                    "quick: a smoke test of every experiment (default paper)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, tcp://HOST:PORT")
-    p.add_argument("--multiverse", action="store_true",
-                   help="also run the pre-registered multiverse of map families x test protocols x decisions "
-                   "(boxpush.multiverse; paper scale: an estimated 3-4.5 h more on 2 cores)")
+    p.add_argument("--no-multiverse", action="store_true",
+                   help="skip the pre-registered multiverse of map families x test protocols x decisions that "
+                   "notebooks 05-08 read (boxpush.multiverse; the longest part at paper scale)")
     a = p.parse_args(argv)
-    run_all(a.scale, workers=a.workers, scheduler=a.scheduler, multiverse=a.multiverse)
+    run_all(a.scale, workers=a.workers, scheduler=a.scheduler, multiverse=not a.no_multiverse)
     return 0
 
 
 def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str | None = None,
-            cache=None, stream=None, multiverse: bool = False) -> float:
+            cache=None, stream=None, multiverse: bool = True) -> float:
     """Compute every experiment of the companion at `scale`, longest jobs first.
 
     Progress goes to `stream` (default stderr): the plan with its estimated compute, then
@@ -144,9 +144,9 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     ETA, and at the end the tail (first worker idle to last job end), which is returned
     in seconds.
 
-    With `multiverse`, the pre-registered multiverse of issue 9 (`boxpush.multiverse`) runs
-    afterwards. It is off by default until a notebook shows it: at paper scale it is
-    estimated at 3-4.5 h on 2 cores, for results no notebook reads yet.
+    Then the pre-registered multiverse of issue 9 (`boxpush.multiverse`, read by notebooks
+    05-08) runs, decision by decision, unless `multiverse` is False; it reuses the tables the
+    sweeps kept (the study's trainings are its baseline's).
     """
     jobs = list(dict.fromkeys(job for make in EXPERIMENTS.values() for job in make(scale)))
     progress = Progress(stream)

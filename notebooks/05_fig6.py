@@ -77,5 +77,29 @@ summary.round(3)
 F.publish(F.learning_curve(train, [algo]), "fig6_learning_curve", figures_dir)
 
 # %% [markdown]
+# ## Beyond one map: the map families
+#
+# fig6 is one invented map, and the hardest of those we test on (notebook 07). The same
+# trained teams (baseline decisions; the single-agent Q tables of this study, kept in the table
+# store) play the four map families of the pre-registered multiverse under the headline
+# protocol (τ restarting each test round, learning on), before and after training: steps,
+# success and the final distance to the goal as shares of the start-goal distance, which
+# still moves when every round hits the step cap.
+
+# %%
+from boxpush import multiverse
+from boxpush import multiverse_figures as MF
+
+worlds = multiverse.run_multiverse(scale, decisions=["baseline"])
+families = MF.family_summary(worlds)
+F.publish(MF.family_figure(families, [algo], title="single-agent Q: test rounds per map family, before and after "
+                           "training (mean over seeds, 95% interval)"), "fig6_families", figures_dir)
+
+# %%
+show = families[families["algo"] == algo].assign(phase=lambda d: d["after"].map({False: "before", True: "after"}))
+show[["family", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high", "success_frac",
+      "distance_frac", "distance_frac_low", "distance_frac_high"]].round(3)
+
+# %% [markdown]
 # Whether this reproduces the paper's claim is decided in notebook 07, by a rule written
 # there and computed from these numbers.

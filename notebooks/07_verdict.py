@@ -9,33 +9,39 @@
 # ---
 
 # %% [markdown]
-# # 07 · The verdict: the claims of Secs. V-VI, one by one
+# # 07 · The verdict: the claims of Secs. V-VI in every world that could flip them
 #
-# Each row below is one claim of the paper, what the paper shows for it, what this
-# reproduction measures (with 95% bootstrap intervals over seeds), and a verdict:
-# **reproduced**, **partly** or **not reproduced**. The verdicts are computed from the
-# numbers by the rules printed with them (`figures.VerdictRules` holds the thresholds,
-# `figures.verdict_table` applies them); none is written by hand. "Not reproduced" is a
-# result like any other: the paper's figures are lost and its physics unstated, so a claim
-# that fails here may fail because of a decision of ours; notebook 08 tests the decisions
-# that could matter.
+# A claim of the paper holds here only if it survives the referee's question: *is that the
+# map, the protocol, or a decision of ours?* So each test claim is judged not on one map but
+# in a **multiverse** of worlds (`boxpush.multiverse`): every combination of
 #
-# The rules, in words:
+# * a **map family** (`boxpush.test_maps()`): `fig6`, our stand-in for the lost Fig. 6a; a
+#   `ladder` of 12 variants of it (its on-line obstacles moved 0-60 units off the line,
+#   radii x 1/0.8/0.6); `random11`, 24 random 11-obstacle maps with start-goal ~690 (half
+#   with an obstacle on the line, half open); `obstacles`, 10 random maps for each of 0, 3,
+#   6, 11 and 15 obstacles;
+# * a **test protocol**: τ restarting at τ0 each test round (`restart`, the algorithm as it
+#   trains), τ held at its floor (`floor`), or `greedy`; with learning on or off in test rounds;
+# * a **training decision** that could flip the claim: the baseline, τ never restarting,
+#   GLIE c/n(s) with p = 1, Team Q's random common tie-break instead of the lowest index,
+#   l = 30, and the paper's two remedies for Team Q (more exploration, 3x the training).
 #
-# * an **interval rule** for a claim that a quantity exceeds (or stays below) a threshold:
-#   reproduced when the whole 95% interval is on the paper's side, partly when only the
-#   estimate is, not reproduced otherwise;
-# * an **effect rule** for a claimed improvement of a given size: reproduced when the
-#   interval excludes no improvement *and* the estimate reaches the size; partly when only
-#   one holds; not reproduced when neither does;
-# * a claim about **both algorithms** is reproduced if both parts are, not reproduced if
-#   neither part is even partly, and partly otherwise.
+# In each world the trained teams are compared with zero tables ("before") tested in the same
+# world with the same test seeds, per seed (the unit), with 95% bootstrap intervals over the
+# 10 seeds. The rules (`verdict.Rules`, every threshold with its reason) can say
+# **inconclusive**: at a floor or ceiling (more than 90% of both conditions' rounds at the
+# same bound), or when the interval covers both "no effect" and the claimed size. They, the
+# map families and the headline world (random11, `restart`, learning on, baseline
+# decisions; metric: steps) were committed before any paper-scale result existed on them
+# (commit 9b1cb83 and `docs/decisions.md`, "Verdict rules (pre-registered)"); git history
+# is the pre-registration.
 
 # %% tags=["parameters"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": the verdict; "quick": a smoke test of the code
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
+decisions = None  # None: every decision of multiverse.DECISIONS; or a list of their names
 map_path = "../data/maps/fig5.json"  # the Fig. 5 scene (notebook 04)
 fig5_seeds = list(range(10))
 
@@ -43,80 +49,151 @@ fig5_seeds = list(range(10))
 import pandas as pd
 from IPython.display import display
 
-from boxpush import Config, companion, load_map, train
+from boxpush import Config, load_map, multiverse, train
 from boxpush import figures as F
+from boxpush import multiverse_figures as MF
+from boxpush.verdict import Rules
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
+rules = Rules()
 print(f"scale: {scale}; figures: {figures_dir}")
-rules = F.VerdictRules()
 print(rules)
 
 # %% [markdown]
-# The data: the study of notebooks 05-06 and the untrained Fig. 5 runs of notebook 04
-# (recomputed here, as there: one round per seed, tracing state 5).
+# ## The data
+#
+# `multiverse.run_multiverse` reads every world's test rounds from `data/cache` (computing
+# only what is missing; the trained tables come from the local table store). At paper scale
+# every training job is 10 seeds x 10,000 rounds, and each seed plays 50 test rounds on
+# fig6, 10 on each ladder map, 5 on each random11 map and 2 on each obstacles map, in each
+# protocol, before and after training.
 
 # %%
-study = companion.run("study", scale)
+chosen = list(multiverse.DECISIONS) if decisions is None else list(decisions)
+log = multiverse.run_multiverse(scale, decisions=chosen)
+judged = multiverse.verdicts(log, rules)
+missing = [d for d in multiverse.DECISIONS if d not in chosen]
+print(f"{len(log):,} test rounds; {log['seed'].nunique()} seeds; decisions: {', '.join(chosen)}")
+print("not in this run: " + (", ".join(missing) if missing else "none"))
+
+# %% [markdown]
+# ## The headline: the pre-registered world
+#
+# random11 maps, τ restarting at τ0 each test round, learning on, baseline decisions. The
+# effect is oriented so that positive is better (fewer steps, more success, less distance),
+# on 0..1 scales (0.1 of steps = 500 steps).
+
+# %%
+head = multiverse.headline(judged, rules)
+with pd.option_context("display.max_colwidth", None):
+    display(head[["claim", "metric", "estimate", "ci_low", "ci_high", "bound", "seeds", "verdict"]].round(3))
+
+# %% [markdown]
+# ## In how many worlds does each claim hold?
+#
+# Per claim, on the paper's own measure (steps): the count of worlds per outcome, and the
+# dimensions whose value alone flips "holds" between two worlds that agree in every other
+# dimension ("hinges on", with the number of such pairs).
+
+# %%
+with pd.option_context("display.max_colwidth", None):
+    display(multiverse.robustness_table(judged, "steps"))
+
+# %% [markdown]
+# The same count on the two metrics that do not hit the step cap's floor so easily:
+
+# %%
+for metric in ("success", "distance"):
+    print(f"metric: {metric}")
+    display(MF.verdict_counts(judged, metric))
+
+# %% [markdown]
+# Every world's verdict on steps: a row per claim and training decision, a column per map
+# family, test protocol and learning mode.
+
+# %%
+F.publish(MF.verdict_grid(judged, "steps"), "verdict_worlds", figures_dir)
+
+# %% [markdown]
+# ## What the worlds look like: before and after training, per map family
+#
+# Baseline decisions, headline protocol. fig6 sits at the far end of the families: it
+# traps trained and untrained teams alike, which is why a verdict on it alone says little.
+
+# %%
+fam = MF.family_summary(log, rules)
+F.publish(MF.family_figure(fam), "verdict_families", figures_dir)
+
+# %%
+show = fam.assign(phase=fam["after"].map({False: "before", True: "after"}))
+display(show[["family", "algo", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high",
+              "success_frac", "success_frac_low", "success_frac_high", "distance_frac"]].round(3))
+
+# %% [markdown]
+# ## "Many obstacles": success against the number of obstacles
+#
+# The paper's thesis is that single-agent Q learns in a complicated environment with many
+# obstacles and Team Q does not. The `obstacles` family asks how each learner's success
+# falls with the number of obstacles, before and after training (baseline, headline protocol).
+
+# %%
+F.publish(MF.obstacle_figure(MF.obstacle_summary(log, rules)), "verdict_obstacles", figures_dir)
+
+# %% [markdown]
+# ## The test protocol
+#
+# The protocol is a hidden decision of any such study. The same families under each
+# protocol (learning on), after training minus before, on steps:
+
+# %%
+proto = judged[(judged["decision"] == "baseline") & judged["learn"] & (judged["metric"] == "steps")
+               & judged["claim"].isin(["single improves", "team flat"])]
+display(proto.pivot_table(index=["claim", "family"], columns="protocol", values="verdict", aggfunc="first"))
+
+# %% [markdown]
+# ## The paper's remedies for Team Q (Sec. V)
+#
+# "Increase the probability of random actions" (GLIE power halved) and "increase the
+# training numbers" (3x the rounds): does either make Team Q improve, by at least 0.1 of the
+# scale, in any world? (Decisions not in this run are not shown.)
+
+# %%
+rem = judged[judged["claim"] == "team improves"]
+if len(rem):
+    display(MF.verdict_counts(rem, "steps", by=("decision",)))
+    display(rem[(rem["family"] == rules.headline_family) & (rem["protocol"] == rules.headline_protocol)
+                & (rem["learn"] == rules.headline_learn)][["decision", "metric", "estimate", "ci_low", "ci_high",
+                                                           "verdict"]].round(3))
+else:
+    print("no remedy decision in this run")
+
+# %% [markdown]
+# ## Two claims outside the test multiverse
+#
+# Fig. 5 (a simple environment; untrained robots, one round each) and the convergence of
+# the Q values of state 5 are not claims about test maps. They keep the rules of this
+# notebook's first version (`figures.VerdictRules`: reproduced / partly / not reproduced;
+# these rules cannot abstain, and were written before their results too).
+
+# %%
 scene = load_map(map_path)
 fig5_runs = {algo: train(algo, fig5_seeds, 1, Config(map=scene), trace_state=5) for algo in F.ALGOS}
 fig5 = F.fig5_summary(fig5_runs, 5)
-test = study["test"]
-print(f"study: {test['seed'].nunique()} seeds per algorithm, {test['round'].max() + 1} test rounds each "
-      f"before and after {study['train']['round'].max() + 1:,} training rounds; Fig. 5: {len(fig5_seeds)} seeds")
-
-# %% [markdown]
-# ## The table
-
-# %%
-verdict = F.verdict_table(test, fig5, rules)
+fig6 = log[(log["decision"] == "baseline") & (log["family"] == "fig6") & (log["protocol"] == "restart")
+           & log["learn"]]
+outside = F.verdict_table(fig6, fig5, F.VerdictRules())
+outside = outside[outside["claim"].str.contains("simple environment|converge")]
 with pd.option_context("display.max_colwidth", None):
-    display(verdict[["claim", "paper", "measured", "verdict"]])
-
-# %% [markdown]
-# The rule applied to each claim, and the numbers it was applied to (for the two-algorithm
-# claims, those of the weaker algorithm):
-
-# %%
-with pd.option_context("display.max_colwidth", None):
-    display(verdict[["claim", "rule", "estimate", "ci_low", "ci_high", "verdict"]].round(3))
-
-# %% [markdown]
-# ## The comparison behind claims 2-4
-#
-# Mean steps per test round for every seed, before and after training, for both
-# algorithms; black squares are the means over seeds with their 95% bootstrap intervals.
-
-# %%
-F.publish(F.compare_conditions(test), "verdict_conditions", figures_dir)
-
-# %% [markdown]
-# ## A second view of "improves with training"
-#
-# The test rounds measure improvement on the one 11-obstacle map. The training log measures
-# it on the random scenes the robots trained on: the relative drop in mean steps per round
-# from the first to the last 10% of training rounds, judged by the same rules. This is
-# also the measure notebook 08 uses, since its variants test only after training.
-
-# %%
-train_log = study["train"]
-second = pd.DataFrame([
-    {"claim": "single-agent Q improves (training rounds)",
-     **F.claim_single_improves(F.training_drop(train_log[train_log["algo"] == "single"]), rules, "training")},
-    {"claim": "Team Q does not improve (training rounds)",
-     **F.claim_team_flat(F.training_drop(train_log[train_log["algo"] == "team"]), rules, "training")},
-])
-with pd.option_context("display.max_colwidth", None):
-    display(second[["claim", "measured", "rule", "verdict"]])
+    display(outside[["claim", "paper", "measured", "rule", "verdict"]])
 
 # %% [markdown]
 # ## Is the 11-obstacle map solvable at all?
 #
-# Neither learner ever brings the box home on the map of Fig. 6 (a). That could be the
-# learners or the map. `boxpush.planner` answers it without learning: a breadth-first
-# search in the box's configuration space (5-unit grid, 15° turns, 1 unit clear of every
-# obstacle) finds a path, and a scripted team of three robots follows it with the same six
-# pushes in the same pymunk world, turning the box on the spot with a3+a6+a3 or a4+a5+a4
-# and translating it with pushes that do not turn it.
+# Neither learner brings the box home on fig6 in most rounds. That could be the learners or
+# the map. `boxpush.planner` answers it without learning: a breadth-first search in the
+# box's configuration space (5-unit grid, 15° turns, 1 unit clear of every obstacle) finds a
+# path, and a scripted team of three robots follows it with the same six pushes in the same
+# pymunk world.
 
 # %%
 # NBVAL_CHECK_OUTPUT
@@ -132,13 +209,15 @@ print(f"scripted team: success {scripted['success']} after {scripted['steps']} s
 
 # %% [markdown]
 # So the map can be solved within the step limit with the six pushes, but only by turning
-# the box through narrow gaps (the gaps are 85-155 units wide for a box 80 wide); the
-# learners' failure there is the learners'.
+# the box through gaps 85-155 units wide for a box 80 wide: a reactive policy over the
+# 13-bit state has to find that, and fig6 is the hardest map of the families.
 #
 # ## Summary
 
 # %%
-counts = verdict["verdict"].value_counts().reindex(list(F.OUTCOMES), fill_value=0)
-print(f"At {scale} scale: " + ", ".join(f"{n} {v}" for v, n in counts.items()) + f" of {len(verdict)} claims.")
+for _, r in multiverse.robustness_table(judged, "steps").iterrows():
+    print(f"{r['claim']}: holds in {r['holds']} of {r['worlds']} worlds (partly {r['partly']}, not {r['not']}, "
+          f"inconclusive {r['inconclusive']}); headline: "
+          + ", ".join(f"{m} {v}" for m, v in head[head["claim"] == r["claim"]][["metric", "verdict"]].values))
 if scale != "paper":
     print("This is the quick scale: a test that the code runs, not a verdict on the paper.")

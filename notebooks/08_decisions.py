@@ -22,6 +22,7 @@ import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 rounds; "quick": a smoke test
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
+decisions = None  # the multiverse's decisions (None: all of multiverse.DECISIONS)
 decisions_path = "../docs/decisions.md"
 
 # %%
@@ -102,7 +103,8 @@ s = companion.SCALES[scale]
 print(f"{len(s['seeds'])} seeds x {s['rounds']:,} training rounds, {s['test_rounds']} test rounds per seed")
 
 # %% [markdown]
-# For every decision, the three verdicts (rules as in notebook 07): single-agent Q better
+# For every decision, the three verdicts by the rules of this study's first version
+# (`figures.VerdictRules`, which cannot abstain): single-agent Q better
 # than Team Q after training (mean steps of the test rounds, Team Q − single), single-agent
 # Q improves with training and Team Q does not (the relative drop in mean steps from the
 # first to the last 10% of training rounds). `changes` names the verdicts that differ from
@@ -117,7 +119,7 @@ with pd.option_context("display.max_colwidth", None):
 F.publish(F.sensitivity_figure(sens), "sensitivity", figures_dir)
 
 # %% [markdown]
-# ## Does any decision change the verdict?
+# ## Does any decision change the verdict? (first version's rules)
 
 # %%
 changed = table[(table["label"] != "baseline") & (table["changes"] != "no")]
@@ -128,3 +130,23 @@ else:
         print(f"{row['label']}: changes {row['changes']}")
 if scale == "quick":
     print("(quick scale: 3 seeds x 20 rounds, a smoke test of the code, not evidence)")
+
+# %% [markdown]
+# ## The decisions in the multiverse
+#
+# The sensitivity study above judges improvement on the training rounds (first vs last 10%,
+# on random scenes) and the after-training tests on fig6 alone. The pre-registered
+# multiverse of notebook 07 asks the same question with the rules that can abstain: the
+# decisions that could flip a claim (τ never restarting, GLIE p = 1, the random tie-break,
+# l = 30; and the remedies) are trained again and tested, with zero tables as the
+# baseline, on every map family under every protocol. Per claim and decision, in how many
+# worlds each outcome comes out on steps:
+
+# %%
+from boxpush import multiverse
+from boxpush import multiverse_figures as MF
+
+chosen = list(multiverse.DECISIONS) if decisions is None else list(decisions)
+judged = multiverse.verdicts(multiverse.run_multiverse(scale, decisions=chosen))
+display(MF.verdict_counts(judged, "steps", by=("claim", "decision")))
+print("decisions not in this run: " + (", ".join(d for d in multiverse.DECISIONS if d not in chosen) or "none"))

@@ -55,8 +55,8 @@ def test_quick_study_returns_labelled_train_and_test_logs():
 
 
 @pytest.mark.parametrize("multiverse", [False, True])
-def test_run_all_runs_the_multiverse_only_when_asked(monkeypatch, multiverse):
-    """run_all sweeps every experiment's jobs, and runs the multiverse after them only with multiverse=True."""
+def test_run_all_runs_the_multiverse_unless_told_not_to(monkeypatch, multiverse):
+    """run_all sweeps every experiment's jobs, then runs the multiverse (the default) unless multiverse=False."""
     import io
 
     from boxpush import multiverse as M

@@ -1,0 +1,161 @@
+"""Tables and figures of the multiverse verdict (notebook 07; the map-family sections of 05-06).
+
+Every function is pure: it takes the test log of `multiverse.run_multiverse` (or the verdicts
+of `multiverse.verdicts`) and returns a DataFrame or a `matplotlib.figure.Figure` built with
+the object API. Intervals are 95% percentile bootstraps over seeds, the seed being the unit
+(rounds within a map, then maps within a seed, are averaged first: `stats.seed_means`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from .config import Config
+from .maps import FAMILY_NAMES, test_maps
+from .stats import summarise
+from .verdict import CLAIMS, OUTCOMES, Rules, normalise
+
+METRIC_LABELS = {"steps_frac": "steps / step cap", "success_frac": "success rate",
+                 "distance_frac": "final / start distance to the goal", "contact_frac": "share of steps in contact"}
+"""The per-round metrics of `verdict.normalise`, as the axes name them (0..1 each)."""
+
+ALGO_LABELS = {"single": "single-agent Q", "team": "Team Q"}
+OUTCOME_COLOURS = {"reproduced": "#1b9e77", "partly": "#a6d96a", "not reproduced": "#d95f02",
+                   "inconclusive": "#bdbdbd"}
+
+
+def world(log: pd.DataFrame, rules: Rules | None = None, *, decision: str = "baseline", protocol: str | None = None,
+          learn: bool | None = None, family: str | None = None) -> pd.DataFrame:
+    """The rows of one decision under one protocol and learning mode (default: the
+    pre-registered headline's, `verdict.Rules`), of one family or of all."""
+    rules = rules or Rules()
+    protocol = rules.headline_protocol if protocol is None else protocol
+    learn = rules.headline_learn if learn is None else learn
+    keep = (log["decision"] == decision) & (log["protocol"] == protocol) & (log["learn"] == learn)
+    if family is not None:
+        keep &= log["family"] == family
+    return log[keep]
+
+
+def family_summary(log: pd.DataFrame, rules: Rules | None = None, max_steps: int | None = None, **world_kw
+                   ) -> pd.DataFrame:
+    """Per family x algorithm x before/after: the mean over seeds of each metric with its
+    interval (`stats.summarise` columns), in one world (`world`)."""
+    part = normalise(world(log, rules, **world_kw), max_steps or Config().max_steps)
+    cols = list(METRIC_LABELS)
+    out = summarise(part, cols, by=["family", "algo", "after"])
+    order = {f: i for i, f in enumerate(FAMILY_NAMES)}
+    return out.sort_values(["family", "algo", "after"], key=lambda s: s.map(order) if s.name == "family" else s,
+                           ignore_index=True)
+
+
+def _errorbars(ax, x, g, col, **kw):
+    y = g[col].to_numpy(dtype=float)
+    err = np.vstack([y - g[f"{col}_low"].to_numpy(dtype=float), g[f"{col}_high"].to_numpy(dtype=float) - y])
+    ax.errorbar(x, y, yerr=np.clip(err, 0, None), capsize=3, linestyle="none", **kw)
+
+
+def family_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team"),
+                  metrics: Sequence[str] = ("steps_frac", "success_frac", "distance_frac"), title: str | None = None):
+    """Before (open) and after (filled) training, per map family, one panel per metric."""
+    from .figures import _figure
+
+    fams = [f for f in FAMILY_NAMES if f in set(summary["family"])]
+    fig, axes = _figure(1, len(metrics), figsize=(4.2 * len(metrics), 3.6))
+    width = 0.8 / max(len(algos), 1)
+    for ax, col in zip(axes[0], metrics):
+        for k, algo in enumerate(algos):
+            for after in (False, True):
+                g = summary[(summary["algo"] == algo) & (summary["after"] == after)].set_index("family")
+                g = g.reindex([f for f in fams if f in g.index])
+                x = np.array([fams.index(f) for f in g.index]) + (k - (len(algos) - 1) / 2) * width + (
+                    0.12 if after else -0.12) * width
+                _errorbars(ax, x, g, col, marker="o", color=f"C{k}", markerfacecolor=f"C{k}" if after else "white",
+                           label=f"{ALGO_LABELS.get(algo, algo)}, {'after' if after else 'before'}")
+        ax.set_xticks(range(len(fams)), fams)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_ylabel(METRIC_LABELS[col])
+        ax.set_title(METRIC_LABELS[col])
+        ax.set_xlabel("map family")
+    axes[0][0].legend(fontsize="small")
+    fig.suptitle(title or "Test rounds per map family: before and after training (mean over seeds, 95% interval)")
+    return fig
+
+
+def obstacle_counts() -> list[int]:
+    """The number of obstacles of each map of the ``obstacles`` family, by map index."""
+    return [len(m.obstacles) for m in test_maps()["obstacles"]]
+
+
+def obstacle_summary(log: pd.DataFrame, rules: Rules | None = None, max_steps: int | None = None, **world_kw
+                     ) -> pd.DataFrame:
+    """Per obstacle count x algorithm x before/after on the ``obstacles`` family: success and
+    steps with their intervals (the paper's thesis is about "many obstacles")."""
+    part = normalise(world(log, rules, family="obstacles", **world_kw), max_steps or Config().max_steps)
+    counts = obstacle_counts()
+    part = part.assign(obstacles=part["map"].map(lambda i: counts[int(i)]))
+    return summarise(part, ["success_frac", "steps_frac"], by=["obstacles", "algo", "after"])
+
+
+def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team")):
+    """Success and steps against the number of obstacles, before (dashed) and after (solid)."""
+    from .figures import _figure
+
+    fig, axes = _figure(1, 2, figsize=(9.0, 3.6))
+    for ax, col in zip(axes[0], ("success_frac", "steps_frac")):
+        for k, algo in enumerate(algos):
+            for after in (False, True):
+                g = summary[(summary["algo"] == algo) & (summary["after"] == after)].sort_values("obstacles")
+                x = g["obstacles"].to_numpy(dtype=float)
+                ax.plot(x, g[col], color=f"C{k}", linestyle="-" if after else "--", marker="o",
+                        markerfacecolor=f"C{k}" if after else "white",
+                        label=f"{ALGO_LABELS.get(algo, algo)}, {'after' if after else 'before'}")
+                ax.fill_between(x, g[f"{col}_low"], g[f"{col}_high"], color=f"C{k}", alpha=0.12)
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel("obstacles on the map")
+        ax.set_ylabel(METRIC_LABELS[col])
+        ax.set_title(METRIC_LABELS[col])
+    axes[0][0].legend(fontsize="small")
+    fig.suptitle("Random maps with 0-15 obstacles: before and after training (mean over seeds, 95% interval)")
+    return fig
+
+
+def verdict_counts(judged: pd.DataFrame, metric: str = "steps", by: Sequence[str] = ("claim",)) -> pd.DataFrame:
+    """How many worlds give each outcome, per claim (and per the columns `by`), on `metric`."""
+    part = judged[judged["metric"] == metric]
+    out = part.groupby(list(by), sort=False)["verdict"].value_counts().unstack(fill_value=0)
+    return out.reindex(columns=list(OUTCOMES), fill_value=0).assign(worlds=lambda d: d.sum(axis=1)).reset_index()
+
+
+def verdict_grid(judged: pd.DataFrame, metric: str = "steps"):
+    """Every world's verdict on `metric`: one row per claim x decision, one column per map
+    family x protocol x learning in test rounds, coloured by outcome."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    from .figures import _figure
+
+    part = judged[judged["metric"] == metric].copy()
+    part["row"] = part["claim"] + " | " + part["decision"]
+    part["col"] = (part["family"] + " " + part["protocol"] + " " + part["learn"].map({True: "learn", False: "frozen"}))
+    rows = list(dict.fromkeys(part.sort_values(["claim"], key=lambda s: s.map(list(CLAIMS).index))["row"]))
+    cols = sorted(set(part["col"]), key=lambda c: (FAMILY_NAMES.index(c.split()[0]), c))
+    code = {o: i for i, o in enumerate(OUTCOMES)}
+    grid = part.pivot_table(index="row", columns="col", values="verdict", aggfunc="first").reindex(index=rows,
+                                                                                                  columns=cols)
+    z = grid.map(lambda v: code.get(v, np.nan)).to_numpy(dtype=float)
+    fig, axes = _figure(figsize=(0.32 * len(cols) + 4.5, 0.34 * len(rows) + 2.2))
+    ax = axes[0][0]
+    ax.imshow(np.ma.masked_invalid(z), cmap=ListedColormap([OUTCOME_COLOURS[o] for o in OUTCOMES]), vmin=-0.5,
+              vmax=len(OUTCOMES) - 0.5, aspect="auto")
+    ax.set_yticks(range(len(rows)), rows, fontsize="small")
+    ax.set_xticks(range(len(cols)), cols, rotation=90, fontsize="x-small")
+    ax.set_xlabel("world: map family, test protocol, learning in test rounds")
+    ax.set_ylabel("claim | training decision")
+    ax.set_title(f"Verdict in every world (metric: {metric})")
+    ax.legend(handles=[Patch(color=OUTCOME_COLOURS[o], label=o) for o in OUTCOMES], loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    return fig

@@ -1,0 +1,74 @@
+"""Tests of boxpush.multiverse_figures: world slices, family and obstacle summaries, verdict grids."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from boxpush import multiverse_figures as MF
+from boxpush.verdict import OUTCOMES, Rules
+
+
+def synthetic_log(seeds=4):
+    """A multiverse-shaped log: after training halves the steps of single-agent Q, not Team Q's."""
+    rows = []
+    counts = MF.obstacle_counts()
+    for fam, maps in (("fig6", [0]), ("random11", [0, 1]), ("obstacles", [0, 10, 49])):
+        for protocol in ("restart", "greedy"):
+            for algo in ("single", "team"):
+                for after in (False, True):
+                    for seed in range(seeds):
+                        for m in maps:
+                            steps = 4000 if (algo == "team" or not after) else 2000
+                            steps += 10 * seed + (counts[m] if fam == "obstacles" else 0)
+                            rows.append({"decision": "baseline", "algo": algo, "family": fam, "protocol": protocol,
+                                         "learn": True, "after": after, "map": m, "seed": seed, "round": 0,
+                                         "steps": steps, "success": steps < 3000, "final_distance": steps / 10,
+                                         "contact_steps": steps // 4, "start_distance": 690.0})
+    return pd.DataFrame(rows)
+
+
+def test_world_takes_the_headline_protocol_by_default():
+    """Without arguments a world is the pre-registered one's protocol and learning mode, baseline decisions."""
+    log = synthetic_log()
+    w = MF.world(log)
+    assert set(w["protocol"]) == {Rules().headline_protocol} and set(w["decision"]) == {"baseline"}
+    assert set(MF.world(log, protocol="greedy", family="fig6")["family"]) == {"fig6"}
+
+
+def test_family_summary_averages_per_seed_with_intervals():
+    """Per family, algorithm and phase: the mean steps share over seeds, inside its interval."""
+    fam = MF.family_summary(synthetic_log())
+    row = fam[(fam["family"] == "random11") & (fam["algo"] == "single") & fam["after"]].iloc[0]
+    assert row["seeds"] == 4
+    assert row["steps_frac"] == pytest.approx(np.mean([2000 + 10 * s for s in range(4)]) / 5000)
+    assert row["steps_frac_low"] <= row["steps_frac"] <= row["steps_frac_high"]
+    assert list(dict.fromkeys(fam["family"])) == ["fig6", "random11", "obstacles"]  # the families' order
+
+
+def test_obstacle_summary_groups_maps_by_their_obstacle_count():
+    """The obstacles family is summarised per obstacle count, read from the maps themselves."""
+    counts = MF.obstacle_counts()
+    assert len(counts) == 50 and sorted(set(counts)) == [0, 3, 6, 11, 15]
+    obs = MF.obstacle_summary(synthetic_log())
+    assert sorted(set(obs["obstacles"])) == sorted({counts[0], counts[10], counts[49]})
+
+
+def test_verdict_counts_count_every_world_once():
+    """Counts per claim add up to the number of worlds judged on that metric."""
+    judged = pd.DataFrame({"claim": ["a", "a", "a", "b"], "metric": ["steps"] * 3 + ["success"],
+                           "verdict": ["reproduced", "inconclusive", "reproduced", "partly"]})
+    out = MF.verdict_counts(judged, "steps")
+    assert list(out.columns) == ["claim", *OUTCOMES, "worlds"]
+    assert out.iloc[0]["reproduced"] == 2 and out.iloc[0]["worlds"] == 3
+
+
+def test_figures_draw_from_a_real_verdict():
+    """The family, obstacle and verdict-grid figures draw from a log judged by multiverse.verdicts."""
+    from boxpush import multiverse
+
+    log = synthetic_log()
+    judged = multiverse.verdicts(log)
+    grid = MF.verdict_grid(judged)
+    assert grid.axes[0].get_title() == "Verdict in every world (metric: steps)"
+    assert len(MF.family_figure(MF.family_summary(log)).axes) == 3
+    assert len(MF.obstacle_figure(MF.obstacle_summary(log)).axes) == 2
