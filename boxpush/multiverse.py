@@ -246,7 +246,8 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     jobs, units = plan(scale, seeds=seeds, config=base, **plan_kw)
     keys = {u: u.key(base) for u in units}
     todo_units = list({keys[u]: u for u in units if not cache.is_valid(keys[u])}.values())
-    untrained = {j for j in jobs if not store.has(tables_key(j, base))}
+    needed = {u.job for u in todo_units if u.after}  # tables only for tests still to run
+    untrained = {j for j in jobs if j in needed and not store.has(tables_key(j, base))}
     work = []
     for j in jobs:  # in plan order: a job's training, then its test units
         work += [("train", j)] if j in untrained else []

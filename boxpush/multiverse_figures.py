@@ -15,6 +15,7 @@ import pandas as pd
 
 from .config import Config
 from .maps import FAMILY_NAMES, test_maps
+from .multiverse import DECISIONS
 from .stats import summarise
 from .verdict import CLAIMS, OUTCOMES, Rules, normalise
 
@@ -141,7 +142,8 @@ def verdict_grid(judged: pd.DataFrame, metric: str = "steps"):
     part = judged[judged["metric"] == metric].copy()
     part["row"] = part["claim"] + " | " + part["decision"]
     part["col"] = (part["family"] + " " + part["protocol"] + " " + part["learn"].map({True: "learn", False: "frozen"}))
-    rows = list(dict.fromkeys(part.sort_values(["claim"], key=lambda s: s.map(list(CLAIMS).index))["row"]))
+    order = {**{c: i for i, c in enumerate(CLAIMS)}, **{d: i for i, d in enumerate(DECISIONS)}}
+    rows = list(dict.fromkeys(part.sort_values(["claim", "decision"], key=lambda s: s.map(order))["row"]))
     cols = sorted(set(part["col"]), key=lambda c: (FAMILY_NAMES.index(c.split()[0]), c))
     code = {o: i for i, o in enumerate(OUTCOMES)}
     grid = part.pivot_table(index="row", columns="col", values="verdict", aggfunc="first").reindex(index=rows,

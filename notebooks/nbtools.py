@@ -1,8 +1,8 @@
 """Build helpers for the companion notebooks (called by the Makefile; not a notebook).
 
-``python notebooks/nbtools.py execute NOTEBOOK EXECUTED CWD SCALE FIGURES_DIR``
+``python notebooks/nbtools.py execute NOTEBOOK EXECUTED CWD SCALE FIGURES_DIR [NAME=JSON ...]``
     Execute NOTEBOOK with papermill in the folder CWD, with the parameters ``scale`` and
-    ``figures_dir``, into EXECUTED. The kernel talks to papermill over IPC (local sockets)
+    ``figures_dir`` (and any ``NAME=JSON`` given, e.g. ``decisions='["baseline"]'``), into EXECUTED. The kernel talks to papermill over IPC (local sockets)
     rather than TCP, so ipykernel has no reason to warn that its TCP traffic is unencrypted.
 
 ``python notebooks/nbtools.py finalize EXECUTED OUT``
@@ -30,12 +30,19 @@ import nbformat
 TIMING = ("start_time", "end_time", "duration", "input_path", "output_path")
 
 
-def execute(notebook: str, executed: str, cwd: str, scale: str, figures_dir: str) -> None:
-    """Run `notebook` with papermill into `executed` (kernel over IPC, no progress bar)."""
+def execute(notebook: str, executed: str, cwd: str, scale: str, figures_dir: str, *extra: str) -> None:
+    """Run `notebook` with papermill into `executed` (kernel over IPC, no progress bar);
+    `extra` parameters are ``NAME=JSON`` strings."""
+    import json
+
     import papermill
     from traitlets.config import Config
 
-    papermill.execute_notebook(notebook, executed, parameters={"scale": scale, "figures_dir": figures_dir},
+    params = {"scale": scale, "figures_dir": figures_dir}
+    for item in extra:
+        name, _, value = item.partition("=")
+        params[name] = json.loads(value)
+    papermill.execute_notebook(notebook, executed, parameters=params,
                                cwd=cwd, progress_bar=False, log_output=False,
                                config=Config({"KernelManager": {"transport": "ipc"}}))
 
@@ -110,7 +117,7 @@ def index(html_dir: str, notebooks_dir: str) -> None:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) == 6 and argv[0] == "execute":
+    if len(argv) >= 6 and argv[0] == "execute" and all("=" in a for a in argv[6:]):
         execute(*argv[1:])
     elif len(argv) == 3 and argv[0] == "finalize":
         finalize(argv[1], argv[2])

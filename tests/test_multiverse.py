@@ -127,3 +127,11 @@ def test_trained_tables_leave_their_training_log_for_the_studies(tmp_path):
     study = dataclasses.replace(job, test_rounds=0)
     assert _done(cache, study, "no own entry", train_key(study, TINY)) == (True, False)
     assert len(cache.get(train_key(study, TINY))["train"]) == job.rounds
+
+
+def test_cached_tests_need_no_tables(quick, tmp_path):
+    """With every test unit cached, an empty table store trains nothing (a fresh clone reads the cache only)."""
+    again = []
+    log = M.run_multiverse("quick", base=TINY, seeds=(0, 1), store=M.TableStore(tmp_path / "empty"),
+                           cache=quick["cache"], workers=0, on_done=lambda kind, label: again.append(kind))
+    assert again == [] and log.equals(quick["log"])
