@@ -44,7 +44,7 @@ def after_training(test: pd.DataFrame, n_robots: int = 3) -> pd.DataFrame:
 def learner_comparison(summary: pd.DataFrame, test: pd.DataFrame, max_steps: int = 5000) -> object:
     """Three panels per learner: success rate and steps per test round after training (each seed
     a dot, the mean over seeds with its 95% bootstrap interval), and table memory (log scale)."""
-    fig, ax = F._figure(1, 3, figsize=(13.0, 3.8))
+    fig, ax = F.figure_grid(1, 3, figsize=(13.0, 3.8))
     y = np.arange(len(summary))
     rng = np.random.default_rng(0)  # jitter of the seed dots only
     for i, (_, row) in enumerate(summary.iterrows()):

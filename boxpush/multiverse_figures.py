@@ -16,6 +16,7 @@ import pandas as pd
 from .config import Config
 from .maps import FAMILY_NAMES, test_maps
 from .multiverse import DECISIONS
+from .plotting import ALGO_LABELS, figure_grid
 from .stats import summarise
 from .verdict import CLAIMS, OUTCOMES, Rules, normalise
 
@@ -23,7 +24,6 @@ METRIC_LABELS = {"steps_frac": "steps / step cap", "success_frac": "success rate
                  "distance_frac": "final / start distance to the goal", "contact_frac": "share of steps in contact"}
 """The per-round metrics of `verdict.normalise`, as the axes name them (0..1 each)."""
 
-ALGO_LABELS = {"single": "single-agent Q", "team": "Team Q"}
 OUTCOME_COLOURS = {"reproduced": "#1b9e77", "partly": "#a6d96a", "not reproduced": "#d95f02",
                    "inconclusive": "#bdbdbd"}
 
@@ -62,10 +62,8 @@ def _errorbars(ax, x, g, col, **kw):
 def family_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team"),
                   metrics: Sequence[str] = ("steps_frac", "success_frac", "distance_frac"), title: str | None = None):
     """Before (open) and after (filled) training, per map family, one panel per metric."""
-    from .figures import _figure
-
     fams = [f for f in FAMILY_NAMES if f in set(summary["family"])]
-    fig, axes = _figure(1, len(metrics), figsize=(4.2 * len(metrics), 3.6))
+    fig, axes = figure_grid(1, len(metrics), figsize=(4.2 * len(metrics), 3.6))
     width = 0.8 / max(len(algos), 1)
     for ax, col in zip(axes[0], metrics):
         for k, algo in enumerate(algos):
@@ -75,7 +73,7 @@ def family_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team
                 x = np.array([fams.index(f) for f in g.index]) + (k - (len(algos) - 1) / 2) * width + (
                     0.12 if after else -0.12) * width
                 _errorbars(ax, x, g, col, marker="o", color=f"C{k}", markerfacecolor=f"C{k}" if after else "white",
-                           label=f"{ALGO_LABELS.get(algo, algo)}, {'after' if after else 'before'}")
+                           label=f"{ALGO_LABELS[algo]}, {'after' if after else 'before'}")
         ax.set_xticks(range(len(fams)), fams)
         ax.set_ylim(-0.03, 1.03)
         ax.set_ylabel(METRIC_LABELS[col])
@@ -103,9 +101,7 @@ def obstacle_summary(log: pd.DataFrame, rules: Rules | None = None, max_steps: i
 
 def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team")):
     """Success and steps against the number of obstacles, before (dashed) and after (solid)."""
-    from .figures import _figure
-
-    fig, axes = _figure(1, 2, figsize=(9.0, 3.6))
+    fig, axes = figure_grid(1, 2, figsize=(9.0, 3.6))
     for ax, col in zip(axes[0], ("success_frac", "steps_frac")):
         for k, algo in enumerate(algos):
             for after in (False, True):
@@ -113,7 +109,7 @@ def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "te
                 x = g["obstacles"].to_numpy(dtype=float)
                 ax.plot(x, g[col], color=f"C{k}", linestyle="-" if after else "--", marker="o",
                         markerfacecolor=f"C{k}" if after else "white",
-                        label=f"{ALGO_LABELS.get(algo, algo)}, {'after' if after else 'before'}")
+                        label=f"{ALGO_LABELS[algo]}, {'after' if after else 'before'}")
                 ax.fill_between(x, g[f"{col}_low"], g[f"{col}_high"], color=f"C{k}", alpha=0.12)
         ax.set_ylim(-0.03, 1.03)
         ax.set_xlabel("obstacles on the map")
@@ -137,8 +133,6 @@ def verdict_grid(judged: pd.DataFrame, metric: str = "steps"):
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 
-    from .figures import _figure
-
     part = judged[judged["metric"] == metric].copy()
     part["row"] = part["claim"] + " | " + part["decision"]
     part["col"] = (part["family"] + " " + part["protocol"] + " " + part["learn"].map({True: "learn", False: "frozen"}))
@@ -149,7 +143,7 @@ def verdict_grid(judged: pd.DataFrame, metric: str = "steps"):
     grid = part.pivot_table(index="row", columns="col", values="verdict", aggfunc="first").reindex(index=rows,
                                                                                                   columns=cols)
     z = grid.map(lambda v: code.get(v, np.nan)).to_numpy(dtype=float)
-    fig, axes = _figure(figsize=(0.32 * len(cols) + 4.5, 0.34 * len(rows) + 2.2))
+    fig, axes = figure_grid(figsize=(0.32 * len(cols) + 4.5, 0.34 * len(rows) + 2.2))
     ax = axes[0][0]
     ax.imshow(np.ma.masked_invalid(z), cmap=ListedColormap([OUTCOME_COLOURS[o] for o in OUTCOMES]), vmin=-0.5,
               vmax=len(OUTCOMES) - 0.5, aspect="auto")

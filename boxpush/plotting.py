@@ -1,0 +1,197 @@
+"""The companion's plotting base: saving and publishing figures, colours and labels, and the
+small helpers every figure module uses (`figure_grid`, `percent`, `interval_note`,
+`zoom_limits`, `with_note`).
+
+Every figure function of the companion (`figures_learning`, `figures_world`,
+`figures_results`, `multiverse_figures`, re-exported by `boxpush.figures`) is pure: it takes
+result DataFrames or arrays and returns a `matplotlib.figure.Figure` built with the object
+API (never pyplot, so no global state). `save_figure` writes a figure to
+``FOLDER/NAME.png`` and ``.pdf`` atomically, the PDF without a creation date so that the
+same figure gives the same bytes."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .registry import get_learner, learner_names
+from .stats import CONFIDENCE, N_RESAMPLES
+
+ALGOS = ("single", "team")
+"""The paper's two learners, the ones its figures compare."""
+
+
+class _PerLearner(dict):
+    """A mapping algo -> value that also answers for any registered learner (via `fallback`)."""
+
+    def __init__(self, known: dict, fallback):
+        super().__init__(known)
+        self.fallback = fallback
+
+    def __missing__(self, algo: str):
+        return self.fallback(algo)
+
+
+_PALETTE = ("#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
+ALGO_LABELS = _PerLearner({"single": "single-agent Q", "team": "Team Q"},
+                          lambda a: getattr(get_learner(a), "label", "") or a)
+ALGO_COLOURS = _PerLearner({"single": "#1f77b4", "team": "#d62728"},
+                           lambda a: _PALETTE[[n for n in learner_names() if n not in ALGOS].index(a) % len(_PALETTE)])
+PHASE_COLOURS = {False: "#7f7f7f", True: "#2ca02c"}  # before / after training
+SEED_ALPHA = 0.3  # how faintly each seed is drawn
+
+
+# --------------------------------------------------------------------------- saving
+
+
+def save_figure(fig, name: str, folder="figures", *, dpi: int = 150) -> tuple[Path, Path]:
+    """Write `fig` to ``folder/name.png`` and ``folder/name.pdf``, each atomically.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    name : str
+        File name without extension.
+    folder : str or Path
+        Target folder, created if missing (relative paths are relative to the working
+        directory: the notebooks run in ``notebooks/``).
+    dpi : int
+        Resolution of the PNG.
+
+    Returns
+    -------
+    (Path, Path)
+        The PNG and PDF paths, as given (relative stays relative).
+
+    Notes
+    -----
+    The PDF carries no creation date (``metadata={"CreationDate": None}``), so the same
+    figure with the same matplotlib writes the same bytes.
+    """
+    from .rendering import _write_atomically
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    png, pdf = folder / f"{name}.png", folder / f"{name}.pdf"
+    _write_atomically(png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
+    _write_atomically(pdf, lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
+    return png, pdf
+
+
+def alt_text(fig, name: str) -> str:
+    """A text alternative for `fig`, from what it says: its suptitle, then each panel's title
+    and axis labels ("figure fig6: ...; panel 1: ... (x: ..., y: ...)")."""
+    parts = [f"figure {name}"]
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        parts[0] += ": " + " ".join(fig._suptitle.get_text().split())
+    for i, a in enumerate(fig.axes, 1):
+        if not a.get_visible() or a.get_label() == "<colorbar>":
+            continue
+        bits = [" ".join(t.split()) for t in (a.get_title(),) if t]
+        axes = [f"{k}: {' '.join(v.split())}" for k, v in (("x", a.get_xlabel()), ("y", a.get_ylabel())) if v]
+        if bits or axes:
+            parts.append(f"panel {i}: " + " ".join(bits) + (f" ({', '.join(axes)})" if axes else ""))
+    return "; ".join(parts)
+
+
+def publish(fig, name: str, folder="figures", *, dpi: int = 100, alt: str | None = None):
+    """Save `fig` with `save_figure` and return it as an embedded PNG image for a notebook.
+
+    A notebook cell ending in ``publish(fig, "fig6", figures_dir)`` shows the figure once
+    (as ``image/png``, which ``nbconvert --to html`` and the book embed), whatever the
+    matplotlib backend, and with no ``<Figure size ...>`` repr that would differ between runs.
+    The image carries `alt` as its text alternative (default: `alt_text`, made from the
+    figure's titles and axis labels), which the book writes as the ``alt`` of ``<img>``.
+    """
+    import io
+
+    from IPython.display import Image
+
+    save_figure(fig, name, folder)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    return Image(data=buf.getvalue(), format="png", alt=alt or alt_text(fig, name))
+
+
+def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:
+    """The scale and figure folder a notebook runs with, from its ``parameters`` cell.
+
+    ``BOXPUSH_SCALE`` in the environment wins over the cell (and over papermill's injected
+    value): nbval cannot inject parameters, so ``BOXPUSH_SCALE=quick pytest --nbval-lax``
+    is how the tests run a notebook whose stored copy was executed at paper scale. Figures
+    go to ``../figures`` at paper scale and to ``../build/<scale>/figures`` otherwise, so a
+    quick run never overwrites the committed paper-scale figures.
+    """
+    import os
+
+    from .companion import SCALES
+
+    scale = os.environ.get("BOXPUSH_SCALE", scale)
+    if scale not in SCALES:
+        raise ValueError(f"scale = {scale!r} is invalid: use 'paper' or 'quick'")
+    return scale, figures_dir or ("../figures" if scale == "paper" else f"../build/{scale}/figures")
+
+
+def figure_grid(nrows=1, ncols=1, *, figsize=(6.4, 4.0), **kw):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, **kw)
+    return fig, axes
+
+
+def percent(x: float) -> str:
+    """`x` (a fraction) as a percentage that shows 0% or 100% only when `x` is exactly 0 or 1.
+
+    >>> percent(0.998), percent(1.0), percent(0.5), percent(0.0004)
+    ('99.8%', '100%', '50%', '0.04%')
+    """
+    x = float(x)
+    if not math.isfinite(x) or x in (0.0, 1.0):
+        return f"{x:.0%}"
+    for digits in range(4):
+        shown = round(100 * x, digits)
+        if 0 < shown < 100:
+            return f"{x:.{digits}%}"
+    return "<0.001%" if x < 0.5 else ">99.999%"
+
+
+def interval_note(n_seeds: int, what: str = "mean over seeds") -> str:
+    """The sentence a figure carries about its intervals, e.g. '95% bootstrap interval of the
+    mean over 10 seeds (10,000 resamples)'."""
+    return (f"intervals: {CONFIDENCE:.0%} percentile bootstrap of the {what.replace('seeds', f'{n_seeds} seeds')} "
+            f"({N_RESAMPLES:,} resamples)")
+
+
+def zoom_limits(values, low: float, high: float, *, share: float = 0.25) -> tuple[float, float, str]:
+    """Axis limits that zoom onto `values` inside the full range [low, high], and a note.
+
+    The full range is kept when the values spread over more than `share` of it, or when they
+    are all equal (nothing to zoom on: the note says so). Otherwise the limits are the values'
+    range padded by 10% (at least 0.5% of the full range) and clipped to [low, high]; the note
+    then says that the axis is zoomed, so a reader does not mistake a small range for a large one.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    full = high - low
+    pad_full = 0.02 * full
+    if len(v) == 0:
+        return low - pad_full, high + pad_full, ""
+    vmin, vmax = float(v.min()), float(v.max())
+    if vmax == vmin:
+        return low - pad_full, high + pad_full, f"all values = {vmin:,.4g}: nothing to zoom on"
+    if vmax - vmin > share * full:
+        return low - pad_full, high + pad_full, ""
+    pad = max(0.1 * (vmax - vmin), 0.005 * full)
+    lo, hi = max(low - pad_full, vmin - pad), min(high + pad_full, vmax + pad)
+    return lo, hi, f"zoomed: {lo:,.0f}-{hi:,.0f} of {low:,.0f}-{high:,.0f}" if full >= 100 else \
+        f"zoomed: {lo:.3g}-{hi:.3g} of {low:.3g}-{high:.3g}"
+
+
+def with_note(label: str, note: str) -> str:
+    return f"{label}\n({note})" if note else label
+
+

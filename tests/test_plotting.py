@@ -1,0 +1,55 @@
+"""Tests of boxpush.plotting: saving and publishing figures, and the helpers every figure uses."""
+
+import pytest
+
+from boxpush import figures as F
+
+
+def test_save_figure_writes_png_and_deterministic_pdf(tmp_path):
+    """save_figure writes NAME.png and NAME.pdf, leaves no temporary file, and the PDF bytes repeat."""
+    fig = F.boltzmann_policy([1.0, 0.0], [1.0])
+    png, pdf = F.save_figure(fig, "x", tmp_path / "out")
+    first = pdf.read_bytes()
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and first[:5] == b"%PDF-"
+    F.save_figure(fig, "x", tmp_path / "out")
+    assert pdf.read_bytes() == first
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["x.pdf", "x.png"]
+
+
+def test_publish_returns_an_embeddable_png(tmp_path):
+    """publish saves the figure and returns an IPython PNG image of it."""
+    pytest.importorskip("IPython")
+    img = F.publish(F.boltzmann_policy([1.0, 0.0], [1.0]), "y", tmp_path)
+    assert img.data[:4] == b"\x89PNG" and (tmp_path / "y.pdf").exists()
+
+
+def test_resolve_parameters_lets_the_environment_win(monkeypatch):
+    """BOXPUSH_SCALE overrides the notebook's scale; quick figures never go to ../figures."""
+    monkeypatch.delenv("BOXPUSH_SCALE", raising=False)
+    assert F.resolve_parameters("paper", None) == ("paper", "../figures")
+    monkeypatch.setenv("BOXPUSH_SCALE", "quick")
+    assert F.resolve_parameters("paper", None) == ("quick", "../build/quick/figures")
+    with pytest.raises(ValueError, match="scale"):
+        monkeypatch.setenv("BOXPUSH_SCALE", "huge")
+        F.resolve_parameters("paper", None)
+
+
+def test_percent_never_rounds_to_100_or_0():
+    """A share that is not exactly 0 or 1 is shown with enough digits to not read as 0% or 100%."""
+    assert F.percent(0.998) == "99.8%" and F.percent(0.9999) == "99.99%" and F.percent(1.0) == "100%"
+    assert F.percent(0.004) == "0.4%" and F.percent(0.0) == "0%" and F.percent(0.5) == "50%"
+
+
+def test_zoom_limits_zooms_only_onto_a_narrow_spread_and_says_so():
+    """Values packed in 1% of the range are zoomed with a note; a wide or constant spread is not."""
+    lo, hi, note = F.zoom_limits([4950, 5000], 0, 5000)
+    assert 4900 < lo < 4950 and hi >= 5000 and note.startswith("zoomed")
+    assert F.zoom_limits([100, 4000], 0, 5000)[2] == ""
+    assert "nothing to zoom" in F.zoom_limits([5000, 5000], 0, 5000)[2]
+
+
+def test_publish_gives_the_image_its_alt_text(fake_study, tmp_path):
+    """publish embeds a PNG whose alt text is made of the figure's titles and labels."""
+    fig = F.compare_conditions(fake_study()["test"])
+    img = F.publish(fig, "c", tmp_path)
+    assert img.alt.startswith("figure c: 6 seeds per condition") and "panel 1" in img.alt
