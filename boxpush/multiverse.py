@@ -192,6 +192,12 @@ def plan(scale: str = "paper", *, seeds: Sequence[int] | None = None, config: Co
     return jobs, units
 
 
+UNIT_BATCH = 128
+"""Test rounds per batch of worlds in a unit (all of a map's rounds at paper scale but fig6's):
+~1.3-1.8x the world-steps/s of evaluate's default 32 here, and results do not depend on it
+(tests/test_evaluation.py); at most 128 copies of a team's tables (1.8 GB for Team Q)."""
+
+
 def _family_maps(unit: TestUnit):
     maps = test_maps()[unit.family]
     idx = range(len(maps)) if unit.maps is None else unit.maps
@@ -206,7 +212,7 @@ def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.D
     parts = []
     for i, scene in _family_maps(unit):
         ev = evaluate(tables, scene, unit.rounds_per_map, config, learn=unit.learn,
-                      exploration=PROTOCOLS[unit.protocol])
+                      exploration=PROTOCOLS[unit.protocol], batch_size=UNIT_BATCH)
         ev = ev.drop(columns=["team", "return"])  # the seed names the team; no verdict reads the return
         ev.insert(0, "map", i)
         ev["start_distance"] = math.dist(scene.box_xy, scene.goal_xy)

@@ -42,6 +42,17 @@ def test_evaluation_is_deterministic_and_batch_size_free_of_streams():
     assert (c.steps == a.steps).all()
 
 
+@pytest.mark.parametrize("algo", ["single", "team", "distributed", "hysteretic", "lenient"])
+@pytest.mark.parametrize("exploration", ["train", "floor", "greedy"])
+def test_batch_size_changes_no_result_of_any_learner(algo, exploration):
+    """Trained tables of every learner test the same, round by round, one world at a time or all in one batch."""
+    config = Config(max_steps=120, team_tie_break="random" if algo == "team" else "lowest")
+    tables = train(algo, [0, 3], rounds=2, config=config).tables
+    one = evaluate(tables, fig6_map(), rounds=3, config=config, batch_size=1, exploration=exploration)
+    all_ = evaluate(tables, fig6_map(), rounds=3, config=config, batch_size=64, exploration=exploration)
+    pd.testing.assert_frame_equal(one, all_)
+
+
 def test_rounds_to_success_finds_first_window_reaching_the_threshold():
     """The first round whose trailing window of successes reaches the threshold, per seed."""
     import pandas as pd
