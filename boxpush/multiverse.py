@@ -303,6 +303,17 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     return pd.concat(parts, ignore_index=True)
 
 
+def cached_decisions(scale: str = "paper", *, base: Config | None = None, cache: ResultCache | None = None,
+                     **plan_kw) -> list[str]:
+    """The decisions (in `DECISIONS` order) whose every test unit at `scale` is in the cache:
+    what `run_multiverse(scale, decisions=...)` can return without computing."""
+    base = base or Config()
+    cache = cache or ResultCache()
+    _, units = plan(scale, config=base, **plan_kw)
+    missing = {u.job.label for u in units if not cache.is_valid(u.key(base))}
+    return [d for d in available_decisions(base) if d in {u.job.label for u in units} and d not in missing]
+
+
 WORLD = ("family", "protocol", "learn", "decision")
 
 

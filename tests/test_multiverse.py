@@ -135,3 +135,9 @@ def test_cached_tests_need_no_tables(quick, tmp_path):
     log = M.run_multiverse("quick", base=TINY, seeds=(0, 1), store=M.TableStore(tmp_path / "empty"),
                            cache=quick["cache"], workers=0, on_done=lambda kind, label: again.append(kind))
     assert again == [] and log.equals(quick["log"])
+
+
+def test_cached_decisions_are_those_whose_every_unit_is_cached(quick, tmp_path):
+    """After the quick run every decision is cached; an empty cache has none."""
+    assert M.cached_decisions("quick", base=TINY, seeds=(0, 1), cache=quick["cache"]) == list(M.available_decisions())
+    assert M.cached_decisions("quick", base=TINY, seeds=(0, 1), cache=ResultCache(tmp_path)) == []
