@@ -28,8 +28,11 @@ others are judged by the same rules and shown beside it. The thresholds are the 
 `Rules`, each with its reason; they were committed before any paper-scale result existed
 (docs/decisions.md, "Verdict rules (pre-registered)").
 
-The rules of notebooks 07-08 as they stand (`VerdictRules`, `verdict_table`,
-`sensitivity_table`) are kept below unchanged until those notebooks are rewritten.
+The rules of this companion's first version (`VerdictRules`, `verdict_table`,
+`sensitivity_table`; they cannot abstain) are kept below unchanged: notebook 07 still
+judges the two claims outside the test multiverse with them (Fig. 5's simple environment
+and the convergence of state 5's Q values), and notebook 08 shows its sensitivity table by
+them beside the multiverse's counts.
 """
 
 from __future__ import annotations
