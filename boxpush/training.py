@@ -70,8 +70,13 @@ class Tables:
         return cls.from_learner(learner, config, tuple(range(k)))
 
     @classmethod
-    def from_learner(cls, learner, config: Config, seeds) -> Tables:
-        return cls(learner.algorithm, learner.export(), config, tuple(seeds))
+    def from_learner(cls, learner, config: Config, seeds, *, handover: bool = False) -> Tables:
+        """The learner's tables: a copy (`Learner.export`), or with `handover` a tabular
+        learner's own arrays (no copy; for a learner that is not used again: copying 64 Team Q
+        tables, 906 MB mostly never touched, cost more than a short run's training)."""
+        arrays = learner.arrays if handover and isinstance(getattr(learner, "arrays", None), dict) else None
+        return cls(learner.algorithm, dict(arrays) if arrays is not None else learner.export(), config,
+                   tuple(seeds))
 
     def pick(self, teams) -> Tables:
         """The tables of the given teams (an index array), in that order; seeds follow when known."""
@@ -258,13 +263,15 @@ class Trainer:
             self._traces.append(trace)
         self.rounds_done += n
 
-    def run(self, *, trace_state: int | None = None, on_round=None, on_chunk=None) -> TrainResult:
-        """Train to the end; `on_chunk(trainer)` is called after every chunk (checkpoints)."""
+    def run(self, *, trace_state: int | None = None, on_round=None, on_chunk=None,
+            handover: bool = False) -> TrainResult:
+        """Train to the end; `on_chunk(trainer)` is called after every chunk (checkpoints).
+        With `handover` the result holds the learner's own arrays (`result`)."""
         while not self.finished:
             self.run_chunk(trace_state=trace_state, on_round=on_round)
             if on_chunk is not None:
                 on_chunk(self)
-        return self.result()
+        return self.result(handover=handover)
 
     @property
     def log(self) -> pd.DataFrame:
@@ -277,9 +284,12 @@ class Trainer:
         return log.sort_values(["seed", "round"], key=lambda c: c.map(order) if c.name == "seed" else c,
                                kind="stable").reset_index(drop=True)
 
-    def result(self) -> TrainResult:
+    def result(self, *, handover: bool = False) -> TrainResult:
+        """The tables, log and trace so far; with `handover` the tables are the learner's own
+        arrays, not a copy: the trainer must not train again (`train` hands over at its end)."""
         trace = pd.concat(self._traces, ignore_index=True) if self._traces else None
-        return TrainResult(Tables.from_learner(self.learner, self.config, self.seeds), self.log, trace)
+        tables = Tables.from_learner(self.learner, self.config, self.seeds, handover=handover)
+        return TrainResult(tables, self.log, trace)
 
     def state(self) -> dict:
         """Everything needed to go on: arrays and JSON-ready data (no pickle)."""
@@ -327,7 +337,7 @@ def train(
                        on_round=on_round) for s in seeds]
         return _concat(parts)
     trainer = Trainer(algo, seeds, rounds, config, share_tables=share_tables)
-    return trainer.run(trace_state=trace_state, on_round=on_round)
+    return trainer.run(trace_state=trace_state, on_round=on_round, handover=True)  # the trainer goes
 
 
 def _concat(parts: list[TrainResult]) -> TrainResult:

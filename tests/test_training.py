@@ -133,3 +133,15 @@ def test_short_run_is_bit_identical_to_the_pinned_main_results(algo):
 def test_tables_config_records_the_rounds_trained():
     """One source of truth: the config of the returned tables says how many rounds were run."""
     assert train("single", [0], rounds=2, config=Config(max_steps=20)).tables.config.rounds == 2
+
+
+def test_result_copies_unless_handed_over():
+    """Trainer.result() is a snapshot that later training leaves alone; handover gives the learner's own arrays."""
+    cfg = Config(max_steps=60, sync_rounds=1)
+    trainer = Trainer("single", [0], 2, cfg)
+    trainer.run_chunk()
+    snap = trainer.result()
+    kept = snap.tables.q.copy()
+    trainer.run_chunk()
+    assert np.array_equal(snap.tables.q, kept) and not np.array_equal(trainer.result().tables.q, kept)
+    assert trainer.result(handover=True).tables.q is trainer.learner.arrays["q"]

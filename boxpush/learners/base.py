@@ -206,8 +206,10 @@ class TabularLearner:
             if arrays is not None and name in arrays:
                 given = np.asarray(arrays[name], dtype=dtype)
                 self.arrays[name] = np.array(np.broadcast_to(given, shape), dtype=dtype)
+            elif init.get(name, 0) == 0:  # calloc'ed: pages are zeroed when first touched, not now
+                self.arrays[name] = np.zeros(shape, dtype=dtype)
             else:
-                self.arrays[name] = np.full(shape, init.get(name, 0), dtype=dtype)
+                self.arrays[name] = np.full(shape, init[name], dtype=dtype)
         n = config.n_robots
         self._robots = np.arange(n)
 
