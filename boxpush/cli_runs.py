@@ -1,0 +1,242 @@
+"""``python -m boxpush evaluate | render | sweep | study`` (see `boxpush.cli`)."""
+
+from __future__ import annotations
+
+import os
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from tqdm import tqdm
+
+from .cli_support import (
+    EVALUATION_FILE,
+    LOG_FILE,
+    RUN_FILE,
+    TABLES_FILE,
+    CliError,
+    _bar,
+    _load_map,
+    _one_line,
+    _one_seed,
+    _out_folder,
+    _versions,
+)
+from .config import (
+    MAX_SEEDS,
+    Config,
+)
+from .evaluation import evaluate
+from .files import (
+    CHECKPOINT_NAME,
+    FORMAT_VERSION,
+    _version,
+    atomic_write,
+    load_tables,
+    save_log,
+    write_json,
+)
+from .runfolder import Staging, locked, output_dir, output_file
+from .safeio import InputError, clip, loads, short
+
+# --------------------------------------------------------------------------- evaluate, render
+
+
+def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
+    """``evaluate``: test rounds on a fixed map; writes evaluation.csv and run.json."""
+    out = output_dir(args.out)
+    tables = load_tables(args.tables)
+    config = tables.config.replace(max_steps=args.max_steps) if args.max_steps else tables.config
+    scene = _load_map(args.map, config)
+    with locked(out):
+        _out_folder(out, args.force, keep=(CHECKPOINT_NAME, TABLES_FILE, LOG_FILE))
+        seed = _one_seed(args, "evaluate")
+        teams = len(tables.q)
+        with _bar(teams * args.rounds, "round", f"evaluate ({teams} team(s) x {args.rounds} rounds)") as bar:
+            ev = evaluate(tables, scene, rounds=args.rounds, config=config, learn=not args.no_learn, seed=seed,
+                          on_round=bar.update)
+        staging = Staging(out)
+        work = staging.fresh()  # both files complete beside the old ones, then swapped in
+        info = {"tables": str(args.tables), "map": scene.to_dict(), "learn": not args.no_learn, "seed": seed}
+        try:
+            save_log(work / EVALUATION_FILE, ev, config=config, seeds=tables.seeds, info=info)
+            write_json(work / RUN_FILE, {
+                "format": "boxpush-run", "format_version": FORMAT_VERSION, "command": "evaluate",
+                "status": "finished", "boxpush_version": _version(),
+                "command_line": shlex.join(["python", "-m", "boxpush", *argv]), "algo": tables.algo,
+                "seeds": list(tables.seeds), "rounds": args.rounds, "config": config.to_dict(),
+                **info, "outputs": {"evaluation": EVALUATION_FILE}, "versions": _versions()})
+        except BaseException:
+            staging.discard()  # e.g. a full disk: the old results stay as they were
+            raise
+        staging.swap_in([EVALUATION_FILE, EVALUATION_FILE + ".json", RUN_FILE], stale=())
+    print(f"evaluated {len(tables.q)} team(s) x {args.rounds} rounds on map {scene.name!r}: success rate "
+          f"{ev.success.mean():.3f}, mean steps {ev.steps.mean():.1f}; wrote {out / EVALUATION_FILE}")
+    return 0
+
+
+def cmd_render(args, argv: Sequence[str], prog: str) -> int:
+    """``render``: one round as an animation, via `boxpush.rendering.render_round`."""
+    out = output_file(args.out, args.force)
+    tables = load_tables(args.tables)
+    if args.team >= len(tables.q):
+        raise CliError(f"--team {args.team}: {args.tables} holds {len(tables.q)} team(s)")
+    scene = _load_map(args.map, tables.config)
+    try:
+        from .rendering import render_round
+    except ImportError as e:
+        raise CliError(f"render is unavailable: {_one_line(e)}", status=1) from None
+    seed = _one_seed(args, "render")
+    limit = args.max_steps or tables.config.max_steps
+    with _bar(limit, "step", f"render team {args.team}") as bar:
+        info = render_round(tables, scene, config=None, path=out, seed=seed, every=args.every,
+                            max_steps=args.max_steps, learn=not args.no_learn, team=args.team,
+                            on_step=lambda step: bar.update(step - bar.n))  # writes atomically
+    print(f"wrote {out}: {info['frames']} frames of a {info['steps']}-step round "
+          f"({'goal reached' if info['success'] else 'goal not reached'})")
+    return 0
+
+
+_SET_CLASHES = {"algorithm": "--algo", "rounds": "--rounds", "map": "(sweeps train on random scenes)"}
+"""Config fields a --set may not sweep, and the flag that sets them instead."""
+
+
+def _grid(items: Sequence[str], base: Config, args=None) -> dict[str, list]:
+    """--set FIELD=V1,V2 values as a grid, each value checked by building a Config with it."""
+    grid: dict[str, list] = {}
+    for item in items:
+        field, sep, values = item.partition("=")
+        if not sep or not field or not values:
+            raise CliError(f"--set {short(item)}: expected FIELD=V1,V2,...")
+        if field in _SET_CLASHES:
+            raise CliError(f"--set {field}: clashes with {_SET_CLASHES[field]}; use that instead")
+        if field == "max_steps" and args is not None and args.max_steps is not None:
+            raise CliError("--set max_steps: clashes with --max-steps; give one of them")
+        if field in grid:
+            raise CliError(f"--set {field}: given twice; list all its values in one --set")
+        parsed = []
+        for text in values.split(","):
+            try:
+                v = loads(text, f"--set {field}")
+            except InputError:
+                v = text
+            parsed.append(tuple(v) if isinstance(v, list) else v)
+        if len(set(map(repr, parsed))) != len(parsed):
+            raise CliError(f"--set {field}: a value is repeated ({short(values)})")
+        for v in parsed:
+            try:
+                base.replace(**{field: v})
+            except TypeError:
+                raise CliError(f"--set {field}: Config has no field {short(field)}") from None
+        grid[field] = parsed
+    return grid
+
+
+def _check_scheduler(address: str) -> None:
+    """Refuse a Dask scheduler address that is malformed or does not answer within 5 s."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host = port = None
+    if parts.scheme != "tcp" if host else True:
+        raise CliError(f"--scheduler {short(address)}: expected tcp://HOST:PORT")
+    if port is None:
+        raise CliError(f"--scheduler {short(address)}: expected tcp://HOST:PORT (no port)")
+    try:
+        import distributed  # noqa: F401 - optional dependency: boxpush[cluster]
+    except ImportError:
+        raise CliError("--scheduler needs the optional dependency distributed (pip install boxpush[cluster])") \
+            from None
+    try:
+        socket.create_connection((host, port), timeout=5).close()
+    except OSError as e:
+        raise CliError(f"--scheduler {address}: no Dask scheduler answers there within 5 s "
+                       f"({e.strerror or type(e).__name__})") from None
+
+
+def _sweep_targets(args) -> tuple[Path | None, Path]:
+    """--out and --cache checked before any work: folders (or creatable), --out not overwritten
+    without --force."""
+    out = None
+    if args.out is not None:
+        out = output_dir(args.out)
+        held = [n for n in ("train.csv", "test.csv") if (out / n).exists()]
+        if held and not args.force:
+            raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
+    from .cache import DEFAULT_CACHE
+
+    cache = output_dir(args.cache, "--cache") if args.cache is not None else DEFAULT_CACHE
+    if cache.exists() and not os.access(cache, os.W_OK | os.X_OK):
+        raise CliError(f"{cache}: the results cache is not writable")
+    return out, cache
+
+
+def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
+    from .sweep import SweepError, make_jobs, run_sweep
+
+    if len(set(args.seed)) != len(args.seed):
+        dup = sorted({s for s in args.seed if args.seed.count(s) > 1})
+        raise CliError(f"--seed repeats {', '.join(map(str, dup))}: each seed is one independent run")
+    if len(args.seed) > MAX_SEEDS:
+        raise CliError(f"--seed: {len(args.seed)} seeds, at most {MAX_SEEDS:,}")
+    if len(set(args.algo)) != len(args.algo):
+        raise CliError(f"--algo repeats an algorithm ({' '.join(args.algo)})")
+    base = Config() if args.max_steps is None else Config(max_steps=args.max_steps)
+    grid = _grid(args.set, base, args)
+    out, cache = _sweep_targets(args)
+    if args.scheduler:
+        _check_scheduler(args.scheduler)
+    jobs = make_jobs(args.algo, args.seed, args.rounds, grid, seeds_per_job=args.seeds_per_job,
+                     test_rounds=args.test_rounds, test_before=args.test_before)
+    bar = tqdm(total=len(jobs), unit="job", disable=not sys.stderr.isatty(), desc="sweep")
+    lines = []
+
+    def done(job, how):
+        bar.update(1)
+        lines.append(f"{how}: {job.algo} seeds {list(job.seeds)} {dict(job.overrides)}")
+
+    try:
+        res = run_sweep(jobs, base=base, cache=cache, workers=args.workers, scheduler=args.scheduler,
+                        on_done=done)
+    except SweepError as e:
+        job, err = next(iter(e.failures.items()))
+        raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)} "
+                       f"{dict(job.overrides)}: {type(err).__name__}: {clip(err)}; "
+                       "the other jobs are in the cache") from None
+    finally:
+        bar.close()
+    for line in lines:
+        print(line, file=sys.stderr)
+    keys = ["algo", *grid]
+    summary = res["train"].groupby(keys, sort=False).agg(rounds=("round", "size"), success=("success", "mean"),
+                                                          steps=("steps", "mean"))
+    if "test" in res:
+        t = res["test"].groupby([*keys, "after"], sort=False)["steps"].mean().unstack("after")
+        summary = summary.join(t.rename(columns={False: "test_steps_before", True: "test_steps_after"}))
+    print(summary.to_string())
+    if out is not None:
+        with locked(out):
+            for name, df in res.items():
+                with atomic_write(out / f"{name}.csv", "w") as f:
+                    df.to_csv(f, index=False)
+    return 0
+
+
+def cmd_study(args, argv: Sequence[str], prog: str) -> int:
+    from .companion import run_all
+    from .sweep import SweepError
+
+    if args.scheduler:
+        _check_scheduler(args.scheduler)
+    try:
+        run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse)
+    except SweepError as e:
+        job, err = next(iter(e.failures.items()))
+        raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)}: "
+                       f"{type(err).__name__}: {clip(err)}") from None
+    return 0
