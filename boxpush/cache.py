@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .archives import FileFormatError, _read_npz, _write_npz
 from .config import DATA_DIR, _maps_dir
-from .files import FileFormatError, _read_npz, _write_npz
 
 RESULT_FORMAT = "boxpush-result"
 DEFAULT_CACHE = DATA_DIR / "cache" if (DATA_DIR / "cache").is_dir() else Path("data") / "cache"

@@ -24,7 +24,7 @@ import stat
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from .files import _fsync_dir
+from .archives import _fsync_dir
 
 LOCK_NAME = ".boxpush.lock"
 STAGING_NAME = ".boxpush-new"

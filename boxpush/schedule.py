@@ -72,8 +72,8 @@ class StepsPerRound:
     @classmethod
     def from_cache(cls, folder: str | Path) -> StepsPerRound:
         """Read every readable entry of a cache folder (valid or stale); skip the others."""
+        from .archives import FileFormatError, _read_npz
         from .cache import RESULT_FORMAT
-        from .files import FileFormatError, _read_npz
 
         out = cls()
         for path in sorted(Path(folder).glob("*.npz")):

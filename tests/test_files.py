@@ -208,16 +208,6 @@ def test_failed_write_leaves_the_old_file_intact(tmp_path, monkeypatch, trained,
     assert sorted(p.name for p in tmp_path.iterdir()) == ["log.csv", "log.csv.json", "tables.npz"]
 
 
-def test_interrupt_during_write_keeps_the_old_file(tmp_path, monkeypatch):
-    """Even a KeyboardInterrupt inside atomic_write leaves the old content under the name."""
-    path = tmp_path / "a.json"
-    bf.write_json(path, {"v": 1})
-    with pytest.raises(KeyboardInterrupt), bf.atomic_write(path, "w") as f:
-        f.write('{"v": 2')
-        raise KeyboardInterrupt
-    assert json.loads(path.read_text()) == {"v": 1} and [p.name for p in tmp_path.iterdir()] == ["a.json"]
-
-
 # --------------------------------------------------------------------------- logs
 
 

@@ -26,8 +26,8 @@ import numpy as np
 
 import boxpush.cache as cache_mod
 from boxpush import multiverse
+from boxpush.archives import _read_npz, _write_npz
 from boxpush.cache import RESULT_FORMAT, ResultCache, entry_key
-from boxpush.files import _read_npz, _write_npz
 from boxpush.sweep import Job
 
 OLD = {"c6c1955ebb86", "faaffec3"}

@@ -1,0 +1,57 @@
+"""Tests of boxpush.archives: atomic writes and checked .npz archives."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+import boxpush.archives as archives
+from boxpush.archives import FileFormatError, _read_npz, _write_npz
+
+ARRAYS = {"a": np.arange(6, dtype=np.int64).reshape(2, 3), "b": np.linspace(0, 1, 5)}
+
+
+def test_interrupt_during_write_keeps_the_old_file(tmp_path, monkeypatch):
+    """Even a KeyboardInterrupt inside atomic_write leaves the old content under the name."""
+    path = tmp_path / "a.json"
+    archives.write_json(path, {"v": 1})
+    with pytest.raises(KeyboardInterrupt), archives.atomic_write(path, "w") as f:
+        f.write('{"v": 2')
+        raise KeyboardInterrupt
+    assert json.loads(path.read_text()) == {"v": 1} and [p.name for p in tmp_path.iterdir()] == ["a.json"]
+
+
+@pytest.mark.parametrize("compression", [zipfile.ZIP_DEFLATED, zipfile.ZIP_LZMA])
+def test_archives_round_trip_bit_for_bit_and_deterministically(tmp_path, compression):
+    """Arrays and metadata read back as written, under either compression; the same input gives the same bytes."""
+    one, two = tmp_path / "one.npz", tmp_path / "two.npz"
+    for path in (one, two):
+        _write_npz(path, ARRAYS, {"format": "test-format", "format_version": 1}, compression)
+    meta, got = _read_npz(one, "test-format", "test archive")
+    assert meta["format"] == "test-format" and set(got) == set(ARRAYS)
+    assert all(got[k].dtype == v.dtype and got[k].tobytes() == v.tobytes() for k, v in ARRAYS.items())
+    assert one.read_bytes() == two.read_bytes()
+    assert np.load(one)["b"].tolist() == ARRAYS["b"].tolist()  # numpy reads it as any .npz
+
+
+def test_archives_of_another_format_or_with_a_changed_array_are_refused(tmp_path):
+    """A foreign format name, or an array whose bytes no longer match its checksum, is refused by name."""
+    path = tmp_path / "x.npz"
+    _write_npz(path, ARRAYS, {"format": "test-format", "format_version": 1})
+    with pytest.raises(FileFormatError, match="expected 'other'"):
+        _read_npz(path, "other", "test archive")
+    meta, _ = _read_npz(path, "test-format", "test archive")
+    meta.pop("arrays")
+    _write_npz(path, {**ARRAYS, "b": ARRAYS["b"] + 1}, meta)  # new arrays, old checksums grafted back below
+    with zipfile.ZipFile(path) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    good = tmp_path / "good.npz"
+    _write_npz(good, ARRAYS, {"format": "test-format", "format_version": 1})
+    with zipfile.ZipFile(good) as z:
+        members["metadata.npy"] = z.read("metadata.npy")
+    with zipfile.ZipFile(path, "w") as z:
+        for n, data in members.items():
+            z.writestr(n, data)
+    with pytest.raises(FileFormatError, match=str(path)):
+        _read_npz(path, "test-format", "test archive")
