@@ -43,6 +43,7 @@ bench: $(STAMP)
 # `make -j` runs notebooks in parallel and only stale ones rerun.
 #   make reproduce            paper scale: notebooks/NN_*.ipynb and figures/ (committed)
 #   make reproduce QUICK=1    quick scale: build/quick/notebooks and build/quick/figures
+#   make reproduce SCHEDULER=tcp://HOST:PORT   the experiments on a Dask cluster
 #   make html                 the book: the committed notebooks, decisions, references, API (build/html)
 ifdef QUICK
 SCALE := quick
@@ -63,7 +64,7 @@ EXPERIMENTS := build/$(SCALE)/experiments.done
 reproduce: $(NB_RUN)
 
 $(EXPERIMENTS): $(STAMP) $(wildcard boxpush/*.py boxpush/learners/*.py) $(wildcard boxpush/data/maps/*.json boxpush/data/maps/families/*.json)
-	$(BIN)/python -m boxpush.companion --scale $(SCALE)
+	$(BIN)/python -m boxpush.companion --scale $(SCALE) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
 	@mkdir -p $(@D) && touch $@
 
 $(NB_OUT)/%.ipynb: notebooks/%.py $(EXPERIMENTS) notebooks/nbtools.py

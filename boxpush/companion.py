@@ -159,8 +159,8 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     if not multiverse:
         return progress.tail_seconds
     out = stream or sys.stderr
-    # the multiverse: test rounds into the results cache; local processes only (no Dask yet)
-    run_multiverse(scale, workers=workers, cache=cache, on_done=lambda kind, label: print(
+    # the multiverse: test rounds into the results cache, on the same processes or cluster
+    run_multiverse(scale, workers=workers, scheduler=scheduler, cache=cache, on_done=lambda kind, label: print(
         f"multiverse {kind} {label}", file=out, flush=True))
     return progress.tail_seconds
 

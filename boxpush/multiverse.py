@@ -29,7 +29,6 @@ import dataclasses
 import functools
 import hashlib
 import math
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -39,7 +38,7 @@ from .cache import ResultCache, entry_key
 from .config import Config
 from .evaluation import evaluate
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
-from .sweep import Job
+from .sweep import Job, _executor
 from .tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
 from .training import Tables, train
 from .verdict import CLAIMS, Rules, judge_world, normalise
@@ -237,12 +236,14 @@ def _test_worker(unit: TestUnit, base: Config | None, folder: str, cache_folder:
 
 def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: Sequence[int] | None = None,
                    store: TableStore | None = None, cache: ResultCache | None = None, workers: int | None = None,
-                   on_done=None, **plan_kw) -> pd.DataFrame:
+                   scheduler: str | None = None, on_done=None, **plan_kw) -> pd.DataFrame:
     """Compute what is missing of the multiverse at `scale`; return every world's test log.
 
     Columns: decision, algo, family, protocol, learn, after, map, seed, round, steps,
     success, final_distance, contact_steps, start_distance. ``workers=0`` runs in this
-    process. `on_done(kind, label)` reports each piece computed. Work goes decision by
+    process; `scheduler` (``tcp://HOST:PORT``) runs on a Dask cluster whose workers see the
+    same table store and results cache folders. `on_done(kind, label)` reports each piece
+    computed. Work goes decision by
     decision (`plan`'s order): a free worker takes the first piece that can run (a training,
     or a test unit whose tables exist), so a run stopped early leaves whole decisions behind.
     """
@@ -259,9 +260,9 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
         work += [("train", j)] if j in untrained else []
         work += [("test", u) for u in todo_units if u.job == j]
     folders = (str(store.folder), str(cache.folder))
-    pool = None if workers == 0 else cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count())
-    slots = 1 if pool is None else pool._max_workers
+    pool, close, slots = (None, None, 1) if workers == 0 and not scheduler else _executor(scheduler, workers)
     running: dict = {}
+    interrupted = True
     try:
         while work or running:
             while work and len(running) < slots:
@@ -290,9 +291,10 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
                 if on_done:
                     on_done("tested", f"{item.job.algo} {item.job.label} {item.family} {item.protocol} "
                             f"learn={item.learn} {'after' if item.after else 'before'}")
+        interrupted = False
     finally:
-        if pool:
-            pool.shutdown(cancel_futures=True)
+        if close:
+            close(interrupted)
     parts = []
     for u in units:
         df = cache.get(keys[u])["test"]

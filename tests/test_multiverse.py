@@ -141,3 +141,16 @@ def test_cached_decisions_are_those_whose_every_unit_is_cached(quick, tmp_path):
     """After the quick run every decision is cached; an empty cache has none."""
     assert M.cached_decisions("quick", base=TINY, seeds=(0, 1), cache=quick["cache"]) == list(M.available_decisions())
     assert M.cached_decisions("quick", base=TINY, seeds=(0, 1), cache=ResultCache(tmp_path)) == []
+
+
+def test_multiverse_on_a_dask_cluster_equals_the_local_run(quick, tmp_path):
+    """A slice of the multiverse computed on a two-worker Dask cluster gives the in-process rounds."""
+    distributed = pytest.importorskip("distributed")
+    kw = {"base": TINY, "seeds": (0, 1), "families": ("fig6",), "protocols": ("greedy",), "learn": (False,),
+          "decisions": ["baseline"]}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        remote = M.run_multiverse("quick", store=M.TableStore(tmp_path / "t"), cache=ResultCache(tmp_path / "c"),
+                                  scheduler=cluster.scheduler_address, **kw)
+    local = M.run_multiverse("quick", store=quick["store"], cache=quick["cache"], workers=0, **kw)
+    pd.testing.assert_frame_equal(remote, local)
