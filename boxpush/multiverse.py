@@ -252,7 +252,11 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache) if cache else ResultCache()
     jobs, units = plan(scale, seeds=seeds, config=base, **plan_kw)
     keys = {u: u.key(base) for u in units}
-    todo_units = list({keys[u]: u for u in units if not cache.is_valid(keys[u])}.values())
+    todo = {}
+    for u in units:  # a unit shared by two jobs (the same "before") runs with the first, in plan order
+        if keys[u] not in todo and not cache.is_valid(keys[u]):
+            todo[keys[u]] = u
+    todo_units = list(todo.values())
     needed = {u.job for u in todo_units if u.after}  # tables only for tests still to run
     untrained = {j for j in jobs if j in needed and not store.has(tables_key(j, base))}
     work = []

@@ -154,3 +154,13 @@ def test_multiverse_on_a_dask_cluster_equals_the_local_run(quick, tmp_path):
                                   scheduler=cluster.scheduler_address, **kw)
     local = M.run_multiverse("quick", store=quick["store"], cache=quick["cache"], workers=0, **kw)
     pd.testing.assert_frame_equal(remote, local)
+
+
+def test_a_before_unit_shared_by_two_decisions_runs_with_the_first(tmp_path):
+    """Team Q's zero-table rounds are the same for the baseline and 3x training: run once, as the baseline's."""
+    done = []
+    M.run_multiverse("quick", base=TINY, seeds=(0,), store=M.TableStore(tmp_path / "t"), cache=ResultCache(tmp_path),
+                     workers=0, families=("fig6",), protocols=("greedy",), learn=(False,),
+                     decisions=["baseline", "3x training"], on_done=lambda kind, label: done.append(label))
+    befores = [d for d in done if d.startswith("team") and d.endswith("before")]
+    assert befores == ["team baseline fig6 greedy learn=False before"]
