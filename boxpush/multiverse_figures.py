@@ -16,7 +16,7 @@ import pandas as pd
 from .config import Config
 from .maps import FAMILY_NAMES, test_maps
 from .multiverse import DECISIONS
-from .plotting import ALGO_LABELS, figure_grid
+from .plotting import ALGO_COLOURS, ALGO_LABELS, figure_grid
 from .stats import summarise
 from .verdict import CLAIMS, OUTCOMES, Rules, normalise
 
@@ -72,7 +72,8 @@ def family_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team
                 g = g.reindex([f for f in fams if f in g.index])
                 x = np.array([fams.index(f) for f in g.index]) + (k - (len(algos) - 1) / 2) * width + (
                     0.12 if after else -0.12) * width
-                _errorbars(ax, x, g, col, marker="o", color=f"C{k}", markerfacecolor=f"C{k}" if after else "white",
+                colour = ALGO_COLOURS[algo]
+                _errorbars(ax, x, g, col, marker="o", color=colour, markerfacecolor=colour if after else "white",
                            label=f"{ALGO_LABELS[algo]}, {'after' if after else 'before'}")
         ax.set_xticks(range(len(fams)), fams)
         ax.set_ylim(-0.03, 1.03)
@@ -103,14 +104,14 @@ def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "te
     """Success and steps against the number of obstacles, before (dashed) and after (solid)."""
     fig, axes = figure_grid(1, 2, figsize=(9.0, 3.6))
     for ax, col in zip(axes[0], ("success_frac", "steps_frac")):
-        for k, algo in enumerate(algos):
+        for algo in algos:
             for after in (False, True):
                 g = summary[(summary["algo"] == algo) & (summary["after"] == after)].sort_values("obstacles")
                 x = g["obstacles"].to_numpy(dtype=float)
-                ax.plot(x, g[col], color=f"C{k}", linestyle="-" if after else "--", marker="o",
-                        markerfacecolor=f"C{k}" if after else "white",
+                ax.plot(x, g[col], color=ALGO_COLOURS[algo], linestyle="-" if after else "--", marker="o",
+                        markerfacecolor=ALGO_COLOURS[algo] if after else "white",
                         label=f"{ALGO_LABELS[algo]}, {'after' if after else 'before'}")
-                ax.fill_between(x, g[f"{col}_low"], g[f"{col}_high"], color=f"C{k}", alpha=0.12)
+                ax.fill_between(x, g[f"{col}_low"], g[f"{col}_high"], color=ALGO_COLOURS[algo], alpha=0.12)
         ax.set_ylim(-0.03, 1.03)
         ax.set_xlabel("obstacles on the map")
         ax.set_ylabel(METRIC_LABELS[col])
