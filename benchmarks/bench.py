@@ -66,9 +66,10 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, 
 
     import boxpush
     import boxpush.learners
+    from boxpush.config import INT_RANGES
 
     config = boxpush.Config(max_steps=400, sync_rounds=sync_rounds, n_robots=n_robots)
-    trainer = boxpush.Trainer(algo, list(range(batch)), 10**9, config)
+    trainer = boxpush.Trainer(algo, list(range(batch)), INT_RANGES["rounds"], config)  # the most allowed
     # Steady state of a long run: a table's pages are faulted in on first write, which in a
     # 10,000-round run happens once early on, but would dominate a few-second measurement.
     for a in trainer.learner.arrays.values():  # every array starts constant: this changes no value

@@ -17,11 +17,12 @@ import time
 
 def measure(batch: int, repeats: int, seconds: float) -> list[dict]:
     import boxpush
+    from boxpush.config import INT_RANGES
 
     config = boxpush.Config(max_steps=400, sync_rounds=1)
     trainers, own = {}, {}
     for algo in boxpush.learner_names():
-        t = boxpush.Trainer(algo, list(range(batch)), 10**9, config)
+        t = boxpush.Trainer(algo, list(range(batch)), INT_RANGES["rounds"], config)  # the most allowed: timed by chunks
         for a in t.learner.arrays.values():  # fault the pages in (every array starts constant)
             a.fill(a.flat[0])
         own[algo] = [0.0]
