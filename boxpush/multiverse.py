@@ -38,7 +38,7 @@ from .cache import ResultCache, entry_key
 from .config import Config
 from .evaluation import evaluate
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
-from .sweep import Job, _executor
+from .sweep import Job, _executor, record_training
 from .tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
 from .training import Tables, train
 from .verdict import CLAIMS, Rules, judge_world, normalise
@@ -122,9 +122,8 @@ def trained_tables(job: Job, base: Config | None = None, store: TableStore | Non
         res = train(job.algo, job.seeds, job.rounds, job.config(base))
         tables = res.tables
         store.put(key, tables)
-        if cache is not None and not cache.is_valid(key):
-            what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
-            cache.put(key, {"train": res.log}, {"kind": "train", **what}, job.config(base).to_dict())
+        if cache is not None:
+            record_training(cache, job, base, res.log)
     return tables
 
 

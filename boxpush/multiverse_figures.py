@@ -53,6 +53,15 @@ def family_summary(log: pd.DataFrame, rules: Rules | None = None, max_steps: int
                            ignore_index=True)
 
 
+def family_table(summary: pd.DataFrame, algo: str) -> pd.DataFrame:
+    """One learner's rows of `family_summary`, before and after, with the intervals of steps
+    and distance (the table beside notebooks 05-06's family figure), rounded to 3 places."""
+    rows = summary[summary["algo"] == algo].assign(phase=lambda d: d["after"].map({False: "before", True: "after"}))
+    cols = ["family", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high", "success_frac",
+            "distance_frac", "distance_frac_low", "distance_frac_high"]
+    return rows[cols].reset_index(drop=True).round(3)
+
+
 def _errorbars(ax, x, g, col, **kw):
     y = g[col].to_numpy(dtype=float)
     err = np.vstack([y - g[f"{col}_low"].to_numpy(dtype=float), g[f"{col}_high"].to_numpy(dtype=float) - y])

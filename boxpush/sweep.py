@@ -86,6 +86,19 @@ def train_key(job: Job, base: Config | None = None) -> str:
     return tables_key(job, base)
 
 
+def record_training(cache: ResultCache, job: Job, base: Config | None, log: pd.DataFrame) -> None:
+    """Cache a training's log under `train_key`, once: a log already cached for the same
+    training must be equal to it, bit for bit (else the engine is not deterministic here)."""
+    key = train_key(job, base)
+    known = (cache.get(key) or {}).get("train")
+    if known is None:
+        what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
+        cache.put(key, {"train": log}, {"kind": "train", **what}, job.config(base).to_dict())
+    elif not known.equals(log):
+        raise RuntimeError(f"{job.algo} seeds {list(job.seeds)}: training again gave another log "
+                           "than the cached one (the engine is not deterministic here)")
+
+
 def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None,
             trained: bool = False) -> dict[str, pd.DataFrame]:
     """Run one job (in a worker): its training log and, if asked, its test log.
@@ -237,15 +250,8 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
             progress.done(job, how, timing)
 
     def store(job: Job, result: dict[str, pd.DataFrame]) -> None:
-        log = result.get("train")
-        if log is not None:
-            known = (cache.get(tkeys[job]) or {}).get("train")
-            if known is None:
-                what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
-                cache.put(tkeys[job], {"train": log}, {"kind": "train", **what}, job.config(base).to_dict())
-            elif not known.equals(log):
-                raise RuntimeError(f"{job.algo} seeds {list(job.seeds)}: training again gave another log "
-                                   "than the cached one (the engine is not deterministic here)")
+        if result.get("train") is not None:
+            record_training(cache, job, base, result["train"])
         own_part = {k: v for k, v in result.items() if k != "train"}
         cache.put(keys[job], own_part, job.to_dict(), job.config(base).to_dict())
 

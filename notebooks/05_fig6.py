@@ -96,9 +96,7 @@ F.publish(MF.family_figure(families, [algo], title="single-agent Q: test rounds 
                            "training (mean over seeds, 95% interval)"), "fig6_families", figures_dir)
 
 # %%
-show = families[families["algo"] == algo].assign(phase=lambda d: d["after"].map({False: "before", True: "after"}))
-show[["family", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high", "success_frac",
-      "distance_frac", "distance_frac_low", "distance_frac_high"]].round(3)
+MF.family_table(families, algo)
 
 # %% [markdown]
 # Whether this reproduces the paper's claim is decided in notebook 07, by a rule written

@@ -87,9 +87,7 @@ F.publish(MF.family_figure(families, [algo], title="Team Q: test rounds per map 
                            "training (mean over seeds, 95% interval)"), "fig7_families", figures_dir)
 
 # %%
-show = families[families["algo"] == algo].assign(phase=lambda d: d["after"].map({False: "before", True: "after"}))
-show[["family", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high", "success_frac",
-      "distance_frac", "distance_frac_low", "distance_frac_high"]].round(3)
+MF.family_table(families, algo)
 
 # %% [markdown]
 # The comparison of the two algorithms after training (Fig. 6 d against Fig. 7 c) and the

@@ -72,3 +72,10 @@ def test_figures_draw_from_a_real_verdict():
     assert grid.axes[0].get_title() == "Verdict in every world (metric: steps)"
     assert len(MF.family_figure(MF.family_summary(log)).axes) == 3
     assert len(MF.obstacle_figure(MF.obstacle_summary(log)).axes) == 2
+
+
+def test_family_table_keeps_one_learner_before_and_after():
+    """The notebooks' family table: one learner, a phase column, every family before and after."""
+    table = MF.family_table(MF.family_summary(synthetic_log()), "team")
+    assert set(table["phase"]) == {"before", "after"} and len(table) == 2 * 3
+    assert list(table.columns[:3]) == ["family", "phase", "seeds"]

@@ -103,7 +103,7 @@ def split_training_logs(cache: ResultCache) -> int:
     """Entries of the companion's jobs that hold their training log (the layout before
     `sweep.train_key`): the log goes to the entry of its training, the job keeps its tests."""
     from boxpush import companion
-    from boxpush.sweep import train_key
+    from boxpush.sweep import record_training
 
     n = 0
     for scale in ("quick", "paper"):
@@ -113,13 +113,7 @@ def split_training_logs(cache: ResultCache) -> int:
                 got = cache.get(key)
                 if got is None or "train" not in got:
                     continue
-                tkey = train_key(j)
-                known = (cache.get(tkey) or {}).get("train")
-                if known is None:
-                    what = {k: v for k, v in j.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
-                    cache.put(tkey, {"train": got["train"]}, {"kind": "train", **what}, j.config().to_dict())
-                elif not known.equals(got["train"]):
-                    raise SystemExit(f"{j.algo} {j.label}: two different training logs for one training")
+                record_training(cache, j, None, got["train"])  # refuses two different logs for one training
                 cache.put(key, {k: v for k, v in got.items() if k != "train"}, j.to_dict(), j.config().to_dict())
                 n += 1
     return n
