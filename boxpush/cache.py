@@ -63,19 +63,12 @@ def _code_only(source: str) -> str:
     return ast.dump(tree, include_attributes=False)
 
 
-def _learner_source(algorithm: str | None) -> str:
-    """"" for a built-in learner (RESULTS_VERSION covers it); for a learner registered from
-    outside the package, the code of the module that defines it (docstrings aside), so that
-    editing a user's learner retires its results; its qualified name when the source is not
-    readable (a class typed into a console)."""
-    if not algorithm:
-        return ""
-    from .registry import get_learner, is_learner
-
-    if not is_learner(algorithm):
-        return ""
-    cls = get_learner(algorithm)
-    if cls.__module__.split(".")[0] == __name__.split(".")[0]:
+def _learner_source(cls: type | None) -> str:
+    """"" for no class or a built-in learner (RESULTS_VERSION covers it); for a learner
+    registered from outside the package, the code of the module that defines it (docstrings
+    aside), so that editing a user's learner retires its results; its qualified name when the
+    source is not readable (a class typed into a console)."""
+    if cls is None or cls.__module__.split(".")[0] == __name__.split(".")[0]:
         return ""
     try:
         source = inspect.getsource(sys.modules[cls.__module__])
@@ -91,17 +84,15 @@ def results_fingerprint(algorithm: str | None = None) -> str:
     """SHA-256 of `RESULTS_VERSION`, the bytes of the fig6 map and, for a learner registered
     from outside the package, that learner's code: what a result's numbers depend on beyond
     its job and config."""
-    cls = None
-    if algorithm:
-        from .registry import get_learner, is_learner
+    from .registry import get_learner, is_learner
 
-        cls = get_learner(algorithm) if is_learner(algorithm) else None
+    cls = get_learner(algorithm) if algorithm and is_learner(algorithm) else None
     fig6 = Path(str(_maps_dir() / "fig6.json"))
     stamp = (algorithm, cls, fig6.stat().st_mtime_ns, fig6.stat().st_size)
     if stamp not in _FINGERPRINTS:
         h = hashlib.sha256(f"boxpush results version {RESULTS_VERSION}".encode())
         h.update(fig6.read_bytes())
-        own = _learner_source(algorithm)
+        own = _learner_source(cls)
         if own:
             h.update(b"learner:" + own.encode())
         _FINGERPRINTS[stamp] = h.hexdigest()
