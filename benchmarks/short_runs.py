@@ -21,13 +21,19 @@ import sys
 import time
 
 
-def short_run(algo: str, batch: int, rounds: int, steps: int) -> float:
-    """World-steps per CPU second of one whole `train` call."""
+def short_run(algo: str, batch: int, rounds: int, steps: int) -> dict:
+    """One whole `train` call: world-steps per CPU second; CPU µs per batched step (all B
+    worlds, active or resting); occupancy, the share of world slots that were active (the
+    batch steps until its slowest world has done its rounds: the others rest meanwhile)."""
     from boxpush import Config, train
 
     t0 = time.process_time()
     res = train(algo, list(range(batch)), rounds, Config(max_steps=steps))
-    return float(res.log["steps"].sum()) / (time.process_time() - t0)
+    cpu = time.process_time() - t0
+    batched = int(res.log.groupby("seed")["steps"].sum().max())
+    world_steps = float(res.log["steps"].sum())
+    return {"steps_per_s": world_steps / cpu, "us_per_batched_step": 1e6 * cpu / batched,
+            "occupancy": world_steps / (batched * batch)}
 
 
 def peak_memory(n_robots: int, seeds: int = 10) -> float:
@@ -55,13 +61,14 @@ def main(argv=None) -> None:
     short_run("single", 2, 1, 20)  # compile the kernels outside the timings
     rows = []
     for algo in algos:
-        speeds = [short_run(algo, a.batch, a.rounds, a.steps) for _ in range(a.repeats)]
-        rows.append({"algo": algo, "batch": a.batch, "steps_per_s": statistics.median(speeds)})
+        runs = [short_run(algo, a.batch, a.rounds, a.steps) for _ in range(a.repeats)]
+        rows.append({"algo": algo, "batch": a.batch} | {k: statistics.median(r[k] for r in runs) for k in runs[0]})
     single = next((r["steps_per_s"] for r in rows if r["algo"] == "single"), None)
     print(f"whole train() calls: batch {a.batch}, {a.rounds} rounds of <= {a.steps} steps, median of {a.repeats}")
     for r in rows:
         ratio = r["steps_per_s"] / single if single else float("nan")
-        print(f"  {r['algo']:12s} {r['steps_per_s']:>10,.0f} world-steps/s   {ratio:.2f} x single")
+        print(f"  {r['algo']:12s} {r['steps_per_s']:>10,.0f} world-steps/s   {ratio:.2f} x single   "
+              f"{r['us_per_batched_step']:6.0f} us per batched step   occupancy {r['occupancy']:.2f}")
 
     print("10-seed Team Q jobs: table size and peak memory of the process")
     for n in a.robots:

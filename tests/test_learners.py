@@ -1,10 +1,13 @@
 """Tests of boxpush.learners: Boltzmann Q (Sec. II) and Team Q with GLIE (Sec. III)."""
 
+import os
+
 import numpy as np
 import pytest
 
 from boxpush import Config, SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
 from boxpush.learners import RobotStreams, joint_actions, joint_index
+from boxpush.learners.base import lazy_zeros
 
 
 def streams(n_worlds, n_robots, seed=0):
@@ -219,3 +222,22 @@ def test_a_random_tie_break_run_resumes_bit_identically(tmp_path):
     resumed = bf.trainer_from_checkpoint(tmp_path).run()
     assert resumed.tables.q.tobytes() == straight.tables.q.tobytes()
     assert resumed.log.equals(straight.log)
+
+
+def _resident_bytes() -> int:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/statm"), reason="resident memory is read from Linux's /proc")
+def test_lazy_zeros_are_zero_writable_and_cost_memory_only_where_written():
+    """A large `lazy_zeros` array reads as zeros, takes writes, and only written pages become resident."""
+    before = _resident_bytes()
+    z = lazy_zeros((64, 8192, 16), np.float64)  # 64 MiB
+    assert z.shape == (64, 8192, 16) and z.dtype == np.float64 and z.flags.writeable and z.flags.c_contiguous
+    assert not z[::7, ::97].any()
+    z[3, 5, 2] = 1.5
+    z[60, 8000] = -2.0
+    assert _resident_bytes() - before < 16 << 20
+    assert z.sum() == 1.5 - 32.0
+    assert isinstance(lazy_zeros((3, 4), np.int64), np.ndarray) and not lazy_zeros((3, 4), np.int64).any()

@@ -21,6 +21,7 @@ step limit does, since the task itself had not ended.
 
 from __future__ import annotations
 
+import mmap
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
@@ -86,6 +87,34 @@ def joint_actions(index, n_robots: int, n_actions: int = N_ACTIONS) -> np.ndarra
     for i in range(n_robots - 1, -1, -1):
         index, out[..., i] = np.divmod(index, n_actions)
     return out
+
+
+LAZY_BYTES = 1 << 22
+"""Zero arrays from this size (4 MiB) up come from `lazy_zeros`."""
+
+
+def lazy_zeros(shape, dtype) -> np.ndarray:
+    """A zero array whose memory the OS maps 4 KiB page by page as it is first written.
+
+    A short run visits few states, so it touches few rows of its tables. ``np.zeros`` is
+    lazy too (calloc), but on Linux NumPy advises huge pages for large arrays, and where
+    transparent huge pages are on ("madvise", the common default) the first touch of each
+    2 MiB then zeroes (and may compact memory for) the whole huge page: 64 Team Q teams
+    (906 MB of tables) paid ~0.65 s of system time in a 2-round run, 40% of it
+    (benchmarks/short_runs.py). A private anonymous mapping advised against huge pages
+    costs one 4 KiB page per touched row instead; steady-state speed is the same
+    (measured at batch 10 over 60 rounds). Small arrays, and systems without anonymous
+    private mappings, get ``np.zeros``.
+    """
+    dtype = np.dtype(dtype)
+    nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    flags = getattr(mmap, "MAP_PRIVATE", None), getattr(mmap, "MAP_ANONYMOUS", None)
+    if nbytes < LAZY_BYTES or None in flags:
+        return np.zeros(shape, dtype=dtype)
+    buf = mmap.mmap(-1, nbytes, flags=flags[0] | flags[1])  # private: a forked worker gets its own copy
+    if hasattr(mmap, "MADV_NOHUGEPAGE"):
+        buf.madvise(mmap.MADV_NOHUGEPAGE)
+    return np.frombuffer(buf, dtype=dtype).reshape(shape)
 
 
 class RobotStreams:
@@ -206,8 +235,8 @@ class TabularLearner:
             if arrays is not None and name in arrays:
                 given = np.asarray(arrays[name], dtype=dtype)
                 self.arrays[name] = np.array(np.broadcast_to(given, shape), dtype=dtype)
-            elif init.get(name, 0) == 0:  # calloc'ed: pages are zeroed when first touched, not now
-                self.arrays[name] = np.zeros(shape, dtype=dtype)
+            elif init.get(name, 0) == 0:
+                self.arrays[name] = lazy_zeros(shape, dtype)
             else:
                 self.arrays[name] = np.full(shape, init[name], dtype=dtype)
         n = config.n_robots
