@@ -350,26 +350,36 @@ def verdicts(log: pd.DataFrame, rules: Rules | None = None, max_steps: int | Non
     return pd.concat(rows, ignore_index=True)[cols]
 
 
+def _flips(g: pd.DataFrame, column: str) -> str:
+    """The world dimensions whose value alone changes `column` between two worlds that agree
+    in every other dimension, each with its count of such groups: "protocol (2 of 8: ...)"."""
+    found = []
+    for dim in WORLD:
+        rest = [d for d in WORLD if d != dim]
+        flips = g.groupby(rest)[column].agg(lambda v: int(v.nunique() > 1))
+        if flips.sum():
+            values = sorted(map(str, g[dim].unique()))
+            found.append(f"{dim} ({int(flips.sum())} of {len(flips)}: {', '.join(values)})")
+    return "; ".join(found)
+
+
 def robustness_table(judged: pd.DataFrame, metric: str = "steps") -> pd.DataFrame:
     """Per claim, on `metric`: in how many worlds it holds (reproduced), is partly
-    reproduced, not reproduced, inconclusive, out of how many; and the world dimensions it
+    reproduced, not reproduced, inconclusive, out of how many; the world dimensions it
     hinges on: a dimension whose value alone flips "holds" between two worlds that agree in
-    every other dimension (with the number of such flipping pairs)."""
+    every other dimension (with the number of such flipping groups); and, in the same way,
+    the dimensions the verdict moves with (any change of outcome, e.g. partly to
+    inconclusive), which says what a "never holds" depends on."""
     rows = []
     for claim, g in judged[judged["metric"] == metric].groupby("claim", sort=False):
         counts = g["verdict"].value_counts()
-        holds = g.assign(holds=g["verdict"] == "reproduced")
-        hinges = []
-        for dim in WORLD:
-            rest = [d for d in WORLD if d != dim]
-            flips = holds.groupby(rest)["holds"].agg(lambda h: int(h.any() and not h.all()))
-            if flips.sum():
-                values = sorted(map(str, holds[dim].unique()))
-                hinges.append(f"{dim} ({int(flips.sum())} of {len(flips)}: {', '.join(values)})")
+        g = g.assign(holds=g["verdict"] == "reproduced")
+        hinges = _flips(g, "holds") or ("nothing: it holds in every world" if g["holds"].all()
+                                        else "nothing: it holds in no world")
         rows.append({"claim": claim, "paper": CLAIMS[claim], "holds": int(counts.get("reproduced", 0)),
                      "partly": int(counts.get("partly", 0)), "not": int(counts.get("not reproduced", 0)),
                      "inconclusive": int(counts.get("inconclusive", 0)), "worlds": len(g),
-                     "hinges on": "; ".join(hinges) or "nothing varied"})
+                     "hinges on": hinges, "verdict moves with": _flips(g, "verdict") or "nothing"})
     return pd.DataFrame(rows)
 
 

@@ -93,7 +93,11 @@ with pd.option_context("display.max_colwidth", None):
 #
 # Per claim, on the paper's own measure (steps): the count of worlds per outcome, and the
 # dimensions whose value alone flips "holds" between two worlds that agree in every other
-# dimension ("hinges on", with the number of such pairs).
+# dimension ("hinges on", with the number of such groups of worlds), and, the same way, the
+# dimensions whose value alone changes the verdict at all ("verdict moves with": what a
+# claim that never holds still depends on, e.g. partly on one family, inconclusive on
+# another). The second column was added after the first paper-scale results: it summarises
+# the pre-registered verdicts, it does not change them.
 
 # %%
 with pd.option_context("display.max_colwidth", None):

@@ -97,6 +97,17 @@ def test_robustness_table_names_the_dimension_that_flips_a_claim():
     table = M.robustness_table(pd.DataFrame(rows))
     assert table.loc[0, "holds"] == 2 and table.loc[0, "worlds"] == 4
     assert table.loc[0, "hinges on"].startswith("protocol (2 of 2")
+    assert table.loc[0, "verdict moves with"].startswith("protocol (2 of 2")
+
+
+def test_robustness_table_says_what_a_claim_that_never_holds_moves_with():
+    """A claim that never holds hinges on nothing, yet its verdict's moves with the family are named."""
+    rows = [{"claim": "team flat", "metric": "steps", "family": f, "protocol": p, "learn": True,
+             "decision": "baseline", "verdict": "inconclusive" if f == "fig6" else "not reproduced"}
+            for f in ("fig6", "random11") for p in ("restart", "floor", "greedy")]
+    table = M.robustness_table(pd.DataFrame(rows))
+    assert table.loc[0, "holds"] == 0 and table.loc[0, "hinges on"] == "nothing: it holds in no world"
+    assert table.loc[0, "verdict moves with"] == "family (3 of 3: fig6, random11)"
 
 
 def test_unknown_variant_or_algorithm_is_one_clear_error():
