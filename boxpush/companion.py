@@ -19,7 +19,6 @@ Scales:
 from __future__ import annotations
 
 import dataclasses
-import sys
 from collections.abc import Callable
 
 import pandas as pd
@@ -150,7 +149,7 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     """
     jobs = list(dict.fromkeys(job for make in EXPERIMENTS.values() for job in make(scale)))
     progress = Progress(stream)
-    from .multiverse import run_multiverse
+    from .multiverse import describe_piece, run_multiverse
     from .tablestore import tables_dir
 
     # every trained job keeps its tables in the store (issue 9), so the multiverse reuses the
@@ -158,10 +157,9 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     run_sweep(jobs, workers=workers, scheduler=scheduler, cache=cache, progress=progress, tables=str(tables_dir()))
     if not multiverse:
         return progress.tail_seconds
-    out = stream or sys.stderr
     # the multiverse: test rounds into the results cache, on the same processes or cluster
-    run_multiverse(scale, workers=workers, scheduler=scheduler, cache=cache, on_done=lambda kind, label: print(
-        f"multiverse {kind} {label}", file=out, flush=True))
+    run_multiverse(scale, workers=workers, scheduler=scheduler, cache=cache,
+                   progress=Progress(stream, describe=lambda piece: f"multiverse {describe_piece(piece)}"))
     return progress.tail_seconds
 
 

@@ -29,11 +29,13 @@ import dataclasses
 import functools
 import hashlib
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import pandas as pd
 
+from . import schedule
 from .cache import ResultCache, entry_key
 from .config import Config
 from .evaluation import evaluate
@@ -233,16 +235,51 @@ def _test_worker(unit: TestUnit, base: Config | None, folder: str, cache_folder:
     return run_unit(unit, tables, base)
 
 
+def _timed(fn, *args):
+    """fn(*args) and its timing (worker, start, end), for `schedule.Progress`."""
+    start = time.time()
+    out = fn(*args)
+    return out, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
+
+
+def piece_cost(piece: tuple, base: Config | None = None, steps: schedule.StepsPerRound | None = None) -> float:
+    """Estimated seconds of one core for a piece of the multiverse: ("train", job) as
+    `schedule.job_cost` says; ("test", unit): its rounds at `schedule.TEST_STEP_FRACTION` of
+    the step limit each, in batches of `UNIT_BATCH` (`Progress` rescales by what it measures)."""
+    kind, item = piece
+    if kind == "train":
+        return schedule.job_cost(item, base, steps)
+    config = item.test_config(base)
+    n_maps = len(item.maps) if item.maps is not None else len(test_maps()[item.family])
+    worlds = len(item.job.seeds) * n_maps * item.rounds_per_map
+    return schedule.world_step_seconds(item.job.algo, config.n_robots,
+                                       worlds * schedule.TEST_STEP_FRACTION * config.max_steps,
+                                       min(UNIT_BATCH, worlds))
+
+
+def describe_piece(piece: tuple) -> str:
+    """One line's name of a piece: "train team 3x training (10 seeds x 30000 rounds)" or
+    "test single baseline random11 restart learn=True after"."""
+    kind, item = piece
+    if kind == "train":
+        return f"train {item.algo} {item.label} ({len(item.seeds)} seeds x {item.rounds} rounds)"
+    return (f"test {item.job.algo} {item.job.label} {item.family} {item.protocol} learn={item.learn} "
+            f"{'after' if item.after else 'before'}")
+
+
 def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: Sequence[int] | None = None,
                    store: TableStore | None = None, cache: ResultCache | None = None, workers: int | None = None,
-                   scheduler: str | None = None, on_done=None, **plan_kw) -> pd.DataFrame:
+                   scheduler: str | None = None, on_done=None, progress: schedule.Progress | None = None,
+                   **plan_kw) -> pd.DataFrame:
     """Compute what is missing of the multiverse at `scale`; return every world's test log.
 
     Columns: decision, algo, family, protocol, learn, after, map, seed, round, steps,
     success, final_distance, contact_steps, start_distance. ``workers=0`` runs in this
     process; `scheduler` (``tcp://HOST:PORT``) runs on a Dask cluster whose workers see the
     same table store and results cache folders. `on_done(kind, label)` reports each piece
-    computed. Work goes decision by
+    computed; a `schedule.Progress` is told the plan (pieces cached and to run, the
+    estimated compute), each piece with its timing and a running ETA, and the tail at the
+    end. Work goes decision by
     decision (`plan`'s order): a free worker takes the first piece that can run (a training,
     or a test unit whose tables exist), so a run stopped early leaves whole decisions behind.
     """
@@ -264,6 +301,14 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
         work += [("test", u) for u in todo_units if u.job == j]
     folders = (str(store.folder), str(cache.folder))
     pool, close, slots = (None, None, 1) if workers == 0 and not scheduler else _executor(scheduler, workers)
+    if progress is not None:
+        steps = schedule.StepsPerRound.from_cache(cache.folder)
+        first: dict = {}  # the unit that computes each key, as for `todo`
+        for u in units:
+            first.setdefault(keys[u], u)
+        pieces = [("train", j) for j in jobs] + [("test", u) for u in first.values()]
+        costs = {p: piece_cost(p, base, steps) for p in pieces}
+        progress.plan(pieces, work, costs, slots, what="pieces", order="decision by decision")
     running: dict = {}
     interrupted = True
     try:
@@ -277,14 +322,16 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
                 fn = _train_worker if pick[0] == "train" else _test_worker
                 if pool is None:
                     fut = cf.Future()
-                    fut.set_result(fn(pick[1], base, *folders))
+                    fut.set_result(_timed(fn, pick[1], base, *folders))
                 else:
-                    fut = pool.submit(fn, pick[1], base, *folders)
+                    fut = pool.submit(_timed, fn, pick[1], base, *folders)
                 running[fut] = pick
             finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
             for fut in finished:
-                kind, item = running.pop(fut)
-                out = fut.result()
+                kind, item = piece = running.pop(fut)
+                out, timing = fut.result()
+                if progress is not None:
+                    progress.done(piece, "ran", timing)
                 if kind == "train":
                     untrained.discard(item)
                     if on_done:
@@ -298,6 +345,8 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     finally:
         if close:
             close(interrupted)
+    if progress is not None:
+        progress.finish()
     parts = []
     for u in units:
         df = cache.get(keys[u])["test"]

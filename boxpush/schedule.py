@@ -96,16 +96,20 @@ def _hashable(v):
     return tuple(_hashable(x) for x in v) if isinstance(v, (list, tuple)) else v
 
 
+def world_step_seconds(algo: str, n_robots: int, world_steps: float, batch: int) -> float:
+    """Estimated seconds of one core for `world_steps` of learner `algo` in batches of `batch`."""
+    column_us = TEAM_US_PER_COLUMN * 6**n_robots if algo == "team" else 0.0
+    return world_steps * (FIXED_US / max(batch, 1) + PER_WORLD_US * n_robots / 3 + column_us) * 1e-6
+
+
 def job_cost(job, base=None, steps: StepsPerRound | None = None) -> float:
     """Estimated seconds of one core to run `job` (training, then its test phases)."""
     config = job.config(base)
     cond = _condition(job, config)
     steps = steps or StepsPerRound()
-    n = config.n_robots
-    column_us = TEAM_US_PER_COLUMN * 6**n if job.algo == "team" else 0.0
 
     def seconds(world_steps: float, batch: int) -> float:
-        return world_steps * (FIXED_US / max(batch, 1) + PER_WORLD_US * n / 3 + column_us) * 1e-6
+        return world_step_seconds(job.algo, config.n_robots, world_steps, batch)
 
     k = len(job.seeds)
     per_round = steps.train.get(cond, (TRAIN_STEP_FRACTION * config.max_steps, 0))[0]
@@ -147,15 +151,23 @@ def _minutes(seconds: float) -> str:
     return f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.0f} s"
 
 
+def _describe_job(job) -> str:
+    what = job.label or ", ".join(f"{k}={v}" for k, v in job.overrides) or "study"
+    return f"{job.algo:6s} {what} ({len(job.seeds)} seeds x {job.rounds} rounds)"
+
+
 class Progress:
     """Reports a sweep as it runs: the plan, one line per job, a running ETA, the tail.
 
-    `run_sweep` calls `plan` once, `done` per job and `finish` at the end.
+    `run_sweep` calls `plan` once, `done` per job and `finish` at the end; so does
+    `multiverse.run_multiverse`, whose jobs are its pieces (a training or a test unit), each
+    named by `describe` (default: a sweep job's algorithm, label and size).
     """
 
-    def __init__(self, stream=None, clock=time.time):
+    def __init__(self, stream=None, clock=time.time, describe=None):
         self.stream = stream if stream is not None else sys.stderr
         self.clock = clock
+        self.describe = describe or _describe_job
         self.timings: list[dict] = []
         self.costs: dict = {}
         self.left: set = set()
@@ -168,13 +180,14 @@ class Progress:
     def _print(self, line: str) -> None:
         print(line, file=self.stream, flush=True)
 
-    def plan(self, jobs: Sequence, todo: Sequence, costs: dict, workers: int) -> None:
+    def plan(self, jobs: Sequence, todo: Sequence, costs: dict, workers: int, *, what: str = "jobs",
+             order: str = "longest first") -> None:
         """Called before the first job: what runs, in which order, and the first estimate."""
         self.start = self.clock()
         self.total, self.workers, self.costs, self.left = len(jobs), max(workers, 1), dict(costs), set(todo)
         cpu = sum(costs[j] for j in todo)
-        self._print(f"{len(jobs)} jobs: {len(jobs) - len(todo)} cached, {len(todo)} to run on {self.workers} "
-                    f"worker(s), longest first; estimated {_minutes(cpu)} of compute, ETA {_minutes(self.eta())}")
+        self._print(f"{len(jobs)} {what}: {len(jobs) - len(todo)} cached, {len(todo)} to run on {self.workers} "
+                    f"worker(s), {order}; estimated {_minutes(cpu)} of compute, ETA {_minutes(self.eta())}")
 
     def _factor(self) -> float:
         ran = [t for t in self.timings if t["job"] in self.costs]
@@ -200,11 +213,8 @@ class Progress:
             self.timings.append(dict(timing, job=job))
             took = f" in {_minutes(timing['end'] - timing['start'])} (est. {_minutes(self.costs.get(job, 0))})"
         elapsed = self.clock() - self.start if self.total else 0.0
-        what = job.label or ", ".join(f"{k}={v}" for k, v in job.overrides) or "study"
-        rounds = f"{len(job.seeds)} seeds x {job.rounds} rounds"
         eta = f"; {len(self.left)} left, ETA {_minutes(self.eta())}" if self.left else ""
-        self._print(f"[{self.count}/{self.total}] {elapsed:7.0f}s {how:7s} {job.algo:6s} "
-                    f"{what} ({rounds}){took}{eta}")
+        self._print(f"[{self.count}/{self.total}] {elapsed:7.0f}s {how:7s} {self.describe(job)}{took}{eta}")
 
     def finish(self) -> float:
         """At the end: print and return the tail (seconds)."""

@@ -61,9 +61,12 @@ def test_run_all_runs_the_multiverse_unless_told_not_to(monkeypatch, multiverse)
 
     from boxpush import multiverse as M
 
-    calls = []
+    calls, seen = [], {}
     monkeypatch.setattr(companion, "run_sweep", lambda jobs, **kw: calls.append(("sweep", len(jobs))))
-    monkeypatch.setattr(M, "run_multiverse", lambda scale, **kw: calls.append(("multiverse", scale)))
-    companion.run_all("quick", stream=io.StringIO(), multiverse=multiverse)
+    monkeypatch.setattr(M, "run_multiverse", lambda scale, **kw: calls.append(("multiverse", scale)) or seen.update(kw))
+    stream = io.StringIO()
+    companion.run_all("quick", stream=stream, multiverse=multiverse)
     expected = len(dict.fromkeys(j for make in companion.EXPERIMENTS.values() for j in make("quick")))
     assert calls == [("sweep", expected)] + ([("multiverse", "quick")] if multiverse else [])
+    if multiverse:  # its progress (plan, a line per piece with an ETA, the tail) goes to the same stream
+        assert seen["progress"].stream is stream

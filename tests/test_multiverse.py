@@ -1,6 +1,7 @@
 """Tests of boxpush.multiverse: the worlds, the tables store, and the pipeline at quick scale."""
 
 import dataclasses
+import io
 
 import numpy as np
 import pandas as pd
@@ -9,6 +10,7 @@ import pytest
 from boxpush import Config
 from boxpush import multiverse as M
 from boxpush.cache import ResultCache
+from boxpush.schedule import Progress
 from boxpush.verdict import CLAIMS, OUTCOMES
 
 TINY = Config(max_steps=30)
@@ -43,10 +45,30 @@ def quick(tmp_path_factory):
     """The whole multiverse at quick scale with a 30-step cap and 2 seeds (tiny, in-process)."""
     root = tmp_path_factory.mktemp("multiverse")
     store, cache = M.TableStore(root / "tables"), ResultCache(root / "cache")
-    done = []
+    done, out = [], io.StringIO()
     log = M.run_multiverse("quick", base=TINY, seeds=(0, 1), store=store, cache=cache, workers=0,
-                           on_done=lambda kind, label: done.append(kind))
-    return {"log": log, "store": store, "cache": cache, "done": done}
+                           on_done=lambda kind, label: done.append(kind),
+                           progress=Progress(out, describe=M.describe_piece))
+    return {"log": log, "store": store, "cache": cache, "done": done, "progress": out.getvalue()}
+
+
+def test_progress_prints_the_plan_each_piece_with_an_eta_and_the_tail(quick):
+    """With a Progress, the multiverse prints its plan, one line per piece run (ETA while some are left), the tail."""
+    lines = quick["progress"].splitlines()
+    jobs, units = M.plan("quick", seeds=(0, 1), config=TINY)
+    n_units = len({u.key(TINY) for u in units})
+    n = len(jobs) + n_units
+    assert lines[0].startswith(f"{n} pieces: 0 cached, {n} to run on 1 worker(s), "
+                               "decision by decision; estimated")
+    body = lines[1:-1]
+    assert len(body) == n and all(" ran " in line for line in body)
+    assert sum(" train " in line for line in body) == len(jobs)
+    assert all("ETA" in line for line in body[:-1]) and "ETA" not in body[-1]
+    assert lines[-1].startswith("done in") and "tail" in lines[-1]
+    again = io.StringIO()
+    M.run_multiverse("quick", base=TINY, seeds=(0, 1), store=quick["store"], cache=quick["cache"], workers=0,
+                     progress=Progress(again, describe=M.describe_piece))
+    assert again.getvalue().splitlines()[0].startswith(f"{n} pieces: {n} cached, 0 to run")
 
 
 def test_quick_multiverse_runs_end_to_end(quick):
