@@ -1,4 +1,4 @@
-"""Command line: ``python -m boxpush train | evaluate | render`` (``--help`` on each).
+"""Command line: ``python -m boxpush train | evaluate | render | sweep | study | verdict`` (``--help`` on each).
 
 ``train`` writes into its output folder:
 
@@ -33,7 +33,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .cli_runs import cmd_evaluate, cmd_render, cmd_study, cmd_sweep
+from .cli_runs import cmd_evaluate, cmd_render, cmd_study, cmd_sweep, cmd_verdict
 from .cli_support import (
     CliError,
     _count_upto,
@@ -90,11 +90,11 @@ def _add_seed(parser: argparse.ArgumentParser, help: str) -> None:
 
 
 def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
-    """The argument parser of the three commands."""
+    """The argument parser of every command."""
     p = _Parser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
                 "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round.")
     p.add_argument("--version", action="version", version=f"boxpush {_version()}")
-    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,sweep,study}", required=True)
+    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,sweep,study,verdict}", required=True)
 
     t = sub.add_parser("train", help="train one team per seed; resumable", description=TRAIN_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -167,14 +167,35 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
                         description="Compute the companion's experiments (Figs. 6-7, the sensitivity study, "
                         "the n-robot study) into data/cache at a scale; `make reproduce` runs this first.")
     st.add_argument("--scale", choices=["paper", "quick"], default="paper",
-                    help="paper: the paper's scale, 10 seeds x 10,000 rounds (about 2 h 10 min on 2 cores when "
-                    "nothing is cached); quick: a smoke test of every experiment (minutes) (default paper)")
+                    help="paper: the paper's scale, 10 seeds x 10,000 rounds (7-8 h on 2 cores when "
+                    "nothing is cached, see the README); quick: a smoke test of every experiment (minutes) "
+                    "(default paper)")
     st.add_argument("--workers", type=_workers, metavar="W", help="local processes (default: all cores)")
     st.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
     st.add_argument("--no-multiverse", action="store_true",
                     help="skip the pre-registered multiverse of map families x test protocols x decisions that "
                     "notebooks 05-08 read (boxpush.multiverse; the longest part at paper scale)")
     st.set_defaults(func=cmd_study)
+
+    v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",
+                       description="Judge the paper's claims in every world of the multiverse (map family x "
+                       "test protocol x learning on/off x training decision; boxpush.multiverse) by the "
+                       "pre-registered rules of boxpush.verdict, from the test rounds in the results cache. "
+                       "Prints the headline world, in how many worlds each claim holds, the counts per "
+                       "decision and what each verdict hinges on. Without --compute it uses the decisions "
+                       "complete in the cache.")
+    v.add_argument("--scale", choices=["paper", "quick"], default="paper", help="default paper")
+    v.add_argument("--decision", action="append", metavar="NAME",
+                   help="a training decision of the multiverse, e.g. 'baseline' (repeatable; default: all)")
+    v.add_argument("--metric", choices=["steps", "success", "distance"], default="steps",
+                   help="the metric of the robustness table (default steps, the paper's own)")
+    v.add_argument("--compute", action="store_true",
+                   help="compute the missing trainings and test units first (hours per decision at paper scale)")
+    v.add_argument("--workers", type=_workers, metavar="W", help="with --compute: local processes (default: all)")
+    v.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --compute: a Dask scheduler instead")
+    v.add_argument("--out", metavar="DIR", help="also write verdicts.csv (every world) and robustness.csv here")
+    v.add_argument("--force", action="store_true", help="replace the CSV files already in --out DIR")
+    v.set_defaults(func=cmd_verdict)
     return p
 
 

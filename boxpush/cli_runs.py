@@ -1,4 +1,4 @@
-"""``python -m boxpush evaluate | render | sweep | study`` (see `boxpush.cli`)."""
+"""``python -m boxpush evaluate | render | sweep | study | verdict`` (see `boxpush.cli`)."""
 
 from __future__ import annotations
 
@@ -239,4 +239,75 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
         job, err = next(iter(e.failures.items()))
         raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)}: "
                        f"{type(err).__name__}: {clip(err)}") from None
+    return 0
+
+
+# --------------------------------------------------------------------------- verdict
+
+VERDICT_FILES = ("verdicts.csv", "robustness.csv")
+
+
+def _verdict_decisions(args) -> list[str]:
+    """--decision names checked against the multiverse's; without --compute, only complete ones."""
+    from . import multiverse as M
+
+    known = M.available_decisions()
+    for d in args.decision or ():
+        if d not in known:
+            raise CliError(f"--decision {d!r} is not a decision of the multiverse: choose among "
+                           + ", ".join(repr(k) for k in known))
+    chosen = list(dict.fromkeys(args.decision or known))
+    if args.compute:
+        return chosen
+    cached = M.cached_decisions(args.scale, decisions=chosen)
+    missing = [d for d in chosen if d not in cached]
+    if args.decision and missing:
+        raise CliError(f"decision(s) {', '.join(map(repr, missing))} not computed at {args.scale} scale in "
+                       "the results cache; add --compute to compute them")
+    if not cached:
+        raise CliError(f"no decision of the multiverse is computed at {args.scale} scale in the results cache; "
+                       "add --compute to compute them")
+    return cached
+
+
+def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
+    """``verdict``: the pre-registered verdict of the multiverse (`boxpush.multiverse`) from the
+    results cache (computing what is missing with --compute): the headline world, the
+    robustness table and the verdict counts per decision."""
+    import pandas as pd
+
+    from . import multiverse as M
+    from .multiverse_figures import verdict_counts
+    from .schedule import Progress
+
+    out = None
+    if args.out is not None:
+        out = output_dir(args.out)
+        held = [n for n in VERDICT_FILES if (out / n).exists()]
+        if held and not args.force:
+            raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
+    if args.scheduler:
+        _check_scheduler(args.scheduler)
+    decisions = _verdict_decisions(args)
+    progress = Progress(sys.stderr, describe=M.describe_piece) if args.compute else None
+    log = M.run_multiverse(args.scale, decisions=decisions, workers=args.workers if args.compute else 0,
+                           scheduler=args.scheduler, progress=progress)
+    judged = M.verdicts(log)
+    table = M.robustness_table(judged, args.metric)
+    head = M.headline(judged)
+    print(f"{len(log):,} test rounds at {args.scale} scale; {log['seed'].nunique()} seeds; decisions: "
+          + ", ".join(decisions))
+    with pd.option_context("display.width", 200, "display.max_colwidth", 60):
+        print("\nheadline world (random11, tau restarting, learning on, baseline decisions):")
+        print(head[["claim", "metric", "estimate", "ci_low", "ci_high", "verdict"]].to_string(index=False))
+        print(f"\nin how many worlds each claim holds, on {args.metric}:")
+        print(table[["claim", "holds", "partly", "not", "inconclusive", "worlds"]].to_string(index=False))
+        print(verdict_counts(judged, args.metric, by=("decision",)).to_string(index=False))
+    for _, r in table.iterrows():
+        print(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")
+    if out is not None:
+        with locked(out):
+            for name, df in zip(VERDICT_FILES, (judged, table)):
+                with atomic_write(out / name, "w") as f:
+                    df.to_csv(f, index=False)
     return 0

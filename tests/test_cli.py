@@ -340,3 +340,40 @@ def test_maps_are_given_by_name_on_the_command_line(tmp_path, files):
     r = boxpush("evaluate", "--tables", str(files / "tables.npz"), "--map", "fig6", "--rounds", "1",
                 "--max-steps", "5", "--out", "ev", cwd=tmp_path)
     assert r.returncode == 0 and "map 'fig6'" in r.stdout, r.stderr
+
+
+def test_verdict_prints_the_headline_and_counts_and_writes_its_tables(tmp_path):
+    """verdict reads the cached multiverse, prints headline, counts and hinges, and writes both CSVs once."""
+    args = ["verdict", "--scale", "quick", "--decision", "baseline", "--decision", "3x training"]
+    r = boxpush(*args, "--out", "v", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "headline world" in r.stdout and "in how many worlds each claim holds, on steps" in r.stdout
+    for claim in ("single improves", "team flat", "single better", "team improves"):
+        assert f"{claim}: hinges on" in r.stdout
+    import pandas as pd
+
+    judged = pd.read_csv(tmp_path / "v" / "verdicts.csv")
+    assert set(judged["decision"]) == {"baseline", "3x training"} and set(judged["metric"]) == {
+        "steps", "success", "distance"}
+    table = pd.read_csv(tmp_path / "v" / "robustness.csv")
+    assert (table[["holds", "partly", "not", "inconclusive"]].sum(axis=1) == table["worlds"]).all()
+    before = (tmp_path / "v" / "verdicts.csv").read_bytes()
+    line = assert_one_line_error(boxpush(*args, "--out", "v", cwd=tmp_path))
+    assert "already holds verdicts.csv, robustness.csv; use --force" in line
+    assert (tmp_path / "v" / "verdicts.csv").read_bytes() == before
+
+
+def test_verdict_refuses_an_unknown_or_uncomputed_decision_in_one_line(tmp_path, monkeypatch, capsys):
+    """An unknown --decision, or one not in the cache without --compute, is one error line and exit 2."""
+    line = assert_one_line_error(boxpush("verdict", "--scale", "quick", "--decision", "tau = 7", cwd=tmp_path))
+    assert "'tau = 7' is not a decision of the multiverse" in line
+    from boxpush import cli
+    from boxpush import multiverse as M
+
+    monkeypatch.setattr(M, "cached_decisions", lambda scale, decisions=None, **kw: ["baseline"])
+    assert cli.main(["verdict", "--scale", "quick", "--decision", "baseline", "--decision", "l = 30"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "'l = 30' not computed at quick scale" in err[0] and "--compute" in err[0]
+    monkeypatch.setattr(M, "cached_decisions", lambda scale, decisions=None, **kw: [])
+    assert cli.main(["verdict", "--scale", "quick"]) == 2
+    assert "no decision of the multiverse is computed" in capsys.readouterr().err
