@@ -96,8 +96,7 @@ def evaluate(
         ks = np.array([k for k, _ in chunk])
         keys = [[seed, k, r] for k, r in chunk]
         streams = _streams(keys, config)
-        sub = Tables(tables.algo, {n: a[ks] for n, a in tables.arrays.items()}, config)
-        learner = make_learner(config, len(chunk), streams, sub, exploration=exploration)
+        learner = make_learner(config, len(chunk), streams, tables, teams=ks, exploration=exploration)
         contacts = ContactCounter()
         if random_scenes:
             scene_rngs = [np.random.default_rng(np.random.SeedSequence([seed, r]).spawn(1)[0]) for _, r in chunk]

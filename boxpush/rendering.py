@@ -289,7 +289,7 @@ def render_round(
         ``steps``, ``success``, ``return``, ``final_distance``, ``frames`` (number drawn) and
         ``path`` (of the GIF).
     """
-    from .training import Tables, _streams, make_learner, run_rounds
+    from .training import _streams, make_learner, run_rounds
 
     if not isinstance(every, int) or every < 1:
         raise ValueError(f"every = {every!r} is invalid: must be an integer >= 1")
@@ -300,10 +300,9 @@ def render_round(
     scene.check(config)
     if not 0 <= team < len(tables):
         raise ValueError(f"team = {team} is invalid: the tables hold teams 0..{len(tables) - 1}")
-    sub = Tables(tables.algo, {n: a[team : team + 1] for n, a in tables.arrays.items()}, config)
     keys = [[seed, team, 0]]
     streams = _streams(keys, config)
-    learner = make_learner(config, 1, streams, sub, exploration=exploration)
+    learner = make_learner(config, 1, streams, tables, teams=np.array([team]), exploration=exploration)
     label = getattr(learner, "label", "") or tables.algo
     frames: list[np.ndarray] = []
     trail: list[tuple[float, float]] = []

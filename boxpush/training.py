@@ -26,7 +26,7 @@ import pandas as pd
 
 from . import kernels
 from .config import INT_RANGES, Config, ConfigError, Map, check_seeds
-from .learners import RobotStreams
+from .learners import RobotStreams, TabularLearner
 from .registry import get_learner, is_learner, learner_names
 from .step import observe, step
 from .world import Worlds, random_map
@@ -122,9 +122,15 @@ def _streams(keys: Sequence, config: Config) -> tuple[list[np.random.Generator],
     return scene, RobotStreams(robots)
 
 
-def make_learner(config: Config, n_worlds: int, streams, tables: Tables | None = None, **kw):
+def make_learner(config: Config, n_worlds: int, streams, tables: Tables | None = None, *,
+                 teams: np.ndarray | None = None, **kw):
     """A learner of `config.algorithm` for n_worlds, optionally starting from `tables` (whose
-    table layout, shared or per robot, it keeps); `kw` go to the learner (e.g. exploration)."""
+    table layout, shared or per robot, it keeps): world b from team ``teams[b]`` of them when
+    `teams` is given, else from team b; `kw` go to the learner (e.g. exploration).
+
+    With `teams`, a `TabularLearner` gathers its worlds' tables from `tables` in one copy
+    (`TabularLearner` ``teams=``); 50 test worlds of Team Q copy 675 MB, which done twice
+    (index, then the learner's own copy) cost as much as their test rounds."""
     cls = get_learner(config.algorithm)
     rs = streams[1]
     if tables is None:
@@ -132,7 +138,11 @@ def make_learner(config: Config, n_worlds: int, streams, tables: Tables | None =
     if tables.algo != config.algorithm:
         raise ConfigError(f"tables are for {tables.algo!r}, config asks for {config.algorithm!r}")
     kw.setdefault("share_tables", tables.share_tables)
-    return cls(config, n_worlds, rs, tables.arrays, **kw)
+    if teams is None:
+        return cls(config, n_worlds, rs, tables.arrays, **kw)
+    if issubclass(cls, TabularLearner):
+        return cls(config, n_worlds, rs, tables.arrays, teams=teams, **kw)
+    return cls(config, n_worlds, rs, {n: a[teams] for n, a in tables.arrays.items()}, **kw)
 
 
 def run_rounds(

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from boxpush import Config, ConfigError, Map, Trainer, train
+from boxpush import Config, ConfigError, Map, Tables, Trainer, train
 from boxpush.training import _streams
 
 SMALL = Config(max_steps=150, sync_rounds=2)
@@ -145,3 +145,23 @@ def test_result_copies_unless_handed_over():
     trainer.run_chunk()
     assert np.array_equal(snap.tables.q, kept) and not np.array_equal(trainer.result().tables.q, kept)
     assert trainer.result(handover=True).tables.q is trainer.learner.arrays["q"]
+
+
+@pytest.mark.parametrize("algo", ["single", "team"])
+def test_make_learner_with_teams_gathers_each_worlds_team_without_aliasing(algo):
+    """make_learner(teams=) gives world b the arrays of team teams[b], as indexing would, in its own copy."""
+    from boxpush.training import make_learner
+
+    config = Config(algorithm=algo, max_steps=30)
+    tables = train(algo, [0, 1, 2], 2, config).tables
+    teams = np.array([2, 0, 0, 1, 2])
+    streams = _streams([[0, k, r] for r, k in enumerate(teams)], config)
+    gathered = make_learner(config, len(teams), streams, tables, teams=teams)
+    indexed = make_learner(config, len(teams), streams, Tables(algo, {n: a[teams] for n, a in tables.arrays.items()},
+                                                                config))
+    for name, a in tables.arrays.items():
+        np.testing.assert_array_equal(gathered.arrays[name], indexed.arrays[name])
+        assert not np.shares_memory(gathered.arrays[name], a)
+    before = tables.q.copy()
+    gathered.arrays["q"][...] = 7.0
+    np.testing.assert_array_equal(tables.q, before)

@@ -209,7 +209,8 @@ class TabularLearner:
 
     A subclass sets `array_specs` and `table_bytes` and writes `act`, `update`, `new_round`;
     its arrays are `self.arrays[name]` (also reachable as attributes, e.g. ``self.q``), made
-    zero (or `initial_values()[name]`) or copied from the given `arrays`.
+    zero (or `initial_values()[name]`) or copied from the given `arrays` (with `teams`, world
+    b's from row ``teams[b]`` of each given array, gathered in one copy).
     """
 
     algorithm: ClassVar[str] = ""
@@ -218,7 +219,8 @@ class TabularLearner:
 
     def __init__(self, config: Config, n_worlds: int, streams: RobotStreams,
                  arrays: Mapping[str, np.ndarray] | None = None, *, share_tables: bool = True,
-                 exploration: str = "train", n_states: int = N_STATES, n_actions: int = N_ACTIONS):
+                 exploration: str = "train", n_states: int = N_STATES, n_actions: int = N_ACTIONS,
+                 teams: np.ndarray | None = None):
         if exploration not in EXPLORATION_MODES:
             raise ValueError(f"exploration = {exploration!r} is invalid: must be one of {EXPLORATION_MODES}")
         self.config = config
@@ -232,7 +234,13 @@ class TabularLearner:
         init = self.initial_values()
         self.arrays: dict[str, np.ndarray] = {}
         for name, (shape, dtype) in specs.items():
-            if arrays is not None and name in arrays:
+            if arrays is not None and name in arrays and teams is not None:
+                given = np.asarray(arrays[name], dtype=dtype)
+                self.arrays[name] = np.take(given, teams, axis=0)  # one gathering copy
+                if self.arrays[name].shape != shape:
+                    raise ValueError(f"array {name!r} of teams {list(teams)[:4]}...: shape "
+                                     f"{self.arrays[name].shape}, expected {shape}")
+            elif arrays is not None and name in arrays:
                 given = np.asarray(arrays[name], dtype=dtype)
                 self.arrays[name] = np.array(np.broadcast_to(given, shape), dtype=dtype)
             elif init.get(name, 0) == 0:
