@@ -34,6 +34,17 @@ DEFAULT_CACHE = DATA_DIR / "cache" if (DATA_DIR / "cache").is_dir() else Path("d
 """Where the companion's results live: ``data/cache`` in the repository (a source checkout or
 an editable install); installed from a wheel, ``data/cache`` under the working directory."""
 
+
+def default_cache(scale: str = "paper") -> Path:
+    """The results cache of a study `scale`: `DEFAULT_CACHE` (``data/cache``, committed) at
+    paper scale; ``build/<scale>/cache`` beside it, not committed, at any other scale.
+
+    Why: ``data/`` is kept within 25 MB and holds the paper-scale results, which take hours;
+    the quick scale's (a smoke test of every experiment, ~1.5 MB) are recomputed in about
+    5 minutes on two cores wherever they are missing, as on a fresh clone's ``make test``.
+    """
+    return DEFAULT_CACHE if scale == "paper" else DEFAULT_CACHE.parent.parent / "build" / scale / "cache"
+
 RESULTS_VERSION = 1
 """The version of the numbers the built-in engine and learners compute. Bump it when a change
 alters any result: every cached result and stored table of the older version is then retired

@@ -159,15 +159,21 @@ def _check_scheduler(address: str) -> None:
                        f"({e.strerror or type(e).__name__})") from None
 
 
+def _results_folder(args, names: Sequence[str]) -> Path | None:
+    """--out as a folder (or creatable) that does not already hold any of `names`, unless --force."""
+    if args.out is None:
+        return None
+    out = output_dir(args.out)
+    held = [n for n in names if (out / n).exists()]
+    if held and not args.force:
+        raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
+    return out
+
+
 def _sweep_targets(args) -> tuple[Path | None, Path]:
     """--out and --cache checked before any work: folders (or creatable), --out not overwritten
     without --force."""
-    out = None
-    if args.out is not None:
-        out = output_dir(args.out)
-        held = [n for n in ("train.csv", "test.csv") if (out / n).exists()]
-        if held and not args.force:
-            raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
+    out = _results_folder(args, ("train.csv", "test.csv"))
     from .cache import DEFAULT_CACHE
 
     cache = output_dir(args.cache, "--cache") if args.cache is not None else DEFAULT_CACHE
@@ -280,12 +286,7 @@ def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
     from .multiverse_figures import verdict_counts
     from .schedule import Progress
 
-    out = None
-    if args.out is not None:
-        out = output_dir(args.out)
-        held = [n for n in VERDICT_FILES if (out / n).exists()]
-        if held and not args.force:
-            raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
+    out = _results_folder(args, VERDICT_FILES)
     if args.scheduler:
         _check_scheduler(args.scheduler)
     decisions = _verdict_decisions(args)

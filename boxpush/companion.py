@@ -23,6 +23,7 @@ from collections.abc import Callable
 
 import pandas as pd
 
+from .cache import default_cache
 from .config import Config
 from .schedule import Progress
 from .sweep import Job, make_jobs, run_sweep
@@ -112,6 +113,7 @@ def run(name: str, scale: str = "paper", *, base: Config | None = None, **sweep_
     Rows carry the job's algorithm, its label (the sensitivity study's decision) and its
     override values.
     """
+    sweep_kw.setdefault("cache", default_cache(scale))
     return run_sweep(EXPERIMENTS[name](scale), base=base, **sweep_kw)
 
 
@@ -148,6 +150,7 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     sweeps kept (the study's trainings are its baseline's).
     """
     jobs = list(dict.fromkeys(job for make in EXPERIMENTS.values() for job in make(scale)))
+    cache = cache or default_cache(scale)
     progress = Progress(stream)
     from .multiverse import describe_piece, run_multiverse
     from .tablestore import tables_dir

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from . import schedule
-from .cache import ResultCache, entry_key
+from .cache import ResultCache, default_cache, entry_key
 from .config import Config
 from .evaluation import evaluate
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
@@ -285,14 +285,13 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     """
     base = base or Config()
     store = store or TableStore()
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache) if cache else ResultCache()
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     jobs, units = plan(scale, seeds=seeds, config=base, **plan_kw)
     keys = {u: u.key(base) for u in units}
-    todo = {}
-    for u in units:  # a unit shared by two jobs (the same "before") runs with the first, in plan order
-        if keys[u] not in todo and not cache.is_valid(keys[u]):
-            todo[keys[u]] = u
-    todo_units = list(todo.values())
+    owner: dict = {}  # a unit shared by two jobs (the same "before") runs with the first, in plan order
+    for u in units:
+        owner.setdefault(keys[u], u)
+    todo_units = [u for k, u in owner.items() if not cache.is_valid(k)]
     needed = {u.job for u in todo_units if u.after}  # tables only for tests still to run
     untrained = {j for j in jobs if j in needed and not store.has(tables_key(j, base))}
     work = []
@@ -303,10 +302,7 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     pool, close, slots = (None, None, 1) if workers == 0 and not scheduler else _executor(scheduler, workers)
     if progress is not None:
         steps = schedule.StepsPerRound.from_cache(cache.folder)
-        first: dict = {}  # the unit that computes each key, as for `todo`
-        for u in units:
-            first.setdefault(keys[u], u)
-        pieces = [("train", j) for j in jobs] + [("test", u) for u in first.values()]
+        pieces = [("train", j) for j in jobs] + [("test", u) for u in owner.values()]
         costs = {p: piece_cost(p, base, steps) for p in pieces}
         progress.plan(pieces, work, costs, slots, what="pieces", order="decision by decision")
     running: dict = {}
@@ -362,7 +358,7 @@ def cached_decisions(scale: str = "paper", *, base: Config | None = None, cache:
     """The decisions (in `DECISIONS` order) whose every test unit at `scale` is in the cache:
     what `run_multiverse(scale, decisions=...)` can return without computing."""
     base = base or Config()
-    cache = cache or ResultCache()
+    cache = cache or ResultCache(default_cache(scale))
     _, units = plan(scale, config=base, **plan_kw)
     missing = {u.job.label for u in units if not cache.is_valid(u.key(base))}
     return [d for d in available_decisions(base) if d in {u.job.label for u in units} and d not in missing]

@@ -3,7 +3,7 @@
 import numpy as np
 import pandas as pd
 
-from boxpush.cache import ResultCache, entry_key, results_fingerprint
+from boxpush.cache import DEFAULT_CACHE, ResultCache, default_cache, entry_key, results_fingerprint
 
 RESULT = {"train": pd.DataFrame({"seed": np.array([1, 1]), "steps": np.array([10, 20]),
                                  "success": np.array([True, False]), "return": np.array([0.5, -1.25])})}
@@ -94,3 +94,23 @@ def test_a_user_learners_code_is_in_its_fingerprint(tmp_path, monkeypatch):
         sys.modules.pop(f"mine_fp{i}")
     assert prints[0] == prints[1] != prints[2]
     assert prints[0] != results_fingerprint("single")
+
+
+def test_only_paper_scale_results_go_to_the_committed_cache():
+    """default_cache: data/cache at paper scale; build/<scale>/cache (outside data/, not committed) otherwise."""
+    assert default_cache("paper") == DEFAULT_CACHE
+    quick = default_cache("quick")
+    assert quick.parts[-3:] == ("build", "quick", "cache") and DEFAULT_CACHE.parent not in quick.parents
+
+
+def test_the_quick_scale_never_reads_or_writes_the_committed_cache(monkeypatch, tmp_path):
+    """companion.run and the multiverse at quick scale use build/quick/cache, not data/cache."""
+    from boxpush import companion, multiverse
+
+    seen = []
+    monkeypatch.setattr(companion, "run_sweep", lambda jobs, base=None, cache=None, **kw: seen.append(cache))
+    companion.run("study", "quick")
+    assert seen == [default_cache("quick")]
+    monkeypatch.setattr(multiverse, "ResultCache", lambda folder: seen.append(folder) or ResultCache(tmp_path))
+    multiverse.cached_decisions("quick")
+    assert seen[-1] == default_cache("quick")
