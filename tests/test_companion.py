@@ -48,7 +48,7 @@ def test_unknown_scale_is_refused():
 
 
 def test_quick_study_returns_labelled_train_and_test_logs():
-    """run('study', 'quick') gives both logs with the algorithm on every row (from build/quick/cache, computed if missing)."""
+    """run('study', 'quick') gives both logs, the algorithm on every row (build/quick/cache; computed if missing)."""
     res = companion.run("study", "quick")
     assert set(res) == {"train", "test"}
     assert set(res["train"].algo) == {"single", "team"} and set(res["test"].after) == {False, True}
