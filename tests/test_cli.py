@@ -343,9 +343,9 @@ def test_maps_are_given_by_name_on_the_command_line(tmp_path, files):
 
 
 def test_verdict_prints_the_headline_and_counts_and_writes_its_tables(tmp_path):
-    """verdict reads the cached multiverse, prints headline, counts and hinges, and writes both CSVs once."""
+    """verdict (computing what build/quick/cache lacks) prints headline, counts, hinges; writes both CSVs once."""
     args = ["verdict", "--scale", "quick", "--decision", "baseline", "--decision", "3x training"]
-    r = boxpush(*args, "--out", "v", cwd=tmp_path)
+    r = boxpush(*args, "--compute", "--out", "v", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "headline world" in r.stdout and "in how many worlds each claim holds, on steps" in r.stdout
     for claim in ("single improves", "team flat", "single better", "team improves"):
@@ -358,7 +358,7 @@ def test_verdict_prints_the_headline_and_counts_and_writes_its_tables(tmp_path):
     table = pd.read_csv(tmp_path / "v" / "robustness.csv")
     assert (table[["holds", "partly", "not", "inconclusive"]].sum(axis=1) == table["worlds"]).all()
     before = (tmp_path / "v" / "verdicts.csv").read_bytes()
-    line = assert_one_line_error(boxpush(*args, "--out", "v", cwd=tmp_path))
+    line = assert_one_line_error(boxpush(*args, "--out", "v", cwd=tmp_path))  # now read from the cache
     assert "already holds verdicts.csv, robustness.csv; use --force" in line
     assert (tmp_path / "v" / "verdicts.csv").read_bytes() == before
 
