@@ -215,6 +215,7 @@ def run_rounds(
                 else:
                     active[k] = False
                     n_active -= 1
+                    worlds.retire(k)  # it rests until the others finish: out of the physics
             learner.new_round(ended & active)
             seen = observe(worlds)  # worlds that did not restart observe what they did
             if on_round is not None:

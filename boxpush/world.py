@@ -209,13 +209,20 @@ class _BodyIO:
 
 
 @njit(cache=True, nogil=True)
-def _unpack(poses, off_angle, off_pos, offsets, records_force, box_xy, box_angle, force):
+def _unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old_angle, box_xy, box_angle, force):
     """World-local poses from the batch read, and a copy of the pushes: into box_xy (B, 2),
-    box_angle (B,) and force (B, 2)."""
+    box_angle (B,) and force (B, 2). World b's pose is row slot[b] of the read; a retired
+    world (slot -1) keeps its pose (old_xy, old_angle)."""
     for b in range(box_xy.shape[0]):
-        box_angle[b] = poses[b, off_angle]
-        box_xy[b, 0] = poses[b, off_pos] - offsets[b, 0]
-        box_xy[b, 1] = poses[b, off_pos + 1] - offsets[b, 1]
+        s = slot[b]
+        if s >= 0:
+            box_angle[b] = poses[s, off_angle]
+            box_xy[b, 0] = poses[s, off_pos] - offsets[b, 0]
+            box_xy[b, 1] = poses[s, off_pos + 1] - offsets[b, 1]
+        else:
+            box_angle[b] = old_angle[b]
+            box_xy[b, 0] = old_xy[b, 0]
+            box_xy[b, 1] = old_xy[b, 1]
         force[b, 0] = records_force[b, 0]
         force[b, 1] = records_force[b, 1]
 
@@ -242,6 +249,7 @@ class Worlds:
         bw, bh = config.box_size
         moment = pymunk.moment_for_box(config.box_mass, (bw, bh))
         self.boxes: list[pymunk.Body] = []
+        self._parts: list[tuple] = []
         self.obstacle_shapes: list[list[pymunk.Circle]] = []
         static = space.static_body
         # One `space.add` for everything: it adds the bodies first (the boxes, in world
@@ -263,6 +271,7 @@ class Worlds:
             gear.max_force = config.friction_torque
             objects += [body, shape, pivot, gear]
             self.boxes.append(body)
+            self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
             slots = [pymunk.Circle(static, 1.0, (ox + w / 2 + 4 * j, _PARK_Y)) for j in range(max_obstacles)]
             objects += slots
             self.obstacle_shapes.append(slots)
@@ -294,12 +303,50 @@ class Worlds:
         self._force = self._records[:n_worlds, self._off_f:self._off_f + 2]  # views the kernel fills
         self._torque = self._records[:n_worlds, self._off_t]
         self._all = np.ones(n_worlds, bool)
+        # which row of the batch records and reads holds each world's box (-1: retired), and
+        # which world each row holds; rows follow the Space's body array (`retire`)
+        self._slot = np.arange(n_worlds)
+        self._world_at = np.arange(n_worlds)
+        self._n_in = n_worlds
+        self._slot_records = self._slot_io = None
+
+    def retire(self, k: int) -> None:
+        """Take world k's box out of the Space for good: a world that has done all its rounds
+        then costs the physics nothing while the others finish (its pose stays as it was).
+
+        The other worlds compute exactly what they would have (tests/test_world.py and the
+        golden battery pin it): worlds share only the static body, which no impulse moves;
+        each box's contacts are found and solved in the same relative order; and the gear
+        joint goes before the pivot, so that Chipmunk's swap-with-last removal keeps every
+        other world's (pivot, gear) pair in its order. Chipmunk's body array also swaps its
+        last body into the freed place, which `_world_at` and `_slot` follow.
+        """
+        s = int(self._slot[k])
+        if s < 0:
+            return
+        for part in self._parts[k]:
+            self.space.remove(part)
+        last = self._n_in - 1
+        moved = int(self._world_at[last])
+        self._world_at[s], self._slot[moved], self._slot[k] = moved, s, -1
+        self._n_in = last
+        if self._slot_io is None:
+            self._slot_records = np.zeros_like(self._records)
+            self._slot_io = _BodyIO(self.space, self._set_fields, self._slot_records, self._get_fields, self.n + 1)
+        self._slot_records[last] = 0.0  # the static body's record, which pymunk.batch walks last
+
+    @property
+    def retired(self) -> np.ndarray:
+        """(B,) whether each world's box has been taken out of the Space (`retire`)."""
+        return self._slot < 0
 
     def place(self, k: int, scene: Map) -> None:
         """Put world k into a scene: box pose, goal and obstacles (unused slots parked)."""
         if len(scene.obstacles) > self.max_obstacles:
             raise ValueError(f"scene has {len(scene.obstacles)} obstacles; world holds {self.max_obstacles}")
         ox, oy = float(self.offsets[k, 0]), float(self.offsets[k, 1])
+        if self._slot[k] < 0:
+            raise ValueError(f"world {k} is retired: it has left the Space")
         body = self.boxes[k]
         body.position = (ox + scene.box_xy[0], oy + scene.box_xy[1])
         body.angle = scene.box_angle
@@ -337,7 +384,11 @@ class Worlds:
         # velocity fields stay zero from __init__ (quasi-static: each push starts from rest)
         kernels.push_forces(actions, self._all if active is None else active, self.box_angle,
                             self._wrenches[0], self._wrenches[1], self._force, self._torque)
-        self._io.write()
+        io = self._io
+        if self._n_in < self.n:  # some worlds retired: the records go in the Space's body order
+            io = self._slot_io
+            np.take(self._records, self._world_at[:self._n_in], axis=0, out=self._slot_records[:self._n_in])
+        io.write()
         # pymunk moves bodies with the velocity of the previous step before it applies forces,
         # so a push is two steps: the first turns the force (less friction) into velocity,
         # the second, with the robots' forces cleared, moves the box and lets friction act.
@@ -345,10 +396,11 @@ class Worlds:
         lib.cpSpaceStep(self._cp_space, dt)
         lib.cpSpaceStep(self._cp_space, dt)
         # new arrays each push: callers keep the pose from before the push (ψ, eq. 3)
+        old_xy, old_angle = self.box_xy, self.box_angle
         self.box_xy, self.box_angle = np.empty((self.n, 2)), np.empty(self.n)
         force = np.empty((self.n, 2))
-        _unpack(self._io.read(), self._off_a, self._off_p, self.offsets, self._force, self.box_xy,
-                self.box_angle, force)
+        _unpack(io.read(), self._off_a, self._off_p, self.offsets, self._slot, self._force, old_xy, old_angle,
+                self.box_xy, self.box_angle, force)
         return force
 
     def goal_distance(self) -> np.ndarray:

@@ -165,3 +165,26 @@ def test_make_learner_with_teams_gathers_each_worlds_team_without_aliasing(algo)
     before = tables.q.copy()
     gathered.arrays["q"][...] = 7.0
     np.testing.assert_array_equal(tables.q, before)
+
+
+@pytest.mark.parametrize("algo", ["single", "team", "distributed", "hysteretic"])  # lenient never ends early here
+def test_worlds_that_finish_early_leave_the_physics_without_changing_a_number(algo, monkeypatch):
+    """run_rounds retires a world that has done its rounds; training and tests equal those that keep it."""
+    from boxpush import evaluate
+    from boxpush.world import Worlds
+
+    config = Config(max_steps=1500, sync_rounds=3, n_obstacles_train=(0, 6), min_start_goal_distance=40)
+    runs = []
+    for keep in (False, True):
+        if keep:
+            monkeypatch.setattr(Worlds, "retire", lambda self, k: None)
+        res = train(algo, [5, 0, 9, 2], 3, config)
+        test = evaluate(res.tables, "random", 3, config, seed=4)
+        runs.append((res, test))
+    (a, ta), (b, tb) = runs
+    assert a.log.groupby("seed").steps.sum().nunique() > 1  # some worlds rested while others ran
+    assert ta.groupby("team").steps.sum().nunique() > 1
+    pd.testing.assert_frame_equal(a.log, b.log)
+    pd.testing.assert_frame_equal(ta, tb)
+    for name in a.tables.arrays:
+        assert np.array_equal(a.tables.arrays[name], b.tables.arrays[name])

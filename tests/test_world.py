@@ -166,3 +166,36 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
     w._records[:5, w._off_t] = np.arange(5.0)
     w._io.write()
     assert [b.torque for b in w.boxes] == [0.0, 1.0, 2.0, 3.0, 4.0]
+
+
+def test_retiring_worlds_changes_nothing_for_the_others():
+    """Worlds retired in any order keep their pose; every other world moves bit for bit as if none were."""
+    config = Config(n_obstacles_train=(15, 15))
+    rng = np.random.default_rng(11)
+    scenes = [random_map(rng, config) for _ in range(9)]
+    twins = [Worlds(config, 9), Worlds(config, 9)]
+    for w in twins:
+        for k, scene in enumerate(scenes):
+            w.place(k, scene)
+    active = np.ones(9, bool)
+    retire_at = {40: 4, 90: 0, 91: 8, 150: 5, 200: 2}  # the first, the last, the middle, twice in a row
+    frozen, touched = {}, 0
+    for t in range(400):
+        if t in retire_at:
+            k = retire_at[t]
+            active[k] = False
+            frozen[k] = twins[0].box_xy[k].copy(), twins[0].box_angle[k]
+            twins[0].retire(k)
+        actions = np.where(rng.random((9, 1)) < 0.8, 0, rng.integers(0, 6, (9, 3)))  # mostly a full push ahead
+        a, b = (w.push(actions, active) for w in twins)
+        assert np.array_equal(a, b)
+        assert np.array_equal(twins[0].box_xy[active], twins[1].box_xy[active])
+        assert np.array_equal(twins[0].box_angle[active], twins[1].box_angle[active])
+        for k, (xy, angle) in frozen.items():
+            assert np.array_equal(twins[0].box_xy[k], xy) and twins[0].box_angle[k] == angle
+        touched += int(twins[1].in_contact()[active].sum())
+    assert touched > 0  # the kept worlds' boxes met obstacles, so contacts were solved beside the retirements
+    assert list(np.flatnonzero(twins[0].retired)) == [0, 2, 4, 5, 8]
+    assert len(twins[0].space.bodies) == 4 and len(twins[0].space.constraints) == 8
+    with pytest.raises(ValueError, match="retired"):
+        twins[0].place(4, scenes[4])
