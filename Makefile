@@ -42,7 +42,7 @@ bench: $(STAMP)
 # nbtools.py drops papermill's injected cell and timings. One pattern rule per notebook, so
 # `make -j` runs notebooks in parallel and only stale ones rerun.
 #   make reproduce            paper scale: notebooks/NN_*.ipynb and figures/ (committed)
-#   make reproduce QUICK=1    quick scale: build/quick/notebooks and build/quick/figures
+#   make reproduce QUICK=1    quick scale: build/quick/cache, build/quick/notebooks and build/quick/figures
 #   make reproduce SCHEDULER=tcp://HOST:PORT   the experiments on a Dask cluster
 #   make html                 the book: the committed notebooks, decisions, references, API (build/html)
 ifdef QUICK
