@@ -42,10 +42,11 @@ class ContactCounter:
             self.count = np.zeros(worlds.n, np.int64)
             self.rounds = [[] for _ in range(worlds.n)]
             return
-        self.count += worlds.in_contact() & (steps > 0)  # a world at rest has steps 0
-        for k in np.flatnonzero(ended):
-            self.rounds[k].append(int(self.count[k]))
-            self.count[k] = 0
+        worlds.count_contacts(steps, self.count)  # where steps > 0: a world at rest has steps 0
+        if ended.any():
+            for k in np.flatnonzero(ended):
+                self.rounds[k].append(int(self.count[k]))
+                self.count[k] = 0
 
     def per_round(self, worlds: np.ndarray, rounds: np.ndarray) -> np.ndarray:
         """The counts of the given (world, round) pairs of a run's log."""

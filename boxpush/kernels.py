@@ -267,22 +267,37 @@ def observe_worlds(worlds, hit, directions) -> np.ndarray:
 
 
 @_jit
+def _touches(box_xy, box_angle, obstacles, b, half_l, half_w, tolerance):
+    """Whether box b touches an obstacle: the gap between the rotated box and some obstacle
+    disc (as `config.box_circle_gap`) is at most `tolerance`. NaN rows (unused obstacle
+    slots) never touch."""
+    c, s = math.cos(box_angle[b]), math.sin(box_angle[b])
+    for j in range(obstacles.shape[1]):
+        dx = obstacles[b, j, 0] - box_xy[b, 0]
+        dy = obstacles[b, j, 1] - box_xy[b, 1]
+        lx, ly = c * dx + s * dy, -s * dx + c * dy  # obstacle centre in the box frame
+        qx, qy = min(max(lx, -half_l), half_l), min(max(ly, -half_w), half_w)
+        if math.hypot(lx - qx, ly - qy) - obstacles[b, j, 2] <= tolerance:  # NaN compares False
+            return True
+    return False
+
+
+@_jit
 def box_contacts(box_xy, box_angle, obstacles, half_l, half_w, tolerance, out):
-    """Whether each box touches an obstacle: the gap between the rotated box and some
-    obstacle disc (as `config.box_circle_gap`) is at most `tolerance`, in place (B,) bool.
-    NaN rows (unused obstacle slots) never touch."""
+    """Whether each box touches an obstacle (`_touches`), in place (B,) bool."""
     for b in range(box_xy.shape[0]):
-        c, s = math.cos(box_angle[b]), math.sin(box_angle[b])
-        touch = False
-        for j in range(obstacles.shape[1]):
-            dx = obstacles[b, j, 0] - box_xy[b, 0]
-            dy = obstacles[b, j, 1] - box_xy[b, 1]
-            lx, ly = c * dx + s * dy, -s * dx + c * dy  # obstacle centre in the box frame
-            qx, qy = min(max(lx, -half_l), half_l), min(max(ly, -half_w), half_w)
-            if math.hypot(lx - qx, ly - qy) - obstacles[b, j, 2] <= tolerance:  # NaN compares False
-                touch = True
-                break
-        out[b] = touch
+        out[b] = _touches(box_xy, box_angle, obstacles, b, half_l, half_w, tolerance)
+
+
+@_jit
+def count_contacts(box_xy, box_angle, obstacles, half_l, half_w, tolerance, steps, count):
+    """count[b] += 1 where world b's round is under way (steps[b] > 0: a resting world has
+    steps 0) and its box touches an obstacle (`_touches`): the per-step tally of
+    `evaluation.ContactCounter` in one call instead of five numpy ones (~40 µs a step at
+    50 worlds, more than a sixth of a Team Q test unit)."""
+    for b in range(box_xy.shape[0]):
+        if steps[b] > 0 and _touches(box_xy, box_angle, obstacles, b, half_l, half_w, tolerance):
+            count[b] += 1
 
 
 class SimulationError(ValueError):

@@ -227,6 +227,13 @@ def _unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old
         force[b, 1] = records_force[b, 1]
 
 
+@njit(cache=True, nogil=True)
+def _to_slots(records, world_at, n_in, out):
+    """out[i] = records[world_at[i]] for the first n_in rows: the pushes in the Space's body order."""
+    for i in range(n_in):
+        out[i, :] = records[world_at[i], :]
+
+
 class Worlds:
     """`n_worlds` independent box-pushing worlds in one pymunk Space.
 
@@ -387,7 +394,7 @@ class Worlds:
         io = self._io
         if self._n_in < self.n:  # some worlds retired: the records go in the Space's body order
             io = self._slot_io
-            np.take(self._records, self._world_at[:self._n_in], axis=0, out=self._slot_records[:self._n_in])
+            _to_slots(self._records, self._world_at, self._n_in, self._slot_records)
         io.write()
         # pymunk moves bodies with the velocity of the previous step before it applies forces,
         # so a push is two steps: the first turns the force (less friction) into velocity,
@@ -416,6 +423,11 @@ class Worlds:
         kernels.box_contacts(self.box_xy, self.box_angle, self.obstacles, self.config.box_size[0] / 2,
                              self.config.box_size[1] / 2, float(tolerance), out)
         return out
+
+    def count_contacts(self, steps: np.ndarray, count: np.ndarray, tolerance: float = CONTACT_TOLERANCE) -> None:
+        """count += `in_contact()` where steps > 0, in place, in one compiled call."""
+        kernels.count_contacts(self.box_xy, self.box_angle, self.obstacles, self.config.box_size[0] / 2,
+                               self.config.box_size[1] / 2, float(tolerance), steps, count)
 
     def box_corners(self) -> np.ndarray:
         """Corners of every box in world-local coordinates (B, 4, 2), for tests and drawing."""

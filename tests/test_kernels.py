@@ -199,3 +199,18 @@ def test_box_contacts_matches_box_circle_gap():
     ref = [any(np.isfinite(o[0]) and box_circle_gap(xy[k], ang[k], (120.0, 80.0), o) <= 0.5 for o in obs[k])
            for k in range(b)]
     assert out.tolist() == ref and 0 < out.sum() < b
+
+
+def test_count_contacts_adds_the_contacts_of_rounds_under_way():
+    """count_contacts adds box_contacts' flags where steps > 0 and leaves resting worlds (steps 0) alone."""
+    rng = np.random.default_rng(8)
+    b = 300
+    xy, ang = rng.uniform(0, 300, (b, 2)), rng.uniform(0, 2 * np.pi, b)
+    obs = np.concatenate([rng.uniform(0, 300, (b, 3, 2)), rng.uniform(5, 40, (b, 3, 1))], axis=2)
+    touch = np.empty(b, bool)
+    kernels.box_contacts(xy, ang, obs, 60.0, 40.0, 0.5, touch)
+    steps = rng.integers(0, 3, b)
+    count = rng.integers(0, 5, b)
+    want = count + (touch & (steps > 0))
+    kernels.count_contacts(xy, ang, obs, 60.0, 40.0, 0.5, steps, count)
+    assert np.array_equal(count, want) and (touch & (steps == 0)).any() and (touch & (steps > 0)).any()
