@@ -27,16 +27,24 @@ _jit = njit(cache=True, nogil=True)
 
 
 @_jit
-def observe(box_xy, box_angle, goal_xy, obstacles, radius, code, hit, directions):
+def observe(box_xy, box_angle, goal_xy, obstacles, radius, slot, code, hit, directions):
     """State code (Figs. 2-3, eq. 1) and obstacle geometry of every world, in place.
 
     As `state.obstacle_geometry` + `state.sector_bits` | `state.goal_bits`:
     code (B,) int64, hit (B, N) bool, directions (B, N) world-frame angles. Returns the
     number of worlds whose pose or goal is not finite: their code is set to 0 (a valid row)
-    so no table is ever indexed out of bounds, and the caller stops the run.
+    so no table is ever indexed out of bounds, and the caller stops the run. A world
+    retired from the Space (slot[b] < 0, `world.Worlds.retire`) observes nothing: code 0,
+    no detection (no one acts on it again).
     """
     bad = 0
     for b in range(box_xy.shape[0]):
+        if slot[b] < 0:
+            code[b] = 0
+            for j in range(obstacles.shape[1]):
+                hit[b, j] = False
+                directions[b, j] = 0.0
+            continue
         bx, by, ang = box_xy[b, 0], box_xy[b, 1], box_angle[b]
         bits = 0
         for j in range(obstacles.shape[1]):
@@ -118,13 +126,17 @@ def psi_and_reward(force, directions, hit, dist_old, dist_new, angle_old, angle_
 
 
 @_jit
-def single_act(rows, base, s, tau, u, out):
+def single_act(rows, base, s, tau, u, active, out):
     """Boltzmann draw of every robot (Sec. II), as `learners.boltzmann_probabilities` then
-    `learners.sample_categorical`. rows (R, m) flat table view; base (B, n) row offsets."""
+    `learners.sample_categorical`. rows (R, m) flat table view; base (B, n) row offsets.
+    A resting world (not `active`) plays action 0, which nothing executes."""
     m = rows.shape[1]
     p = np.empty(m)
     cdf = np.empty(m)
     for b in range(base.shape[0]):
+        if not active[b]:
+            out[b, :] = 0
+            continue
         for i in range(base.shape[1]):
             row = base[b, i] + s[b]
             z_max = -math.inf
@@ -187,9 +199,11 @@ def team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_acti
     m_joint = rows.shape[1]
     shared = base.shape[1] == 1
     for b in range(base.shape[0]):
+        if not active[b]:  # a resting world: nothing executes its move, and it counts no visit
+            out[b, :] = 0
+            continue
         v = vbase[b] + s[b]
-        if active[b]:
-            visits[v] += 1
+        visits[v] += 1
         eps = glie_c / max(visits[v], 1) ** glie_power
         greedy = -1
         for i in range(n):
@@ -261,7 +275,7 @@ def observe_worlds(worlds, hit, directions) -> np.ndarray:
     into hit (B, M) and directions (B, M). The one observation of the engine and the env."""
     code = np.empty(worlds.n, np.int64)
     if observe(worlds.box_xy, worlds.box_angle, worlds.goal_xy, worlds.obstacles, worlds.config.detection_radius,
-               code, hit, directions):
+               worlds.slots, code, hit, directions):
         raise_not_finite(worlds.box_xy, worlds.box_angle, worlds.goal_xy)
     return code
 

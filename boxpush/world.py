@@ -347,6 +347,13 @@ class Worlds:
         """(B,) whether each world's box has been taken out of the Space (`retire`)."""
         return self._slot < 0
 
+    @property
+    def slots(self) -> np.ndarray:
+        """(B,) each world's row in the batch records, negative once retired (read-only view)."""
+        view = self._slot.view()
+        view.flags.writeable = False
+        return view
+
     def place(self, k: int, scene: Map) -> None:
         """Put world k into a scene: box pose, goal and obstacles (unused slots parked)."""
         if len(scene.obstacles) > self.max_obstacles:

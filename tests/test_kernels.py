@@ -39,13 +39,19 @@ def test_observe_gives_the_state_code_and_geometry_of_the_array_functions(rng):
     """State code (Figs. 2-3, eq. 1), detections and directions equal the `state` functions'."""
     box, angle, goal, obstacles = scenes(rng)
     code, hit, directions = np.empty(B, np.int64), np.empty((B, M), bool), np.empty((B, M))
-    kernels.observe(box, angle, goal, obstacles, 150.0, code, hit, directions)
+    kernels.observe(box, angle, goal, obstacles, 150.0, np.arange(B), code, hit, directions)
     ref_hit, ref_dir = obstacle_geometry(box, obstacles, 150.0)
     ref_code = sector_bits(ref_hit, ref_dir, angle) | goal_bits(box, angle, goal)
     assert ref_hit.any() and not ref_hit.all()
     np.testing.assert_array_equal(hit, ref_hit)
     np.testing.assert_allclose(directions, ref_dir, rtol=1e-15, atol=0)  # NaN where padded, in both
     np.testing.assert_array_equal(code, ref_code)
+    slot = np.where(np.arange(B) % 4 == 0, -1, np.arange(B))  # retired worlds observe nothing
+    kernels.observe(box, angle, goal, obstacles, 150.0, slot, code, hit, directions)
+    gone = slot < 0
+    np.testing.assert_array_equal(code[~gone], ref_code[~gone])
+    np.testing.assert_array_equal(hit[~gone], ref_hit[~gone])
+    assert (code[gone] == 0).all() and not hit[gone].any() and (directions[gone] == 0).all()
 
 
 def test_goal_distance_is_the_euclidean_distance(rng):
@@ -104,10 +110,14 @@ def test_single_act_draws_what_the_boltzmann_policy_draws(rng):
     rows = q.reshape(-1, 6)
     base = (np.arange(B)[:, None] * n + np.arange(n)) * S
     out = np.empty((B, n), np.int64)
-    kernels.single_act(rows, base, s, tau, u, out)
+    kernels.single_act(rows, base, s, tau, u, np.ones(B, bool), out)
     q_s = q[np.arange(B), :, s]
     ref = sample_categorical(boltzmann_probabilities(q_s, tau[:, None]), u)
     np.testing.assert_array_equal(out, ref)
+    active = np.arange(B) % 3 > 0
+    kernels.single_act(rows, base, s, tau, u, active, out)  # resting worlds play 0, the others as before
+    np.testing.assert_array_equal(out[active], ref[active])
+    assert (out[~active] == 0).all()
 
 
 def test_q_learn_applies_the_update_rule_only_where_worlds_are_active(rng):
@@ -130,7 +140,7 @@ def test_q_learn_applies_the_update_rule_only_where_worlds_are_active(rng):
 
 @pytest.mark.parametrize("copies", [1, 3])
 def test_team_act_plays_the_greedy_digit_or_explores_at_the_glie_rate(rng, copies):
-    """Visits count up; each robot plays its digit of argmax Q(s,·) of its copy, or explores below ε."""
+    """Visits count up; each robot plays its digit of argmax Q(s,·) of its copy or explores below ε; resting: 0."""
     n, S, m = 3, 6, 6
     q = rng.normal(0, 1, (B, copies, S, m**n))
     q[:4] = 0.0  # all ties: the lowest joint index
@@ -150,8 +160,9 @@ def test_team_act_plays_the_greedy_digit_or_explores_at_the_glie_rate(rng, copie
     mine = digits[:, 0] if copies == 1 else digits[:, np.arange(n), np.arange(n)]
     explore = u < eps
     ref = np.where(explore, np.minimum((u / eps * m).astype(np.int64), m - 1), mine)
-    assert explore.any() and not explore.all()
-    np.testing.assert_array_equal(out, ref)
+    assert explore.any() and not explore.all() and not active.all()
+    np.testing.assert_array_equal(out[active], ref[active])
+    assert (out[~active] == 0).all()
 
 
 def test_joint_columns_is_the_joint_index_for_every_copy(rng):

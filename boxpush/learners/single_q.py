@@ -48,7 +48,7 @@ class SingleQ(TabularLearner):
             q = self._rows[self._base + s[:, None]]
             return random_tie_argmax(q, u[:, : self._base.shape[1]])
         out = np.empty(self._base.shape, np.int64)
-        kernels.single_act(self._rows, self._base, s, self.tau, u, out)
+        kernels.single_act(self._rows, self._base, s, self.tau, u, active, out)
         return out
 
     def update(self, s, a, r, s2, terminal, active) -> None:
