@@ -349,10 +349,9 @@ class Worlds:
 
     @property
     def slots(self) -> np.ndarray:
-        """(B,) each world's row in the batch records, negative once retired (read-only view)."""
-        view = self._slot.view()
-        view.flags.writeable = False
-        return view
+        """(B,) each world's row in the batch records, negative once retired. The Worlds' own
+        array, read every step (a read-only view would cost a microsecond a step): do not write."""
+        return self._slot
 
     def place(self, k: int, scene: Map) -> None:
         """Put world k into a scene: box pose, goal and obstacles (unused slots parked)."""
