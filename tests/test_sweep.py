@@ -160,3 +160,68 @@ def test_without_a_table_store_a_shared_training_runs_again_and_must_match(tmp_p
     c = sweep.Job("single", (0,), 2, test_rounds=3)
     with cf.ThreadPoolExecutor(1) as ex, pytest.raises(SweepError, match="another log"):
         run_sweep([c], base=BASE, cache=cache, executor=ex)
+
+
+@pytest.fixture
+def dask_pair(tmp_path):
+    """A `dask scheduler` and a two-process `dask worker` on loopback, as a user starts them; yields the address."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    distributed = pytest.importorskip("distributed")
+    info = tmp_path / "scheduler.json"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(info)], **quiet)]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(0.2)  # the file is written whole, but give the writer its moment
+        address = json.loads(info.read_text())["address"]
+        procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", address, "--nworkers", "2",
+                                       "--nthreads", "1", "--no-dashboard"], **quiet))
+        with distributed.Client(address, timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for p in procs[::-1]:
+            os.killpg(p.pid, signal.SIGTERM)
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+
+def test_the_sweep_command_runs_on_a_dask_scheduler_and_worker_pair(tmp_path, dask_pair):
+    """`python -m boxpush sweep --scheduler ADDR` on a real `dask scheduler`/`dask worker` pair equals --workers 1."""
+    import subprocess
+    import sys
+
+    args = [sys.executable, "-m", "boxpush", "sweep", "--algo", "single", "team", "--seed", "0", "1", "--rounds",
+            "2", "--max-steps", "60", "--seeds-per-job", "1", "--test-rounds", "1"]
+    for where, extra in (("local", ["--workers", "1"]), ("dask", ["--scheduler", dask_pair])):
+        r = subprocess.run([*args, *extra, "--cache", str(tmp_path / where / "cache"), "--out", str(tmp_path / where)],
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+    for name in ("train.csv", "test.csv"):
+        assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "dask" / name).read_bytes()
+
+
+def test_make_reproduce_hands_its_scheduler_to_the_companion():
+    """`make reproduce SCHEDULER=tcp://HOST:PORT` runs the companion's experiments with --scheduler on that address."""
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    assert shutil.which("make"), "make is needed: the README's test command is `make test`"
+    top = Path(__file__).resolve().parent.parent
+    r = subprocess.run(["make", "-n", "-B", "reproduce", "SCHEDULER=tcp://10.0.0.7:8786"], cwd=top,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "-m boxpush.companion --scale paper --scheduler tcp://10.0.0.7:8786" in r.stdout
