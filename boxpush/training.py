@@ -128,9 +128,9 @@ def make_learner(config: Config, n_worlds: int, streams, tables: Tables | None =
     table layout, shared or per robot, it keeps): world b from team ``teams[b]`` of them when
     `teams` is given, else from team b; `kw` go to the learner (e.g. exploration).
 
-    With `teams`, a `TabularLearner` gathers its worlds' tables from `tables` in one copy
-    (`TabularLearner` ``teams=``); 50 test worlds of Team Q copy 675 MB, which done twice
-    (index, then the learner's own copy) cost as much as their test rounds."""
+    With `teams`, a `TabularLearner` maps its worlds' tables from `tables` copy-on-write
+    (`TabularLearner` ``teams=``, `learners.base.cow_take`): 50 test worlds of Team Q
+    copied 675 MB per map, twice before (index, then the learner's own copy)."""
     cls = get_learner(config.algorithm)
     rs = streams[1]
     if tables is None:

@@ -7,7 +7,7 @@ import pytest
 
 from boxpush import Config, SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
 from boxpush.learners import RobotStreams, joint_actions, joint_index
-from boxpush.learners.base import lazy_zeros
+from boxpush.learners.base import cow_take, lazy_zeros
 
 
 def streams(n_worlds, n_robots, seed=0):
@@ -241,3 +241,23 @@ def test_lazy_zeros_are_zero_writable_and_cost_memory_only_where_written():
     assert _resident_bytes() - before < 16 << 20
     assert z.sum() == 1.5 - 32.0
     assert isinstance(lazy_zeros((3, 4), np.int64), np.ndarray) and not lazy_zeros((3, 4), np.int64).any()
+
+
+def test_cow_take_is_np_take_whose_rows_copy_only_the_pages_written():
+    """cow_take equals np.take; each row is its own (writes stay in it, the source untouched); writes cost memory."""
+    rng = np.random.default_rng(5)
+    given = rng.normal(size=(4, 2048, 216))  # 3.4 MiB a team: whole pages
+    teams = np.array([2, 0, 2, 3, 1, 2, 0, 3])
+    keep = given.copy()
+    before = _resident_bytes()
+    rows = cow_take(given, teams)
+    assert _resident_bytes() - before < 8 << 20  # 8 rows of 3.4 MiB mapped, barely any resident
+    assert np.array_equal(rows, np.take(given, teams, axis=0)) and rows.flags.writeable and rows.flags.c_contiguous
+    rows[0, 7, 3] = 1e9  # world 0 of team 2 learns ...
+    assert rows[2, 7, 3] == rows[5, 7, 3] == given[2, 7, 3] != 1e9 and np.array_equal(given, keep)
+    del given  # ... and the rows outlive the source
+    want = np.take(keep, teams, axis=0)
+    want[0, 7, 3] = 1e9
+    assert np.array_equal(rows, want)
+    odd = cow_take(keep[:, :100], teams)  # rows not a whole number of pages: a plain np.take
+    assert np.array_equal(odd, np.take(keep[:, :100], teams, axis=0))

@@ -22,6 +22,7 @@ step limit does, since the task itself had not ended.
 from __future__ import annotations
 
 import mmap
+import os
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
@@ -117,6 +118,65 @@ def lazy_zeros(shape, dtype) -> np.ndarray:
     return np.frombuffer(buf, dtype=dtype).reshape(shape)
 
 
+_MAP_FIXED = 0x10  # Linux's value; Python's mmap module does not export it
+
+
+def _libc_mmap():
+    """libc's mmap through ctypes (Linux only), or None."""
+    import ctypes
+    import ctypes.util
+    import sys
+
+    if sys.platform != "linux" or not hasattr(os, "memfd_create"):
+        return None
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    fn = libc.mmap
+    fn.restype = ctypes.c_void_p
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int, ctypes.c_int, ctypes.c_int, ctypes.c_long]
+    return fn
+
+
+def cow_take(given: np.ndarray, teams) -> np.ndarray:
+    """``np.take(given, teams, axis=0)`` whose rows are copy-on-write: row b shares
+    ``given[teams[b]]``'s memory until it is first written, then the OS copies the 4 KiB
+    pages written (`TabularLearner` ``teams=``).
+
+    Why: a test world learns in its own copy of its team's tables, but a test round
+    touches few of their rows. 50 Team Q test worlds copied 675 MB per map (about 4 s of a
+    22 s multiverse unit); now the teams' tables are written once to an in-memory file and
+    each world maps its team's part privately. Where that cannot be done (not Linux, rows
+    not a whole number of pages, under `LAZY_BYTES`) this is ``np.take``.
+    """
+    given = np.ascontiguousarray(given)
+    teams = np.asarray(teams, dtype=np.int64)
+    row = given[0].nbytes if len(given) else 0
+    total = row * len(teams)
+    libc_mmap = _libc_mmap() if total >= LAZY_BYTES and row % mmap.PAGESIZE == 0 else None
+    if libc_mmap is None or (teams < 0).any() or (teams >= len(given)).any():
+        return np.take(given, teams, axis=0)
+    fd = os.memfd_create("boxpush-tables", os.MFD_CLOEXEC)
+    try:
+        os.ftruncate(fd, given.nbytes)
+        with mmap.mmap(fd, given.nbytes, flags=mmap.MAP_SHARED) as src:
+            np.frombuffer(src, np.uint8)[:] = given.reshape(-1).view(np.uint8)
+        # reserve the whole range as one Python-owned mapping (freed, overlays and all, when
+        # the array's last reference goes), then map each world's team over its part
+        region = mmap.mmap(-1, total, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
+        import ctypes
+
+        anchor = ctypes.c_char.from_buffer(region)
+        base = ctypes.addressof(anchor)
+        del anchor  # a held export would keep `region` from ever being freed
+        for b, t in enumerate(teams.tolist()):
+            where = base + b * row
+            got = libc_mmap(where, row, mmap.PROT_READ | mmap.PROT_WRITE, mmap.MAP_PRIVATE | _MAP_FIXED, fd, t * row)
+            if got != where:
+                raise OSError(ctypes.get_errno(), "mmap of a team's tables failed")
+    finally:
+        os.close(fd)  # the mappings keep the file alive
+    return np.frombuffer(region, dtype=given.dtype).reshape((len(teams),) + given.shape[1:])
+
+
 class RobotStreams:
     """One `numpy.random.Generator` per robot per world, read one uniform per robot per step.
 
@@ -210,7 +270,7 @@ class TabularLearner:
     A subclass sets `array_specs` and `table_bytes` and writes `act`, `update`, `new_round`;
     its arrays are `self.arrays[name]` (also reachable as attributes, e.g. ``self.q``), made
     zero (or `initial_values()[name]`) or copied from the given `arrays` (with `teams`, world
-    b's from row ``teams[b]`` of each given array, gathered in one copy).
+    b's from row ``teams[b]`` of each given array, copy-on-write: `cow_take`).
     """
 
     algorithm: ClassVar[str] = ""
@@ -236,7 +296,7 @@ class TabularLearner:
         for name, (shape, dtype) in specs.items():
             if arrays is not None and name in arrays and teams is not None:
                 given = np.asarray(arrays[name], dtype=dtype)
-                self.arrays[name] = np.take(given, teams, axis=0)  # one gathering copy
+                self.arrays[name] = cow_take(given, teams)  # copied page by page, as written
                 if self.arrays[name].shape != shape:
                     raise ValueError(f"array {name!r} of teams {list(teams)[:4]}...: shape "
                                      f"{self.arrays[name].shape}, expected {shape}")
