@@ -21,8 +21,12 @@ step limit does, since the task itself had not ended.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import functools
 import mmap
 import os
+import sys
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
@@ -121,12 +125,9 @@ def lazy_zeros(shape, dtype) -> np.ndarray:
 _MAP_FIXED = 0x10  # Linux's value; Python's mmap module does not export it
 
 
+@functools.cache
 def _libc_mmap():
     """libc's mmap through ctypes (Linux only), or None."""
-    import ctypes
-    import ctypes.util
-    import sys
-
     if sys.platform != "linux" or not hasattr(os, "memfd_create"):
         return None
     libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
@@ -162,8 +163,6 @@ def cow_take(given: np.ndarray, teams) -> np.ndarray:
         # reserve the whole range as one Python-owned mapping (freed, overlays and all, when
         # the array's last reference goes), then map each world's team over its part
         region = mmap.mmap(-1, total, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
-        import ctypes
-
         anchor = ctypes.c_char.from_buffer(region)
         base = ctypes.addressof(anchor)
         del anchor  # a held export would keep `region` from ever being freed
