@@ -23,7 +23,7 @@ test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(BIN)/python -m pytest
 	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=build/numba-boundscheck $(BIN)/python -m pytest -q -p no:cacheprovider \
-	    tests/test_kernels.py tests/test_training.py tests/test_world.py tests/test_evaluation.py \
+	    tests/test_kernels.py tests/test_fused.py tests/test_training.py tests/test_world.py tests/test_evaluation.py \
 	    tests/test_hostile.py -k "not flip and not sigint and not second_process and not full_disk"
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 	$(DOCS_CHECK)

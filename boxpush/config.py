@@ -108,6 +108,10 @@ class Map:
                               f"(x, y, radius) circles, got {n}")
         obs = []
         for i, o in enumerate(self.obstacles):
+            if type(o) is tuple and len(o) == 3 and type(o[0]) is type(o[1]) is type(o[2]) is float \
+                    and abs(o[0]) <= MAX_COORD and abs(o[1]) <= MAX_COORD and 0 < o[2] <= MAX_COORD:
+                obs.append(o)  # the common case (every random scene), without building error messages
+                continue
             o = _seq(o, 3)
             if o is None:
                 raise ConfigError(f"map {self.name!r}: obstacle {i}: expected (x, y, radius), got "
@@ -528,6 +532,8 @@ class Config:
 
 def _num(v) -> bool:
     """A finite real number (ints of any size that fit a double; not a bool)."""
+    if type(v) is float:  # the common case, before the slower abstract-class checks
+        return math.isfinite(v)
     if not isinstance(v, numbers.Real) or isinstance(v, bool) or type(v).__name__ == "bool_":
         return False
     try:

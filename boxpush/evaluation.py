@@ -44,9 +44,18 @@ class ContactCounter:
             return
         worlds.count_contacts(steps, self.count)  # where steps > 0: a world at rest has steps 0
         if ended.any():
-            for k in np.flatnonzero(ended):
-                self.rounds[k].append(int(self.count[k]))
-                self.count[k] = 0
+            self.rounds_ended(ended)
+
+    def fused_counts(self) -> np.ndarray:
+        """The counts a fused loop (`fused`) adds to itself every step, as `__call__` would;
+        `run_rounds` then calls `rounds_ended` when rounds end."""
+        return self.count
+
+    def rounds_ended(self, ended: np.ndarray) -> None:
+        """Close the counts of the worlds whose round just ended."""
+        for k in np.flatnonzero(ended):
+            self.rounds[k].append(int(self.count[k]))
+            self.count[k] = 0
 
     def per_round(self, worlds: np.ndarray, rounds: np.ndarray) -> np.ndarray:
         """The counts of the given (world, round) pairs of a run's log."""

@@ -26,6 +26,7 @@ import pandas as pd
 
 from . import kernels
 from .config import INT_RANGES, Config, ConfigError, Map, check_seeds
+from .fused import FusedLoop
 from .learners import RobotStreams, TabularLearner
 from .registry import get_learner, is_learner, learner_names
 from .step import observe, step
@@ -185,25 +186,34 @@ def run_rounds(
     n_active = n_worlds
     if on_step is not None:
         on_step(worlds, None, steps, ended)
+    loop = _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
+    if loop is not None:
+        loop.observe()
     while n_active:
-        s = seen.state
-        a = learner.act(s, active)
-        out = step(worlds, a, active, seen, config)
-        r, goal, s2, dist2 = out.reward, out.goal, out.next.state, out.next.distance
-        if learn:
-            learner.update(s, a, r, s2, goal, active)
-        n_ended = kernels.tally(active, goal, r, steps, ret, config.max_steps, ended)
-        if trace_state is not None:
-            qs = learner.q_of_state(trace_state)
-            for k in np.flatnonzero(active):
-                trace_rows.append({"world": int(k), "round": int(done_rounds[k]), "step": int(steps[k]),
-                                   "x": worlds.box_xy[k, 0], "y": worlds.box_xy[k, 1],
-                                   "angle": worlds.box_angle[k], "reward": r[k], "state": int(s[k]),
-                                   "q": qs[k].copy()})
-        seen = out.next
-        if on_step is not None:
-            on_step(worlds, a, steps, ended)
+        if loop is not None:  # many pushes in one compiled call, up to the next round's end
+            n_ended = loop.advance(active)
+            goal, dist2 = loop.goal, loop.distance2
+        else:
+            s = seen.state
+            a = learner.act(s, active)
+            out = step(worlds, a, active, seen, config)
+            r, goal, s2, dist2 = out.reward, out.goal, out.next.state, out.next.distance
+            if learn:
+                learner.update(s, a, r, s2, goal, active)
+            n_ended = kernels.tally(active, goal, r, steps, ret, config.max_steps, ended)
+            if trace_state is not None:
+                qs = learner.q_of_state(trace_state)
+                for k in np.flatnonzero(active):
+                    trace_rows.append({"world": int(k), "round": int(done_rounds[k]), "step": int(steps[k]),
+                                       "x": worlds.box_xy[k, 0], "y": worlds.box_xy[k, 1],
+                                       "angle": worlds.box_angle[k], "reward": r[k], "state": int(s[k]),
+                                       "q": qs[k].copy()})
+            seen = out.next
+            if on_step is not None:
+                on_step(worlds, a, steps, ended)
         if n_ended:
+            if loop is not None and on_step is not None:
+                on_step.rounds_ended(ended)
             for k in np.flatnonzero(ended):
                 log_rows.append((k, int(done_rounds[k]), int(steps[k]), bool(goal[k]), float(ret[k]),
                                  float(dist2[k])))
@@ -217,13 +227,34 @@ def run_rounds(
                     n_active -= 1
                     worlds.retire(k)  # it rests until the others finish: out of the physics
             learner.new_round(ended & active)
-            seen = observe(worlds)  # worlds that did not restart observe what they did
+            if loop is not None:
+                loop.observe()
+            else:
+                seen = observe(worlds)  # worlds that did not restart observe what they did
             if on_round is not None:
                 on_round(n_ended)
     log = pd.DataFrame(log_rows, columns=["world", "round", "steps", "success", "return", "final_distance"])
     log = log.sort_values(["world", "round"], kind="stable").reset_index(drop=True)
     trace = pd.DataFrame(trace_rows) if trace_state is not None else None
     return log, trace
+
+
+def _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) -> FusedLoop | None:
+    """The fused loop (`fused`) when it computes what the step-by-step one would: the learner
+    has a fused form, no trace is asked for, and the only per-step hook is a contact
+    counter that the fused loop can keep (``fused_counts``)."""
+    form = getattr(learner, "fused_step", None)
+    form = form() if form is not None else None
+    if form is None or trace_state is not None:
+        return None
+    contacts = None
+    if on_step is not None:
+        if not hasattr(on_step, "fused_counts"):
+            return None
+        contacts = on_step.fused_counts()
+    advance, arrays = form
+    return FusedLoop(worlds, learner, advance, arrays, learn=learn, steps=steps, ret=ret, ended=ended,
+                     contacts=contacts)
 
 
 class Trainer:

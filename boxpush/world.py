@@ -162,6 +162,15 @@ _SET_BODIES = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
 _GET_BODIES = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
 
 
+def _address(pointer) -> int:
+    """The address a cffi pointer holds, as an int (for compiled code: `fused`)."""
+    return int(ffi.cast("uintptr_t", pointer))
+
+
+_NUM = ffi.offsetof("pmFloatArray", "num")
+assert ffi.sizeof(ffi.typeof("pmFloatArray").fields[0][1].type) == 4  # fused._store_int writes an int
+
+
 class _BodyIO:
     """`pymunk.batch.set_space_bodies` and `get_space_bodies` on fixed numpy buffers.
 
@@ -186,6 +195,12 @@ class _BodyIO:
         self._get_buf.set_float_buf(self._poses.reshape(-1))
         self._get_array = self._get_buf._float_arr
         self._get_call = self._call(get_fields, self._get_buf)
+
+    def addresses(self) -> list[int]:
+        """For `fused`: set call record, the set array's ``num``, its length, get call record,
+        the get array's ``num``."""
+        return [_address(self._set_call), _address(self._set_array) + _NUM, self._set_len,
+                _address(self._get_call), _address(self._get_array) + _NUM]
 
     @staticmethod
     def _call(fields, buf):
@@ -316,6 +331,7 @@ class Worlds:
         self._world_at = np.arange(n_worlds)
         self._n_in = n_worlds
         self._slot_records = self._slot_io = None
+        self._c_calls = None
 
     def retire(self, k: int) -> None:
         """Take world k's box out of the Space for good: a world that has done all its rounds
@@ -341,6 +357,20 @@ class Worlds:
             self._slot_records = np.zeros_like(self._records)
             self._slot_io = _BodyIO(self.space, self._set_fields, self._slot_records, self._get_fields, self.n + 1)
         self._slot_records[last] = 0.0  # the static body's record, which pymunk.batch walks last
+
+    def c_calls(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What `fused` needs to make `push`'s C calls from compiled code: the addresses
+        (uint64: space, cpSpaceStep, cpSpaceEachBody, the set and get iterators, then
+        `_BodyIO.addresses` of the world-order I/O and of the body-order one, zeros until a
+        world retires) and the two I/O's pose buffers. Valid while these Worlds live."""
+        if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][10]):
+            slot_io = self._slot_io
+            ptrs = [_address(self._cp_space), _address(ffi.addressof(lib, "cpSpaceStep")),
+                    _address(ffi.addressof(lib, "cpSpaceEachBody")), _address(_SET_BODIES), _address(_GET_BODIES)]
+            ptrs += self._io.addresses() + (slot_io.addresses() if slot_io is not None else [0] * 5)
+            self._c_calls = (np.array(ptrs, np.uint64), self._io._poses,
+                             (slot_io if slot_io is not None else self._io)._poses)
+        return self._c_calls
 
     @property
     def retired(self) -> np.ndarray:

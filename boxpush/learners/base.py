@@ -196,14 +196,28 @@ class RobotStreams:
 
     def next(self) -> np.ndarray:
         """The next uniform in [0, 1) of every robot: (B, n)."""
+        u = self.fill()[:, :, self._pos]
+        self._pos += 1
+        return u
+
+    def fill(self) -> np.ndarray:
+        """The buffer (B, n, block) of draws, refilled from the generators if all were read;
+        the next draw is column `position` (what `fused` loops read directly)."""
         if self._pos == self.block:
             for b, gens in enumerate(self.generators):
                 for i, g in enumerate(gens):
                     g.random(out=self._buf[b, i])
             self._pos = 0
-        u = self._buf[:, :, self._pos]
-        self._pos += 1
-        return u
+        return self._buf
+
+    @property
+    def position(self) -> int:
+        """The column of `fill()`'s buffer the next draw comes from."""
+        return self._pos
+
+    @position.setter
+    def position(self, pos: int) -> None:
+        self._pos = int(pos)
 
 
 
@@ -219,6 +233,10 @@ class Learner(Protocol):
     Construction: ``cls(config, n_worlds, streams, arrays=None, *, share_tables=True,
     exploration="train", n_states=N_STATES, n_actions=N_ACTIONS)``; `arrays` (named as
     `array_specs` says) restores a previous `export`.
+
+    Optional, for speed: ``fused_step() -> (advance, arrays) | None``, a compiled loop doing
+    `act` then `update` step after step inside one call (`boxpush.fused`); without it the
+    engine calls `act` and `update` every step, which computes the same.
     """
 
     algorithm: ClassVar[str]
@@ -314,6 +332,11 @@ class TabularLearner:
         if arrays is not None and name in arrays:
             return arrays[name]
         raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r}")
+
+    def keeps(self, owner: type, *methods: str) -> bool:
+        """Whether this learner's class uses `owner`'s own `methods` (a subclass that changes one
+        of them must not inherit `owner`'s fused form of them: `fused`)."""
+        return all(getattr(type(self), m) is getattr(owner, m) for m in methods)
 
     def initial_values(self) -> dict[str, float]:
         """Start value of each array (default 0)."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..fused import after_learning, env_step
 from ..kernels import row_max, td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -57,6 +58,24 @@ def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
                 rows[row, k] = target
                 if target > old_max:  # max_a q(s, a) strictly improved: the policy follows
                     policy[row] = k
+
+
+@njit(cache=True, nogil=True)
+def advance(env, p, active, actions, u, pos, learn, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
+    """`DistributedQ.act` then `update`, step after step (`fused`): until a round ends, the
+    uniforms run out, or a pose is not finite."""
+    while pos < u.shape[2]:
+        _act(policy, visits, base, env.code, active, u[:, :, pos], glie_c, glie_power, n_actions, actions)
+        pos += 1
+        bad = env_step(env, p, actions, active)
+        if bad:
+            return pos, 0, bad
+        if learn:
+            _learn(rows, policy, base, env.code, actions, env.reward, env.code2, env.goal, active, beta)
+        n_ended = after_learning(env, p, active)
+        if n_ended:
+            return pos, n_ended, 0
+    return pos, 0, 0
 
 
 @register_learner("distributed")
@@ -99,6 +118,15 @@ class DistributedQ(TabularLearner):
         _act(self.policy.reshape(-1), self.visits.reshape(-1), self._base, s, active, u, glie_c,
              float(c.glie_power), self.n_actions, out)
         return out
+
+    def fused_step(self):
+        """The fused form of `act` then `update` (`advance`), unless a subclass changes either."""
+        if not self.keeps(DistributedQ, "act", "update"):
+            return None
+        c = self.config
+        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        return advance, (self._rows, self.policy.reshape(-1), self.visits.reshape(-1), self._base, glie_c,
+                         float(c.glie_power), self.n_actions, float(c.beta))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """q_i(s, a_i) ← max(q_i(s, a_i), r + β·max q_i(s', ·)); π_i(s) ← a_i on strict improvement."""

@@ -1,0 +1,138 @@
+"""Tests of boxpush.fused: the fused step loop computes what the step-by-step loop computes."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from boxpush import Config, Map, evaluate, train, training
+from boxpush.fused import FusedLoop, _store_int
+from boxpush.kernels import SimulationError
+from boxpush.learners import get_learner
+from boxpush.training import _streams, make_learner
+from boxpush.world import Worlds, random_map
+
+SMALL = Config(max_steps=120, sync_rounds=3)
+
+
+def _both(monkeypatch, run):
+    """run() with the fused loop, then with the step-by-step one."""
+    fused = run()
+    with monkeypatch.context() as m:
+        m.setattr(training, "_fused_loop", lambda *a: None)
+        plain = run()
+    return fused, plain
+
+
+def _same_tables(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+
+
+@pytest.mark.parametrize("algo, config", [
+    ("single", SMALL),
+    ("single", SMALL.replace(tau_reset_each_round=False)),
+    ("team", SMALL),
+    ("team", SMALL.replace(team_tie_break="random")),
+    ("team", SMALL.replace(n_robots=2, glie_c=0.3)),
+    ("hysteretic", SMALL),
+    ("distributed", SMALL),
+])
+def test_training_is_bit_identical_to_the_step_by_step_loop(algo, config, monkeypatch):
+    """Tables, exploration state and log of a training run equal the step-by-step loop's, bit for bit."""
+    fused, plain = _both(monkeypatch, lambda: train(algo, [4, 0, 9], 7, config))
+    _same_tables(fused.tables.arrays, plain.tables.arrays)
+    pd.testing.assert_frame_equal(fused.log, plain.log)
+    assert len(fused.log) == 21 and fused.log.steps.max() == config.max_steps  # rounds end both ways
+
+
+@pytest.mark.parametrize("algo", ["single", "team", "hysteretic", "distributed"])
+@pytest.mark.parametrize("exploration", ["train", "floor", "greedy"])
+@pytest.mark.parametrize("learn", [True, False])
+def test_evaluation_is_bit_identical_to_the_step_by_step_loop(algo, exploration, learn, monkeypatch):
+    """Test rounds (random scenes, contact counts, every exploration mode, learning on or off) are the same."""
+    tables = train(algo, [1, 2], 4, SMALL).tables
+    crowded = SMALL.replace(max_steps=400, n_obstacles_train=(11, 11))
+    fused, plain = _both(monkeypatch, lambda: evaluate(tables, "random", 5, crowded, learn=learn,
+                                                       exploration=exploration, batch_size=4))
+    pd.testing.assert_frame_equal(fused, plain)
+    if (algo, exploration, learn) == ("single", "train", True):
+        assert fused.contact_steps.sum() > 0  # the contact counts are exercised
+
+
+def test_the_fused_loop_is_used_where_it_can_be_and_not_elsewhere():
+    """Learners with a fused form train fused; a trace, a per-step hook, a greedy single-agent Q and Lenient Q
+    (two draws a step) do not."""
+    config = SMALL.replace(algorithm="single")
+    streams = _streams([0, 1], config)
+    worlds = Worlds(config, 2)
+    args = (worlds, True, np.zeros(2, np.int64), np.zeros(2), np.zeros(2, bool))
+    assert isinstance(training._fused_loop(make_learner(config, 2, streams), *args, None, None), FusedLoop)
+    assert training._fused_loop(make_learner(config, 2, streams), *args, 5, None) is None
+    assert training._fused_loop(make_learner(config, 2, streams, exploration="greedy"), *args, None, None) is None
+    assert training._fused_loop(make_learner(config, 2, streams), *args, None, lambda *a: None) is None
+    for algo, fused in [("hysteretic", True), ("distributed", True), ("lenient", False)]:
+        c = config.replace(algorithm=algo)
+        loop = training._fused_loop(make_learner(c, 2, _streams([0, 1], c)), *args, None, None)
+        assert isinstance(loop, FusedLoop) == fused, algo
+
+    class Changed(get_learner("single")):
+        def update(self, *a):
+            return super().update(*a)
+
+    assert training._fused_loop(Changed(config, 2, streams[1]), *args, None, None) is None
+    team = config.replace(algorithm="team")
+    learner = make_learner(team, 2, _streams([0, 1], team), exploration="greedy")
+    assert isinstance(training._fused_loop(learner, *args, None, None), FusedLoop)
+
+
+def test_a_round_end_stops_the_fused_call_with_the_worlds_outcome():
+    """advance returns at the first step where a round ends, with that step's goal flag and tallies."""
+    config = Config(max_steps=5000, algorithm="single")
+    easy = Map(box_xy=(300, 350), box_angle=0.0, goal_xy=(330, 350))
+    streams = _streams([0, 1], config)
+    learner = make_learner(config, 2, streams)
+    worlds = Worlds(config, 2, max_obstacles=0)
+    for k in range(2):
+        worlds.place(k, easy)
+    steps, ret, ended = np.zeros(2, np.int64), np.zeros(2), np.zeros(2, bool)
+    loop = training._fused_loop(learner, worlds, True, steps, ret, ended, None, None)
+    loop.observe()
+    active = np.ones(2, bool)
+    n = 0
+    while not n:
+        n = loop.advance(active)
+    assert n == ended.sum() >= 1 and (steps[ended] < 5000).all()
+    assert loop.goal[ended].all() and (loop.distance2[ended] <= config.goal_tolerance).all()
+    assert learner.streams.position == steps.max() % learner.streams.block  # one uniform per robot per step
+
+
+def test_a_non_finite_pose_raises_simulation_error_naming_the_world():
+    """A goal (or pose) that is not finite stops the fused call; the error names the world."""
+    config = SMALL.replace(algorithm="team")
+    streams = _streams([0, 1, 2], config)
+    learner = make_learner(config, 3, streams)
+    worlds = Worlds(config, 3)
+    rng = np.random.default_rng(0)
+    for k in range(3):
+        worlds.place(k, random_map(rng, config))
+    steps, ret, ended = np.zeros(3, np.int64), np.zeros(3), np.zeros(3, bool)
+    loop = training._fused_loop(learner, worlds, True, steps, ret, ended, None, None)
+    loop.observe()
+    worlds.goal_xy[2] = np.nan
+    with pytest.raises(SimulationError, match="world 2"):
+        loop.advance(np.ones(3, bool))
+
+
+def test_store_int_writes_a_c_int_at_an_address():
+    """The intrinsic that sets pymunk.batch's array length writes 4 bytes, leaving the next ones alone."""
+    from numba import njit
+
+    buf = np.full(4, -1, np.int32)
+
+    @njit
+    def put(address, value):
+        _store_int(address, value)
+
+    put(np.uint64(buf.ctypes.data + 4), 123456)
+    assert buf.tolist() == [-1, 123456, -1, -1]
