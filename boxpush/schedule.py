@@ -20,7 +20,8 @@ The cost model (a decision, see docs/decisions.md) is an estimate in seconds of 
   11-obstacle map, which untrained and trained teams alike rarely solve;
 * seconds per world-step: ``FIXED_US / batch + PER_WORLD_US`` (the step's fixed cost is
   shared by the batch), plus ``TEAM_US_PER_COLUMN x 6^n`` for Team Q, whose every step
-  reads rows of 6^n joint actions (fitted to `benchmarks/bench.py`).
+  reads rows of 6^n joint actions (fitted to `benchmarks/bench.py` and a paper-scale test
+  unit of each learner, 2026-12-16).
 
 Only the order and the estimate depend on this model, never a result. The estimate is
 corrected while the sweep runs: `Progress` scales the remaining estimates by the ratio of
@@ -45,11 +46,13 @@ TRAIN_STEP_FRACTION = 0.4
 averaged ~1,800 of 5,000)."""
 TEST_STEP_FRACTION = 1.0
 """Expected steps per test round / max_steps on the 11-obstacle map, without a cached log."""
-FIXED_US = 21.0
-"""Fixed cost of one batched step (µs), shared by the worlds of the batch."""
-PER_WORLD_US = 1.7
-"""Cost of one world in a batched step (µs), single-agent Q."""
-TEAM_US_PER_COLUMN = 1.1e-3
+FIXED_US = 3.0
+"""Fixed cost of one batched step (µs), shared by the worlds of the batch (the fused loop,
+`boxpush.fused`, left little: 1.9 µs per world-step at batch 10 and at 64 in `make bench`)."""
+PER_WORLD_US = 2.2
+"""Cost of one world in a batched step (µs), single-agent Q (more than the benchmark's 1.6:
+paper-scale rounds spend more of their steps in contact, which costs pymunk more)."""
+TEAM_US_PER_COLUMN = 2.5e-3
 """Extra cost per joint-action column of a Team Q row (µs), 6^n columns."""
 TEST_BATCH = 32
 """Worlds per batch of test rounds (`evaluation.evaluate`'s default)."""
