@@ -20,9 +20,11 @@ compiled loop, ``advance(env, params, active, actions, u, pos, learn, *arrays) -
 rounds ended, non-finite worlds)``, which draws its uniforms from u[:, :, pos] on, one
 column per step, and builds each step from `env_step` (the world's part), its own act and
 learn kernels, and `after_learning`; the arrays are its tables and exploration state
-(`learners.SingleQ`, `TeamQ`, `HystereticQ`, `DistributedQ`). A learner without it, a
-trace, or an `on_step` hook other than a contact counter (``fused_counts``) runs the
-step-by-step loop.
+(every built-in learner). A loop that reads more than one column a step (Lenient Q) stops
+when fewer are left than a step reads; `FusedLoop` then makes that one step with the
+learner's own `act` and `update`, which refill the buffer mid-step as they always do. A
+learner without a fused form, a trace, or an `on_step` hook other than a contact counter
+(``fused_counts``) runs the step-by-step loop.
 """
 
 from __future__ import annotations
@@ -218,10 +220,24 @@ class FusedLoop:
         leaves the finite numbers."""
         streams = self.learner.streams
         u = streams.fill()
-        pos, n_ended, bad = self._advance(self._env(), self._params(), active, self.actions, u, streams.position,
-                                          self.learn, *self.arrays)
+        start = streams.position
+        env, params = self._env(), self._params()
+        pos, n_ended, bad = self._advance(env, params, active, self.actions, u, start, self.learn, *self.arrays)
         streams.position = pos
+        if pos == start and not bad:  # a step reads more draws than are left: one step as the slow loop does it
+            n_ended, bad = self._plain_step(env, params, active)
         if bad:
             w = self.worlds
             kernels.raise_not_finite(w.box_xy, w.box_angle, w.goal_xy)
         return n_ended
+
+    def _plain_step(self, env, params, active) -> tuple[int, int]:
+        """One step with the learner's own `act` and `update`, which refill the draws when
+        they run out mid-step (Lenient Q reads two columns a step)."""
+        self.actions[:] = self.learner.act(self.code, active)
+        bad = env_step(env, params, self.actions, active)
+        if bad:
+            return 0, bad
+        if self.learn:
+            self.learner.update(self.code, self.actions, self.reward, self.code2, self.goal, active)
+        return after_learning(env, params, active), 0

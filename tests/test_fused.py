@@ -37,6 +37,7 @@ def _same_tables(a, b):
     ("team", SMALL.replace(n_robots=2, glie_c=0.3)),
     ("hysteretic", SMALL),
     ("distributed", SMALL),
+    ("lenient", SMALL),
 ])
 def test_training_is_bit_identical_to_the_step_by_step_loop(algo, config, monkeypatch):
     """Tables, exploration state and log of a training run equal the step-by-step loop's, bit for bit."""
@@ -46,7 +47,25 @@ def test_training_is_bit_identical_to_the_step_by_step_loop(algo, config, monkey
     assert len(fused.log) == 21 and fused.log.steps.max() == config.max_steps  # rounds end both ways
 
 
-@pytest.mark.parametrize("algo", ["single", "team", "hysteretic", "distributed"])
+def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(monkeypatch):
+    """Lenient Q reads two draws a step: with an odd buffer a step straddles a refill, and equals the slow loop."""
+    from boxpush.learners import RobotStreams
+
+    class Odd(RobotStreams):
+        def __init__(self, generators):
+            super().__init__(generators, block=7)
+
+    monkeypatch.setattr(training, "RobotStreams", Odd)
+    straddling = []
+    real = FusedLoop._plain_step
+    monkeypatch.setattr(FusedLoop, "_plain_step", lambda self, *a: straddling.append(1) or real(self, *a))
+    fused, plain = _both(monkeypatch, lambda: train("lenient", [3, 8], 4, SMALL))
+    _same_tables(fused.tables.arrays, plain.tables.arrays)
+    pd.testing.assert_frame_equal(fused.log, plain.log)
+    assert len(straddling) > 10
+
+
+@pytest.mark.parametrize("algo", ["single", "team", "hysteretic", "distributed", "lenient"])
 @pytest.mark.parametrize("exploration", ["train", "floor", "greedy"])
 @pytest.mark.parametrize("learn", [True, False])
 def test_evaluation_is_bit_identical_to_the_step_by_step_loop(algo, exploration, learn, monkeypatch):
@@ -61,8 +80,8 @@ def test_evaluation_is_bit_identical_to_the_step_by_step_loop(algo, exploration,
 
 
 def test_the_fused_loop_is_used_where_it_can_be_and_not_elsewhere():
-    """Learners with a fused form train fused; a trace, a per-step hook, a greedy single-agent Q and Lenient Q
-    (two draws a step) do not."""
+    """Learners with a fused form train fused; a trace, a per-step hook, a greedy single-agent Q and a subclass
+    that changes `update` do not."""
     config = SMALL.replace(algorithm="single")
     streams = _streams([0, 1], config)
     worlds = Worlds(config, 2)
@@ -71,7 +90,7 @@ def test_the_fused_loop_is_used_where_it_can_be_and_not_elsewhere():
     assert training._fused_loop(make_learner(config, 2, streams), *args, 5, None) is None
     assert training._fused_loop(make_learner(config, 2, streams, exploration="greedy"), *args, None, None) is None
     assert training._fused_loop(make_learner(config, 2, streams), *args, None, lambda *a: None) is None
-    for algo, fused in [("hysteretic", True), ("distributed", True), ("lenient", False)]:
+    for algo, fused in [("hysteretic", True), ("distributed", True), ("lenient", True)]:
         c = config.replace(algorithm=algo)
         loop = training._fused_loop(make_learner(c, 2, _streams([0, 1], c)), *args, None, None)
         assert isinstance(loop, FusedLoop) == fused, algo
