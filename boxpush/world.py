@@ -25,7 +25,9 @@ Fixed cost per step (see the README's Speed section for the profile): the batch 
 writes go through `_BodyIO`, which calls pymunk.batch's own C iterators with buffers and
 call records made once, and ``cpSpaceStep`` is called without `pymunk.Space.step`'s
 Python wrapper (its locking and deferred adds serve callbacks, which these worlds do not
-use). Neither changes what the physics computes: same C calls, same order.
+use). Neither changes what the physics computes: same C calls, same order. Training and
+test rounds make these same calls from compiled code (`boxpush.fused`, `Worlds.c_calls`);
+`push` is the step-by-step form, which the renderer, traces and the env use.
 """
 
 from __future__ import annotations
