@@ -5,14 +5,15 @@ holds: the world-steps each experiment's trainings and test rounds actually took
 their cached logs; a training shared by two experiments is counted once, where it comes
 first), and prices them twice: with the scheduler's cost model
 (`schedule.world_step_seconds`, µs per world-step by learner and batch), and with rates
-measured whole: `--train-us` (default 7.2 single-agent Q, 8.3 Team Q: `benchmarks/bench.py
---batches 10 --sync-rounds 100`, idle machine, 2026-12-15) and `--test-us` (default 6.3
-and 9.5: one paper-scale random11 test unit each, `multiverse.run_unit`, CPU time; the
-other learners are priced as single-agent Q). Two multiverse-only trainings ("3x
+measured whole: `--train-us` (default 2.0 single-agent Q, 2.7 Team Q: the paper-scale jobs
+of the empty-cache `make reproduce` of 2026-12-16, fused loop, tests included) and
+`--test-us` (default 2.5 both: that run's multiverse test units, 71.8 CPU-min for 1.71e9
+world-steps; the other learners are priced as single-agent Q). Before the fused loop these
+were 7.2 / 8.3 and 6.3 / 9.5. Two multiverse-only trainings ("3x
 training", "more exploration") keep no log in `data/cache`; their world-steps are
 estimated from their baseline's mean steps per round.
 
-    python benchmarks/reproduce_cost.py [--scale paper] [--train-us 7.2 8.3] [--test-us 6.3 9.5]
+    python benchmarks/reproduce_cost.py [--scale paper] [--train-us 2.0 2.7] [--test-us 2.5 2.5]
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ from boxpush.sweep import train_key
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scale", default="paper", choices=["paper", "quick"])
-    p.add_argument("--train-us", nargs=2, type=float, default=[7.2, 8.3], metavar=("SINGLE", "TEAM"))
-    p.add_argument("--test-us", nargs=2, type=float, default=[6.3, 9.5], metavar=("SINGLE", "TEAM"))
+    p.add_argument("--train-us", nargs=2, type=float, default=[2.0, 2.7], metavar=("SINGLE", "TEAM"))
+    p.add_argument("--test-us", nargs=2, type=float, default=[2.5, 2.5], metavar=("SINGLE", "TEAM"))
     a = p.parse_args(argv)
 
     def measured(algo: str, part: str, steps: float) -> float:

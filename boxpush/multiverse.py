@@ -194,8 +194,13 @@ def plan(scale: str = "paper", *, seeds: Sequence[int] | None = None, config: Co
 
 UNIT_BATCH = 128
 """Test rounds per batch of worlds in a unit (all of a map's rounds at paper scale but fig6's):
-~1.3-1.8x the world-steps/s of evaluate's default 32 here, and results do not depend on it
-(tests/test_evaluation.py); at most 128 copies of a team's tables (1.8 GB for Team Q)."""
+~1.3-1.8x the world-steps/s of evaluate's default 32 here; at most 128 copies of a team's
+tables (1.8 GB for Team Q). Short rounds agree across batch sizes (tests/test_evaluation.py),
+but not every 5,000-step round to the last bit: a world's physics depends in its last bits
+on its offset in the shared Space. The empty-cache `make reproduce` of 2026-12-16 found 36
+baseline units cached at batch 32 (before this constant): recomputed at 128, 12 of their
+41,800 rounds changed success and 24 their steps; the cache now holds the batch-128 rows.
+The cache key does not record the batch, so changing it calls for a results version."""
 
 
 def _family_maps(unit: TestUnit):
