@@ -180,15 +180,17 @@ def run_rounds(
     ret = np.zeros(n_worlds)
     active = np.ones(n_worlds, bool)
     ended = np.zeros(n_worlds, bool)
-    seen = observe(worlds)  # state codes (Figs. 2-3, eq. 1) and the obstacle geometry ψ needs
     log_rows: list[tuple] = []
     trace_rows: list[dict] = []
     n_active = n_worlds
     if on_step is not None:
         on_step(worlds, None, steps, ended)
     loop = _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
+    # what the robots see first: state codes (Figs. 2-3, eq. 1) and the obstacle geometry ψ needs
     if loop is not None:
         loop.observe()
+    else:
+        seen = observe(worlds)
     while n_active:
         if loop is not None:  # many pushes in one compiled call, up to the next round's end
             n_ended = loop.advance(active)
