@@ -37,7 +37,7 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 from . import kernels
-from .world import CONTACT_TOLERANCE
+from .world import CONTACT_TOLERANCE, _to_slots, _unpack
 
 _jit = njit(cache=True, nogil=True)
 
@@ -111,8 +111,7 @@ def _push(env, p, actions, active):
     io, poses = IO_MAIN, env.poses
     if p.n_in < n:  # some worlds retired: the records go in the Space's body order
         io, poses = IO_SLOTS, env.slot_poses
-        for i in range(p.n_in):
-            env.slot_records[i, :] = env.records[env.world_at[i], :]
+        _to_slots(env.records, env.world_at, p.n_in, env.slot_records)
     ptrs = env.ptrs
     _store_int(ptrs[io + 1], 0)  # the set iterator reads from slot 0 on
     _call_ppp(ptrs[EACH_BODY], ptrs[SPACE], ptrs[SET_ITER], ptrs[io])
@@ -121,15 +120,10 @@ def _push(env, p, actions, active):
     _call_p_d(ptrs[STEP], ptrs[SPACE], p.dt)
     _store_int(ptrs[io + 4], 0)
     _call_ppp(ptrs[EACH_BODY], ptrs[SPACE], ptrs[GET_ITER], ptrs[io + 3])
-    for b in range(n):
-        env.angle_old[b] = env.box_angle[b]
-        s = env.slot[b]
-        if s >= 0:
-            env.box_angle[b] = poses[s, p.off_a]
-            env.box_xy[b, 0] = poses[s, p.off_p] - env.offsets[b, 0]
-            env.box_xy[b, 1] = poses[s, p.off_p + 1] - env.offsets[b, 1]
-        env.push[b, 0] = env.force[b, 0]
-        env.push[b, 1] = env.force[b, 1]
+    env.angle_old[:] = env.box_angle
+    # in place: a retired world's pose is its own old pose
+    _unpack(poses, p.off_a, p.off_p, env.offsets, env.slot, env.force, env.box_xy, env.box_angle, env.box_xy,
+            env.box_angle, env.push)
 
 
 @_jit
