@@ -91,4 +91,4 @@ docs-check: $(STAMP)
 	$(DOCS_CHECK)
 
 clean:
-	rm -rf $(VENV) .pytest_cache build
+	rm -rf $(VENV) .pytest_cache build boxpush/__pycache__/numba

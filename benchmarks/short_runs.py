@@ -3,8 +3,9 @@
 `benchmarks/bench.py` times the steady state (tables' pages touched first). A short run also
 pays for allocating and first touching its tables: 64 Team Q teams hold 64 x 8192 x 216
 float64 = 906 MB. This times ``train(algo, range(BATCH), ROUNDS, Config(max_steps=STEPS))``
-end to end (CPU time of the process, since the cores may be shared), reports world-steps/s
-(the median of the repeats) and the ratio to single-agent Q; and, in a fresh process each,
+end to end (CPU time of the process, since the cores may be shared), learner after learner
+in each repeat, and reports world-steps/s (the median of the repeats) and the ratio to
+single-agent Q (the median of each repeat's ratio); and, in a fresh process each,
 the peak memory of a 10-seed Team Q job with n = 3, 4 and 5 robots (a few short rounds: the
 tables are allocated whole at the start, so the peak is the job's).
 
@@ -59,16 +60,24 @@ def main(argv=None) -> None:
 
     algos = a.algos or list(learner_names())
     short_run("single", 2, 1, 20)  # compile the kernels outside the timings
+    # interleaved, learner after learner in each repeat, so that a shared machine's drift
+    # hits all alike; the ratio is the median of each repeat's ratio to single-agent Q's
+    runs = {algo: [] for algo in algos}
+    for _ in range(a.repeats):
+        for algo in algos:
+            runs[algo].append(short_run(algo, a.batch, a.rounds, a.steps))
     rows = []
     for algo in algos:
-        runs = [short_run(algo, a.batch, a.rounds, a.steps) for _ in range(a.repeats)]
-        rows.append({"algo": algo, "batch": a.batch} | {k: statistics.median(r[k] for r in runs) for k in runs[0]})
-    single = next((r["steps_per_s"] for r in rows if r["algo"] == "single"), None)
-    print(f"whole train() calls: batch {a.batch}, {a.rounds} rounds of <= {a.steps} steps, median of {a.repeats}")
+        row = {"algo": algo, "batch": a.batch} | {k: statistics.median(r[k] for r in runs[algo]) for k in runs[algo][0]}
+        if "single" in runs:
+            row["vs_single"] = statistics.median(r["steps_per_s"] / s["steps_per_s"]
+                                                 for r, s in zip(runs[algo], runs["single"]))
+        rows.append(row)
+    print(f"whole train() calls: batch {a.batch}, {a.rounds} rounds of <= {a.steps} steps, median of {a.repeats}"
+          " interleaved repeats")
     for r in rows:
-        ratio = r["steps_per_s"] / single if single else float("nan")
-        print(f"  {r['algo']:12s} {r['steps_per_s']:>10,.0f} world-steps/s   {ratio:.2f} x single   "
-              f"{r['us_per_batched_step']:6.0f} us per batched step   occupancy {r['occupancy']:.2f}")
+        print(f"  {r['algo']:12s} {r['steps_per_s']:>10,.0f} world-steps/s   {r.get('vs_single', float('nan')):.2f} x "
+              f"single   {r['us_per_batched_step']:6.0f} us per batched step   occupancy {r['occupancy']:.2f}")
 
     print("10-seed Team Q jobs: table size and peak memory of the process")
     for n in a.robots:

@@ -22,7 +22,7 @@ if _sys.argv[:1] == ["-m"]:  # `python -m boxpush ...`: the package is imported 
 
     _signal.signal(_signal.SIGINT, _interrupted_early)
 
-
+from . import jitcache as _jitcache  # noqa: F401  first: it points numba's cache at this version's folder
 from .config import Config, ConfigError, Map, fig6_map, load_map, map_names
 from .env import BoxPushingEnv
 from .evaluation import evaluate, rounds_to_success

@@ -192,21 +192,18 @@ class FusedLoop:
         self.code[:] = kernels.observe_worlds(w, self.hit, self.directions)
         kernels.goal_distance(w.box_xy, w.goal_xy, self.distance)
 
-    def _env(self):
-        w = self.worlds
-        ptrs, poses, slot_poses = w.c_calls()
-        return Env(ptrs, w._records, w._force, w._torque, w._slot_records if w._slot_records is not None
-                   else w._records, w._world_at, poses, slot_poses, w.offsets, w.slots, w.box_xy, w.box_angle,
-                   w.goal_xy, w.obstacles, w._wrenches[0], w._wrenches[1], self._angle_old, self._push,
-                   self.code, self.hit, self.directions, self.distance, self.code2, self.hit2, self.directions2,
-                   self.distance2, self.reward, self.psi, self.terms, self.goal, self._steps, self._ret,
-                   self._ended, self._contacts)
-
-    def _params(self):
+    def _env_and_params(self) -> tuple[Env, Params]:
         w, c = self.worlds, self.worlds.config
-        return Params(w._n_in, float(c.dt), float(c.detection_radius), float(c.c_d), float(c.w1), float(c.w2),
-                      float(c.w3), float(c.goal_tolerance), int(c.max_steps), c.box_size[0] / 2, c.box_size[1] / 2,
-                      CONTACT_TOLERANCE, w._off_a, w._off_p, self._count)
+        arrays, numbers = w.fused_arrays()
+        env = Env(**arrays, angle_old=self._angle_old, push=self._push, code=self.code, hit=self.hit,
+                  directions=self.directions, distance=self.distance, code2=self.code2, hit2=self.hit2,
+                  directions2=self.directions2, distance2=self.distance2, reward=self.reward, psi=self.psi,
+                  terms=self.terms, goal=self.goal, steps=self._steps, ret=self._ret, ended=self._ended,
+                  contacts=self._contacts)
+        params = Params(numbers["n_in"], float(c.dt), float(c.detection_radius), float(c.c_d), float(c.w1),
+                        float(c.w2), float(c.w3), float(c.goal_tolerance), int(c.max_steps), c.box_size[0] / 2,
+                        c.box_size[1] / 2, CONTACT_TOLERANCE, numbers["off_a"], numbers["off_p"], self._count)
+        return env, params
 
     def advance(self, active: np.ndarray) -> int:
         """Step every active world until a round ends somewhere (returns how many ended) or the
@@ -215,7 +212,7 @@ class FusedLoop:
         streams = self.learner.streams
         u = streams.fill()
         start = streams.position
-        env, params = self._env(), self._params()
+        env, params = self._env_and_params()
         pos, n_ended, bad = self._advance(env, params, active, self.actions, u, start, self.learn, *self.arrays)
         streams.position = pos
         if pos == start and not bad:  # a step reads more draws than are left: one step as the slow loop does it

@@ -26,16 +26,45 @@ RAD_TO_DEG = 180.0 / math.pi
 _jit = njit(cache=True, nogil=True)
 
 
+EDGE = 1e-6
+"""Half-width of the band around a circle's edge where `_within` asks hypot (arena units):
+squared distances carry rounding errors of ~1e-13 units at arena scale, so outside the band
+the squared test and hypot always agree."""
+
+
+@_jit
+def _within(dx, dy, r, limit):
+    """``math.hypot(dx, dy) - r <= limit``: the detection test of `state.obstacle_geometry`
+    (limit the detection radius) and the contact test of `_touches` (limit the tolerance).
+
+    Decided by the squared distance away from the edge, where it cannot differ, and by the
+    expression itself within `EDGE` of the edge (glibc's hypot is ~40 ns, called for every
+    obstacle slot every step). False for NaN (an unused obstacle slot), as the comparison is.
+    """
+    d2 = dx * dx + dy * dy
+    far = limit + r + EDGE
+    if not d2 <= far * far:  # also NaN
+        return False
+    near = limit + r - EDGE
+    if near > 0.0 and d2 <= near * near:
+        return True
+    return math.hypot(dx, dy) - r <= limit
+
+
 @_jit
 def observe(box_xy, box_angle, goal_xy, obstacles, radius, slot, code, hit, directions):
     """State code (Figs. 2-3, eq. 1) and obstacle geometry of every world, in place.
 
     As `state.obstacle_geometry` + `state.sector_bits` | `state.goal_bits`:
-    code (B,) int64, hit (B, N) bool, directions (B, N) world-frame angles. Returns the
+    code (B,) int64, hit (B, N) bool, directions (B, N) world-frame angles of the detected
+    obstacles (0 where an obstacle is not detected: nothing reads it there). Returns the
     number of worlds whose pose or goal is not finite: their code is set to 0 (a valid row)
     so no table is ever indexed out of bounds, and the caller stops the run. A world
     retired from the Space (slot[b] < 0, `world.Worlds.retire`) observes nothing: code 0,
     no detection (no one acts on it again).
+
+    Why `_within` and atan2 only where detected: hypot and atan2 of every obstacle slot were
+    ~0.9 µs of a world-step at 11 obstacles, more than a third of a test round's world-step.
     """
     bad = 0
     for b in range(box_xy.shape[0]):
@@ -50,10 +79,11 @@ def observe(box_xy, box_angle, goal_xy, obstacles, radius, slot, code, hit, dire
         for j in range(obstacles.shape[1]):
             dx = obstacles[b, j, 0] - bx
             dy = obstacles[b, j, 1] - by
-            h = math.hypot(dx, dy) - obstacles[b, j, 2] <= radius  # NaN rows compare False
+            h = _within(dx, dy, obstacles[b, j, 2], radius)
             hit[b, j] = h
-            directions[b, j] = math.atan2(dy, dx)
+            directions[b, j] = 0.0
             if h:
+                directions[b, j] = math.atan2(dy, dx)
                 phi = (directions[b, j] - ang) % TWO_PI
                 bits |= 1 << (5 + min(int(phi / SECTOR_WIDTH), 7))
         theta = (math.atan2(goal_xy[b, 1] - by, goal_xy[b, 0] - bx) - ang) % TWO_PI
@@ -105,16 +135,18 @@ def psi_and_reward(force, directions, hit, dist_old, dist_new, angle_old, angle_
     """
     for b in range(force.shape[0]):
         fx, fy = force[b, 0], force[b, 1]
-        f_ang = math.atan2(fy, fx)
-        psi = math.inf
         seen = False
         for j in range(hit.shape[1]):
-            if hit[b, j]:
-                seen = True
-                d = abs((directions[b, j] - f_ang + math.pi) % TWO_PI - math.pi)
-                psi = min(psi, d)
-        if fx == 0.0 and fy == 0.0:
+            seen = seen or hit[b, j]
+        psi = math.inf
+        if seen and fx == 0.0 and fy == 0.0:
             psi = math.pi / 2
+        elif seen:  # the force's direction only where some obstacle is detected: atan2 is dear
+            f_ang = math.atan2(fy, fx)
+            for j in range(hit.shape[1]):
+                if hit[b, j]:
+                    d = abs((directions[b, j] - f_ang + math.pi) % TWO_PI - math.pi)
+                    psi = min(psi, d)
         r_obs = 1.5 * (math.sin(psi / 2) - 0.3) if seen else 1.0  # eq. (4)
         r_dist = (dist_old[b] - dist_new[b]) * c_d  # eq. (2)
         r_rot = math.cos(angle_new[b] - angle_old[b]) - 0.9  # eq. (3)
@@ -131,8 +163,7 @@ def single_act(rows, base, s, tau, u, active, out):
     `learners.sample_categorical`. rows (R, m) flat table view; base (B, n) row offsets.
     A resting world (not `active`) plays action 0, which nothing executes."""
     m = rows.shape[1]
-    p = np.empty(m)
-    cdf = np.empty(m)
+    z, p, cdf = np.empty(m), np.empty(m), np.empty(m)
     for b in range(base.shape[0]):
         if not active[b]:
             out[b, :] = 0
@@ -141,10 +172,14 @@ def single_act(rows, base, s, tau, u, active, out):
             row = base[b, i] + s[b]
             z_max = -math.inf
             for k in range(m):
-                z_max = max(z_max, rows[row, k] / tau[b])
+                z[k] = rows[row, k] / tau[b]
+                z_max = max(z_max, z[k])
             total = 0.0
             for k in range(m):
-                p[k] = math.exp(rows[row, k] / tau[b] - z_max)
+                d = z[k] - z_max
+                # exp(0) is 1 and exp(d) rounds to 0 below -745.2: exactly what exp returns, for
+                # a greedy entry (every entry of an unvisited row) and at a low τ without the call
+                p[k] = 1.0 if d == 0.0 else (0.0 if d < -746.0 else math.exp(d))
                 total += p[k]
             cdf[0] = p[0] / total
             for k in range(1, m):
@@ -156,9 +191,49 @@ def single_act(rows, base, s, tau, u, active, out):
             out[b, i] = min(count, m - 1)
 
 
+WIDE = 16
+"""Rows at least this wide (Team Q's 6^n joint actions) are scanned by `_wide_max`."""
+
+
+@_jit
+def _wide_max(rows, row):
+    """max_a rows[row, a] of a wide row in four interleaved chains of selects, which the CPU
+    runs side by side (one chain of comparisons waits on each: ~2.7 ns a column at 216
+    columns, against ~0.7 here).
+
+    Exactly what the scan in column order returns: the maximum is the same value in any
+    order and NaN is skipped both ways; the one thing order can change, the sign of a zero
+    maximum where +0 and -0 both occur, is settled by returning the first entry equal to it
+    (the scan keeps the first of equal values)."""
+    m = rows.shape[1]
+    a0 = a1 = a2 = a3 = -math.inf
+    j = 0
+    while j + 4 <= m:
+        x0, x1, x2, x3 = rows[row, j], rows[row, j + 1], rows[row, j + 2], rows[row, j + 3]
+        a0 = x0 if x0 > a0 else a0
+        a1 = x1 if x1 > a1 else a1
+        a2 = x2 if x2 > a2 else a2
+        a3 = x3 if x3 > a3 else a3
+        j += 4
+    while j < m:
+        x0 = rows[row, j]
+        a0 = x0 if x0 > a0 else a0
+        j += 1
+    a0 = a1 if a1 > a0 else a0
+    a2 = a3 if a3 > a2 else a2
+    best = a2 if a2 > a0 else a0
+    if best == 0.0:  # +0 or -0: the scan keeps the first zero it meets
+        for k in range(m):
+            if rows[row, k] == 0.0:
+                return rows[row, k]
+    return best
+
+
 @_jit
 def row_max(rows, row):
-    """max_a rows[row, a], scanned in column order (-inf for no column)."""
+    """max_a rows[row, a], as a scan in column order returns it (-inf for no column)."""
+    if rows.shape[1] >= WIDE:
+        return _wide_max(rows, row)
     best = -math.inf
     for j in range(rows.shape[1]):
         best = max(best, rows[row, j])
@@ -284,14 +359,23 @@ def observe_worlds(worlds, hit, directions) -> np.ndarray:
 def _touches(box_xy, box_angle, obstacles, b, half_l, half_w, tolerance):
     """Whether box b touches an obstacle: the gap between the rotated box and some obstacle
     disc (as `config.box_circle_gap`) is at most `tolerance`. NaN rows (unused obstacle
-    slots) never touch."""
-    c, s = math.cos(box_angle[b]), math.sin(box_angle[b])
+    slots) never touch. An obstacle whose centre is over a unit farther than the box's
+    half-diagonal + r + tolerance cannot touch, so only the others take the exact test
+    (and the box's cosine and sine are computed only for them)."""
+    corner = half_l + half_w  # ≥ the half-diagonal
+    rotated = False
+    c = s = 0.0
     for j in range(obstacles.shape[1]):
         dx = obstacles[b, j, 0] - box_xy[b, 0]
         dy = obstacles[b, j, 1] - box_xy[b, 1]
+        reach = corner + obstacles[b, j, 2] + tolerance + 1.0
+        if not dx * dx + dy * dy <= reach * reach:  # far, or a NaN row
+            continue
+        if not rotated:
+            c, s, rotated = math.cos(box_angle[b]), math.sin(box_angle[b]), True
         lx, ly = c * dx + s * dy, -s * dx + c * dy  # obstacle centre in the box frame
         qx, qy = min(max(lx, -half_l), half_l), min(max(ly, -half_w), half_w)
-        if math.hypot(lx - qx, ly - qy) - obstacles[b, j, 2] <= tolerance:  # NaN compares False
+        if _within(lx - qx, ly - qy, obstacles[b, j, 2], tolerance):
             return True
     return False
 

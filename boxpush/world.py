@@ -374,6 +374,18 @@ class Worlds:
                              (slot_io if slot_io is not None else self._io)._poses)
         return self._c_calls
 
+    def fused_arrays(self) -> dict:
+        """The Worlds' own arrays a fused step reads and writes (`fused.Env`'s first fields),
+        with `c_calls`' addresses and pose buffers, and the numbers it needs (`fused.Params`:
+        worlds still in the Space, the pose fields' offsets in a batch read)."""
+        ptrs, poses, slot_poses = self.c_calls()
+        slot_records = self._slot_records if self._slot_records is not None else self._records
+        return dict(ptrs=ptrs, records=self._records, force=self._force, torque=self._torque,
+                    slot_records=slot_records, world_at=self._world_at, poses=poses, slot_poses=slot_poses,
+                    offsets=self.offsets, slot=self._slot, box_xy=self.box_xy, box_angle=self.box_angle,
+                    goal_xy=self.goal_xy, obstacles=self.obstacles, wrench_force=self._wrenches[0],
+                    wrench_torque=self._wrenches[1]), dict(n_in=self._n_in, off_a=self._off_a, off_p=self._off_p)
+
     @property
     def retired(self) -> np.ndarray:
         """(B,) whether each world's box has been taken out of the Space (`retire`)."""

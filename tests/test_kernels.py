@@ -44,7 +44,8 @@ def test_observe_gives_the_state_code_and_geometry_of_the_array_functions(rng):
     ref_code = sector_bits(ref_hit, ref_dir, angle) | goal_bits(box, angle, goal)
     assert ref_hit.any() and not ref_hit.all()
     np.testing.assert_array_equal(hit, ref_hit)
-    np.testing.assert_allclose(directions, ref_dir, rtol=1e-15, atol=0)  # NaN where padded, in both
+    np.testing.assert_allclose(directions[hit], ref_dir[hit], rtol=1e-15, atol=0)
+    assert (directions[~hit] == 0).all()  # not computed where nothing is detected
     np.testing.assert_array_equal(code, ref_code)
     slot = np.where(np.arange(B) % 4 == 0, -1, np.arange(B))  # retired worlds observe nothing
     kernels.observe(box, angle, goal, obstacles, 150.0, slot, code, hit, directions)
@@ -52,6 +53,24 @@ def test_observe_gives_the_state_code_and_geometry_of_the_array_functions(rng):
     np.testing.assert_array_equal(code[~gone], ref_code[~gone])
     np.testing.assert_array_equal(hit[~gone], ref_hit[~gone])
     assert (code[gone] == 0).all() and not hit[gone].any() and (directions[gone] == 0).all()
+
+
+def test_observe_decides_detections_at_the_edge_of_the_circle_as_the_array_functions():
+    """Obstacles within a few ulps of the detection circle, and about a unit off it, are
+    detected exactly where `state.obstacle_geometry` detects them (the squared-distance
+    shortcut of `observe` never decides one)."""
+    radius, n = 150.0, 400
+    rng = np.random.default_rng(7)
+    r = rng.uniform(5, 60, n)
+    edge = radius + r + rng.choice([-1e-9, -1e-13, 0.0, 1e-13, 1e-9, 0.999999, 1.0, 1.000001], n)
+    phi = rng.uniform(0, 2 * np.pi, n)
+    box = rng.uniform(0, 900, (n, 2))
+    obstacles = np.stack([box[:, 0] + edge * np.cos(phi), box[:, 1] + edge * np.sin(phi), r], axis=1)[:, None]
+    code, hit, directions = np.empty(n, np.int64), np.empty((n, 1), bool), np.empty((n, 1))
+    kernels.observe(box, np.zeros(n), box + 1.0, obstacles, radius, np.arange(n), code, hit, directions)
+    ref_hit, _ = obstacle_geometry(box, obstacles, radius)
+    assert ref_hit.any() and not ref_hit.all()
+    np.testing.assert_array_equal(hit, ref_hit)
 
 
 def test_goal_distance_is_the_euclidean_distance(rng):
@@ -118,6 +137,43 @@ def test_single_act_draws_what_the_boltzmann_policy_draws(rng):
     kernels.single_act(rows, base, s, tau, u, active, out)  # resting worlds play 0, the others as before
     np.testing.assert_array_equal(out[active], ref[active])
     assert (out[~active] == 0).all()
+
+
+def test_single_act_draws_the_same_with_ties_and_at_a_low_temperature(rng):
+    """Rows with tied maxima, all-zero rows and a τ low enough that exp underflows (the
+    kernel's two shortcuts around exp) draw what the Boltzmann policy draws."""
+    n, S = 3, 40
+    q = rng.integers(-3, 4, (B, n, S, 6)).astype(float)  # many ties
+    q[:, :, : S // 4] = 0.0  # unvisited rows
+    s = rng.integers(0, S, B)
+    tau = rng.choice([1e-3, 0.01, 0.5], B)  # 1e-3: every gap of 1 underflows
+    u = rng.random((B, n))
+    out = np.empty((B, n), np.int64)
+    kernels.single_act(q.reshape(-1, 6), (np.arange(B)[:, None] * n + np.arange(n)) * S, s, tau, u,
+                       np.ones(B, bool), out)
+    ref = sample_categorical(boltzmann_probabilities(q[np.arange(B), :, s], tau[:, None]), u)
+    np.testing.assert_array_equal(out, ref)
+
+
+@pytest.mark.parametrize("width", [6, 16, 19, 216])
+def test_row_max_is_the_column_order_scan_bit_for_bit(width):
+    """row_max returns, to the bit, what max() over the row in column order returns: with
+    ties, +0 and -0 in either order, NaN and -inf entries (the wide rows take four chains)."""
+    rng = np.random.default_rng(width)
+    rows = rng.integers(-2, 3, (400, width)).astype(float)
+    zeros = rng.random((400, width)) < 0.3
+    rows[zeros] = np.where(rng.random(zeros.sum()) < 0.5, 0.0, -0.0)
+    rows[100:200] = np.minimum(rows[100:200], 0.0)  # maxima of ±0
+    rows[rng.random((400, width)) < 0.05] = np.nan
+    rows[rng.random((400, width)) < 0.05] = -np.inf
+    rows[200] = -np.inf
+    rows[201] = np.nan
+    for r in range(len(rows)):
+        ref = -np.inf
+        for x in rows[r]:
+            ref = max(ref, x)
+        got = kernels.row_max(rows, r)
+        assert np.float64(got).tobytes() == np.float64(ref).tobytes(), (r, got, ref)
 
 
 def test_q_learn_applies_the_update_rule_only_where_worlds_are_active(rng):
@@ -210,6 +266,30 @@ def test_box_contacts_matches_box_circle_gap():
     ref = [any(np.isfinite(o[0]) and box_circle_gap(xy[k], ang[k], (120.0, 80.0), o) <= 0.5 for o in obs[k])
            for k in range(b)]
     assert out.tolist() == ref and 0 < out.sum() < b
+
+
+def test_box_contacts_decides_at_the_tolerance_as_box_circle_gap():
+    """Discs a few ulps from the contact tolerance off a box corner or face are flagged exactly
+    where config.box_circle_gap says (the distance shortcut of `_touches` never decides one)."""
+    from boxpush.config import box_circle_gap
+
+    rng = np.random.default_rng(11)
+    n, tol, hl, hw = 400, 0.5, 60.0, 40.0
+    r = rng.uniform(5, 40, n)
+    gap = tol + rng.choice([-1e-9, -1e-13, 0.0, 1e-13, 1e-9, 1.0], n)
+    corner = rng.random(n) < 0.5  # off the corner along the diagonal, or off the long face's middle
+    diag = np.array([hl, hw]) / np.hypot(hl, hw)
+    local = np.where(corner[:, None], np.array([hl, hw]) + (r + gap)[:, None] * diag,
+                     np.stack([np.zeros(n), hw + r + gap], axis=1))
+    ang = rng.uniform(0, 2 * np.pi, n)
+    c, s = np.cos(ang), np.sin(ang)
+    xy = rng.uniform(0, 900, (n, 2))
+    centre = xy + np.stack([c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1]], axis=1)
+    obs = np.concatenate([centre, r[:, None]], axis=1)[:, None]
+    out = np.empty(n, bool)
+    kernels.box_contacts(xy, ang, obs, hl, hw, tol, out)
+    ref = [box_circle_gap(xy[k], ang[k], (2 * hl, 2 * hw), obs[k, 0]) <= tol for k in range(n)]
+    assert out.tolist() == ref and 0 < out.sum() < n
 
 
 def test_count_contacts_adds_the_contacts_of_rounds_under_way():

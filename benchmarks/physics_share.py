@@ -1,0 +1,146 @@
+"""Benchmark (not a test): how much of a run's CPU time is pymunk's own physics, by sampling.
+
+`bench.py`'s "raw pymunk" column times the two ``cpSpaceStep`` calls of a push on resting
+scenes. In a run, boxes pressed against walls and obstacles make pymunk solve contacts
+too, which resting scenes never do (Chipmunk's ``cpArbiterApplyImpulse`` is a fifth of a
+Team Q test round's samples), so that column understates the physics of a real step.
+This script samples real runs with Linux ``perf`` (``perf record -k CLOCK_MONOTONIC``)
+and counts, within the timed part only, the samples in Chipmunk's library
+(``_chipmunk.abi3.so``) against all others: the physics' share of the run and its
+inverse, the run's cost in multiples of its own physics.
+
+Workloads, each in a fresh subprocess after a warm-up: ``train`` (every learner, batches
+10 and 64, paper Config, Space rebuilt every 100 rounds, `--rounds` rounds) and ``test``
+(a multiverse test unit's maps 1-2: zero tables on the random11 family, learning on and
+off, as `multiverse.run_unit` runs them; for the learners the multiverse tests).
+
+Samples of libm are not counted as physics, though Chipmunk calls pow, exp and atan2 (and
+our kernels call them too): the share is a lower bound. Needs ``perf`` (Debian's
+linux-perf); where it cannot sample, the script says so and exits 2.
+
+Usage: ``python benchmarks/physics_share.py [--algos single team] [--batches 10 64]
+[--rounds 60] [--tests]``; prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def workload(kind: str, algo: str, batch: int, rounds: int) -> None:
+    """Run one workload, printing the monotonic clock at the start and end of its timed part."""
+    import boxpush
+    from boxpush.config import Config
+
+    if kind == "train":
+        config = Config(sync_rounds=100)
+        boxpush.train(algo, range(batch), 3, config)  # warm-up: compiled code loaded, pages touched
+        print("start", time.monotonic(), flush=True)
+        log = boxpush.train(algo, range(batch), rounds, config).log
+    else:
+        import dataclasses
+
+        from boxpush import multiverse as mv
+        from boxpush.evaluation import evaluate
+
+        _, units = mv.plan("paper", decisions=["baseline"])
+        picked = [u for u in units if u.family == "random11" and not u.after and u.job.algo == algo][:2]
+        config = picked[0].job.config(None)
+        tables = dataclasses.replace(mv.Tables.zeros(algo, config, len(picked[0].job.seeds)),
+                                     seeds=picked[0].job.seeds)
+        scene = mv._family_maps(picked[0])[0][1]
+        evaluate(tables, scene, 2, config, exploration=mv.PROTOCOLS[picked[0].protocol])
+        print("start", time.monotonic(), flush=True)
+        logs = [evaluate(tables, s, u.rounds_per_map, config, learn=u.learn, exploration=mv.PROTOCOLS[u.protocol],
+                         batch_size=mv.UNIT_BATCH) for u in picked for _, s in mv._family_maps(u)[1:3]]
+        log = logs[-1]
+    print("end", time.monotonic(), int(log["steps"].sum()), flush=True)
+
+
+def _where(dso: str) -> str:
+    """The part of the run a sample's library stands for."""
+    if "_chipmunk" in dso:
+        return "physics"
+    if "perf-" in dso or "_helperlib" in dso or dso == "[unknown]":  # numba's code (perf map) and its helpers
+        return "compiled"
+    for part in ("libm", "libpython", "kernel", "openblas"):
+        if part in dso:
+            return part
+    return "other"
+
+
+def sample(kind: str, algo: str, batch: int, rounds: int) -> dict:
+    """Run the workload under perf; the samples of its timed part by where they fell."""
+    with tempfile.TemporaryDirectory() as tmp:
+        data = Path(tmp) / "perf.data"
+        cmd = ["perf", "record", "-q", "-k", "CLOCK_MONOTONIC", "-F", "999", "-o", str(data), sys.executable,
+               __file__, "--one", kind, algo, str(batch), str(rounds)]
+        out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        marks = {line.split()[0]: float(line.split()[1]) for line in out.splitlines() if line.split()[:1] in
+                 (["start"], ["end"])}
+        script = subprocess.run(["perf", "script", "-i", str(data), "-F", "time,ip,dso"], capture_output=True,
+                                text=True, check=True).stdout
+    counts = collections.Counter()
+    for line in script.splitlines():
+        parts = line.split()
+        if len(parts) < 3:
+            continue
+        t = float(parts[0].rstrip(":"))
+        if not marks["start"] <= t <= marks["end"]:
+            continue
+        dso = parts[-1].strip("()")
+        counts[_where(dso)] += 1
+    return counts
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--algos", nargs="+", default=None)
+    p.add_argument("--batches", nargs="+", type=int, default=[10, 64])
+    p.add_argument("--rounds", type=int, default=60)
+    p.add_argument("--tests", action="store_true", help="also the test-unit workload (batch: the unit's)")
+    p.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
+    a = p.parse_args(argv)
+    if a.one:
+        kind, algo, batch, rounds = a.one
+        workload(kind, algo, int(batch), int(rounds))
+        return 0
+    if shutil.which("perf") is None or subprocess.run(["perf", "record", "-q", "-o", "/dev/null", "true"],
+                                                      capture_output=True).returncode:
+        print("physics_share: perf cannot sample here (install linux-perf, or allow perf_event_open)",
+              file=sys.stderr)
+        return 2
+    import boxpush
+
+    algos = a.algos or boxpush.learner_names()
+    runs = [("train", algo, b) for algo in algos for b in a.batches]
+    if a.tests:  # the multiverse tests the learners of the paper's claim
+        from boxpush import multiverse as mv
+
+        tested = {job.algo for job in mv.plan("paper", decisions=["baseline"])[0]}
+        runs += [("test", algo, 50) for algo in algos if algo in tested]
+    print("| workload | algo | batch | samples | physics % | compiled % | libm % | python % | kernel % | other % "
+          "| run / physics |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for kind, algo, batch in runs:
+        c = sample(kind, algo, batch, a.rounds)
+        n = sum(c.values())
+        share = {k: 100 * v / n for k, v in c.items()}
+        cells = " | ".join(f"{share.get(k, 0):.1f}" for k in ("physics", "compiled", "libm", "libpython", "kernel"))
+        other = 100 - sum(share.get(k, 0) for k in ("physics", "compiled", "libm", "libpython", "kernel"))
+        print(f"| {kind} | {algo} | {batch} | {n:,} | {cells} | {other:.1f} | {n / max(c['physics'], 1):.2f} |",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
