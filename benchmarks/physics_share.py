@@ -132,7 +132,12 @@ def main(argv=None) -> int:
           "| run / physics |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for kind, algo, batch in runs:
-        c = sample(kind, algo, batch, a.rounds)
+        try:
+            c = sample(kind, algo, batch, a.rounds)
+        except subprocess.CalledProcessError as e:
+            print(f"physics_share: the {kind} run of {algo} at batch {batch} failed (exit {e.returncode}): "
+                  f"{(e.stderr or '').strip().splitlines()[-1:]}", file=sys.stderr)
+            return 2
         n = sum(c.values())
         share = {k: 100 * v / n for k, v in c.items()}
         cells = " | ".join(f"{share.get(k, 0):.1f}" for k in ("physics", "compiled", "libm", "libpython", "kernel"))

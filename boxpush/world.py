@@ -374,7 +374,7 @@ class Worlds:
                              (slot_io if slot_io is not None else self._io)._poses)
         return self._c_calls
 
-    def fused_arrays(self) -> dict:
+    def fused_arrays(self) -> tuple[dict, dict]:
         """The Worlds' own arrays a fused step reads and writes (`fused.Env`'s first fields),
         with `c_calls`' addresses and pose buffers, and the numbers it needs (`fused.Params`:
         worlds still in the Space, the pose fields' offsets in a batch read)."""
