@@ -4,15 +4,32 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv test lint bench reproduce html docs-check clean
+.PHONY: venv lock test lint bench reproduce html docs-check clean
 
+# `make venv` installs requirements.lock (every package pinned, with its hashes: the versions
+# that computed the committed results) and then the project itself, editable, without
+# touching those pins. `make venv LOCKED=0` installs from pyproject.toml's ranges instead.
+# `make lock` re-resolves the lock with uv (the newest versions within the ranges, for every
+# platform, CPython 3.11+) and regenerates environment.yml from it (tools/lock.py).
+LOCKED ?= 1
+QUIET_PIP := $(BIN)/python -m pip install --quiet --no-warn-script-location
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml requirements.lock
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,notebooks,cluster,docs]"
+ifeq ($(LOCKED),1)
+	$(QUIET_PIP) --require-hashes -r requirements.lock
+	PYTHONWARNINGS=ignore $(QUIET_PIP) --no-deps --no-build-isolation -e .
+else
+	PYTHONWARNINGS=ignore $(QUIET_PIP) -e ".[test,notebooks,cluster,docs]"
+endif
 	touch $(STAMP)
+
+lock: $(STAMP)
+	$(QUIET_PIP) "uv>=0.5"
+	$(BIN)/uv pip compile --quiet pyproject.toml --extra test --extra notebooks --extra cluster --extra docs \
+	    --generate-hashes --universal --python-version 3.11 -o requirements.lock
+	$(BIN)/python tools/lock.py
 
 # Unit tests (tests/test_hostile.py attacks every input), then the kernel and engine tests
 # again with numba's bounds checks on (its own cache folder, so the bounds-checked

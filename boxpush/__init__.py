@@ -23,21 +23,45 @@ if _sys.argv[:1] == ["-m"]:  # `python -m boxpush ...`: the package is imported 
     _signal.signal(_signal.SIGINT, _interrupted_early)
 
 from . import jitcache as _jitcache  # noqa: F401  first: it points numba's cache at this version's folder
-from .config import Config, ConfigError, Map, fig6_map, load_map, map_names
-from .env import BoxPushingEnv
-from .evaluation import evaluate, rounds_to_success
-from .files import FileFormatError, load_log, load_tables, save_log, save_tables
-from .learners import Learner, SingleQ, TabularLearner, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
-from .maps import test_maps
-from .multiverse import study_tables
-from .registry import get_learner, learner_names, register_learner
-from .rendering import draw_frame, render_round, save_gif, save_png
-from .reward import r_distance, r_obstacle, r_rotation, reward, rewards, total_reward
-from .schedule import Progress, job_cost
-from .state import N_STATES, decode_state, encode_state, encode_states
-from .sweep import Job, SweepError, make_jobs, run_sweep
-from .training import Tables, Trainer, TrainResult, train
-from .world import ACTION_LAYOUT, ACTION_NAMES, N_ACTIONS, Worlds, action_geometry, random_map
+
+# The public API, loaded on first use (PEP 562): `import boxpush` and `python -m boxpush --help`
+# then cost a few hundred milliseconds, not the seconds that numba, pandas and pymunk take.
+_EXPORTS = {
+    "config": ("Config", "ConfigError", "Map", "fig6_map", "load_map", "map_names"),
+    "env": ("BoxPushingEnv",),
+    "evaluation": ("evaluate", "rounds_to_success"),
+    "files": ("FileFormatError", "load_log", "load_tables", "save_log", "save_tables"),
+    "learners": ("Learner", "SingleQ", "TabularLearner", "TeamQ", "boltzmann_probabilities", "glie_epsilon",
+                 "q_update"),
+    "maps": ("test_maps",),
+    "multiverse": ("study_tables",),
+    "registry": ("get_learner", "learner_names", "register_learner"),
+    "rendering": ("draw_frame", "render_round", "save_gif", "save_png"),
+    "reward": ("r_distance", "r_obstacle", "r_rotation", "reward", "rewards", "total_reward"),
+    "schedule": ("Progress", "job_cost"),
+    "state": ("N_STATES", "decode_state", "encode_state", "encode_states"),
+    "sweep": ("Job", "SweepError", "make_jobs", "run_sweep"),
+    "training": ("Tables", "Trainer", "TrainResult", "train"),
+    "world": ("ACTION_LAYOUT", "ACTION_NAMES", "N_ACTIONS", "Worlds", "action_geometry", "random_map"),
+}
+_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+
+def __getattr__(name: str):
+    """Load a public name's module the first time the name is used."""
+    module = _HOME.get(name)
+    if module is None:
+        raise AttributeError(f"module 'boxpush' has no attribute {name!r}")
+    from importlib import import_module
+
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME))
+
 
 __version__ = "0.1.0"
 

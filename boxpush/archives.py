@@ -44,6 +44,10 @@ FORMAT_VERSION = 1
 """Version of the tables and checkpoint formats written here; files of a newer version are refused."""
 
 
+CHECKPOINT_NAME = "checkpoint.npz"
+"""The file name of a run's checkpoint (`boxpush.files.save_checkpoint`)."""
+
+
 def _version() -> str:
     from . import __version__  # late: the package imports this module while it is being built
 

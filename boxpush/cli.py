@@ -33,7 +33,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .cli_runs import cmd_evaluate, cmd_render, cmd_study, cmd_sweep, cmd_verdict
+from .archives import FileFormatError, _version
 from .cli_support import (
     CliError,
     _count_upto,
@@ -45,16 +45,11 @@ from .cli_support import (
     _test_rounds,
     _workers,
 )
-from .cli_train import cmd_train
 from .config import (
     MAX_SEEDS,
     ConfigError,
 )
-from .files import (
-    FileFormatError,
-    _version,
-)
-from .registry import learner_names
+from .registry import is_learner, learner_names
 from .runfolder import FolderError
 from .safeio import clip
 
@@ -80,13 +75,36 @@ class _Parser(argparse.ArgumentParser):
 
 MAP_HELP = "a map shipped with boxpush, by name (fig5, fig6), or the path of a JSON map file"
 SEEDS_METAVAR = "S"
+ALGO_HELP = ("the learner: the paper's 'single' (Sec. II) or 'team' (Sec. III), the built-in 'distributed', "
+             "'hysteretic' or 'lenient', or a registered plugin's")
 
 
-def _add_seed(parser: argparse.ArgumentParser, help: str) -> None:
+def _add_seed(parser: argparse.ArgumentParser, help: str, several: bool = True) -> None:
     """The one seed grammar of every command: ``--seed S [S ...]``, and ``--seed`` may repeat
     (``--seed 0 1 2`` == ``--seed 0 --seed 1 --seed 2``); commands that use one seed check it."""
     parser.add_argument("--seed", type=_seed, nargs="+", action="extend", metavar=SEEDS_METAVAR,
-                        help=help + "; several: --seed 0 1 2 (or --seed 0 --seed 1 ...)")
+                        help=help + ("; several: --seed 0 1 2 (or --seed 0 --seed 1 ...)" if several else ""))
+
+
+def _algo(name: str) -> str:
+    """argparse type of --algo: a registered learner's name, looked up when a value is given, so
+    that building the parser (and --help) does not import the learners and numba (argparse
+    `choices` would: it lists them in every help text it expands)."""
+    if not is_learner(name):
+        raise argparse.ArgumentTypeError(f"invalid choice: {name!r} (choose from {', '.join(learner_names())})")
+    return name
+
+
+def _command(module: str, name: str):
+    """Command `name` of `boxpush.<module>`, imported only when it runs (``--help`` stays fast)."""
+
+    def run(args, argv, where):
+        from importlib import import_module
+
+        return getattr(import_module(f"boxpush.{module}"), name)(args, argv, where)
+
+    run.__name__ = run.__qualname__ = name
+    return run
 
 
 def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
@@ -97,10 +115,11 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,sweep,study,verdict}", required=True)
 
     t = sub.add_parser("train", help="train one team per seed; resumable", description=TRAIN_HELP,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)
-    t.add_argument("--algo", choices=learner_names(), help="the learner: 'single' (Sec. II), 'team' (Sec. III) "
-                   "or another registered one; "
-                   "required for a new run, overrides the config file's algorithm")
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       usage=f"{prog} train --algo ALGO --out DIR [options]\n"
+                             f"       {prog} train --out DIR --resume [options]")
+    t.add_argument("--algo", type=_algo, metavar="ALGO", help=ALGO_HELP + "; required for a new "
+                   "run (not with --resume, or when --config names one), overrides the config file's algorithm")
     t.add_argument("--rounds", type=_rounds, metavar="N", help="training rounds (default: the config's, 10000)")
     t.add_argument("--max-steps", type=_steps, metavar="M", help="steps per round at most (default: 5000)")
     _add_seed(t, "seeds, one independent team each (default: one seed, 0)")
@@ -108,23 +127,30 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     t.add_argument("--checkpoint-every", type=_rounds, metavar="K",
                    help="rounds per chunk and checkpoint: sets Config.sync_rounds = K (default: the config's, 100)")
     t.add_argument("--config", metavar="FILE.json", help="a JSON object of Config fields; flags override it")
+    t.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="a Config field and its value (JSON, e.g. tau_min=0.1 or glie_exponent=1); repeatable; "
+                   "overrides --config")
     g = t.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="go on from the checkpoint in DIR (or start if DIR is new)")
     g.add_argument("--force", action="store_true", help="replace the run already in DIR")
-    t.set_defaults(func=cmd_train)
+    t.set_defaults(func=_command("cli_train", "cmd_train"))
 
     e = sub.add_parser("evaluate", help="test tables on a fixed map (Figs. 6-7)",
                        description="Run test rounds on a fixed map from the given tables; every round starts "
                        "from them. Writes DIR/evaluation.csv (one row per team and round) and DIR/run.json.")
-    e.add_argument("--tables", required=True, metavar="FILE", help="tables.npz from 'train'")
+    e.add_argument("--tables", metavar="FILE", help="tables.npz from 'train' (or --zero-tables ALGO)")
     e.add_argument("--map", required=True, metavar="NAME|FILE", help=MAP_HELP)
     e.add_argument("--rounds", type=_test_rounds, required=True, metavar="N", help="test rounds per team")
     e.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
     e.add_argument("--max-steps", type=_steps, metavar="M", help="steps per round at most (default: the tables')")
-    _add_seed(e, "seed of the test rounds' random streams, one (default 0)")
+    e.add_argument("--zero-tables", metavar="ALGO", type=_algo,
+                   help="test untrained robots: zero tables of this learner (the config of --config or the "
+                   "defaults) instead of --tables")
+    e.add_argument("--config", metavar="FILE.json", help="with --zero-tables: a JSON object of Config fields")
+    _add_seed(e, "seed of the test rounds' random streams, one (default 0)", several=False)
     e.add_argument("--no-learn", action="store_true", help="freeze the tables during the test rounds")
     e.add_argument("--force", action="store_true", help="replace results already in DIR")
-    e.set_defaults(func=cmd_evaluate)
+    e.set_defaults(func=_command("cli_runs", "cmd_evaluate"))
 
     r = sub.add_parser("render", help="draw one round as an animated GIF",
                        description="Play one round on a fixed map with the given tables and save it as a GIF.")
@@ -132,20 +158,21 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     r.add_argument("--map", required=True, metavar="NAME|FILE", help=MAP_HELP)
     r.add_argument("--out", required=True, metavar="FILE.gif", help="the animation to write")
     r.add_argument("--team", type=_seed, default=0, metavar="K", help="which team of the tables (default 0)")
-    _add_seed(r, "seed of the round's random streams, one (default 0)")
+    _add_seed(r, "seed of the round's random streams, one (default 0)", several=False)
     r.add_argument("--every", type=_steps, default=10, metavar="E", help="draw every E-th step (default 10)")
     r.add_argument("--max-steps", type=_steps, metavar="M", help="steps at most (default: the tables')")
     r.add_argument("--no-learn", action="store_true", help="freeze the tables during the round")
     r.add_argument("--force", action="store_true", help="replace FILE.gif if it exists")
-    r.set_defaults(func=cmd_render)
+    r.set_defaults(func=_command("cli_runs", "cmd_render"))
 
     w = sub.add_parser("sweep", help="a grid of algorithms x seeds x config values, on all cores or Dask",
                        description="Run every (algorithm, config values, seed batch) job of a grid on a local "
                        "process pool (default: all cores) or a Dask cluster (--scheduler). Results go into the "
                        "results cache (default data/cache), so a rerun skips finished jobs; a failing job is "
                        "retried once and then reported. Prints one summary row per job.")
-    w.add_argument("--algo", nargs="+", choices=learner_names(), default=["single", "team"],
-                   help="algorithms (default the paper's two, single and team)")
+    w.add_argument("--algo", nargs="+", type=_algo, metavar="ALGO", default=["single", "team"],
+                   help="algorithms, each " + ALGO_HELP.removeprefix("the learner: ") + " (default the paper's two, "
+                   "single and team)")
     _add_seed(w, "seeds, one independent team each (required)")
     w.add_argument("--rounds", type=_rounds, required=True, metavar="N", help="training rounds per job")
     w.add_argument("--max-steps", type=_steps, metavar="M", help="steps per round at most (default 5000)")
@@ -161,7 +188,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     w.add_argument("--cache", metavar="DIR", help="results cache folder (default data/cache)")
     w.add_argument("--out", metavar="DIR", help="also write the combined train.csv and test.csv here")
     w.add_argument("--force", action="store_true", help="replace train.csv and test.csv already in --out DIR")
-    w.set_defaults(func=cmd_sweep)
+    w.set_defaults(func=_command("cli_runs", "cmd_sweep"))
 
     st = sub.add_parser("study", help="compute every experiment of the companion notebooks",
                         description="Compute the companion's experiments (Figs. 6-7, the sensitivity study, "
@@ -175,13 +202,13 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     st.add_argument("--no-multiverse", action="store_true",
                     help="skip the pre-registered multiverse of map families x test protocols x decisions that "
                     "notebooks 05-08 read (boxpush.multiverse; the longest part at paper scale)")
-    st.set_defaults(func=cmd_study)
+    st.set_defaults(func=_command("cli_runs", "cmd_study"))
 
     v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",
                        description="Judge the paper's claims in every world of the multiverse (map family x "
                        "test protocol x learning on/off x training decision; boxpush.multiverse) by the "
                        "pre-registered rules of boxpush.verdict, from the test rounds in the results cache. "
-                       "Prints the headline world, in how many worlds each claim holds, the counts per "
+                       "Prints the headline world, in how many worlds each claim is reproduced, the counts per "
                        "decision and what each verdict hinges on. Without --compute it uses the decisions "
                        "complete in the cache.")
     v.add_argument("--scale", choices=["paper", "quick"], default="paper", help="default paper")
@@ -195,7 +222,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     v.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --compute: a Dask scheduler instead")
     v.add_argument("--out", metavar="DIR", help="also write verdicts.csv (every world) and robustness.csv here")
     v.add_argument("--force", action="store_true", help="replace the CSV files already in --out DIR")
-    v.set_defaults(func=cmd_verdict)
+    v.set_defaults(func=_command("cli_runs", "cmd_verdict"))
     return p
 
 

@@ -22,6 +22,7 @@ from .cli_support import (
     _one_seed,
     _out_folder,
     _versions,
+    config_values,
 )
 from .config import (
     MAX_SEEDS,
@@ -33,12 +34,14 @@ from .files import (
     FORMAT_VERSION,
     _version,
     atomic_write,
+    load_config,
     load_tables,
     save_log,
     write_json,
 )
 from .runfolder import Staging, locked, output_dir, output_file
-from .safeio import InputError, clip, loads, short
+from .safeio import clip, short
+from .training import Tables
 
 # --------------------------------------------------------------------------- evaluate, render
 
@@ -46,7 +49,7 @@ from .safeio import InputError, clip, loads, short
 def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
     """``evaluate``: test rounds on a fixed map; writes evaluation.csv and run.json."""
     out = output_dir(args.out)
-    tables = load_tables(args.tables)
+    tables = _tables_to_test(args)
     config = tables.config.replace(max_steps=args.max_steps) if args.max_steps else tables.config
     scene = _load_map(args.map, config)
     with locked(out):
@@ -58,7 +61,8 @@ def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
                           on_round=bar.update)
         staging = Staging(out)
         work = staging.fresh()  # both files complete beside the old ones, then swapped in
-        info = {"tables": str(args.tables), "map": scene.to_dict(), "learn": not args.no_learn, "seed": seed}
+        info = {"tables": str(args.tables) if args.tables else f"zero {tables.algo} tables",
+                "map": scene.to_dict(), "learn": not args.no_learn, "seed": seed}
         try:
             save_log(work / EVALUATION_FILE, ev, config=config, seeds=tables.seeds, info=info)
             write_json(work / RUN_FILE, {
@@ -74,6 +78,18 @@ def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
     print(f"evaluated {len(tables.q)} team(s) x {args.rounds} rounds on map {scene.name!r}: success rate "
           f"{ev.success.mean():.3f}, mean steps {ev.steps.mean():.1f}; wrote {out / EVALUATION_FILE}")
     return 0
+
+
+def _tables_to_test(args) -> Tables:
+    """evaluate's tables: the --tables file, or one team's zero tables of --zero-tables ALGO."""
+    if (args.tables is None) == (args.zero_tables is None):
+        raise CliError("give one of --tables FILE or --zero-tables ALGO")
+    if args.config and not args.zero_tables:
+        raise CliError("--config goes with --zero-tables (a tables file holds its own config)")
+    if args.tables:
+        return load_tables(args.tables)
+    base = load_config(args.config) if args.config else Config()
+    return Tables.zeros(args.zero_tables, base.replace(algorithm=args.zero_tables), k=1)
 
 
 def cmd_render(args, argv: Sequence[str], prog: str) -> int:
@@ -106,29 +122,13 @@ def _grid(items: Sequence[str], base: Config, args=None) -> dict[str, list]:
     """--set FIELD=V1,V2 values as a grid, each value checked by building a Config with it."""
     grid: dict[str, list] = {}
     for item in items:
-        field, sep, values = item.partition("=")
-        if not sep or not field or not values:
-            raise CliError(f"--set {short(item)}: expected FIELD=V1,V2,...")
-        if field in _SET_CLASHES:
-            raise CliError(f"--set {field}: clashes with {_SET_CLASHES[field]}; use that instead")
-        if field == "max_steps" and args is not None and args.max_steps is not None:
+        if item.partition("=")[0] == "max_steps" and args is not None and args.max_steps is not None:
             raise CliError("--set max_steps: clashes with --max-steps; give one of them")
+        field, parsed = config_values(item, base, _SET_CLASHES, several=True)
         if field in grid:
             raise CliError(f"--set {field}: given twice; list all its values in one --set")
-        parsed = []
-        for text in values.split(","):
-            try:
-                v = loads(text, f"--set {field}")
-            except InputError:
-                v = text
-            parsed.append(tuple(v) if isinstance(v, list) else v)
         if len(set(map(repr, parsed))) != len(parsed):
-            raise CliError(f"--set {field}: a value is repeated ({short(values)})")
-        for v in parsed:
-            try:
-                base.replace(**{field: v})
-            except TypeError:
-                raise CliError(f"--set {field}: Config has no field {short(field)}") from None
+            raise CliError(f"--set {field}: a value is repeated ({short(item.partition('=')[2])})")
         grid[field] = parsed
     return grid
 
@@ -183,6 +183,7 @@ def _sweep_targets(args) -> tuple[Path | None, Path]:
 
 
 def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
+    from .schedule import Progress
     from .sweep import SweepError, make_jobs, run_sweep
 
     if len(set(args.seed)) != len(args.seed):
@@ -199,7 +200,10 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
         _check_scheduler(args.scheduler)
     jobs = make_jobs(args.algo, args.seed, args.rounds, grid, seeds_per_job=args.seeds_per_job,
                      test_rounds=args.test_rounds, test_before=args.test_before)
-    bar = tqdm(total=len(jobs), unit="job", disable=not sys.stderr.isatty(), desc="sweep")
+    # On a terminal, a bar and the jobs' lines at the end; piped (a log, CI, nohup), a line per
+    # job as it ends, with the ETA (`schedule.Progress`), so a long sweep is never silent.
+    progress = None if sys.stderr.isatty() else Progress(sys.stderr)
+    bar = tqdm(total=len(jobs), unit="job", disable=progress is not None, desc="sweep")
     lines = []
 
     def done(job, how):
@@ -208,7 +212,7 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
 
     try:
         res = run_sweep(jobs, base=base, cache=cache, workers=args.workers, scheduler=args.scheduler,
-                        on_done=done)
+                        on_done=done, progress=progress)
     except SweepError as e:
         job, err = next(iter(e.failures.items()))
         raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)} "
@@ -216,8 +220,9 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
                        "the other jobs are in the cache") from None
     finally:
         bar.close()
-    for line in lines:
-        print(line, file=sys.stderr)
+    if progress is None:
+        for line in lines:
+            print(line, file=sys.stderr)
     keys = ["algo", *grid]
     summary = res["train"].groupby(keys, sort=False).agg(rounds=("round", "size"), success=("success", "mean"),
                                                           steps=("steps", "mean"))
@@ -285,6 +290,7 @@ def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
     from . import multiverse as M
     from .multiverse_figures import verdict_counts
     from .schedule import Progress
+    from .verdict import OUTCOMES
 
     out = _results_folder(args, VERDICT_FILES)
     if args.scheduler:
@@ -301,8 +307,8 @@ def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
     with pd.option_context("display.width", 200, "display.max_colwidth", 60):
         print("\nheadline world (random11, tau restarting, learning on, baseline decisions):")
         print(head[["claim", "metric", "estimate", "ci_low", "ci_high", "verdict"]].to_string(index=False))
-        print(f"\nin how many worlds each claim holds, on {args.metric}:")
-        print(table[["claim", "holds", "partly", "not", "inconclusive", "worlds"]].to_string(index=False))
+        print(f"\nin how many worlds each claim is reproduced, on {args.metric}:")
+        print(table[["claim", *OUTCOMES, "worlds"]].to_string(index=False))
         print(verdict_counts(judged, args.metric, by=("decision",)).to_string(index=False))
     for _, r in table.iterrows():
         print(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from .archives import CHECKPOINT_NAME, _version
 from .config import (
     INT_RANGES,
     MAX_SEED,
@@ -23,11 +24,7 @@ from .config import (
     Map,
     load_map,
 )
-from .files import (
-    CHECKPOINT_NAME,
-    _version,
-)
-from .safeio import short
+from .safeio import InputError, loads, short
 
 RUN_FILE = "run.json"
 TABLES_FILE = "tables.npz"
@@ -145,6 +142,30 @@ def _clear_stale_temporaries(out: Path) -> None:
         for p in out.glob(f".{n}.*.tmp"):
             with contextlib.suppress(FileNotFoundError):
                 p.unlink()
+
+
+def config_values(item: str, base: Config, clashes: dict, *, several: bool) -> tuple[str, list]:
+    """A --set item, FIELD=VALUE (FIELD=V1,V2,... when `several`): the field and its values
+    (each JSON, or else a bare string), each checked by building a Config with it; a field in
+    `clashes` is refused, naming the flag that sets it."""
+    field, sep, text = item.partition("=")
+    if not sep or not field or not text:
+        raise CliError(f"--set {short(item)}: expected {'FIELD=V1,V2,...' if several else 'FIELD=VALUE'}")
+    if field in clashes:
+        raise CliError(f"--set {field}: clashes with {clashes[field]}; use that instead")
+    values = []
+    for part in text.split(",") if several else [text]:
+        try:
+            v = loads(part, f"--set {field}")
+        except InputError:
+            v = part
+        values.append(tuple(v) if isinstance(v, list) else v)
+    for v in values:
+        try:
+            base.replace(**{field: v})
+        except TypeError:
+            raise CliError(f"--set {field}: Config has no field {short(field)}") from None
+    return field, values
 
 
 def _load_map(path: str, config: Config) -> Map:

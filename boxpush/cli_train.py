@@ -22,6 +22,7 @@ from .cli_support import (
     _out_folder,
     _StopSignals,
     _versions,
+    config_values,
 )
 from .config import (
     Config,
@@ -48,9 +49,27 @@ from .training import Trainer
 # --------------------------------------------------------------------------- train
 
 
+_SET_CLASHES = {"algorithm": "--algo", "rounds": "--rounds", "max_steps": "--max-steps",
+                "sync_rounds": "--checkpoint-every"}
+"""Config fields that train's --set may not change, and the flag that sets them instead."""
+
+
+def _settings(items: Sequence[str], base: Config) -> dict:
+    """train's --set FIELD=VALUE items as Config changes."""
+    settings: dict = {}
+    for item in items:
+        field, (value,) = config_values(item, base, _SET_CLASHES, several=False)
+        if field in settings:
+            raise CliError(f"--set {field}: given twice")
+        settings[field] = value
+    return settings
+
+
 def _requested(args) -> tuple[str | None, Config]:
-    """The algo and config the flags ask for (algo None if --algo was not given)."""
+    """The algo and config the flags ask for (algo None if --algo was not given): the config
+    file, then --set, then the flags."""
     base = load_config(args.config) if args.config else Config()
+    base = base.replace(**_settings(args.set, base))
     changes = {"max_steps": args.max_steps, "rounds": args.rounds, "sync_rounds": args.checkpoint_every,
                "algorithm": args.algo}
     return args.algo, base.replace(**{k: v for k, v in changes.items() if v is not None})
@@ -67,7 +86,7 @@ def _mismatches(args, t: dict) -> list[str]:
         if asked is not None and asked != had:
             shown = " ".join(f"{flag} {s}" for s in had) if flag == "--seed" else f"{flag} {had}"
             diffs.append(f"{flag} differs (the run has {shown})")
-    if args.config:
+    if args.config or args.set:
         _, want = _requested(args)
         want = want.replace(algorithm=t["algo"], rounds=args.rounds or t["config"].rounds,
                             max_steps=args.max_steps or t["config"].max_steps,
@@ -75,7 +94,9 @@ def _mismatches(args, t: dict) -> list[str]:
         a, b = want.to_dict(), t["config"].to_dict()
         fields = [k for k in a if a[k] != b[k]]
         if fields:
-            diffs.append(f"--config {args.config} differs in {', '.join(fields)}")
+            given = " and ".join(filter(None, [f"--config {args.config}" if args.config else "",
+                                                "--set" if args.set else ""]))
+            diffs.append(f"{given} differs in {', '.join(fields)}")
     return diffs
 
 

@@ -46,6 +46,7 @@ import numpy as np
 import pandas as pd
 
 from .archives import (
+    CHECKPOINT_NAME,
     FORMAT_VERSION,
     FileFormatError,
     _names,
@@ -77,9 +78,6 @@ LOG_VERSION = 2
 ``pandas.read_csv(path)`` with no options) and its metadata in the sidecar ``NAME.json``
 beside it (``log.csv`` -> ``log.csv.json``). 1: the metadata as a ``# {json}`` first line of
 the CSV itself; still read by `load_log`, and `convert_log` rewrites such a file as version 2."""
-
-CHECKPOINT_NAME = "checkpoint.npz"
-"""File name of a run folder's checkpoint."""
 
 LOG_DTYPES = {"seed": "int64", "round": "int64", "steps": "int64", "success": "bool",
               "return": "float64", "final_distance": "float64"}

@@ -23,10 +23,9 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import time
 from pathlib import Path
-
-import numba
 
 PACKAGE = Path(__file__).resolve().parent
 COMPILED = ("kernels.py", "fused.py", "world.py", "learners/*.py")
@@ -82,8 +81,9 @@ def configure() -> Path:
         folder = root / folder_name
         if root.parent.parent == PACKAGE:
             _prune(root, folder_name)
-    os.environ["NUMBA_CACHE_DIR"] = str(folder)
-    numba.config.CACHE_DIR = str(folder)
+    os.environ["NUMBA_CACHE_DIR"] = str(folder)  # numba reads it when it is first imported
+    if "numba" in sys.modules:  # already imported (by the user's code): tell its config too
+        sys.modules["numba"].config.CACHE_DIR = str(folder)
     return folder
 
 

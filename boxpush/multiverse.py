@@ -43,7 +43,7 @@ from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
 from .sweep import Job, _executor, record_training
 from .tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
 from .training import Tables, train
-from .verdict import CLAIMS, Rules, judge_world, normalise
+from .verdict import CLAIMS, OUTCOMES, Rules, judge_world, normalise
 
 PROTOCOL = 2
 """Version of what `run_unit` does with a unit; part of every test unit's cache key (2: the
@@ -414,22 +414,21 @@ def _flips(g: pd.DataFrame, column: str) -> str:
 
 
 def robustness_table(judged: pd.DataFrame, metric: str = "steps") -> pd.DataFrame:
-    """Per claim, on `metric`: in how many worlds it holds (reproduced), is partly
-    reproduced, not reproduced, inconclusive, out of how many; the world dimensions it
-    hinges on: a dimension whose value alone flips "holds" between two worlds that agree in
-    every other dimension (with the number of such flipping groups); and, in the same way,
-    the dimensions the verdict moves with (any change of outcome, e.g. partly to
-    inconclusive), which says what a "never holds" depends on."""
+    """Per claim, on `metric`: in how many worlds it is reproduced, partly reproduced, not
+    reproduced, inconclusive (the columns are `verdict.OUTCOMES`, the words of the verdicts
+    themselves), out of how many; the world dimensions it hinges on: a dimension whose value
+    alone flips "reproduced" between two worlds that agree in every other dimension (with the
+    number of such flipping groups); and, in the same way, the dimensions the verdict moves
+    with (any change of outcome, e.g. partly to inconclusive), which says what a claim that is
+    never reproduced depends on."""
     rows = []
     for claim, g in judged[judged["metric"] == metric].groupby("claim", sort=False):
         counts = g["verdict"].value_counts()
-        g = g.assign(holds=g["verdict"] == "reproduced")
-        hinges = _flips(g, "holds") or ("nothing: it holds in every world" if g["holds"].all()
-                                        else "nothing: it holds in no world")
-        rows.append({"claim": claim, "paper": CLAIMS[claim], "holds": int(counts.get("reproduced", 0)),
-                     "partly": int(counts.get("partly", 0)), "not": int(counts.get("not reproduced", 0)),
-                     "inconclusive": int(counts.get("inconclusive", 0)), "worlds": len(g),
-                     "hinges on": hinges, "verdict moves with": _flips(g, "verdict") or "nothing"})
+        g = g.assign(reproduced=g["verdict"] == "reproduced")
+        hinges = _flips(g, "reproduced") or ("nothing: reproduced in every world" if g["reproduced"].all()
+                                             else "nothing: reproduced in no world")
+        rows.append({"claim": claim, "paper": CLAIMS[claim], **{o: int(counts.get(o, 0)) for o in OUTCOMES},
+                     "worlds": len(g), "hinges on": hinges, "verdict moves with": _flips(g, "verdict") or "nothing"})
     return pd.DataFrame(rows)
 
 

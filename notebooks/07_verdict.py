@@ -89,13 +89,13 @@ with pd.option_context("display.max_colwidth", None):
     display(head[["claim", "metric", "estimate", "ci_low", "ci_high", "bound", "seeds", "verdict"]].round(3))
 
 # %% [markdown]
-# ## In how many worlds does each claim hold?
+# ## In how many worlds is each claim reproduced?
 #
 # Per claim, on the paper's own measure (steps): the count of worlds per outcome, and the
-# dimensions whose value alone flips "holds" between two worlds that agree in every other
+# dimensions whose value alone flips "reproduced" between two worlds that agree in every other
 # dimension ("hinges on", with the number of such groups of worlds), and, the same way, the
 # dimensions whose value alone changes the verdict at all ("verdict moves with": what a
-# claim that never holds still depends on, e.g. partly on one family, inconclusive on
+# claim that is never reproduced still depends on, e.g. partly on one family, inconclusive on
 # another). The second column was added after the first paper-scale results: it summarises
 # the pre-registered verdicts, it does not change them.
 
@@ -220,7 +220,8 @@ print(f"scripted team: success {scripted['success']} after {scripted['steps']} s
 
 # %%
 for _, r in multiverse.robustness_table(judged, "steps").iterrows():
-    print(f"{r['claim']}: holds in {r['holds']} of {r['worlds']} worlds (partly {r['partly']}, not {r['not']}, "
+    print(f"{r['claim']}: reproduced in {r['reproduced']} of {r['worlds']} worlds (partly {r['partly']}, "
+          f"not reproduced {r['not reproduced']}, "
           f"inconclusive {r['inconclusive']}); headline: "
           + ", ".join(f"{m} {v}" for m, v in head[head["claim"] == r["claim"]][["metric", "verdict"]].values))
 if scale != "paper":

@@ -3,6 +3,7 @@
 import importlib.util
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -21,11 +22,15 @@ TINY = ["--algo", "single", "--rounds", "2", "--max-steps", "20"]
 KILL_RUN = ["train", "--algo", "single", "--rounds", "60", "--max-steps", "150", "--checkpoint-every", "5",
             "--seed", "3", "--seed", "8"]
 
+HANG = 1800.0
+"""Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
+machine three times slower under load stays far below it)."""
+
 
 def boxpush(*args, cwd) -> subprocess.CompletedProcess:
     """Run ``python -m boxpush ARGS`` in `cwd`, stdin closed, output captured."""
     return subprocess.run([sys.executable, "-m", "boxpush", *args], cwd=cwd, env=ENV, capture_output=True,
-                          text=True, stdin=subprocess.DEVNULL, timeout=120)
+                          text=True, stdin=subprocess.DEVNULL, timeout=HANG)
 
 
 def start(*args, cwd) -> subprocess.Popen:
@@ -43,7 +48,7 @@ def assert_one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> st
     return lines[0]
 
 
-def wait_for_checkpoint(folder: Path, proc: subprocess.Popen, rounds: int, timeout: float = 90.0) -> int:
+def wait_for_checkpoint(folder: Path, proc: subprocess.Popen, rounds: int, timeout: float = HANG) -> int:
     """Poll until the checkpoint in `folder` has at least `rounds` rounds done; returns them."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -136,10 +141,57 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(bad_input_runs, file
 
 def test_help_of_every_command(tmp_path):
     """--help works for the program and each command, with status 0."""
-    for args in ([], ["train"], ["evaluate"], ["render"]):
+    for args in ([], ["train"], ["evaluate"], ["render"], ["sweep"], ["study"], ["verdict"]):
         r = boxpush(*args, "--help", cwd=tmp_path)
         assert r.returncode == 0 and r.stdout.startswith("usage: python -m boxpush") and r.stderr == ""
-        assert "--out" in r.stdout if args else "train" in r.stdout
+        assert {(): "train", ("study",): "--scale"}.get(tuple(args), "--out") in r.stdout
+
+
+def test_help_loads_neither_the_learners_nor_numba():
+    """Building the parser and printing every command's help imports no learner, numba, pandas or pymunk."""
+    code = ("import sys\nfrom boxpush.cli import build_parser\np = build_parser()\n"
+            "for c in ('train', 'evaluate', 'render', 'sweep', 'study', 'verdict'):\n"
+            "    p._subparsers._group_actions[0].choices[c].format_help()\n"
+            "print(sorted(m for m in ('numba', 'pandas', 'pymunk', 'boxpush.learners') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], env=ENV, capture_output=True, text=True, timeout=HANG)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", (r.stdout, r.stderr)
+
+
+def test_help_names_every_built_in_learner_and_the_usage_matches_it(tmp_path):
+    """train's help names each built-in learner; its usage shows --algo as needed for a new run, not on --resume."""
+    from boxpush.registry import learner_names
+
+    r = boxpush("train", "--help", cwd=tmp_path)
+    assert all(f"'{name}'" in r.stdout for name in learner_names())
+    usage = r.stdout.split("\n\n")[0]
+    assert "train --algo ALGO --out DIR" in usage and "train --out DIR --resume" in usage
+    one = boxpush("evaluate", "--help", cwd=tmp_path).stdout
+    assert "several" not in one and "several" in boxpush("train", "--help", cwd=tmp_path).stdout
+
+
+def test_train_set_changes_config_fields_and_refuses_clashes(tmp_path):
+    """train --set FIELD=VALUE sets Config fields (run.json shows them); a clash with a flag or a bad field exits 2."""
+    r = boxpush("train", *TINY, "--set", "tau_min=0.5", "--set", "glie_exponent=1", "--out", "run", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    config = json.loads((tmp_path / "run" / "run.json").read_text())["config"]
+    assert config["tau_min"] == 0.5 and config["glie_exponent"] == 1.0
+    for bad, says in ((["--set", "rounds=3"], "clashes with --rounds"), (["--set", "nope=1"], "no field 'nope'"),
+                      (["--set", "tau_min=0.1", "--set", "tau_min=0.2"], "given twice")):
+        line = assert_one_line_error(boxpush("train", *TINY, *bad, "--out", "other", cwd=tmp_path))
+        assert says in line and not (tmp_path / "other").exists()
+
+
+def test_evaluate_tests_zero_tables_of_a_learner(tmp_path, files):
+    """evaluate --zero-tables ALGO tests untrained robots; giving both or neither of --tables/--zero-tables exits 2."""
+    r = boxpush("evaluate", "--zero-tables", "team", "--map", str(files / "easy.json"), "--rounds", "2",
+                "--max-steps", "30", "--out", "zero", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    run = json.loads((tmp_path / "zero" / "run.json").read_text())
+    assert run["algo"] == "team" and run["tables"] == "zero team tables" and run["config"]["max_steps"] == 30
+    for both in ([], ["--tables", str(files / "tables.npz"), "--zero-tables", "single"]):
+        line = assert_one_line_error(boxpush("evaluate", *both, "--map", "fig6", "--rounds", "1", "--out", "o",
+                                             cwd=tmp_path))
+        assert "one of --tables FILE or --zero-tables ALGO" in line and not (tmp_path / "o").exists()
 
 
 def test_train_writes_tables_log_and_run_json_quietly(tmp_path):
@@ -217,7 +269,7 @@ def test_sigkill_then_resume_ends_bit_identical_to_an_unbroken_run(tmp_path):
     assert not (tmp_path / "cut" / "tables.npz").exists()
     resumed = boxpush(*KILL_RUN, "--out", "cut", "--resume", cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
-    _, err = unbroken.communicate(timeout=120)
+    _, err = unbroken.communicate(timeout=HANG)
     assert unbroken.returncode == 0, err
     for name in ("tables.npz", "log.csv"):
         assert (tmp_path / "cut" / name).read_bytes() == (tmp_path / "full" / name).read_bytes(), name
@@ -253,7 +305,7 @@ def test_stop_signal_keeps_a_checkpoint_and_exits_cleanly(tmp_path, sig, status)
     try:
         wait_for_checkpoint(tmp_path / "run", proc, 2)
         proc.send_signal(sig)
-        out, err = proc.communicate(timeout=60)
+        out, err = proc.communicate(timeout=HANG)
     finally:
         proc.kill()
     assert proc.returncode == status, err
@@ -272,11 +324,12 @@ def test_sweep_runs_a_grid_prints_a_summary_and_reuses_the_cache(tmp_path):
             "--out", str(tmp_path / "o")]
     first = boxpush(*args, cwd=tmp_path)
     assert first.returncode == 0, first.stderr
-    assert "0.01" in first.stdout and "0.20" in first.stdout and first.stderr.count("ran:") == 2
+    assert "0.01" in first.stdout and "0.20" in first.stdout
+    assert re.findall(r"^\[[12]/2\] +\d+s (\w+) ", first.stderr, re.M) == ["ran", "ran"]  # piped: a line per job
     refused = boxpush(*args, cwd=tmp_path)  # --out holds train.csv now: not overwritten without --force
     assert refused.returncode == 2 and "--force" in refused.stderr
     again = boxpush(*args, "--force", cwd=tmp_path)
-    assert again.returncode == 0 and again.stderr.count("cached:") == 2
+    assert again.returncode == 0 and "2 jobs: 2 cached, 0 to run" in again.stderr
     assert (tmp_path / "o" / "train.csv").exists()
 
 
@@ -347,7 +400,7 @@ def test_verdict_prints_the_headline_and_counts_and_writes_its_tables(tmp_path):
     args = ["verdict", "--scale", "quick", "--decision", "baseline", "--decision", "3x training"]
     r = boxpush(*args, "--compute", "--out", "v", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "headline world" in r.stdout and "in how many worlds each claim holds, on steps" in r.stdout
+    assert "headline world" in r.stdout and "in how many worlds each claim is reproduced, on steps" in r.stdout
     for claim in ("single improves", "team flat", "single better", "team improves"):
         assert f"{claim}: hinges on" in r.stdout
     import pandas as pd
@@ -356,7 +409,7 @@ def test_verdict_prints_the_headline_and_counts_and_writes_its_tables(tmp_path):
     assert set(judged["decision"]) == {"baseline", "3x training"} and set(judged["metric"]) == {
         "steps", "success", "distance"}
     table = pd.read_csv(tmp_path / "v" / "robustness.csv")
-    assert (table[["holds", "partly", "not", "inconclusive"]].sum(axis=1) == table["worlds"]).all()
+    assert (table[["reproduced", "partly", "not reproduced", "inconclusive"]].sum(axis=1) == table["worlds"]).all()
     before = (tmp_path / "v" / "verdicts.csv").read_bytes()
     line = assert_one_line_error(boxpush(*args, "--out", "v", cwd=tmp_path))  # now read from the cache
     assert "already holds verdicts.csv, robustness.csv; use --force" in line

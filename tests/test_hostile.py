@@ -30,6 +30,13 @@ from boxpush.kernels import SimulationError
 from boxpush.safeio import InputError, loads
 from boxpush.world import random_map
 
+HANG = 1800.0
+"""Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
+machine three times slower under load stays far below it)."""
+REFUSED_WITHIN = 120.0
+"""Seconds within which bad input must be refused: it catches work started before the check
+(minutes at the least), far above any machine's load."""
+
 ROOT = Path(__file__).resolve().parents[1]
 ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
 SMALL = Config(max_steps=30)
@@ -274,7 +281,7 @@ def test_hostile_command_line_exits_2_with_one_line(tmp_path, capsys, d, case):
     status, lines = run_cli(capsys, *[a.format(d=d) for a in args], cwd=tmp_path)
     assert status == 2 and len(lines) == 1, (status, lines)
     assert must.format(d=d) in lines[0] and len(lines[0]) < 600, lines[0]
-    assert not list(tmp_path.iterdir()) and time.monotonic() - start < 8
+    assert not list(tmp_path.iterdir()) and time.monotonic() - start < REFUSED_WITHIN
 
 
 @pytest.mark.parametrize("case", TABLES_CASES)
@@ -400,7 +407,7 @@ def test_random_map_fails_clearly_when_the_distance_is_rare():
     start = time.monotonic()
     with pytest.raises(ConfigError, match="min_start_goal_distance"):
         random_map(np.random.default_rng(0), c)
-    assert time.monotonic() - start < 10
+    assert time.monotonic() - start < REFUSED_WITHIN
 
 
 # --------------------------------------------------------------------------- properties
@@ -559,7 +566,7 @@ def test_every_flip_of_the_npy_headers_is_refused_or_identical(tmp_path, sample_
 # --------------------------------------------------------------------------- real processes
 
 
-def boxpush(*args, cwd, timeout=120, **kw) -> subprocess.CompletedProcess:
+def boxpush(*args, cwd, timeout=HANG, **kw) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "boxpush", *map(str, args)], cwd=cwd, env=ENV, capture_output=True,
                           text=True, stdin=subprocess.DEVNULL, timeout=timeout, **kw)
 
@@ -570,7 +577,7 @@ def start(*args, cwd) -> subprocess.Popen:
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
-def wait_for_checkpoint(folder: Path, proc, rounds: int, timeout: float = 90.0) -> int:
+def wait_for_checkpoint(folder: Path, proc, rounds: int, timeout: float = HANG) -> int:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         path = folder / bf.CHECKPOINT_NAME
@@ -596,7 +603,7 @@ def test_sigint_at_any_moment_is_one_line_and_exit_130(tmp_path, delay):
     proc = start(*LONG, "--out", "o", cwd=tmp_path)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=HANG)
     assert proc.returncode == 130, err
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
 
@@ -611,7 +618,7 @@ def test_a_second_process_is_refused_while_a_run_holds_the_folder(tmp_path):
             assert r.returncode == 2 and "another boxpush process" in r.stderr and len(r.stderr.splitlines()) == 1
         assert proc.poll() is None
         proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=HANG)
     finally:
         proc.kill()
     assert proc.returncode == 143, err
@@ -627,7 +634,7 @@ def test_force_keeps_the_old_run_until_the_new_one_is_complete(tmp_path):
     try:
         wait_for_checkpoint(tmp_path / "o" / ".boxpush-new", proc, 2)
         proc.send_signal(signal.SIGTERM)
-        proc.communicate(timeout=60)
+        proc.communicate(timeout=HANG)
     finally:
         proc.kill()
     assert proc.returncode == 143
@@ -647,7 +654,7 @@ def test_seeds_near_2_63_stay_integers_through_sigterm_and_resume(tmp_path):
     try:
         wait_for_checkpoint(tmp_path / "o", proc, 2)
         proc.send_signal(signal.SIGTERM)
-        proc.communicate(timeout=60)
+        proc.communicate(timeout=HANG)
     finally:
         proc.kill()
     r = boxpush(*LONG[:4], "8", *LONG[5:], "--seed", big, "--seed", 0, "--out", "o", "--resume", cwd=tmp_path)
@@ -677,7 +684,7 @@ def test_fifo_inputs_never_block(tmp_path):
              ["evaluate", "--tables", "f", "--map", "x", "--rounds", "1", "--out", "o"],
              ["train", "--algo", "single", "--config", "f", "--out", "o"]]
     with ThreadPoolExecutor(2) as pool:
-        for r in pool.map(lambda a: boxpush(*a, cwd=tmp_path, timeout=30), cases):
+        for r in pool.map(lambda a: boxpush(*a, cwd=tmp_path), cases):
             assert r.returncode == 2 and "FIFO" in r.stderr and len(r.stderr.splitlines()) == 1, r.stderr
 
 

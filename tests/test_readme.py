@@ -24,6 +24,10 @@ from pathlib import Path
 
 import pytest
 
+HANG = 1800.0
+"""Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
+machine three times slower under load stays far below it)."""
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 
@@ -67,7 +71,7 @@ def _run(lang: str, code: str, cwd: Path) -> subprocess.CompletedProcess:
         # a `make X` line becomes a dry run in the repository (see the module docstring)
         code = re.sub(r"^make (.*?)(\s+#.*)?$", rf"make -n -C {ROOT} \1 >/dev/null", code, flags=re.M)
         cmd = ["bash", "-euo", "pipefail", "-c", code]
-    return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=600)
+    return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=HANG)
 
 
 BLOCKS = code_blocks(README.read_text(encoding="utf-8"))

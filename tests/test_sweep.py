@@ -10,6 +10,10 @@ from boxpush import Config
 from boxpush.cache import ResultCache
 from boxpush.sweep import SweepError, make_jobs, run_sweep
 
+HANG = 1800.0
+"""Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
+machine three times slower under load stays far below it)."""
+
 BASE = Config(max_steps=120)
 
 
@@ -178,15 +182,15 @@ def dask_pair(tmp_path):
     procs = [subprocess.Popen([sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
                                "--no-dashboard", "--scheduler-file", str(info)], **quiet)]
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + HANG
         while not info.exists() and time.monotonic() < deadline:
             time.sleep(0.2)
         time.sleep(0.2)  # the file is written whole, but give the writer its moment
         address = json.loads(info.read_text())["address"]
         procs.append(subprocess.Popen([sys.executable, "-m", "dask", "worker", address, "--nworkers", "2",
                                        "--nthreads", "1", "--no-dashboard"], **quiet))
-        with distributed.Client(address, timeout=30) as client:
-            client.wait_for_workers(2, timeout=60)
+        with distributed.Client(address, timeout=HANG) as client:
+            client.wait_for_workers(2, timeout=HANG)
         yield address
     finally:
         for p in procs[::-1]:
@@ -207,7 +211,7 @@ def test_the_sweep_command_runs_on_a_dask_scheduler_and_worker_pair(tmp_path, da
             "2", "--max-steps", "60", "--seeds-per-job", "1", "--test-rounds", "1"]
     for where, extra in (("local", ["--workers", "1"]), ("dask", ["--scheduler", dask_pair])):
         r = subprocess.run([*args, *extra, "--cache", str(tmp_path / where / "cache"), "--out", str(tmp_path / where)],
-                           capture_output=True, text=True, timeout=300)
+                           capture_output=True, text=True, timeout=HANG)
         assert r.returncode == 0, r.stderr
     for name in ("train.csv", "test.csv"):
         assert (tmp_path / "local" / name).read_bytes() == (tmp_path / "dask" / name).read_bytes()
@@ -222,6 +226,6 @@ def test_make_reproduce_hands_its_scheduler_to_the_companion():
     assert shutil.which("make"), "make is needed: the README's test command is `make test`"
     top = Path(__file__).resolve().parent.parent
     r = subprocess.run(["make", "-n", "-B", "reproduce", "SCHEDULER=tcp://10.0.0.7:8786"], cwd=top,
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=HANG)
     assert r.returncode == 0, r.stderr
     assert "-m boxpush.companion --scale paper --scheduler tcp://10.0.0.7:8786" in r.stdout

@@ -1,0 +1,62 @@
+"""The pinned environment: requirements.lock, environment.yml and the golden battery agree."""
+
+import importlib.util
+import re
+from importlib.metadata import version
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+spec = importlib.util.spec_from_file_location("lock_tool", ROOT / "tools" / "lock.py")
+lock_tool = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(lock_tool)
+LOCK = (ROOT / "requirements.lock").read_text()
+
+# The packages whose versions decide the numbers (the physics, the compiled kernels, the
+# random streams), at the versions the golden battery (tests/test_golden.py) was recorded with.
+ENGINE = {"numpy": "2.4.6", "pymunk": "7.4.0", "numba": "0.68.1", "llvmlite": "0.50.0"}
+
+
+def locked(name: str) -> str:
+    """The version requirements.lock pins `name` to for CPython 3.11."""
+    for pin in lock_tool.pins(LOCK):
+        req, _, marker = pin.partition(";")
+        if req.split("==")[0].lower() == name and ("3.12" not in marker or "<" in marker):
+            return req.split("==")[1].strip()
+    raise AssertionError(f"{name} is not in requirements.lock")
+
+
+def test_every_lock_entry_carries_a_hash():
+    """Each pinned requirement in requirements.lock is followed by at least one sha256 hash."""
+    blocks = re.split(r"\n(?=[A-Za-z0-9])", LOCK.split("\n", 2)[2])
+    pinned = [b for b in blocks if "==" in b.split("\n", 1)[0]]
+    assert len(pinned) == len(lock_tool.pins(LOCK)) > 50
+    assert all("--hash=sha256:" in b for b in pinned)
+
+
+def test_environment_yml_is_generated_from_the_lock():
+    """environment.yml is exactly what tools/lock.py writes from requirements.lock (`make lock`)."""
+    assert (ROOT / "environment.yml").read_text() == lock_tool.environment_yml(LOCK)
+
+
+def test_pins_parse_requirement_lines_with_and_without_markers():
+    """lock.pins keeps `name==version` and its marker, and drops hashes and comments."""
+    text = ("# header\nnumpy==2.4.6 ; python_full_version < '3.12' \\\n    --hash=sha256:ab \\\n"
+            "    # via pandas\npymunk==7.4.0 \\\n    --hash=sha256:cd\n")
+    assert lock_tool.pins(text) == ["numpy==2.4.6 ; python_full_version < '3.12'", "pymunk==7.4.0"]
+
+
+@pytest.mark.parametrize("name", sorted(ENGINE))
+def test_the_lock_pins_the_engine_at_the_golden_batterys_versions(name):
+    """requirements.lock pins numpy, pymunk, numba and llvmlite at the golden digests' versions."""
+    assert locked(name) == ENGINE[name], (
+        f"the lock moved {name} to {locked(name)}: run tests/test_golden.py with it and record ENGINE here")
+
+
+def test_the_environment_runs_the_locked_engine():
+    """The installed numpy, pymunk, numba and llvmlite are the locked ones (`make venv` installs the lock)."""
+    got = {name: version(name) for name in ENGINE}
+    if got != ENGINE and Path(__import__("sys").prefix).name != ".venv":
+        pytest.skip(f"not the project's locked .venv: {got}")
+    assert got == ENGINE
