@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv lock test lint bench reproduce html docs-check clean
+.PHONY: venv lock test check-outputs lint bench reproduce html docs-check clean
 
 # `make venv` installs requirements.lock (every package pinned, with its hashes: the versions
 # that computed the committed results) and then the project itself, editable, without
@@ -35,7 +35,8 @@ lock: $(STAMP)
 # again with numba's bounds checks on (its own cache folder, so the bounds-checked
 # compilations never mix with the normal ones), then every notebook executed at quick scale under nbval: --nbval-lax fails on
 # any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
-# text does not depend on the scale) with the stored notebooks.
+# text does not depend on the scale) with the stored notebooks; then check-outputs (below:
+# the committed notebooks and figures are what `make reproduce` writes) and the book.
 test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(BIN)/python -m pytest
@@ -43,6 +44,7 @@ test: $(STAMP)
 	    tests/test_kernels.py tests/test_fused.py tests/test_training.py tests/test_world.py tests/test_evaluation.py \
 	    tests/test_hostile.py -k "not flip and not sigint and not second_process and not full_disk"
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
+	$(MAKE) --no-print-directory check-outputs
 	$(DOCS_CHECK)
 
 lint: $(STAMP)
@@ -77,14 +79,28 @@ NB_SRC := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
 NB_RUN := $(patsubst notebooks/%.py,$(NB_OUT)/%.ipynb,$(NB_SRC))
 NB_TMP := build/$(SCALE)/tmp
 EXPERIMENTS := build/$(SCALE)/experiments.done
+# what the notebooks read besides the results and the package: notebook 08 quotes docs/decisions.md
+NB_READS := docs/decisions.md
+
+# `make check-outputs` (part of `make test`): every notebook executed again at paper scale
+# from the committed data/cache into build/check (computing nothing: the companion runs with
+# --cached-only and fails if a result is missing), then compared with the committed
+# notebooks/*.ipynb (cells and outputs, not metadata) and figures/ (bytes); it fails naming
+# each notebook cell or figure that `make reproduce` would change.
+CHECK := build/check
+check-outputs: $(STAMP)
+	rm -rf $(CHECK)
+	$(MAKE) --no-print-directory -j2 SCALE=paper NB_OUT=$(CHECK)/notebooks FIG_DIR=$(CHECK)/figures \
+	    NB_TMP=$(CHECK)/tmp EXPERIMENTS=$(CHECK)/experiments.done COMPANION_FLAGS=--cached-only reproduce
+	$(BIN)/python notebooks/nbtools.py compare notebooks $(CHECK)/notebooks figures $(CHECK)/figures
 
 reproduce: $(NB_RUN)
 
 $(EXPERIMENTS): $(STAMP) $(wildcard boxpush/*.py boxpush/learners/*.py) $(wildcard boxpush/data/maps/*.json boxpush/data/maps/families/*.json)
-	$(BIN)/python -m boxpush.companion --scale $(SCALE) $(if $(SCHEDULER),--scheduler $(SCHEDULER))
+	$(BIN)/python -m boxpush.companion --scale $(SCALE) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(COMPANION_FLAGS)
 	@mkdir -p $(@D) && touch $@
 
-$(NB_OUT)/%.ipynb: notebooks/%.py $(EXPERIMENTS) notebooks/nbtools.py
+$(NB_OUT)/%.ipynb: notebooks/%.py $(EXPERIMENTS) notebooks/nbtools.py $(NB_READS)
 	@mkdir -p $(NB_TMP) $(NB_OUT)
 	$(BIN)/jupytext --quiet --to ipynb --output $(NB_TMP)/$*.ipynb $<
 	BOXPUSH_SCALE=$(SCALE) $(BIN)/python notebooks/nbtools.py execute \

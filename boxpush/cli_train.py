@@ -237,7 +237,15 @@ def _train_locked(args, out: Path, algo, config: Config, command_line: str, prog
             return 128 + signum
     finally:
         bar.close()
-    rate = res.log.success.mean()
-    print(f"trained {trainer.config.algorithm} for {trainer.rounds} rounds x {k} seed(s): success rate "
-          f"{rate:.3f}; wrote {out / TABLES_FILE}, {out / LOG_FILE}, {out / RUN_FILE}")
+    print(f"trained {trainer.config.algorithm} for {trainer.rounds} rounds x {k} seed(s): "
+          f"{_learning(res.log, trainer.rounds)}; wrote {out / TABLES_FILE}, {out / LOG_FILE}, {out / RUN_FILE}")
     return 0
+
+
+def _learning(log, rounds: int) -> str:
+    """The run's success rate, and whether it learned: success and mean steps over the first and
+    the last tenth of its rounds (all seeds)."""
+    tenth = max(1, rounds // 10)
+    first, last = log[log["round"] < tenth], log[log["round"] >= rounds - tenth]
+    return (f"success rate {log.success.mean():.3f} (first {tenth} round(s) {first.success.mean():.2f}, "
+            f"last {tenth} {last.success.mean():.2f}; mean steps {first.steps.mean():.0f} -> {last.steps.mean():.0f})")

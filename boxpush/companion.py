@@ -19,14 +19,15 @@ Scales:
 from __future__ import annotations
 
 import dataclasses
+import sys
 from collections.abc import Callable
 
 import pandas as pd
 
-from .cache import default_cache
+from .cache import ResultCache, default_cache
 from .config import Config
 from .schedule import Progress
-from .sweep import Job, make_jobs, run_sweep
+from .sweep import Job, make_jobs, run_sweep, uncached
 
 SCALES = {
     "paper": {"seeds": tuple(range(10)), "rounds": 10_000, "test_rounds": 50},
@@ -131,9 +132,38 @@ def main(argv=None) -> int:
     p.add_argument("--no-multiverse", action="store_true",
                    help="skip the pre-registered multiverse of map families x test protocols x decisions that "
                    "notebooks 05-08 read (boxpush.multiverse; the longest part at paper scale)")
+    p.add_argument("--cached-only", action="store_true",
+                   help="compute nothing: exit 0 if every result is in the cache, else 2 naming what is missing "
+                   "(make test's check of the committed notebooks)")
     a = p.parse_args(argv)
+    if a.cached_only:
+        gaps = missing(a.scale, multiverse=not a.no_multiverse)
+        if gaps:
+            print(f"{p.prog}: error: {len(gaps)} result(s) at {a.scale} scale are not in {default_cache(a.scale)}, "
+                  f"e.g. {gaps[0]}; compute them with `python -m boxpush.companion --scale {a.scale}`", file=sys.stderr)
+            return 2
+        print(f"every result at {a.scale} scale is in {default_cache(a.scale)}", file=sys.stderr)
+        return 0
     run_all(a.scale, workers=a.workers, scheduler=a.scheduler, multiverse=not a.no_multiverse)
     return 0
+
+
+def all_jobs(scale: str) -> list[Job]:
+    """Every sweep job of the companion's experiments at `scale`, each once."""
+    return list(dict.fromkeys(job for make in EXPERIMENTS.values() for job in make(scale)))
+
+
+def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> list[str]:
+    """What `run_all(scale)` would compute: its sweep jobs and multiverse decisions not in the cache."""
+    from .multiverse import available_decisions, cached_decisions
+
+    cache = cache or default_cache(scale)
+    gaps = [f"{j.algo} {j.label or 'study'} (seeds {list(j.seeds)}, overrides {dict(j.overrides)})"
+            for j in uncached(all_jobs(scale), cache=cache)]
+    if multiverse:
+        done = set(cached_decisions(scale, cache=ResultCache(cache)))
+        gaps += [f"the multiverse decision {d!r}" for d in available_decisions() if d not in done]
+    return gaps
 
 
 def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str | None = None,
@@ -149,7 +179,7 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     05-08) runs, decision by decision, unless `multiverse` is False; it reuses the tables the
     sweeps kept (the study's trainings are its baseline's).
     """
-    jobs = list(dict.fromkeys(job for make in EXPERIMENTS.values() for job in make(scale)))
+    jobs = all_jobs(scale)
     cache = cache or default_cache(scale)
     progress = Progress(stream)
     from .multiverse import describe_piece, run_multiverse

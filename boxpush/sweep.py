@@ -206,6 +206,15 @@ def _done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool
     return train_log is not None, train_log is not None and test is not None
 
 
+def uncached(jobs: Sequence[Job], *, base: Config | None = None,
+             cache: ResultCache | str | None = None) -> list[Job]:
+    """The jobs (each once, in order) whose results are not all in the cache: what `run_sweep` would run."""
+    base = base or Config()
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
+    return [j for j in dict.fromkeys(jobs)
+            if not _done(cache, j, entry_key(j.to_dict(), j.config(base).to_dict()), train_key(j, base))[1]]
+
+
 def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | str | None = None,
               executor: cf.Executor | None = None, scheduler: str | None = None, workers: int | None = None,
               on_done: Callable[[Job, str], None] | None = None,

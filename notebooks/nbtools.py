@@ -13,6 +13,13 @@
     pairing then opens it without "more recent" errors); cell ids are numbered, so that a
     rerun changes only what the run changed. Written atomically.
 
+``python notebooks/nbtools.py compare COMMITTED FRESH FIGURES FRESH_FIGURES``
+    Exit 1, naming each difference, unless every notebook in the folder FRESH (executed by
+    the Makefile's rules from the committed cache) has the same cells and outputs as its
+    namesake in COMMITTED, and every figure file in FRESH_FIGURES is byte-identical to the
+    one in FIGURES; cell metadata and the notebook's metadata are not compared, and the
+    fresh run's figures folder is read as the committed one wherever an output names it.
+
 ``python notebooks/nbtools.py index HTML_DIR``
     Write ``HTML_DIR/index.html`` listing the notebooks converted there, by title.
 """
@@ -42,9 +49,14 @@ def execute(notebook: str, executed: str, cwd: str, scale: str, figures_dir: str
     for item in extra:
         name, _, value = item.partition("=")
         params[name] = json.loads(value)
+    # jupyter_client interrupts (SIGINT) every kernel it shuts down; one that is handling the
+    # shutdown message then logs "KeyboardInterrupt caught in kernel" at ERROR level, a race
+    # that says nothing about the notebook. The kernel's own log is therefore kept to CRITICAL:
+    # an error in a cell still fails the run (papermill raises it, with the cell's traceback).
     papermill.execute_notebook(notebook, executed, parameters=params,
                                cwd=cwd, progress_bar=False, log_output=False,
-                               config=Config({"KernelManager": {"transport": "ipc"}}))
+                               config=Config({"KernelManager": {"transport": "ipc"}}),
+                               extra_arguments=["--IPKernelApp.log_level=CRITICAL"])
 
 
 def finalize(executed: str, out: str) -> None:
@@ -116,11 +128,67 @@ def index(html_dir: str, notebooks_dir: str) -> None:
 """, encoding="utf-8")
 
 
+def _outputs(cell, rename: tuple[str, str]) -> list:
+    """A cell's outputs as compared: type, stream name, text and data (every mime type)."""
+    old, new = rename
+    out = []
+    for o in cell.get("outputs", []):
+        text = o.get("text", "")
+        text = "".join(text) if isinstance(text, list) else text
+        data = {k: ("".join(v) if isinstance(v, list) else v) for k, v in o.get("data", {}).items()}
+        data = {k: v.replace(old, new) if isinstance(v, str) and k.startswith("text") else v
+                for k, v in data.items()}
+        out.append((o.get("output_type"), o.get("name"), text.replace(old, new), data,
+                    o.get("ename"), o.get("evalue")))
+    return out
+
+
+def compare(committed: str, fresh: str, figures: str, fresh_figures: str) -> list[str]:
+    """The differences between the fresh notebooks and figures and the committed ones."""
+    rename = (os.path.relpath(fresh_figures, "notebooks"), os.path.relpath(figures, "notebooks"))
+    problems = []
+    runs = sorted(Path(fresh).glob("[0-9][0-9]_*.ipynb"))
+    if not runs:
+        return [f"{fresh}: no executed notebook to compare"]
+    for run in runs:
+        kept = Path(committed) / run.name
+        if not kept.exists():
+            problems.append(f"{kept}: not committed")
+            continue
+        a, b = nbformat.read(kept, as_version=4), nbformat.read(run, as_version=4)
+        if [c.source for c in a.cells] != [c.source for c in b.cells]:
+            problems.append(f"{kept}: its cells differ from its .py source")
+            continue
+        for i, (x, y) in enumerate(zip(a.cells, b.cells)):
+            if _outputs(x, rename) != _outputs(y, rename):
+                problems.append(f"{kept}: cell {i} ({x.source.splitlines()[0][:60] if x.source else ''!r}) "
+                                "has other outputs than make reproduce gives")
+    for new in sorted(Path(fresh_figures).glob("*")):
+        old = Path(figures) / new.name
+        if not old.exists():
+            problems.append(f"{old}: written by the notebooks but not committed")
+        elif old.read_bytes() != new.read_bytes():
+            problems.append(f"{old}: differs from what make reproduce draws")
+    fresh_names = {p.name for p in Path(fresh_figures).glob("*")}
+    problems += [f"{old}: committed, but no notebook draws it" for old in sorted(Path(figures).glob("*"))
+                 if old.name not in fresh_names]
+    return problems
+
+
 def main(argv: list[str]) -> int:
     if len(argv) >= 6 and argv[0] == "execute" and all("=" in a for a in argv[6:]):
         execute(*argv[1:])
     elif len(argv) == 3 and argv[0] == "finalize":
         finalize(argv[1], argv[2])
+    elif len(argv) == 5 and argv[0] == "compare":
+        problems = compare(*argv[1:])
+        for line in problems:
+            print(f"stale: {line}", file=sys.stderr)
+        if problems:
+            print(f"{len(problems)} committed output(s) differ from what `make reproduce` writes from the committed "
+                  "cache: run `make reproduce` and commit notebooks/ and figures/", file=sys.stderr)
+            return 1
+        print(f"the committed notebooks and figures are those `make reproduce` writes ({argv[1]}, {argv[3]})")
     elif len(argv) == 3 and argv[0] == "index":
         index(argv[1], argv[2])
     else:

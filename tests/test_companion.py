@@ -2,7 +2,7 @@
 
 import pytest
 
-from boxpush import companion
+from boxpush import companion, multiverse
 
 
 def test_study_is_the_papers_protocol_at_paper_scale():
@@ -70,3 +70,22 @@ def test_run_all_runs_the_multiverse_unless_told_not_to(monkeypatch, multiverse)
     assert calls == [("sweep", expected)] + ([("multiverse", "quick")] if multiverse else [])
     if multiverse:  # its progress (plan, a line per piece with an ETA, the tail) goes to the same stream
         assert seen["progress"].stream is stream
+
+
+def test_missing_names_what_run_all_would_compute(tmp_path):
+    """companion.missing: nothing at paper scale (data/cache is complete); every job and decision for an empty cache."""
+    assert companion.missing("paper") == []
+    gaps = companion.missing("quick", cache=tmp_path / "empty")
+    jobs = companion.all_jobs("quick")
+    assert len(gaps) == len(jobs) + len(multiverse.available_decisions())
+    assert gaps[-1].startswith("the multiverse decision")
+
+
+def test_cached_only_computes_nothing_and_exits_2_naming_a_gap(tmp_path, monkeypatch, capsys):
+    """`python -m boxpush.companion --cached-only` exits 0 when all is cached, else 2 with one line and no compute."""
+    monkeypatch.setattr(companion, "run_all", lambda *a, **k: pytest.fail("--cached-only computed"))
+    assert companion.main(["--scale", "paper", "--cached-only"]) == 0
+    monkeypatch.setattr(companion, "default_cache", lambda scale: tmp_path / "empty")
+    assert companion.main(["--scale", "quick", "--cached-only"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "result(s) at quick scale are not in" in err[1]

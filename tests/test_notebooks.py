@@ -91,3 +91,60 @@ def test_checked_cells_print_only_text(source):
         if c.cell_type == "code" and "NBVAL_CHECK_OUTPUT" in c.source:
             for o in c.outputs:
                 assert o.output_type == "stream" and o.name == "stdout", json.dumps(o)[:200]
+
+
+def _nbtools():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("nbtools", NOTEBOOKS / "nbtools.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _write_notebook(path: Path, outputs: list, source: str = "print(1)") -> None:
+    nb = nbformat.v4.new_notebook()
+    cell = nbformat.v4.new_code_cell(source)
+    cell.outputs = [nbformat.from_dict(o) for o in outputs]
+    cell.metadata["papermill"] = {"duration": 1.0}
+    nb.cells = [nbformat.v4.new_markdown_cell("# t"), cell]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, path)
+
+
+def test_compare_finds_changed_outputs_and_figures_and_ignores_metadata(tmp_path):
+    """nbtools.compare: equal outputs (metadata aside, the figures folder renamed) pass; another output,
+    another figure's bytes, a figure drawn but not committed, or one committed but not drawn, are named."""
+    compare = _nbtools().compare
+    out = {"output_type": "stream", "name": "stdout", "text": "figures: ../figs\n"}
+    _write_notebook(tmp_path / "kept" / "01_a.ipynb", [out])
+    fresh_out = dict(out, text="figures: ../new/figs\n")
+    _write_notebook(tmp_path / "new" / "01_a.ipynb", [fresh_out])
+    for folder in ("figs", "new/figs"):
+        (tmp_path / folder).mkdir(parents=True, exist_ok=True)
+        (tmp_path / folder / "f.png").write_bytes(b"png")
+    import os
+
+    here = os.getcwd()
+    os.chdir(tmp_path)  # the figures folder is named relative to notebooks/, as the notebooks print it
+    (tmp_path / "notebooks").mkdir()
+    try:
+        assert compare("kept", "new", "figs", "new/figs") == []
+        _write_notebook(tmp_path / "new" / "01_a.ipynb", [dict(out, text="figures: ../new/figs\nmore\n")])
+        (tmp_path / "new" / "figs" / "f.png").write_bytes(b"other")
+        (tmp_path / "new" / "figs" / "g.png").write_bytes(b"png")
+        (tmp_path / "figs" / "h.png").write_bytes(b"png")
+        problems = compare("kept", "new", "figs", "new/figs")
+    finally:
+        os.chdir(here)
+    assert len(problems) == 4
+    assert "cell 1" in problems[0] and "f.png: differs" in problems[1]
+    assert "g.png: written by the notebooks but not committed" in problems[2] and "h.png: committed" in problems[3]
+
+
+def test_make_test_checks_the_committed_outputs():
+    """`make test` runs check-outputs, which executes the notebooks from the committed cache without computing."""
+    makefile = (ROOT / "Makefile").read_text()
+    test_recipe = makefile.split("\ntest: ", 1)[1].split("\n\n", 1)[0]
+    assert "check-outputs" in test_recipe
+    assert "COMPANION_FLAGS=--cached-only" in makefile.split("\ncheck-outputs:", 1)[1].split("\n\n", 1)[0]

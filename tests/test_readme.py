@@ -1,4 +1,5 @@
-"""Tests of README.md: every ``python`` and ``bash`` code block runs as pasted, at a tiny scale.
+"""Tests of README.md and the book's usage pages (`DOCUMENTS`): every ``python`` and ``bash``
+code block runs as pasted, at a tiny scale.
 
 How the scale is reduced: the test rewrites each block's text with the substitutions in
 `TINY` before running it (``--rounds 2000`` -> ``--rounds 2``, ``rounds=500`` ->
@@ -6,8 +7,8 @@ How the scale is reduced: the test rewrites each block's text with the substitut
 ``Config()`` -> ``Config(max_steps=40)``...); nothing else changes, so a snippet whose
 names, flags or files stop working fails here. Every block runs in a fresh process (a
 Python block with ``python -c``-like isolation: no names carried over from another block)
-in one temporary folder shared by the blocks in README order (the ``train`` block makes the
-``runs/`` that the ``evaluate`` block reads), with this checkout first on ``PYTHONPATH`` and
+in one temporary folder per document, shared by its blocks in order (the ``train`` block
+makes the ``runs/`` that the ``evaluate`` block reads), with this checkout first on ``PYTHONPATH`` and
 this interpreter's folder first on ``PATH`` (so ``python`` is the one running the tests).
 Lines that call ``make`` are run as ``make -n`` (dry run: the target exists and its recipe
 expands) in the repository, since ``make test`` runs this test and ``make reproduce`` takes
@@ -30,6 +31,8 @@ machine three times slower under load stays far below it)."""
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+DOCUMENTS = ("README.md", "docs/usage.md", "docs/extending.md")
+"""The pages whose examples are tested: the README and the book's pages of examples."""
 
 TINY: list[tuple[str, str]] = [
     (r"--rounds \d+", "--rounds 2"),
@@ -74,13 +77,20 @@ def _run(lang: str, code: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=HANG)
 
 
-BLOCKS = code_blocks(README.read_text(encoding="utf-8"))
+BLOCKS = [(doc, lang, code) for doc in DOCUMENTS
+          for lang, code in code_blocks((ROOT / doc).read_text(encoding="utf-8"))]
 
 
-def test_the_readme_has_python_and_bash_blocks():
-    """The README shows both a Python and a shell example (so the test below checks something)."""
-    langs = {lang for lang, _ in BLOCKS}
-    assert langs == {"python", "bash"} and len(BLOCKS) >= 4
+@pytest.mark.parametrize("doc", DOCUMENTS)
+def test_each_document_has_examples(doc):
+    """Each tested page shows code examples (so the test below checks something); the README both languages."""
+    langs = {lang for d, lang, _ in BLOCKS if d == doc}
+    assert langs == {"python", "bash"} if doc == "README.md" else langs
+
+
+def test_the_readme_stays_short():
+    """The README is a first page (under 200 lines); the reference lives in the book."""
+    assert len(README.read_text(encoding="utf-8").splitlines()) < 200
 
 
 def test_tiny_rewrites_the_scale_and_nothing_else():
@@ -92,14 +102,15 @@ def test_tiny_rewrites_the_scale_and_nothing_else():
 
 
 @pytest.fixture(scope="module")
-def workdir(tmp_path_factory):
-    """One folder that the README's blocks share, in order."""
-    return tmp_path_factory.mktemp("readme")
+def workdirs(tmp_path_factory):
+    """One folder per document, that its blocks share, in order."""
+    return {doc: tmp_path_factory.mktemp(Path(doc).stem) for doc in DOCUMENTS}
 
 
-@pytest.mark.parametrize("index", range(len(BLOCKS)), ids=[f"{i}-{lang}" for i, (lang, _) in enumerate(BLOCKS)])
-def test_readme_block_runs_as_pasted(index, workdir):
-    """README code block `index` runs, at a tiny scale, with exit status 0."""
-    lang, code = BLOCKS[index]
-    done = _run(lang, tiny(code), workdir)
-    assert done.returncode == 0, f"README block {index} ({lang}) failed:\n{tiny(code)}\n{done.stderr[-3000:]}"
+@pytest.mark.parametrize("index", range(len(BLOCKS)),
+                         ids=[f"{Path(d).stem}-{i}-{lang}" for i, (d, lang, _) in enumerate(BLOCKS)])
+def test_readme_block_runs_as_pasted(index, workdirs):
+    """Code block `index` of the README or a usage page runs, at a tiny scale, with exit status 0."""
+    doc, lang, code = BLOCKS[index]
+    done = _run(lang, tiny(code), workdirs[doc])
+    assert done.returncode == 0, f"{doc} block ({lang}) failed:\n{tiny(code)}\n{done.stderr[-3000:]}"

@@ -100,24 +100,24 @@ def test_every_registered_learner_trains_resumes_saves_evaluates_and_renders(alg
 
 
 def readme_learner_example() -> str:
-    """The code block of README.md that follows the own-learner marker."""
+    """The code block of docs/extending.md that follows the own-learner marker."""
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    text = (Path(__file__).resolve().parent.parent / "docs" / "extending.md").read_text(encoding="utf-8")
     after = text.split("<!-- example: own-learner -->", 1)[1]
     return after.split("```python\n", 1)[1].split("```", 1)[0]
 
 
 def test_the_readme_learner_example_runs_and_its_learner_does_everything_a_builtin_does(tmp_path, monkeypatch,
                                                                                        capsys):
-    """README's own-learner block runs as written; its learner then trains, resumes from the CLI,
+    """The book's own-learner block runs as written; its learner then trains, resumes from the CLI,
     saves, evaluates and renders like the built-in ones."""
     from boxpush import cli, registry
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))  # leave the registry as it was
-    exec(compile(readme_learner_example(), "README.md", "exec"), {"__name__": "readme_example"})
-    assert "egreedy" in learner_names() and (tmp_path / "egreedy.npz").exists()
+    exec(compile(readme_learner_example(), "docs/extending.md", "exec"), {"__name__": "readme_example"})
+    assert "egreedy" in learner_names() and (tmp_path / "runs" / "egreedy.npz").exists()
     assert "success" in capsys.readouterr().out
     check_full_cycle("egreedy", tmp_path)
     import boxpush.files as bf
