@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv lock test check-outputs lint bench reproduce html docs-check clean
+.PHONY: venv lock test check check-outputs lint bench reproduce html docs-check clean
 
 # `make venv` installs requirements.lock (every package pinned, with its hashes: the versions
 # that computed the committed results) and then the project itself, editable, without
@@ -46,6 +46,12 @@ test: $(STAMP)
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 	$(MAKE) --no-print-directory check-outputs
 	$(DOCS_CHECK)
+
+# `make check`: the fast inner loop while you work (lint and the unit tests not marked slow,
+# tests/conftest.py); `make test` runs everything, as CI does.
+check: $(STAMP)
+	$(BIN)/ruff check boxpush tests
+	$(BIN)/python -m pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -1,9 +1,51 @@
 """Shared test data: synthetic study logs (a fixture, so that every figure and verdict test
-draws from the same generator)."""
+draws from the same generator), and the platform on which the bit-for-bit digests were
+recorded (tests marked ``digest`` are skipped elsewhere, saying why)."""
+
+import platform
+from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 import pandas as pd
 import pytest
+
+RECORDED_ON = {"machine": "x86_64", "numpy": "2.4.6", "pymunk": "7.4.0", "numba": "0.68.1", "llvmlite": "0.50.0"}
+"""The platform of every digest in the tests (`tests/test_golden.py`, `tests/test_world.py`,
+`tests/test_hostile.py`): the processor architecture and the versions of the four packages
+that decide the numbers (the physics, the compiled kernels, the random streams), those of
+requirements.lock. Elsewhere the same code may differ in the last bits, so a digest cannot
+be compared there; tests/test_golden.py's tolerance test still checks the numbers."""
+
+
+def this_platform() -> dict:
+    """This machine's architecture and installed versions of the `RECORDED_ON` packages."""
+    def installed(name):
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return None
+
+    return {"machine": platform.machine(), **{name: installed(name) for name in RECORDED_ON if name != "machine"}}
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "digest: a bit-for-bit digest recorded on RECORDED_ON; skipped elsewhere")
+    config.addinivalue_line("markers", "slow: computes quick-scale results, starts a cluster or runs the README's "
+                            "examples; `make check` leaves it to `make test`")
+
+
+def pytest_runtest_setup(item):
+    if item.get_closest_marker("digest"):
+        here = this_platform()
+        other = {k: here[k] for k in RECORDED_ON if here[k] != RECORDED_ON[k]}
+        if other:
+            pytest.skip(f"digest recorded on {RECORDED_ON}; this platform differs in {other}")
+
+
+@pytest.fixture
+def recorded_on() -> dict:
+    """The platform the digests were recorded on (`RECORDED_ON`)."""
+    return dict(RECORDED_ON)
 
 
 def _fake_study(single_before=5000.0, single_after=1000.0, team_before=5000.0, team_after=4900.0,

@@ -395,6 +395,7 @@ def test_maps_are_given_by_name_on_the_command_line(tmp_path, files):
     assert r.returncode == 0 and "map 'fig6'" in r.stdout, r.stderr
 
 
+@pytest.mark.slow
 def test_verdict_prints_the_headline_and_counts_and_writes_its_tables(tmp_path):
     """verdict (computing what build/quick/cache lacks) prints headline, counts, hinges; writes both CSVs once."""
     args = ["verdict", "--scale", "quick", "--decision", "baseline", "--decision", "3x training"]

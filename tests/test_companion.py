@@ -47,6 +47,7 @@ def test_unknown_scale_is_refused():
         companion._scale("huge")
 
 
+@pytest.mark.slow
 def test_quick_study_returns_labelled_train_and_test_logs():
     """run('study', 'quick') gives both logs, the algorithm on every row (build/quick/cache; computed if missing)."""
     res = companion.run("study", "quick")
@@ -72,6 +73,7 @@ def test_run_all_runs_the_multiverse_unless_told_not_to(monkeypatch, multiverse)
         assert seen["progress"].stream is stream
 
 
+@pytest.mark.slow
 def test_missing_names_what_run_all_would_compute(tmp_path):
     """companion.missing: nothing at paper scale (data/cache is complete); every job and decision for an empty cache."""
     assert companion.missing("paper") == []

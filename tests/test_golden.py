@@ -13,7 +13,8 @@ from boxpush.cache import RESULTS_VERSION
 from boxpush.evaluation import evaluate
 
 # sha256 per learner of `battery(algo)`, recorded with the code of commit cafdeb1 (the code
-# whose paper-scale results data/cache holds). x86_64, CPython 3.11, numpy 2.x, pymunk 7.x.
+# whose paper-scale results data/cache holds), on conftest.RECORDED_ON (x86_64; numpy 2.4.6,
+# pymunk 7.4.0, numba 0.68.1, llvmlite 0.50.0; CPython 3.11): elsewhere the test is skipped.
 GOLDEN = {
     1: {"single": "47aaa914bb2775793a2c91e3e39ef0dc9594d1fbcc038648ccccd357647aaa22",
         "team": "607a513b23c0f2ec18216db6f0f9ae142bf79763eedae9d198e846e1990e8b89",
@@ -47,9 +48,34 @@ def battery(algo: str) -> str:
     return h.hexdigest()
 
 
+@pytest.mark.digest
 @pytest.mark.parametrize("algo", ["single", "team", "distributed", "hysteretic", "lenient"])
 def test_results_are_those_the_results_version_names(algo):
     """Every built-in learner's battery hashes to the digest recorded for RESULTS_VERSION."""
     got = battery(algo)
     assert got == GOLDEN[RESULTS_VERSION].get(algo), (
         f"{algo}: results changed ({got}). If intended, bump cache.RESULTS_VERSION and record the new digests.")
+
+
+# Returns and final distances of 2 seeds x 2 training rounds of 30 steps, recorded on
+# conftest.RECORDED_ON. Thirty steps are too few for last-bit differences between platforms
+# to grow or to flip a state code, so these must agree anywhere to 1e-6.
+SHORT_RUNS = {
+    "single": ([4.944723406, 5.928863289, 5.970014327, 8.572092735], [344.245736, 394.71738, 375.641011, 457.423221]),
+    "team": ([9.022054948, 9.826311934, 8.549602306, 11.09424676], [334.196624, 388.244795, 368.270801, 450.21706]),
+    "distributed": ([5.886852482, 10.742057896, 8.300539836, 10.666564874],
+                    [343.271634, 385.4564, 368.982412, 451.439008]),
+    "hysteretic": ([5.337483124, 5.915925874, 7.627777261, 8.572092735],
+                   [341.21681, 394.757115, 370.904564, 457.423221]),
+    "lenient": ([4.177434301, 2.573403796, 7.400396765, 7.475924849], [343.494643, 400.502452, 371.554235, 460.555072]),
+}
+
+
+@pytest.mark.parametrize("algo", sorted(SHORT_RUNS))
+def test_short_runs_agree_with_the_recorded_numbers_on_any_platform(algo):
+    """Every built-in learner's 30-step rounds give the recorded returns and distances to 1e-6, on any platform."""
+    log = train(algo, [0, 1], rounds=2, config=Config(max_steps=30)).log
+    returns, distances = SHORT_RUNS[algo]
+    assert list(log["steps"]) == [30] * 4
+    assert list(log["return"]) == pytest.approx(returns, rel=1e-6)
+    assert list(log["final_distance"]) == pytest.approx(distances, rel=1e-6)

@@ -42,7 +42,8 @@ ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.
 SMALL = Config(max_steps=30)
 EASY = {"name": "easy", "box_xy": [300, 350], "box_angle": 0.0, "goal_xy": [360, 350], "obstacles": []}
 PIN = "a555af8cef7211a88d199a43206105ac0b7f17bd2449088059276845aa0886bb"
-"""sha256 of `short_run_digest()` computed with main's code before issue 12 (commit a71b900)."""
+"""sha256 of `short_run_digest()` computed with main's code before issue 12 (commit a71b900), on
+conftest.RECORDED_ON (skipped elsewhere)."""
 
 
 def short_run_digest() -> str:
@@ -59,6 +60,7 @@ def short_run_digest() -> str:
     return h.hexdigest()
 
 
+@pytest.mark.digest
 def test_validation_leaves_valid_runs_bit_identical():
     """The checks at the edge and in the kernels change nothing for valid input: same bits as before them."""
     assert short_run_digest() == PIN

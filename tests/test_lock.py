@@ -2,6 +2,7 @@
 
 import importlib.util
 import re
+import sys
 from importlib.metadata import version
 from pathlib import Path
 
@@ -13,9 +14,11 @@ lock_tool = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(lock_tool)
 LOCK = (ROOT / "requirements.lock").read_text()
 
-# The packages whose versions decide the numbers (the physics, the compiled kernels, the
-# random streams), at the versions the golden battery (tests/test_golden.py) was recorded with.
-ENGINE = {"numpy": "2.4.6", "pymunk": "7.4.0", "numba": "0.68.1", "llvmlite": "0.50.0"}
+
+@pytest.fixture
+def engine(recorded_on) -> dict:
+    """The packages whose versions decide the numbers, at the versions the digests were recorded with."""
+    return {k: v for k, v in recorded_on.items() if k != "machine"}
 
 
 def locked(name: str) -> str:
@@ -47,16 +50,15 @@ def test_pins_parse_requirement_lines_with_and_without_markers():
     assert lock_tool.pins(text) == ["numpy==2.4.6 ; python_full_version < '3.12'", "pymunk==7.4.0"]
 
 
-@pytest.mark.parametrize("name", sorted(ENGINE))
-def test_the_lock_pins_the_engine_at_the_golden_batterys_versions(name):
-    """requirements.lock pins numpy, pymunk, numba and llvmlite at the golden digests' versions."""
-    assert locked(name) == ENGINE[name], (
-        f"the lock moved {name} to {locked(name)}: run tests/test_golden.py with it and record ENGINE here")
+def test_the_lock_pins_the_engine_at_the_digests_versions(engine):
+    """requirements.lock pins numpy, pymunk, numba and llvmlite at the versions the digests were recorded with."""
+    for name, recorded in engine.items():
+        assert locked(name) == recorded, (f"the lock moved {name} to {locked(name)}: run the digest tests with "
+                                          "it and record the versions in tests/conftest.py's RECORDED_ON")
 
 
-def test_the_environment_runs_the_locked_engine():
-    """The installed numpy, pymunk, numba and llvmlite are the locked ones (`make venv` installs the lock)."""
-    got = {name: version(name) for name in ENGINE}
-    if got != ENGINE and Path(__import__("sys").prefix).name != ".venv":
-        pytest.skip(f"not the project's locked .venv: {got}")
-    assert got == ENGINE
+def test_the_projects_venv_runs_the_locked_engine(engine):
+    """In the project's .venv (`make venv` installs the lock), numpy, pymunk, numba and llvmlite are the locked ones."""
+    if Path(sys.prefix).resolve() != (ROOT / ".venv").resolve():
+        pytest.skip(f"not the project's .venv ({sys.prefix})")
+    assert {name: version(name) for name in engine} == engine

@@ -52,6 +52,7 @@ def quick(tmp_path_factory):
     return {"log": log, "store": store, "cache": cache, "done": done, "progress": out.getvalue()}
 
 
+@pytest.mark.slow
 def test_progress_prints_the_plan_each_piece_with_an_eta_and_the_tail(quick):
     """With a Progress, the multiverse prints its plan, one line per piece run (ETA while some are left), the tail."""
     lines = quick["progress"].splitlines()
@@ -71,6 +72,7 @@ def test_progress_prints_the_plan_each_piece_with_an_eta_and_the_tail(quick):
     assert again.getvalue().splitlines()[0].startswith(f"{n} pieces: {n} cached, 0 to run")
 
 
+@pytest.mark.slow
 def test_quick_multiverse_runs_end_to_end(quick):
     """Every world has before and after rounds of both algorithms with all metric columns."""
     log = quick["log"]
@@ -82,6 +84,7 @@ def test_quick_multiverse_runs_end_to_end(quick):
     assert quick["done"].count("trained") == len(M.plan("quick", config=TINY)[0])
 
 
+@pytest.mark.slow
 def test_rerun_reads_the_store_and_cache_without_computing(quick):
     """A second run finds every table and every test unit: nothing is trained or tested again."""
     again = []
@@ -90,6 +93,7 @@ def test_rerun_reads_the_store_and_cache_without_computing(quick):
     assert again == [] and log.equals(quick["log"])
 
 
+@pytest.mark.slow
 def test_verdicts_and_robustness_table_from_the_quick_run(quick):
     """Every claim is judged in every world; the robustness table counts them consistently."""
     judged = M.verdicts(quick["log"], max_steps=TINY.max_steps)
@@ -102,6 +106,7 @@ def test_verdicts_and_robustness_table_from_the_quick_run(quick):
     assert set(head["family"]) == {"random11"} and set(head["protocol"]) == {"restart"} and len(head) == 9
 
 
+@pytest.mark.slow
 def test_study_tables_trains_only_when_missing(quick, monkeypatch):
     """study_tables returns the stored tables of a job; with them stored, nothing is trained."""
     store = quick["store"]
@@ -162,6 +167,7 @@ def test_trained_tables_leave_their_training_log_for_the_studies(tmp_path):
     assert len(cache.get(train_key(study, TINY))["train"]) == job.rounds
 
 
+@pytest.mark.slow
 def test_cached_tests_need_no_tables(quick, tmp_path):
     """With every test unit cached, an empty table store trains nothing (a fresh clone reads the cache only)."""
     again = []
@@ -170,12 +176,14 @@ def test_cached_tests_need_no_tables(quick, tmp_path):
     assert again == [] and log.equals(quick["log"])
 
 
+@pytest.mark.slow
 def test_cached_decisions_are_those_whose_every_unit_is_cached(quick, tmp_path):
     """After the quick run every decision is cached; an empty cache has none."""
     assert M.cached_decisions("quick", base=TINY, seeds=(0, 1), cache=quick["cache"]) == list(M.available_decisions())
     assert M.cached_decisions("quick", base=TINY, seeds=(0, 1), cache=ResultCache(tmp_path)) == []
 
 
+@pytest.mark.slow
 def test_multiverse_on_a_dask_cluster_equals_the_local_run(quick, tmp_path):
     """A slice of the multiverse computed on a two-worker Dask cluster gives the in-process rounds."""
     distributed = pytest.importorskip("distributed")

@@ -29,6 +29,8 @@ HANG = 1800.0
 """Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
 machine three times slower under load stays far below it)."""
 
+pytestmark = pytest.mark.slow  # every block runs in a subprocess: `make check` leaves them to `make test`
+
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 DOCUMENTS = ("README.md", "docs/usage.md", "docs/extending.md")

@@ -81,6 +81,7 @@ def test_a_failing_job_is_retried_once_then_reported(tmp_path, monkeypatch):
     assert len(list(tmp_path.glob("*.npz"))) == 2  # the good job's result was kept: its training log and its own entry
 
 
+@pytest.mark.slow
 def test_sweep_on_a_dask_local_cluster_equals_the_local_run(tmp_path):
     """The same small sweep on a dask.distributed LocalCluster gives the local results."""
     distributed = pytest.importorskip("distributed")
@@ -202,6 +203,7 @@ def dask_pair(tmp_path):
                 p.wait()
 
 
+@pytest.mark.slow
 def test_the_sweep_command_runs_on_a_dask_scheduler_and_worker_pair(tmp_path, dask_pair):
     """`python -m boxpush sweep --scheduler ADDR` on a real `dask scheduler`/`dask worker` pair equals --workers 1."""
     import subprocess

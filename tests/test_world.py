@@ -120,11 +120,12 @@ def test_worlds_in_one_space_do_not_interact():
     assert d1[0] == pytest.approx(d2[0]) and t1[0] == pytest.approx(t2[0])
 
 
-# sha256 of the logs and tables below, computed with main's engine before the speed work
-# (x86_64, CPython 3.11, numpy 2.4, pymunk 7.4): the engine's speed-ups must not change a bit.
+# sha256 of the logs and tables below, computed with main's engine before the speed work, on
+# conftest.RECORDED_ON (skipped elsewhere): the engine's speed-ups must not change a bit.
 ENGINE_DIGEST = "6be0bce264bd34ad79a7825be464bf66609894cd0dbfd8dddae7e7d8d8390217"
 
 
+@pytest.mark.digest
 def test_engine_results_are_bit_identical_to_the_pinned_engine():
     """Short training runs (both algorithms, batches 1 and 10) and their test rounds hash as before the speed work."""
     import hashlib
