@@ -75,7 +75,7 @@ print(pd.DataFrame(qstar, index=["s0", "s1"], columns=["a0", "a1"]).round(6).to_
 # $$P(a_k) = \frac{e^{\hat Q(s, a_k)/\tau}}{\sum_{l=1}^{m} e^{\hat Q(s, a_l)/\tau}}.$$
 #
 # `boltzmann_probabilities` computes it after subtracting the row maximum, so that
-# exp(Q/τ) cannot overflow at small τ (paper gap 2). For six actions with the Q values below:
+# exp(Q/τ) cannot overflow at small τ (decision 2 of `docs/decisions.md`). For six actions with the Q values below:
 
 # %%
 # NBVAL_CHECK_OUTPUT

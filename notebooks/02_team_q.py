@@ -92,7 +92,7 @@ F.publish(F.table_growth(n, tables["single (n tables)"], tables["Team Q (one sha
 # ## GLIE exploration
 #
 # The algorithm box of Sec. III is purely greedy; the text then says "the GLIE policy" is
-# used, with no schedule (paper gap 4). GLIE (Singh et al. 2000) asks that every action be
+# used, with no schedule (decision 4 of `docs/decisions.md`). GLIE (Singh et al. 2000) asks that every action be
 # tried infinitely often in every state visited infinitely often, and that the policy become
 # greedy in the limit. `boxpush` lets each robot explore on its own: with probability
 #

@@ -45,7 +45,7 @@ config = Config()
 #
 # $$\mathrm{State}_{bit(0\sim4)} = \mathrm{INT}\bigl(\theta / (360.0/32)\bigr). \tag{1}$$
 #
-# The paper gives neither the frame nor the bit order of the sectors (gap 7) nor the
+# The paper gives neither the frame nor the bit order of the sectors (decision 7 of `docs/decisions.md`) nor the
 # detection radius. Here both angles are measured counter-clockwise from the box's long
 # axis, sector k covers [45k, 45k + 45)° and sets bit 5 + k, and an obstacle counts when
 # its disc reaches into a circle of radius 150. An example scene, coded by `encode_state`:
@@ -121,8 +121,8 @@ F.publish(F.action_layout(config), "03_actions", figures_dir)
 #
 # with c_d = 0.5 and w = (0.7, 0.05, 0.25) (Sec. V). `boxpush.reward` has one function per
 # equation (`r_distance`, `r_rotation`, `r_obstacle`, `total_reward`). Angles are in radians
-# (gap 9), and ψ is the angle between the net force and the detected obstacle nearest to it
-# *in angle* (gap 8), so ψ ∈ [0, π] and R_obstacle runs from −0.45 (pushing straight at an
+# (decision 9), and ψ is the angle between the net force and the detected obstacle nearest to it
+# *in angle* (decision 8), so ψ ∈ [0, π] and R_obstacle runs from −0.45 (pushing straight at an
 # obstacle) to 1.05 (straight away from it).
 
 # %%

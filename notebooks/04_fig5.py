@@ -25,7 +25,7 @@
 # faintly. These runs are cheap and do not depend on the scale.
 #
 # Panel labels follow the caption, (a1)/(a2) the pushing process, (b1)/(b2) the Q history
-# and (c1)/(c2) the rewards; the paper's text cites them by column instead (gap 3).
+# and (c1)/(c2) the rewards; the paper's text cites them by column instead (decision 3 of `docs/decisions.md`).
 
 # %% tags=["parameters"]
 import os

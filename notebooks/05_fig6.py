@@ -21,7 +21,7 @@
 # seed trains its own team, then plays 50 test rounds on `data/maps/fig6.json` from its
 # trained tables ("after") and 50 from zero tables ("before"). Test rounds start from the
 # same tables each time and the robots go on learning within a round, as the paper's robots
-# always do (gap 12, `docs/decisions.md`). At quick scale the same code runs 3 seeds,
+# always do (decision 12 of `docs/decisions.md`). At quick scale the same code runs 3 seeds,
 # 20 training rounds and 3 test rounds, which only checks that everything runs.
 
 # %% tags=["parameters"]

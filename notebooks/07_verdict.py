@@ -33,8 +33,8 @@
 # same bound), or when the interval covers both "no effect" and the claimed size. They, the
 # map families and the headline world (random11, `restart`, learning on, baseline
 # decisions; metric: steps) were committed before any paper-scale result existed on them
-# (commit 9b1cb83 and `docs/decisions.md`, "Verdict rules (pre-registered)"); git history
-# is the pre-registration.
+# (`docs/decisions.md`, "Verdict rules (pre-registered)"); the git history of those files is
+# the pre-registration.
 
 # %% tags=["parameters"]
 import os
