@@ -79,10 +79,10 @@ ALGO_HELP = ("the learner: the paper's 'single' (Sec. II) or 'team' (Sec. III), 
              "'hysteretic' or 'lenient', or a registered plugin's")
 
 
-def _add_seed(parser: argparse.ArgumentParser, help: str, several: bool = True) -> None:
+def _add_seed(parser: argparse.ArgumentParser, help: str, several: bool = True, required: bool = False) -> None:
     """The one seed grammar of every command: ``--seed S [S ...]``, and ``--seed`` may repeat
     (``--seed 0 1 2`` == ``--seed 0 --seed 1 --seed 2``); commands that use one seed check it."""
-    parser.add_argument("--seed", type=_seed, nargs="+", action="extend", metavar=SEEDS_METAVAR,
+    parser.add_argument("--seed", type=_seed, nargs="+", action="extend", metavar=SEEDS_METAVAR, required=required,
                         help=help + ("; several: --seed 0 1 2 (or --seed 0 --seed 1 ...)" if several else ""))
 
 
@@ -138,14 +138,15 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     e = sub.add_parser("evaluate", help="test tables on a fixed map (Figs. 6-7)",
                        description="Run test rounds on a fixed map from the given tables; every round starts "
                        "from them. Writes DIR/evaluation.csv (one row per team and round) and DIR/run.json.")
-    e.add_argument("--tables", metavar="FILE", help="tables.npz from 'train' (or --zero-tables ALGO)")
+    tables = e.add_mutually_exclusive_group(required=True)
+    tables.add_argument("--tables", metavar="FILE", help="tables.npz from 'train'")
+    tables.add_argument("--zero-tables", metavar="ALGO", type=_algo,
+                        help="test untrained robots: zero tables of this learner (the config of --config or the "
+                        "defaults) instead of --tables")
     e.add_argument("--map", required=True, metavar="NAME|FILE", help=MAP_HELP)
     e.add_argument("--rounds", type=_test_rounds, required=True, metavar="N", help="test rounds per team")
     e.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
     e.add_argument("--max-steps", type=_steps, metavar="M", help="steps per round at most (default: the tables')")
-    e.add_argument("--zero-tables", metavar="ALGO", type=_algo,
-                   help="test untrained robots: zero tables of this learner (the config of --config or the "
-                   "defaults) instead of --tables")
     e.add_argument("--config", metavar="FILE.json", help="with --zero-tables: a JSON object of Config fields")
     _add_seed(e, "seed of the test rounds' random streams, one (default 0)", several=False)
     e.add_argument("--no-learn", action="store_true", help="freeze the tables during the test rounds")
@@ -173,7 +174,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     w.add_argument("--algo", nargs="+", type=_algo, metavar="ALGO", default=["single", "team"],
                    help="algorithms, each " + ALGO_HELP.removeprefix("the learner: ") + " (default the paper's two, "
                    "single and team)")
-    _add_seed(w, "seeds, one independent team each (required)")
+    _add_seed(w, "seeds, one independent team each", required=True)
     w.add_argument("--rounds", type=_rounds, required=True, metavar="N", help="training rounds per job")
     w.add_argument("--max-steps", type=_steps, metavar="M", help="steps per round at most (default 5000)")
     w.add_argument("--set", action="append", default=[], metavar="FIELD=V1,V2",

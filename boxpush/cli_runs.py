@@ -81,9 +81,8 @@ def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
 
 
 def _tables_to_test(args) -> Tables:
-    """evaluate's tables: the --tables file, or one team's zero tables of --zero-tables ALGO."""
-    if (args.tables is None) == (args.zero_tables is None):
-        raise CliError("give one of --tables FILE or --zero-tables ALGO")
+    """evaluate's tables: the --tables file, or one team's zero tables of --zero-tables ALGO
+    (argparse makes sure exactly one is given)."""
     if args.config and not args.zero_tables:
         raise CliError("--config goes with --zero-tables (a tables file holds its own config)")
     if args.tables:

@@ -188,10 +188,13 @@ def test_evaluate_tests_zero_tables_of_a_learner(tmp_path, files):
     assert r.returncode == 0, r.stderr
     run = json.loads((tmp_path / "zero" / "run.json").read_text())
     assert run["algo"] == "team" and run["tables"] == "zero team tables" and run["config"]["max_steps"] == 30
-    for both in ([], ["--tables", str(files / "tables.npz"), "--zero-tables", "single"]):
+    for both, says in (([], "one of the arguments --tables --zero-tables is required"),
+                       (["--tables", str(files / "tables.npz"), "--zero-tables", "single"], "not allowed with")):
         line = assert_one_line_error(boxpush("evaluate", *both, "--map", "fig6", "--rounds", "1", "--out", "o",
                                              cwd=tmp_path))
-        assert "one of --tables FILE or --zero-tables ALGO" in line and not (tmp_path / "o").exists()
+        assert says in line and not (tmp_path / "o").exists()
+    line = assert_one_line_error(boxpush("sweep", "--rounds", "1", cwd=tmp_path))  # sweep needs its seeds
+    assert "the following arguments are required: --seed" in line
 
 
 def test_train_writes_tables_log_and_run_json_quietly(tmp_path):
@@ -349,6 +352,23 @@ def test_every_option_of_every_command_has_help():
     for name, command in sub.choices.items():
         for action in command._actions:
             assert action.help, f"{name} {action.option_strings}: no help text"
+
+
+def test_usage_lines_bracket_exactly_the_optional_flags():
+    """Each command's usage shows a flag without brackets exactly when the parser requires it (or one of its group)."""
+    from boxpush.cli import build_parser
+
+    parser = build_parser()
+    for name, command in parser._subparsers._group_actions[0].choices.items():
+        usage = " ".join(command.format_usage().split())
+        for action in command._actions:
+            if not action.option_strings or action.help == "show this help message and exit":
+                continue
+            flag = action.option_strings[0]
+            bracketed = re.search(r"\[" + re.escape(flag) + r"[\s\]]", usage) is not None
+            in_group = any(action in g._group_actions and g.required for g in command._mutually_exclusive_groups)
+            assert bracketed != (action.required or in_group) or name == "train", (name, flag, usage)
+            assert "(required)" not in action.help or action.required, (name, flag)
 
 
 @pytest.mark.parametrize("command", ["train", "evaluate", "render", "sweep"])
