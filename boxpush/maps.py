@@ -40,6 +40,14 @@ FAMILY_SEED = 20260914
 GENERATOR_VERSION = 1
 FAMILIES_DIR = Path(__file__).resolve().parent / "data" / "maps" / "families"
 FAMILY_NAMES = ("fig6", "ladder", "random11", "obstacles")
+"""The exploratory families: version 1's multiverse, and the exploratory worlds of version 2."""
+HELDOUT = "heldout"
+"""The confirmatory family of the verdict's version 2 (docs/decisions.md, "Verdict rules,
+version 2"): drawn from `HELDOUT_SEED`, committed with those rules before any test round ran
+on it, and not in `FAMILY_NAMES`, so version 1's multiverse never touches it."""
+HELDOUT_SEED = 20261217
+"""The seed of the held-out family (fixed with the version-2 rules; never change it)."""
+HELDOUT_PER_KIND = 20
 
 LADDER_SHIFTS = (0.0, 20.0, 40.0, 60.0)
 LADDER_RADIUS_SCALES = (1.0, 0.8, 0.6)
@@ -173,6 +181,15 @@ def generate_families(config: Config | None = None, seed: int = FAMILY_SEED) -> 
     return {"fig6": [fig6], "ladder": ladder(fig6, config), "random11": r11, "obstacles": clutter}
 
 
+def generate_heldout(config: Config | None = None, seed: int = HELDOUT_SEED) -> list[Map]:
+    """The held-out family: `HELDOUT_PER_KIND` blocked and as many open random 11-obstacle
+    maps (start–goal in `START_GOAL`), drawn like ``random11`` but from `seed`."""
+    config = config or Config()
+    rng = np.random.default_rng(seed)
+    return [random_scene(rng, config, 11, kind, name=f"{HELDOUT}-{kind}-{k:02d}")
+            for k in range(HELDOUT_PER_KIND) for kind in ("blocked", "open")]
+
+
 def family_json(name: str, maps: list[Map], seed: int = FAMILY_SEED) -> str:
     """The text of ``data/maps/families/<name>.json``: the maps and how they were drawn."""
     doc = {"family": name, "generator": {"module": "boxpush.maps", "version": GENERATOR_VERSION, "seed": seed},
@@ -189,7 +206,9 @@ def write_families(folder: str | Path = FAMILIES_DIR, config: Config | None = No
         path = folder / f"{name}.json"
         path.write_text(family_json(name, maps))
         paths.append(path)
-    return paths
+    path = folder / f"{HELDOUT}.json"
+    path.write_text(family_json(HELDOUT, generate_heldout(config), HELDOUT_SEED))
+    return paths + [path]
 
 
 def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
@@ -210,8 +229,9 @@ def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
 
 
 def test_maps(folder: str | Path = FAMILIES_DIR) -> dict[str, list[Map]]:
-    """The pre-registered test map families by name, read from the committed files."""
-    return {name: load_family(Path(folder) / f"{name}.json") for name in FAMILY_NAMES}
+    """The pre-registered test map families by name, read from the committed files: the
+    exploratory `FAMILY_NAMES`, then the confirmatory `HELDOUT`."""
+    return {name: load_family(Path(folder) / f"{name}.json") for name in (*FAMILY_NAMES, HELDOUT)}
 
 
 test_maps.__test__ = False  # not a pytest test, despite its name

@@ -11,14 +11,14 @@ from boxpush import Config, ConfigError, maps
 def test_committed_families_are_exactly_what_the_generator_draws(tmp_path):
     """Regenerating every family from the fixed seed gives byte-identical files (no drift)."""
     maps.write_families(tmp_path)
-    for name in maps.FAMILY_NAMES:
+    for name in (*maps.FAMILY_NAMES, maps.HELDOUT):
         assert (tmp_path / f"{name}.json").read_bytes() == (maps.FAMILIES_DIR / f"{name}.json").read_bytes(), name
 
 
 def test_families_have_the_preregistered_sizes_and_contents():
     """fig6 alone, a 4 x 3 ladder, 24 random 11-obstacle maps, 10 maps per obstacle count."""
     fam = boxpush.test_maps()
-    assert set(fam) == set(maps.FAMILY_NAMES)
+    assert list(fam) == [*maps.FAMILY_NAMES, "heldout"]
     assert fam["fig6"] == [boxpush.fig6_map()]
     assert len(fam["ladder"]) == 12 and fam["ladder"][0].obstacles == boxpush.fig6_map().obstacles
     assert len(fam["random11"]) >= 20 and all(len(m.obstacles) == 11 for m in fam["random11"])
@@ -27,6 +27,19 @@ def test_families_have_the_preregistered_sizes_and_contents():
     for m in fam["random11"] + fam["obstacles"]:
         assert 679.8 <= math.dist(m.box_xy, m.goal_xy) <= 700.2  # [680, 700], coordinates rounded to 0.1
         m.check(Config())
+
+
+def test_the_heldout_family_is_40_maps_half_blocked_from_its_own_seed():
+    """heldout: 20 blocked and 20 open 11-obstacle maps, start-goal in [680, 700], drawn from HELDOUT_SEED,
+    none of them a random11 map, and outside version 1's multiverse (not in FAMILY_NAMES)."""
+    held, cfg = boxpush.test_maps()["heldout"], Config()
+    assert len(held) == 40 and maps.HELDOUT_SEED == 20261217 and "heldout" not in maps.FAMILY_NAMES
+    assert all(maps.on_line(m) for m in held if "blocked" in m.name)
+    assert all(maps.corridor_open(m, cfg) and not maps.on_line(m) for m in held if "-open-" in m.name)
+    assert sum("blocked" in m.name for m in held) == 20
+    assert all(len(m.obstacles) == 11 and 679.8 <= math.dist(m.box_xy, m.goal_xy) <= 700.2 for m in held)
+    seen = {(m.box_xy, m.goal_xy) for m in boxpush.test_maps()["random11"]}
+    assert not any((m.box_xy, m.goal_xy) in seen for m in held)
 
 
 def test_random11_is_half_blocked_half_open():
