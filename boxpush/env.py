@@ -62,7 +62,9 @@ class BoxPushingEnv(ParallelEnv):
     .. rubric:: Observation Space
 
     Each agent observes ``Discrete(8192)``, the same 13-bit state code (Sec. IV-A, Figs. 2-3,
-    `state.encode_state`); angles are measured counter-clockwise from the box's long axis:
+    `state.encode_state`), given as a numpy scalar of the space's dtype (``np.int64``), as
+    PettingZoo's AEC wrappers and SuperSuit's vector envs expect; angles are measured
+    counter-clockwise from the box's long axis:
 
     ======  ==============================================================================
     bits    meaning
@@ -175,8 +177,7 @@ class BoxPushingEnv(ParallelEnv):
         self.trail = [tuple(float(v) for v in self.worlds.box_xy[0])]
         self.agents = list(self.possible_agents)
         info = self._info(psi=None, terms=(0.0, 0.0, 0.0), success=False)
-        s = int(self._seen.state[0])
-        return {a: s for a in self.agents}, {a: dict(info) for a in self.agents}
+        return self._observations(self._seen.state[0]), {a: dict(info) for a in self.agents}
 
     def step(self, actions: dict[str, int]):
         """Every robot pushes for Δt; returns (observations, rewards, terminations,
@@ -204,12 +205,16 @@ class BoxPushingEnv(ParallelEnv):
         self.trail.append(tuple(float(v) for v in w.box_xy[0]))
         info = self._info(psi=None if math.isnan(psi) else psi, terms=terms, success=goal)
         agents = self.agents
-        s = int(s2[0])
-        out = ({ag: s for ag in agents}, {ag: r for ag in agents}, {ag: goal for ag in agents},
+        out = (self._observations(s2[0]), {ag: r for ag in agents}, {ag: goal for ag in agents},
                {ag: truncated for ag in agents}, {ag: dict(info) for ag in agents})
         if goal or truncated:
             self.agents = []
         return out
+
+    def _observations(self, code) -> dict[str, np.integer]:
+        """Each live agent's observation: the state code as a numpy scalar of its observation space's dtype
+        (np.int64 for Discrete), which is what PettingZoo's API test and SuperSuit's vector envs expect."""
+        return {a: self.observation_spaces[a].dtype.type(code) for a in self.agents}
 
     def _info(self, psi, terms, success) -> dict[str, Any]:
         w = self.worlds

@@ -185,3 +185,40 @@ def test_env_follows_the_engine_step_for_step():
         s, total = s2, total + r[0]
     assert env.steps == expected.steps
     assert total == expected["return"] and math.isfinite(total)
+
+
+@pytest.mark.filterwarnings("error")
+def test_passes_the_pettingzoo_aec_api_test_through_parallel_to_aec():
+    """PettingZoo's AEC API check passes on parallel_to_aec(env): observations carry the space's dtype."""
+    from pettingzoo.test import api_test
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    api_test(parallel_to_aec(BoxPushingEnv(max_steps=40)), num_cycles=100)
+
+
+def test_observations_are_numpy_values_of_the_observation_space_dtype():
+    """reset and step return each state code as a numpy scalar of Discrete(8192)'s dtype, inside the space."""
+    env = BoxPushingEnv(map=OPEN)
+    obs, _ = env.reset(seed=0)
+    obs2, *_ = env.step(A1)
+    for o in (*obs.values(), *obs2.values()):
+        space = env.observation_space("robot_0")
+        assert type(o) is space.dtype.type and space.contains(o)
+
+
+def test_supersuit_vector_env_round_trip():
+    """SuperSuit's pettingzoo_env_to_vec_env_v1 + concat_vec_envs_v1 reset and step two copies of the env."""
+    ss = pytest.importorskip("supersuit")
+    vec = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(BoxPushingEnv(max_steps=5)), 2, num_cpus=0,
+                                base_class="gymnasium")
+    obs, infos = vec.reset(seed=3)
+    n = 2 * 3  # two env copies x three robots
+    assert obs.shape == (n,) and obs.dtype == np.int64 and ((0 <= obs) & (obs < 8192)).all()
+    ended = np.zeros(n, dtype=bool)
+    for _ in range(6):
+        obs, rew, term, trunc, infos = vec.step(np.zeros(n, dtype=np.int64))
+        assert obs.shape == rew.shape == term.shape == trunc.shape == (n,)
+        assert obs.dtype == np.int64 and np.isfinite(rew).all()
+        ended |= trunc.astype(bool)
+    assert ended.all()  # max_steps=5: every copy was truncated once and auto-reset within six steps
+    vec.close()
