@@ -41,9 +41,14 @@ def after_training(test: pd.DataFrame, n_robots: int = 3) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("learner")
 
 
-def learner_comparison(summary: pd.DataFrame, test: pd.DataFrame, max_steps: int = 5000) -> object:
+def learner_comparison(summary: pd.DataFrame, test: pd.DataFrame, max_steps: int = 5000,
+                       scenes: str | None = None) -> object:
     """Three panels per learner: success rate and steps per test round after training (each seed
-    a dot, the mean over seeds with its 95% bootstrap interval), and table memory (log scale)."""
+    a dot, the mean over seeds with its 95% bootstrap interval, the step limit dotted), and
+    table memory (log scale). The suptitle names the seeds, the test scenes (default: random
+    scenes with `companion.BEYOND_OBSTACLES` obstacles) and the interval."""
+    from .companion import BEYOND_OBSTACLES
+
     fig, ax = F.figure_grid(1, 3, figsize=(13.0, 3.8))
     y = np.arange(len(summary))
     rng = np.random.default_rng(0)  # jitter of the seed dots only
@@ -61,8 +66,14 @@ def learner_comparison(summary: pd.DataFrame, test: pd.DataFrame, max_steps: int
         a.set_yticks(y, summary.index)
         a.invert_yaxis()
     ax[0, 0].set(xlabel="success rate after training", xlim=(-0.02, 1.02), title="success (95% bootstrap over seeds)")
-    ax[0, 1].set(xlabel="steps per test round", xlim=(0, max_steps * 1.02), title="steps (95% bootstrap over seeds)")
+    F.mark_cap(ax[0, 1], max_steps, axis="x")
+    ax[0, 1].legend(fontsize=7, loc="lower left")
+    ax[0, 1].set(xlabel="steps per test round", xlim=(0, max_steps * 1.03), title="steps (95% bootstrap over seeds)")
     ax[0, 2].set(xlabel="MB per team (log)", xscale="log", title="table memory")
+    scenes = scenes or f"random scenes with {BEYOND_OBSTACLES} obstacles"
+    fig.suptitle(f"after training, tested on {scenes}: {F.seeds_note(test['seed'].unique())} per learner, "
+                 f"{test.groupby(['algo', 'seed']).size().max() if len(test) else 0} test rounds per seed\n"
+                 f"{F.interval_note(int(summary['seeds'].max()) if len(summary) else 0)}", fontsize=9)
     return fig
 
 

@@ -41,6 +41,7 @@ from .figures_learning import (
     value_iteration,
 )
 from .figures_results import (
+    FIG6_SCENE,
     compare_conditions,
     fig5,
     fig5_summary,
@@ -52,6 +53,7 @@ from .figures_results import (
     settle_ratio,
     steps_before_after,
     trace_q,
+    training_scenes,
 )
 from .figures_world import (
     action_layout,
@@ -70,10 +72,13 @@ from .plotting import (
     alt_text,
     figure_grid,
     interval_note,
+    mark_cap,
     percent,
     publish,
     resolve_parameters,
     save_figure,
+    seeds_note,
+    texts_outside,
     with_note,
     zoom_limits,
 )

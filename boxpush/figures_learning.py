@@ -146,11 +146,12 @@ def push_displacements(config: Config, combos: Sequence[Sequence[int]], steps: i
 # --------------------------------------------------------------------------- figures: Secs. II-III
 
 
-def mdp_convergence(history: np.ndarray, qstar: np.ndarray) -> object:
+def mdp_convergence(history: np.ndarray, qstar: np.ndarray, seed: int = 0) -> object:
     """Q values of a tiny MDP over learning steps against Q* (dashed).
 
-    history (T, worlds, S, A) from `learn_tiny_mdp`; qstar (S, A) from `value_iteration`.
-    Left: every Q(s, a), each world faint. Right: the largest error max|Q - Q*| per world.
+    history (T, worlds, S, A) from `learn_tiny_mdp` (run with `seed`, its default 0); qstar
+    (S, A) from `value_iteration`. Left: every Q(s, a), each world faint. Right: the largest
+    error max|Q - Q*| per world. The suptitle says how many copies, from which seed.
     """
     history = np.asarray(history)
     fig, ax = figure_grid(1, 2, figsize=(9.0, 3.6))
@@ -169,6 +170,8 @@ def mdp_convergence(history: np.ndarray, qstar: np.ndarray) -> object:
     for w in range(err.shape[1]):
         ax[0, 1].semilogy(t[1:], np.maximum(err[1:, w], 1e-12), color="black", alpha=0.5, lw=0.8)
     ax[0, 1].set(xlabel="step", ylabel="max |Q - Q*|", title="error per learner (log scale)")
+    fig.suptitle(f"{history.shape[1]} independent copies of the 2-state MDP, one learner each (random streams of "
+                 f"seed {seed}), each drawn: no intervals", fontsize=9)
     return fig
 
 
@@ -248,11 +251,12 @@ def glie_schedules(visits: np.ndarray, c: float, n_robots: int) -> object:
     return fig
 
 
-def climbing_outcomes(results: dict[str, np.ndarray], payoff: np.ndarray = CLIMBING) -> object:
+def climbing_outcomes(results: dict[str, np.ndarray], payoff: np.ndarray = CLIMBING, seed: int = 1) -> object:
     """The climbing game's payoffs and where each learner's greedy joint action ends.
 
-    `results` maps a label to (runs, 2) final actions (`climbing_game`). Left: the payoff
-    matrix. Right: the share of runs whose greedy joint action earns each payoff.
+    `results` maps a label to (runs, 2) final actions (`climbing_game`, run with `seed`, its
+    default 1). Left: the payoff matrix. Right: the share of runs whose greedy joint action
+    earns each payoff. The suptitle says how many runs, from which seed.
     """
     m = payoff.shape[0]
     fig, ax = figure_grid(1, 2, figsize=(9.5, 3.6), width_ratios=[1, 1.6])
@@ -273,6 +277,9 @@ def climbing_outcomes(results: dict[str, np.ndarray], payoff: np.ndarray = CLIMB
     ax[0, 1].set(xlabel="payoff of the final greedy joint action", ylabel="share of runs", ylim=(0, 1.05),
                  title="where learning ends")
     ax[0, 1].legend(fontsize=8)
+    runs = sorted({len(a) for a in results.values()})
+    fig.suptitle(f"{'/'.join(map(str, runs))} independent pairs per learner (random streams of seed {seed}); "
+                 "shares of runs, no intervals", fontsize=9)
     return fig
 
 

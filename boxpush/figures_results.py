@@ -21,14 +21,15 @@ from .plotting import (
     SEED_ALPHA,
     figure_grid,
     interval_note,
+    mark_cap,
     percent,
+    seeds_note,
     with_note,
     zoom_limits,
 )
 from .stats import (
     binned_rounds,
     bootstrap_ci,
-    density,
     mean_band,
     per_seed,
     training_drop,
@@ -119,8 +120,9 @@ def fig5(results: dict, scene: Map, config: Config, seed: int, state: int = 5,
         if extra and algo in extra:
             s2, res2 = extra[algo]
             _q_history(ax[3, j], res2.trace, seed, s2, algo, f"(b{col}')")
-    n_seeds = max(res.log["seed"].nunique() for res in results.values())
-    fig.suptitle(f"one training round per seed ({n_seeds} seeds), each seed drawn: no intervals", fontsize=10)
+    seeds = sorted({int(x) for res in results.values() for x in res.log["seed"].unique()})
+    fig.suptitle(f"one training round per seed on the {scene.name or 'given'} map ({seeds_note(seeds)}), "
+                 "each seed drawn: no intervals", fontsize=10)
     return fig
 
 
@@ -163,18 +165,27 @@ def _reward_history(ax, trace: pd.DataFrame, seed: int, title: str, window: int 
 # --------------------------------------------------------------------------- Figs. 6-7
 
 
-def steps_before_after(test: pd.DataFrame, algo: str, max_steps: int = 5000) -> object:
-    """Figs. 6 b-d / 7 a-c: steps per test round before and after training, and their density.
+FIG6_SCENE = "the fig6 map (Fig. 6 a, 11 obstacles)"
+"""The scene of the Figs. 6-7 test rounds, as their figures name it."""
+
+
+def steps_before_after(test: pd.DataFrame, algo: str, max_steps: int = 5000, scene: str = FIG6_SCENE) -> object:
+    """Figs. 6 b-d / 7 a-c: steps per test round before and after training, and their distribution.
 
     `test` is the study's test log (columns algo, after, seed, round, steps). Each seed is a
     faint line; the bold line is the mean over seeds per test round; the shaded band and the
-    label give the mean over seeds with its 95% bootstrap interval. The density panel pools
-    every test round (bold) and draws each seed's own density faintly; "after" is drawn wide
-    and "before" dashed on top of it, so neither hides the other. The axes zoom onto the data
-    (`zoom_limits`) and say so in their labels; the suptitle states the interval and the scale.
+    label give the mean over seeds with its 95% bootstrap interval. The third panel is the
+    empirical distribution function (ECDF, `seaborn.ecdfplot`) of every test round pooled
+    (bold) and of each seed (faint): steps pile up at the step limit (a failed round), a point
+    mass that a kernel density would smear into a bump below it, while the ECDF jumps there by
+    exactly the share of failed rounds. The step limit is drawn as a dotted line in every panel;
+    "after" is drawn wide and "before" dashed on top of it, so neither hides the other. The
+    suptitle names the learner, the scene, the seeds and the interval.
     """
+    import seaborn as sns
+
     d = test[test["algo"] == algo]
-    fig, ax = figure_grid(1, 3, figsize=(13.0, 4.2))
+    fig, ax = figure_grid(1, 3, figsize=(13.0, 4.4))
     label = ALGO_LABELS[algo]
     lo_y, hi_y, note_y = zoom_limits(d["steps"], 0, max_steps)
     n_seeds = d["seed"].nunique()
@@ -193,44 +204,49 @@ def steps_before_after(test: pd.DataFrame, algo: str, max_steps: int = 5000) -> 
         a.axhspan(lo, hi, color=PHASE_COLOURS[after], alpha=0.2)
         a.axhline(m, color=PHASE_COLOURS[after], lw=1.2, ls="--",
                   label=f"mean {m:,.0f} steps, 95% interval [{lo:,.0f}, {hi:,.0f}]")
+        if hi_y >= max_steps:
+            mark_cap(a, max_steps, axis="y")
         fail = 1 - part["success"].mean()
         a.xaxis.get_major_locator().set_params(integer=True)
         a.set(ylim=(lo_y, hi_y), xlabel="test round", ylabel=with_note("steps per round", note_y),
               title=f"{'AFTER' if after else 'BEFORE'} training: {len(seeds)} seeds, {percent(fail)} failed")
         a.legend(fontsize=7, loc="lower right")
     a = ax[0, 2]
-    curves = {}
     for after in (True, False):  # after first (wide, pale), before dashed on top: neither hides the other
         part = d[d["after"] == after]
+        if part.empty:
+            continue
         for _, g in part.groupby("seed"):
-            x, f = density(g["steps"], 0, max_steps)
-            a.plot(x, f, color=PHASE_COLOURS[after], alpha=SEED_ALPHA, lw=0.7)
-        x, f = density(part["steps"], 0, max_steps)
-        curves[after] = (x, f)
-        a.plot(x, f, color=PHASE_COLOURS[after], lw=5 if after else 1.8, ls="-" if after else (0, (4, 2)),
-               alpha=0.5 if after else 1, zorder=4 if after else 5,
-               label="after training" if after else "before training")
-    same = len(curves) == 2 and np.allclose(curves[True][1], curves[False][1])
-    a.set_ylim(bottom=0)
-    # zoom onto where the pooled densities are above 1% of their peak
-    x = next(iter(curves.values()))[0] if curves else np.array([0.0, max_steps])
-    peak = np.max([f for _, f in curves.values()], axis=0) if curves else np.zeros_like(x)
-    mass = x[peak > 0.01 * peak.max()] if peak.max() > 0 else x
-    lo_x, hi_x, note_x = zoom_limits(mass, 0, max_steps)
-    if note_x.startswith("zoomed"):
-        note_x += ", where density > 1% of peak"
-    a.set(xlabel=with_note("steps per round", note_x), ylabel="density", xlim=(max(0, lo_x), min(hi_x, max_steps)),
-          title="density (reflected at 0 and the step limit)" + ("\nbefore and after coincide" if same else ""))
-    a.legend(fontsize=8, loc="upper left")
-    fig.suptitle(f"{label} on the 11-obstacle map: test rounds before and after training "
-                 f"({n_seeds} seeds x {n_rounds} test rounds, step limit {max_steps:,})\n"
+            sns.ecdfplot(x=g["steps"].to_numpy(dtype=float), ax=a, color=PHASE_COLOURS[after], alpha=SEED_ALPHA,
+                         lw=0.7)
+        at_cap = float((part["steps"] >= max_steps).mean())
+        sns.ecdfplot(x=part["steps"].to_numpy(dtype=float), ax=a, color=PHASE_COLOURS[after],
+                     lw=5 if after else 1.8, ls="-" if after else (0, (4, 2)), alpha=0.5 if after else 1,
+                     zorder=4 if after else 5,
+                     label=f"{'after' if after else 'before'} training: {percent(at_cap)} of {len(part)} "
+                           "rounds at the limit")
+    mark_cap(a, max_steps, axis="x")
+    a.set(xlim=(0, max_steps * 1.03), ylim=(-0.02, 1.02), xlabel="steps per round",
+          ylabel="share of test rounds within x steps", title="distribution of steps per round (ECDF)")
+    a.yaxis.set_major_formatter(lambda v, _: f"{v:.0%}")
+    a.legend(fontsize=7, loc="upper left")
+    fig.suptitle(f"{label} on {scene}: test rounds before and after training "
+                 f"({seeds_note(d['seed'].unique())}, {n_rounds} test rounds each, step limit {max_steps:,})\n"
                  f"{interval_note(n_seeds)}", fontsize=10)
     return fig
 
 
-def learning_curve(train: pd.DataFrame, algos: Sequence[str] = ALGOS, bins: int = 100) -> object:
+def training_scenes(config: Config | None = None) -> str:
+    """The training rounds' scenes, as the figures name them: 'random scenes with 0-11 obstacles'."""
+    lo, hi = (config or Config()).n_obstacles_train
+    return f"random scenes with {lo}-{hi} obstacles"
+
+
+def learning_curve(train: pd.DataFrame, algos: Sequence[str] = ALGOS, bins: int = 100,
+                   scenes: str | None = None) -> object:
     """Steps and success rate over training rounds: each seed faint (block means of rounds),
-    the mean over seeds bold with its 95% bootstrap band."""
+    the mean over seeds bold with its 95% bootstrap band; the suptitle names the seeds, the
+    scenes (default `training_scenes`) and the interval."""
     fig, ax = figure_grid(1, 2, figsize=(11.0, 4.2))
     n_seeds = 0
     for algo in algos:
@@ -254,13 +270,15 @@ def learning_curve(train: pd.DataFrame, algos: Sequence[str] = ALGOS, bins: int 
     steps = drawn(ax[0, 0])
     lo, hi, note = zoom_limits(steps, 0, float(steps.max()) if len(steps) else 1.0)
     ax[0, 0].set(xlabel="training round", ylabel=with_note(f"steps per round (mean of {per} rounds)", note),
-                 ylim=(max(lo, 0), hi), title="training rounds: steps (random scenes)")
+                 ylim=(max(lo, 0), hi), title="training rounds: steps")
     lo, hi, note = zoom_limits(drawn(ax[0, 1]), 0, 1)
     ax[0, 1].set(xlabel="training round", ylabel=with_note("success rate", note), ylim=(lo, hi),
                  title="success rate")
     ax[0, 1].yaxis.set_major_formatter(lambda v, _: percent(v) if 0 <= v <= 1 else "")
     ax[0, 0].legend(fontsize=8)
-    fig.suptitle(f"training: {n_seeds} seeds x {rounds:,} rounds, bold = mean over seeds, faint = one seed; "
+    shown = train[train["algo"].isin(list(algos))]
+    fig.suptitle(f"training on {scenes or training_scenes()}: {seeds_note(shown['seed'].unique())} x {rounds:,} "
+                 f"rounds, bold = mean over seeds, faint = one seed\n"
                  f"bands: {interval_note(n_seeds).removeprefix('intervals: ')}", fontsize=9)
     return fig
 
@@ -296,7 +314,8 @@ def compare_conditions(test: pd.DataFrame, value: str = "steps") -> object:
     lo, hi, note = zoom_limits(all_values, 0, max(full_hi, max(all_values, default=0)))
     a.set(ylim=(lo, hi), ylabel=with_note(f"mean {value} per test round (one dot per seed)", note),
           title="the study: per-seed means (dots),\nmean over seeds with 95% interval (black)")
-    fig.suptitle(f"{n_seeds} seeds per condition\n" + interval_note(n_seeds), fontsize=8)
+    fig.suptitle(f"{seeds_note(test['seed'].unique())} per condition, test rounds on {FIG6_SCENE}\n"
+                 + interval_note(n_seeds), fontsize=8)
     return fig
 
 
@@ -340,13 +359,14 @@ def sensitivity_figure(sens: dict[str, pd.DataFrame], max_steps: int = 5000) -> 
     ax[0, 0].invert_yaxis()
     lo, hi, note = zoom_limits(shown[0], 0, max_steps)
     ax[0, 0].set(xlim=(lo, hi), xlabel=with_note("mean steps per test round after training", note),
-                 title="after training (test map)")
+                 title="after training (test rounds on the fig6 map)")
     ax[0, 1].axvline(0, color="grey", lw=0.6)
     ax[0, 1].set(xlabel="drop in steps, first to last 10% of training rounds", title="improvement with training")
     ax[0, 1].xaxis.set_major_formatter(lambda v, _: f"{v:.0%}")
     ax[0, 0].legend(fontsize=8, loc="lower left")
-    fig.suptitle(f"sensitivity: each decision changed alone (one dot per seed, {n_seeds} seeds)\n"
-                 f"{interval_note(n_seeds)}", fontsize=10)
+    seeds = seeds_note(test["seed"].unique()) if len(test) else "no seeds"
+    fig.suptitle(f"sensitivity: each decision changed alone (one dot per seed, {seeds}); trained on "
+                 f"{training_scenes()}, tested on {FIG6_SCENE}\n{interval_note(n_seeds)}", fontsize=10)
     return fig
 
 
@@ -401,8 +421,8 @@ def robots_scaling(summary: pd.DataFrame, speed: pd.DataFrame | None = None, rou
     for a in ax[0]:
         a.legend(fontsize=7)
         a.set_xticks(sorted(summary.n_robots.unique()))
-    n_seeds = summary["seed"].nunique() if len(summary) else 0
-    fig.suptitle(f"{n_seeds} seeds per robot count: dots = one seed, line = median over seeds (no interval: "
-                 "rounds to success is censored at the training length)", fontsize=9)
+    seeds = seeds_note(summary["seed"].unique()) if len(summary) else "no seeds"
+    fig.suptitle(f"{seeds} per robot count, trained on {training_scenes()}: dots = one seed, line = median over "
+                 "seeds\n(no interval: rounds to success is censored at the training length)", fontsize=9)
     return fig
 

@@ -16,8 +16,8 @@ import pandas as pd
 from .config import Config
 from .maps import FAMILY_NAMES, test_maps
 from .multiverse import DECISIONS
-from .plotting import ALGO_COLOURS, ALGO_LABELS, figure_grid
-from .stats import summarise
+from .plotting import ALGO_COLOURS, ALGO_LABELS, figure_grid, interval_note, seeds_note
+from .stats import CONFIDENCE, summarise
 from .verdict import CLAIMS, OUTCOMES, Rules, normalise
 
 METRIC_LABELS = {"steps_frac": "steps / step cap", "success_frac": "success rate",
@@ -68,9 +68,20 @@ def _errorbars(ax, x, g, col, **kw):
     ax.errorbar(x, y, yerr=np.clip(err, 0, None), capsize=3, linestyle="none", **kw)
 
 
+def _about(summary: pd.DataFrame, families: Sequence[str], seeds=None) -> str:
+    """The line under a multiverse figure's title: its seeds (named if given, else counted), scenes and interval."""
+    counts = sorted({int(n) for n in summary.get("seeds", pd.Series(dtype=int))})
+    n = counts[-1] if counts else 0
+    who = seeds_note(seeds) if seeds is not None else (
+        f"{counts[0]}-{counts[-1]} seeds" if len(counts) > 1 else f"{n} seed{'s' if n != 1 else ''}")
+    return f"{who}; {scenes_note(families)}\n{interval_note(n)}"
+
+
 def family_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team"),
-                  metrics: Sequence[str] = ("steps_frac", "success_frac", "distance_frac"), title: str | None = None):
-    """Before (open) and after (filled) training, per map family, one panel per metric."""
+                  metrics: Sequence[str] = ("steps_frac", "success_frac", "distance_frac"), title: str | None = None,
+                  seeds=None):
+    """Before (open) and after (filled) training, per map family, one panel per metric; the
+    suptitle names the seeds (`seeds`, else their count), the scenes and the interval."""
     fams = [f for f in FAMILY_NAMES if f in set(summary["family"])]
     fig, axes = figure_grid(1, len(metrics), figsize=(4.2 * len(metrics), 3.6))
     width = 0.8 / max(len(algos), 1)
@@ -90,7 +101,8 @@ def family_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team
         ax.set_title(METRIC_LABELS[col])
         ax.set_xlabel("map family")
     axes[0][0].legend(fontsize="small")
-    fig.suptitle(title or "Test rounds per map family: before and after training (mean over seeds, 95% interval)")
+    fig.suptitle((title or "Test rounds per map family: before and after training (mean over seeds, 95% interval)")
+                 + "\n" + _about(summary, fams, seeds), fontsize="medium")
     return fig
 
 
@@ -109,8 +121,9 @@ def obstacle_summary(log: pd.DataFrame, rules: Rules | None = None, max_steps: i
     return summarise(part, ["success_frac", "steps_frac"], by=["obstacles", "algo", "after"])
 
 
-def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team")):
-    """Success and steps against the number of obstacles, before (dashed) and after (solid)."""
+def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "team"), seeds=None):
+    """Success and steps against the number of obstacles, before (dashed) and after (solid);
+    the suptitle names the seeds (`seeds`, else their count), the scenes and the interval."""
     fig, axes = figure_grid(1, 2, figsize=(9.0, 3.6))
     for ax, col in zip(axes[0], ("success_frac", "steps_frac")):
         for algo in algos:
@@ -126,7 +139,8 @@ def obstacle_figure(summary: pd.DataFrame, algos: Sequence[str] = ("single", "te
         ax.set_ylabel(METRIC_LABELS[col])
         ax.set_title(METRIC_LABELS[col])
     axes[0][0].legend(fontsize="small")
-    fig.suptitle("Random maps with 0-15 obstacles: before and after training (mean over seeds, 95% interval)")
+    fig.suptitle("Random maps with 0-15 obstacles: before and after training (mean over seeds, 95% interval)\n"
+                 + _about(summary, ["obstacles"], seeds), fontsize="medium")
     return fig
 
 
@@ -137,15 +151,27 @@ def verdict_counts(judged: pd.DataFrame, metric: str = "steps", by: Sequence[str
     return out.reindex(columns=list(OUTCOMES), fill_value=0).assign(worlds=lambda d: d.sum(axis=1)).reset_index()
 
 
-def verdict_grid(judged: pd.DataFrame, metric: str = "steps"):
-    """Every world's verdict on `metric`: one row per claim x decision, one column per map
-    family x protocol x learning in test rounds, coloured by outcome."""
-    from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
+def scenes_note(families: Sequence[str] | None = None) -> str:
+    """The scenes a multiverse figure shows: each map family with its number of maps."""
+    maps = test_maps()
+    fams = [f for f in FAMILY_NAMES if families is None or f in set(families)]
+    return "scenes: " + ", ".join(f"{f} ({len(maps[f])} map{'s' if len(maps[f]) != 1 else ''})" for f in fams)
 
+
+def verdict_grid(judged: pd.DataFrame, metric: str = "steps", rules: Rules | None = None):
+    """Every world's verdict on `metric`: one row per claim x decision, one column per map
+    family x protocol x learning in test rounds, coloured by outcome. The pre-registered
+    headline world (`rules`: its family, protocol and learning mode, baseline decisions) is
+    framed in black and its column label set in bold; the title names the seeds per world,
+    the scenes and the interval the verdicts are read from."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch, Rectangle
+
+    rules = rules or Rules()
     part = judged[judged["metric"] == metric].copy()
     part["row"] = part["claim"] + " | " + part["decision"]
-    part["col"] = (part["family"] + " " + part["protocol"] + " " + part["learn"].map({True: "learn", False: "frozen"}))
+    learn_word = {True: "learn", False: "frozen"}
+    part["col"] = (part["family"] + " " + part["protocol"] + " " + part["learn"].map(learn_word))
     order = {**{c: i for i, c in enumerate(CLAIMS)}, **{d: i for i, d in enumerate(DECISIONS)}}
     rows = list(dict.fromkeys(part.sort_values(["claim", "decision"], key=lambda s: s.map(order))["row"]))
     cols = sorted(set(part["col"]), key=lambda c: (FAMILY_NAMES.index(c.split()[0]), c))
@@ -153,15 +179,29 @@ def verdict_grid(judged: pd.DataFrame, metric: str = "steps"):
     grid = part.pivot_table(index="row", columns="col", values="verdict", aggfunc="first").reindex(index=rows,
                                                                                                   columns=cols)
     z = grid.map(lambda v: code.get(v, np.nan)).to_numpy(dtype=float)
-    fig, axes = figure_grid(figsize=(0.32 * len(cols) + 4.5, 0.34 * len(rows) + 2.2))
+    fig, axes = figure_grid(figsize=(max(0.32 * len(cols) + 4.5, 11.0), 0.34 * len(rows) + 2.6))
     ax = axes[0][0]
     ax.imshow(np.ma.masked_invalid(z), cmap=ListedColormap([OUTCOME_COLOURS[o] for o in OUTCOMES]), vmin=-0.5,
               vmax=len(OUTCOMES) - 0.5, aspect="auto")
     ax.set_yticks(range(len(rows)), rows, fontsize="small")
     ax.set_xticks(range(len(cols)), cols, rotation=90, fontsize="x-small")
+    handles = [Patch(color=OUTCOME_COLOURS[o], label=o) for o in OUTCOMES]
+    head_col = f"{rules.headline_family} {rules.headline_protocol} {learn_word[bool(rules.headline_learn)]}"
+    head_rows = [i for i, r in enumerate(rows) if r.endswith(" | baseline")]
+    if head_col in cols and head_rows:
+        j = cols.index(head_col)
+        ax.get_xticklabels()[j].set_fontweight("bold")
+        for i in head_rows:
+            ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="black", lw=2.2, gid="headline"))
+        handles.append(Patch(facecolor="none", edgecolor="black", lw=2.2,
+                             label=f"headline world (pre-registered):\n{head_col}, baseline"))
     ax.set_xlabel("world: map family, test protocol, learning in test rounds")
     ax.set_ylabel("claim | training decision")
-    ax.set_title(f"Verdict in every world (metric: {metric})")
-    ax.legend(handles=[Patch(color=OUTCOME_COLOURS[o], label=o) for o in OUTCOMES], loc="upper left",
-              bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    seeds = part["seeds"] if "seeds" in part else pd.Series(dtype=float)
+    n = f"{int(seeds.min())}-{int(seeds.max())}" if len(seeds) and seeds.min() != seeds.max() else \
+        (f"{int(seeds.iloc[0])}" if len(seeds) else "?")
+    ax.set_title(f"Verdict in every world (metric: {metric}); {n} seeds per world\n"
+                 f"{scenes_note(set(part['family']))}\nverdicts: the {CONFIDENCE:.0%} percentile-bootstrap "
+                 "interval over seeds against each claim's bound", fontsize="medium")
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     return fig

@@ -1,6 +1,6 @@
 """The companion's plotting base: saving and publishing figures, colours and labels, and the
 small helpers every figure module uses (`figure_grid`, `percent`, `interval_note`,
-`zoom_limits`, `with_note`).
+`seeds_note`, `mark_cap`, `zoom_limits`, `with_note`, `texts_outside`).
 
 Every figure function of the companion (`figures_learning`, `figures_world`,
 `figures_results`, `multiverse_figures`, re-exported by `boxpush.figures`) is pure: it takes
@@ -41,6 +41,9 @@ ALGO_COLOURS = _PerLearner({"single": "#1f77b4", "team": "#d62728"},
                            lambda a: _PALETTE[[n for n in learner_names() if n not in ALGOS].index(a) % len(_PALETTE)])
 PHASE_COLOURS = {False: "#7f7f7f", True: "#2ca02c"}  # before / after training
 SEED_ALPHA = 0.3  # how faintly each seed is drawn
+CAP_STYLE = {"color": "black", "ls": ":", "lw": 1.4}  # the step limit, wherever a figure draws it
+SAVE_BBOX = {"bbox_inches": "tight", "pad_inches": 0.05}
+"""How every figure is written: cropped to what it draws, so a label never falls off the edge."""
 
 
 # --------------------------------------------------------------------------- saving
@@ -76,8 +79,8 @@ def save_figure(fig, name: str, folder="figures", *, dpi: int = 150) -> tuple[Pa
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     png, pdf = folder / f"{name}.png", folder / f"{name}.pdf"
-    _write_atomically(png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
-    _write_atomically(pdf, lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
+    _write_atomically(png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, **SAVE_BBOX))
+    _write_atomically(pdf, lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}, **SAVE_BBOX))
     return png, pdf
 
 
@@ -112,7 +115,7 @@ def publish(fig, name: str, folder="figures", *, dpi: int = 100, alt: str | None
 
     save_figure(fig, name, folder)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, **SAVE_BBOX)
     return Image(data=buf.getvalue(), format="png", alt=alt or alt_text(fig, name))
 
 
@@ -164,6 +167,61 @@ def interval_note(n_seeds: int, what: str = "mean over seeds") -> str:
     mean over 10 seeds (10,000 resamples)'."""
     return (f"intervals: {CONFIDENCE:.0%} percentile bootstrap of the {what.replace('seeds', f'{n_seeds} seeds')} "
             f"({N_RESAMPLES:,} resamples)")
+
+
+def seeds_note(seeds) -> str:
+    """The seeds a figure shows, by name: 'seeds 0-9' for a run, 'seeds 0, 3, 7' otherwise.
+
+    >>> seeds_note(range(10)), seeds_note([7, 0, 3]), seeds_note([4])
+    ('seeds 0-9', 'seeds 0, 3, 7', 'seed 4')
+    """
+    s = sorted({int(x) for x in seeds})
+    if not s:
+        return "no seeds"
+    if len(s) == 1:
+        return f"seed {s[0]}"
+    if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
+        return f"seeds {s[0]}-{s[-1]}"
+    return "seeds " + ", ".join(map(str, s))
+
+
+def mark_cap(ax, max_steps: int, axis: str = "x", share: float | None = None):
+    """Draw the step limit on `ax` (a dotted line across it at `max_steps`, on the x or y axis),
+    labelled for the legend; `share`, when given, is the share of rounds that end there."""
+    label = f"step limit {max_steps:,} (round failed)"
+    if share is not None:
+        label += f": {percent(share)} of rounds"
+    draw = ax.axvline if axis == "x" else ax.axhline
+    return draw(max_steps, **CAP_STYLE, label=label, gid="step-cap", zorder=6)
+
+
+def texts_outside(fig, tolerance: float = 1.0) -> list[str]:
+    """The texts `fig` draws past its own edge (by more than `tolerance` pixels), after the
+    figure's layout: the titles, axis labels, legends, annotations and the tick labels inside
+    each axis' view, i.e. what a saved figure without `SAVE_BBOX` would cut."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    texts = list(fig.texts)
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        texts += [ax.title, ax.xaxis.label, ax.yaxis.label, *ax.texts]
+        if ax.get_legend() is not None:
+            texts += [*ax.get_legend().get_texts(), ax.get_legend().get_title()]
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            texts += [t for loc, t in zip(axis.get_majorticklocs(), axis.get_majorticklabels()) if lo <= loc <= hi]
+    box, cut = fig.bbox, []
+    for t in texts:
+        if not (t.get_visible() and t.get_text().strip()):
+            continue
+        e = t.get_window_extent(renderer)
+        if min(e.x0 - box.x0, e.y0 - box.y0, box.x1 - e.x1, box.y1 - e.y1) < -tolerance:
+            cut.append(t.get_text())
+    return cut
 
 
 def zoom_limits(values, low: float, high: float, *, share: float = 0.25) -> tuple[float, float, str]:

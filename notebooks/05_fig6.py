@@ -49,9 +49,12 @@ F.publish(F.scene_map(fig6_map(), Config(), "Fig. 6 (a): the test map, 11 obstac
 # ## Steps per test round, before and after training (Fig. 6 b-d)
 #
 # Each seed is a faint line; the dashed line and band are the mean over seeds and its 95%
-# bootstrap interval (the seed, one trained team, is the unit of replication). The density
-# pools every test round; it is reflected at 0 and at the 5,000-step limit so that the
-# failed rounds piled at the limit stay inside it.
+# bootstrap interval (the seed, one trained team, is the unit of replication); the dotted
+# line is the 5,000-step limit. In place of the paper's density (d), the third panel is the
+# empirical distribution function of every test round pooled (bold) and of each seed
+# (faint): the failed rounds are a point mass at the limit, which a smooth density would
+# draw as a bump below it, while the ECDF jumps there by exactly their share (see the
+# decision "Capped distributions as ECDFs").
 
 # %%
 F.publish(F.steps_before_after(test, algo), "fig6", figures_dir)
@@ -93,7 +96,8 @@ from boxpush import multiverse_figures as MF
 worlds = multiverse.run_multiverse(scale, decisions=["baseline"])
 families = MF.family_summary(worlds)
 F.publish(MF.family_figure(families, [algo], title="single-agent Q: test rounds per map family, before and after "
-                           "training (mean over seeds, 95% interval)"), "fig6_families", figures_dir)
+                           "training (mean over seeds, 95% interval)", seeds=worlds["seed"].unique()),
+          "fig6_families", figures_dir)
 
 # %%
 MF.family_table(families, algo)

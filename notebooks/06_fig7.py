@@ -43,7 +43,9 @@ print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training 
 # ## Steps per test round, before and after training (Fig. 7 a-c)
 #
 # Drawn as in notebook 05: each seed faint, the mean over seeds with its 95% bootstrap
-# interval, and the pooled density reflected at 0 and at the 5,000-step limit.
+# interval, the 5,000-step limit dotted, and in place of the paper's density (c) the
+# empirical distribution function of the test rounds, which jumps at the limit by the share
+# of failed rounds.
 
 # %%
 F.publish(F.steps_before_after(test, algo), "fig7", figures_dir)
@@ -84,7 +86,8 @@ from boxpush import multiverse_figures as MF
 worlds = multiverse.run_multiverse(scale, decisions=["baseline"])
 families = MF.family_summary(worlds)
 F.publish(MF.family_figure(families, [algo], title="Team Q: test rounds per map family, before and after "
-                           "training (mean over seeds, 95% interval)"), "fig7_families", figures_dir)
+                           "training (mean over seeds, 95% interval)", seeds=worlds["seed"].unique()),
+          "fig7_families", figures_dir)
 
 # %%
 MF.family_table(families, algo)

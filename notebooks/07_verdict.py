@@ -116,7 +116,7 @@ for metric in ("success", "distance"):
 # family, test protocol and learning mode.
 
 # %%
-F.publish(MF.verdict_grid(judged, "steps"), "verdict_worlds", figures_dir)
+F.publish(MF.verdict_grid(judged, "steps", rules), "verdict_worlds", figures_dir)
 
 # %% [markdown]
 # ## What the worlds look like: before and after training, per map family
@@ -126,7 +126,7 @@ F.publish(MF.verdict_grid(judged, "steps"), "verdict_worlds", figures_dir)
 
 # %%
 fam = MF.family_summary(log, rules)
-F.publish(MF.family_figure(fam), "verdict_families", figures_dir)
+F.publish(MF.family_figure(fam, seeds=log["seed"].unique()), "verdict_families", figures_dir)
 
 # %%
 show = fam.assign(phase=fam["after"].map({False: "before", True: "after"}))
@@ -141,7 +141,8 @@ display(show[["family", "algo", "phase", "seeds", "steps_frac", "steps_frac_low"
 # falls with the number of obstacles, before and after training (baseline, headline protocol).
 
 # %%
-F.publish(MF.obstacle_figure(MF.obstacle_summary(log, rules)), "verdict_obstacles", figures_dir)
+F.publish(MF.obstacle_figure(MF.obstacle_summary(log, rules), seeds=log["seed"].unique()), "verdict_obstacles",
+          figures_dir)
 
 # %% [markdown]
 # ## The test protocol

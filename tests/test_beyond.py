@@ -30,10 +30,14 @@ def test_after_training_gives_means_over_seeds_intervals_and_memory():
 
 
 def test_figures_draw_every_learner():
-    """The comparison figure has its three panels with one row per learner; curves draw each learner."""
+    """The comparison figure has three panels, a row per learner, the step cap, its seeds and scenes named;
+    curves draw each learner."""
     test = fake_test()
     fig = beyond.learner_comparison(beyond.after_training(test), test)
     assert len(fig.axes) == 3 and len(fig.axes[0].get_yticks()) == 2
+    title = fig._suptitle.get_text()
+    assert "seeds 0-2" in title and "random scenes with 11 obstacles" in title and "95% percentile" in title
+    assert [line.get_xdata()[0] for line in fig.axes[1].lines if line.get_gid() == "step-cap"] == [5000]
     train = test.assign(round=np.tile(np.arange(4), 6))
     curves = beyond.learning_curves(train, bins=2)
     assert len(curves.axes[0].get_legend().get_texts()) == 2

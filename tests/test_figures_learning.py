@@ -12,7 +12,7 @@ CFG = Config()
 
 
 def test_worked_example_figures():
-    """The Sec. II-III figures run on their worked examples and return Figures."""
+    """The Sec. II-III figures run on their worked examples and return Figures; the learned ones name runs and seed."""
     T, R = np.array([[0, 1], [0, 1]]), np.array([[0.0, 1.0], [0.5, 2.0]])
     qstar = F.value_iteration(T, R, 0.9)
     assert qstar == pytest.approx(np.array([[17.1, 19.0], [17.6, 20.0]]))
@@ -29,3 +29,5 @@ def test_worked_example_figures():
             F.table_growth(n, [table_bytes("single", k) for k in n], [table_bytes("team", k) for k in n]),
             F.glie_schedules(np.arange(1, 1000), 1.0, 3), F.climbing_outcomes(games)]
     assert all(isinstance(f, Figure) for f in figs)
+    assert "2 independent copies" in figs[0]._suptitle.get_text() and "seed 0" in figs[0]._suptitle.get_text()
+    assert "4 independent pairs" in figs[-1]._suptitle.get_text() and "seed 1" in figs[-1]._suptitle.get_text()

@@ -82,3 +82,35 @@ def test_study_figures_state_their_interval_and_zoom(fake_study):
     failed = 1 - test.loc[after, "success"].mean()
     assert 0.99 < failed < 1 and "100% failed" not in fig.axes[1].get_title()
     assert "zoomed" in F.compare_conditions(test).axes[0].get_ylabel()
+
+
+def test_capped_steps_are_drawn_as_an_ecdf_with_the_step_limit_marked(fake_study):
+    """When every round hits the 5,000-step cap, the distribution panel is an ECDF (step lines, no smooth density)
+    at 0 below the cap and 1 at it, the cap is a marked line in every panel, and the suptitle names the map and
+    the seeds; no label falls off the figure."""
+    failed = fake_study(5000, 5000, 5000, 5000, spread=0.0)
+    fig = F.steps_before_after(failed["test"], "single")
+    a = fig.axes[2]
+    cap = [line for line in a.lines if line.get_gid() == "step-cap"]
+    assert len(cap) == 1 and set(cap[0].get_xdata()) == {5000}
+    curves = [line for line in a.lines if line.get_gid() != "step-cap"]
+    assert curves and all(line.get_drawstyle() == "steps-post" for line in curves)
+    for line in curves:
+        x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+        assert set(y[x < 5000]) <= {0.0} and y[-1] == 1.0
+    assert all(any(line.get_gid() == "step-cap" for line in ax.lines) for ax in fig.axes[:2])
+    assert any("100% of 48 rounds at the limit" in t.get_text() for t in a.get_legend().get_texts())
+    title = fig._suptitle.get_text()
+    assert "fig6 map" in title and "seeds 0-5" in title and "95% percentile bootstrap" in title
+    assert F.texts_outside(fig) == []
+
+
+def test_result_figures_name_their_seeds_and_scenes(fake_study):
+    """Learning curves, the condition comparison and the sensitivity figure name their seeds and scenes."""
+    study = fake_study()
+    curve = F.learning_curve(study["train"])._suptitle.get_text()
+    assert "seeds 0-5" in curve and "random scenes with 0-11 obstacles" in curve
+    assert "seeds 0-5" in F.compare_conditions(study["test"])._suptitle.get_text()
+    sens = {k: v.assign(label="baseline") for k, v in study.items()}
+    text = F.sensitivity_figure(sens)._suptitle.get_text()
+    assert "seeds 0-5" in text and "fig6 map" in text and "random scenes" in text

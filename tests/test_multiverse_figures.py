@@ -69,7 +69,7 @@ def test_figures_draw_from_a_real_verdict():
     log = synthetic_log()
     judged = multiverse.verdicts(log)
     grid = MF.verdict_grid(judged)
-    assert grid.axes[0].get_title() == "Verdict in every world (metric: steps)"
+    assert grid.axes[0].get_title().startswith("Verdict in every world (metric: steps)")
     assert len(MF.family_figure(MF.family_summary(log)).axes) == 3
     assert len(MF.obstacle_figure(MF.obstacle_summary(log)).axes) == 2
 
@@ -79,3 +79,35 @@ def test_family_table_keeps_one_learner_before_and_after():
     table = MF.family_table(MF.family_summary(synthetic_log()), "team")
     assert set(table["phase"]) == {"before", "after"} and len(table) == 2 * 3
     assert list(table.columns[:3]) == ["family", "phase", "seeds"]
+
+
+def test_verdict_grid_marks_the_headline_world_and_names_seeds_scenes_and_interval():
+    """The headline world (random11 restart learn, baseline rows) is framed and bold; the title names 4 seeds,
+    every family's maps and the bootstrap interval; nothing is drawn past the figure's edge."""
+    from boxpush import figures as F
+    from boxpush import multiverse
+
+    judged = multiverse.verdicts(synthetic_log())
+    ax = MF.verdict_grid(judged).axes[0]
+    labels = [t.get_text() for t in ax.get_xticklabels()]
+    j = labels.index("random11 restart learn")
+    rows = [t.get_text() for t in ax.get_yticklabels()]
+    framed = [p for p in ax.patches if p.get_gid() == "headline"]
+    assert sorted(int(round(p.get_y() + 0.5)) for p in framed) == [i for i, r in enumerate(rows)
+                                                                    if r.endswith("| baseline")]
+    assert {round(p.get_x() + 0.5) for p in framed} == {j}
+    assert ax.get_xticklabels()[j].get_fontweight() == "bold"
+    assert any("headline world" in t.get_text() for t in ax.get_legend().get_texts())
+    title = ax.get_title()
+    assert "4 seeds per world" in title and "random11 (24 maps)" in title and "fig6 (1 map)" in title
+    assert "95% percentile-bootstrap interval" in title
+    assert F.texts_outside(ax.figure) == []
+
+
+def test_family_and_obstacle_figures_name_seeds_scenes_and_interval():
+    """The family and obstacle figures' suptitles name the seeds (by number when given), the maps and the interval."""
+    log = synthetic_log()
+    fam = MF.family_figure(MF.family_summary(log), seeds=log["seed"].unique())._suptitle.get_text()
+    assert "seeds 0-3" in fam and "obstacles (50 maps)" in fam and "95% percentile bootstrap" in fam
+    obs = MF.obstacle_figure(MF.obstacle_summary(log))._suptitle.get_text()
+    assert "4 seeds" in obs and "obstacles (50 maps)" in obs and "fig6" not in obs

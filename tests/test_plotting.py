@@ -52,4 +52,24 @@ def test_publish_gives_the_image_its_alt_text(fake_study, tmp_path):
     """publish embeds a PNG whose alt text is made of the figure's titles and labels."""
     fig = F.compare_conditions(fake_study()["test"])
     img = F.publish(fig, "c", tmp_path)
-    assert img.alt.startswith("figure c: 6 seeds per condition") and "panel 1" in img.alt
+    assert img.alt.startswith("figure c: seeds 0-5 per condition") and "panel 1" in img.alt
+
+
+def test_seeds_note_names_the_seeds():
+    """seeds_note writes a run of seeds as a range and any other set as a list."""
+    assert F.seeds_note(range(10)) == "seeds 0-9" and F.seeds_note([7, 0, 3]) == "seeds 0, 3, 7"
+    assert F.seeds_note([4, 4]) == "seed 4" and F.seeds_note([0, 1]) == "seeds 0, 1" and F.seeds_note([]) == "no seeds"
+
+
+def test_a_label_past_the_edge_is_found_and_kept_when_saved(tmp_path):
+    """texts_outside names a label wider than the figure; save_figure crops to what is drawn, so the PNG keeps it."""
+    from PIL import Image
+
+    fig, ax = F.figure_grid(figsize=(3.0, 2.0))
+    ax[0, 0].plot([0, 1], [0, 1])
+    assert F.texts_outside(fig) == []
+    label = "a label much wider than this small figure, which its canvas would cut at both edges"
+    ax[0, 0].set_xlabel(label)
+    assert F.texts_outside(fig) == [label]
+    png, _ = F.save_figure(fig, "wide", tmp_path, dpi=100)
+    assert Image.open(png).width > 3.0 * 100
