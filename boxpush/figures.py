@@ -78,6 +78,7 @@ from .plotting import (
     resolve_parameters,
     save_figure,
     seeds_note,
+    table,
     texts_outside,
     with_note,
     zoom_limits,

@@ -16,7 +16,7 @@ import pandas as pd
 from .config import Config
 from .maps import FAMILY_NAMES, test_maps
 from .multiverse import DECISIONS
-from .plotting import ALGO_COLOURS, ALGO_LABELS, figure_grid, interval_note, seeds_note
+from .plotting import ALGO_COLOURS, ALGO_LABELS, figure_grid, interval_note, seeds_note, table
 from .stats import CONFIDENCE, summarise
 from .verdict import CLAIMS, OUTCOMES, Rules, normalise
 
@@ -60,6 +60,40 @@ def family_table(summary: pd.DataFrame, algo: str) -> pd.DataFrame:
     cols = ["family", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high", "success_frac",
             "distance_frac", "distance_frac_low", "distance_frac_high"]
     return rows[cols].reset_index(drop=True).round(3)
+
+
+def claim_margins(rules: Rules | None = None) -> dict[str, float]:
+    """The margin each claim is judged against (`verdict.judge_world`), by claim."""
+    rules = rules or Rules()
+    return {"single improves": rules.improve_margin, "team flat": rules.flat_margin,
+            "single better": rules.better_margin, "team improves": rules.flat_margin}
+
+
+def headline_table(head: pd.DataFrame, rules: Rules | None = None, metrics: Sequence[str] | None = None):
+    """The headline verdicts (`multiverse.headline`) at a glance: one row per claim (its words
+    and the margin it is judged against), one column per metric, each cell the verdict over
+    the effect and its 95% interval (0..1 scale, positive = better; "at the floor" when both
+    conditions hit the step cap), coloured by outcome (`OUTCOME_COLOURS`); `plotting.table` HTML."""
+    metrics = list(dict.fromkeys(head["metric"])) if metrics is None else list(metrics)
+    margins = claim_margins(rules)
+    rows = []
+    for claim, g in head.groupby("claim", sort=False):
+        g = g.set_index("metric")
+        row = {"claim": CLAIMS.get(claim, claim), "margin": margins.get(claim, float("nan")),
+               "seeds": int(g["seeds"].max())}
+        for m in metrics:
+            if m not in g.index:
+                row[m] = "–"
+                continue
+            r = g.loc[m]
+            row[m] = (f"{r['verdict']}\n{r['estimate']:.3f}\N{NO-BREAK SPACE}[{r['ci_low']:.3f},"
+                      f"\N{NO-BREAK SPACE}{r['ci_high']:.3f}]"
+                      + (f"\nat the {r['bound']}" if r["bound"] else ""))
+        rows.append(row)
+    out = pd.DataFrame(rows, columns=["claim", *metrics, "margin", "seeds"])
+    return table(out, 2, colours=OUTCOME_COLOURS, columns=metrics,
+                 caption="verdict, then the effect and its 95% interval over seeds (0..1 scale, positive = better: "
+                         "after vs before training; single-agent Q vs Team Q for the third claim)")
 
 
 def _errorbars(ax, x, g, col, **kw):

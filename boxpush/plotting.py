@@ -1,6 +1,7 @@
 """The companion's plotting base: saving and publishing figures, colours and labels, and the
 small helpers every figure module uses (`figure_grid`, `percent`, `interval_note`,
-`seeds_note`, `mark_cap`, `zoom_limits`, `with_note`, `texts_outside`).
+`seeds_note`, `mark_cap`, `zoom_limits`, `with_note`, `texts_outside`), and `table`, how
+the notebooks show a DataFrame.
 
 Every figure function of the companion (`figures_learning`, `figures_world`,
 `figures_results`, `multiverse_figures`, re-exported by `boxpush.figures`) is pure: it takes
@@ -117,6 +118,49 @@ def publish(fig, name: str, folder="figures", *, dpi: int = 100, alt: str | None
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, **SAVE_BBOX)
     return Image(data=buf.getvalue(), format="png", alt=alt or alt_text(fig, name))
+
+
+def table(df, precision: int = 3, *, colours: dict | None = None, columns=(), caption: str = ""):
+    """`df` as the book shows a table: an HTML table without the pandas index (a meaningful
+    index becomes columns first), floats rounded to `precision` places, thousands separated,
+    missing values as a dash, text escaped (a newline in a cell breaks its line);
+    `colours` maps a cell's text, or its first line, to its background in the given `columns`.
+
+    Returned as an `IPython.display.HTML` (its plain-text form is fixed, and the table's id is
+    a hash of its content), so that re-executing a notebook writes the same output bytes. The
+    table carries the class ``boxpush-table``, which the book's CSS (docs/_static) styles.
+    """
+    import hashlib
+
+    import pandas as pd
+    from IPython.display import HTML
+
+    df = pd.DataFrame(df)
+    if not (isinstance(df.index, pd.RangeIndex) and df.index.name is None and df.index.start == 0
+            and df.index.step == 1):
+        df = df.reset_index()
+    if isinstance(df.columns, pd.MultiIndex):
+        df.columns = [" ".join(str(c) for c in col if str(c)) for col in df.columns]
+    uuid = hashlib.sha256(df.to_csv(index=False).encode() + caption.encode()).hexdigest()[:10]
+    style = (df.style.set_uuid(uuid).hide(axis="index")
+             .format(precision=precision, thousands=",", na_rep="–", escape="html")
+             .set_table_attributes('class="boxpush-table"'))
+    numbers = [c for c in df.columns if pd.api.types.is_numeric_dtype(df[c]) and not pd.api.types.is_bool_dtype(df[c])]
+    if numbers:
+        style = style.set_properties(subset=numbers, **{"text-align": "right"})
+    prose = [c for c in df.columns if c not in numbers and df[c].astype(str).str.len().max() > 40]
+    if prose:  # long text: wide enough to read, the table scrolls if it must
+        style = style.set_properties(subset=prose, **{"min-width": "14rem"})
+    if caption:
+        style = style.set_caption(caption)
+    shaded = [c for c in columns if c in df.columns]
+    if colours and shaded:
+        def shade(v):
+            key = str(v).split("\n")[0]
+            return f"background-color: {colours[key]}" if key in colours else ""
+
+        style = style.map(shade, subset=shaded)
+    return HTML(style.to_html())
 
 
 def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:

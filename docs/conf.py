@@ -59,6 +59,7 @@ default_role = "code"  # the docstrings write `name` for code
 html_theme = "sphinx_book_theme"
 html_title = "boxpush: single-agent Q vs. Team Q, reproduced"
 html_static_path = ["_static"]
+html_css_files = ["custom.css"]  # tables and outputs scroll or wrap, never cut (decisions: "The book")
 html_theme_options = {"show_toc_level": 2, "use_download_button": True}
 html_last_updated_fmt = None
 

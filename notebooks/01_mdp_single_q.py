@@ -19,13 +19,13 @@
 # The paper numbers only eqs. (1)-(5) (Sec. IV, the next notebooks); the formulas of Sec. II
 # are unnumbered, so they are named here by what they do.
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; nothing here depends on it
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 
-# %%
+# %% tags=["hide-input"]
 import numpy as np
 import pandas as pd
 
@@ -48,7 +48,7 @@ print(f"scale: {scale}; figures: {figures_dir}")
 # leads to state s0, action a1 to state s1. The rewards R(s, a) favour a1, and most of all
 # a1 in s1 (the same MDP the learner tests use, `tests/test_learners.py`).
 
-# %%
+# %% tags=["hide-input"]
 T = np.array([[0, 1], [0, 1]])  # T[s, a] = next state
 R = np.array([[0.0, 1.0], [0.5, 2.0]])  # R[s, a]
 config = Config()  # the paper's parameters (Sec. V): beta = 0.9, epsilon = 0.8, tau = 0.9
@@ -62,7 +62,7 @@ print(pd.DataFrame(R, index=["s0", "s1"], columns=["a0", "a1"]).to_string())
 # **By value iteration** (Sec. II: "the optimal policy can be found through the value
 # iteration method"), Q(s, a) ← R(s, a) + β·max_a' Q(T(s, a), a') swept to its fixed point:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 qstar = F.value_iteration(T, R, config.beta)
 print(pd.DataFrame(qstar, index=["s0", "s1"], columns=["a0", "a1"]).round(6).to_string())
@@ -77,7 +77,7 @@ print(pd.DataFrame(qstar, index=["s0", "s1"], columns=["a0", "a1"]).round(6).to_
 # `boltzmann_probabilities` computes it after subtracting the row maximum, so that
 # exp(Q/τ) cannot overflow at small τ (paper gap 2). For six actions with the Q values below:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 q_example = np.array([1.0, 0.5, 0.0, 0.2, -0.5, 0.8])
 taus = [10.0, 0.9, 0.3, 0.05]
@@ -85,7 +85,7 @@ probs = pd.DataFrame({f"tau={t:g}": boltzmann_probabilities(q_example, np.float6
                      index=[f"a{k + 1} (Q={v:g})" for k, v in enumerate(q_example)])
 print(probs.round(4).to_string())
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.boltzmann_policy(q_example, taus), "01_boltzmann", figures_dir)
 
 # %% [markdown]
@@ -100,7 +100,7 @@ F.publish(F.boltzmann_policy(q_example, taus), "01_boltzmann", figures_dir)
 # 0.2·2 + 0.8·(1 + 0.9·5) = 4.8. At a terminal step (the goal reached) the target is r
 # alone (a decision: `docs/decisions.md`), 0.2·2 + 0.8·1 = 1.2.
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 print(f"{q_update(2.0, 1.0, 5.0, False, config.epsilon, config.beta):.4f}",
       f"{q_update(2.0, 1.0, 5.0, True, config.epsilon, config.beta):.4f}")
@@ -113,12 +113,12 @@ print(f"{q_update(2.0, 1.0, 5.0, False, config.epsilon, config.beta):.4f}",
 # the temperature must be of that order to keep all actions in play: τ = 20 with a floor of
 # 10. All four learners converge to Q\* (dashed):
 
-# %%
+# %% tags=["hide-input"]
 explore = Config(n_robots=1, tau=20.0, tau_min=10.0)
 history = F.learn_tiny_mdp(T, R, explore, steps=6000)
 F.publish(F.mdp_convergence(history, qstar), "01_mdp_convergence", figures_dir)
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 print("largest error after 6,000 steps:", f"{np.abs(history[-1] - qstar).max():.2e}")
 
@@ -128,7 +128,7 @@ print("largest error after 6,000 steps:", f"{np.abs(history[-1] - qstar).max():.
 # keeps its wrong value: Q-learning converges only if every action keeps being tried. The
 # final tables of the four learners:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 paper_tau = F.learn_tiny_mdp(T, R, Config(n_robots=1), steps=6000)
 final = paper_tau[-1]
@@ -150,7 +150,7 @@ for w, q in enumerate(final):
 #   it τ sits on its floor from the first round on and the robots freeze (measured in
 #   `docs/decisions.md`, and part of the sensitivity study, notebook 08).
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 to_floor = np.log(config.tau_min / config.tau) / np.log(config.tau_decay)
 to_zero = np.log(np.nextafter(0, 1) / config.tau) / np.log(config.tau_decay)
@@ -161,7 +161,7 @@ print(f"steps until 0.9*0.999^t underflows to 0: {int(np.ceil(to_zero)):,}")
 # The schedule as `SingleQ` runs it (`tau_history` drives the learner over three rounds of
 # 1,500, 5,000 and 3,000 steps):
 
-# %%
+# %% tags=["hide-input"]
 rounds = [1500, 5000, 3000]
 with_restart = F.tau_history(config, rounds)
 without_restart = F.tau_history(config.replace(tau_reset_each_round=False), rounds)

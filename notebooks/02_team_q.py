@@ -19,13 +19,13 @@
 # paper names but does not give (GLIE), and what Team Q buys on a game built to defeat
 # independent learners.
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick": only the n-robot section uses it
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 
-# %%
+# %% tags=["hide-input"]
 import numpy as np
 import pandas as pd
 
@@ -53,7 +53,7 @@ print(f"scale: {scale}; figures: {figures_dir}")
 # column. `TeamQ` stores the 6ⁿ joint actions of a state as one row; `joint_index` maps a
 # joint action to its column, robot 0 the most significant base-6 digit:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 examples = np.array([[0, 0, 0], [0, 2, 5], [5, 5, 5]])  # (a1, a1, a1), (a1, a3, a6), (a6, a6, a6)
 for a, k in zip(examples, joint_index(examples)):
@@ -71,7 +71,7 @@ for a, k in zip(examples, joint_index(examples)):
 # the same update, so their tables are identical and `boxpush` keeps one copy per team
 # (`table_bytes(..., shared=True)`; a test checks the copies stay equal). Memory of one team:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 n = np.arange(1, 6)
 tables = pd.DataFrame({"robots": n,
@@ -80,7 +80,7 @@ tables = pd.DataFrame({"robots": n,
                        "Team Q (one per robot)": [table_bytes("team", k, shared=False) for k in n]})
 print(tables.to_string(index=False, formatters={c: "{:,}".format for c in tables.columns[1:]}))
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.table_growth(n, tables["single (n tables)"], tables["Team Q (one shared)"]), "02_table_growth",
           figures_dir)
 
@@ -105,7 +105,7 @@ F.publish(F.table_growth(n, tables["single (n tables)"], tables["Team Q (one sha
 # Σ εⁿ diverges. With p = 1 and n ≥ 2 the sum converges; with p = 1/n it diverges (like the
 # harmonic series), so `boxpush` uses c = 1, p = 1/n (a decision, tested in notebook 08).
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 visits = np.arange(1, 1_000_001)
 rows = []
@@ -114,7 +114,7 @@ for p, label in ((1.0, "p = 1"), (1 / 3, "p = 1/3")):
     rows.append([label] + [f"{cumulative[k - 1]:.3f}" for k in (10, 1_000, 100_000, 1_000_000)])
 print(pd.DataFrame(rows, columns=["three robots", "sum to 10", "to 1e3", "to 1e5", "to 1e6"]).to_string(index=False))
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.glie_schedules(visits, 1.0, 3), "02_glie", figures_dir)
 
 # %% [markdown]
@@ -127,7 +127,7 @@ F.publish(F.glie_schedules(visits, 1.0, 3), "02_glie", figures_dir)
 # runs 20 independent pairs (`climbing_game`, every play a one-shot round); the counts are
 # the runs whose final greedy joint action earns each payoff.
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 pair = Config(n_robots=2)
 settings = {
@@ -149,7 +149,7 @@ for plays in (3_000, 30_000):
 climbing = pd.DataFrame(rows)
 print(climbing.to_string(index=False))
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.climbing_outcomes(outcomes), "02_climbing", figures_dir)
 
 # %% [markdown]
@@ -176,7 +176,7 @@ F.publish(F.climbing_outcomes(outcomes), "02_climbing", figures_dir)
 # A 5-robot Team Q table has 8192 × 7776 entries, 510 MB per team in float64; it fits
 # because a team's robots share one provably identical table.
 
-# %%
+# %% tags=["hide-input"]
 from pathlib import Path
 
 from boxpush import companion
@@ -186,9 +186,8 @@ summary = F.robots_summary(robots)
 bench_file = Path("../data/bench_robots.jsonl")
 speed = pd.read_json(bench_file, lines=True) if bench_file.exists() else None
 rounds = companion.ROBOTS["quick" if scale == "quick" else "paper"]["rounds"]
-print(summary.groupby(["algo", "n_robots"])[["table_mb", "success", "steps", "rounds_to_success"]]
-      .agg({"table_mb": "first", "success": "mean", "steps": "mean", "rounds_to_success": "median"})
-      .round(2).to_string())
+F.table(summary.groupby(["algo", "n_robots"])[["table_mb", "success", "steps", "rounds_to_success"]]
+        .agg({"table_mb": "first", "success": "mean", "steps": "mean", "rounds_to_success": "median"}), 2)
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.robots_scaling(summary, speed, rounds), "02_robots", figures_dir)

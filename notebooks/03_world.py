@@ -18,13 +18,13 @@
 # (`boxpush.state`, `boxpush.world`, `boxpush.reward`), with every choice recorded in
 # `docs/decisions.md`.
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; nothing here depends on it
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 
-# %%
+# %% tags=["hide-input"]
 import math
 
 import pandas as pd
@@ -50,7 +50,7 @@ config = Config()
 # axis, sector k covers [45k, 45k + 45)° and sets bit 5 + k, and an obstacle counts when
 # its disc reaches into a circle of radius 150. An example scene, coded by `encode_state`:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 example = Map(box_xy=(400.0, 350.0), box_angle=0.4, goal_xy=(700.0, 600.0),
               obstacles=((520.0, 420.0, 30.0), (300.0, 250.0, 35.0), (380.0, 480.0, 25.0), (800.0, 150.0, 30.0)),
@@ -59,14 +59,14 @@ code = encode_state(example.box_xy, example.box_angle, example.goal_xy, example.
 sectors, goal_bin = decode_state(code)
 print(f"state {code} = 0b{code:013b}: obstacle sectors {sectors}, goal bin {goal_bin}")
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.state_code(config, example), "03_state_code", figures_dir)
 
 # %% [markdown]
 # The code does not change when the whole scene is moved or turned rigidly (a test checks
 # it), because both angles are taken in the box frame:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 def moved(scene: Map, shift, turn: float) -> Map:
     """The scene turned by `turn` about the box centre, then shifted by `shift`."""
@@ -94,14 +94,14 @@ print(code == encode_state(other.box_xy, other.box_angle, other.goal_xy, other.o
 # both axes and turn it both ways. Each row: contact point (kL·L + kl·l, kW·W), L and W half
 # the box's length and width, and push direction (dx, dy), in the box frame.
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 force, torque = action_wrenches(config)
 layout = pd.DataFrame(ACTION_LAYOUT, columns=["kL", "kl", "kW", "dx", "dy"], index=ACTION_NAMES)
 layout["force x"], layout["force y"], layout["torque"] = force[:, 0], force[:, 1], torque + 0.0
 print(layout.to_string())
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.action_layout(config), "03_actions", figures_dir)
 
 # %% [markdown]
@@ -125,7 +125,7 @@ F.publish(F.action_layout(config), "03_actions", figures_dir)
 # *in angle* (gap 8), so ψ ∈ [0, π] and R_obstacle runs from −0.45 (pushing straight at an
 # obstacle) to 1.05 (straight away from it).
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.reward_terms(config), "03_reward_terms", figures_dir)
 
 # %% [markdown]
@@ -133,7 +133,7 @@ F.publish(F.reward_terms(config), "03_reward_terms", figures_dir)
 # goal with nothing detected gain 2 units; a box that does not move at all still earns
 # w2·0.1 + w3·1.0 = 0.255 per step, which matters (notebook 04).
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 cases = {
     "3 robots, 2 units closer, no turn, no obstacle": (100.0, 98.0, 0.0, 0.0, None),
@@ -154,7 +154,7 @@ for what, args in cases.items():
 # 108), two can. `push_displacements` pushes the box in open space for 20 steps with fixed
 # actions (`Worlds` with one, two and three robots):
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 print(f"friction force {config.friction_force:g}, friction torque {config.friction_torque:.1f}, "
       f"push {config.push_force:g}")
@@ -163,7 +163,7 @@ combos = [[0], [1], [2], [3], [4], [5], [0, 0], [1, 1], [2, 3], [4, 5], [2, 5], 
 pushes = F.push_displacements(config, combos, steps=20)
 print(pushes.round(3).to_string(index=False))
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.push_table(pushes), "03_one_vs_two", figures_dir)
 
 # %% [markdown]

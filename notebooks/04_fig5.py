@@ -27,7 +27,7 @@
 # Panel labels follow the caption, (a1)/(a2) the pushing process, (b1)/(b2) the Q history
 # and (c1)/(c2) the rewards; the paper's text cites them by column instead (gap 3).
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; Fig. 5 is the same at both
@@ -37,7 +37,7 @@ seeds = list(range(10))
 seed = 0  # drawn bold
 state = 5  # the state Fig. 5 (b) traces
 
-# %%
+# %% tags=["hide-input"]
 import pandas as pd
 
 from boxpush import Config, load_map, train
@@ -48,18 +48,18 @@ print(f"scale: {scale}; figures: {figures_dir}")
 scene = load_map(map_path)
 config = Config(map=scene)
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.scene_map(scene, config, "the Fig. 5 scene (data/maps/fig5.json)"), "fig5_map", figures_dir)
 
 # %% [markdown]
 # One untrained round per seed and algorithm, tracing the Q values of state 5 at every step
 # (`train(algo, seeds, 1, Config(map=scene), trace_state=5)`):
 
-# %%
+# %% tags=["hide-input"]
 runs = {algo: train(algo, seeds, 1, config, trace_state=state) for algo in F.ALGOS}
 summary = F.fig5_summary(runs, state)
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 view = summary.assign(settle_ratio=summary["settle_ratio"].round(3))
 print(view.to_string(index=False))
@@ -74,7 +74,7 @@ print(view.to_string(index=False))
 # adds a row (b′) with the Q history of the most visited state (a second run of the same
 # seeds, which repeats the same trajectories).
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 bold = summary[summary["seed"] == seed].set_index("algo")
 extra = {}
@@ -86,7 +86,7 @@ for algo in F.ALGOS:
         extra[algo] = (top, train(algo, seeds, 1, config, trace_state=top))
     print(f"{F.ALGO_LABELS[algo]}: seed {seed} visits state {state} {visits} times; most visited state {top}")
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.fig5(runs, scene, config, seed, state, extra or None), "fig5", figures_dir)
 
 # %% [markdown]
@@ -94,7 +94,7 @@ F.publish(F.fig5(runs, scene, config, seed, state, extra or None), "fig5", figur
 #
 # Success and length of the untrained rounds, over the 10 seeds (95% bootstrap intervals):
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 rows = []
 for algo, g in summary.groupby("algo", sort=False):
@@ -112,7 +112,7 @@ print(pd.DataFrame(rows).to_string(index=False))
 # stalemate. The share of steps after step 2,000 whose reward is within 0.001 of 0.255, per
 # algorithm and seed:
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 still = {algo: r.trace[r.trace["step"] > 2000].groupby("seed")["reward"].apply(
     lambda x: (abs(x - 0.255) < 1e-3).mean()) for algo, r in runs.items()}

@@ -24,14 +24,14 @@
 # always do (gap 12, `docs/decisions.md`). At quick scale the same code runs 3 seeds,
 # 20 training rounds and 3 test rounds, which only checks that everything runs.
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": Figs. 6-7 as in the paper; "quick": a smoke test
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 algo = "single"
 
-# %%
+# %% tags=["hide-input"]
 from boxpush import Config, companion, fig6_map
 from boxpush import figures as F
 
@@ -42,7 +42,7 @@ train, test = study["train"], study["test"]
 print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training rounds; "
       f"{test['round'].max() + 1} test rounds per seed before and after")
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.scene_map(fig6_map(), Config(), "Fig. 6 (a): the test map, 11 obstacles"), "fig6a", figures_dir)
 
 # %% [markdown]
@@ -56,18 +56,18 @@ F.publish(F.scene_map(fig6_map(), Config(), "Fig. 6 (a): the test map, 11 obstac
 # draw as a bump below it, while the ECDF jumps there by exactly their share (see the
 # decision "Capped distributions as ECDFs").
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.steps_before_after(test, algo), "fig6", figures_dir)
 
-# %%
+# %% tags=["hide-input"]
 summary = (test[test["algo"] == algo].groupby("after")
            .agg(rounds=("steps", "size"), mean_steps=("steps", "mean"), success=("success", "mean")))
-summary.index = summary.index.map({False: "before", True: "after"})
+summary.index = summary.index.map({False: "before", True: "after"}).rename("phase")
 for phase in ("before", "after"):
     seeds = F.per_seed(test[(test["algo"] == algo) & (test["after"] == (phase == "after"))], "steps")["steps"]
     lo, hi = F.bootstrap_ci(seeds)
     summary.loc[phase, "95% interval"] = f"[{lo:,.0f}, {hi:,.0f}]"
-summary.round(3)
+F.table(summary, 3)
 
 # %% [markdown]
 # ## Learning curve
@@ -76,7 +76,7 @@ summary.round(3)
 # success per training round (on random scenes, so noisier than the test), in blocks of
 # rounds, each seed faint and the mean over seeds with its 95% bootstrap band.
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.learning_curve(train, [algo]), "fig6_learning_curve", figures_dir)
 
 # %% [markdown]
@@ -89,7 +89,7 @@ F.publish(F.learning_curve(train, [algo]), "fig6_learning_curve", figures_dir)
 # success and the final distance to the goal as shares of the start-goal distance, which
 # still moves when every round hits the step cap.
 
-# %%
+# %% tags=["hide-input"]
 from boxpush import multiverse
 from boxpush import multiverse_figures as MF
 
@@ -99,8 +99,8 @@ F.publish(MF.family_figure(families, [algo], title="single-agent Q: test rounds 
                            "training (mean over seeds, 95% interval)", seeds=worlds["seed"].unique()),
           "fig6_families", figures_dir)
 
-# %%
-MF.family_table(families, algo)
+# %% tags=["hide-input"]
+F.table(MF.family_table(families, algo))
 
 # %% [markdown]
 # Whether this reproduces the paper's claim is decided in notebook 07, by a rule written

@@ -21,14 +21,14 @@
 # the same seeds, training rounds and test protocol, with Team Q learners (GLIE exploration
 # ε = 1/n(s)^(1/3), a decision: notebooks 02 and 08).
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": Figs. 6-7 as in the paper; "quick": a smoke test
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 algo = "team"
 
-# %%
+# %% tags=["hide-input"]
 from boxpush import companion
 from boxpush import figures as F
 
@@ -47,18 +47,18 @@ print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training 
 # empirical distribution function of the test rounds, which jumps at the limit by the share
 # of failed rounds.
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.steps_before_after(test, algo), "fig7", figures_dir)
 
-# %%
+# %% tags=["hide-input"]
 summary = (test[test["algo"] == algo].groupby("after")
            .agg(rounds=("steps", "size"), mean_steps=("steps", "mean"), success=("success", "mean")))
-summary.index = summary.index.map({False: "before", True: "after"})
+summary.index = summary.index.map({False: "before", True: "after"}).rename("phase")
 for phase in ("before", "after"):
     seeds = F.per_seed(test[(test["algo"] == algo) & (test["after"] == (phase == "after"))], "steps")["steps"]
     lo, hi = F.bootstrap_ci(seeds)
     summary.loc[phase, "95% interval"] = f"[{lo:,.0f}, {hi:,.0f}]"
-summary.round(3)
+F.table(summary, 3)
 
 # %% [markdown]
 # ## Learning curves of both algorithms
@@ -66,7 +66,7 @@ summary.round(3)
 # Steps and success per training round (random scenes), in blocks of rounds, Team Q beside
 # single-agent Q: each seed faint, the mean over seeds with its 95% bootstrap band.
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.learning_curve(train), "fig7_learning_curves", figures_dir)
 
 # %% [markdown]
@@ -79,7 +79,7 @@ F.publish(F.learning_curve(train), "fig7_learning_curves", figures_dir)
 # success and the final distance to the goal as shares of the start-goal distance, which
 # still moves when every round hits the step cap.
 
-# %%
+# %% tags=["hide-input"]
 from boxpush import multiverse
 from boxpush import multiverse_figures as MF
 
@@ -89,8 +89,8 @@ F.publish(MF.family_figure(families, [algo], title="Team Q: test rounds per map 
                            "training (mean over seeds, 95% interval)", seeds=worlds["seed"].unique()),
           "fig7_families", figures_dir)
 
-# %%
-MF.family_table(families, algo)
+# %% tags=["hide-input"]
+F.table(MF.family_table(families, algo))
 
 # %% [markdown]
 # The comparison of the two algorithms after training (Fig. 6 d against Fig. 7 c) and the

@@ -36,7 +36,7 @@
 # (commit 9b1cb83 and `docs/decisions.md`, "Verdict rules (pre-registered)"); git history
 # is the pre-registration.
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": the verdict; "quick": a smoke test of the code
@@ -45,7 +45,9 @@ decisions = None  # None: every decision of multiverse.DECISIONS; or a list of t
 map_path = "../data/maps/fig5.json"  # the Fig. 5 scene (notebook 04)
 fig5_seeds = list(range(10))
 
-# %%
+# %% tags=["hide-input"]
+import dataclasses
+
 import pandas as pd
 from IPython.display import display
 
@@ -57,7 +59,9 @@ from boxpush.verdict import Rules
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 rules = Rules()
 print(f"scale: {scale}; figures: {figures_dir}")
-print(rules)
+F.table(pd.DataFrame({"rule": [f.name for f in dataclasses.fields(rules)],
+                      "value": [repr(getattr(rules, f.name)) for f in dataclasses.fields(rules)]}),
+        caption="the pre-registered rules (boxpush.verdict.Rules)")
 
 # %% [markdown]
 # ## The data
@@ -68,7 +72,7 @@ print(rules)
 # fig6, 10 on each ladder map, 5 on each random11 map and 2 on each obstacles map, in each
 # protocol, before and after training.
 
-# %%
+# %% tags=["hide-input"]
 chosen = list(multiverse.DECISIONS) if decisions is None else list(decisions)
 log = multiverse.run_multiverse(scale, decisions=chosen)
 judged = multiverse.verdicts(log, rules)
@@ -83,10 +87,9 @@ print("not in this run: " + (", ".join(missing) if missing else "none"))
 # effect is oriented so that positive is better (fewer steps, more success, less distance),
 # on 0..1 scales (0.1 of steps = 500 steps).
 
-# %%
+# %% tags=["hide-input"]
 head = multiverse.headline(judged, rules)
-with pd.option_context("display.max_colwidth", None):
-    display(head[["claim", "metric", "estimate", "ci_low", "ci_high", "bound", "seeds", "verdict"]].round(3))
+MF.headline_table(head, rules)
 
 # %% [markdown]
 # ## In how many worlds does each claim hold?
@@ -99,23 +102,24 @@ with pd.option_context("display.max_colwidth", None):
 # another). The second column was added after the first paper-scale results: it summarises
 # the pre-registered verdicts, it does not change them.
 
-# %%
-with pd.option_context("display.max_colwidth", None):
-    display(multiverse.robustness_table(judged, "steps"))
+# %% tags=["hide-input"]
+robust = multiverse.robustness_table(judged, "steps")
+display(F.table(robust[["claim", "paper", "holds", "partly", "not", "inconclusive", "worlds"]]))
+display(F.table(robust[["claim", "hinges on", "verdict moves with"]].replace("; ", "\n", regex=True)))
 
 # %% [markdown]
 # The same count on the two metrics that do not hit the step cap's floor so easily:
 
-# %%
+# %% tags=["hide-input"]
 for metric in ("success", "distance"):
     print(f"metric: {metric}")
-    display(MF.verdict_counts(judged, metric))
+    display(F.table(MF.verdict_counts(judged, metric)))
 
 # %% [markdown]
 # Every world's verdict on steps: a row per claim and training decision, a column per map
 # family, test protocol and learning mode.
 
-# %%
+# %% tags=["hide-input"]
 F.publish(MF.verdict_grid(judged, "steps", rules), "verdict_worlds", figures_dir)
 
 # %% [markdown]
@@ -124,14 +128,14 @@ F.publish(MF.verdict_grid(judged, "steps", rules), "verdict_worlds", figures_dir
 # Baseline decisions, headline protocol. fig6 sits at the far end of the families: it
 # traps trained and untrained teams alike, which is why a verdict on it alone says little.
 
-# %%
+# %% tags=["hide-input"]
 fam = MF.family_summary(log, rules)
 F.publish(MF.family_figure(fam, seeds=log["seed"].unique()), "verdict_families", figures_dir)
 
-# %%
+# %% tags=["hide-input"]
 show = fam.assign(phase=fam["after"].map({False: "before", True: "after"}))
-display(show[["family", "algo", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high",
-              "success_frac", "success_frac_low", "success_frac_high", "distance_frac"]].round(3))
+F.table(show[["family", "algo", "phase", "seeds", "steps_frac", "steps_frac_low", "steps_frac_high",
+              "success_frac", "success_frac_low", "success_frac_high", "distance_frac"]])
 
 # %% [markdown]
 # ## "Many obstacles": success against the number of obstacles
@@ -140,7 +144,7 @@ display(show[["family", "algo", "phase", "seeds", "steps_frac", "steps_frac_low"
 # obstacles and Team Q does not. The `obstacles` family asks how each learner's success
 # falls with the number of obstacles, before and after training (baseline, headline protocol).
 
-# %%
+# %% tags=["hide-input"]
 F.publish(MF.obstacle_figure(MF.obstacle_summary(log, rules), seeds=log["seed"].unique()), "verdict_obstacles",
           figures_dir)
 
@@ -150,10 +154,11 @@ F.publish(MF.obstacle_figure(MF.obstacle_summary(log, rules), seeds=log["seed"].
 # The protocol is a hidden decision of any such study. The same families under each
 # protocol (learning on), after training minus before, on steps:
 
-# %%
+# %% tags=["hide-input"]
 proto = judged[(judged["decision"] == "baseline") & judged["learn"] & (judged["metric"] == "steps")
                & judged["claim"].isin(["single improves", "team flat"])]
-display(proto.pivot_table(index=["claim", "family"], columns="protocol", values="verdict", aggfunc="first"))
+F.table(proto.pivot_table(index=["claim", "family"], columns="protocol", values="verdict", aggfunc="first"),
+        colours=MF.OUTCOME_COLOURS, columns=sorted(set(proto["protocol"])))
 
 # %% [markdown]
 # ## The paper's remedies for Team Q (Sec. V)
@@ -162,13 +167,14 @@ display(proto.pivot_table(index=["claim", "family"], columns="protocol", values=
 # training numbers" (3x the rounds): does either make Team Q improve, by at least 0.1 of the
 # scale, in any world? (Decisions not in this run are not shown.)
 
-# %%
+# %% tags=["hide-input"]
 rem = judged[judged["claim"] == "team improves"]
 if len(rem):
-    display(MF.verdict_counts(rem, "steps", by=("decision",)))
-    display(rem[(rem["family"] == rules.headline_family) & (rem["protocol"] == rules.headline_protocol)
-                & (rem["learn"] == rules.headline_learn)][["decision", "metric", "estimate", "ci_low", "ci_high",
-                                                           "verdict"]].round(3))
+    display(F.table(MF.verdict_counts(rem, "steps", by=("decision",))))
+    display(F.table(rem[(rem["family"] == rules.headline_family) & (rem["protocol"] == rules.headline_protocol)
+                        & (rem["learn"] == rules.headline_learn)][["decision", "metric", "estimate", "ci_low",
+                                                                   "ci_high", "verdict"]],
+                    colours=MF.OUTCOME_COLOURS, columns=["verdict"]))
 else:
     print("no remedy decision in this run")
 
@@ -180,7 +186,7 @@ else:
 # notebook's first version (`figures.VerdictRules`: reproduced / partly / not reproduced;
 # these rules cannot abstain, and were written before their results too).
 
-# %%
+# %% tags=["hide-input"]
 scene = load_map(map_path)
 fig5_runs = {algo: train(algo, fig5_seeds, 1, Config(map=scene), trace_state=5) for algo in F.ALGOS}
 fig5 = F.fig5_summary(fig5_runs, 5)
@@ -188,8 +194,7 @@ fig6 = log[(log["decision"] == "baseline") & (log["family"] == "fig6") & (log["p
            & log["learn"]]
 outside = F.verdict_table(fig6, fig5, F.VerdictRules())
 outside = outside[outside["claim"].str.contains("simple environment|converge")]
-with pd.option_context("display.max_colwidth", None):
-    display(outside[["claim", "paper", "measured", "rule", "verdict"]])
+F.table(outside[["claim", "paper", "measured", "rule", "verdict"]])
 
 # %% [markdown]
 # ## Is the 11-obstacle map solvable at all?
@@ -200,7 +205,7 @@ with pd.option_context("display.max_colwidth", None):
 # path, and a scripted team of three robots follows it with the same six pushes in the same
 # pymunk world.
 
-# %%
+# %% tags=["hide-input"]
 # NBVAL_CHECK_OUTPUT
 import numpy as np
 
@@ -219,7 +224,7 @@ print(f"scripted team: success {scripted['success']} after {scripted['steps']} s
 #
 # ## Summary
 
-# %%
+# %% tags=["hide-input"]
 for _, r in multiverse.robustness_table(judged, "steps").iterrows():
     print(f"{r['claim']}: holds in {r['holds']} of {r['worlds']} worlds (partly {r['partly']}, not {r['not']}, "
           f"inconclusive {r['inconclusive']}); headline: "

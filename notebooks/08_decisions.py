@@ -17,7 +17,7 @@
 # them changes the verdict: does single-agent Q still beat Team Q after training, does
 # single-agent Q still improve with training, does Team Q still not?
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 rounds; "quick": a smoke test
@@ -25,7 +25,7 @@ figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures 
 decisions = None  # the multiverse's decisions (None: all of multiverse.DECISIONS)
 decisions_path = "../docs/decisions.md"
 
-# %%
+# %% tags=["hide-input"]
 import dataclasses
 from pathlib import Path
 
@@ -63,21 +63,21 @@ print(f"scale: {scale}; figures: {figures_dir}")
 #
 # The project's record of these decisions, as it stands in the repository:
 
-# %%
+# %% tags=["hide-input"]
 display(Markdown(Path(decisions_path).read_text(encoding="utf-8")))
 
 # %% [markdown]
 # The values the experiments ran with (`Config()`; each field's docstring in
 # `boxpush/config.py` says where it comes from):
 
-# %%
+# %% tags=["hide-input"]
 fields = ["tau", "tau_decay", "tau_min", "tau_reset_each_round", "epsilon", "beta", "glie_c", "glie_exponent",
           "c_f", "c_t", "l", "push_force", "box_mass", "gravity", "dt", "detection_radius", "goal_tolerance",
           "max_steps", "rounds", "n_obstacles_train", "obstacle_radius_train", "min_start_goal_distance"]
 config = Config()
 known = {f.name for f in dataclasses.fields(Config)}
-pd.DataFrame({"value": [str(getattr(config, f)) for f in fields if f in known]},
-             index=[f for f in fields if f in known])
+F.table(pd.DataFrame({"field": [f for f in fields if f in known],
+                      "value": [str(getattr(config, f)) for f in fields if f in known]}))
 
 # %% [markdown]
 # ## The sensitivity study
@@ -90,14 +90,14 @@ pd.DataFrame({"value": [str(getattr(config, f)) for f in fields if f in known]},
 # from the baseline. "Frozen test rounds" trains exactly as the baseline does (the same
 # seeds, so the same tables) and only tests without learning.
 
-# %%
+# %% tags=["hide-input"]
 plan = pd.DataFrame([{"decision": label, "algorithms": ", ".join(algos),
                       "change": ", ".join(f"{k} = {v!r}" for k, v in overrides.items()) or "none",
                       "test rounds": "learning" if learn else "frozen tables"}
                      for label, (algos, overrides, learn) in companion.SENSITIVITY.items()])
-plan
+F.table(plan)
 
-# %%
+# %% tags=["hide-input"]
 sens = companion.run("sensitivity", scale)
 s = companion.SCALES[scale]
 print(f"{len(s['seeds'])} seeds x {s['rounds']:,} training rounds, {s['test_rounds']} test rounds per seed")
@@ -110,18 +110,17 @@ print(f"{len(s['seeds'])} seeds x {s['rounds']:,} training rounds, {s['test_roun
 # first to the last 10% of training rounds). `changes` names the verdicts that differ from
 # the baseline's at the same scale.
 
-# %%
+# %% tags=["hide-input"]
 table = F.sensitivity_table(sens, F.VerdictRules())
-with pd.option_context("display.max_colwidth", None):
-    display(table)
+F.table(table)
 
-# %%
+# %% tags=["hide-input"]
 F.publish(F.sensitivity_figure(sens), "sensitivity", figures_dir)
 
 # %% [markdown]
 # ## Does any decision change the verdict? (first version's rules)
 
-# %%
+# %% tags=["hide-input"]
 changed = table[(table["label"] != "baseline") & (table["changes"] != "no")]
 if changed.empty:
     print("No decision changes any of the three verdicts at this scale.")
@@ -142,11 +141,11 @@ if scale == "quick":
 # baseline, on every map family under every protocol. Per claim and decision, in how many
 # worlds each outcome comes out on steps:
 
-# %%
+# %% tags=["hide-input"]
 from boxpush import multiverse
 from boxpush import multiverse_figures as MF
 
 chosen = list(multiverse.DECISIONS) if decisions is None else list(decisions)
 judged = multiverse.verdicts(multiverse.run_multiverse(scale, decisions=chosen))
-display(MF.verdict_counts(judged, "steps", by=("claim", "decision")))
+display(F.table(MF.verdict_counts(judged, "steps", by=("claim", "decision"))))
 print("decisions not in this run: " + (", ".join(d for d in multiverse.DECISIONS if d not in chosen) or "none"))

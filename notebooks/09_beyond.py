@@ -32,13 +32,13 @@
 # Here every learner is trained as the paper trains (random scenes, `companion.SCALES`) and
 # then tested on random scenes with 11 obstacles, the same test scenes for every learner.
 
-# %% tags=["parameters"]
+# %% tags=["parameters", "hide-input"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 rounds; "quick": a smoke test
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 
-# %%
+# %% tags=["hide-input"]
 from boxpush import beyond, companion
 from boxpush import figures as F
 
@@ -56,7 +56,7 @@ print(f"{len(beyond.learners_in(train))} learners; {train['seed'].nunique()} see
 # Steps and success per training round (random scenes with 0-11 obstacles), in blocks of
 # rounds: each seed faint, the mean over seeds with its 95% bootstrap band.
 
-# %%
+# %% tags=["hide-input"]
 F.publish(beyond.learning_curves(train), "fig9_learning_curves", figures_dir)
 
 # %% [markdown]
@@ -66,12 +66,12 @@ F.publish(beyond.learning_curves(train), "fig9_learning_curves", figures_dir)
 # percentile-bootstrap interval over seeds; the table memory is that of one team of three
 # robots (Team Q's grows as 6ⁿ, the others' as n).
 
-# %%
+# %% tags=["hide-input"]
 summary = beyond.after_training(test)
 F.publish(beyond.learner_comparison(summary, test), "fig9_after_training", figures_dir)
 
-# %%
-summary.round(3)
+# %% tags=["hide-input"]
+F.table(summary, 3)
 
 # %% [markdown]
 # ## Which learner would the paper's authors have wanted?
@@ -82,7 +82,7 @@ summary.round(3)
 # interval separates it from single-agent Q, are printed below. At the quick scale (a few
 # seeds and rounds) the intervals are wide and the ranking is not a finding.
 
-# %%
+# %% tags=["hide-input"]
 best = summary["success"].idxmax()
 single = summary.loc[F.ALGO_LABELS["single"]]
 separated = summary.loc[best, "success_low"] > single["success_high"]

@@ -111,3 +111,18 @@ def test_family_and_obstacle_figures_name_seeds_scenes_and_interval():
     assert "seeds 0-3" in fam and "obstacles (50 maps)" in fam and "95% percentile bootstrap" in fam
     obs = MF.obstacle_figure(MF.obstacle_summary(log))._suptitle.get_text()
     assert "4 seeds" in obs and "obstacles (50 maps)" in obs and "fig6" not in obs
+
+
+def test_headline_table_gives_one_coloured_row_per_claim():
+    """The headline table: a row per claim in words with its margin, a cell per metric holding the verdict, the
+    effect and its interval, coloured by outcome."""
+    from boxpush import multiverse
+    from boxpush.verdict import CLAIMS
+
+    head = multiverse.headline(multiverse.verdicts(synthetic_log()))
+    html = MF.headline_table(head).data
+    for claim in ("single improves", "team flat", "single better"):
+        assert CLAIMS[claim].replace(">", "&gt;") in html
+    row = head[(head["claim"] == "single improves") & (head["metric"] == "steps")].iloc[0]
+    assert f"{row['verdict']}\n{row['estimate']:.3f}" in html
+    assert MF.OUTCOME_COLOURS[row["verdict"]] in html and ">0.40</td>" in html

@@ -91,3 +91,25 @@ def test_checked_cells_print_only_text(source):
         if c.cell_type == "code" and "NBVAL_CHECK_OUTPUT" in c.source:
             for o in c.outputs:
                 assert o.output_type == "stream" and o.name == "stdout", json.dumps(o)[:200]
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_the_book_collapses_every_code_cell(source):
+    """Every code cell carries MyST-NB's hide-input tag, in the jupytext source and in the stored notebook."""
+    for nb in (jupytext.read(source), nbformat.read(source.with_suffix(".ipynb"), as_version=4)):
+        untagged = [c.source[:60] for c in nb.cells
+                    if c.cell_type == "code" and "hide-input" not in c.metadata.get("tags", [])]
+        assert not untagged, f"{source.name}: code cells without hide-input: {untagged}"
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_stored_tables_are_formatted_not_raw_dataframes(source):
+    """No stored output is a raw pandas DataFrame (its index shown, numbers unrounded): tables go through
+    figures.table, whose HTML carries the boxpush-table class."""
+    nb = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+    for c in nb.cells:
+        for o in c.get("outputs", []):
+            html = "".join(o.get("data", {}).get("text/html", ""))
+            assert 'class="dataframe"' not in html, f"{source.name}: a raw DataFrame in {c.source[:60]!r}"
+            if "<table" in html:
+                assert "boxpush-table" in html

@@ -73,3 +73,18 @@ def test_a_label_past_the_edge_is_found_and_kept_when_saved(tmp_path):
     assert F.texts_outside(fig) == [label]
     png, _ = F.save_figure(fig, "wide", tmp_path, dpi=100)
     assert Image.open(png).width > 3.0 * 100
+
+
+def test_table_hides_the_index_rounds_and_writes_the_same_html_twice():
+    """figures.table: a meaningful index becomes a column, a RangeIndex is hidden, floats are rounded, thousands
+    separated, cells coloured by their first line, and the HTML (and its plain-text form) repeats exactly."""
+    import pandas as pd
+
+    df = pd.DataFrame({"x": [1.23456, 12345.6], "verdict": ["partly\n0.1", "no"]}, index=pd.Index(["a", "b"], name="k"))
+    html = F.table(df, 2, colours={"partly": "#a6d96a"}, columns=["verdict"])
+    assert html.data == F.table(df, 2, colours={"partly": "#a6d96a"}, columns=["verdict"]).data
+    assert repr(html) == "<IPython.core.display.HTML object>"
+    assert ">k</th>" in html.data and ">1.23</td>" in html.data and ">12,345.60</td>" in html.data
+    assert "background-color: #a6d96a" in html.data and 'class="boxpush-table"' in html.data
+    plain = F.table(pd.DataFrame({"n": [3]})).data
+    assert "row_heading" not in plain and "blank" not in plain
