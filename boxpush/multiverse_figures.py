@@ -70,30 +70,31 @@ def claim_margins(rules: Rules | None = None) -> dict[str, float]:
 
 
 def headline_table(head: pd.DataFrame, rules: Rules | None = None, metrics: Sequence[str] | None = None):
-    """The headline verdicts (`multiverse.headline`) at a glance: one row per claim (its words
+    """The headline verdicts (`multiverse.headline`) at a glance: one row per claim (its name
     and the margin it is judged against), one column per metric, each cell the verdict over
     the effect and its 95% interval (0..1 scale, positive = better; "at the floor" when both
-    conditions hit the step cap), coloured by outcome (`OUTCOME_COLOURS`); `plotting.table` HTML."""
+    conditions hit the step cap), coloured by outcome (`OUTCOME_COLOURS`); the caption gives
+    the seeds. Returned as `plotting.table` HTML."""
     metrics = list(dict.fromkeys(head["metric"])) if metrics is None else list(metrics)
     margins = claim_margins(rules)
     rows = []
     for claim, g in head.groupby("claim", sort=False):
         g = g.set_index("metric")
-        row = {"claim": CLAIMS.get(claim, claim), "margin": margins.get(claim, float("nan")),
-               "seeds": int(g["seeds"].max())}
+        row = {"claim": f"{claim}\n(margin {margins[claim]:g})" if claim in margins else claim}
         for m in metrics:
             if m not in g.index:
                 row[m] = "–"
                 continue
             r = g.loc[m]
             row[m] = (f"{r['verdict']}\n{r['estimate']:.3f}\N{NO-BREAK SPACE}[{r['ci_low']:.3f},"
-                      f"\N{NO-BREAK SPACE}{r['ci_high']:.3f}]"
-                      + (f"\nat the {r['bound']}" if r["bound"] else ""))
+                      f"\N{NO-BREAK SPACE}{r['ci_high']:.3f}]" + (f"\nat the {r['bound']}" if r["bound"] else ""))
         rows.append(row)
-    out = pd.DataFrame(rows, columns=["claim", *metrics, "margin", "seeds"])
-    return table(out, 2, colours=OUTCOME_COLOURS, columns=metrics,
-                 caption="verdict, then the effect and its 95% interval over seeds (0..1 scale, positive = better: "
-                         "after vs before training; single-agent Q vs Team Q for the third claim)")
+    seeds = sorted({int(n) for n in head["seeds"]}) if len(head) else [0]
+    n = f"{seeds[0]}" if len(seeds) == 1 else f"{seeds[0]}-{seeds[-1]}"
+    return table(pd.DataFrame(rows, columns=["claim", *metrics]), colours=OUTCOME_COLOURS, columns=metrics,
+                 caption=f"each cell: the verdict, then the effect and its 95% interval over {n} seeds (0..1 "
+                         "scale, positive = better: after vs before training; single-agent Q vs Team Q for "
+                         "'single better')")
 
 
 def _errorbars(ax, x, g, col, **kw):

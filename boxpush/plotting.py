@@ -120,11 +120,15 @@ def publish(fig, name: str, folder="figures", *, dpi: int = 100, alt: str | None
     return Image(data=buf.getvalue(), format="png", alt=alt or alt_text(fig, name))
 
 
-def table(df, precision: int = 3, *, colours: dict | None = None, columns=(), caption: str = ""):
+def table(df, precision: int = 3, *, digits: dict | None = None, colours: dict | None = None, columns=(),
+          caption: str = ""):
     """`df` as the book shows a table: an HTML table without the pandas index (a meaningful
     index becomes columns first), floats rounded to `precision` places, thousands separated,
-    missing values as a dash, text escaped (a newline in a cell breaks its line);
-    `colours` maps a cell's text, or its first line, to its background in the given `columns`.
+    missing values as a dash, text escaped (a newline in a cell breaks its line), and each
+    value with its interval in one cell, "0.745 [0.729, 0.760]" (columns ``X``, ``X_low``,
+    ``X_high``, or ``estimate``, ``ci_low``, ``ci_high``); `colours` maps a cell's text, or
+    its first line, to its background in the given `columns`; `digits` gives some columns
+    their own number of decimal places.
 
     Returned as an `IPython.display.HTML` (its plain-text form is fixed, and the table's id is
     a hash of its content), so that re-executing a notebook writes the same output bytes. The
@@ -141,14 +145,18 @@ def table(df, precision: int = 3, *, colours: dict | None = None, columns=(), ca
         df = df.reset_index()
     if isinstance(df.columns, pd.MultiIndex):
         df.columns = [" ".join(str(c) for c in col if str(c)) for col in df.columns]
+    df, merged = _with_intervals(df, precision)
     uuid = hashlib.sha256(df.to_csv(index=False).encode() + caption.encode()).hexdigest()[:10]
     style = (df.style.set_uuid(uuid).hide(axis="index")
              .format(precision=precision, thousands=",", na_rep="–", escape="html")
              .set_table_attributes('class="boxpush-table"'))
+    for c, d in (digits or {}).items():
+        if c in df.columns:
+            style = style.format(precision=d, thousands=",", na_rep="–", subset=[c])
     numbers = [c for c in df.columns if pd.api.types.is_numeric_dtype(df[c]) and not pd.api.types.is_bool_dtype(df[c])]
-    if numbers:
-        style = style.set_properties(subset=numbers, **{"text-align": "right"})
-    prose = [c for c in df.columns if c not in numbers and df[c].astype(str).str.len().max() > 40]
+    if numbers + merged:
+        style = style.set_properties(subset=numbers + merged, **{"text-align": "right"})
+    prose = [c for c in df.columns if c not in numbers + merged and df[c].astype(str).str.len().max() > 40]
     if prose:  # long text: wide enough to read, the table scrolls if it must
         style = style.set_properties(subset=prose, **{"min-width": "14rem"})
     if caption:
@@ -161,6 +169,28 @@ def table(df, precision: int = 3, *, colours: dict | None = None, columns=(), ca
 
         style = style.map(shade, subset=shaded)
     return HTML(style.to_html())
+
+
+def _with_intervals(df, precision: int):
+    """`df` with every value column that has its interval beside it (X, X_low, X_high; or
+    estimate, ci_low, ci_high) folded into one text column "X [95% interval]"; and those names."""
+    import pandas as pd
+
+    def num(v):
+        return "–" if pd.isna(v) else f"{float(v):,.{precision}f}"
+
+    df, merged = df.copy(), []
+    for c in list(df.columns):
+        lo, hi = ("ci_low", "ci_high") if c == "estimate" else (f"{c}_low", f"{c}_high")
+        if not (lo in df.columns and hi in df.columns and pd.api.types.is_numeric_dtype(df[c])):
+            continue
+        name = f"{c} [{CONFIDENCE:.0%} interval]"
+        text = [f"{num(v)}\N{NO-BREAK SPACE}[{num(a)},\N{NO-BREAK SPACE}{num(b)}]"
+                for v, a, b in zip(df[c], df[lo], df[hi])]
+        df.insert(df.columns.get_loc(c), name, text)
+        df = df.drop(columns=[c, lo, hi])
+        merged.append(name)
+    return df, merged
 
 
 def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:

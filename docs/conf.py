@@ -36,6 +36,7 @@ source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-n
 # --- notebooks: rendered as committed, never executed
 nb_execution_mode = "off"
 nb_output_stderr = "remove"
+nb_render_markdown_format = "myst"  # Markdown outputs (notebook 08 shows decisions.md) with tables and roles
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence"]
 myst_heading_anchors = 3
 suppress_warnings = ["myst.header"]  # notebooks start at "# 01 ..." and use ### freely

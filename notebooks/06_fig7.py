@@ -58,7 +58,7 @@ for phase in ("before", "after"):
     seeds = F.per_seed(test[(test["algo"] == algo) & (test["after"] == (phase == "after"))], "steps")["steps"]
     lo, hi = F.bootstrap_ci(seeds)
     summary.loc[phase, "95% interval"] = f"[{lo:,.0f}, {hi:,.0f}]"
-F.table(summary, 3)
+F.table(summary, 3, digits={"mean_steps": 1})
 
 # %% [markdown]
 # ## Learning curves of both algorithms

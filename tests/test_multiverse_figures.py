@@ -114,15 +114,14 @@ def test_family_and_obstacle_figures_name_seeds_scenes_and_interval():
 
 
 def test_headline_table_gives_one_coloured_row_per_claim():
-    """The headline table: a row per claim in words with its margin, a cell per metric holding the verdict, the
-    effect and its interval, coloured by outcome."""
+    """The headline table: a row per claim with its margin, a cell per metric holding the verdict, the effect
+    and its interval, coloured by outcome; the caption names the seeds."""
     from boxpush import multiverse
-    from boxpush.verdict import CLAIMS
 
     head = multiverse.headline(multiverse.verdicts(synthetic_log()))
     html = MF.headline_table(head).data
-    for claim in ("single improves", "team flat", "single better"):
-        assert CLAIMS[claim].replace(">", "&gt;") in html
+    for claim, margin in (("single improves", "0.4"), ("team flat", "0.1"), ("single better", "0.2")):
+        assert f">{claim}\n(margin {margin})</td>" in html
     row = head[(head["claim"] == "single improves") & (head["metric"] == "steps")].iloc[0]
-    assert f"{row['verdict']}\n{row['estimate']:.3f}" in html
-    assert MF.OUTCOME_COLOURS[row["verdict"]] in html and ">0.40</td>" in html
+    assert f">{row['verdict']}\n{row['estimate']:.3f}" in html
+    assert MF.OUTCOME_COLOURS[row["verdict"]] in html and "over 4 seeds" in html

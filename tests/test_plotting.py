@@ -76,8 +76,8 @@ def test_a_label_past_the_edge_is_found_and_kept_when_saved(tmp_path):
 
 
 def test_table_hides_the_index_rounds_and_writes_the_same_html_twice():
-    """figures.table: a meaningful index becomes a column, a RangeIndex is hidden, floats are rounded, thousands
-    separated, cells coloured by their first line, and the HTML (and its plain-text form) repeats exactly."""
+    """figures.table: a meaningful index becomes a column, a RangeIndex is hidden, floats are rounded (per column
+    if asked), thousands separated, cells coloured by their first line, and the HTML (and its plain text) repeats."""
     import pandas as pd
 
     df = pd.DataFrame({"x": [1.23456, 12345.6], "verdict": ["partly\n0.1", "no"]}, index=pd.Index(["a", "b"], name="k"))
@@ -88,3 +88,18 @@ def test_table_hides_the_index_rounds_and_writes_the_same_html_twice():
     assert "background-color: #a6d96a" in html.data and 'class="boxpush-table"' in html.data
     plain = F.table(pd.DataFrame({"n": [3]})).data
     assert "row_heading" not in plain and "blank" not in plain
+    assert ">4,995.2</td>" in F.table(pd.DataFrame({"steps": [4995.21]}), 3, digits={"steps": 1}).data
+
+
+def test_table_folds_each_interval_into_its_value_cell():
+    """X with X_low and X_high (or estimate with ci_low and ci_high) become one right-aligned 'X [95% interval]'
+    cell, '0.745 [0.729, 0.760]', and the bounds' own columns go."""
+    import pandas as pd
+
+    df = pd.DataFrame({"family": ["ladder"], "steps_frac": [0.7451], "steps_frac_low": [0.72912],
+                       "steps_frac_high": [0.76], "estimate": [0.1], "ci_low": [-0.05], "ci_high": [float("nan")]})
+    html = F.table(df).data
+    assert ">steps_frac [95% interval]</th>" in html and ">estimate [95% interval]</th>" in html
+    assert ">0.745\N{NO-BREAK SPACE}[0.729,\N{NO-BREAK SPACE}0.760]</td>" in html
+    assert ">0.100\N{NO-BREAK SPACE}[-0.050,\N{NO-BREAK SPACE}–]</td>" in html
+    assert "steps_frac_low" not in html and "ci_high" not in html
