@@ -145,7 +145,7 @@ def table(df, precision: int = 3, *, digits: dict | None = None, colours: dict |
         df = df.reset_index()
     if isinstance(df.columns, pd.MultiIndex):
         df.columns = [" ".join(str(c) for c in col if str(c)) for col in df.columns]
-    df, merged = _with_intervals(df, precision)
+    df, merged = _with_intervals(df, precision, digits or {})
     uuid = hashlib.sha256(df.to_csv(index=False).encode() + caption.encode()).hexdigest()[:10]
     style = (df.style.set_uuid(uuid).hide(axis="index")
              .format(precision=precision, thousands=",", na_rep="–", escape="html")
@@ -171,16 +171,19 @@ def table(df, precision: int = 3, *, digits: dict | None = None, colours: dict |
     return HTML(style.to_html())
 
 
-def _with_intervals(df, precision: int):
+def _with_intervals(df, precision: int, digits: dict):
     """`df` with every value column that has its interval beside it (X, X_low, X_high; or
-    estimate, ci_low, ci_high) folded into one text column "X [95% interval]"; and those names."""
+    estimate, ci_low, ci_high) folded into one text column "X [95% interval]", to `digits[X]`
+    or `precision` places; and those names."""
     import pandas as pd
-
-    def num(v):
-        return "–" if pd.isna(v) else f"{float(v):,.{precision}f}"
 
     df, merged = df.copy(), []
     for c in list(df.columns):
+        places = digits.get(c, precision)
+
+        def num(v, places=places):
+            return "–" if pd.isna(v) else f"{float(v):,.{places}f}"
+
         lo, hi = ("ci_low", "ci_high") if c == "estimate" else (f"{c}_low", f"{c}_high")
         if not (lo in df.columns and hi in df.columns and pd.api.types.is_numeric_dtype(df[c])):
             continue

@@ -71,7 +71,7 @@ summary = beyond.after_training(test)
 F.publish(beyond.learner_comparison(summary, test), "fig9_after_training", figures_dir)
 
 # %% tags=["hide-input"]
-F.table(summary, 3)
+F.table(summary, 3, digits={"steps": 0, "table_mb": 2})
 
 # %% [markdown]
 # ## Which learner would the paper's authors have wanted?

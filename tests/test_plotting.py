@@ -103,3 +103,4 @@ def test_table_folds_each_interval_into_its_value_cell():
     assert ">0.745\N{NO-BREAK SPACE}[0.729,\N{NO-BREAK SPACE}0.760]</td>" in html
     assert ">0.100\N{NO-BREAK SPACE}[-0.050,\N{NO-BREAK SPACE}–]</td>" in html
     assert "steps_frac_low" not in html and "ci_high" not in html
+    assert ">0.7\N{NO-BREAK SPACE}[0.7,\N{NO-BREAK SPACE}0.8]</td>" in F.table(df, digits={"steps_frac": 1}).data
