@@ -1,6 +1,7 @@
 """The companion's plotting base: saving and publishing figures, colours and labels, and the
 small helpers every figure module uses (`figure_grid`, `percent`, `interval_note`,
-`zoom_limits`, `with_note`).
+`seeds_note`, `mark_cap`, `zoom_limits`, `with_note`, `texts_outside`), and `table`, how
+the notebooks show a DataFrame.
 
 Every figure function of the companion (`figures_learning`, `figures_world`,
 `figures_results`, `multiverse_figures`, re-exported by `boxpush.figures`) is pure: it takes
@@ -41,6 +42,9 @@ ALGO_COLOURS = _PerLearner({"single": "#1f77b4", "team": "#d62728"},
                            lambda a: _PALETTE[[n for n in learner_names() if n not in ALGOS].index(a) % len(_PALETTE)])
 PHASE_COLOURS = {False: "#7f7f7f", True: "#2ca02c"}  # before / after training
 SEED_ALPHA = 0.3  # how faintly each seed is drawn
+CAP_STYLE = {"color": "black", "ls": ":", "lw": 1.4}  # the step limit, wherever a figure draws it
+SAVE_BBOX = {"bbox_inches": "tight", "pad_inches": 0.05}
+"""How every figure is written: cropped to what it draws, so a label never falls off the edge."""
 
 
 # --------------------------------------------------------------------------- saving
@@ -76,8 +80,8 @@ def save_figure(fig, name: str, folder="figures", *, dpi: int = 150) -> tuple[Pa
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     png, pdf = folder / f"{name}.png", folder / f"{name}.pdf"
-    _write_atomically(png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
-    _write_atomically(pdf, lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}))
+    _write_atomically(png, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi, **SAVE_BBOX))
+    _write_atomically(pdf, lambda tmp: fig.savefig(tmp, format="pdf", metadata={"CreationDate": None}, **SAVE_BBOX))
     return png, pdf
 
 
@@ -112,8 +116,84 @@ def publish(fig, name: str, folder="figures", *, dpi: int = 100, alt: str | None
 
     save_figure(fig, name, folder)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, **SAVE_BBOX)
     return Image(data=buf.getvalue(), format="png", alt=alt or alt_text(fig, name))
+
+
+def table(df, precision: int = 3, *, digits: dict | None = None, colours: dict | None = None, columns=(),
+          caption: str = ""):
+    """`df` as the book shows a table: an HTML table without the pandas index (a meaningful
+    index becomes columns first), floats rounded to `precision` places, thousands separated,
+    missing values as a dash, text escaped (a newline in a cell breaks its line), and each
+    value with its interval in one cell, "0.745 [0.729, 0.760]" (columns ``X``, ``X_low``,
+    ``X_high``, or ``estimate``, ``ci_low``, ``ci_high``); `colours` maps a cell's text, or
+    its first line, to its background in the given `columns`; `digits` gives some columns
+    their own number of decimal places.
+
+    Returned as an `IPython.display.HTML` (its plain-text form is fixed, and the table's id is
+    a hash of its content), so that re-executing a notebook writes the same output bytes. The
+    table carries the class ``boxpush-table``, which the book's CSS (docs/_static) styles.
+    """
+    import hashlib
+
+    import pandas as pd
+    from IPython.display import HTML
+
+    df = pd.DataFrame(df)
+    if not (isinstance(df.index, pd.RangeIndex) and df.index.name is None and df.index.start == 0
+            and df.index.step == 1):
+        df = df.reset_index()
+    if isinstance(df.columns, pd.MultiIndex):
+        df.columns = [" ".join(str(c) for c in col if str(c)) for col in df.columns]
+    df, merged = _with_intervals(df, precision, digits or {})
+    uuid = hashlib.sha256(df.to_csv(index=False).encode() + caption.encode()).hexdigest()[:10]
+    style = (df.style.set_uuid(uuid).hide(axis="index")
+             .format(precision=precision, thousands=",", na_rep="–", escape="html")
+             .set_table_attributes('class="boxpush-table"'))
+    for c, d in (digits or {}).items():
+        if c in df.columns:
+            style = style.format(precision=d, thousands=",", na_rep="–", subset=[c])
+    numbers = [c for c in df.columns if pd.api.types.is_numeric_dtype(df[c]) and not pd.api.types.is_bool_dtype(df[c])]
+    if numbers + merged:
+        style = style.set_properties(subset=numbers + merged, **{"text-align": "right"})
+    prose = [c for c in df.columns if c not in numbers + merged and df[c].astype(str).str.len().max() > 40]
+    if prose:  # long text: wide enough to read, the table scrolls if it must
+        style = style.set_properties(subset=prose, **{"min-width": "14rem"})
+    if caption:
+        style = style.set_caption(caption)
+    shaded = [c for c in columns if c in df.columns]
+    if colours and shaded:
+        def shade(v):
+            key = str(v).split("\n")[0]
+            return f"background-color: {colours[key]}" if key in colours else ""
+
+        style = style.map(shade, subset=shaded)
+    return HTML(style.to_html())
+
+
+def _with_intervals(df, precision: int, digits: dict):
+    """`df` with every value column that has its interval beside it (X, X_low, X_high; or
+    estimate, ci_low, ci_high) folded into one text column "X [95% interval]", to `digits[X]`
+    or `precision` places; and those names."""
+    import pandas as pd
+
+    df, merged = df.copy(), []
+    for c in list(df.columns):
+        places = digits.get(c, precision)
+
+        def num(v, places=places):
+            return "–" if pd.isna(v) else f"{float(v):,.{places}f}"
+
+        lo, hi = ("ci_low", "ci_high") if c == "estimate" else (f"{c}_low", f"{c}_high")
+        if not (lo in df.columns and hi in df.columns and pd.api.types.is_numeric_dtype(df[c])):
+            continue
+        name = f"{c} [{CONFIDENCE:.0%} interval]"
+        text = [f"{num(v)}\N{NO-BREAK SPACE}[{num(a)},\N{NO-BREAK SPACE}{num(b)}]"
+                for v, a, b in zip(df[c], df[lo], df[hi])]
+        df.insert(df.columns.get_loc(c), name, text)
+        df = df.drop(columns=[c, lo, hi])
+        merged.append(name)
+    return df, merged
 
 
 def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:
@@ -164,6 +244,61 @@ def interval_note(n_seeds: int, what: str = "mean over seeds") -> str:
     mean over 10 seeds (10,000 resamples)'."""
     return (f"intervals: {CONFIDENCE:.0%} percentile bootstrap of the {what.replace('seeds', f'{n_seeds} seeds')} "
             f"({N_RESAMPLES:,} resamples)")
+
+
+def seeds_note(seeds) -> str:
+    """The seeds a figure shows, by name: 'seeds 0-9' for a run, 'seeds 0, 3, 7' otherwise.
+
+    >>> seeds_note(range(10)), seeds_note([7, 0, 3]), seeds_note([4])
+    ('seeds 0-9', 'seeds 0, 3, 7', 'seed 4')
+    """
+    s = sorted({int(x) for x in seeds})
+    if not s:
+        return "no seeds"
+    if len(s) == 1:
+        return f"seed {s[0]}"
+    if len(s) > 2 and s == list(range(s[0], s[-1] + 1)):
+        return f"seeds {s[0]}-{s[-1]}"
+    return "seeds " + ", ".join(map(str, s))
+
+
+def mark_cap(ax, max_steps: int, axis: str = "x", share: float | None = None):
+    """Draw the step limit on `ax` (a dotted line across it at `max_steps`, on the x or y axis),
+    labelled for the legend; `share`, when given, is the share of rounds that end there."""
+    label = f"step limit {max_steps:,} (round failed)"
+    if share is not None:
+        label += f": {percent(share)} of rounds"
+    draw = ax.axvline if axis == "x" else ax.axhline
+    return draw(max_steps, **CAP_STYLE, label=label, gid="step-cap", zorder=6)
+
+
+def texts_outside(fig, tolerance: float = 1.0) -> list[str]:
+    """The texts `fig` draws past its own edge (by more than `tolerance` pixels), after the
+    figure's layout: the titles, axis labels, legends, annotations and the tick labels inside
+    each axis' view, i.e. what a saved figure without `SAVE_BBOX` would cut."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    texts = list(fig.texts)
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        texts += [ax.title, ax.xaxis.label, ax.yaxis.label, *ax.texts]
+        if ax.get_legend() is not None:
+            texts += [*ax.get_legend().get_texts(), ax.get_legend().get_title()]
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            texts += [t for loc, t in zip(axis.get_majorticklocs(), axis.get_majorticklabels()) if lo <= loc <= hi]
+    box, cut = fig.bbox, []
+    for t in texts:
+        if not (t.get_visible() and t.get_text().strip()):
+            continue
+        e = t.get_window_extent(renderer)
+        if min(e.x0 - box.x0, e.y0 - box.y0, box.x1 - e.x1, box.y1 - e.y1) < -tolerance:
+            cut.append(t.get_text())
+    return cut
 
 
 def zoom_limits(values, low: float, high: float, *, share: float = 0.25) -> tuple[float, float, str]:

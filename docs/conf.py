@@ -36,6 +36,7 @@ source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-n
 # --- notebooks: rendered as committed, never executed
 nb_execution_mode = "off"
 nb_output_stderr = "remove"
+nb_render_markdown_format = "myst"  # Markdown outputs (notebook 08 shows decisions.md) with tables and roles
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence"]
 myst_heading_anchors = 3
 suppress_warnings = ["myst.header"]  # notebooks start at "# 01 ..." and use ### freely
@@ -59,6 +60,7 @@ default_role = "code"  # the docstrings write `name` for code
 html_theme = "sphinx_book_theme"
 html_title = "boxpush: single-agent Q vs. Team Q, reproduced"
 html_static_path = ["_static"]
+html_css_files = ["custom.css"]  # tables and outputs scroll or wrap, never cut (decisions: "The book")
 html_theme_options = {"show_toc_level": 2, "use_download_button": True}
 html_last_updated_fmt = None
 

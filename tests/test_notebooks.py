@@ -148,3 +148,25 @@ def test_make_test_checks_the_committed_outputs():
     test_recipe = makefile.split("\ntest: ", 1)[1].split("\n\n", 1)[0]
     assert "check-outputs" in test_recipe
     assert "COMPANION_FLAGS=--cached-only" in makefile.split("\ncheck-outputs:", 1)[1].split("\n\n", 1)[0]
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_the_book_collapses_every_code_cell(source):
+    """Every code cell carries MyST-NB's hide-input tag, in the jupytext source and in the stored notebook."""
+    for nb in (jupytext.read(source), nbformat.read(source.with_suffix(".ipynb"), as_version=4)):
+        untagged = [c.source[:60] for c in nb.cells
+                    if c.cell_type == "code" and "hide-input" not in c.metadata.get("tags", [])]
+        assert not untagged, f"{source.name}: code cells without hide-input: {untagged}"
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_stored_tables_are_formatted_not_raw_dataframes(source):
+    """No stored output is a raw pandas DataFrame (its index shown, numbers unrounded): tables go through
+    figures.table, whose HTML carries the boxpush-table class."""
+    nb = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+    for c in nb.cells:
+        for o in c.get("outputs", []):
+            html = "".join(o.get("data", {}).get("text/html", ""))
+            assert 'class="dataframe"' not in html, f"{source.name}: a raw DataFrame in {c.source[:60]!r}"
+            if "<table" in html:
+                assert "boxpush-table" in html
