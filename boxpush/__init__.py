@@ -46,6 +46,10 @@ _EXPORTS = {
 }
 _HOME = {name: module for module, names in _EXPORTS.items() for name in names}
 
+# `reward` names both a submodule and its function: bound now, or the first `import
+# boxpush.reward` anywhere would set the package's attribute to the module (tested).
+from .reward import reward  # noqa: E402
+
 
 def __getattr__(name: str):
     """Load a public name's module the first time the name is used."""
