@@ -33,13 +33,12 @@ from collections import namedtuple
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
 
 from . import kernels
+from .jitcache import njit as _jit
 from .world import CONTACT_TOLERANCE, _to_slots, _unpack
-
-_jit = njit(cache=True, nogil=True)
 
 
 @intrinsic

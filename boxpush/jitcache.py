@@ -12,8 +12,15 @@ compiled functions: a changed kernel can never be loaded in its old form.
 module that compiles (numba reads the folder when a function is decorated). The folder is
 ``$NUMBA_CACHE_DIR/boxpush-<hash>`` when NUMBA_CACHE_DIR is set (``make test``'s
 bounds-checked run sets its own), else ``boxpush/__pycache__/numba/boxpush-<hash>``, or
-``~/.cache/boxpush/numba/boxpush-<hash>`` where the package folder is not writable. The
+``~/.cache/boxpush/numba/boxpush-<hash>`` where the package folder is not writable (each
+candidate is tried in that order: $NUMBA_CACHE_DIR, the package folder, the home folder). The
 choice goes into NUMBA_CACHE_DIR, so worker processes (`sweep`, Dask) load the same folder.
+
+A read-only install (issue 26): where none of them can be written (the package folder,
+NUMBA_CACHE_DIR and HOME read-only), the kernels compile without a cache (`CACHE` is False,
+every module compiles with `njit`, this module's decorator), after one warning line on
+stderr; ``BOXPUSH_JIT_CACHE=off`` in the environment, which that case sets for the worker
+processes it starts, asks for the same without the warning.
 In the package's own folder, the folders of other versions are removed once a day has
 passed since they were last written (~7.5 MB each); ``make clean`` removes them all.
 """
@@ -23,6 +30,8 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -34,6 +43,9 @@ COMPILED = ("kernels.py", "fused.py", "world.py", "learners/*.py")
 into another's."""
 PREFIX = "boxpush-"
 STALE_AFTER = 86_400.0
+SWITCH = "BOXPUSH_JIT_CACHE"
+"""Environment variable: "off" compiles without a cache (set for the workers of a process
+that found no writable folder)."""
 
 
 def sources_hash() -> str:
@@ -46,11 +58,15 @@ def sources_hash() -> str:
 
 
 def _writable(folder: Path) -> bool:
+    """Whether `folder` exists or can be made, and a file can be made in it: what numba's cache
+    needs (as root, permission bits do not stop a write, so the write itself is tried)."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
     except OSError:
         return False
-    return os.access(folder, os.W_OK)
+    return True
 
 
 def _prune(root: Path, keep: str) -> None:
@@ -67,24 +83,35 @@ def _prune(root: Path, keep: str) -> None:
             shutil.rmtree(old, ignore_errors=True)
 
 
-def configure() -> Path:
-    """Point numba's cache at this version's folder (and NUMBA_CACHE_DIR at it); returns it."""
+def configure() -> Path | None:
+    """Point numba's cache at this version's folder (and NUMBA_CACHE_DIR at it); returns it,
+    or None when no candidate folder can be written (then `CACHE` is False: no cache)."""
     folder_name = PREFIX + sources_hash()
+    if os.environ.get(SWITCH, "").lower() == "off":
+        return None
     given = os.environ.get("NUMBA_CACHE_DIR")
+    package_root = PACKAGE / "__pycache__" / "numba"
     if given and Path(given).name == folder_name:  # a worker of this process, or a second call
-        folder = Path(given)
-    elif given:
-        folder = Path(given) / folder_name
+        candidates = [Path(given)]
     else:
-        root = PACKAGE / "__pycache__" / "numba"
-        if not _writable(root):
-            root = Path.home() / ".cache" / "boxpush" / "numba"
-        folder = root / folder_name
-        if root.parent.parent == PACKAGE:
-            _prune(root, folder_name)
+        candidates = [Path(given) / folder_name] if given else []
+        candidates += [package_root / folder_name, Path.home() / ".cache" / "boxpush" / "numba" / folder_name]
+    folder = next((c for c in candidates if _writable(c)), None)
+    if folder is None:
+        print(f"boxpush: warning: no writable folder for the compiled kernels' cache (tried "
+              f"{', '.join(str(c.parent) for c in candidates)}); compiling them without one, at every start",
+              file=sys.stderr)
+        os.environ[SWITCH] = "off"  # worker processes: the same, without the warning
+        return None
+    if folder.parent == package_root:
+        _prune(package_root, folder_name)
     os.environ["NUMBA_CACHE_DIR"] = str(folder)
     numba.config.CACHE_DIR = str(folder)
     return folder
 
 
 FOLDER = configure()
+CACHE = FOLDER is not None
+"""Whether the compiled kernels are cached (a writable folder was found)."""
+njit = numba.njit(cache=CACHE, nogil=True)
+"""The decorator of every compiled function of the package: ``numba.njit(cache=CACHE, nogil=True)``."""

@@ -16,14 +16,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .jitcache import njit as _jit
 
 TWO_PI = 2.0 * math.pi
 SECTOR_WIDTH = TWO_PI / 8  # Fig. 3: eight equal sectors
 GOAL_BIN_DEG = 360.0 / 32  # eq. (1): INT(θ / (360/32))
 RAD_TO_DEG = 180.0 / math.pi
 
-_jit = njit(cache=True, nogil=True)
 
 
 EDGE = 1e-6

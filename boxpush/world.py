@@ -37,11 +37,11 @@ import math
 import numpy as np
 import pymunk
 import pymunk.batch as pb
-from numba import njit
 from pymunk._chipmunk_cffi import ffi, lib
 
 from . import kernels
 from .config import Config, ConfigError, Map, box_circle_gap
+from .jitcache import njit
 
 N_ACTIONS = 6
 
@@ -225,7 +225,7 @@ class _BodyIO:
         return self.poses
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old_angle, box_xy, box_angle, force):
     """World-local poses from the batch read, and a copy of the pushes: into box_xy (B, 2),
     box_angle (B,) and force (B, 2). World b's pose is row slot[b] of the read; a retired
@@ -244,7 +244,7 @@ def _unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old
         force[b, 1] = records_force[b, 1]
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _to_slots(records, world_at, n_in, out):
     """out[i] = records[world_at[i]] for the first n_in rows: the pushes in the Space's body order."""
     for i in range(n_in):

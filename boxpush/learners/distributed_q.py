@@ -17,9 +17,9 @@ s; each robot counts them from its own observations. π starts at action 0 (a1) 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..kernels import row_max, td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -27,7 +27,7 @@ from ..world import N_ACTIONS
 from .base import TabularLearner, per_robot_table_bytes
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out):
     """Each robot counts the visit, then plays π_i(s) or, with prob. c / n(s)^p, a random action.
     policy and visits are flat (B·n·S,) views; base (B, n) row offsets."""
@@ -43,7 +43,7 @@ def _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
                 out[b, i] = policy[row]
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
     """The optimistic update and the strict-improvement policy rule, every robot of every active world."""
     for b in range(base.shape[0]):
@@ -60,7 +60,7 @@ def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
                     policy[row] = k
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
     """`DistributedQ.act` then `update`, step after step (`fused`): until a round ends, the
     uniforms run out, or a pose is not finite."""

@@ -14,16 +14,15 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .. import kernels
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..kernels import td_target
 from ..registry import register_learner
 from .single_q import SingleQ
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
     """The hysteretic update of Q(s, a_i) for every robot of every active world."""
     for b in range(base.shape[0]):
@@ -36,7 +35,7 @@ def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
             rows[row, k] += (alpha if delta >= 0.0 else decrease) * delta
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, base, tau, alpha, decrease, beta, decay, floor):
     """`HystereticQ.act` (single-agent Q's Boltzmann draw) then `update`, step after step
     (`fused`): until a round ends, the uniforms run out, or a pose is not finite."""

@@ -38,9 +38,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..kernels import td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -68,7 +68,7 @@ def cooled_temperature(temperature, next_mean_temperature, terminal, decay, tau)
     return decay * ((1.0 - fold) * temperature + fold * next_mean_temperature)
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _act(rows, temps, base, s, u, min_temp, omega, greedy_only, out):
     """Greedy (ties by u) when T(s) < min_temp or `greedy_only`, else a Boltzmann draw with u."""
     m = rows.shape[1]
@@ -108,7 +108,7 @@ def _act(rows, temps, base, s, u, min_temp, omega, greedy_only, out):
                     break
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, theta, decay, tau):
     """`lenient_update` then `cooled_temperature` for every robot of every active world."""
     m = rows.shape[1]
@@ -135,7 +135,7 @@ def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, the
             temps[row, k] = decay * ((1.0 - fold) * t + fold * next_temp)
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, temps, base, min_temp, omega, greedy_only, alpha, beta,
             theta, decay, tau):
     """`LenientQ.act` then `update`, step after step (`fused`), each step reading one column of

@@ -11,17 +11,17 @@ Arrays: q (B, n, 8192, 6), tau (B,).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .. import kernels
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
 from .base import TabularLearner, per_robot_table_bytes, random_tie_argmax
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, base, tau, epsilon, beta, decay, floor):
     """`SingleQ.act` then `update`, step after step (`fused`): until a round ends, the
     uniforms u (B, n, block) from column pos on run out, or a pose is not finite."""

@@ -17,17 +17,17 @@ stay equal, which is what licenses the sharing. Arrays: q (B, copies, 8192, 6^n)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .. import kernels
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
 from .base import TabularLearner, joint_actions
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, base, visits, vbase, glie_c, glie_power,
             n_actions, random_ties, no_tie, cols, epsilon, beta):
     """`TeamQ.act` then `update`, step after step (`fused`): until a round ends, the
