@@ -15,6 +15,7 @@ import dataclasses
 import json
 import math
 import numbers
+import operator
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -67,9 +68,9 @@ def check_seeds(seeds) -> tuple[int, ...]:
         raise ConfigError(f"seeds: {len(seeds)} given, must be 1 to {MAX_SEEDS:,}")
     out = []
     for s in seeds:
-        if not isinstance(s, numbers.Integral) or isinstance(s, bool) or not 0 <= int(s) < MAX_SEED:
+        if not is_int(s) or not 0 <= as_int(s) < MAX_SEED:
             raise ConfigError(f"seed {short(s)} is invalid: must be an integer in [0, 2**63)")
-        out.append(int(s))
+        out.append(as_int(s))
     if len(set(out)) != len(out):
         raise ConfigError(f"seeds {short(tuple(out))} repeat a seed: each seed is one independent run")
     return tuple(out)
@@ -187,7 +188,7 @@ class Map:
 
 def _bounded(v, what: str, limit: float) -> float:
     """`v` as a float if it is a real number (not a bool) with |v| <= limit; else ConfigError."""
-    if not _num(v) or abs(v) > limit:
+    if not is_number(v) or abs(v) > limit:
         raise ConfigError(f"{what} = {short(v)} is invalid: must be a finite number in [-{limit:g}, {limit:g}]")
     return float(v)
 
@@ -427,24 +428,27 @@ class Config:
 
         for name, (lo, hi) in FLOAT_RANGES.items():
             v = getattr(self, name)
-            need(name, _num(v) and lo <= v <= hi, f"a finite number in [{lo:g}, {hi:g}]")
+            need(name, is_number(v) and lo <= v <= hi, f"a finite number in [{lo:g}, {hi:g}]")
         need("beta", self.beta < 1, "< 1 (discount rate, Sec. II)")
-        need("glie_exponent", self.glie_exponent is None or (_num(self.glie_exponent) and 0 < self.glie_exponent <= 1),
-             "None or a number in (0, 1]")
+        g = self.glie_exponent
+        need("glie_exponent", g is None or (is_number(g) and 0 < g <= 1), "None or a number in (0, 1]")
         total = self.w1 + self.w2 + self.w3
         if abs(total - 1.0) > 1e-9:
             raise ConfigError(f"Config weights w1 + w2 + w3 = {total:g} is invalid: must sum to 1 (eq. 5)")
         need("tau_min", self.tau_min <= self.tau, f"in [{FLOAT_RANGES['tau_min'][0]:g}, tau = {self.tau:g}]")
         for name, hi in INT_RANGES.items():
             v = getattr(self, name)
-            need(name, _int(v) and 1 <= v <= hi, f"an integer in [1, {hi:,}]")
+            need(name, is_int(v) and 1 <= v <= hi, f"an integer in [1, {hi:,}]")
+            object.__setattr__(self, name, as_int(v))  # a NumPy integer is kept as an int (JSON, keys)
+        for name in BOOL_FIELDS:
+            need(name, isinstance(getattr(self, name), bool), "true or false")
         for name in ("arena_size", "box_size", "n_obstacles_train", "obstacle_radius_train"):
             v = _seq(getattr(self, name), 2)
             need(name, v is not None, "a pair of numbers")
             object.__setattr__(self, name, v)
-        need("arena_size", all(_num(c) and 1 <= c <= MAX_ARENA for c in self.arena_size),
+        need("arena_size", all(is_number(c) and 1 <= c <= MAX_ARENA for c in self.arena_size),
              f"(width, height), each in [1, {MAX_ARENA:g}] (worlds sit {MAX_ARENA:g}+ units apart)")
-        need("box_size", all(_num(c) and 0 < c for c in self.box_size) and self.box_size[0] >= self.box_size[1],
+        need("box_size", all(is_number(c) and 0 < c for c in self.box_size) and self.box_size[0] >= self.box_size[1],
              "(length, width), numbers > 0 with length >= width")
         w, h = self.arena_size
         need("box_size", 2 * self.box_radius <= min(w, h),
@@ -452,10 +456,11 @@ class Config:
         need("goal_tolerance", self.goal_tolerance < min(w, h) / 2,
              f"< half the arena's smaller side ({min(w, h) / 2:g})")
         lo, hi = self.n_obstacles_train
-        need("n_obstacles_train", _int(lo) and _int(hi) and 0 <= lo <= hi <= MAX_TRAIN_OBSTACLES,
+        need("n_obstacles_train", is_int(lo) and is_int(hi) and 0 <= lo <= hi <= MAX_TRAIN_OBSTACLES,
              f"(min, max) integers with 0 <= min <= max <= {MAX_TRAIN_OBSTACLES}")
+        object.__setattr__(self, "n_obstacles_train", (as_int(lo), as_int(hi)))
         rlo, rhi = self.obstacle_radius_train
-        need("obstacle_radius_train", _num(rlo) and _num(rhi) and 0 < rlo <= rhi <= min(w, h) / 2,
+        need("obstacle_radius_train", is_number(rlo) and is_number(rhi) and 0 < rlo <= rhi <= min(w, h) / 2,
              f"(min, max) with 0 < min <= max <= {min(w, h) / 2:g} (half the arena's smaller side)")
         need("l", self.l < self.box_size[0] / 2, f"< half the box length ({self.box_size[0] / 2:g})")
         far = self.farthest_start_goal
@@ -530,7 +535,11 @@ class Config:
         return cls(**kw)
 
 
-def _num(v) -> bool:
+BOOL_FIELDS = tuple(f.name for f in dataclasses.fields(Config) if f.type == "bool")
+"""The yes/no fields of `Config`: only True or False are taken (not "no", None, 0 or 2)."""
+
+
+def is_number(v) -> bool:
     """A finite real number (ints of any size that fit a double; not a bool)."""
     if type(v) is float:  # the common case, before the slower abstract-class checks
         return math.isfinite(v)
@@ -542,8 +551,24 @@ def _num(v) -> bool:
         return False
 
 
-def _int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
+def as_int(v) -> int | None:
+    """`v` as an int if it is an integer, not a bool: a Python int, a NumPy integer or a 0-d
+    integer array (what ``operator.index`` takes); None for anything else (a float such as
+    2.7 or 3.0, a string such as "3", a bool or numpy.bool_, None).
+
+    The one "integer but not bool" test of the package (`is_int`): bool is a subclass of
+    int, so ``isinstance(v, int)`` alone lets True through as 1."""
+    if isinstance(v, bool):
+        return None
+    try:
+        return operator.index(v)
+    except TypeError:
+        return None
+
+
+def is_int(v) -> bool:
+    """Whether `v` is an integer and not a bool (`as_int`)."""
+    return as_int(v) is not None
 
 
 def _seq(v, n: int) -> tuple | None:

@@ -17,8 +17,9 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from .config import Config, ConfigError, Map
+from .config import Config, ConfigError, Map, as_int
 from .rendering import RENDER_FPS, draw_frame
+from .safeio import short
 from .state import N_STATES
 from .step import observe, step
 from .world import ACTION_NAMES, N_ACTIONS, Worlds, random_map
@@ -186,10 +187,15 @@ class BoxPushingEnv(ParallelEnv):
         missing = [a for a in self.agents if a not in actions]
         if missing:
             raise ValueError(f"step() needs an action for every live agent; missing {missing}")
-        a = np.array([[int(actions[ag]) for ag in self.possible_agents]], dtype=np.int64)
-        bad = [ag for ag, k in zip(self.possible_agents, a[0]) if not 0 <= k < N_ACTIONS]
+        # an action is an integer 0..5 (a Python or NumPy integer), never rounded: 2.7 or "3" is
+        # refused, not played as 2 or 3, and True is not action 1
+        picked = {ag: as_int(actions[ag]) for ag in self.possible_agents}
+        bad = [ag for ag, k in picked.items() if k is None or not 0 <= k < N_ACTIONS]
         if bad:
-            raise ValueError(f"actions of {bad} are outside Discrete({N_ACTIONS}) (0..{N_ACTIONS - 1} = a1..a6)")
+            given = ", ".join(f"{ag}: {short(actions[ag])}" for ag in bad)
+            raise ValueError(f"actions {{{given}}} are not in Discrete({N_ACTIONS}): each must be an integer "
+                             f"0..{N_ACTIONS - 1} (a1..a6), not a bool, float or string")
+        a = np.array([[picked[ag] for ag in self.possible_agents]], dtype=np.int64)
         c, w = self.config, self.worlds
         out = step(w, a, None, self._seen, c)
         r = float(out.reward[0])

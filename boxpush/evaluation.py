@@ -20,7 +20,7 @@ from collections.abc import Callable
 import numpy as np
 import pandas as pd
 
-from .config import MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, fig6_map
+from .config import MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, as_int, fig6_map, is_int
 from .safeio import short
 from .training import Tables, _streams, make_learner, run_rounds
 
@@ -95,10 +95,11 @@ def evaluate(
     scene = scene if scene is not None else fig6_map()
     if not random_scenes:
         scene.check(config)
-    if not isinstance(rounds, int) or isinstance(rounds, bool) or not 1 <= rounds <= MAX_TEST_ROUNDS:
+    if not is_int(rounds) or not 1 <= rounds <= MAX_TEST_ROUNDS:
         raise ConfigError(f"rounds = {short(rounds)} is invalid: must be an integer in [1, {MAX_TEST_ROUNDS:,}]")
-    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < MAX_SEED:
+    if not is_int(seed) or not 0 <= seed < MAX_SEED:
         raise ConfigError(f"seed = {short(seed)} is invalid: must be an integer in [0, 2**63)")
+    rounds, seed = as_int(rounds), as_int(seed)
     jobs = [(k, r) for k in range(len(tables)) for r in range(rounds)]
     parts = []
     for start in range(0, len(jobs), batch_size):

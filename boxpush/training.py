@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from . import kernels
-from .config import INT_RANGES, Config, ConfigError, Map, check_seeds
+from .config import INT_RANGES, Config, ConfigError, Map, check_seeds, is_int
 from .fused import FusedLoop
 from .learners import RobotStreams, TabularLearner
 from .registry import get_learner, is_learner, learner_names
@@ -274,12 +274,12 @@ class Trainer:
         self.seeds = check_seeds(seeds)
         rounds = config.rounds if rounds is None else rounds
         top = INT_RANGES["rounds"]
-        if not isinstance(rounds, int) or isinstance(rounds, bool) or not 1 <= rounds <= top:
+        if not is_int(rounds) or not 1 <= rounds <= top:
             raise ConfigError(f"rounds = {rounds!r} is invalid: must be an integer in [1, {top:,}]")
         # one source of truth: the config the tables, run files and cache keys record says
         # how many rounds were asked for
         self.config = config = config.replace(rounds=rounds)
-        self.rounds = rounds
+        self.rounds = config.rounds
         self.share_tables = share_tables
         self.scene_rngs, self.streams = _streams(self.seeds, config)
         self.learner = make_learner(config, len(self.seeds), (self.scene_rngs, self.streams),

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..config import is_number
 from ..fused import after_learning, env_step
 from ..jitcache import njit
 from ..kernels import row_max, td_target
@@ -98,7 +99,7 @@ class DistributedQ(TabularLearner):
     @staticmethod
     def check_config(config) -> str | None:
         v = config.distributed_q0
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        if not is_number(v):
             return f"distributed_q0 = {v!r} is invalid: must be a finite number"
         return None
 

@@ -12,9 +12,8 @@ Arrays: q (B, n, 8192, 6), tau (B,).
 
 from __future__ import annotations
 
-import math
-
 from .. import kernels
+from ..config import is_number
 from ..fused import after_learning, env_step
 from ..jitcache import njit
 from ..kernels import td_target
@@ -63,7 +62,7 @@ class HystereticQ(SingleQ):
     @staticmethod
     def check_config(c) -> str | None:
         def rate(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and 0 <= v <= 1
+            return is_number(v) and 0 <= v <= 1
 
         if not (c.hysteretic_increase is None or rate(c.hysteretic_increase)):
             return f"hysteretic_increase = {c.hysteretic_increase!r} is invalid: must be None or a number in [0, 1]"

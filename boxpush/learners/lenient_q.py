@@ -39,6 +39,7 @@ import math
 
 import numpy as np
 
+from ..config import is_number
 from ..fused import after_learning, env_step
 from ..jitcache import njit
 from ..kernels import td_target
@@ -175,9 +176,7 @@ class LenientQ(TabularLearner):
 
     @staticmethod
     def check_config(c) -> str | None:
-        def num(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
+        num = is_number
         checks = [("lenient_alpha", c.lenient_alpha is None or (num(c.lenient_alpha) and 0 < c.lenient_alpha <= 1),
                    "None or a number in (0, 1]"),
                   ("lenient_max_temp", num(c.lenient_max_temp) and c.lenient_max_temp > 0, "a number > 0"),
