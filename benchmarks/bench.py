@@ -22,6 +22,11 @@ scaling. Prints a Markdown table. The rounds/s column is for the benchmark's 400
 round limit, not the paper's 5,000. ``--sync-rounds 1`` (the default) rebuilds the Space
 every round, as a 400-step benchmark round of the old protocol did; the study's own runs
 rebuild it every `Config.sync_rounds` (100) rounds.
+
+``--step-by-step`` times the step-by-step loop of `training.run_rounds` instead of the fused
+one (what a learner without a fused form, a trace or a greedy evaluation runs), and
+``--unchecked`` takes the check of every action a learner returns out of it
+(`learners.checked_actions`): the two together measure what that check costs.
 """
 
 from __future__ import annotations
@@ -60,13 +65,20 @@ def run_chunk(trainer):
     return chunks[-1]
 
 
-def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, sync_rounds: int = 1) -> dict:
+def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, sync_rounds: int = 1, *,
+            step_by_step: bool = False, unchecked: bool = False) -> dict:
     """Time training chunks of `batch` worlds; return medians and the raw physics cost."""
     import numpy as np
 
     import boxpush
     import boxpush.learners
+    import boxpush.training
     from boxpush.config import INT_RANGES
+
+    if step_by_step:
+        boxpush.training._fused_loop = lambda *args: None
+    if unchecked:
+        boxpush.training.checked_actions = lambda learner, a, *shape: a
 
     config = boxpush.Config(max_steps=400, sync_rounds=sync_rounds, n_robots=n_robots)
     trainer = boxpush.Trainer(algo, list(range(batch)), INT_RANGES["rounds"], config)  # the most allowed
@@ -116,6 +128,7 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, 
         "ratio": statistics.median(ratios),
         "rounds_per_s": statistics.median(round_rates),
         "sync_rounds": sync_rounds,
+        "loop": ("step-by-step" if step_by_step else "fused") + (", unchecked" if unchecked else ""),
         "table_mb": boxpush.learners.table_bytes(algo, n_robots) / 2**20,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
@@ -132,13 +145,16 @@ def main(argv=None) -> None:
     p.add_argument("--seconds", type=float, default=1.5, help="length of one timed repeat")
     p.add_argument("--one", nargs=2, metavar=("ALGO", "BATCH"), help=argparse.SUPPRESS)
     p.add_argument("--json", action="store_true", help="print JSON rows instead of a table")
+    p.add_argument("--step-by-step", action="store_true", help="time the step-by-step loop, not the fused one")
+    p.add_argument("--unchecked", action="store_true", help="without the check of the learner's actions")
     a = p.parse_args(argv)
     if a.algos is None:
         import boxpush
 
         a.algos = list(boxpush.learner_names())
     if a.one:
-        print(json.dumps(measure(a.one[0], int(a.one[1]), a.repeats, a.robots[0], a.seconds, a.sync_rounds)))
+        print(json.dumps(measure(a.one[0], int(a.one[1]), a.repeats, a.robots[0], a.seconds, a.sync_rounds,
+                                 step_by_step=a.step_by_step, unchecked=a.unchecked)))
         return
     a.batches = a.batches or sorted({10, 64, study_batch()})
     rows = []
@@ -147,6 +163,7 @@ def main(argv=None) -> None:
             for batch in a.batches:
                 cmd = [sys.executable, __file__, "--one", algo, str(batch), "--repeats", str(a.repeats),
                        "--robots", str(n), "--seconds", str(a.seconds), "--sync-rounds", str(a.sync_rounds)]
+                cmd += ["--step-by-step"] * a.step_by_step + ["--unchecked"] * a.unchecked
                 out = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT).stdout
                 rows.append(json.loads(out.strip().splitlines()[-1]))
                 print(f"  measured {algo} n={n} batch {batch}", file=sys.stderr, flush=True)

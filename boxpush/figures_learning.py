@@ -16,6 +16,7 @@ from .learners import (
     RobotStreams,
     SingleQ,
     boltzmann_probabilities,
+    checked_actions,
     glie_epsilon,
 )
 from .plotting import (
@@ -112,7 +113,7 @@ def climbing_game(learner: str, config: Config, *, runs: int = 20, steps: int = 
     agent = cls(config, runs, _streams(runs, n_streams, seed), n_states=1, n_actions=m)
     s, on, end = np.zeros(runs, np.int64), np.ones(runs, bool), np.ones(runs, bool)
     for _ in range(steps):
-        a = agent.act(s, on)
+        a = checked_actions(agent, agent.act(s, on), runs, 2, m)
         agent.update(s, a, payoff[a[:, 0], a[:, 1]], s, end, on)
     return agent.greedy_actions(s)
 

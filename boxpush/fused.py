@@ -224,7 +224,9 @@ class FusedLoop:
     def _plain_step(self, env, params, active) -> tuple[int, int]:
         """One step with the learner's own `act` and `update`, which refill the draws when
         they run out mid-step (Lenient Q reads two columns a step)."""
-        self.actions[:] = self.learner.act(self.code, active)
+        from .learners.base import checked_actions  # here: the learners import this module
+
+        self.actions[:] = checked_actions(self.learner, self.learner.act(self.code, active), *self.actions.shape)
         bad = env_step(env, params, self.actions, active)
         if bad:
             return 0, bad

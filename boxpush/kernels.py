@@ -330,6 +330,16 @@ def decay_tau(tau, active, decay, floor):
 
 
 @_jit
+def actions_in_range(actions, n_actions):
+    """Whether every entry of actions (B, n) is in 0..n_actions-1 (`learners.checked_actions`)."""
+    for b in range(actions.shape[0]):
+        for i in range(actions.shape[1]):
+            if not 0 <= actions[b, i] < n_actions:
+                return False
+    return True
+
+
+@_jit
 def tally(active, goal, r, steps, ret, max_steps, ended):
     """Count the step and its reward in every active world; mark the rounds that end
     (goal reached or step limit). Returns how many ended."""

@@ -27,7 +27,7 @@ import pandas as pd
 from . import kernels
 from .config import INT_RANGES, Config, ConfigError, Map, check_seeds, is_int
 from .fused import FusedLoop
-from .learners import RobotStreams, TabularLearner
+from .learners import RobotStreams, TabularLearner, checked_actions
 from .registry import get_learner, is_learner, learner_names
 from .step import observe, step
 from .world import Worlds, random_map
@@ -197,7 +197,7 @@ def run_rounds(
             goal, dist2 = loop.goal, loop.distance2
         else:
             s = seen.state
-            a = learner.act(s, active)
+            a = checked_actions(learner, learner.act(s, active), n_worlds, config.n_robots)
             out = step(worlds, a, active, seen, config)
             r, goal, s2, dist2 = out.reward, out.goal, out.next.state, out.next.distance
             if learn:
@@ -255,8 +255,18 @@ def _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
             return None
         contacts = on_step.fused_counts()
     advance, arrays = form
+    if not _own_loop(advance):
+        return None
     return FusedLoop(worlds, learner, advance, arrays, learn=learn, steps=steps, ret=ret, ended=ended,
                      contacts=contacts)
+
+
+def _own_loop(advance) -> bool:
+    """Whether a fused loop is one of the package's own (`learners`): only those are run, since
+    the actions a compiled loop computes reach the kernels unchecked (`checked_actions`); a
+    user learner's fused form gives way to the step-by-step loop, which computes the same."""
+    module = getattr(getattr(advance, "py_func", advance), "__module__", None) or ""
+    return module.startswith(__name__.rsplit(".", 1)[0] + ".learners.")
 
 
 class Trainer:

@@ -13,9 +13,12 @@ from ..registry import get_learner, learner_names, register_learner
 from .base import (
     EXPLORATION_MODES,
     Learner,
+    LearnerError,
+    LearnerTypeError,
     RobotStreams,
     TabularLearner,
     boltzmann_probabilities,
+    checked_actions,
     glie_epsilon,
     joint_actions,
     joint_index,
@@ -32,7 +35,8 @@ for _m in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         importlib.import_module(f"{__name__}.{_m.name}")
 
 __all__ = [
-    "EXPLORATION_MODES", "Learner", "RobotStreams", "SingleQ", "TabularLearner", "TeamQ",
-    "boltzmann_probabilities", "get_learner", "glie_epsilon", "joint_actions", "joint_index",
+    "EXPLORATION_MODES", "Learner", "LearnerError", "LearnerTypeError", "RobotStreams", "SingleQ", "TabularLearner",
+    "TeamQ",
+    "boltzmann_probabilities", "checked_actions", "get_learner", "glie_epsilon", "joint_actions", "joint_index",
     "learner_names", "q_update", "random_tie_argmax", "register_learner", "sample_categorical", "table_bytes",
 ]

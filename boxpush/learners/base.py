@@ -32,7 +32,9 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
+from .. import kernels
 from ..registry import get_learner
+from ..safeio import short
 from ..state import N_STATES
 from ..world import N_ACTIONS
 
@@ -92,6 +94,50 @@ def joint_actions(index, n_robots: int, n_actions: int = N_ACTIONS) -> np.ndarra
     for i in range(n_robots - 1, -1, -1):
         index, out[..., i] = np.divmod(index, n_actions)
     return out
+
+
+class LearnerError(ValueError):
+    """A learner's `act` returned something that is not every robot's action (`checked_actions`)."""
+
+
+class LearnerTypeError(LearnerError, TypeError):
+    """A learner's `act` returned something that is not an integer array (`checked_actions`)."""
+
+
+def checked_actions(learner, a, n_worlds: int, n_robots: int, n_actions: int = N_ACTIONS) -> np.ndarray:
+    """`a`, what ``learner.act`` returned, as an int64 array (B, n), once it is checked to be every
+    robot's action: an integer array (not bool, float or object) of shape (n_worlds, n_robots),
+    each entry in 0..n_actions-1. Else `LearnerError` (a `LearnerTypeError` for the wrong type)
+    naming the learner and the problem, in one line.
+
+    Why: the kernels index their tables and the action geometry with the actions unchecked
+    (numba does not check bounds): 6 for six actions wrote past a Q row, -1 played action 5,
+    2**40 or a batch of the wrong length crashed the interpreter, a float array failed in
+    numba's typing. The engine calls this on every `act` it makes itself (`run_rounds`' step
+    by step loop, `fused.FusedLoop`'s single steps); a fused loop computes its actions in
+    the package's own kernels and is used only for the package's own loops
+    (`training._fused_loop`). The common case costs two comparisons and one compiled call.
+    """
+    if (type(a) is np.ndarray and a.dtype == np.int64 and a.shape == (n_worlds, n_robots)
+            and kernels.actions_in_range(a, n_actions)):
+        return a
+    cls = type(learner)
+    who = f"learner {getattr(learner, 'algorithm', '') or cls.__qualname__!r} ({cls.__module__}.{cls.__qualname__})"
+    want = f"every robot's action, an integer array of shape ({n_worlds}, {n_robots}) with values 0..{n_actions - 1}"
+    try:
+        arr = np.asarray(a)
+    except Exception:  # noqa: BLE001 - an object numpy cannot read: its own failure, not ours
+        arr = np.asarray(None)
+    if arr.dtype.kind not in "iu":
+        kind = f"{type(a).__name__} {short(a)}" if arr.dtype.kind == "O" or arr.ndim == 0 else f"{arr.dtype} values"
+        raise LearnerTypeError(f"{who}: act returned {kind}; it must return {want}")
+    if arr.shape != (n_worlds, n_robots):
+        raise LearnerError(f"{who}: act returned shape {arr.shape}; it must return {want}")
+    bad = arr[(arr < 0) | (arr >= n_actions)]
+    if bad.size:
+        raise LearnerError(f"{who}: act returned action {int(bad.flat[0])}, outside 0..{n_actions - 1}; "
+                           f"it must return {want}")
+    return np.ascontiguousarray(arr, dtype=np.int64)
 
 
 LAZY_BYTES = 1 << 22
