@@ -254,7 +254,10 @@ VERDICT_FILES = ("verdicts.csv", "robustness.csv")
 
 
 def _verdict_decisions(args) -> list[str]:
-    """--decision names checked against the multiverse's; without --compute, only complete ones."""
+    """--decision names checked against the multiverse's; without --compute, only complete ones.
+    The baseline is always among them (first): every decision is judged with the baseline's
+    teams of the learners it does not concern (`multiverse.verdicts`), and the headline world
+    is the baseline's; without it 58 of 144 verdicts differed and the headline was empty."""
     from . import multiverse as M
 
     known = M.available_decisions()
@@ -262,7 +265,7 @@ def _verdict_decisions(args) -> list[str]:
         if d not in known:
             raise CliError(f"--decision {d!r} is not a decision of the multiverse: choose among "
                            + ", ".join(repr(k) for k in known))
-    chosen = list(dict.fromkeys(args.decision or known))
+    chosen = list(dict.fromkeys([M.BASELINE, *(args.decision or known)]))
     if args.compute:
         return chosen
     cached = M.cached_decisions(args.scale, decisions=chosen)
@@ -296,8 +299,9 @@ def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
     judged = M.verdicts(log)
     table = M.robustness_table(judged, args.metric)
     head = M.headline(judged)
+    added = args.decision and M.BASELINE not in args.decision
     print(f"{len(log):,} test rounds at {args.scale} scale; {log['seed'].nunique()} seeds; decisions: "
-          + ", ".join(decisions))
+          + ", ".join(decisions) + (f" ({M.BASELINE!r} added: every decision is compared with it)" if added else ""))
     with pd.option_context("display.width", 200, "display.max_colwidth", 60):
         print("\nheadline world (random11, tau restarting, learning on, baseline decisions):")
         print(head[["claim", "metric", "estimate", "ci_low", "ci_high", "verdict"]].to_string(index=False))

@@ -36,7 +36,8 @@ from dataclasses import dataclass
 import pandas as pd
 
 from . import schedule
-from .cache import ResultCache, default_cache, entry_key
+from .archives import FileFormatError
+from .cache import ResultCache, Schema, default_cache, entry_key
 from .config import Config
 from .evaluation import evaluate
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
@@ -57,9 +58,13 @@ saved visits); floor: τ held at τ_min (Team Q as restart: its GLIE state alrea
 over); greedy: no random action (argmax, ties at random from the robot's stream for
 single-agent Q; Team Q's greedy joint action)."""
 
+BASELINE = "baseline"
+"""The decision every other one is compared with (`verdicts` takes the learners a decision does
+not concern from it); the `verdict` command always includes it."""
+
 DECISIONS = {
     # label: (algorithms it concerns, Config overrides, training rounds factor, remedy?)
-    "baseline": (("single", "team"), {}, 1, False),
+    BASELINE: (("single", "team"), {}, 1, False),
     "tau never restarts": (("single",), {"tau_reset_each_round": False}, 1, False),
     "GLIE c/n(s) (p = 1)": (("team",), {"glie_exponent": 1.0}, 1, False),
     "tie-break random": (("team",), {"team_tie_break": "random"}, 1, False),
@@ -119,7 +124,7 @@ def trained_tables(job: Job, base: Config | None = None, store: TableStore | Non
     study job with the same training (the sensitivity study's) finds it done."""
     store = store or TableStore()
     key = tables_key(job, base)
-    tables = store.get(key)
+    tables = store.get(key, job, base)
     if tables is None:
         res = train(job.algo, job.seeds, job.rounds, job.config(base))
         tables = res.tables
@@ -209,6 +214,22 @@ def _family_maps(unit: TestUnit):
     return [(i, maps[i]) for i in idx]
 
 
+UNIT_LOG = {"map": "int64", "seed": "int64", "round": "int64", "steps": "int64", "success": "bool",
+            "final_distance": "float64", "contact_steps": "int64", "start_distance": "float64"}
+"""The columns of a test unit's log (`run_unit`) and their dtypes."""
+
+
+@functools.cache
+def _family_size(family: str) -> int:
+    return len(test_maps()[family])
+
+
+def unit_schema(unit: TestUnit) -> Schema:
+    """What a test unit's cache entry holds: one row per seed, map and round (`run_unit`)."""
+    maps = _family_size(unit.family) if unit.maps is None else len(unit.maps)
+    return {"test": (UNIT_LOG, len(unit.job.seeds) * maps * unit.rounds_per_map)}
+
+
 def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.DataFrame:
     """The test rounds of one unit: one row per (seed, map, round)."""
     config = unit.job.config(base)
@@ -296,7 +317,7 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
     owner: dict = {}  # a unit shared by two jobs (the same "before") runs with the first, in plan order
     for u in units:
         owner.setdefault(keys[u], u)
-    todo_units = [u for k, u in owner.items() if not cache.is_valid(k)]
+    todo_units = [u for k, u in owner.items() if not cache.is_valid(k, unit_schema(u))]
     needed = {u.job for u in todo_units if u.after}  # tables only for tests still to run
     untrained = {j for j in jobs if j in needed and not store.has(tables_key(j, base))}
     work = []
@@ -350,7 +371,11 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
         progress.finish()
     parts = []
     for u in units:
-        df = cache.get(keys[u])["test"]
+        got = cache.get(keys[u], unit_schema(u))
+        if got is None:  # removed or changed since it was computed or found valid
+            raise FileFormatError(f"results cache {cache.folder}: the {describe_piece(('test', u))} unit is "
+                                  "missing or not valid; run again to recompute it (verdict: --compute)")
+        df = got["test"]
         for k, v in (("decision", u.job.label), ("algo", u.job.algo), ("family", u.family),
                      ("protocol", u.protocol), ("learn", u.learn), ("after", u.after)):
             df.insert(0, k, v)
@@ -365,7 +390,7 @@ def cached_decisions(scale: str = "paper", *, base: Config | None = None, cache:
     base = base or Config()
     cache = cache or ResultCache(default_cache(scale))
     _, units = plan(scale, config=base, **plan_kw)
-    missing = {u.job.label for u in units if not cache.is_valid(u.key(base))}
+    missing = {u.job.label for u in units if not cache.is_valid(u.key(base), unit_schema(u))}
     return [d for d in available_decisions(base) if d in {u.job.label for u in units} and d not in missing]
 
 
@@ -387,12 +412,15 @@ def verdicts(log: pd.DataFrame, rules: Rules | None = None, max_steps: int | Non
     rules = rules or Rules()
     log = normalise(log, max_steps or Config().max_steps)
     decisions = {d: v for d, v in DECISIONS.items() if d in set(log["decision"])}
+    if decisions and BASELINE not in decisions:
+        raise ValueError(f"the multiverse log holds decisions {sorted(decisions)} but not {BASELINE!r}, which "
+                         "each of them is compared with: run it with the baseline too")
     rows = []
     for (fam, protocol, learn), world in log.groupby(["family", "protocol", "learn"], sort=True):
         for claim in CLAIMS:
             for d in _claim_decisions(claim, decisions):
                 own = DECISIONS[d][0]
-                part = pd.concat([world[(world["algo"] == a) & (world["decision"] == (d if a in own else "baseline"))]
+                part = pd.concat([world[(world["algo"] == a) & (world["decision"] == (d if a in own else BASELINE))]
                                   for a in ("single", "team")], ignore_index=True)
                 out = judge_world(part, rules, claims=[claim])
                 rows.append(out.assign(family=fam, protocol=protocol, learn=bool(learn), decision=d))
@@ -438,5 +466,5 @@ def headline(judged: pd.DataFrame, rules: Rules | None = None) -> pd.DataFrame:
     family, protocol, learning; baseline decisions), on every metric."""
     rules = rules or Rules()
     w = judged[(judged["family"] == rules.headline_family) & (judged["protocol"] == rules.headline_protocol)
-               & (judged["learn"] == rules.headline_learn) & (judged["decision"] == "baseline")]
+               & (judged["learn"] == rules.headline_learn) & (judged["decision"] == BASELINE)]
     return w.reset_index(drop=True)
