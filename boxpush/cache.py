@@ -11,6 +11,14 @@ speed-up that leaves every number alone keeps the cache), the fig6 map, and the 
 learner registered from outside the package. A rerun reuses a valid entry; a stale entry
 simply has another key; a corrupt or foreign file under a key is detected on reading,
 reported, and recomputed, never used.
+
+An entry whose key and checksums are right is still checked against what its job makes
+(issue 26): each of its columns 1-D and all of one length, and, where the reader gives the
+job's `Schema` (`sweep.train_schema`, `sweep.job_schema`, `multiverse.unit_schema`), the
+frames, the column names in order, their dtypes and the number of rows. An entry that fails
+is reported on stderr by name in one line (once per file and version of it) and treated as
+absent: the sweep or multiverse recomputes it, and a reader that cannot recompute (``verdict``
+without ``--compute``) refuses with one line.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ import inspect
 import json
 import sys
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +37,7 @@ import pandas as pd
 
 from .archives import FileFormatError, _read_npz, _write_npz
 from .config import DATA_DIR, _maps_dir
+from .safeio import clip
 
 RESULT_FORMAT = "boxpush-result"
 DEFAULT_CACHE = DATA_DIR / "cache" if (DATA_DIR / "cache").is_dir() else Path("data") / "cache"
@@ -119,6 +129,52 @@ def entry_key(job: dict, config: dict, fingerprint: str | None = None) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
+Schema = Mapping[str, tuple[Mapping[str, str], int | None]]
+"""What a job's cache entry holds: frame name -> (column name -> dtype, in order; the number
+of rows, or None where the job does not fix it)."""
+
+_REPORTED: set[tuple] = set()
+
+
+def report_unused(path: Path, problem: str) -> None:
+    """One line on stderr naming an entry that is not used, once per file and version of it."""
+    try:
+        st = path.stat()
+        stamp = (str(path), st.st_mtime_ns, st.st_size, problem)
+    except OSError:
+        stamp = (str(path), problem)
+    if stamp not in _REPORTED:
+        _REPORTED.add(stamp)
+        print(f"boxpush: results cache: {path} is not used: {clip(problem, 300)}", file=sys.stderr)
+
+
+def schema_problem(columns: Mapping[str, list], arrays: Mapping[str, np.ndarray], schema: Schema | None) -> str | None:
+    """What is wrong with an entry's frames (`columns`: frame -> its column names) and
+    `arrays`, or None: each column 1-D, the columns of a frame of one length; with a
+    `schema`, the frames, column names (in order), dtypes and row counts it gives."""
+    if schema is not None and set(columns) != set(schema):
+        return f"it holds frames {sorted(columns)}, its job makes {sorted(schema)}"
+    for name, cols in columns.items():
+        got = [arrays[f"{name}.{c}"] for c in cols]
+        flat = [c for c, a in zip(cols, got) if a.ndim != 1]
+        if flat:
+            return f"column {name}.{flat[0]} has shape {got[cols.index(flat[0])].shape}, not one value per row"
+        if len({len(a) for a in got}) > 1:
+            return f"the columns of {name!r} differ in length ({sorted({len(a) for a in got})})"
+        if schema is None:
+            continue
+        want, rows = schema[name]
+        if list(cols) != list(want):
+            return f"frame {name!r} has columns {clip(cols, 200)}, its job makes {clip(list(want), 200)}"
+        for c, a in zip(cols, got):
+            if a.dtype != np.dtype(want[c]):
+                return f"column {name}.{c} is {a.dtype}, its job makes {want[c]}"
+        n = len(got[0]) if got else 0
+        if rows is not None and n != rows:
+            return f"frame {name!r} has {n:,} rows, its job makes {rows:,}"
+    return None
+
+
 def _columns(prefix: str, df: pd.DataFrame) -> dict[str, np.ndarray]:
     return {f"{prefix}.{c}": df[c].to_numpy() for c in df.columns}
 
@@ -136,22 +192,28 @@ class ResultCache:
     def path(self, key: str) -> Path:
         return self.folder / f"{key[:24]}.npz"
 
-    def get(self, key: str) -> dict[str, pd.DataFrame] | None:
-        """The stored result of `key`, or None if absent or not valid (corrupt, foreign, other key)."""
+    def get(self, key: str, schema: Schema | None = None) -> dict[str, pd.DataFrame] | None:
+        """The stored result of `key`, or None if absent or not valid (corrupt, foreign, other
+        key, columns not 1-D or of unequal length, or not what `schema`, its job's, says: then
+        reported on stderr in one line, `schema_problem`)."""
         path = self.path(key)
         if not path.exists():
             return None
         try:
             meta, arrays = _read_npz(path, RESULT_FORMAT, "cached result", finite=False)
-        except FileFormatError:
+        except FileFormatError as e:
+            report_unused(path, str(e).removeprefix(f"{path}: "))
             return None
         if meta.get("key") != key:
+            report_unused(path, "it is the entry of another key")
             return None
         columns = meta.get("columns")
         ok = isinstance(columns, dict) and all(
             isinstance(cols, list) and all(isinstance(c, str) and f"{name}.{c}" in arrays for c in cols)
             for name, cols in columns.items())
-        if not ok:  # metadata naming arrays the entry does not hold: not valid, recomputed
+        problem = schema_problem(columns, arrays, schema) if ok else "its metadata names arrays it does not hold"
+        if problem:
+            report_unused(path, problem)
             return None
         return {name: _frame(name, arrays, cols) for name, cols in columns.items()}
 
@@ -168,9 +230,9 @@ class ResultCache:
         _write_npz(path, arrays, meta, zipfile.ZIP_LZMA)
         return path
 
-    def is_valid(self, key: str) -> bool:
-        """Whether a usable entry exists for `key`."""
-        return self.get(key) is not None
+    def is_valid(self, key: str, schema: Schema | None = None) -> bool:
+        """Whether a usable entry exists for `key` (of its job's `schema`, when given)."""
+        return self.get(key, schema) is not None
 
     def prune(self) -> list[Path]:
         """Delete the entries of another results version (another fingerprint) or unreadable;

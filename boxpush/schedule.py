@@ -74,8 +74,10 @@ class StepsPerRound:
 
     @classmethod
     def from_cache(cls, folder: str | Path) -> StepsPerRound:
-        """Read every readable entry of a cache folder (valid or stale); skip the others."""
-        from .archives import FileFormatError, _read_npz
+        """Read every readable entry of a cache folder (valid or stale); skip the others, and
+        entries whose job or steps are not what a sweep writes (a foreign entry in the folder:
+        any job, any arrays) without a word, since the estimate only guides the order of work."""
+        from .archives import _read_npz
         from .cache import RESULT_FORMAT
 
         out = cls()
@@ -85,13 +87,17 @@ class StepsPerRound:
                 job = meta["job"]
                 cond = (job["algo"], tuple(sorted((k, _hashable(v)) for k, v in job["overrides"])),
                         int(job["rounds"]), int(meta["config"]["max_steps"]))
-            except (FileFormatError, KeyError, TypeError, ValueError):
+                hash(cond)
+                found = {name: arrays.get(f"{name}.steps") for name in ("train", "test")}
+                found = {name: (float(np.sum(s)), len(s)) for name, s in found.items()
+                         if s is not None and s.ndim == 1 and s.dtype.kind in "iu" and len(s)}
+            except Exception:  # noqa: BLE001 - whatever a foreign entry holds, it is skipped
                 continue
             for name, table in (("train", out.train), ("test", out.test)):
-                steps = arrays.get(f"{name}.steps")
-                if steps is not None and len(steps):
+                if name in found:
+                    total, k = found[name]
                     mean, n = table.get(cond, (0.0, 0))
-                    table[cond] = ((mean * n + float(np.sum(steps))) / (n + len(steps)), n + len(steps))
+                    table[cond] = ((mean * n + total) / (n + k), n + k)
         return out
 
 

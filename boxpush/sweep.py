@@ -27,7 +27,7 @@ from dataclasses import asdict, dataclass, field
 import pandas as pd
 
 from . import schedule
-from .cache import DEFAULT_CACHE, ResultCache, entry_key
+from .cache import DEFAULT_CACHE, ResultCache, Schema, entry_key
 from .config import Config
 from .evaluation import evaluate
 from .tablestore import TableStore, tables_key
@@ -79,6 +79,26 @@ class SweepError(RuntimeError):
         super().__init__(f"{len(failures)} job(s) failed twice:\n  " + "\n  ".join(lines))
 
 
+TRAIN_LOG = {"seed": "int64", "round": "int64", "steps": "int64", "success": "bool", "return": "float64",
+             "final_distance": "float64"}
+"""The columns of a training log (`training.Trainer.log`) and their dtypes."""
+TEST_LOG = {"after": "bool", "team": "int64", "seed": "int64", "round": "int64", "steps": "int64", "success": "bool",
+            "return": "float64", "final_distance": "float64", "contact_steps": "int64"}
+"""The columns of a job's test log (`run_job`: "after", then `evaluation.evaluate`'s)."""
+
+
+def train_schema(job: Job) -> Schema:
+    """What the cache entry of a job's training holds: its log, one row per seed and round."""
+    return {"train": (TRAIN_LOG, len(job.seeds) * job.rounds)}
+
+
+def job_schema(job: Job) -> Schema:
+    """What a job's own cache entry holds: its test log (one row per seed, round and phase), or
+    nothing for a job without test rounds."""
+    return {"test": (TEST_LOG, len(job.seeds) * job.test_rounds * (2 if job.test_before else 1))} \
+        if job.test_rounds else {}
+
+
 def train_key(job: Job, base: Config | None = None) -> str:
     """The key of a job's training part (algorithm, seeds, rounds, overrides, full config):
     jobs that differ only in their test rounds share it, their training log (kept once in the
@@ -90,7 +110,7 @@ def record_training(cache: ResultCache, job: Job, base: Config | None, log: pd.D
     """Cache a training's log under `train_key`, once: a log already cached for the same
     training must be equal to it, bit for bit (else the engine is not deterministic here)."""
     key = train_key(job, base)
-    known = (cache.get(key) or {}).get("train")
+    known = (cache.get(key, train_schema(job)) or {}).get("train")
     if known is None:
         what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
         cache.put(key, {"train": log}, {"kind": "train", **what}, job.config(base).to_dict())
@@ -110,7 +130,7 @@ def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None
     config = job.config(base)
     store = TableStore(keep_tables) if keep_tables is not None else None
     key = train_key(job, base)
-    tables = store.get(key) if store is not None and trained and job.test_rounds else None
+    tables = store.get(key, job, base) if store is not None and trained and job.test_rounds else None
     out = {}
     if tables is None and not (trained and not job.test_rounds):
         res = train(job.algo, job.seeds, job.rounds, config)
@@ -196,8 +216,8 @@ _NO_TEST = pd.DataFrame()  # the own entry of a job without test rounds
 def _parts(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
     """The cached training log and test log of a job (None where missing): the training log is
     kept once per training (under `train_key`), the job's own entry holds its test log."""
-    own = cache.get(key)
-    return (cache.get(tkey) or {}).get("train"), None if own is None else own.get("test", _NO_TEST)
+    own = cache.get(key, job_schema(job))
+    return (cache.get(tkey, train_schema(job)) or {}).get("train"), None if own is None else own.get("test", _NO_TEST)
 
 
 def _done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool]:

@@ -8,6 +8,10 @@ too large for ``data/`` (kept <= 25 MB), so the store is a local folder outside 
 ``<key>.npz`` in `files.save_tables` format; its key is that of the job's training part
 (algorithm, seeds, rounds, overrides), the full Config and the code fingerprint, so jobs
 that differ only in their test rounds share their tables.
+
+An entry is also checked against the job that asks for it (`TableStore.get` with `job`):
+tables of another algorithm, other seeds or another config under its key (a file copied in
+by hand, a foreign store) are reported by name in one line and trained again, never tested.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .cache import entry_key
+from .cache import entry_key, report_unused
 from .files import FileFormatError, load_tables, save_tables
 from .training import Tables
 
@@ -41,15 +45,27 @@ class TableStore:
         """Whether a file is stored under `key` (cheap: it is not read)."""
         return self.path(key).exists()
 
-    def get(self, key: str) -> Tables | None:
-        """The stored tables of `key`, or None when absent or unreadable."""
+    def get(self, key: str, job=None, base=None) -> Tables | None:
+        """The stored tables of `key`, or None when absent, unreadable or (given the `job`,
+        a `sweep.Job`, and its `base` config) not the tables that job trains: its algorithm,
+        seeds and config (then reported on stderr in one line)."""
         path = self.path(key)
         if not path.exists():
             return None
         try:
-            return load_tables(path)
-        except FileFormatError:
+            tables = load_tables(path)
+        except FileFormatError as e:
+            report_unused(path, str(e).removeprefix(f"{path}: "))
             return None
+        if job is not None:
+            config = job.config(base).replace(rounds=job.rounds)  # as `training.Trainer` records it
+            got = (tables.algo, tuple(tables.seeds), tables.config)
+            if got != (job.algo, tuple(job.seeds), config):
+                what = "algorithm" if got[0] != job.algo else "seeds" if got[1] != tuple(job.seeds) else "config"
+                report_unused(path, f"it holds tables of another {what} than its job trains "
+                              f"({job.algo}, seeds {list(job.seeds)[:6]})")
+                return None
+        return tables
 
     def put(self, key: str, tables: Tables) -> Path:
         self.folder.mkdir(parents=True, exist_ok=True)
