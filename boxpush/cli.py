@@ -186,7 +186,8 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
                        "complete in the cache.")
     v.add_argument("--scale", choices=["paper", "quick"], default="paper", help="default paper")
     v.add_argument("--decision", action="append", metavar="NAME",
-                   help="a training decision of the multiverse, e.g. 'baseline' (repeatable; default: all)")
+                   help="a training decision of the multiverse, e.g. 'l = 30' (repeatable; default: all); the "
+                   "baseline, which every decision is compared with, is always included")
     v.add_argument("--metric", choices=["steps", "success", "distance"], default="steps",
                    help="the metric of the robustness table (default steps, the paper's own)")
     v.add_argument("--compute", action="store_true",

@@ -24,7 +24,8 @@ learn kernels, and `after_learning`; the arrays are its tables and exploration s
 when fewer are left than a step reads; `FusedLoop` then makes that one step with the
 learner's own `act` and `update`, which refill the buffer mid-step as they always do. A
 learner without a fused form, a trace, or an `on_step` hook other than a contact counter
-(``fused_counts``) runs the step-by-step loop.
+(``fused_counts``) runs the step-by-step loop; so does a learner whose fused loop is not one
+of the package's own (`training._own_loop`: its actions would reach the kernels unchecked).
 """
 
 from __future__ import annotations

@@ -282,7 +282,9 @@ class Learner(Protocol):
 
     Optional, for speed: ``fused_step() -> (advance, arrays) | None``, a compiled loop doing
     `act` then `update` step after step inside one call (`boxpush.fused`); without it the
-    engine calls `act` and `update` every step, which computes the same.
+    engine calls `act` and `update` every step, which computes the same. Only the package's
+    own loops are run (`training._own_loop`); every `act` the engine calls is checked
+    (`checked_actions`).
     """
 
     algorithm: ClassVar[str]
