@@ -24,7 +24,8 @@ learn kernels, and `after_learning`; the arrays are its tables and exploration s
 when fewer are left than a step reads; `FusedLoop` then makes that one step with the
 learner's own `act` and `update`, which refill the buffer mid-step as they always do. A
 learner without a fused form, a trace, or an `on_step` hook other than a contact counter
-(``fused_counts``) runs the step-by-step loop.
+(``fused_counts``) runs the step-by-step loop; so does a learner whose fused loop is not one
+of the package's own (`training._own_loop`: its actions would reach the kernels unchecked).
 """
 
 from __future__ import annotations
@@ -33,13 +34,12 @@ from collections import namedtuple
 
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import types
 from numba.extending import intrinsic
 
 from . import kernels
+from .jitcache import njit as _jit
 from .world import CONTACT_TOLERANCE, _to_slots, _unpack
-
-_jit = njit(cache=True, nogil=True)
 
 
 @intrinsic
@@ -225,7 +225,9 @@ class FusedLoop:
     def _plain_step(self, env, params, active) -> tuple[int, int]:
         """One step with the learner's own `act` and `update`, which refill the draws when
         they run out mid-step (Lenient Q reads two columns a step)."""
-        self.actions[:] = self.learner.act(self.code, active)
+        from .learners.base import checked_actions  # here: the learners import this module
+
+        self.actions[:] = checked_actions(self.learner, self.learner.act(self.code, active), *self.actions.shape)
         bad = env_step(env, params, self.actions, active)
         if bad:
             return 0, bad

@@ -16,14 +16,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from .jitcache import njit as _jit
 
 TWO_PI = 2.0 * math.pi
 SECTOR_WIDTH = TWO_PI / 8  # Fig. 3: eight equal sectors
 GOAL_BIN_DEG = 360.0 / 32  # eq. (1): INT(θ / (360/32))
 RAD_TO_DEG = 180.0 / math.pi
 
-_jit = njit(cache=True, nogil=True)
 
 
 EDGE = 1e-6
@@ -327,6 +327,16 @@ def decay_tau(tau, active, decay, floor):
     for b in range(tau.shape[0]):
         if active[b]:
             tau[b] = max(tau[b] * decay, floor)
+
+
+@_jit
+def actions_in_range(actions, n_actions):
+    """Whether every entry of actions (B, n) is in 0..n_actions-1 (`learners.checked_actions`)."""
+    for b in range(actions.shape[0]):
+        for i in range(actions.shape[1]):
+            if not 0 <= actions[b, i] < n_actions:
+                return False
+    return True
 
 
 @_jit

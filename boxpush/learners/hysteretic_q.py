@@ -12,18 +12,16 @@ Arrays: q (B, n, 8192, 6), tau (B,).
 
 from __future__ import annotations
 
-import math
-
-from numba import njit
-
 from .. import kernels
+from ..config import is_number
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..kernels import td_target
 from ..registry import register_learner
 from .single_q import SingleQ
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
     """The hysteretic update of Q(s, a_i) for every robot of every active world."""
     for b in range(base.shape[0]):
@@ -36,7 +34,7 @@ def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
             rows[row, k] += (alpha if delta >= 0.0 else decrease) * delta
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, base, tau, alpha, decrease, beta, decay, floor):
     """`HystereticQ.act` (single-agent Q's Boltzmann draw) then `update`, step after step
     (`fused`): until a round ends, the uniforms run out, or a pose is not finite."""
@@ -64,7 +62,7 @@ class HystereticQ(SingleQ):
     @staticmethod
     def check_config(c) -> str | None:
         def rate(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and 0 <= v <= 1
+            return is_number(v) and 0 <= v <= 1
 
         if not (c.hysteretic_increase is None or rate(c.hysteretic_increase)):
             return f"hysteretic_increase = {c.hysteretic_increase!r} is invalid: must be None or a number in [0, 1]"

@@ -38,9 +38,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..config import is_number
 from ..fused import after_learning, env_step
+from ..jitcache import njit
 from ..kernels import td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -68,7 +69,7 @@ def cooled_temperature(temperature, next_mean_temperature, terminal, decay, tau)
     return decay * ((1.0 - fold) * temperature + fold * next_mean_temperature)
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _act(rows, temps, base, s, u, min_temp, omega, greedy_only, out):
     """Greedy (ties by u) when T(s) < min_temp or `greedy_only`, else a Boltzmann draw with u."""
     m = rows.shape[1]
@@ -108,7 +109,7 @@ def _act(rows, temps, base, s, u, min_temp, omega, greedy_only, out):
                     break
 
 
-@njit(cache=True, nogil=True)
+@njit
 def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, theta, decay, tau):
     """`lenient_update` then `cooled_temperature` for every robot of every active world."""
     m = rows.shape[1]
@@ -135,7 +136,7 @@ def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, the
             temps[row, k] = decay * ((1.0 - fold) * t + fold * next_temp)
 
 
-@njit(cache=True, nogil=True)
+@njit
 def advance(env, p, active, actions, u, pos, learn, rows, temps, base, min_temp, omega, greedy_only, alpha, beta,
             theta, decay, tau):
     """`LenientQ.act` then `update`, step after step (`fused`), each step reading one column of
@@ -175,9 +176,7 @@ class LenientQ(TabularLearner):
 
     @staticmethod
     def check_config(c) -> str | None:
-        def num(v):
-            return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
+        num = is_number
         checks = [("lenient_alpha", c.lenient_alpha is None or (num(c.lenient_alpha) and 0 < c.lenient_alpha <= 1),
                    "None or a number in (0, 1]"),
                   ("lenient_max_temp", num(c.lenient_max_temp) and c.lenient_max_temp > 0, "a number > 0"),
