@@ -90,7 +90,11 @@ def _algo(name: str) -> str:
     """argparse type of --algo: a registered learner's name, looked up when a value is given, so
     that building the parser (and --help) does not import the learners and numba (argparse
     `choices` would: it lists them in every help text it expands)."""
-    if not is_learner(name):
+    try:
+        known = is_learner(name)
+    except ValueError as e:  # the engine refused to load (a bad BOXPUSH_FUSED): say why, not "invalid value"
+        raise argparse.ArgumentTypeError(str(e)) from None
+    if not known:
         raise argparse.ArgumentTypeError(f"invalid choice: {name!r} (choose from {', '.join(learner_names())})")
     return name
 

@@ -11,16 +11,24 @@ pose leaves the finite numbers.
 It computes exactly what the step-by-step loop of `training.run_rounds` computes: the same
 kernels of `kernels` in the same order on the same arrays, and the same C calls of pymunk
 (``cpSpaceEachBody`` with pymunk.batch's own iterators, then ``cpSpaceStep`` twice) made
-from compiled code through their addresses (`_call_p_d`, `_call_ppp`). tests/test_fused.py
-runs both loops side by side for every learner that has a fused form, and the golden
-battery pins the results.
+from compiled code through their addresses (`chipmunk.push_in_c`, behind the one door to
+pymunk's internals; ``BOXPUSH_FUSED=0`` turns the fused loop off). tests/test_fused.py runs
+both loops side by side for every learner that has a fused form, and the golden battery
+pins the results.
 
-A learner opts in with ``fused_step(self) -> (advance, arrays) | None``: `advance` is its own
-compiled loop, ``advance(env, params, active, actions, u, pos, learn, *arrays) -> (next pos,
-rounds ended, non-finite worlds)``, which draws its uniforms from u[:, :, pos] on, one
-column per step, and builds each step from `env_step` (the world's part), its own act and
-learn kernels, and `after_learning`; the arrays are its tables and exploration state
-(every built-in learner). A loop that reads more than one column a step (Lenient Q) stops
+The loop is written once, here (`TEMPLATE`): act → `env_step` (the world's part) → learn →
+`after_learning`, step after step. A learner opts in with ``fused_step(self) ->
+(Kernels, arrays) | None``: its act and learn kernels (numba njit functions, `Kernels` says
+their signatures) and the arrays they read after the step's own (its tables and
+exploration state, numbers too; every built-in learner has one). `loop` makes the compiled
+loop of a pair of kernels: numba's cache (``cache=True``) cannot keep a function that
+closes over other compiled functions (a dispatcher pickles with a per-process id, so the
+cache key would change every run), so the template's text is written, per pair of
+kernels, to a module file in this version's cache folder (`jitcache.FOLDER`), whose name
+hashes the template, the kernels' names and their source files; numba caches it like any
+other file, and a changed kernel or template is a new file. Kernels that are not
+module-level names (a class made in a function) get the same loop, compiled without the
+cache. A loop whose learn reads a column of draws too (Lenient Q, ``learn_draws=1``) stops
 when fewer are left than a step reads; `FusedLoop` then makes that one step with the
 learner's own `act` and `update`, which refill the buffer mid-step as they always do. A
 learner without a fused form, a trace, or an `on_step` hook other than a contact counter
@@ -29,65 +37,24 @@ learner without a fused form, a trace, or an `on_step` hook other than a contact
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import inspect
+import os
+import sys
+import threading
 from collections import namedtuple
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
 
-from . import kernels
+from . import jitcache, kernels
+from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c
 from .world import CONTACT_TOLERANCE, _to_slots, _unpack
 
 _jit = njit(cache=True, nogil=True)
-
-
-@intrinsic
-def _call_p_d(typingctx, fn, p, d):
-    """Call the C function at address fn as ``void fn(void *p, double d)`` (cpSpaceStep)."""
-    sig = types.void(types.uint64, types.uint64, types.float64)
-
-    def codegen(context, builder, signature, args):
-        ptr = ir.IntType(8).as_pointer()
-        f = builder.inttoptr(args[0], ir.FunctionType(ir.VoidType(), [ptr, ir.DoubleType()]).as_pointer())
-        builder.call(f, [builder.inttoptr(args[1], ptr), args[2]])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@intrinsic
-def _call_ppp(typingctx, fn, a, b, c):
-    """Call the C function at address fn as ``void fn(void *a, void *b, void *c)`` (cpSpaceEachBody)."""
-    sig = types.void(types.uint64, types.uint64, types.uint64, types.uint64)
-
-    def codegen(context, builder, signature, args):
-        ptr = ir.IntType(8).as_pointer()
-        f = builder.inttoptr(args[0], ir.FunctionType(ir.VoidType(), [ptr, ptr, ptr]).as_pointer())
-        builder.call(f, [builder.inttoptr(x, ptr) for x in args[1:]])
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-@intrinsic
-def _store_int(typingctx, address, value):
-    """``*(int *)address = value``: the ``num`` field of a pymunk.batch array."""
-    sig = types.void(types.uint64, types.int64)
-
-    def codegen(context, builder, signature, args):
-        where = builder.inttoptr(args[0], ir.IntType(32).as_pointer())
-        builder.store(builder.trunc(args[1], ir.IntType(32)), where)
-        return context.get_dummy_value()
-
-    return sig, codegen
-
-
-# Rows of the pointer table `Worlds.c_calls` gives (uint64 addresses).
-SPACE, STEP, EACH_BODY, SET_ITER, GET_ITER = 0, 1, 2, 3, 4
-IO_MAIN, IO_SLOTS = 5, 10  # then set data, set num, set length, get data, get num
-"""Two sets of batch I/O records: in world order, and in the Space's body order once a world
-has retired (`world.Worlds.retire`)."""
 
 Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses slot_poses offsets slot "
                         "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "
@@ -112,14 +79,7 @@ def _push(env, p, actions, active):
     if p.n_in < n:  # some worlds retired: the records go in the Space's body order
         io, poses = IO_SLOTS, env.slot_poses
         _to_slots(env.records, env.world_at, p.n_in, env.slot_records)
-    ptrs = env.ptrs
-    _store_int(ptrs[io + 1], 0)  # the set iterator reads from slot 0 on
-    _call_ppp(ptrs[EACH_BODY], ptrs[SPACE], ptrs[SET_ITER], ptrs[io])
-    _store_int(ptrs[io + 1], np.int64(ptrs[io + 2]))
-    _call_p_d(ptrs[STEP], ptrs[SPACE], p.dt)
-    _call_p_d(ptrs[STEP], ptrs[SPACE], p.dt)
-    _store_int(ptrs[io + 4], 0)
-    _call_ppp(ptrs[EACH_BODY], ptrs[SPACE], ptrs[GET_ITER], ptrs[io + 3])
+    push_in_c(env.ptrs, io, p.dt)
     env.angle_old[:] = env.box_angle
     # in place: a retired world's pose is its own old pose
     _unpack(poses, p.off_a, p.off_p, env.offsets, env.slot, env.force, env.box_xy, env.box_angle, env.box_xy,
@@ -159,6 +119,139 @@ def after_learning(env, p, active):
     return n_ended
 
 
+@dataclass(frozen=True)
+class Kernels:
+    """A learner's part of the fused loop: two numba njit functions and how many columns of
+    draws its learning reads a step.
+
+    ``act(s, active, u, out, *arrays)``: every robot's action at the state codes s (B,) into
+    out (B, n), from the step's column of draws u (B, n + extra streams), as the learner's
+    `act` does. ``learn(s, a, r, s2, terminal, active, u, *arrays)``: the learner's `update`
+    of the executed actions a (B, n); u is the next column of draws when `learn_draws` is 1
+    (Lenient Q's lenience test), else the act's column again. `arrays` are the arrays (and
+    numbers) the learner's `fused_step` gives, the same for both; a kernel may end with
+    ``*rest`` to ignore the ones it does not read.
+    """
+
+    act: Callable
+    learn: Callable
+    learn_draws: int = 0
+
+    def __post_init__(self):
+        for role in ("act", "learn"):
+            if not hasattr(getattr(self, role), "py_func"):
+                raise TypeError(f"Kernels.{role} = {getattr(self, role)!r} is not a numba njit function")
+        if self.learn_draws not in (0, 1):
+            raise ValueError(f"Kernels.learn_draws = {self.learn_draws!r} is invalid: must be 0 or 1")
+
+
+TEMPLATE = '''\
+"""The fused loop of {act} and {learn}.
+
+Written by boxpush.fused from its TEMPLATE (do not edit): act, learn, env_step,
+after_learning and jit are put into this module's namespace before it runs.
+Kernel sources: {digest}
+"""
+
+
+@jit
+def advance(env, p, active, actions, u, pos, learn_on, *arrays):
+    """act, the world's step, learn and the tally, step after step: until a round ends,
+    fewer columns of draws are left than a step reads, or a pose is not finite. Returns
+    (next column, rounds ended, non-finite worlds)."""
+    while pos + {reads} <= u.shape[2]:
+        ui = u[:, :, pos]
+        act(env.code, active, ui, actions, *arrays)
+        pos += 1
+        bad = env_step(env, p, actions, active)
+        if bad:
+            return pos, 0, bad
+        if learn_on:
+            learn(env.code, actions, env.reward, env.code2, env.goal, active, {learn_u}, *arrays){learn_advance}
+        n_ended = after_learning(env, p, active)
+        if n_ended:
+            return pos, n_ended, 0
+    return pos, 0, 0
+'''
+"""The one fused loop; `loop` fills in the kernels' names, the source digest and what the
+learn kernel reads."""
+
+_LOOPS: dict = {}
+_MAKING = threading.Lock()  # threads of a sweep may ask for the same loop at once
+
+
+def _name(f) -> str:
+    return f"{f.__module__}.{f.__qualname__}"
+
+
+def _module_level(f) -> bool:
+    """Whether `f` is what its module's name for it holds (so a later process finds the same)."""
+    found = sys.modules.get(f.__module__)
+    for part in f.__qualname__.split("."):
+        found = getattr(found, part, None)
+    return found is f
+
+
+def _source(k: Kernels) -> tuple[str, str]:
+    """The loop's module text and a file name that changes with it and with the kernels' sources."""
+    h = hashlib.sha256()
+    for f in (k.act, k.learn):
+        h.update(_name(f).encode() + b"\0")
+        try:
+            h.update(open(inspect.getfile(f.py_func), "rb").read())  # numba's own cache checks this file
+        except (OSError, TypeError):
+            h.update(f.py_func.__code__.co_code)
+    digest = h.hexdigest()[:16]
+    text = TEMPLATE.format(act=_name(k.act), learn=_name(k.learn), digest=digest,
+                           reads="1" if k.learn_draws == 0 else "(2 if learn_on else 1)",
+                           learn_u="ui" if k.learn_draws == 0 else "u[:, :, pos]",
+                           learn_advance="" if k.learn_draws == 0 else "\n            pos += 1")
+    return text, "loop_" + hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _written(name: str, text: str):
+    """The path of the loop's module file in this version's cache folder, written once
+    (atomically: worker processes may write it at the same time); None where it cannot be."""
+    folder = jitcache.FOLDER / "loops"
+    path = folder / f"{name}.py"
+    try:
+        if not path.exists():
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / f".{name}.{os.getpid()}.tmp"
+            tmp.write_text(text)
+            os.replace(tmp, path)
+    except OSError:
+        return None
+    return path
+
+
+def loop(k: Kernels) -> Callable:
+    """The compiled fused loop (`TEMPLATE`) of the kernels k, one per pair of kernels, from
+    numba's cache where the kernels are module-level names."""
+    key = (k.act, k.learn, k.learn_draws)
+    with _MAKING:
+        if key not in _LOOPS:
+            _LOOPS[key] = _make(k)
+    return _LOOPS[key]
+
+
+def _make(k: Kernels) -> Callable:
+    """Write (or find) the loop's module file and load it; compile in memory where it cannot be cached."""
+    text, name = _source(k)
+    given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning)
+    path = _written(name, text) if _module_level(k.act) and _module_level(k.learn) else None
+    if path is None:
+        namespace = dict(given, jit=njit(nogil=True), __name__=f"boxpush_fused_{name}")
+        exec(compile(text, f"<boxpush fused {name}>", "exec"), namespace)  # noqa: S102 - our own template
+        return namespace["advance"]
+    spec = importlib.util.spec_from_file_location(f"boxpush_fused_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    module.__dict__.update(given, jit=_jit)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module.advance
+
+
 class FusedLoop:
     """The state of `run_rounds`' fused loop over one `Worlds` and one learner.
 
@@ -167,10 +260,13 @@ class FusedLoop:
     world on until a round ends somewhere.
     """
 
-    def __init__(self, worlds, learner, advance, arrays: tuple, *, learn: bool, steps, ret, ended,
+    def __init__(self, worlds, learner, kernels: Kernels, arrays: tuple, *, learn: bool, steps, ret, ended,
                  contacts: np.ndarray | None):
+        if not isinstance(kernels, Kernels):
+            raise TypeError(f"{type(learner).__name__}.fused_step() must give (fused.Kernels, arrays), "
+                            f"not ({type(kernels).__name__}, ...)")
         self.worlds, self.learner, self.arrays, self.learn = worlds, learner, arrays, learn
-        self._advance = advance
+        self._advance = loop(kernels)
         c = worlds.config
         n, m = worlds.n, worlds.max_obstacles
         self.n_robots = c.n_robots

@@ -1,7 +1,7 @@
 """Where numba keeps the compiled kernels: one folder per version of the compiled sources.
 
 Why: numba's cache (``cache=True``) checks only the file of the function it loads, not the
-files of the functions compiled into it. A learner's fused loop (`learners.single_q.advance`
+files of the functions compiled into it. A learner's fused loop (`fused.loop`
 ...) inlines `kernels.observe`, `fused.env_step` and `world._unpack`; after a change to
 kernels.py numba still loaded the loop compiled against the old kernels (seen on
 2026-12-17: a speed-up of `kernels.observe` reached the direct calls but not the fused
@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent
-COMPILED = ("kernels.py", "fused.py", "world.py", "learners/*.py")
+COMPILED = ("kernels.py", "fused.py", "chipmunk.py", "world.py", "learners/*.py")
 """The package's files with compiled functions (`numba.njit`): any of them may be compiled
 into another's."""
 PREFIX = "boxpush-"

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from . import kernels
+from . import chipmunk, kernels
 from .config import INT_RANGES, Config, ConfigError, Map, check_seeds
 from .fused import FusedLoop
 from .learners import RobotStreams, TabularLearner
@@ -244,8 +244,9 @@ def run_rounds(
 def _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) -> FusedLoop | None:
     """The fused loop (`fused`) when it computes what the step-by-step one would: the learner
     has a fused form, no trace is asked for, and the only per-step hook is a contact
-    counter that the fused loop can keep (``fused_counts``)."""
-    form = getattr(learner, "fused_step", None)
+    counter that the fused loop can keep (``fused_counts``); never with ``BOXPUSH_FUSED=0``
+    (`chipmunk.FUSED`: pymunk's public API only)."""
+    form = getattr(learner, "fused_step", None) if chipmunk.FUSED else None
     form = form() if form is not None else None
     if form is None or trace_state is not None:
         return None
@@ -254,8 +255,8 @@ def _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
         if not hasattr(on_step, "fused_counts"):
             return None
         contacts = on_step.fused_counts()
-    advance, arrays = form
-    return FusedLoop(worlds, learner, advance, arrays, learn=learn, steps=steps, ret=ret, ended=ended,
+    kernels_, arrays = form
+    return FusedLoop(worlds, learner, kernels_, arrays, learn=learn, steps=steps, ret=ret, ended=ended,
                      contacts=contacts)
 
 

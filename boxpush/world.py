@@ -21,13 +21,15 @@ Worlds sit side by side in one `pymunk.Space`, ``WORLD_SPACING`` apart along x, 
 driven with `pymunk.batch` (one call sets the pushes of all boxes, one call reads all
 poses), which is what makes stepping hundreds of worlds cheap.
 
-Fixed cost per step (see the README's Speed section for the profile): the batch reads and
-writes go through `_BodyIO`, which calls pymunk.batch's own C iterators with buffers and
-call records made once, and ``cpSpaceStep`` is called without `pymunk.Space.step`'s
-Python wrapper (its locking and deferred adds serve callbacks, which these worlds do not
-use). Neither changes what the physics computes: same C calls, same order. Training and
-test rounds make these same calls from compiled code (`boxpush.fused`, `Worlds.c_calls`);
-`push` is the step-by-step form, which the renderer, traces and the env use.
+Fixed cost per step (docs/speed.md): the batch reads and writes call pymunk.batch's own C
+iterators with buffers and call records made once, and ``cpSpaceStep`` is called without
+`pymunk.Space.step`'s Python wrapper (its locking and deferred adds serve callbacks, which
+these worlds do not use). Those calls are pymunk's private API, and all of it is behind one
+door, `boxpush.chipmunk`; with ``BOXPUSH_FUSED=0`` the Worlds use pymunk's public API
+instead (`pymunk.batch`, `Space.step`), which makes the same C calls in the same order, so
+neither changes what the physics computes. Training and test rounds make these same calls
+from compiled code (`boxpush.fused`, `Worlds.c_calls`); `push` is the step-by-step form,
+which the renderer, traces and the env use.
 """
 
 from __future__ import annotations
@@ -38,9 +40,8 @@ import numpy as np
 import pymunk
 import pymunk.batch as pb
 from numba import njit
-from pymunk._chipmunk_cffi import ffi, lib
 
-from . import kernels
+from . import chipmunk, kernels
 from .config import Config, ConfigError, Map, box_circle_gap
 
 N_ACTIONS = 6
@@ -147,84 +148,6 @@ def random_map(rng: np.random.Generator, config: Config) -> Map:
     return Map(box_xy=box, box_angle=angle, goal_xy=goal, obstacles=tuple(obstacles), name="random")
 
 
-def _borrow(pointer):
-    """A plain C pointer to what a pymunk object owns, which does not keep it alive.
-
-    pymunk frees a Space's C objects when its Python objects die, in an order that it
-    relies on. An extra owning reference from here changes that order: the C space could
-    outlive its shapes' Python objects, and the garbage collector, run by another thread,
-    could then free a shape while the space removes it (removed twice: chipmunk aborts;
-    seen in the thread-pool sweep tests). The Worlds own the pymunk objects, so these
-    pointers are valid whenever the Worlds use them.
-    """
-    return ffi.cast(ffi.typeof(pointer), pointer)
-
-
-_SET_BODIES = ffi.addressof(lib, "pmSpaceBodySetIteratorFuncBatched")
-_GET_BODIES = ffi.addressof(lib, "pmSpaceBodyGetIteratorFuncBatched")
-
-
-def _address(pointer) -> int:
-    """The address a cffi pointer holds, as an int (for compiled code: `fused`)."""
-    return int(ffi.cast("uintptr_t", pointer))
-
-
-_NUM = ffi.offsetof("pmFloatArray", "num")
-assert ffi.sizeof(ffi.typeof("pmFloatArray").fields[0][1].type) == 4  # fused._store_int writes an int
-
-
-class _BodyIO:
-    """`pymunk.batch.set_space_bodies` and `get_space_bodies` on fixed numpy buffers.
-
-    pymunk.batch allocates a call record on every call and reads into its own growing
-    array, which `np.frombuffer` then has to wrap; at batch 10 that was ~10 µs a step. Here
-    the call records are made once and the poses land in `poses`, a numpy array. pymunk's
-    array reallocates when fewer than three slots are left after a push, so `poses` has one
-    spare record: with the space's body count fixed (the boxes and the static body), it
-    never reallocates our memory.
-    """
-
-    def __init__(self, space: pymunk.Space, set_fields, set_records: np.ndarray, get_fields, n_bodies: int):
-        self._space = _borrow(space._space)
-        self._set_buf = pb.Buffer()
-        self._set_buf.set_float_buf(set_records.reshape(-1))
-        self._set_array, self._set_len = self._set_buf._float_arr, set_records.size
-        self._set_call = self._call(set_fields, self._set_buf)
-        stride = pb.get_body_layout(get_fields).float_stride
-        self._poses = np.zeros((n_bodies + 1, stride))
-        self.poses = self._poses[:n_bodies]
-        self._get_buf = pb.Buffer()
-        self._get_buf.set_float_buf(self._poses.reshape(-1))
-        self._get_array = self._get_buf._float_arr
-        self._get_call = self._call(get_fields, self._get_buf)
-
-    def addresses(self) -> list[int]:
-        """For `fused`: set call record, the set array's ``num``, its length, get call record,
-        the get array's ``num``."""
-        return [_address(self._set_call), _address(self._set_array) + _NUM, self._set_len,
-                _address(self._get_call), _address(self._get_array) + _NUM]
-
-    @staticmethod
-    def _call(fields, buf):
-        data = ffi.new("pmBatchedData *")
-        data.fields = fields.value
-        data.floatArray = buf._float_arr
-        data.intArray = buf._int_arr
-        return data
-
-    def write(self) -> None:
-        """Set every body's fields from the records (as `pymunk.batch.set_space_bodies`)."""
-        self._set_array.num = 0  # the set iterator reads from slot 0 on
-        lib.cpSpaceEachBody(self._space, _SET_BODIES, self._set_call)
-        self._set_array.num = self._set_len
-
-    def read(self) -> np.ndarray:
-        """Every body's fields (n_bodies, stride), read into `poses` (as `get_space_bodies`)."""
-        self._get_array.num = 0
-        lib.cpSpaceEachBody(self._space, _GET_BODIES, self._get_call)
-        return self.poses
-
-
 @njit(cache=True, nogil=True)
 def _unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old_angle, box_xy, box_angle, force):
     """World-local poses from the batch read, and a copy of the pushes: into box_xy (B, 2),
@@ -300,7 +223,7 @@ class Worlds:
             objects += slots
             self.obstacle_shapes.append(slots)
         space.add(*objects)
-        self._cp_slots = [[_borrow(c._shape) for c in slots] for slots in self.obstacle_shapes]
+        self._calls = chipmunk.space_calls(space, self.obstacle_shapes)
         self.box_xy = np.zeros((n_worlds, 2))
         self.box_angle = np.zeros(n_worlds)
         self.goal_xy = np.zeros((n_worlds, 2))
@@ -321,8 +244,7 @@ class Worlds:
         lay = pb.get_body_layout(self._get_fields)
         self._off_a = lay[pb.BodyFields.ANGLE][0]
         self._off_p = lay[pb.BodyFields.POSITION][0]
-        self._io = _BodyIO(space, self._set_fields, self._records, self._get_fields, n_worlds + 1)
-        self._cp_space = _borrow(space._space)
+        self._io = chipmunk.body_io(space, self._set_fields, self._records, self._get_fields, n_worlds + 1)
         self._wrenches = action_wrenches(config)
         self._force = self._records[:n_worlds, self._off_f:self._off_f + 2]  # views the kernel fills
         self._torque = self._records[:n_worlds, self._off_t]
@@ -357,21 +279,18 @@ class Worlds:
         self._n_in = last
         if self._slot_io is None:
             self._slot_records = np.zeros_like(self._records)
-            self._slot_io = _BodyIO(self.space, self._set_fields, self._slot_records, self._get_fields, self.n + 1)
+            self._slot_io = chipmunk.body_io(self.space, self._set_fields, self._slot_records, self._get_fields,
+                                             self.n + 1)
         self._slot_records[last] = 0.0  # the static body's record, which pymunk.batch walks last
 
     def c_calls(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """What `fused` needs to make `push`'s C calls from compiled code: the addresses
-        (uint64: space, cpSpaceStep, cpSpaceEachBody, the set and get iterators, then
-        `_BodyIO.addresses` of the world-order I/O and of the body-order one, zeros until a
-        world retires) and the two I/O's pose buffers. Valid while these Worlds live."""
-        if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][10]):
+        """What `fused` needs to make `push`'s C calls from compiled code (`chipmunk.push_in_c`):
+        the pointer table `chipmunk.c_calls` and the two I/O's pose buffers. Valid while these
+        Worlds live; only with the compiled loop on (`chipmunk.FUSED`)."""
+        if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][chipmunk.IO_SLOTS]):
             slot_io = self._slot_io
-            ptrs = [_address(self._cp_space), _address(ffi.addressof(lib, "cpSpaceStep")),
-                    _address(ffi.addressof(lib, "cpSpaceEachBody")), _address(_SET_BODIES), _address(_GET_BODIES)]
-            ptrs += self._io.addresses() + (slot_io.addresses() if slot_io is not None else [0] * 5)
-            self._c_calls = (np.array(ptrs, np.uint64), self._io._poses,
-                             (slot_io if slot_io is not None else self._io)._poses)
+            self._c_calls = (chipmunk.c_calls(self._calls, self._io, slot_io), self._io.buffer,
+                             (slot_io if slot_io is not None else self._io).buffer)
         return self._c_calls
 
     def fused_arrays(self) -> tuple[dict, dict]:
@@ -414,20 +333,17 @@ class Worlds:
         self.obstacles[k] = np.nan
         if n_obs:
             self.obstacles[k, :n_obs] = scene.obstacles
-        # the C calls of Circle.unsafe_set_offset / unsafe_set_radius / Space.reindex_shape,
-        # without their Python wrappers; every slot is reindexed, in order, as always
-        # (the static index's stamps count reindexes, and the next step reads them)
+        # Circle.unsafe_set_offset / unsafe_set_radius / Space.reindex_shape (their C calls:
+        # `chipmunk`); every slot is reindexed, in order, as always (the static index's stamps
+        # count reindexes, and the next step reads them)
         half_w = self.config.arena_size[0] / 2
-        space = self._cp_space
-        for j, c in enumerate(self._cp_slots[k]):
+        move = self._calls.move_circle
+        for j in range(self.max_obstacles):
             if j < n_obs:
                 x, y, r = scene.obstacles[j]
-                lib.cpCircleShapeSetOffset(c, (ox + x, oy + y))
-                lib.cpCircleShapeSetRadius(c, r)
+                move(k, j, (ox + x, oy + y), r)
             else:
-                lib.cpCircleShapeSetOffset(c, (ox + half_w + 4 * j, _PARK_Y))
-                lib.cpCircleShapeSetRadius(c, 1.0)
-            lib.cpSpaceReindexShape(space, c)
+                move(k, j, (ox + half_w + 4 * j, _PARK_Y), 1.0)
         self.box_xy[k] = scene.box_xy
         self.box_angle[k] = scene.box_angle
         self.goal_xy[k] = scene.goal_xy
@@ -450,8 +366,8 @@ class Worlds:
         # so a push is two steps: the first turns the force (less friction) into velocity,
         # the second, with the robots' forces cleared, moves the box and lets friction act.
         dt = self.config.dt
-        lib.cpSpaceStep(self._cp_space, dt)
-        lib.cpSpaceStep(self._cp_space, dt)
+        self._calls.step(dt)
+        self._calls.step(dt)
         # new arrays each push: callers keep the pose from before the push (ψ, eq. 3)
         old_xy, old_angle = self.box_xy, self.box_angle
         self.box_xy, self.box_angle = np.empty((self.n, 2)), np.empty(self.n)

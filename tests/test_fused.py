@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from boxpush import Config, Map, evaluate, train, training
-from boxpush.fused import FusedLoop, _store_int
+from boxpush.fused import FusedLoop
 from boxpush.kernels import SimulationError
 from boxpush.learners import get_learner
 from boxpush.training import _streams, make_learner
@@ -143,15 +143,30 @@ def test_a_non_finite_pose_raises_simulation_error_naming_the_world():
         loop.advance(np.ones(3, bool))
 
 
-def test_store_int_writes_a_c_int_at_an_address():
-    """The intrinsic that sets pymunk.batch's array length writes 4 bytes, leaving the next ones alone."""
+
+def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch):
+    """A learner's act and learn kernels that are not module-level names (a plugin made in a function) run in the
+    engine's loop, compiled without numba's cache, and compute what its act and update compute."""
     from numba import njit
 
-    buf = np.full(4, -1, np.int32)
+    from boxpush import fused
+    from boxpush import kernels as k
 
     @njit
-    def put(address, value):
-        _store_int(address, value)
+    def act(s, active, u, out, rows, base, tau, *rest):
+        k.single_act(rows, base, s, tau, u, active, out)
 
-    put(np.uint64(buf.ctypes.data + 4), 123456)
-    assert buf.tolist() == [-1, 123456, -1, -1]
+    @njit
+    def learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor):
+        k.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
+        k.decay_tau(tau, active, decay, floor)
+
+    single = get_learner("single")
+    real = single.fused_step
+    monkeypatch.setattr(single, "fused_step", lambda self: (fused.Kernels(act, learn), real(self)[1]))
+    fused_run, plain = _both(monkeypatch, lambda: train("single", [2, 6], 4, SMALL))
+    _same_tables(fused_run.tables.arrays, plain.tables.arrays)
+    pd.testing.assert_frame_equal(fused_run.log, plain.log)
+    assert fused.loop(fused.Kernels(act, learn)).py_func.__code__.co_filename.startswith("<boxpush fused")
+    with pytest.raises(TypeError, match="not a numba njit function"):
+        fused.Kernels(act.py_func, learn)

@@ -1,14 +1,16 @@
 """The compiled kernels' cache folder is keyed by the compiled sources (boxpush.jitcache)."""
 
+import inspect
 import os
 import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numba
 
-from boxpush import jitcache
+from boxpush import fused, jitcache
 from boxpush.learners import single_q
 
 
@@ -37,11 +39,40 @@ def test_hash_changes_with_any_compiled_file_and_only_with_them(tmp_path, monkey
 
 
 def test_fused_loops_are_cached_in_this_versions_folder():
-    """A learner's fused loop (which inlines the kernels) loads from the folder named by the hash."""
+    """A learner's fused loop (which inlines the kernels) and its generated module live in the folder named by
+    the hash."""
     folder = jitcache.PREFIX + jitcache.sources_hash()
     assert os.path.basename(numba.config.CACHE_DIR) == folder
     assert os.environ["NUMBA_CACHE_DIR"] == numba.config.CACHE_DIR
-    assert single_q.advance._cache._cache_path.startswith(numba.config.CACHE_DIR + os.sep)
+    advance = fused.loop(single_q.KERNELS)
+    assert advance._cache._cache_path.startswith(numba.config.CACHE_DIR + os.sep)
+    assert Path(inspect.getfile(advance.py_func)).parent == jitcache.FOLDER / "loops"
+
+
+LOAD = """
+from boxpush import Config, fused, train
+from boxpush.learners import lenient_q
+train("lenient", [0], 1, Config(max_steps=20))
+print(dict(fused.loop(lenient_q.KERNELS).stats.cache_misses))
+"""
+
+
+def test_the_generated_fused_loop_loads_from_numbas_cache():
+    """The one loop, generated per pair of kernels, compiles once: a second process loads it from numba's cache."""
+    for _ in range(2):  # the first may compile (and write the cache); the second must not
+        out = subprocess.run([sys.executable, "-c", LOAD], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "{}"
+
+
+def test_a_changed_kernel_gets_a_new_loop_file(tmp_path, monkeypatch):
+    """The generated module's name changes with the text of a kernel's source file (a plugin's edit is seen)."""
+    k = single_q.KERNELS
+    _, before = fused._source(k)
+    real = fused.inspect.getfile
+    copy = tmp_path / "single_q.py"
+    copy.write_text(Path(real(k.act.py_func)).read_text() + "\n# changed\n")
+    monkeypatch.setattr(fused.inspect, "getfile", lambda f: str(copy) if f is k.act.py_func else real(f))
+    assert fused._source(k)[1] != before
 
 
 def test_a_given_cache_dir_gets_the_version_folder_once(tmp_path):

@@ -60,3 +60,19 @@ def test_the_environment_runs_the_locked_engine():
     if got != ENGINE and Path(__import__("sys").prefix).name != ".venv":
         pytest.skip(f"not the project's locked .venv: {got}")
     assert got == ENGINE
+
+
+def test_pyproject_bounds_the_engine_around_its_tested_versions():
+    """pyproject.toml declares pymunk, numba and llvmlite (boxpush.chipmunk imports it) with an upper bound, each
+    range holding the tested version, and pymunk's within one minor release (its private API is used)."""
+    tomllib = pytest.importorskip("tomllib")
+    from packaging.requirements import Requirement
+
+    deps = [Requirement(d) for d in tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]]
+    specs = {r.name: r.specifier for r in deps}
+    for name in ("pymunk", "numba", "llvmlite"):
+        assert name in specs, f"{name} is not declared in pyproject.toml"
+        assert ENGINE[name] in specs[name], f"{name} {specs[name]} excludes the tested {ENGINE[name]}"
+        assert any(s.operator == "<" for s in specs[name]), f"{name} {specs[name]} has no upper bound"
+    major, minor = map(int, ENGINE["pymunk"].split(".")[:2])
+    assert f"{major}.{minor + 1}" not in specs["pymunk"] and f"{major}.{minor}.0" in specs["pymunk"]

@@ -148,8 +148,11 @@ def test_engine_results_are_bit_identical_to_the_pinned_engine():
 
 
 def test_body_io_reads_and_writes_what_pymunk_batch_does():
-    """Worlds' fixed-buffer batch I/O reads the poses pymunk.batch reads and sets what it sets."""
+    """Worlds' fixed-buffer batch I/O, and the public one of BOXPUSH_FUSED=0, read the poses pymunk.batch reads
+    and set what it sets."""
     import pymunk.batch as pb
+
+    from boxpush import chipmunk
 
     config = Config()
     w = Worlds(config, 5)
@@ -166,6 +169,11 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
     w._records[:5, w._off_t] = np.arange(5.0)
     w._io.write()
     assert [b.torque for b in w.boxes] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    public = chipmunk.PublicBodyIO(w.space, w._set_fields, w._records, w._get_fields, 6)
+    assert np.array_equal(public.read(), ref)
+    w._records[:5, w._off_t] = np.arange(5.0)[::-1]
+    public.write()
+    assert [b.torque for b in w.boxes] == [4.0, 3.0, 2.0, 1.0, 0.0]
 
 
 def test_retiring_worlds_changes_nothing_for_the_others():

@@ -234,9 +234,10 @@ class Learner(Protocol):
     exploration="train", n_states=N_STATES, n_actions=N_ACTIONS)``; `arrays` (named as
     `array_specs` says) restores a previous `export`.
 
-    Optional, for speed: ``fused_step() -> (advance, arrays) | None``, a compiled loop doing
-    `act` then `update` step after step inside one call (`boxpush.fused`); without it the
-    engine calls `act` and `update` every step, which computes the same.
+    Optional, for speed: ``fused_step() -> (fused.Kernels, arrays) | None``, the compiled
+    act and learn kernels that the engine's one fused loop runs step after step inside one
+    call (`boxpush.fused`); without it the engine calls `act` and `update` every step, which
+    computes the same.
     """
 
     algorithm: ClassVar[str]

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..fused import after_learning, env_step
+from ..fused import Kernels
 from ..kernels import row_max, td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -61,21 +61,18 @@ def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
 
 
 @njit(cache=True, nogil=True)
-def advance(env, p, active, actions, u, pos, learn, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
-    """`DistributedQ.act` then `update`, step after step (`fused`): until a round ends, the
-    uniforms run out, or a pose is not finite."""
-    while pos < u.shape[2]:
-        _act(policy, visits, base, env.code, active, u[:, :, pos], glie_c, glie_power, n_actions, actions)
-        pos += 1
-        bad = env_step(env, p, actions, active)
-        if bad:
-            return pos, 0, bad
-        if learn:
-            _learn(rows, policy, base, env.code, actions, env.reward, env.code2, env.goal, active, beta)
-        n_ended = after_learning(env, p, active)
-        if n_ended:
-            return pos, n_ended, 0
-    return pos, 0, 0
+def fused_act(s, active, u, out, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
+    """`DistributedQ.act` in the fused loop (`fused.Kernels`)."""
+    _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
+
+
+@njit(cache=True, nogil=True)
+def fused_learn(s, a, r, s2, terminal, active, u, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
+    """`DistributedQ.update` in the fused loop."""
+    _learn(rows, policy, base, s, a, r, s2, terminal, active, beta)
+
+
+KERNELS = Kernels(fused_act, fused_learn)
 
 
 @register_learner("distributed")
@@ -120,12 +117,12 @@ class DistributedQ(TabularLearner):
         return out
 
     def fused_step(self):
-        """The fused form of `act` then `update` (`advance`), unless a subclass changes either."""
+        """The fused form of `act` then `update` (`KERNELS`), unless a subclass changes either."""
         if not self.keeps(DistributedQ, "act", "update"):
             return None
         c = self.config
         glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        return advance, (self._rows, self.policy.reshape(-1), self.visits.reshape(-1), self._base, glie_c,
+        return KERNELS, (self._rows, self.policy.reshape(-1), self.visits.reshape(-1), self._base, glie_c,
                          float(c.glie_power), self.n_actions, float(c.beta))
 
     def update(self, s, a, r, s2, terminal, active) -> None:

@@ -17,10 +17,10 @@ import math
 from numba import njit
 
 from .. import kernels
-from ..fused import after_learning, env_step
+from ..fused import Kernels
 from ..kernels import td_target
 from ..registry import register_learner
-from .single_q import SingleQ
+from .single_q import SingleQ, fused_act
 
 
 @njit(cache=True, nogil=True)
@@ -37,22 +37,14 @@ def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
 
 
 @njit(cache=True, nogil=True)
-def advance(env, p, active, actions, u, pos, learn, rows, base, tau, alpha, decrease, beta, decay, floor):
-    """`HystereticQ.act` (single-agent Q's Boltzmann draw) then `update`, step after step
-    (`fused`): until a round ends, the uniforms run out, or a pose is not finite."""
-    while pos < u.shape[2]:
-        kernels.single_act(rows, base, env.code, tau, u[:, :, pos], active, actions)
-        pos += 1
-        bad = env_step(env, p, actions, active)
-        if bad:
-            return pos, 0, bad
-        if learn:
-            _learn(rows, base, env.code, actions, env.reward, env.code2, env.goal, active, alpha, decrease, beta)
-            kernels.decay_tau(tau, active, decay, floor)
-        n_ended = after_learning(env, p, active)
-        if n_ended:
-            return pos, n_ended, 0
-    return pos, 0, 0
+def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, alpha, decrease, beta, decay, floor):
+    """`HystereticQ.update` in the fused loop (`fused.Kernels`): the hysteretic update, then τ decays."""
+    _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta)
+    kernels.decay_tau(tau, active, decay, floor)
+
+
+KERNELS = Kernels(fused_act, fused_learn)
+"""Single-agent Q's Boltzmann draw (`single_q.fused_act`), the hysteretic update."""
 
 
 @register_learner("hysteretic")
@@ -73,12 +65,12 @@ class HystereticQ(SingleQ):
         return None
 
     def fused_step(self):
-        """The fused form of `act` then `update` (`advance`): not in "greedy" mode."""
+        """The fused form of `act` then `update` (`KERNELS`): not in "greedy" mode."""
         if self.exploration == "greedy" or not self.keeps(HystereticQ, "act", "update", "decay_tau"):
             return None
         c = self.config
         alpha = c.epsilon if c.hysteretic_increase is None else c.hysteretic_increase
-        return advance, (self._rows, self._base, self.tau, float(alpha), float(c.hysteretic_decrease), float(c.beta),
+        return KERNELS, (self._rows, self._base, self.tau, float(alpha), float(c.hysteretic_decrease), float(c.beta),
                          float(c.tau_decay), float(c.tau_min))
 
     def update(self, s, a, r, s2, terminal, active) -> None:

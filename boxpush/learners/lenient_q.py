@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..fused import after_learning, env_step
+from ..fused import Kernels
 from ..kernels import td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -136,25 +136,20 @@ def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, the
 
 
 @njit(cache=True, nogil=True)
-def advance(env, p, active, actions, u, pos, learn, rows, temps, base, min_temp, omega, greedy_only, alpha, beta,
-            theta, decay, tau):
-    """`LenientQ.act` then `update`, step after step (`fused`), each step reading one column of
-    uniforms to act and, when learning, the next one to learn: until a round ends, fewer
-    columns are left than a step reads, or a pose is not finite."""
-    while pos + (2 if learn else 1) <= u.shape[2]:
-        _act(rows, temps, base, env.code, u[:, :, pos], min_temp, omega, greedy_only, actions)
-        pos += 1
-        bad = env_step(env, p, actions, active)
-        if bad:
-            return pos, 0, bad
-        if learn:
-            _learn(rows, temps, base, env.code, actions, env.reward, env.code2, env.goal, active, u[:, :, pos],
-                   alpha, beta, theta, decay, tau)
-            pos += 1
-        n_ended = after_learning(env, p, active)
-        if n_ended:
-            return pos, n_ended, 0
-    return pos, 0, 0
+def fused_act(s, active, u, out, rows, temps, base, min_temp, omega, greedy_only, *rest):
+    """`LenientQ.act` in the fused loop (`fused.Kernels`)."""
+    _act(rows, temps, base, s, u, min_temp, omega, greedy_only, out)
+
+
+@njit(cache=True, nogil=True)
+def fused_learn(s, a, r, s2, terminal, active, u, rows, temps, base, min_temp, omega, greedy_only, alpha, beta,
+                theta, decay, tau):
+    """`LenientQ.update` in the fused loop, with its own column of draws for the lenience test."""
+    _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, theta, decay, tau)
+
+
+KERNELS = Kernels(fused_act, fused_learn, learn_draws=1)
+"""Each step reads one column of draws to act and, when learning, the next one to learn."""
 
 
 @register_learner("lenient")
@@ -213,12 +208,12 @@ class LenientQ(TabularLearner):
         return out
 
     def fused_step(self):
-        """The fused form of `act` then `update` (`advance`), unless a subclass changes either."""
+        """The fused form of `act` then `update` (`KERNELS`), unless a subclass changes either."""
         if not self.keeps(LenientQ, "act", "update"):
             return None
         c = self.config
         alpha = c.epsilon if c.lenient_alpha is None else c.lenient_alpha
-        return advance, (self._rows, self._temps, self._base, float(c.lenient_min_temp), float(c.lenient_selection),
+        return KERNELS, (self._rows, self._temps, self._base, float(c.lenient_min_temp), float(c.lenient_selection),
                          self.exploration == "greedy", float(alpha), float(c.beta), float(c.lenient_theta),
                          float(c.lenient_temp_decay), float(c.lenient_diffusion))
 

@@ -14,7 +14,7 @@ import numpy as np
 from numba import njit
 
 from .. import kernels
-from ..fused import after_learning, env_step
+from ..fused import Kernels
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
@@ -22,22 +22,19 @@ from .base import TabularLearner, per_robot_table_bytes, random_tie_argmax
 
 
 @njit(cache=True, nogil=True)
-def advance(env, p, active, actions, u, pos, learn, rows, base, tau, epsilon, beta, decay, floor):
-    """`SingleQ.act` then `update`, step after step (`fused`): until a round ends, the
-    uniforms u (B, n, block) from column pos on run out, or a pose is not finite."""
-    while pos < u.shape[2]:
-        kernels.single_act(rows, base, env.code, tau, u[:, :, pos], active, actions)
-        pos += 1
-        bad = env_step(env, p, actions, active)
-        if bad:
-            return pos, 0, bad
-        if learn:
-            kernels.q_learn(rows, base, env.code, actions, env.reward, env.code2, env.goal, active, epsilon, beta)
-            kernels.decay_tau(tau, active, decay, floor)
-        n_ended = after_learning(env, p, active)
-        if n_ended:
-            return pos, n_ended, 0
-    return pos, 0, 0
+def fused_act(s, active, u, out, rows, base, tau, *rest):
+    """`SingleQ.act` in the fused loop (`fused.Kernels`): every robot's Boltzmann draw."""
+    kernels.single_act(rows, base, s, tau, u, active, out)
+
+
+@njit(cache=True, nogil=True)
+def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor):
+    """`SingleQ.update` in the fused loop: the Q update, then τ decays."""
+    kernels.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
+    kernels.decay_tau(tau, active, decay, floor)
+
+
+KERNELS = Kernels(fused_act, fused_learn)
 
 
 @register_learner("single")
@@ -73,13 +70,13 @@ class SingleQ(TabularLearner):
         return out
 
     def fused_step(self):
-        """The fused form of `act` then `update` (`advance`): not in "greedy" mode, nor for a
+        """The fused form of `act` then `update` (`KERNELS`): not in "greedy" mode, nor for a
         subclass that changes either (it gives its own)."""
         if self.exploration == "greedy" or not self.keeps(SingleQ, "act", "update", "decay_tau"):
             return None
         c = self.config
-        return advance, (self._rows, self._base, self.tau, float(c.epsilon), float(c.beta), float(c.tau_decay),
-                          float(c.tau_min))
+        return KERNELS, (self._rows, self._base, self.tau, float(c.epsilon), float(c.beta), float(c.tau_decay),
+                         float(c.tau_min))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Each robot updates Q(s, a_i) with the shared reward; then τ ← max(0.999·τ, τ_min)."""

@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from .. import kernels
-from ..fused import after_learning, env_step
+from ..fused import Kernels
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
@@ -28,27 +28,22 @@ from .base import TabularLearner, joint_actions
 
 
 @njit(cache=True, nogil=True)
-def advance(env, p, active, actions, u, pos, learn, rows, base, visits, vbase, glie_c, glie_power,
-            n_actions, random_ties, no_tie, cols, epsilon, beta):
-    """`TeamQ.act` then `update`, step after step (`fused`): until a round ends, the
-    uniforms run out, or a pose is not finite."""
-    n = actions.shape[1]
-    while pos < u.shape[2]:
-        ui = u[:, :, pos]
-        tie_u = ui[:, n] if random_ties else no_tie
-        kernels.team_act(rows, base, visits, vbase, env.code, active, ui, glie_c, glie_power, n_actions, tie_u,
-                         actions)
-        pos += 1
-        bad = env_step(env, p, actions, active)
-        if bad:
-            return pos, 0, bad
-        if learn:
-            kernels.joint_columns(actions, n_actions, base.shape[1], cols)
-            kernels.q_learn(rows, base, env.code, cols, env.reward, env.code2, env.goal, active, epsilon, beta)
-        n_ended = after_learning(env, p, active)
-        if n_ended:
-            return pos, n_ended, 0
-    return pos, 0, 0
+def fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
+              *rest):
+    """`TeamQ.act` in the fused loop (`fused.Kernels`): the greedy joint action or GLIE's random one."""
+    tie_u = u[:, out.shape[1]] if random_ties else no_tie
+    kernels.team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, out)
+
+
+@njit(cache=True, nogil=True)
+def fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
+                random_ties, no_tie, cols, epsilon, beta):
+    """`TeamQ.update` in the fused loop: the update of the executed joint action."""
+    kernels.joint_columns(a, n_actions, base.shape[1], cols)
+    kernels.q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta)
+
+
+KERNELS = Kernels(fused_act, fused_learn)
 
 
 @register_learner("team")
@@ -94,14 +89,14 @@ class TeamQ(TabularLearner):
         return out
 
     def fused_step(self):
-        """The fused form of `act` then `update` (`advance`), unless a subclass changes either."""
+        """The fused form of `act` then `update` (`KERNELS`), unless a subclass changes either."""
         if not self.keeps(TeamQ, "act", "update"):
             return None
         c = self.config
         glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        return advance, (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c, float(c.glie_power),
-                        self.n_actions, c.team_tie_break == "random", self._no_tie,
-                        np.empty(self._base.shape, np.int64), float(c.epsilon), float(c.beta))
+        return KERNELS, (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c, float(c.glie_power),
+                         self.n_actions, c.team_tie_break == "random", self._no_tie,
+                         np.empty(self._base.shape, np.int64), float(c.epsilon), float(c.beta))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Every copy updates Q(s, a*) for the executed joint action a* with the shared reward."""

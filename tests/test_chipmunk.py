@@ -1,0 +1,144 @@
+"""Tests of boxpush.chipmunk: pymunk's internals behind one door, and the switch to pymunk's public API."""
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from boxpush import chipmunk
+
+ROOT = Path(__file__).resolve().parents[1]
+HANG = 1800  # a hang guard, not a time limit
+
+RUN = """
+import hashlib, json
+import numpy as np
+import boxpush
+from boxpush import Config, chipmunk, evaluate, train
+from boxpush.fused import FusedLoop
+
+calls = []
+real = FusedLoop.advance
+FusedLoop.advance = lambda self, active: calls.append(1) or real(self, active)
+config = Config(max_steps=120, sync_rounds=2)
+rows = {}
+for algo in boxpush.learner_names():
+    res = train(algo, [3, 7, 1], 3, config)
+    h = hashlib.sha256(res.log.to_csv(index=False).encode())
+    for name in sorted(res.tables.arrays):
+        h.update(name.encode() + np.ascontiguousarray(res.tables.arrays[name]).tobytes())
+    ev = evaluate(res.tables, "random", 2, config.replace(n_obstacles_train=(11, 11), max_steps=200))
+    rows[algo] = (h.hexdigest(), ev.to_csv(index=False))
+print(json.dumps({"fused": chipmunk.FUSED, "private": chipmunk.lib is not None, "calls": len(calls), "rows": rows}))
+"""
+
+
+def _run(code: str, switch: str, *flags: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, BOXPUSH_FUSED=switch)
+    return subprocess.run([sys.executable, *flags, "-c", code], env=env, capture_output=True, text=True, cwd=ROOT,
+                          timeout=HANG)
+
+
+def test_the_public_api_gives_the_rows_of_the_fused_loop():
+    """BOXPUSH_FUSED=0 (pymunk's public API, step by step) trains and tests every built-in learner to the same
+    logs, tables and test rows, byte for byte, as the fused loop calling Chipmunk directly."""
+    runs = {}
+    for switch in ("1", "0"):
+        out = _run(RUN, switch)
+        assert out.returncode == 0, out.stderr
+        runs[switch] = json.loads(out.stdout.strip().splitlines()[-1])
+    fused, public = runs["1"], runs["0"]
+    assert fused["fused"] and fused["private"] and fused["calls"] > 0
+    assert not public["fused"] and not public["private"] and public["calls"] == 0
+    assert sorted(fused["rows"]) == ["distributed", "hysteretic", "lenient", "single", "team"]
+    assert public["rows"] == fused["rows"]
+
+
+@pytest.mark.parametrize("value", ["yes", "2", "false", ""])
+def test_an_invalid_switch_is_refused_by_name(value):
+    """BOXPUSH_FUSED other than 0 or 1 is refused with one line naming it; unset means 1."""
+    with pytest.raises(ValueError, match=f"BOXPUSH_FUSED = {re.escape(repr(value))} is invalid"):
+        chipmunk.read_switch({"BOXPUSH_FUSED": value})
+    assert chipmunk.read_switch({}) is True
+    assert chipmunk.read_switch({"BOXPUSH_FUSED": "0"}) is False
+
+
+def test_the_cli_refuses_an_invalid_switch_in_one_line():
+    """`boxpush train` with BOXPUSH_FUSED=maybe prints one line naming it and exits 2 (no traceback)."""
+    env = dict(os.environ, BOXPUSH_FUSED="maybe")
+    out = subprocess.run([sys.executable, "-m", "boxpush", "train", "--algo", "single", "--seeds", "0", "--rounds", "1",
+                          "--out", "never-written"], env=env, capture_output=True, text=True, cwd=ROOT, timeout=HANG)
+    assert out.returncode == 2
+    assert "BOXPUSH_FUSED = 'maybe' is invalid" in out.stderr and "Traceback" not in out.stderr
+
+
+CHECK = """
+from pymunk._chipmunk_cffi import ffi, lib
+from boxpush import chipmunk
+
+class Wider:  # pmFloatArray.num as an 8-byte integer
+    def __getattr__(self, name):
+        return getattr(ffi, name)
+    def sizeof(self, t):
+        return 8
+
+try:
+    chipmunk.check_layout(Wider(), lib)
+except chipmunk.PymunkMismatch as e:
+    print("refused:", e)
+"""
+
+
+def test_a_different_c_layout_is_refused_even_under_python_O():
+    """check_layout is a real check, not an assert: under `python -O` a pymunk with an 8-byte count is refused."""
+    out = _run(CHECK, "1", "-O")
+    assert out.returncode == 0, out.stderr
+    assert "refused:" in out.stdout and "pmFloatArray.num is 8 bytes" in out.stdout and "BOXPUSH_FUSED=0" in out.stdout
+
+
+def test_a_missing_c_symbol_is_refused_by_name():
+    """A pymunk without the batch iterators boxpush calls is refused, naming what is missing."""
+    from pymunk._chipmunk_cffi import ffi
+
+    class Lib:
+        pass
+
+    with pytest.raises(chipmunk.PymunkMismatch, match="lacks a C symbol"):
+        chipmunk.check_layout(ffi, Lib())
+    chipmunk.check_layout(ffi, chipmunk.lib)  # the installed pymunk passes
+
+
+PRIVATE = re.compile(r"_chipmunk_cffi|\._space\b|\._shape\b|_float_arr|_int_arr|(?<![\w.])ffi\b|(?<![\w.])lib\."
+                     r"|llvmlite|intrinsic|pmSpaceBody")
+
+
+def test_only_the_door_touches_pymunk_internals():
+    """No module but boxpush/chipmunk.py names pymunk's private API, Chipmunk's C functions or llvmlite."""
+    found = []
+    for path in sorted((ROOT / "boxpush").rglob("*.py")):
+        if path.name == "chipmunk.py":
+            continue
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            if PRIVATE.search(line):
+                found.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert not found, "\n".join(found)
+
+
+def test_store_int_writes_a_c_int_at_an_address():
+    """The intrinsic that sets pymunk.batch's array length writes 4 bytes, leaving the next ones alone."""
+    from numba import njit
+
+    buf = np.full(4, -1, np.int32)
+
+    @njit
+    def put(address, value):
+        chipmunk._store_int(address, value)
+
+    put(np.uint64(buf.ctypes.data + 4), 123456)
+    assert buf.tolist() == [-1, 123456, -1, -1]
+
