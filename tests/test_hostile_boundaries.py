@@ -196,8 +196,21 @@ def test_integer_actions_of_another_dtype_or_a_list_play_as_int64(registry_copy)
     assert logs[0].equals(logs[1]) and logs[0].equals(logs[2])
 
 
-def _not_to_be_run(*args):
-    raise AssertionError("a user learner's own fused loop was run")
+def _user_kernels():
+    """Compiled act and learn kernels of a user's module (they would write action 5 everywhere)."""
+    import numba
+
+    @numba.njit
+    def act(s, active, u, out, *rest):
+        out[:] = 5
+
+    @numba.njit
+    def learn(s, a, r, s2, terminal, active, u, *rest):
+        pass
+
+    from boxpush.fused import Kernels
+
+    return Kernels(act, learn)
 
 
 def test_a_user_learners_own_fused_loop_gives_way_to_the_checked_step_by_step_loop(registry_copy):
@@ -206,7 +219,7 @@ def test_a_user_learners_own_fused_loop_gives_way_to_the_checked_step_by_step_lo
 
     class OwnLoop(SingleQ):
         def fused_step(self):
-            return _not_to_be_run, ()
+            return _user_kernels(), ()
 
     register_learner("own_loop", OwnLoop)
     config = Config(max_steps=30)
