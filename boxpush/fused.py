@@ -22,11 +22,13 @@ The loop is written once, here (`TEMPLATE`): act → `env_step` (the world's par
 their signatures) and the arrays they read after the step's own (its tables and
 exploration state, numbers too; every built-in learner has one). `loop` makes the compiled
 loop of a pair of kernels: numba's cache (``cache=True``) cannot keep a function that
-closes over other compiled functions (a dispatcher pickles with a per-process id, so the
-cache key would change every run), so the template's text is written, per pair of
-kernels, to a module file in this version's cache folder (`jitcache.FOLDER`), whose name
-hashes the template, the kernels' names and their source files; numba caches it like any
-other file, and a changed kernel or template is a new file. Kernels that are not
+closes over other compiled functions, nor one that takes them as arguments (a dispatcher
+pickles with a per-process id, so the cache key would change every run), so the
+template's text is written, per pair of kernels and number of arrays, to a module file in
+this version's cache folder (`jitcache.FOLDER`), whose name hashes the template, the
+kernels' names and their source files; numba caches it like any other file, and a changed
+kernel or template is a new file. The built-in kernels are inlined into it (`kernel`).
+Kernels that are not
 module-level names (a class made in a function) get the same loop, compiled without the
 cache. A loop whose learn reads a column of draws too (Lenient Q, ``learn_draws=1``) stops
 when fewer are left than a step reads; `FusedLoop` then makes that one step with the
@@ -55,6 +57,12 @@ from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c
 from .world import CONTACT_TOLERANCE, _to_slots, _unpack
 
 _jit = njit(cache=True, nogil=True)
+
+kernel = njit(cache=True, nogil=True, inline="always")
+"""The decorator of a learner's act and learn kernels (`Kernels`): compiled into the loop at
+numba's level (``inline="always"``), so a step pays no call into them (a call each cost
+~2% of single-agent Q's fused loop at batch 10). An inlined kernel takes every one of the
+arrays by name (numba's inliner takes no ``*rest``); a plain njit function works too."""
 
 Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses slot_poses offsets slot "
                         "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "
@@ -129,8 +137,9 @@ class Kernels:
     `act` does. ``learn(s, a, r, s2, terminal, active, u, *arrays)``: the learner's `update`
     of the executed actions a (B, n); u is the next column of draws when `learn_draws` is 1
     (Lenient Q's lenience test), else the act's column again. `arrays` are the arrays (and
-    numbers) the learner's `fused_step` gives, the same for both; a kernel may end with
-    ``*rest`` to ignore the ones it does not read.
+    numbers) the learner's `fused_step` gives, the same for both, by position. Decorate them
+    with `kernel` (inlined into the loop: they then name every array); a plain njit function
+    works too, and may end with ``*rest`` to ignore the arrays it does not read.
     """
 
     act: Callable
@@ -155,19 +164,20 @@ Kernel sources: {digest}
 
 
 @jit
-def advance(env, p, active, actions, u, pos, learn_on, *arrays):
+def advance(env, p, active, actions, u, pos, learn_on, {arrays}):
     """act, the world's step, learn and the tally, step after step: until a round ends,
     fewer columns of draws are left than a step reads, or a pose is not finite. Returns
     (next column, rounds ended, non-finite worlds)."""
     while pos + {reads} <= u.shape[2]:
         ui = u[:, :, pos]
-        act(env.code, active, ui, actions, *arrays)
+        act(env.code, active, ui, actions, {arrays})
         pos += 1
         bad = env_step(env, p, actions, active)
         if bad:
             return pos, 0, bad
         if learn_on:
-            learn(env.code, actions, env.reward, env.code2, env.goal, active, {learn_u}, *arrays){learn_advance}
+            learn(env.code, actions, env.reward, env.code2, env.goal, active, {learn_u},
+                  {arrays}){learn_advance}
         n_ended = after_learning(env, p, active)
         if n_ended:
             return pos, n_ended, 0
@@ -192,7 +202,7 @@ def _module_level(f) -> bool:
     return found is f
 
 
-def _source(k: Kernels) -> tuple[str, str]:
+def _source(k: Kernels, n_arrays: int) -> tuple[str, str]:
     """The loop's module text and a file name that changes with it and with the kernels' sources."""
     h = hashlib.sha256()
     for f in (k.act, k.learn):
@@ -203,6 +213,7 @@ def _source(k: Kernels) -> tuple[str, str]:
             h.update(f.py_func.__code__.co_code)
     digest = h.hexdigest()[:16]
     text = TEMPLATE.format(act=_name(k.act), learn=_name(k.learn), digest=digest,
+                           arrays=", ".join(f"a{i}" for i in range(n_arrays)),
                            reads="1" if k.learn_draws == 0 else "(2 if learn_on else 1)",
                            learn_u="ui" if k.learn_draws == 0 else "u[:, :, pos]",
                            learn_advance="" if k.learn_draws == 0 else "\n            pos += 1")
@@ -212,7 +223,7 @@ def _source(k: Kernels) -> tuple[str, str]:
 def _written(name: str, text: str):
     """The path of the loop's module file in this version's cache folder, written once
     (atomically: worker processes may write it at the same time); None where it cannot be."""
-    folder = jitcache.FOLDER / "loops"
+    folder = jitcache.FOLDER.resolve() / "loops"  # NUMBA_CACHE_DIR may be relative (make test's bounds-checked run)
     path = folder / f"{name}.py"
     try:
         if not path.exists():
@@ -225,19 +236,19 @@ def _written(name: str, text: str):
     return path
 
 
-def loop(k: Kernels) -> Callable:
-    """The compiled fused loop (`TEMPLATE`) of the kernels k, one per pair of kernels, from
-    numba's cache where the kernels are module-level names."""
-    key = (k.act, k.learn, k.learn_draws)
+def loop(k: Kernels, n_arrays: int) -> Callable:
+    """The compiled fused loop (`TEMPLATE`) of the kernels k passing them `n_arrays` arrays,
+    one per pair of kernels, from numba's cache where the kernels are module-level names."""
+    key = (k.act, k.learn, k.learn_draws, n_arrays)
     with _MAKING:
         if key not in _LOOPS:
-            _LOOPS[key] = _make(k)
+            _LOOPS[key] = _make(k, n_arrays)
     return _LOOPS[key]
 
 
-def _make(k: Kernels) -> Callable:
+def _make(k: Kernels, n_arrays: int) -> Callable:
     """Write (or find) the loop's module file and load it; compile in memory where it cannot be cached."""
-    text, name = _source(k)
+    text, name = _source(k, n_arrays)
     given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning)
     path = _written(name, text) if _module_level(k.act) and _module_level(k.learn) else None
     if path is None:
@@ -266,7 +277,7 @@ class FusedLoop:
             raise TypeError(f"{type(learner).__name__}.fused_step() must give (fused.Kernels, arrays), "
                             f"not ({type(kernels).__name__}, ...)")
         self.worlds, self.learner, self.arrays, self.learn = worlds, learner, arrays, learn
-        self._advance = loop(kernels)
+        self._advance = loop(kernels, len(arrays))
         c = worlds.config
         n, m = worlds.n, worlds.max_obstacles
         self.n_robots = c.n_robots

@@ -167,6 +167,6 @@ def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch):
     fused_run, plain = _both(monkeypatch, lambda: train("single", [2, 6], 4, SMALL))
     _same_tables(fused_run.tables.arrays, plain.tables.arrays)
     pd.testing.assert_frame_equal(fused_run.log, plain.log)
-    assert fused.loop(fused.Kernels(act, learn)).py_func.__code__.co_filename.startswith("<boxpush fused")
+    assert fused.loop(fused.Kernels(act, learn), 7).py_func.__code__.co_filename.startswith("<boxpush fused")
     with pytest.raises(TypeError, match="not a numba njit function"):
         fused.Kernels(act.py_func, learn)

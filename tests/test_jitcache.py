@@ -44,16 +44,15 @@ def test_fused_loops_are_cached_in_this_versions_folder():
     folder = jitcache.PREFIX + jitcache.sources_hash()
     assert os.path.basename(numba.config.CACHE_DIR) == folder
     assert os.environ["NUMBA_CACHE_DIR"] == numba.config.CACHE_DIR
-    advance = fused.loop(single_q.KERNELS)
+    advance = fused.loop(single_q.KERNELS, 7)
     assert advance._cache._cache_path.startswith(numba.config.CACHE_DIR + os.sep)
-    assert Path(inspect.getfile(advance.py_func)).parent == jitcache.FOLDER / "loops"
+    assert Path(inspect.getfile(advance.py_func)).parent == jitcache.FOLDER.resolve() / "loops"
 
 
 LOAD = """
 from boxpush import Config, fused, train
-from boxpush.learners import lenient_q
 train("lenient", [0], 1, Config(max_steps=20))
-print(dict(fused.loop(lenient_q.KERNELS).stats.cache_misses))
+print(len(fused._LOOPS), [dict(f.stats.cache_misses) for f in fused._LOOPS.values()])
 """
 
 
@@ -61,18 +60,18 @@ def test_the_generated_fused_loop_loads_from_numbas_cache():
     """The one loop, generated per pair of kernels, compiles once: a second process loads it from numba's cache."""
     for _ in range(2):  # the first may compile (and write the cache); the second must not
         out = subprocess.run([sys.executable, "-c", LOAD], capture_output=True, text=True, check=True)
-    assert out.stdout.strip().splitlines()[-1] == "{}"
+    assert out.stdout.strip().splitlines()[-1] == "1 [{}]"
 
 
 def test_a_changed_kernel_gets_a_new_loop_file(tmp_path, monkeypatch):
     """The generated module's name changes with the text of a kernel's source file (a plugin's edit is seen)."""
     k = single_q.KERNELS
-    _, before = fused._source(k)
+    _, before = fused._source(k, 7)
     real = fused.inspect.getfile
     copy = tmp_path / "single_q.py"
     copy.write_text(Path(real(k.act.py_func)).read_text() + "\n# changed\n")
     monkeypatch.setattr(fused.inspect, "getfile", lambda f: str(copy) if f is k.act.py_func else real(f))
-    assert fused._source(k)[1] != before
+    assert fused._source(k, 7)[1] != before
 
 
 def test_a_given_cache_dir_gets_the_version_folder_once(tmp_path):

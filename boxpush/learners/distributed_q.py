@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..fused import Kernels
+from ..fused import Kernels, kernel
 from ..kernels import row_max, td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -60,13 +60,13 @@ def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
                     policy[row] = k
 
 
-@njit(cache=True, nogil=True)
+@kernel
 def fused_act(s, active, u, out, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
     """`DistributedQ.act` in the fused loop (`fused.Kernels`)."""
     _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
     """`DistributedQ.update` in the fused loop."""
     _learn(rows, policy, base, s, a, r, s2, terminal, active, beta)

@@ -17,10 +17,10 @@ import math
 from numba import njit
 
 from .. import kernels
-from ..fused import Kernels
+from ..fused import Kernels, kernel
 from ..kernels import td_target
 from ..registry import register_learner
-from .single_q import SingleQ, fused_act
+from .single_q import SingleQ
 
 
 @njit(cache=True, nogil=True)
@@ -36,7 +36,13 @@ def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
             rows[row, k] += (alpha if delta >= 0.0 else decrease) * delta
 
 
-@njit(cache=True, nogil=True)
+@kernel
+def fused_act(s, active, u, out, rows, base, tau, alpha, decrease, beta, decay, floor):
+    """`HystereticQ.act` in the fused loop (`fused.Kernels`): single-agent Q's Boltzmann draw."""
+    kernels.single_act(rows, base, s, tau, u, active, out)
+
+
+@kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, alpha, decrease, beta, decay, floor):
     """`HystereticQ.update` in the fused loop (`fused.Kernels`): the hysteretic update, then τ decays."""
     _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta)
@@ -44,7 +50,6 @@ def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, alpha, decrea
 
 
 KERNELS = Kernels(fused_act, fused_learn)
-"""Single-agent Q's Boltzmann draw (`single_q.fused_act`), the hysteretic update."""
 
 
 @register_learner("hysteretic")

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..fused import Kernels
+from ..fused import Kernels, kernel
 from ..kernels import td_target
 from ..registry import register_learner
 from ..state import N_STATES
@@ -135,13 +135,13 @@ def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, the
             temps[row, k] = decay * ((1.0 - fold) * t + fold * next_temp)
 
 
-@njit(cache=True, nogil=True)
-def fused_act(s, active, u, out, rows, temps, base, min_temp, omega, greedy_only, *rest):
+@kernel
+def fused_act(s, active, u, out, rows, temps, base, min_temp, omega, greedy_only, alpha, beta, theta, decay, tau):
     """`LenientQ.act` in the fused loop (`fused.Kernels`)."""
     _act(rows, temps, base, s, u, min_temp, omega, greedy_only, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, temps, base, min_temp, omega, greedy_only, alpha, beta,
                 theta, decay, tau):
     """`LenientQ.update` in the fused loop, with its own column of draws for the lenience test."""

@@ -11,23 +11,22 @@ Arrays: q (B, n, 8192, 6), tau (B,).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .. import kernels
-from ..fused import Kernels
+from ..fused import Kernels, kernel
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
 from .base import TabularLearner, per_robot_table_bytes, random_tie_argmax
 
 
-@njit(cache=True, nogil=True)
-def fused_act(s, active, u, out, rows, base, tau, *rest):
+@kernel
+def fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor):
     """`SingleQ.act` in the fused loop (`fused.Kernels`): every robot's Boltzmann draw."""
     kernels.single_act(rows, base, s, tau, u, active, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor):
     """`SingleQ.update` in the fused loop: the Q update, then τ decays."""
     kernels.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)

@@ -17,25 +17,24 @@ stay equal, which is what licenses the sharing. Arrays: q (B, copies, 8192, 6^n)
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .. import kernels
-from ..fused import Kernels
+from ..fused import Kernels, kernel
 from ..registry import register_learner
 from ..state import N_STATES
 from ..world import N_ACTIONS
 from .base import TabularLearner, joint_actions
 
 
-@njit(cache=True, nogil=True)
+@kernel
 def fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
-              *rest):
+              cols, epsilon, beta):
     """`TeamQ.act` in the fused loop (`fused.Kernels`): the greedy joint action or GLIE's random one."""
     tie_u = u[:, out.shape[1]] if random_ties else no_tie
     kernels.team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, out)
 
 
-@njit(cache=True, nogil=True)
+@kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
                 random_ties, no_tie, cols, epsilon, beta):
     """`TeamQ.update` in the fused loop: the update of the executed joint action."""
