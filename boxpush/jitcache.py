@@ -114,9 +114,11 @@ CACHE = FOLDER is not None
 """Whether the compiled kernels are cached (a writable folder was found)."""
 
 
-def njit(function):
+def njit(function=None, **options):
     """The decorator of every compiled function of the package: ``numba.njit(cache=CACHE,
-    nogil=True)``; numba is imported by the first module that compiles, not by ``import boxpush``."""
+    nogil=True, **options)`` (``@njit``, or ``njit(inline="always")`` for a decorator with
+    options); numba is imported by the first module that compiles, not by ``import boxpush``."""
     import numba
 
-    return numba.njit(cache=CACHE, nogil=True)(function)
+    decorate = numba.njit(cache=CACHE, nogil=True, **options)
+    return decorate if function is None else decorate(function)
