@@ -17,9 +17,10 @@ import io
 import json
 import math
 import os
+import signal
 import tempfile
 import zipfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +61,20 @@ class FileFormatError(ValueError):
 # --------------------------------------------------------------------------- atomic writes
 
 
+def _temporary(path: Path) -> tuple[int, str]:
+    """A new hidden temporary file ``.NAME.*.tmp`` beside `path`, with the usual mode: (fd, name)."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
+    except BaseException:
+        os.close(fd)
+        os.unlink(tmp)
+        raise
+    return fd, tmp
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[io.IOBase]:
     """Open a temporary file beside `path`; on success fsync it and rename it onto `path`.
@@ -78,11 +93,8 @@ def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[io.IOBase]:
     if mode not in ("wb", "w"):
         raise ValueError(f"atomic_write mode must be 'wb' or 'w', got {mode!r}")
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = _temporary(path)
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         kw = {"encoding": "utf-8", "newline": ""} if mode == "w" else {}
         with os.fdopen(fd, mode, **kw) as f:
             fd = -1  # the file object owns it now
@@ -99,6 +111,65 @@ def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[io.IOBase]:
     _fsync_dir(path.parent)
 
 
+@contextlib.contextmanager
+def stops_held() -> Iterator[None]:
+    """SIGINT and SIGTERM wait for the end of the block (blocked in this thread), so a group of
+    renames is never cut in half by a stop."""
+    stops = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, stops)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def write_together(files: Sequence[tuple[str | Path, str]]) -> None:
+    """Write text files as one change, so that no old file is touched until every new one is complete.
+
+    Each (path, text) goes to a temporary file beside its path (flushed and fsync'ed); only
+    when all are written are they renamed onto their names, in the order given, with SIGINT
+    and SIGTERM held off (`stops_held`). If a rename fails, the files already replaced are
+    put back (from hard links kept of the old ones). A failure before the renames (a full
+    disk, a failing write) leaves every old file as it was and no temporary behind.
+    """
+    files = [(Path(p), text) for p, text in files]
+    tmps: list[str] = []
+    backups: list[str | None] = []
+    try:
+        for path, text in files:
+            fd, tmp = _temporary(path)
+            tmps.append(tmp)
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+                f.write(text)
+                f.flush()
+                os.fsync(f.fileno())
+        with stops_held():
+            done: list[Path] = []
+            try:
+                for (path, _), tmp in zip(files, tmps):
+                    backups.append(None)
+                    if os.path.lexists(path):
+                        with contextlib.suppress(OSError):  # (no hard links here: no way back either)
+                            os.link(path, tmp + ".old", follow_symlinks=False)
+                            backups[-1] = tmp + ".old"
+                    os.replace(tmp, path)
+                    done.append(path)
+            except BaseException:
+                for path, backup in zip(done, backups):
+                    with contextlib.suppress(OSError):
+                        if backup is None:
+                            os.unlink(path)
+                        else:
+                            os.replace(backup, path)
+                raise
+    finally:
+        for name in tmps + [b for b in backups if b]:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(name)
+    for parent in dict.fromkeys(path.parent for path, _ in files):
+        _fsync_dir(parent)
+
+
 def _fsync_dir(directory: Path) -> None:
     """Make a rename durable (POSIX); a no-op where folders cannot be opened."""
     try:
@@ -113,9 +184,14 @@ def _fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
+def json_text(data) -> str:
+    """`data` as the indented JSON text `write_json` writes."""
+    return json.dumps(data, indent=2, sort_keys=False) + "\n"
+
+
 def write_json(path: str | Path, data) -> None:
     """Write `data` as indented JSON, atomically."""
-    text = json.dumps(data, indent=2, sort_keys=False) + "\n"
+    text = json_text(data)
     with atomic_write(path, "w") as f:
         f.write(text)
 

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shlex
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 from tqdm import tqdm
@@ -21,6 +22,8 @@ from .cli_support import (
     _one_line,
     _one_seed,
     _out_folder,
+    _stopped,
+    _StopSignals,
     _versions,
 )
 from .config import (
@@ -37,7 +40,7 @@ from .files import (
     save_log,
     write_json,
 )
-from .runfolder import Staging, locked, output_dir, output_file
+from .runfolder import Staging, locked, locked_file, output_dir, output_file
 from .safeio import InputError, clip, loads, short
 
 # --------------------------------------------------------------------------- evaluate, render
@@ -79,6 +82,14 @@ def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
 def cmd_render(args, argv: Sequence[str], prog: str) -> int:
     """``render``: one round as an animation, via `boxpush.rendering.render_round`."""
     out = output_file(args.out, args.force)
+    if out.suffix.lower() != ".gif":
+        raise CliError(f"--out {short(args.out)}: render writes an animated GIF only; give a name ending in .gif")
+    with locked_file(out):
+        output_file(args.out, args.force)  # again, now that no other command can be writing it
+        return _render_locked(args, out)
+
+
+def _render_locked(args, out: Path) -> int:
     tables = load_tables(args.tables)
     if args.team >= len(tables.q):
         raise CliError(f"--team {args.team}: {args.tables} holds {len(tables.q)} team(s)")
@@ -134,7 +145,8 @@ def _grid(items: Sequence[str], base: Config, args=None) -> dict[str, list]:
 
 
 def _check_scheduler(address: str) -> None:
-    """Refuse a Dask scheduler address that is malformed or does not answer within 5 s."""
+    """Refuse a Dask scheduler address that is malformed, refuses connections, or does not
+    complete distributed's handshake within `sweep.scheduler_timeout` (silence or garbage)."""
     import socket
     from urllib.parse import urlsplit
 
@@ -152,28 +164,58 @@ def _check_scheduler(address: str) -> None:
     except ImportError:
         raise CliError("--scheduler needs the optional dependency distributed (pip install boxpush[cluster])") \
             from None
-    try:
-        socket.create_connection((host, port), timeout=5).close()
+    from .sweep import ClusterError, check_scheduler, scheduler_timeout
+
+    timeout = scheduler_timeout()
+    try:  # a refused connection at once (distributed's connect would retry it until the time limit)
+        socket.create_connection((host, port), timeout=timeout).close()
     except OSError as e:
-        raise CliError(f"--scheduler {address}: no Dask scheduler answers there within 5 s "
+        raise CliError(f"--scheduler {address}: no Dask scheduler answers there within {timeout:g} s "
                        f"({e.strerror or type(e).__name__})") from None
+    try:
+        check_scheduler(address, timeout)
+    except ClusterError as e:
+        raise CliError(f"--scheduler {e}") from None
 
 
-def _results_folder(args, names: Sequence[str]) -> Path | None:
-    """--out as a folder (or creatable) that does not already hold any of `names`, unless --force."""
-    if args.out is None:
-        return None
-    out = output_dir(args.out)
-    held = [n for n in names if (out / n).exists()]
-    if held and not args.force:
+@contextlib.contextmanager
+def _cluster_errors() -> Iterator[None]:
+    """A Dask scheduler that goes away or stops answering during the run: one line, exit 2."""
+    from .sweep import ClusterError
+
+    try:
+        yield
+    except ClusterError as e:
+        raise CliError(f"--scheduler {e}; what finished is kept in the results cache") from None
+
+
+def _results_folder(args) -> Path | None:
+    """--out as a folder (or creatable); what it holds is checked once it is locked (`_refuse_held`)."""
+    return None if args.out is None else output_dir(args.out)
+
+
+def _refuse_held(out: Path | None, names: Sequence[str], force: bool) -> None:
+    """Refuse an --out that already holds any of `names`, unless `force`."""
+    held = [n for n in names if out is not None and (out / n).exists()]
+    if held and not force:
         raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
-    return out
+
+
+@contextlib.contextmanager
+def _locked_out(out: Path | None, names: Sequence[str], force: bool) -> Iterator[None]:
+    """Lock --out for the command's life (a second command on it is refused at once), then refuse
+    what it holds without --force; nothing to lock without --out."""
+    if out is None:
+        yield
+        return
+    with locked(out):
+        _refuse_held(out, names, force)
+        yield
 
 
 def _sweep_targets(args) -> tuple[Path | None, Path]:
-    """--out and --cache checked before any work: folders (or creatable), --out not overwritten
-    without --force."""
-    out = _results_folder(args, ("train.csv", "test.csv"))
+    """--out and --cache checked before any work: folders (or creatable), the cache writable."""
+    out = _results_folder(args)
     from .cache import DEFAULT_CACHE
 
     cache = output_dir(args.cache, "--cache") if args.cache is not None else DEFAULT_CACHE
@@ -199,34 +241,41 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
         _check_scheduler(args.scheduler)
     jobs = make_jobs(args.algo, args.seed, args.rounds, grid, seeds_per_job=args.seeds_per_job,
                      test_rounds=args.test_rounds, test_before=args.test_before)
-    bar = tqdm(total=len(jobs), unit="job", disable=not sys.stderr.isatty(), desc="sweep")
-    lines = []
+    with _locked_out(out, ("train.csv", "test.csv"), args.force):
+        bar = tqdm(total=len(jobs), unit="job", disable=not sys.stderr.isatty(), desc="sweep")
+        lines = []
+        kept = {"cached", "ran", "retried"}
 
-    def done(job, how):
-        bar.update(1)
-        lines.append(f"{how}: {job.algo} seeds {list(job.seeds)} {dict(job.overrides)}")
+        def done(job, how):
+            bar.update(1)
+            lines.append(f"{how}: {job.algo} seeds {list(job.seeds)} {dict(job.overrides)}")
 
-    try:
-        res = run_sweep(jobs, base=base, cache=cache, workers=args.workers, scheduler=args.scheduler,
-                        on_done=done)
-    except SweepError as e:
-        job, err = next(iter(e.failures.items()))
-        raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)} "
-                       f"{dict(job.overrides)}: {type(err).__name__}: {clip(err)}; "
-                       "the other jobs are in the cache") from None
-    finally:
-        bar.close()
-    for line in lines:
-        print(line, file=sys.stderr)
-    keys = ["algo", *grid]
-    summary = res["train"].groupby(keys, sort=False).agg(rounds=("round", "size"), success=("success", "mean"),
-                                                          steps=("steps", "mean"))
-    if "test" in res:
-        t = res["test"].groupby([*keys, "after"], sort=False)["steps"].mean().unstack("after")
-        summary = summary.join(t.rename(columns={False: "test_steps_before", True: "test_steps_after"}))
-    print(summary.to_string())
-    if out is not None:
-        with locked(out):
+        try:
+            with _StopSignals(), _cluster_errors():
+                res = run_sweep(jobs, base=base, cache=cache, workers=args.workers, scheduler=args.scheduler,
+                                on_done=done)
+        except SweepError as e:
+            job, err = next(iter(e.failures.items()))
+            raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)} "
+                           f"{dict(job.overrides)}: {type(err).__name__}: {clip(err)}; "
+                           "the other jobs are in the cache") from None
+        except KeyboardInterrupt as e:
+            bar.close()
+            n = sum(line.split(":", 1)[0] in kept for line in lines)
+            return _stopped(prog, e, f"{n} finished job(s) kept in {cache}, {len(jobs) - n} not run; "
+                            "the same command goes on from them")
+        finally:
+            bar.close()
+        for line in lines:
+            print(line, file=sys.stderr)
+        keys = ["algo", *grid]
+        summary = res["train"].groupby(keys, sort=False).agg(rounds=("round", "size"),
+                                                              success=("success", "mean"), steps=("steps", "mean"))
+        if "test" in res:
+            t = res["test"].groupby([*keys, "after"], sort=False)["steps"].mean().unstack("after")
+            summary = summary.join(t.rename(columns={False: "test_steps_before", True: "test_steps_after"}))
+        print(summary.to_string())
+        if out is not None:
             for name, df in res.items():
                 with atomic_write(out / f"{name}.csv", "w") as f:
                     df.to_csv(f, index=False)
@@ -239,12 +288,18 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
 
     if args.scheduler:
         _check_scheduler(args.scheduler)
+    from .cache import default_cache
+
     try:
-        run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse)
+        with _StopSignals(), _cluster_errors():
+            run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse)
     except SweepError as e:
         job, err = next(iter(e.failures.items()))
         raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)}: "
                        f"{type(err).__name__}: {clip(err)}") from None
+    except KeyboardInterrupt as e:
+        return _stopped(prog, e, f"the finished jobs are kept in {default_cache(args.scale)} (the lines above "
+                        "say which); the same command goes on from them")
     return 0
 
 
@@ -280,19 +335,34 @@ def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
     """``verdict``: the pre-registered verdict of the multiverse (`boxpush.multiverse`) from the
     results cache (computing what is missing with --compute): the headline world, the
     robustness table and the verdict counts per decision."""
+    out = _results_folder(args)
+    if args.scheduler:
+        _check_scheduler(args.scheduler)
+    with _locked_out(out, VERDICT_FILES, args.force):
+        return _verdict_locked(args, prog, out)
+
+
+def _verdict_locked(args, prog: str, out: Path | None) -> int:
     import pandas as pd
 
     from . import multiverse as M
+    from .cache import default_cache
     from .multiverse_figures import verdict_counts
     from .schedule import Progress
+    from .tablestore import tables_dir
 
-    out = _results_folder(args, VERDICT_FILES)
-    if args.scheduler:
-        _check_scheduler(args.scheduler)
     decisions = _verdict_decisions(args)
     progress = Progress(sys.stderr, describe=M.describe_piece) if args.compute else None
-    log = M.run_multiverse(args.scale, decisions=decisions, workers=args.workers if args.compute else 0,
-                           scheduler=args.scheduler, progress=progress)
+    try:
+        with _StopSignals(), _cluster_errors():
+            log = M.run_multiverse(args.scale, decisions=decisions, workers=args.workers if args.compute else 0,
+                                   scheduler=args.scheduler if args.compute else None, progress=progress)
+    except KeyboardInterrupt as e:
+        if progress is None or not progress.total:
+            return _stopped(prog, e, "stopped before any piece ran")
+        kept = progress.total - len(progress.left)
+        return _stopped(prog, e, f"{kept} finished piece(s) of {progress.total} kept in {default_cache(args.scale)} "
+                        f"(tables in {tables_dir()}), {len(progress.left)} not run; the same command goes on from them")
     judged = M.verdicts(log)
     table = M.robustness_table(judged, args.metric)
     head = M.headline(judged)
@@ -307,8 +377,7 @@ def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
     for _, r in table.iterrows():
         print(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")
     if out is not None:
-        with locked(out):
-            for name, df in zip(VERDICT_FILES, (judged, table)):
-                with atomic_write(out / name, "w") as f:
-                    df.to_csv(f, index=False)
+        for name, df in zip(VERDICT_FILES, (judged, table)):
+            with atomic_write(out / name, "w") as f:
+                df.to_csv(f, index=False)
     return 0

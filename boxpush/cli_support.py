@@ -163,6 +163,13 @@ class _Stopped(KeyboardInterrupt):
         self.signum = signum
 
 
+def _stopped(prog: str, e: BaseException, kept: str) -> int:
+    """Say in one line which signal stopped a command and what it kept; the exit status (130, 143)."""
+    signum = getattr(e, "signum", signal.SIGINT)
+    print(f"{prog}: stopped by {signal.Signals(signum).name}: {kept}", file=sys.stderr)
+    return 128 + signum
+
+
 class _StopSignals:
     """While installed, SIGINT and SIGTERM raise `_Stopped`, except inside `hold()`: a signal
     that arrives there waits for the end of the block, so a file being saved is finished.

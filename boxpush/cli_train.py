@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import shlex
-import signal
 import sys
 import time
 from collections.abc import Sequence
@@ -20,6 +19,7 @@ from .cli_support import (
     _clear_stale_temporaries,
     _one_line,
     _out_folder,
+    _stopped,
     _StopSignals,
     _versions,
 )
@@ -210,10 +210,8 @@ def _train_locked(args, out: Path, algo, config: Config, command_line: str, prog
     except KeyboardInterrupt as e:
         if not saved["finished"]:  # (a stop that came while the results were saved is too late)
             bar.close()
-            signum = getattr(e, "signum", signal.SIGINT)
-            print(f"{prog}: stopped by {signal.Signals(signum).name}: checkpoint at round {saved['rounds']} of "
-                  f"{trainer.rounds} in {work}; continue with --resume", file=sys.stderr)
-            return 128 + signum
+            return _stopped(prog, e, f"checkpoint at round {saved['rounds']} of {trainer.rounds} in {work}; "
+                            "continue with --resume")
     finally:
         bar.close()
     rate = res.log.success.mean()

@@ -53,8 +53,10 @@ from .archives import (
     _version,
     _why,
     _write_npz,
-    atomic_write,
-    write_json,
+    atomic_write,  # noqa: F401 - re-exported (the command line writes with it)
+    json_text,
+    write_json,  # noqa: F401 - re-exported
+    write_together,
 )
 from .config import FLOAT_RANGES, INT_RANGES, Config, ConfigError, check_seeds
 from .registry import get_learner, is_learner, learner_names
@@ -245,6 +247,17 @@ def load_config(path: str | Path) -> Config:
 # --------------------------------------------------------------------------- logs
 
 
+def _log_dtype_problem(dtype) -> str | None:
+    """Why a log column cannot have `dtype`, or None: logs hold booleans, integers and
+    float32/float64 (each value written as text that reads back exactly; a narrower float
+    would round what it reads, so a sidecar naming one is refused)."""
+    if not isinstance(dtype, np.dtype) or dtype.shape != () or dtype.kind not in "biuf":
+        return f"dtype {short(str(dtype))} is not a number or boolean"
+    if dtype.kind == "f" and dtype.itemsize not in (4, 8):
+        return f"dtype {dtype} is not float32 or float64 (it would round the values)"
+    return None
+
+
 def _format_column(values: np.ndarray) -> list[str]:
     kind = values.dtype.kind
     if kind == "b":
@@ -295,25 +308,39 @@ def save_log(path: str | Path, log: pd.DataFrame, *, config: Config | None = Non
     """
     if not all(isinstance(c, str) for c in log.columns) or log.columns.has_duplicates:
         raise ValueError("log columns must be distinct strings")
+    for c in log.columns:
+        why = _log_dtype_problem(log[c].dtype)
+        if why:
+            raise ValueError(f"log column {c!r}: {why}")
+    if info is not None and not isinstance(info, Mapping):
+        raise ValueError(f"info = {short(info)} is invalid: must be a mapping of JSON-ready facts")
     body = _log_body(log)
     meta = {"format": LOG_FORMAT, "format_version": LOG_VERSION, "boxpush_version": _version(),
             "csv": Path(path).name, "config": None if config is None else config.to_dict(),
-            "seeds": None if seeds is None else [int(s) for s in seeds],
+            "seeds": None if seeds is None else list(check_seeds(seeds)),  # ints, never coerced
             "info": dict(info or {}),
             "columns": [[c, log[c].dtype.str] for c in log.columns], "rows": len(log),
             "sha256": hashlib.sha256(body.encode()).hexdigest()}
-    with atomic_write(path, "w") as f:
-        f.write(body)
-    write_json(log_metadata_path(path), meta)  # after the CSV: a crash between is a checksum mismatch
+    try:
+        text = json_text(meta)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"the log's metadata is not JSON-ready ({clip(e)}); info must hold JSON values") from None
+    # the sidecar first: until the CSV is renamed too, a format-1 log (its metadata inside) still reads as before
+    write_together([(log_metadata_path(path), text), (path, body)])
 
 
 def convert_log(path: str | Path) -> Path:
     """Rewrite a log of an older format version (1: a ``# {json}`` first line) as the current
-    one (plain CSV + ``NAME.json``), keeping every value and the metadata; returns `path`."""
+    one (plain CSV + ``NAME.json``), keeping every value and the metadata; returns `path`.
+
+    The old file is replaced only once the new CSV and its sidecar are both written
+    (`archives.write_together`); metadata that `save_log` would not write (a config that is
+    not valid, seeds that are not integers, an info that is not an object) is refused."""
     path = Path(path)
     meta, _ = _read_log_text(path)
     log = load_log(path)
-    config = Config.from_dict(meta["config"]) if meta.get("config") else None
+    bad = lambda why: FileFormatError(f"{path}: cannot convert: {why}")
+    config = _config_from_meta(meta["config"], bad) if meta.get("config") is not None else None
     save_log(path, log, config=config, seeds=meta.get("seeds"), info=meta.get("info"))
     return path
 
@@ -351,6 +378,10 @@ def _read_log_text(path: Path) -> tuple[dict, str]:
     version = meta.get("format_version")
     if not isinstance(version, int) or not 1 <= version <= LOG_VERSION:
         raise bad(f"format version {short(version)} is not one this boxpush reads (1 to {LOG_VERSION})")
+    if meta.get("seeds") is not None:
+        _seeds_from_meta(meta["seeds"], bad)  # integers, never coerced ([1.5, "7"] is not [1, 7])
+    if meta.get("info") is not None and not isinstance(meta["info"], dict):
+        raise bad(f"its info {short(meta['info'])} is not a JSON object")
     if hashlib.sha256(body.encode()).hexdigest() != meta.get("sha256"):
         raise bad("the rows do not match their checksum (the file is cut short, damaged or edited)")
     return meta, body
@@ -376,6 +407,10 @@ def load_log(path: str | Path) -> pd.DataFrame:
         columns = {str(name): np.dtype(dtype) for name, dtype in meta.get("columns")}
     except (TypeError, ValueError) as e:
         raise bad(f"its metadata columns are malformed ({_why(e)})") from None
+    for name, dtype in columns.items():
+        why = _log_dtype_problem(dtype)
+        if why:
+            raise bad(f"column {short(name)}: {why}")
     rows = list(csv.reader(io.StringIO(body)))
     if not rows or rows[0] != list(columns):
         raise bad(f"its header row {rows[0] if rows else []} does not match the metadata columns")

@@ -304,7 +304,8 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
         work += [("train", j)] if j in untrained else []
         work += [("test", u) for u in todo_units if u.job == j]
     folders = (str(store.folder), str(cache.folder))
-    pool, close, slots = (None, None, 1) if workers == 0 and not scheduler else _executor(scheduler, workers)
+    pool = None if workers == 0 and not scheduler else _executor(scheduler, workers)
+    slots = pool.slots if pool is not None else 1
     if progress is not None:
         steps = schedule.StepsPerRound.from_cache(cache.folder)
         pieces = [("train", j) for j in jobs] + [("test", u) for u in owner.values()]
@@ -327,7 +328,7 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
                 else:
                     fut = pool.submit(_timed, fn, pick[1], base, *folders)
                 running[fut] = pick
-            finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            finished = pool.wait(running) if pool is not None else cf.wait(running)[0]
             for fut in finished:
                 kind, item = piece = running.pop(fut)
                 out, timing = fut.result()
@@ -344,8 +345,8 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
                             f"learn={item.learn} {'after' if item.after else 'before'}")
         interrupted = False
     finally:
-        if close:
-            close(interrupted)
+        if pool is not None:
+            pool.close(interrupted)
     if progress is not None:
         progress.finish()
     parts = []

@@ -33,6 +33,9 @@ FIGURE_INCHES = (7.6, 6.4)  # width, height: arena (950x700) plus a strip for th
 ROBOT_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e")
 SECTOR_FILL = "#ffbf00"  # occupied sectors of the detection circle
 RENDER_FPS = 10  # frames per second of an animated round (the env's metadata says the same)
+MAX_FRAMES = 1000
+"""Most frames `render_round` may draw: they are held in memory until the GIF is written
+(0.75 MB each at 72 dpi, so 0.75 GB at most); a round that could need more is refused up front."""
 
 
 def box_corners(config: Config, box_xy, box_angle) -> np.ndarray:
@@ -269,7 +272,8 @@ def render_round(
     seed : int
         Seed of the robots' random streams (the ``seed`` of `evaluate`).
     every : int
-        Draw every this many steps; the first and the last frame are always drawn.
+        Draw every this many steps; the first and the last frame are always drawn. At most
+        `MAX_FRAMES` frames: ``max_steps // every + 2`` must not exceed it.
     max_steps : int, optional
         Step limit of the round (default ``config.max_steps``).
     learn : bool
@@ -298,6 +302,18 @@ def render_round(
         config = config.replace(max_steps=max_steps)
     scene = scene if scene is not None else fig6_map()
     scene.check(config)
+    frames_max = config.max_steps // every + 2  # step 0, every every-th step, the last
+    if frames_max > MAX_FRAMES:
+        raise ValueError(f"every = {every} with max_steps = {config.max_steps} may draw {frames_max:,} frames, "
+                         f"more than the {MAX_FRAMES:,} held in memory at most (rendering.MAX_FRAMES); use every >= "
+                         f"{-(-config.max_steps // (MAX_FRAMES - 2)):,} or fewer steps")
+    from .safeio import InputError, check_memory
+
+    width, height = FIGURE_INCHES
+    try:
+        check_memory(frames_max * round(width * dpi) * round(height * dpi) * 3, f"{frames_max:,} frames at {dpi} dpi")
+    except InputError as e:
+        raise ValueError(str(e)) from None
     if not 0 <= team < len(tables):
         raise ValueError(f"team = {team} is invalid: the tables hold teams 0..{len(tables) - 1}")
     keys = [[seed, team, 0]]

@@ -5,7 +5,8 @@
 * `locked` holds an exclusive ``fcntl.flock`` on the folder DIR itself for the life of a
   command, so a second process aimed at the same folder is refused at once with a clear
   line instead of both writing into it. The kernel drops the lock when the process ends,
-  however it ends (nothing stale is left to clean up).
+  however it ends (nothing stale is left to clean up). `locked_file` does the same for a
+  single output file (``render --out FILE.gif``), on a hidden ``.FILE.gif.lock`` beside it.
 * `Staging` is how ``--force`` keeps the old results until the new ones are complete: the
   new files are written into ``DIR/.boxpush-new/`` and `Staging.swap_in` renames them over
   the old ones (each rename atomic, same file system) and only then removes the old files
@@ -19,12 +20,11 @@ import contextlib
 import errno
 import os
 import shutil
-import signal
 import stat
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from .archives import _fsync_dir
+from .archives import _fsync_dir, stops_held
 
 LOCK_NAME = ".boxpush.lock"
 STAGING_NAME = ".boxpush-new"
@@ -82,8 +82,9 @@ def _try_lock(fd: int, out: Path, what: Path) -> None:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError as e:
         if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-            raise FolderError(f"{out}: another boxpush process is using this folder (it holds the lock on "
-                              f"{what}); wait for it to end or use another folder") from None
+            kind = "folder" if out == what or what.parent == out else "file"
+            raise FolderError(f"{out}: another boxpush process is using this {kind} (it holds the lock on "
+                              f"{what}); wait for it to end or use another {kind}") from None
         raise
 
 
@@ -131,6 +132,36 @@ def locked(out: Path) -> Iterator[bool]:
             os.close(fd)  # releases the lock
 
 
+@contextlib.contextmanager
+def locked_file(path: Path) -> Iterator[None]:
+    """Hold an exclusive lock on the output file `path` for the block: a ``flock`` on the hidden
+    ``.NAME.lock`` beside it (the file itself is replaced by a rename, so its own inode cannot
+    carry the lock). Refuses (`FolderError`) if another process holds it. The lock file is
+    removed at the end; a process that opened it just before is sent round again (the inode
+    it locked is no longer the one under the name)."""
+    lock = path.with_name(f".{path.name}.lock")
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        except OSError as e:
+            raise FolderError(f"{path}: cannot be locked ({e.strerror or type(e).__name__})") from None
+        try:
+            _try_lock(fd, path, lock)
+            with contextlib.suppress(FileNotFoundError):
+                if os.stat(lock, follow_symlinks=False).st_ino == os.fstat(fd).st_ino:
+                    break
+        except BaseException:
+            os.close(fd)
+            raise
+        os.close(fd)
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock)
+        os.close(fd)  # releases the lock
+
+
 class Staging:
     """``DIR/.boxpush-new``: where a ``--force`` run writes until its results are complete."""
 
@@ -154,16 +185,12 @@ class Staging:
         """Rename the staged `names` over the old files, then remove the old `stale` ones not staged.
 
         SIGINT and SIGTERM wait for the end of the swap, so a stop never leaves half of it."""
-        stops = {signal.SIGINT, signal.SIGTERM}
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, stops)
-        try:
+        with stops_held():
             for n in names:
                 os.replace(self.dir / n, self.out / n)
             for n in stale:
                 if n not in names:
                     with contextlib.suppress(FileNotFoundError):
                         (self.out / n).unlink()
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
         self.discard()
         _fsync_dir(self.out)
