@@ -10,6 +10,7 @@ import errno
 import hashlib
 import json
 import os
+import re
 import signal
 import socketserver
 import struct
@@ -96,6 +97,11 @@ def stopped_at_the_end(proc: subprocess.Popen):
                 k.kill()
         proc.kill()
         proc.communicate()
+
+
+def stop_lines(err: str) -> list[str]:
+    """The lines of stderr that are not progress (piped, `sweep` prints its plan and a line per job)."""
+    return [line for line in err.splitlines() if not re.match(r"(\[\d+/\d+\] |\d+ jobs: |done in )", line)]
 
 
 def stop(proc: subprocess.Popen, signum: int, workers) -> str:
@@ -201,7 +207,7 @@ def test_sigterm_during_sweep_ends_every_worker_and_says_what_was_kept(tmp_path)
     with long_sweep(tmp_path) as (proc, workers):
         err = stop(proc, signal.SIGTERM, workers)
         assert proc.returncode == 143, err
-        assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+        assert stop_lines(err) == [err.splitlines()[-1]] and "Traceback" not in err, err  # after a line per job
         assert f"stopped by SIGTERM: 1 finished job(s) kept in {tmp_path / 'cache'}, 1 not run" in err, err
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 2  # the finished job stays cached
 
@@ -218,7 +224,8 @@ def test_a_second_command_on_a_running_sweeps_out_is_refused_and_sigint_ends_the
         assert proc.poll() is None
         err = stop(proc, signal.SIGINT, workers)
         assert proc.returncode == 130, err
-        assert len(err.splitlines()) == 1 and "1 finished job(s) kept in" in err and "nothing was written" not in err
+        assert stop_lines(err) == [err.splitlines()[-1]] and "Traceback" not in err, err
+        assert "1 finished job(s) kept in" in err and "nothing was written" not in err
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["notes.txt"]
 
 
