@@ -54,7 +54,7 @@ from IPython.display import display
 from boxpush import Config, load_map, multiverse, train
 from boxpush import figures as F
 from boxpush import multiverse_figures as MF
-from boxpush.verdict import Rules
+from boxpush.verdict import OUTCOMES, Rules
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 rules = Rules()
@@ -104,7 +104,7 @@ MF.headline_table(head, rules)
 
 # %% tags=["hide-input"]
 robust = multiverse.robustness_table(judged, "steps")
-display(F.table(robust[["claim", "paper", "holds", "partly", "not", "inconclusive", "worlds"]]))
+display(F.table(robust[["claim", "paper", *OUTCOMES, "worlds"]]))
 display(F.table(robust[["claim", "hinges on", "verdict moves with"]].replace("; ", "\n", regex=True)))
 
 # %% [markdown]
