@@ -554,7 +554,7 @@ def is_number(v) -> bool:
 def as_int(v) -> int | None:
     """`v` as an int if it is an integer, not a bool: a Python int, a NumPy integer or a 0-d
     integer array (what ``operator.index`` takes); None for anything else (a float such as
-    2.7 or 3.0, a string such as "3", a bool or numpy.bool_, None).
+    2.7 or 3.0, a string such as "3", a bool or ``numpy.bool_``, None).
 
     The one "integer but not bool" test of the package (`is_int`): bool is a subclass of
     int, so ``isinstance(v, int)`` alone lets True through as 1."""
