@@ -197,7 +197,7 @@ def dask_pair(tmp_path):
         for p in procs[::-1]:
             os.killpg(p.pid, signal.SIGTERM)
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=HANG)  # dask's processes end at once on SIGTERM; the guard only bounds a hang
             except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
