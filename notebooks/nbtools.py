@@ -35,6 +35,9 @@ from pathlib import Path
 import nbformat
 
 TIMING = ("start_time", "end_time", "duration", "input_path", "output_path")
+START_TIMEOUT = 1800
+"""Seconds a kernel may take to start: a guard against a hang, not a time limit (papermill's
+default, 60 s, was reached once by a kernel that never answered; a loaded machine needs more)."""
 
 
 def execute(notebook: str, executed: str, cwd: str, scale: str, figures_dir: str, *extra: str) -> None:
@@ -53,10 +56,13 @@ def execute(notebook: str, executed: str, cwd: str, scale: str, figures_dir: str
     # shutdown message then logs "KeyboardInterrupt caught in kernel" at ERROR level, a race
     # that says nothing about the notebook. The kernel's own log is therefore kept to CRITICAL:
     # an error in a cell still fails the run (papermill raises it, with the cell's traceback).
-    papermill.execute_notebook(notebook, executed, parameters=params,
-                               cwd=cwd, progress_bar=False, log_output=False,
-                               config=Config({"KernelManager": {"transport": "ipc"}}),
-                               extra_arguments=["--IPKernelApp.log_level=CRITICAL"])
+    # Each kernel's IPC sockets go in a folder of its own: two kernels started at once in one
+    # folder (`make -j2`) could pick the same socket files, and one then never answered.
+    with tempfile.TemporaryDirectory(prefix="boxpush-kernel-") as sockets:
+        config = Config({"KernelManager": {"transport": "ipc", "ip": os.path.join(sockets, "kernel")}})
+        papermill.execute_notebook(notebook, executed, parameters=params, cwd=cwd, progress_bar=False,
+                                   log_output=False, config=config, start_timeout=START_TIMEOUT,
+                                   extra_arguments=["--IPKernelApp.log_level=CRITICAL"])
 
 
 def finalize(executed: str, out: str) -> None:
