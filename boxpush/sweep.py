@@ -353,13 +353,19 @@ def _done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool
     return train_log is not None, train_log is not None and test is not None
 
 
+def _cache_state(jobs: Sequence[Job], base: Config, cache: ResultCache) -> tuple[dict, dict, dict]:
+    """Each job's entry key, training key and `_done` state (equal jobs once, in order)."""
+    keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
+    tkeys = {j: train_key(j, base) for j in jobs}
+    return keys, tkeys, {j: _done(cache, j, keys[j], tkeys[j]) for j in dict.fromkeys(jobs)}
+
+
 def uncached(jobs: Sequence[Job], *, base: Config | None = None,
              cache: ResultCache | str | None = None) -> list[Job]:
     """The jobs (each once, in order) whose results are not all in the cache: what `run_sweep` would run."""
-    base = base or Config()
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
-    return [j for j in dict.fromkeys(jobs)
-            if not _done(cache, j, entry_key(j.to_dict(), j.config(base).to_dict()), train_key(j, base))[1]]
+    _, _, state = _cache_state(jobs, base or Config(), cache)
+    return [j for j, (_, complete) in state.items() if not complete]
 
 
 def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | str | None = None,
@@ -379,9 +385,7 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     """
     base = base or Config()
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
-    keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
-    tkeys = {j: train_key(j, base) for j in jobs}
-    state = {j: _done(cache, j, keys[j], tkeys[j]) for j in dict.fromkeys(jobs)}
+    keys, tkeys, state = _cache_state(jobs, base, cache)
     todo = [j for j, (_, complete) in state.items() if not complete]  # equal jobs run once
     steps = schedule.StepsPerRound.from_cache(cache.folder) if todo else None
     costs = {j: schedule.job_cost(j, base, steps) for j in todo}
