@@ -85,3 +85,30 @@ def test_public_helpers_name_errors_and_lists_in_one_line():
     assert archives.error_text(KeyError()) == "KeyError"
     assert archives.name_list({"b", "a"}) == "a, b" and archives.name_list(()) == "nothing"
     assert archives.package_version() == __import__("boxpush").__version__
+
+
+def test_a_stop_inside_a_write_waits_for_the_file_to_be_complete(tmp_path):
+    """A SIGINT whose handler defers (`defer_stop`) inside `atomic_write` is raised again only after the rename."""
+    import signal
+
+    from boxpush.io.archives import atomic_write, defer_stop
+
+    seen = []
+
+    def handler(signum, frame):
+        if not defer_stop(signum):
+            seen.append((signum, (tmp_path / "f.txt").read_text()))
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        with atomic_write(tmp_path / "f.txt", "w") as f:
+            f.write("first half ")
+            signal.raise_signal(signal.SIGINT)  # blocked in this thread: waits for the block's end
+            f.write("second half")
+        for _ in range(100):  # the Python handler runs at the next bytecode boundary
+            if seen:
+                break
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert seen == [(signal.SIGINT, "first half second half")]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.txt"]

@@ -40,6 +40,7 @@ from ..io.safeio import clip
 from ..learners.registry import is_learner, learner_names
 from .support import (
     CliError,
+    InterruptNow,
     count_upto,
     one_line,
     parse_rounds,
@@ -243,15 +244,16 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     Every expected failure is one line on stderr, never a traceback.
     """
     where = "python -m boxpush"
+    interrupt = InterruptNow(where)
+    old_handler = signal.signal(signal.SIGINT, interrupt)  # (the early handler of __init__ ends here)
     try:
-        signal.signal(signal.SIGINT, signal.default_int_handler)  # (the early handler of __init__ ends here)
         argv = list(sys.argv[1:] if argv is None else argv)
         if prog is None:
             name = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else ""
             prog = "python -m boxpush" if name in ("__main__.py", "-c", "-m", "") else name
-        where = prog
+        where = interrupt.where = prog
         args = build_parser(prog).parse_args(argv)
-        where = f"{prog} {args.command}"
+        where = interrupt.where = f"{prog} {args.command}"
         return args.func(args, argv, where)
     except KeyboardInterrupt:
         print(f"{where}: interrupted; nothing was written", file=sys.stderr)
@@ -265,3 +267,5 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     except MemoryError:
         print(f"{where}: error: out of memory", file=sys.stderr)
         return 1
+    finally:
+        signal.signal(signal.SIGINT, old_handler)

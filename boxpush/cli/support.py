@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import os
 import platform
 import signal
 import sys
@@ -15,7 +16,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ..config import INT_RANGES, MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, load_map
-from ..io.archives import CHECKPOINT_NAME, package_version
+from ..io.archives import CHECKPOINT_NAME, defer_stop, package_version
 from ..io.safeio import InputError, loads, short
 
 RUN_FILE = "run.json"
@@ -189,13 +190,41 @@ def report_stop(prog: str, e: BaseException, kept: str) -> int:
     return 128 + signum
 
 
+class InterruptNow:
+    """SIGINT's handler while a command runs outside `StopSignals`: one line, ``WHERE:
+    interrupted; nothing was written``, and exit status 130 at once, or at the end of a file
+    being written (`boxpush.io.archives.stops_held`).
+
+    Why not raise KeyboardInterrupt there: the signal lands wherever the main thread is, often
+    inside a library's import or compile. A finalizer (``__del__``) or a bare ``except`` there
+    swallows it and the run goes on; and when it passes through code that a library runs with
+    ``eval``/``exec`` (``collections.namedtuple``, numba), CPython 3.11 marks it unhandled and
+    kills the process with SIGINT at exit even after it was caught (exit status -2, not 130).
+    Nothing of the command is being written outside `stops_held` blocks, so stopping at once
+    loses nothing."""
+
+    def __init__(self, where: str):
+        self.where = where
+
+    def __call__(self, signum, frame) -> None:
+        if defer_stop(signum):
+            return
+        with contextlib.suppress(Exception):  # (a flush that the signal interrupted cannot flush again)
+            sys.stdout.flush()
+        os.write(2, f"{self.where}: interrupted; nothing was written\n".encode())
+        os._exit(130)
+
+
 class StopSignals:
-    """While installed, SIGINT and SIGTERM raise `_Stopped`, except inside `hold()`: a signal
-    that arrives there waits for the end of the block, so a file being saved is finished.
+    """While installed, SIGINT and SIGTERM raise `_Stopped`, except inside `hold()` or a file
+    being written (`boxpush.io.archives.stops_held`): a signal that arrives there waits for the
+    end of the block, so a file being saved is finished.
 
     Python runs signal handlers in the main thread whichever thread the signal reached, so a
     flag is enough (blocking the signal with pthread_sigmask would miss other threads). A
-    signal the parent set to be ignored (a background job's SIGINT) stays ignored.
+    signal the parent set to be ignored (a background job's SIGINT) stays ignored. A stop that
+    a library swallowed (a ``__del__`` or a bare ``except`` it landed in) is raised again at
+    the next `hold()`, so the command still stops at its next checkpoint.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -203,6 +232,7 @@ class StopSignals:
     def __init__(self):
         self.holding = 0
         self.pending: int | None = None
+        self.received: int | None = None
         self.old: dict = {}
 
     def __enter__(self) -> StopSignals:
@@ -216,13 +246,16 @@ class StopSignals:
             signal.signal(s, h)
 
     def _handler(self, signum, frame) -> None:
+        self.received = self.received or signum
         if self.holding:
             self.pending = self.pending or signum
-        else:
+        elif not defer_stop(signum):
             raise _Stopped(signum)
 
     @contextlib.contextmanager
     def hold(self):
+        if self.received and not self.holding:  # a stop raised before and swallowed on the way
+            raise _Stopped(self.received)
         self.holding += 1
         try:
             yield

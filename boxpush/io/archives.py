@@ -19,6 +19,7 @@ import math
 import os
 import signal
 import tempfile
+import threading
 import zipfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -90,6 +91,11 @@ def atomic_write(path: str | Path, mode: str = "wb") -> Iterator[io.IOBase]:
     if mode not in ("wb", "w"):
         raise ValueError(f"atomic_write mode must be 'wb' or 'w', got {mode!r}")
     path = Path(path)
+    with stops_held():  # a stop waits for the file to be complete (or removed)
+        yield from _atomic_write(path, mode)
+
+
+def _atomic_write(path: Path, mode: str) -> Iterator[io.IOBase]:
     fd, tmp = _temporary(path)
     try:
         kw = {"encoding": "utf-8", "newline": ""} if mode == "w" else {}
@@ -114,6 +120,11 @@ def write_atomically(path: str | Path, write: Callable[[str], None]) -> Path:
     rename it onto `path`; on any error the temporary file is removed and `path` is left as it
     was. Returns `path`."""
     path = Path(path)
+    with stops_held():  # a stop waits for the file to be complete (or removed)
+        return _write_atomically(path, write)
+
+
+def _write_atomically(path: Path, write: Callable[[str], None]) -> Path:
     fd, tmp = _temporary(path)
     os.close(fd)
     try:
@@ -129,16 +140,44 @@ def write_atomically(path: str | Path, write: Callable[[str], None]) -> Path:
     return path
 
 
+_held = 0
+"""How many `stops_held` blocks the main thread is inside."""
+_deferred: list[int] = []
+"""Stop signals that arrived inside them, for their end (`defer_stop`)."""
+
+
 @contextlib.contextmanager
 def stops_held() -> Iterator[None]:
-    """SIGINT and SIGTERM wait for the end of the block (blocked in this thread), so a group of
-    renames is never cut in half by a stop."""
+    """SIGINT and SIGTERM wait for the end of the block, so a file being written or a group of
+    renames is never cut in half by a stop.
+
+    The signals are blocked in this thread, and the handlers of the command line ask
+    `defer_stop` first: a signal the kernel gives to another thread still runs its Python
+    handler in the main thread, in the middle of the block. At the end of the outermost
+    block a deferred signal is raised again, for whichever handler is then installed."""
+    main = threading.current_thread() is threading.main_thread()
     stops = {signal.SIGINT, signal.SIGTERM}
     old = signal.pthread_sigmask(signal.SIG_BLOCK, stops)
+    global _held
+    _held += main
     try:
         yield
     finally:
+        _held -= main
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        if main and not _held and _deferred:
+            signum = _deferred[0]
+            _deferred.clear()
+            signal.raise_signal(signum)
+
+
+def defer_stop(signum: int) -> bool:
+    """For a stop signal's handler: inside `stops_held`, keep `signum` for the block's end and
+    return True (the handler then does nothing); outside, False."""
+    if _held:
+        _deferred.append(signum)
+        return True
+    return False
 
 
 def write_together(files: Sequence[tuple[str | Path, str]]) -> None:
@@ -151,6 +190,11 @@ def write_together(files: Sequence[tuple[str | Path, str]]) -> None:
     disk, a failing write) leaves every old file as it was and no temporary behind.
     """
     files = [(Path(p), text) for p, text in files]
+    with stops_held():  # a stop waits for every file to be in place (or every old one back)
+        _write_together(files)
+
+
+def _write_together(files: list[tuple[Path, str]]) -> None:
     tmps: list[str] = []
     backups: list[str | None] = []
     try:
@@ -161,25 +205,24 @@ def write_together(files: Sequence[tuple[str | Path, str]]) -> None:
                 f.write(text)
                 f.flush()
                 os.fsync(f.fileno())
-        with stops_held():
-            done: list[Path] = []
-            try:
-                for (path, _), tmp in zip(files, tmps):
-                    backups.append(None)
-                    if os.path.lexists(path):
-                        with contextlib.suppress(OSError):  # (no hard links here: no way back either)
-                            os.link(path, tmp + ".old", follow_symlinks=False)
-                            backups[-1] = tmp + ".old"
-                    os.replace(tmp, path)
-                    done.append(path)
-            except BaseException:
-                for path, backup in zip(done, backups):
-                    with contextlib.suppress(OSError):
-                        if backup is None:
-                            os.unlink(path)
-                        else:
-                            os.replace(backup, path)
-                raise
+        done: list[Path] = []
+        try:
+            for (path, _), tmp in zip(files, tmps):
+                backups.append(None)
+                if os.path.lexists(path):
+                    with contextlib.suppress(OSError):  # (no hard links here: no way back either)
+                        os.link(path, tmp + ".old", follow_symlinks=False)
+                        backups[-1] = tmp + ".old"
+                os.replace(tmp, path)
+                done.append(path)
+        except BaseException:
+            for path, backup in zip(done, backups):
+                with contextlib.suppress(OSError):
+                    if backup is None:
+                        os.unlink(path)
+                    else:
+                        os.replace(backup, path)
+            raise
     finally:
         for name in tmps + [b for b in backups if b]:
             with contextlib.suppress(FileNotFoundError):
