@@ -55,7 +55,7 @@ MAX_TEST_ROUNDS = 100_000
 FLOAT_RANGES = {
     "beta": (0.0, 1.0), "epsilon": (0.0, 1.0), "tau_decay": (0.0, 1.0),
     "tau": (1e-6, 1e6), "tau_min": (1e-6, 1e6), "glie_c": (0.0, 1.0),
-    "c_d": (0.0, 1e3), "w1": (0.0, 1.0), "w2": (0.0, 1.0), "w3": (0.0, 1.0),
+    "c_d": (0.0, 1e3), "w1": (0.0, 1.0), "w2": (0.0, 1.0), "w3": (0.0, 1.0), "reward_offset": (-10.0, 10.0),
     "c_f": (0.0, 10.0), "c_t": (0.0, 10.0), "l": (0.0, 1e3),
     "push_force": (1e-6, 1e6), "box_mass": (1e-3, 1e6), "gravity": (1e-3, 1e3), "dt": (1e-3, 1e3),
     "robot_radius": (1e-3, 100.0), "detection_radius": (1e-3, 1e4), "goal_tolerance": (1e-3, 1e3),
@@ -246,6 +246,13 @@ class Config:
     paper's results): the lowest joint index, a fixed order every robot knows; "random": one
     drawn from a team stream spawned from the seed, the same for every robot of the team."""
 
+    reward_offset: float = 0.0
+    """A constant added to every step's R of eq. (5) (0: the paper's reward). The mechanism
+    study's shifted reward R' (`boxpush.study.why.AT_REST_SHIFT`) sets it to -(w2·R_rotation
+    at rest + w3·R_obstacle with nothing detected) = -0.255, so that a box at rest earns at
+    most 0, never the +0.255 a step that makes standing still a positive-return policy.
+    Added after results version 1 (`LATER_FIELDS`)."""
+
     team_exploration: str = "robot"
     """Team Q: who draws GLIE's exploration. "robot" (decision, the results of version 1): each
     robot explores with probability ε on its own draw (readings R1, R2 of docs/decisions.md,
@@ -412,7 +419,7 @@ class Config:
         return cls(**kw, params={k: d[k] for k in learner})
 
 
-LATER_FIELDS = ("team_exploration",)
+LATER_FIELDS = ("team_exploration", "reward_offset")
 """Fields added after results version 1: `Config.to_dict` (and so every cache key and saved
 config) lists one only when it differs from its default, so each result computed before the
 field existed keeps its key and stays valid (its default reproduces that result)."""

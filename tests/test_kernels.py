@@ -111,7 +111,7 @@ def test_psi_and_reward_equal_eqs_2_to_5_of_the_array_functions(rng):
     d_old, d_new = rng.uniform(0, 900, B), rng.uniform(0, 900, B)
     a_new = angle + rng.normal(0, 0.3, B)
     out, psi, terms = np.empty(B), np.empty(B), np.empty((B, 3))
-    kernels.psi_and_reward(force, directions, hit, d_old, d_new, angle, a_new, c.c_d, c.w1, c.w2, c.w3, out,
+    kernels.psi_and_reward(force, directions, hit, d_old, d_new, angle, a_new, c.c_d, c.w1, c.w2, c.w3, 0.0, out,
                            psi, terms)
     ref_psi = obstacle_angle(force, directions, hit)
     ref = rewards(d_old, d_new, angle, a_new, ref_psi, c)

@@ -73,7 +73,7 @@ Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses s
 the observation the robots act on (code, hit, directions, distance) and the next one
 (…2), the outcome (reward, psi, terms, goal) and the round tallies."""
 
-Params = namedtuple("Params", "n_in dt radius c_d w1 w2 w3 goal_tolerance max_steps half_l half_w "
+Params = namedtuple("Params", "n_in dt radius c_d w1 w2 w3 offset goal_tolerance max_steps half_l half_w "
                               "contact_tolerance off_a off_p count_contacts")
 
 
@@ -107,7 +107,7 @@ def env_step(env, p, actions, active):
         return bad
     kernels.goal_distance(env.box_xy, env.goal_xy, env.distance2)
     kernels.psi_and_reward(env.push, env.directions, env.hit, env.distance, env.distance2, env.angle_old,
-                           env.box_angle, p.c_d, p.w1, p.w2, p.w3, env.reward, env.psi, env.terms)
+                           env.box_angle, p.c_d, p.w1, p.w2, p.w3, p.offset, env.reward, env.psi, env.terms)
     for b in range(env.goal.shape[0]):
         env.goal[b] = env.distance2[b] <= p.goal_tolerance
     return 0
@@ -314,7 +314,7 @@ class FusedLoop:
                   terms=self.terms, goal=self.goal, steps=self._steps, ret=self._ret, ended=self._ended,
                   contacts=self._contacts)
         params = Params(numbers["n_in"], float(c.dt), float(c.detection_radius), float(c.c_d), float(c.w1),
-                        float(c.w2), float(c.w3), float(c.goal_tolerance), int(c.max_steps), c.box_size[0] / 2,
+                        float(c.w2), float(c.w3), float(c.reward_offset), float(c.goal_tolerance), int(c.max_steps), c.box_size[0] / 2,
                         c.box_size[1] / 2, CONTACT_TOLERANCE, numbers["off_a"], numbers["off_p"], self._count)
         return env, params
 

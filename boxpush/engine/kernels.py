@@ -148,13 +148,14 @@ def push_forces(actions, active, box_angle, wrench_force, wrench_torque, force, 
 
 @_jit
 def psi_and_reward(force, directions, hit, dist_old, dist_new, angle_old, angle_new,
-                   c_d, w1, w2, w3, out, psi_out, terms):
+                   c_d, w1, w2, w3, offset, out, psi_out, terms):
     """Eqs. (2)-(5) of every world with ψ from the obstacles detected before the push, in place.
 
     As `reward.obstacle_angle` then `reward.rewards`: ψ is the angle from the net force to
     the nearest detected obstacle direction (π/2 for a zero force); no detection, R_obstacle 1.
     Writes R (B,) into out, ψ (B,) into psi_out (NaN where nothing is detected) and the three
-    terms R_distance, R_rotation, R_obstacle into terms (B, 3).
+    terms R_distance, R_rotation, R_obstacle into terms (B, 3). `offset` (`Config.reward_offset`)
+    is added to R when it is not 0 (so the paper's R keeps its bits, -0.0 included).
     """
     for b in range(force.shape[0]):
         fx, fy = force[b, 0], force[b, 1]
@@ -174,6 +175,8 @@ def psi_and_reward(force, directions, hit, dist_old, dist_new, angle_old, angle_
         r_dist = (dist_old[b] - dist_new[b]) * c_d  # eq. (2)
         r_rot = math.cos(angle_new[b] - angle_old[b]) - 0.9  # eq. (3)
         out[b] = w1 * r_dist + w2 * r_rot + w3 * r_obs  # eq. (5)
+        if offset != 0.0:
+            out[b] += offset
         psi_out[b] = psi if seen else math.nan
         terms[b, 0] = r_dist
         terms[b, 1] = r_rot

@@ -38,13 +38,15 @@ def total_reward(r_dist, r_rot, r_obs, w1, w2, w3):
 
 
 def rewards(dist_old, dist_new, angle_old, angle_new, psi, config: Config) -> np.ndarray:
-    """Eqs. (2)-(5) for a batch; `psi` NaN where no obstacle is detected."""
-    return total_reward(
+    """Eqs. (2)-(5) for a batch; `psi` NaN where no obstacle is detected; plus
+    `Config.reward_offset` (0 for the paper's reward)."""
+    r = total_reward(
         r_distance(dist_old, dist_new, config.c_d),
         r_rotation(angle_old, angle_new),
         r_obstacle(psi),
         config.w1, config.w2, config.w3,
     )
+    return r + config.reward_offset if config.reward_offset != 0.0 else r
 
 
 def reward(dist_old, dist_new, angle_old, angle_new, psi, config: Config | None = None) -> float:

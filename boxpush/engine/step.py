@@ -89,5 +89,6 @@ def step(worlds: Worlds, actions: np.ndarray, active: np.ndarray | None, seen: O
     n = worlds.n
     reward, psi, terms = np.empty(n), np.empty(n), np.empty((n, 3))
     kernels.psi_and_reward(force, seen.directions, seen.hit, seen.distance, nxt.distance, angle_old,
-                           worlds.box_angle, config.c_d, config.w1, config.w2, config.w3, reward, psi, terms)
+                           worlds.box_angle, config.c_d, config.w1, config.w2, config.w3,
+                           float(config.reward_offset), reward, psi, terms)
     return Outcome(nxt, reward, terms, psi, nxt.distance <= config.goal_tolerance)

@@ -1,0 +1,248 @@
+"""The learners of the mechanism study (notebook 10, `boxpush.study.why`): the paper's two
+learners with one part changed or one measurement added, to test its explanation of why
+single-agent Q learns where Team Q does not (Sec. V: peers' exploration acts as "random
+noise" that "can help the robot team to escape from a local maximum").
+
+* ``team_counted``: Team Q (Sec. III) that also counts how often each (state, joint action)
+  was executed, ``tries`` (B, 8192, 6^n). Its rounds are Team Q's to the bit.
+* ``team_noisy``: ``team_counted`` whose robots each replace their chosen action, with
+  probability `NoisyTeamParams.noise` per step, by a uniform random action of their own drawn
+  from a stream of their own: the per-robot noise that single-agent Q's peers produce,
+  added to Team Q. Learning uses the executed joint action.
+* ``single_probed``: single-agent Q (Sec. II) that also counts, per world, the actions
+  its robots took and how many of them were not greedy (Q(s, a) below the row's maximum),
+  ``probe`` (B, 2). Its rounds are single-agent Q's to the bit.
+* ``single_shared``: ``single_probed`` whose robots draw their Boltzmann actions from one
+  shared uniform per world and step (robot 0's stream): their random choices are correlated,
+  so the peers' exploration is no longer independent noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import is_number
+from ..engine import kernels
+from ..engine.fused import Kernels, kernel
+from ..engine.jitcache import njit
+from ..engine.state import N_STATES
+from ..engine.world import N_ACTIONS
+from .params import LearnerParams
+from .registry import register_learner
+from .single_q import SingleQ
+from .team_q import TeamQ
+
+
+@njit
+def count_tries(tries, vbase, s, cols, active):
+    """tries[vbase[b] + s[b], cols[b, 0]] += 1 in every active world (the executed joint action)."""
+    for b in range(vbase.shape[0]):
+        if active[b]:
+            tries[vbase[b] + s[b], cols[b, 0]] += 1
+
+
+@njit
+def add_noise(u, first, noise, n_actions, active, out):
+    """With probability `noise` each robot of an active world plays a uniform action instead:
+    robot i's uniform u[b, first + i] < noise picks action INT(6·u / noise)."""
+    for b in range(out.shape[0]):
+        if not active[b]:
+            continue
+        for i in range(out.shape[1]):
+            x = u[b, first + i]
+            if x < noise:
+                out[b, i] = min(int(x / noise * n_actions), n_actions - 1)
+
+
+@njit
+def probe_greedy(rows, base, s, actions, active, probe):
+    """probe[b] += (actions taken, actions below their row's maximum) in every active world."""
+    for b in range(base.shape[0]):
+        if not active[b]:
+            continue
+        for i in range(base.shape[1]):
+            row = base[b, i] + s[b]
+            best = rows[row, 0]
+            for k in range(1, rows.shape[1]):
+                best = max(best, rows[row, k])
+            probe[b, 0] += 1
+            probe[b, 1] += rows[row, actions[b, i]] < best
+
+
+@kernel
+def team_fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
+                   team_draw, cols, epsilon, beta, tries, noise, first):
+    """Team Q's act (`team_q.fused_act`), then the per-robot noise when `noise` > 0."""
+    tie_u = u[:, out.shape[1]] if random_ties else no_tie
+    team_u = u[:, out.shape[1] + int(random_ties)] if team_draw else no_tie
+    kernels.team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out)
+    if noise > 0.0:
+        add_noise(u, first, noise, n_actions, active, out)
+
+
+@kernel
+def team_fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
+                     random_ties, no_tie, team_draw, cols, epsilon, beta, tries, noise, first):
+    """Team Q's update of the executed joint action, and its count."""
+    kernels.joint_columns(a, n_actions, base.shape[1], cols)
+    count_tries(tries, vbase, s, cols, active)
+    kernels.q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta)
+
+
+TEAM_KERNELS = Kernels(team_fused_act, team_fused_learn)
+
+
+@register_learner("team_counted")
+class CountedTeamQ(TeamQ):
+    """Team Q that counts every (state, joint action) it executes: tries (B, 8192, 6^n)."""
+
+    label = "Team Q (counted)"
+
+    @classmethod
+    def array_specs(cls, config, n_worlds, *, share_tables=True, n_states=N_STATES, n_actions=N_ACTIONS):
+        specs = TeamQ.array_specs(config, n_worlds, share_tables=share_tables, n_states=n_states,
+                                  n_actions=n_actions)
+        return {**specs, "tries": ((n_worlds, n_states, n_actions**config.n_robots), "int32")}
+
+    @classmethod
+    def table_bytes(cls, n_robots, *, shared=True, n_states=N_STATES, n_actions=N_ACTIONS, itemsize=8):
+        return TeamQ.table_bytes(n_robots, shared=shared, n_states=n_states, n_actions=n_actions,
+                                 itemsize=itemsize) + n_states * n_actions**n_robots * 4
+
+    noise = 0.0
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._tries = self.arrays["tries"].reshape(-1, self.n_joint)
+        self._first_noise = self.config.n_robots + TeamQ.extra_streams(self.config)
+
+    def fused_step(self):
+        """Team Q's fused step (`TeamQ.fused_step`) with the count and the noise."""
+        c = self.config
+        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        return TEAM_KERNELS, (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c,
+                              float(c.glie_power), self.n_actions, c.team_tie_break == "random", self._no_tie,
+                              c.team_exploration == "team", np.empty(self._base.shape, np.int64), float(c.epsilon),
+                              float(c.beta), self._tries, float(self.noise), self._first_noise)
+
+    def act(self, s, active):
+        """Team Q's move (`TeamQ.act`), then each robot's noise (none in "greedy" mode)."""
+        c = self.config
+        u = self.streams.next()
+        n = c.n_robots
+        ties = c.team_tie_break == "random"
+        tie_u = u[:, n] if ties else self._no_tie
+        team_u = u[:, n + ties] if c.team_exploration == "team" else self._no_tie
+        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        out = np.empty((len(s), n), np.int64)
+        kernels.team_act(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
+                         glie_c, float(c.glie_power), self.n_actions, tie_u, team_u, out)
+        if self.noise > 0.0 and self.exploration != "greedy":
+            add_noise(u, self._first_noise, float(self.noise), self.n_actions, active, out)
+        return out
+
+    def update(self, s, a, r, s2, terminal, active) -> None:
+        cols = np.empty(self._base.shape, np.int64)
+        kernels.joint_columns(a, self.n_actions, self._base.shape[1], cols)
+        count_tries(self._tries, self._vbase, s, cols, active)
+        TeamQ.update(self, s, a, r, s2, terminal, active)
+
+
+@dataclass(frozen=True)
+class NoisyTeamParams(LearnerParams):
+    """``team_noisy``'s noise (``team_noisy_noise``)."""
+
+    PREFIX = "team_noisy_"
+
+    noise: float = 0.0
+    """Probability per robot and step of replacing its chosen action by a uniform random one
+    (the mechanism study sets it to single-agent Q's measured non-greedy share)."""
+
+    def problems(self, config) -> str | None:
+        ok = is_number(self.noise) and 0 <= self.noise <= 1
+        return None if ok else self.bad("noise", "a number in [0, 1]")
+
+
+@register_learner("team_noisy")
+class NoisyTeamQ(CountedTeamQ):
+    """Team Q plus single-agent Q's per-robot action noise (`NoisyTeamParams.noise`)."""
+
+    label = "Team Q + peer noise"
+    Params = NoisyTeamParams
+
+    @classmethod
+    def extra_streams(cls, config) -> int:
+        return TeamQ.extra_streams(config) + config.n_robots  # one noise uniform per robot, after Team Q's
+
+    @property
+    def noise(self) -> float:
+        return float(self.params.noise)
+
+
+@kernel
+def single_fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor, probe, shared, u_one):
+    """Single-agent Q's Boltzmann draws (from one uniform per world when `shared`), probed."""
+    if shared:
+        for b in range(u.shape[0]):
+            for i in range(out.shape[1]):
+                u_one[b, i] = u[b, 0]
+        kernels.single_act(rows, base, s, tau, u_one, active, out)
+    else:
+        kernels.single_act(rows, base, s, tau, u, active, out)
+    probe_greedy(rows, base, s, out, active, probe)
+
+
+@kernel
+def single_fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor, probe, shared,
+                       u_one):
+    """Single-agent Q's update, then τ decays (`single_q.fused_learn`)."""
+    kernels.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
+    kernels.decay_tau(tau, active, decay, floor)
+
+
+SINGLE_KERNELS = Kernels(single_fused_act, single_fused_learn)
+
+
+@register_learner("single_probed")
+class ProbedSingleQ(SingleQ):
+    """Single-agent Q that counts its robots' non-greedy actions: probe (B, 2)."""
+
+    label = "single-agent Q (probed)"
+    shared = False
+
+    @classmethod
+    def array_specs(cls, config, n_worlds, *, share_tables=True, n_states=N_STATES, n_actions=N_ACTIONS):
+        specs = SingleQ.array_specs(config, n_worlds, share_tables=share_tables, n_states=n_states,
+                                    n_actions=n_actions)
+        return {**specs, "probe": ((n_worlds, 2), "int64")}
+
+    def fused_step(self):
+        """Single-agent Q's fused step (`SingleQ.fused_step`) with the probe: not in "greedy" mode."""
+        if self.exploration == "greedy":
+            return None
+        c = self.config
+        return SINGLE_KERNELS, (self._rows, self._base, self.tau, float(c.epsilon), float(c.beta),
+                                float(c.tau_decay), float(c.tau_min), self.arrays["probe"], self.shared,
+                                np.empty(self._base.shape))
+
+    def act(self, s, active):
+        """Single-agent Q's draws (`SingleQ.act`; one uniform per world when `shared`), probed."""
+        if self.exploration == "greedy" or not self.shared:
+            out = SingleQ.act(self, s, active)
+        else:
+            u = self.streams.next()
+            out = np.empty(self._base.shape, np.int64)
+            kernels.single_act(self._rows, self._base, s, self.tau, np.repeat(u[:, :1], out.shape[1], axis=1),
+                               active, out)
+        probe_greedy(self._rows, self._base, s, out, active, self.arrays["probe"])
+        return out
+
+
+@register_learner("single_shared")
+class SharedSingleQ(ProbedSingleQ):
+    """Single-agent Q whose robots draw from one shared uniform per world and step."""
+
+    label = "single-agent Q (shared stream)"
+    shared = True

@@ -1,0 +1,206 @@
+"""The mechanism study (notebook 10): why Team Q fails under GLIE ε = c/n(s) and learns under
+c/n(s)^(1/3), tested against the predictions registered in docs/decisions.md ("Predictions
+for the mechanism").
+
+Every experiment is a set of trainings (`sweep.Job`) and their test units
+(`multiverse.TestUnit`: the ``random11`` family, the ``restart`` protocol, learning on, with
+zero tables for the "before"), computed through `multiverse.run_plan` and cached like every
+other result:
+
+* ``sweep``: Team Q for n = 2, 3, 4 robots and GLIE powers p = 1, 2/3, 1/2, 1/3, 1/4
+  (prediction 1). The learner is ``team_counted`` (Team Q to the bit, plus the count of every
+  (state, joint action) executed), so the same trainings answer prediction 2.
+* ``reward``: single-agent Q and Team Q (p = 1 and 1/3) with the shifted reward R' =
+  R + `AT_REST_SHIFT` (`Config.reward_offset`), so a box at rest earns at most 0
+  (prediction 3); their references are ``single_probed`` and the sweep's n = 3 trainings.
+* ``noise``: single-agent Q whose robots share one random stream (``single_shared``), and
+  Team Q (p = 1) with each robot's action replaced by a uniform one at single-agent Q's
+  measured non-greedy rate (``team_noisy``; the rate is `measured_noise`, read from the
+  ``single_probed`` training, so this training is planned only once that one is stored).
+
+Scale (declared): `SCALES` "paper" is the study's reduced scale, 8 seeds x 2,000 rounds, with
+2 test rounds per map and seed on the 24 maps of random11; its results go to ``data/cache``
+as every committed result does. Paper-scale points (10 seeds x 10,000 rounds, 5 test rounds
+per map) come from `paper_points`: at n = 3 version 1's multiverse trainings of p = 1 and
+p = 1/3 (the same jobs, so the same cache entries).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..config import Config
+from ..io.cache import ResultCache, default_cache, entry_key
+from ..io.tablestore import TableStore
+from .multiverse import TestUnit, run_plan, training_job, unit_schema
+from .sweep import Job
+
+FAMILY = "random11"
+"""The test family of every prediction (docs/decisions.md: judged on random11)."""
+PROTOCOL = "restart"
+"""The headline protocol: τ restarting each round, Team Q's GLIE from the saved visits."""
+POWERS = (1.0, 2 / 3, 1 / 2, 1 / 3, 1 / 4)
+"""The GLIE powers p of the sweep."""
+ROBOTS = (2, 3, 4)
+"""The team sizes n of the sweep."""
+AT_REST_SHIFT = -(0.05 * (1.0 - 0.9) + 0.25 * 1.0)
+"""R' - R: minus a resting box's reward with nothing detected, w2·R_rotation(Δα = 0) +
+w3·R_obstacle(no obstacle) = 0.05·0.1 + 0.25·1.0 = 0.255 (eqs. 3-5 with the paper's weights).
+A box at rest then earns 0 with nothing detected and less beside an obstacle; every other
+step is shifted by the same constant (an episodic task's shaping: a step costs 0.255 more)."""
+
+SCALES = {
+    "paper": {"seeds": tuple(range(8)), "rounds": 2_000, "rounds_per_map": 2, "maps": None},
+    "quick": {"seeds": tuple(range(2)), "rounds": 8, "rounds_per_map": 1, "maps": (0, 1)},
+}
+"""Per scale: training seeds and rounds, test rounds per map and seed, which maps (None: all
+24 of random11). "paper" is the study's declared reduced scale (see the module docstring)."""
+
+
+def _scale(scale: str) -> dict:
+    if scale not in SCALES:
+        raise ValueError(f"scale {scale!r} is unknown: choose one of {sorted(SCALES)}")
+    return SCALES[scale]
+
+
+def _job(algo: str, label: str, scale: str, **overrides) -> Job:
+    s = _scale(scale)
+    return Job(algo, s["seeds"], s["rounds"], tuple(sorted(overrides.items())), label=label)
+
+
+def power_label(p: float) -> str:
+    """The label of GLIE power p: "1", "2/3", "1/2", "1/3", "1/4"."""
+    for text, value in (("1", 1.0), ("2/3", 2 / 3), ("1/2", 1 / 2), ("1/3", 1 / 3), ("1/4", 1 / 4)):
+        if p == value:
+            return text
+    return f"{p:g}"
+
+
+def sweep_jobs(scale: str = "paper") -> list[Job]:
+    """Team Q (``team_counted``) for every n of `ROBOTS` and p of `POWERS`, n = 3 first."""
+    order = sorted(ROBOTS, key=lambda n: (n != 3, n))
+    return [_job("team_counted", f"n={n} p={power_label(p)}", scale, n_robots=n, glie_exponent=p)
+            for n in order for p in POWERS]
+
+
+def probe_job(scale: str = "paper") -> Job:
+    """Single-agent Q (``single_probed``, its rounds to the bit): the reference of the reward and
+    noise ablations, and the measurement of its robots' non-greedy rate."""
+    return _job("single_probed", "single", scale)
+
+
+def reward_jobs(scale: str = "paper") -> list[Job]:
+    """Single-agent Q and Team Q (p = 1, 1/3) with the shifted reward R' (prediction 3)."""
+    return [_job("single_probed", "single R'", scale, reward_offset=AT_REST_SHIFT),
+            _job("team_counted", "n=3 p=1 R'", scale, glie_exponent=1.0, reward_offset=AT_REST_SHIFT),
+            _job("team_counted", "n=3 p=1/3 R'", scale, glie_exponent=1 / 3, reward_offset=AT_REST_SHIFT)]
+
+
+def shared_job(scale: str = "paper") -> Job:
+    """Single-agent Q whose robots share one random stream (prediction 4a)."""
+    return _job("single_shared", "single shared stream", scale)
+
+
+def noisy_job(noise: float, scale: str = "paper") -> Job:
+    """Team Q under p = 1 with per-robot action noise at rate `noise` (prediction 4b)."""
+    return _job("team_noisy", "n=3 p=1 + peer noise", scale, glie_exponent=1.0,
+                params=(("team_noisy_noise", float(noise)),))
+
+
+def probe_counts(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
+                 base: Config | None = None) -> pd.DataFrame | None:
+    """Per seed of single-agent Q's training (`probe_job`): the actions its robots took and how
+    many were not greedy (Q(s, a) below the row's maximum). Read from the results cache, or
+    from the stored tables (then cached, so a fresh clone has it without the tables); None
+    while neither holds it."""
+    from .multiverse import tables_key
+
+    cache = cache or ResultCache(default_cache(scale))
+    store = store or TableStore()
+    job = probe_job(scale)
+    key = entry_key({"kind": "why-probe", "tables": tables_key(job, base)}, job.config(base).to_dict())
+    got = cache.get(key)
+    if got is not None:
+        return got["probe"]
+    tables = store.get(tables_key(job, base), job, base)
+    if tables is None:
+        return None
+    probe = np.asarray(tables.arrays["probe"])
+    frame = pd.DataFrame({"seed": np.asarray(tables.seeds, np.int64), "actions": probe[:, 0],
+                          "non_greedy": probe[:, 1]})
+    cache.put(key, {"probe": frame}, {"kind": "why-probe", "tables": tables_key(job, base)},
+              job.config(base).to_dict())
+    return frame
+
+
+def measured_noise(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
+                   base: Config | None = None) -> float | None:
+    """Single-agent Q's non-greedy share over its whole training, all seeds pooled
+    (`probe_counts`), or None while it is not known."""
+    counts = probe_counts(store, cache, scale, base)
+    return None if counts is None else float(counts["non_greedy"].sum() / counts["actions"].sum())
+
+
+def plan(scale: str = "paper", *, store: TableStore | None = None, cache: ResultCache | None = None,
+         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise")) -> tuple[list[Job], list[TestUnit]]:
+    """The trainings and test units of the study's `parts` at `scale`: every job tested after
+    training and with zero tables. The noisy Team Q job is included once `measured_noise` is
+    known (its rate is read from the stored single-agent Q training)."""
+    s = _scale(scale)
+    jobs: list[Job] = []
+    if "sweep" in parts:
+        jobs += sweep_jobs(scale)
+    if "reward" in parts or "noise" in parts:
+        jobs.append(probe_job(scale))
+    if "reward" in parts:
+        jobs += reward_jobs(scale)
+    if "noise" in parts:
+        jobs.append(shared_job(scale))
+        noise = measured_noise(store, cache, scale, base)
+        if noise is not None:
+            jobs.append(noisy_job(noise, scale))
+    units = [TestUnit(j, after, FAMILY, PROTOCOL, True, s["rounds_per_map"], s["maps"])
+             for j in jobs for after in (False, True)]
+    return jobs, units
+
+
+def paper_points() -> tuple[list[Job], list[TestUnit]]:
+    """The paper-scale points on the sweep's curves: version 1's multiverse trainings of Team Q
+    at n = 3 under p = 1 and p = 1/3 (10 seeds x 10,000 rounds), tested as version 1 did on
+    random11 (5 rounds per map, restart, learning on), before and after."""
+    from .multiverse import SCALES as V1
+
+    jobs = [training_job("team", "GLIE c/n(s) (p = 1)"), training_job("team", "baseline")]
+    units = [TestUnit(j, after, FAMILY, PROTOCOL, True, V1["paper"]["rounds_per_map"][FAMILY], None)
+             for j in jobs for after in (False, True)]
+    return jobs, units
+
+
+def run(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
+        cache: ResultCache | str | None = None, workers: int | None = None, scheduler: str | None = None,
+        parts: Sequence[str] = ("sweep", "reward", "noise"), on_done=None, progress=None) -> pd.DataFrame:
+    """Compute what is missing of the study at `scale` and return its test log (one row per
+    round, ``decision`` = the training's label). The noisy Team Q job runs in a second pass,
+    once single-agent Q's training has given its rate."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    store = store or TableStore()
+    kw = {"base": base, "store": store, "cache": cache, "workers": workers, "scheduler": scheduler,
+          "on_done": on_done, "progress": progress}
+    jobs, units = plan(scale, store=store, cache=cache, base=base, parts=parts)
+    log = run_plan(jobs, units, **kw)
+    if "noise" in parts and not any(j.algo == "team_noisy" for j in jobs):
+        jobs, units = plan(scale, store=store, cache=cache, base=base, parts=parts)
+        log = run_plan(jobs, units, **kw)
+    return log
+
+
+def missing(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
+            cache: ResultCache | str | None = None) -> list[TestUnit]:
+    """The study's test units at `scale` not (validly) in the results cache (the noisy Team Q
+    job's only once its rate is known)."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    base = base or Config()
+    return [u for u in plan(scale, store=store, cache=cache, base=base)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
