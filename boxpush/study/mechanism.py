@@ -36,3 +36,131 @@ def joint_coverage(tables, label: str = "") -> pd.DataFrame:
                      "states with all tried": float((t == q.shape[-1]).mean()) if len(t) else np.nan,
                      "visits n(s) (median)": float(np.median(visits[k][seen])) if len(t) else np.nan})
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- learning outcomes
+
+LEARNS_GAIN = 0.1
+"""Registered rule (docs/decisions.md, "Predictions for the mechanism"): a training *learns*
+when trained success exceeds untrained success by at least 0.1 with the interval above 0."""
+FAILS_LEVEL, FAILS_TOP = 0.05, 0.10
+"""... and *fails* when trained success is at most 5% with the interval's top below 10%."""
+
+
+def judge_learning(gain: tuple[float, float, float], after: tuple[float, float, float]) -> str:
+    """"learns", "fails" or "neither" from the success gain (estimate, low, high) and the
+    trained success level (estimate, low, high), by the registered rule."""
+    if gain[0] >= LEARNS_GAIN and gain[1] > 0:
+        return "learns"
+    if after[0] <= FAILS_LEVEL and after[2] < FAILS_TOP:
+        return "fails"
+    return "neither"
+
+
+def outcomes(log: pd.DataFrame) -> pd.DataFrame:
+    """Per training (``decision``) of a test log with zero-table ("before") and trained
+    ("after") rounds: success before and after, the gain, steps after, each with its 95%
+    seeds × maps interval (`verdict_v2.crossed_ci`), and the registered judgement."""
+    from .verdict_v2 import cell_means, crossed_ci
+
+    rows = []
+    for decision, g in log.groupby("decision", sort=False):
+        before, after = g[~g["after"]], g[g["after"]]
+        seeds = sorted(set(before["seed"]) & set(after["seed"]))
+        maps = sorted(set(before["map"]) & set(after["map"]))
+        sb = cell_means(before.assign(success=before["success"].astype(float)), "success", seeds, maps)
+        sa = cell_means(after.assign(success=after["success"].astype(float)), "success", seeds, maps)
+        lvl, gain = crossed_ci(sa), crossed_ci(sa, sb, paired=True)
+        steps = crossed_ci(cell_means(after, "steps", seeds, maps))
+        rows.append({"training": decision, "algo": g["algo"].iloc[0], "seeds": len(seeds), "maps": len(maps),
+                     "success before": crossed_ci(sb)[0], "success after": lvl[0], "after low": lvl[1],
+                     "after high": lvl[2], "gain": gain[0], "gain low": gain[1], "gain high": gain[2],
+                     "steps after": steps[0], "steps low": steps[1], "steps high": steps[2],
+                     "judged": judge_learning(gain, lvl)})
+    return pd.DataFrame(rows)
+
+
+def judge_boundary(table: pd.DataFrame) -> pd.DataFrame:
+    """Prediction 1 per team size n, from `outcomes` rows labelled ``n=N p=P`` (the sweep's):
+    *supported* when every p ≤ 1/n learns and every p ≥ 2/n fails, *refuted* when some p ≤ 1/n
+    fails or some p ≥ 2/n learns, else *inconclusive*; with the largest p that learns."""
+    rows = []
+    parsed = table["training"].str.extract(r"^n=(\d) p=([\d/]+)$")
+    t = table.assign(n=pd.to_numeric(parsed[0]), p=parsed[1].map(_fraction)).dropna(subset=["n"])
+    for n, g in t.groupby("n"):
+        low, high = g[g["p"] <= 1 / n + 1e-12], g[g["p"] >= 2 / n - 1e-12]
+        if (low["judged"] == "fails").any() or (high["judged"] == "learns").any():
+            verdict = "refuted"
+        elif (low["judged"] == "learns").all() and (high["judged"] == "fails").all():
+            verdict = "supported"
+        else:
+            verdict = "inconclusive"
+        learned = g.loc[g["judged"] == "learns", "p"]
+        rows.append({"n": int(n), "predicted p*": f"1/{int(n)}", "largest p that learns":
+                     _power_text(learned.max()) if len(learned) else "none",
+                     "p <= 1/n": ", ".join(f"{_power_text(p)}: {j}" for p, j in zip(low["p"], low["judged"])),
+                     "p >= 2/n": ", ".join(f"{_power_text(p)}: {j}" for p, j in zip(high["p"], high["judged"])),
+                     "prediction 1": verdict})
+    return pd.DataFrame(rows)
+
+
+def _fraction(text: str) -> float:
+    num, _, den = text.partition("/")
+    return float(num) / float(den or 1)
+
+
+def _power_text(p: float) -> str:
+    from .why import power_label
+
+    return power_label(float(p))
+
+
+# --------------------------------------------------------------------------- joint-space coverage
+
+
+def coverage(tables, label: str = "", ks=(1, 2, 5), eps_below: float = 0.01) -> pd.DataFrame:
+    """Per team of counted Team Q tables (``team_counted``: ``tries`` (K, S, 6^n)): the share
+    of visited states whose every joint action was executed at least k times (each k of
+    `ks`), the median tries per (visited state, joint action), and, from the visits n(s)
+    (GLIE's ε = c/k^p at a state's k-th visit), the share of training steps taken with
+    ε < `eps_below` and the share taken so at states that still had an untried joint action
+    at the end of training (a lower bound of the steps greedy among untried actions)."""
+    c = tables.config
+    tries = np.asarray(tables.arrays["tries"])
+    visits = np.asarray(tables.arrays["visits"])
+    # visits k with c/k^p < x  <=>  k > (c/x)^(1/p): all but the first floor((c/x)^(1/p))
+    first = np.floor((c.glie_c / eps_below) ** (1 / c.glie_power))
+    rows = []
+    for k, seed in enumerate(tables.seeds):
+        seen = visits[k] > 0
+        t = tries[k][seen]
+        low_eps = np.maximum(visits[k] - first, 0)
+        untried = np.zeros_like(seen)
+        untried[seen] = (t == 0).any(axis=1)
+        row = {"training": label, "seed": int(seed), "visited states": int(seen.sum()),
+               **{f"all tried >= {j}": float((t >= j).all(axis=1).mean()) for j in ks},
+               "tries per pair (median)": float(np.median(t)),
+               "pairs never tried": float((t == 0).mean()),
+               f"steps with eps < {eps_below:g}": float(low_eps.sum() / visits[k].sum()),
+               "... at states with an untried pair": float(low_eps[untried].sum() / visits[k].sum())}
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def tries_histogram(tables, label: str = "", edges=(0, 1, 2, 10, 100, 1000)) -> pd.DataFrame:
+    """The distribution of tries per (visited state, joint action) pair of counted Team Q
+    tables, all teams pooled: the share of pairs in each bin [edges[i], edges[i+1]) (the last
+    open)."""
+    tries = np.asarray(tables.arrays["tries"])
+    seen = np.asarray(tables.arrays["visits"]) > 0
+    t = tries[seen].ravel()
+    bounds = [*edges, np.inf]
+    rows = [{"training": label, "tries": (f"{lo:g}" if hi == lo + 1 else f"{lo:g}-{hi - 1:g}" if np.isfinite(hi)
+                                          else f">= {lo:g}"),
+             "share of pairs": float(((t >= lo) & (t < hi)).mean())} for lo, hi in zip(bounds[:-1], bounds[1:])]
+    return pd.DataFrame(rows)
+
+
+def epsilon_by_visit(power: float, glie_c: float = 1.0, visits=(1, 10, 100, 1000, 10000)) -> pd.DataFrame:
+    """GLIE's ε = c / k^p at a state's k-th visit (Sec. III), per k of `visits`."""
+    return pd.DataFrame({"visit k": list(visits), "epsilon": [glie_c / k**power for k in visits]})
