@@ -34,3 +34,91 @@ def test_joint_coverage_of_a_short_training_is_at_most_the_steps_taken():
     assert 0 < tried <= res.log["steps"].sum()
     with pytest.raises(ValueError, match="Team Q"):
         joint_coverage(train("single", [0], rounds=1, config=Config(max_steps=20)).tables)
+
+
+# --------------------------------------------------------------------------- the mechanism study
+
+import pandas as pd  # noqa: E402
+
+from boxpush.study import mechanism, why  # noqa: E402
+
+
+def test_the_learning_rule_is_the_registered_one():
+    """learns: gain >= 0.1 with its interval above 0; fails: trained success <= 5% with the top below 10%."""
+    assert mechanism.judge_learning((0.1, 0.01, 0.2), (0.5, 0.4, 0.6)) == "learns"
+    assert mechanism.judge_learning((0.1, -0.01, 0.2), (0.5, 0.4, 0.6)) == "neither"
+    assert mechanism.judge_learning((0.0, 0.0, 0.0), (0.05, 0.0, 0.09)) == "fails"
+    assert mechanism.judge_learning((0.0, 0.0, 0.0), (0.05, 0.0, 0.10)) == "neither"
+
+
+def _outcome(label, judged):
+    return {"training": label, "judged": judged}
+
+
+def test_prediction_one_is_supported_refuted_or_inconclusive_per_team_size():
+    """Per n: every p <= 1/n learns and p >= 2/n fails -> supported; a low p failing or a high p learning -> refuted."""
+    rows = [_outcome("n=2 p=1", "fails"), _outcome("n=2 p=1/2", "learns"), _outcome("n=2 p=1/3", "learns"),
+            _outcome("n=2 p=2/3", "learns"),  # between 1/n and 2/n: either way
+            _outcome("n=3 p=1", "fails"), _outcome("n=3 p=2/3", "fails"), _outcome("n=3 p=1/3", "fails"),
+            _outcome("n=4 p=1", "fails"), _outcome("n=4 p=1/4", "neither"), _outcome("single", "learns")]
+    out = mechanism.judge_boundary(pd.DataFrame(rows)).set_index("n")
+    assert out.loc[2, "prediction 1"] == "supported" and out.loc[2, "largest p that learns"] == "2/3"
+    assert out.loc[3, "prediction 1"] == "refuted" and out.loc[3, "largest p that learns"] == "none"
+    assert out.loc[4, "prediction 1"] == "inconclusive" and list(out.index) == [2, 3, 4]
+
+
+def test_coverage_reads_the_tries_and_the_steps_taken_at_a_low_epsilon():
+    """all tried >= k over visited states; steps with ε = c/k^p < 0.01 counted exactly from n(s) (p = 1: visits past 100)."""
+    config = Config(algorithm="team_counted", n_robots=2, glie_exponent=1.0)
+    tries = np.zeros((1, 3, 36), np.int32)
+    tries[0, 0] = 2                      # state 0: every pair twice (72 visits)
+    tries[0, 1, :5] = 60                 # state 1: 5 pairs, 300 visits: 200 of them at ε < 0.01
+    visits = tries.sum(axis=-1).astype(np.int64)
+    tables = Tables("team_counted", {"q": np.zeros((1, 1, 3, 36)), "visits": visits, "tries": tries}, config, (4,))
+    row = mechanism.coverage(tables, "toy").iloc[0]
+    assert row["visited states"] == 2 and row["all tried >= 1"] == 0.5 and row["all tried >= 5"] == 0.0
+    assert row["steps with eps < 0.01"] == pytest.approx(200 / 372)
+    assert row["... at states with an untried pair"] == pytest.approx(200 / 372)
+    hist = mechanism.tries_histogram(tables).set_index("tries")["share of pairs"]
+    assert hist["0"] == pytest.approx(31 / 72) and hist["2-9"] == pytest.approx(36 / 72) and hist.sum() == 1
+
+
+def test_the_pattern_share_counts_cells_showing_the_whole_fig_6_7_pattern():
+    """A cell shows the pattern when single-agent Q goes from >= 4,000 to <= 1,500 steps and Team Q stays >= 4,750."""
+    rows = []
+    for seed in range(2):
+        for m in range(2):
+            good = (seed, m) != (1, 1)
+            for decision, before, after in (("single", 5000, 900 if good else 2000), ("R1", 5000, 5000)):
+                for a, steps in ((False, before), (True, after)):
+                    rows.append({"learn": True, "decision": decision, "after": a, "seed": seed, "map": m,
+                                 "steps": steps})
+    out = mechanism.pattern_share(pd.DataFrame(rows), readings=("R1",)).iloc[0]
+    assert out["share with the pattern"] == 0.75 and out["cells"] == 4 and out["share, team only"] == 1.0
+
+
+def test_stillness_traces_rounds_and_counts_resting_steps_touching_an_obstacle():
+    """One traced round per (team, map): steps match the round, rest <= steps, touching rest <= rest, spell <= that."""
+    from boxpush.study.maps import test_maps
+
+    res = train("team", [0, 1], rounds=1, config=Config(max_steps=200))
+    out = mechanism.stillness(res.tables, test_maps()["random11"][:2], label="toy")
+    assert len(out) == 4 and set(out["training"]) == {"toy"}
+    assert (out["steps"] <= 200).all() and (out["at rest"] <= out["steps"]).all()
+    assert (out["at rest touching"] <= out["at rest"]).all() and (out["longest spell"] <= out["at rest touching"]).all()
+
+
+def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_path):
+    """The quick study runs through the results cache; the noisy job appears once the probe's rate is cached."""
+    from boxpush.io.cache import ResultCache
+    from boxpush.io.tablestore import TableStore
+
+    store, cache = TableStore(tmp_path / "tables"), ResultCache(tmp_path / "cache")
+    jobs, units = why.plan("quick", store=store, cache=cache)
+    assert len(jobs) == 15 + 1 + 3 + 1 and len(units) == 2 * len(jobs)
+    assert not any(j.algo == "team_noisy" for j in jobs) and why.measured_noise(store, cache, "quick") is None
+    log = why.run("quick", store=store, cache=cache, workers=0)
+    noise = why.measured_noise(store, cache, "quick")
+    assert 0 < noise < 1 and "n=3 p=1 + peer noise" in set(log["decision"])
+    assert why.missing("quick", store=TableStore(tmp_path / "empty"), cache=cache) == []  # the rate is cached
+    assert set(mechanism.outcomes(log)["judged"]) <= {"learns", "fails", "neither"}

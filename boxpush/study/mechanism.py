@@ -86,7 +86,7 @@ def judge_boundary(table: pd.DataFrame) -> pd.DataFrame:
     fails or some p ≥ 2/n learns, else *inconclusive*; with the largest p that learns."""
     rows = []
     parsed = table["training"].str.extract(r"^n=(\d) p=([\d/]+)$")
-    t = table.assign(n=pd.to_numeric(parsed[0]), p=parsed[1].map(_fraction)).dropna(subset=["n"])
+    t = table.assign(n=pd.to_numeric(parsed[0]), p=parsed[1].map(_fraction, na_action="ignore")).dropna(subset=["n"])
     for n, g in t.groupby("n"):
         low, high = g[g["p"] <= 1 / n + 1e-12], g[g["p"] >= 2 / n - 1e-12]
         if (low["judged"] == "fails").any() or (high["judged"] == "learns").any():
@@ -164,3 +164,106 @@ def tries_histogram(tables, label: str = "", edges=(0, 1, 2, 10, 100, 1000)) -> 
 def epsilon_by_visit(power: float, glie_c: float = 1.0, visits=(1, 10, 100, 1000, 10000)) -> pd.DataFrame:
     """GLIE's ε = c / k^p at a state's k-th visit (Sec. III), per k of `visits`."""
     return pd.DataFrame({"visit k": list(visits), "epsilon": [glie_c / k**power for k in visits]})
+
+
+# --------------------------------------------------------------------------- the box at rest
+
+REST_MOVE, REST_TURN = 0.01, 1e-4
+"""A step leaves the box *at rest* when it moves its centre less than 0.01 (a full push of
+three robots moves it up to 4 a step) and turns it less than 1e-4 rad."""
+
+
+class StillnessTracker:
+    """An `on_step` hook of `training.run_rounds`: per world and round, the steps at rest, the
+    steps at rest while the box touches an obstacle (`Worlds.count_contacts`), and the longest
+    such spell. The first step of a round after the first is counted as moving (its start
+    pose is placed after the hook runs)."""
+
+    def __init__(self):
+        self.rounds: list[list[dict]] = []
+
+    def __call__(self, worlds, actions, steps, ended) -> None:
+        n = worlds.n
+        if actions is None:
+            self.rounds = [[] for _ in range(n)]
+            self.xy, self.angle = worlds.box_xy.copy(), worlds.box_angle.copy()
+            self.fresh = np.zeros(n, bool)
+            self.touch_count = np.zeros(n, np.int64)
+            self.still, self.still_touch = np.zeros(n, np.int64), np.zeros(n, np.int64)
+            self.spell, self.longest = np.zeros(n, np.int64), np.zeros(n, np.int64)
+            return
+        moved = np.hypot(*(worlds.box_xy - self.xy).T)
+        turned = np.abs(worlds.box_angle - self.angle)
+        rest = (moved < REST_MOVE) & (turned < REST_TURN) & (steps > 0) & ~self.fresh
+        before = self.touch_count.copy()
+        worlds.count_contacts(steps, self.touch_count)
+        stuck = rest & (self.touch_count > before)
+        self.still += rest
+        self.still_touch += stuck
+        self.spell = np.where(stuck, self.spell + 1, 0)
+        self.longest = np.maximum(self.longest, self.spell)
+        self.xy, self.angle = worlds.box_xy.copy(), worlds.box_angle.copy()
+        self.fresh[:] = False
+        for k in np.flatnonzero(ended):
+            self.rounds[k].append({"steps": int(steps[k]), "at rest": int(self.still[k]),
+                                   "at rest touching": int(self.still_touch[k]),
+                                   "longest spell": int(self.longest[k])})
+            self.still[k] = self.still_touch[k] = self.spell[k] = self.longest[k] = 0
+            self.fresh[k] = True
+
+
+def stillness(tables, scenes, *, label: str = "", seed: int = 0, learn: bool = True) -> pd.DataFrame:
+    """One test round of every team of `tables` on each scene of `scenes` (as
+    `evaluation.evaluate` runs them: streams from ``[seed, team, map]``, the learner exploring
+    as in training), traced by `StillnessTracker`: one row per (team, map) with the round's
+    steps, success, steps at rest, at rest touching an obstacle and the longest such spell."""
+    from ..training import make_learner, run_rounds, seed_streams
+
+    config = tables.config.replace(algorithm=tables.algo, map=None)
+    rows = []
+    ks = np.arange(len(tables))
+    for m, scene in enumerate(scenes):
+        keys = [[seed, int(k), m] for k in ks]
+        streams = seed_streams(keys, config)
+        learner = make_learner(config, len(ks), streams, tables, teams=ks, exploration="train")
+        tracker = StillnessTracker()
+        log, _ = run_rounds(config, learner, keys, streams[0], 1, fixed_map=scene, learn=learn, on_step=tracker)
+        for w, steps, success in zip(log["world"], log["steps"], log["success"]):
+            rows.append({"training": label, "seed": int(tables.seeds[w]), "map": m, "success": bool(success),
+                         **tracker.rounds[w][0]})
+    return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- the Fig. 6-7 pattern
+
+PATTERN = {"single before": 4_000, "single after": 1_500, "team": 4_750}
+"""The registered thresholds of the paper's full pattern on one (seed, map) cell
+(docs/decisions.md, prediction 5): single-agent Q's mean steps >= 4,000 with zero tables and
+<= 1,500 trained; Team Q's >= 4,750 (95% of the cap) with zero tables and trained."""
+
+
+def pattern_share(log: pd.DataFrame, single: str = "single", readings=("R1", "R2", "R3")) -> pd.DataFrame:
+    """Per Team Q reading and protocol (``learn``) of the confirmatory study's test log: the
+    share of (seed, map) cells showing the whole Fig. 6-7 pattern (`PATTERN`), single-agent Q's
+    seed i beside Team Q's seed i, with its seeds × maps interval."""
+    from .verdict_v2 import cell_means, crossed_ci
+
+    rows = []
+    for learn, g in log.groupby("learn"):
+        def steps(decision, after):
+            part = g[(g["decision"] == decision) & (g["after"] == after)]
+            return part, cell_means(part, "steps")
+        (s0, sb), (_, sa) = steps(single, False), steps(single, True)
+        for reading in readings:
+            (t0, tb), (_, ta) = steps(reading, False), steps(reading, True)
+            if not len(t0) or not len(s0):
+                continue
+            full = ((sb >= PATTERN["single before"]) & (sa <= PATTERN["single after"])
+                    & (tb >= PATTERN["team"]) & (ta >= PATTERN["team"])).astype(float)
+            parts = {"single only": (sb >= PATTERN["single before"]) & (sa <= PATTERN["single after"]),
+                     "team only": (tb >= PATTERN["team"]) & (ta >= PATTERN["team"])}
+            est, lo, hi = crossed_ci(full)
+            rows.append({"reading": reading, "learning in tests": "on" if learn else "off",
+                         "cells": int(full.size), "share with the pattern": est, "low": lo, "high": hi,
+                         **{f"share, {k}": float(v.mean()) for k, v in parts.items()}})
+    return pd.DataFrame(rows)
