@@ -76,3 +76,22 @@ def test_reward_offset_is_added_to_every_step_and_absent_from_the_default_keys()
         assert np.allclose(b.log["return"], a.log["return"] - 0.255, rtol=0, atol=1e-12)
     with pytest.raises(ConfigError, match="reward_offset"):
         Config(reward_offset=float("nan"))
+
+
+@pytest.mark.parametrize("algo, params", [("team_noisy", (("team_noisy_noise", 0.3),)), ("single_shared", ()),
+                                          ("single_probed", ()), ("team_counted", ())])
+def test_the_step_by_step_path_plays_the_fused_rounds(algo, params, monkeypatch):
+    """Each ablation learner's act/update (the step-by-step loop) gives its fused loop's rounds, noise included."""
+    from boxpush.learners import registry
+    from boxpush.learners.registry import get_learner, register_learner
+
+    get_learner(algo)  # (the built-ins loaded, then the registry copied: left as it was)
+    monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))
+    cls = get_learner(algo)
+    slow = type(f"Slow{cls.__name__}", (cls,), {"fused_step": lambda self: None})
+    register_learner(f"{algo}_slow", slow, replace=True)
+    c = Config(glie_exponent=1.0, max_steps=150)
+    fast = train(algo, [0, 1], rounds=3, config=c.replace(params=params))
+    step = train(f"{algo}_slow", [0, 1], rounds=3, config=c.replace(params=params))  # (the same Params class)
+    assert fast.log.equals(step.log)
+    assert all(np.array_equal(fast.tables.arrays[k], step.tables.arrays[k]) for k in fast.tables.arrays)

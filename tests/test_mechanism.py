@@ -68,7 +68,7 @@ def test_prediction_one_is_supported_refuted_or_inconclusive_per_team_size():
 
 
 def test_coverage_reads_the_tries_and_the_steps_taken_at_a_low_epsilon():
-    """all tried >= k over visited states; steps with ε = c/k^p < 0.01 counted exactly from n(s) (p = 1: visits past 100)."""
+    """all tried >= k over visited states; steps at ε = c/k^p < 0.01 counted exactly from n(s) (p = 1: past 100)."""
     config = Config(algorithm="team_counted", n_robots=2, glie_exponent=1.0)
     tries = np.zeros((1, 3, 36), np.int32)
     tries[0, 0] = 2                      # state 0: every pair twice (72 visits)
@@ -79,7 +79,9 @@ def test_coverage_reads_the_tries_and_the_steps_taken_at_a_low_epsilon():
     assert row["visited states"] == 2 and row["all tried >= 1"] == 0.5 and row["all tried >= 5"] == 0.0
     assert row["steps with eps < 0.01"] == pytest.approx(200 / 372)
     assert row["... at states with an untried pair"] == pytest.approx(200 / 372)
-    hist = mechanism.tries_histogram(tables).set_index("tries")["share of pairs"]
+    hist = mechanism.tries_histogram(tables)
+    hist = pd.Series(hist["share of pairs"].to_numpy(),
+                     index=[mechanism.tries_label(a, b) for a, b in zip(hist["from"], hist["to"])])
     assert hist["0"] == pytest.approx(31 / 72) and hist["2-9"] == pytest.approx(36 / 72) and hist.sum() == 1
 
 
@@ -122,3 +124,7 @@ def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_pat
     assert 0 < noise < 1 and "n=3 p=1 + peer noise" in set(log["decision"])
     assert why.missing("quick", store=TableStore(tmp_path / "empty"), cache=cache) == []  # the rate is cached
     assert set(mechanism.outcomes(log)["judged"]) <= {"learns", "fails", "neither"}
+    got = why.derived("quick", store=TableStore(tmp_path / "empty"), cache=cache, needed=False)  # from the cache alone
+    counted = {j.label for j in jobs if j.algo == "team_counted"}
+    assert set(got["coverage"]["training"]) == counted | {"n=3 p=1 + peer noise"}
+    assert set(got["stillness"]["training"]) == set(why.TRACED) and len(got["probe"]) == 2

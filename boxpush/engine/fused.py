@@ -314,7 +314,8 @@ class FusedLoop:
                   terms=self.terms, goal=self.goal, steps=self._steps, ret=self._ret, ended=self._ended,
                   contacts=self._contacts)
         params = Params(numbers["n_in"], float(c.dt), float(c.detection_radius), float(c.c_d), float(c.w1),
-                        float(c.w2), float(c.w3), float(c.reward_offset), float(c.goal_tolerance), int(c.max_steps), c.box_size[0] / 2,
+                        float(c.w2), float(c.w3), float(c.reward_offset), float(c.goal_tolerance), int(c.max_steps),
+                        c.box_size[0] / 2,
                         c.box_size[1] / 2, CONTACT_TOLERANCE, numbers["off_a"], numbers["off_p"], self._count)
         return env, params
 

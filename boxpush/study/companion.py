@@ -173,6 +173,9 @@ def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> lis
         gaps += [f"the multiverse decision {d!r}" for d in available_decisions() if d not in done]
         gaps += [f"the confirmatory {describe_piece(('test', u))} unit"
                  for u in confirmatory_missing(scale, cache=ResultCache(cache))]
+        from .why import missing as why_missing
+
+        gaps += [f"the mechanism study's {gap}" for gap in why_missing(scale, cache=ResultCache(cache))]
     return gaps
 
 
@@ -187,8 +190,9 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
 
     Then the pre-registered multiverse of issue 9 (`boxpush.study.multiverse`, read by notebooks
     05-08) runs, decision by decision, and the confirmatory study of the verdict's version 2
-    (`boxpush.study.confirmatory`, notebook 07), unless `multiverse` is False; they reuse the tables
-    the sweeps kept (the study's trainings are its baseline's).
+    (`boxpush.study.confirmatory`, notebook 07) and the mechanism study (`boxpush.study.why`,
+    notebook 10), unless `multiverse` is False; they reuse the tables the sweeps kept (the
+    study's trainings are its baseline's).
     """
     jobs = all_jobs(scale)
     cache = cache or default_cache(scale)
@@ -209,6 +213,11 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
 
     confirmatory.run(scale, workers=workers, scheduler=scheduler, cache=cache,
                      progress=Progress(stream, describe=lambda piece: f"confirmatory {describe_piece(piece)}"))
+    # the mechanism study (notebook 10)
+    from . import why
+
+    why.run(scale, workers=workers, scheduler=scheduler, cache=cache,
+            progress=Progress(stream, describe=lambda piece: f"mechanism {describe_piece(piece)}"))
     return progress.tail_seconds
 
 

@@ -149,16 +149,22 @@ def coverage(tables, label: str = "", ks=(1, 2, 5), eps_below: float = 0.01) -> 
 
 def tries_histogram(tables, label: str = "", edges=(0, 1, 2, 10, 100, 1000)) -> pd.DataFrame:
     """The distribution of tries per (visited state, joint action) pair of counted Team Q
-    tables, all teams pooled: the share of pairs in each bin [edges[i], edges[i+1]) (the last
-    open)."""
+    tables, all teams pooled: the share of pairs with ``from`` <= tries < ``to`` for each bin
+    of `edges` (the last bin open: ``to`` = inf); `tries_label` names a bin."""
     tries = np.asarray(tables.arrays["tries"])
     seen = np.asarray(tables.arrays["visits"]) > 0
     t = tries[seen].ravel()
-    bounds = [*edges, np.inf]
-    rows = [{"training": label, "tries": (f"{lo:g}" if hi == lo + 1 else f"{lo:g}-{hi - 1:g}" if np.isfinite(hi)
-                                          else f">= {lo:g}"),
-             "share of pairs": float(((t >= lo) & (t < hi)).mean())} for lo, hi in zip(bounds[:-1], bounds[1:])]
-    return pd.DataFrame(rows)
+    bounds = [*map(float, edges), np.inf]
+    return pd.DataFrame([{"training": label, "from": lo, "to": hi,
+                          "share of pairs": float(((t >= lo) & (t < hi)).mean())}
+                         for lo, hi in zip(bounds[:-1], bounds[1:])])
+
+
+def tries_label(lo: float, hi: float) -> str:
+    """A bin of `tries_histogram` as text: "0", "2-9", ">= 1000"."""
+    if not np.isfinite(hi):
+        return f">= {lo:g}"
+    return f"{lo:g}" if hi == lo + 1 else f"{lo:g}-{hi - 1:g}"
 
 
 def epsilon_by_visit(power: float, glie_c: float = 1.0, visits=(1, 10, 100, 1000, 10000)) -> pd.DataFrame:
@@ -228,7 +234,7 @@ def stillness(tables, scenes, *, label: str = "", seed: int = 0, learn: bool = T
         learner = make_learner(config, len(ks), streams, tables, teams=ks, exploration="train")
         tracker = StillnessTracker()
         log, _ = run_rounds(config, learner, keys, streams[0], 1, fixed_map=scene, learn=learn, on_step=tracker)
-        for w, steps, success in zip(log["world"], log["steps"], log["success"]):
+        for w, success in zip(log["world"], log["success"]):
             rows.append({"training": label, "seed": int(tables.seeds[w]), "map": m, "success": bool(success),
                          **tracker.rounds[w][0]})
     return pd.DataFrame(rows)
@@ -249,13 +255,14 @@ def pattern_share(log: pd.DataFrame, single: str = "single", readings=("R1", "R2
     from .verdict_v2 import cell_means, crossed_ci
 
     rows = []
+    def steps(g, decision, after):
+        part = g[(g["decision"] == decision) & (g["after"] == after)]
+        return part, cell_means(part, "steps")
+
     for learn, g in log.groupby("learn"):
-        def steps(decision, after):
-            part = g[(g["decision"] == decision) & (g["after"] == after)]
-            return part, cell_means(part, "steps")
-        (s0, sb), (_, sa) = steps(single, False), steps(single, True)
+        (s0, sb), (_, sa) = steps(g, single, False), steps(g, single, True)
         for reading in readings:
-            (t0, tb), (_, ta) = steps(reading, False), steps(reading, True)
+            (t0, tb), (_, ta) = steps(g, reading, False), steps(g, reading, True)
             if not len(t0) or not len(s0):
                 continue
             full = ((sb >= PATTERN["single before"]) & (sa <= PATTERN["single after"])
@@ -267,3 +274,43 @@ def pattern_share(log: pd.DataFrame, single: str = "single", readings=("R1", "R2
                          "cells": int(full.size), "share with the pattern": est, "low": lo, "high": hi,
                          **{f"share, {k}": float(v.mean()) for k, v in parts.items()}})
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- the answers
+
+def answers(table: pd.DataFrame, boundary: pd.DataFrame, coverage_by: pd.DataFrame, probe: pd.DataFrame) -> list[str]:
+    """The study's answers in words, generated from `outcomes`, `judge_boundary`, the mean
+    `coverage` per training and single-agent Q's probe counts (notebook 10's last cell)."""
+    t = table.set_index("training")
+    lines = []
+    for _, r in boundary.iterrows():
+        lines.append(f"n = {r['n']}: the largest p at which Team Q learns is {r['largest p that learns']} "
+                     f"(predicted 1/{r['n']}); prediction 1 {r['prediction 1']} (p <= 1/n: {r['p <= 1/n']}; "
+                     f"p >= 2/n: {r['p >= 2/n']})")
+    cov = coverage_by.set_index("training")
+    if {"n=3 p=1", "n=3 p=1/3"} <= set(cov.index):
+        a, b = cov.loc["n=3 p=1"], cov.loc["n=3 p=1/3"]
+        key = "... at states with an untried pair"
+        lines.append(f"joint space (n = 3): every joint action tried in {a['all tried >= 1']:.1%} of visited states "
+                     f"under p = 1 and {b['all tried >= 1']:.1%} under p = 1/3; {a[key]:.0%} of p = 1's training "
+                     f"steps were taken with ε < 0.01 at states with an untried joint action ({b[key]:.0%} under "
+                     "p = 1/3)")
+
+    def judged(name):
+        return t.loc[name, "judged"] if name in t.index else "not run"
+
+    def success(name):
+        return f"{t.loc[name, 'success after']:.1%}" if name in t.index else "-"
+
+    team_r, single_r = "n=3 p=1 R'", "single R'"
+    lines.append(f"reward: with R' (a box at rest earns at most 0) Team Q under p = 1 {judged(team_r)} (trained "
+                 f"success {success(team_r)}; with R {success('n=3 p=1')}); single-agent Q with R' "
+                 f"{success(single_r)} (with R {success('single')})")
+    if len(probe):
+        rate = probe["non_greedy"].sum() / probe["actions"].sum()
+        noisy = "n=3 p=1 + peer noise"
+        lines.append(f"peer noise: single-agent Q's robots took a non-greedy action {rate:.1%} of the time; Team Q "
+                     f"under p = 1 with that noise per robot {judged(noisy)} (trained success {success(noisy)}); "
+                     f"single-agent Q with one shared stream {success('single shared stream')} against "
+                     f"{success('single')} with independent streams")
+    return lines

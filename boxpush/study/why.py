@@ -52,6 +52,10 @@ w3·R_obstacle(no obstacle) = 0.05·0.1 + 0.25·1.0 = 0.255 (eqs. 3-5 with the p
 A box at rest then earns 0 with nothing detected and less beside an obstacle; every other
 step is shifted by the same constant (an episodic task's shaping: a step costs 0.255 more)."""
 
+TRACED = ("n=3 p=1", "n=3 p=1/3", "single", "n=3 p=1 R'", "n=3 p=1/3 R'", "single R'")
+"""The trainings whose test rounds are traced for the box at rest (`mechanism.stillness`)."""
+
+
 SCALES = {
     "paper": {"seeds": tuple(range(8)), "rounds": 2_000, "rounds_per_map": 2, "maps": None},
     "quick": {"seeds": tuple(range(2)), "rounds": 8, "rounds_per_map": 1, "maps": (0, 1)},
@@ -110,30 +114,57 @@ def noisy_job(noise: float, scale: str = "paper") -> Job:
                 params=(("team_noisy_noise", float(noise)),))
 
 
+def _derived(kind: str, job: Job, compute, store: TableStore, cache: ResultCache, base: Config | None,
+             *, needed: bool = True) -> pd.DataFrame | None:
+    """A result computed from `job`'s stored tables by ``compute(tables)`` (a DataFrame), kept
+    in the results cache under the tables' key, so that a fresh clone reads it without the
+    tables: from the cache, else from the store (then cached), else None (or, when `needed`,
+    the tables are trained first)."""
+    from .multiverse import tables_key, trained_tables
+
+    key, what = _derived_key(kind, job, base)
+    got = cache.get(key)
+    if got is not None:
+        return _labelled(got[kind], job.label)
+    tables = store.get(tables_key(job, base), job, base)
+    if tables is None:
+        if not needed:
+            return None
+        tables = trained_tables(job, base, store)
+    frame = compute(tables).drop(columns=["training"], errors="ignore")  # (the cache holds numbers only)
+    cache.put(key, {kind: frame}, what, job.config(base).to_dict())
+    return _labelled(frame, job.label)
+
+
+def _labelled(frame: pd.DataFrame, label: str) -> pd.DataFrame:
+    return frame.assign(training=label)[["training", *[c for c in frame.columns if c != "training"]]]
+
+
+def _derived_key(kind: str, job: Job, base: Config | None) -> tuple[str, dict]:
+    from .multiverse import tables_key
+
+    what = {"kind": f"why-{kind}", "tables": tables_key(job, base)}
+    return entry_key(what, job.config(base).to_dict()), what
+
+
+def _derived_kinds(job: Job) -> tuple[str, ...]:
+    """The analyses `derived` keeps of `job`'s tables."""
+    kinds = ("coverage", "tries") if job.algo in ("team_counted", "team_noisy") else ()
+    return kinds + (("stillness",) if job.label in TRACED else ()) + (("probe",) if job.label == "single" else ())
+
+
+def _probe_frame(tables) -> pd.DataFrame:
+    probe = np.asarray(tables.arrays["probe"])
+    return pd.DataFrame({"seed": np.asarray(tables.seeds, np.int64), "actions": probe[:, 0], "non_greedy": probe[:, 1]})
+
+
 def probe_counts(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
                  base: Config | None = None) -> pd.DataFrame | None:
     """Per seed of single-agent Q's training (`probe_job`): the actions its robots took and how
-    many were not greedy (Q(s, a) below the row's maximum). Read from the results cache, or
-    from the stored tables (then cached, so a fresh clone has it without the tables); None
-    while neither holds it."""
-    from .multiverse import tables_key
-
+    many were not greedy (Q(s, a) below the row's maximum); None while neither the results
+    cache nor the table store holds it."""
     cache = cache or ResultCache(default_cache(scale))
-    store = store or TableStore()
-    job = probe_job(scale)
-    key = entry_key({"kind": "why-probe", "tables": tables_key(job, base)}, job.config(base).to_dict())
-    got = cache.get(key)
-    if got is not None:
-        return got["probe"]
-    tables = store.get(tables_key(job, base), job, base)
-    if tables is None:
-        return None
-    probe = np.asarray(tables.arrays["probe"])
-    frame = pd.DataFrame({"seed": np.asarray(tables.seeds, np.int64), "actions": probe[:, 0],
-                          "non_greedy": probe[:, 1]})
-    cache.put(key, {"probe": frame}, {"kind": "why-probe", "tables": tables_key(job, base)},
-              job.config(base).to_dict())
-    return frame
+    return _derived("probe", probe_job(scale), _probe_frame, store or TableStore(), cache, base, needed=False)
 
 
 def measured_noise(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
@@ -145,7 +176,8 @@ def measured_noise(store: TableStore | None = None, cache: ResultCache | None = 
 
 
 def plan(scale: str = "paper", *, store: TableStore | None = None, cache: ResultCache | None = None,
-         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise")) -> tuple[list[Job], list[TestUnit]]:
+         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise")
+         ) -> tuple[list[Job], list[TestUnit]]:
     """The trainings and test units of the study's `parts` at `scale`: every job tested after
     training and with zero tables. The noisy Team Q job is included once `measured_noise` is
     known (its rate is read from the stored single-agent Q training)."""
@@ -167,16 +199,29 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
     return jobs, units
 
 
-def paper_points() -> tuple[list[Job], list[TestUnit]]:
+def paper_points(scale: str = "paper") -> tuple[list[Job], list[TestUnit]]:
     """The paper-scale points on the sweep's curves: version 1's multiverse trainings of Team Q
-    at n = 3 under p = 1 and p = 1/3 (10 seeds x 10,000 rounds), tested as version 1 did on
-    random11 (5 rounds per map, restart, learning on), before and after."""
+    at n = 3 under p = 1 and p = 1/3 (10 seeds x 10,000 rounds at paper scale), tested as
+    version 1 did on random11 (5 rounds per map, restart, learning on), before and after;
+    at another scale, that scale's version-1 jobs and units."""
     from .multiverse import SCALES as V1
 
-    jobs = [training_job("team", "GLIE c/n(s) (p = 1)"), training_job("team", "baseline")]
-    units = [TestUnit(j, after, FAMILY, PROTOCOL, True, V1["paper"]["rounds_per_map"][FAMILY], None)
+    v1 = V1[scale]
+    maps = v1["maps"][FAMILY] if v1["maps"] else None
+    jobs = [training_job("team", "GLIE c/n(s) (p = 1)", scale), training_job("team", "baseline", scale)]
+    units = [TestUnit(j, after, FAMILY, PROTOCOL, True, v1["rounds_per_map"][FAMILY], maps)
              for j in jobs for after in (False, True)]
     return jobs, units
+
+
+def run_paper_points(scale: str = "paper", *, cache: ResultCache | str | None = None, **kw) -> pd.DataFrame:
+    """The test log of `paper_points` (``decision`` "n=3 p=1", "n=3 p=1/3"), computing what is
+    missing (at paper scale version 1's multiverse has it all)."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    jobs, units = paper_points(scale)
+    log = run_plan(jobs, units, cache=cache, **kw)
+    names = {"GLIE c/n(s) (p = 1)": "n=3 p=1", "baseline": "n=3 p=1/3"}
+    return log.assign(decision=log["decision"].map(names))
 
 
 def run(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
@@ -194,13 +239,52 @@ def run(scale: str = "paper", *, base: Config | None = None, store: TableStore |
     if "noise" in parts and not any(j.algo == "team_noisy" for j in jobs):
         jobs, units = plan(scale, store=store, cache=cache, base=base, parts=parts)
         log = run_plan(jobs, units, **kw)
+    if tuple(parts) == ("sweep", "reward", "noise"):
+        derived(scale, base=base, store=store, cache=cache)
     return log
 
 
 def missing(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
-            cache: ResultCache | str | None = None) -> list[TestUnit]:
-    """The study's test units at `scale` not (validly) in the results cache (the noisy Team Q
-    job's only once its rate is known)."""
+            cache: ResultCache | str | None = None) -> list[str]:
+    """What of the study at `scale` is not (validly) in the results cache: test units and the
+    analyses of `derived`, one line each (the noisy Team Q job's only once its rate is known;
+    before, the probe's analysis is missing)."""
+    from .multiverse import describe_piece
+
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     base = base or Config()
-    return [u for u in plan(scale, store=store, cache=cache, base=base)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+    jobs, units = plan(scale, store=store, cache=cache, base=base)
+    gaps = [describe_piece(("test", u)) for u in units if not cache.is_valid(u.key(base), unit_schema(u))]
+    gaps += [f"the {kind} of {job.label}" for job in jobs for kind in _derived_kinds(job)
+             if not cache.is_valid(_derived_key(kind, job, base)[0])]
+    return gaps
+
+
+def derived(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
+            cache: ResultCache | str | None = None, needed: bool = True) -> dict[str, pd.DataFrame]:
+    """The analyses of the study's tables, each cached beside the test rounds: ``coverage``
+    and ``tries`` (`mechanism.coverage`, `mechanism.tries_histogram`) of every counted Team Q
+    training, ``stillness`` (`mechanism.stillness`: one round per seed on each of the first
+    six random11 maps) of `TRACED`, and ``probe`` (single-agent Q's non-greedy counts). With
+    ``needed=False`` an analysis whose tables are neither cached nor stored is left out."""
+    from . import mechanism
+    from .maps import test_maps
+
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    store = store or TableStore()
+    jobs = plan(scale, store=store, cache=cache, base=base)[0]
+    scenes = test_maps()[FAMILY][:6]
+    parts: dict[str, list] = {"coverage": [], "tries": [], "stillness": []}
+    for job in jobs:
+        if job.algo in ("team_counted", "team_noisy"):
+            for kind, fn in (("coverage", mechanism.coverage), ("tries", mechanism.tries_histogram)):
+                got = _derived(kind, job, lambda t, fn=fn, j=job: fn(t, j.label), store, cache, base, needed=needed)
+                parts[kind] += [got] if got is not None else []
+        if job.label in TRACED:
+            got = _derived("stillness", job, lambda t, j=job: mechanism.stillness(t, scenes, label=j.label), store,
+                           cache, base, needed=needed)
+            parts["stillness"] += [got] if got is not None else []
+    out = {k: pd.concat(v, ignore_index=True) if v else pd.DataFrame() for k, v in parts.items()}
+    probe = probe_counts(store, cache, scale, base)
+    out["probe"] = probe if probe is not None else pd.DataFrame()
+    return out

@@ -1,0 +1,228 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: ipynb,py:percent
+#   kernelspec:
+#     display_name: Python 3 (ipykernel)
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 10 · Why Team Q fails: the mechanism behind the paper's finding
+#
+# Notebook 07 found where the paper's result lives: under the textbook GLIE schedule
+# ε = c/n(s) (reading R1) Team Q never brings the box home, under c/n(s)^(1/3) (R2) it
+# learns. The paper explains its result without testing it (Sec. V): "some random actions
+# are necessary to solve the local maximum problem", Team Q's "probability of random action
+# is still too low", and single-agent Q's peers act as "random noise" that "can help the
+# robot team to escape from a local maximum". This notebook tests that explanation and the
+# project's own (`docs/decisions.md`, decision 4: robots exploring independently try a given
+# joint deviation with probability of order εⁿ, so only Σ εⁿ = ∞ tries every joint action
+# infinitely often, which needs p·n ≤ 1).
+#
+# **What was known when the predictions were written.** The predictions below were
+# registered in `docs/decisions.md` ("Predictions for the mechanism") on 2026-12-17, before
+# any of these experiments ran; the definition of the Fig. 6-7 pattern (question 5) and the
+# study's scale were registered after the first four predictions and before their results.
+# Known then: at n = 3, Team Q under p = 1 fails on random11 and learns under p = 1/3 and
+# 1/6; single-agent Q learns only when τ restarts each round; a box at rest earns about
+# +0.255 a step. Nothing had been run at p = 2/3, 1/2 or 1/4, with 2 or 4 robots, with the
+# reward shifted, or with correlated or added exploration noise.
+#
+# **Scale (declared).** Every experiment trains 8 seeds x 2,000 rounds (a fifth of the
+# paper's 10,000) and tests on the 24 maps of random11, 2 rounds per map and seed, τ
+# restarting, learning on, trained tables against zero tables; intervals are 95% over
+# seeds x maps (`verdict_v2.crossed_ci`). The paper-scale points are version 1's n = 3
+# trainings of p = 1 and p = 1/3 (10 seeds x 10,000 rounds, 5 test rounds per map). The
+# learners `team_counted` and `single_probed` play Team Q and single-agent Q to the bit and
+# also count what they did (`boxpush.learners.ablations`).
+
+# %% tags=["parameters", "hide-input"]
+import os
+
+scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": the study's declared scale; "quick": a smoke test
+figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
+decisions_path = "../docs/decisions.md"
+
+# %% tags=["hide-input"]
+import re
+from pathlib import Path
+
+import pandas as pd
+from IPython.display import Markdown, display
+
+from boxpush import figures as F
+from boxpush.figures import mechanism as MF
+from boxpush.study import confirmatory, mechanism, why
+
+scale, figures_dir = F.resolve_parameters(scale, figures_dir)
+print(f"scale: {scale}; figures: {figures_dir}")
+text = Path(decisions_path).read_text(encoding="utf-8")
+registered = re.search(r"## Predictions for the mechanism.*?(?=\n## )", text, re.S).group(0)
+display(Markdown(registered.replace("## Predictions", "### Predictions", 1)))
+
+# %% tags=["hide-input"]
+log = why.run(scale)
+paper = why.run_paper_points(scale)
+results = why.derived(scale)
+table = mechanism.outcomes(log)
+paper_table = mechanism.outcomes(paper)
+cols = ["training", "seeds", "maps", "success before", "success after", "gain", "steps after", "judged"]
+print(f"{len(log):,} test rounds of {log['decision'].nunique()} trainings; {log['seed'].nunique()} seeds x "
+      f"{log['map'].nunique()} maps")
+
+
+def show(t, caption):
+    return F.table(t[cols].assign(**{
+        "success after": [F.percent(v) + f" [{F.percent(lo)}, {F.percent(hi)}]"
+                          for v, lo, hi in zip(t["success after"], t["after low"], t["after high"])],
+        "gain": [f"{v:+.3f} [{lo:+.3f}, {hi:+.3f}]" for v, lo, hi in zip(t["gain"], t["gain low"], t["gain high"])]}),
+        caption=caption)
+
+
+# %% [markdown]
+# ## 1. Where Team Q stops learning
+#
+# Team Q for n = 2, 3 and 4 robots under ε = c/n(s)ᵖ per robot (c = 1), p from 1 to 1/4.
+# *Prediction 1*: the largest p at which Team Q learns is p* = 1/n; supported if for each n
+# every p ≤ 1/n learns and every p ≥ 2/n fails, refuted if some p ≤ 1/n fails or some
+# p ≥ 2/n learns. A training *learns* when trained success exceeds untrained success by at
+# least 0.1 with the interval above 0, and *fails* when trained success is at most 5% with
+# the interval's top below 10%.
+
+# %% tags=["hide-input"]
+sweep = MF.sweep_points(table)
+display(show(sweep, "Team Q by team size n and GLIE power p (random11, 95% over seeds x maps)"))
+points = MF.sweep_points(paper_table)
+display(show(points, "paper-scale points: n = 3, 10 seeds x 10,000 rounds, 5 test rounds per map"))
+F.publish(MF.boundary_figure(table, points), "why_boundary", figures_dir)
+
+# %% tags=["hide-input"]
+boundary = mechanism.judge_boundary(table)
+F.table(boundary, caption="prediction 1, per team size")
+
+# %% [markdown]
+# ## 2. How much of the joint space is ever tried
+#
+# From the counts of `team_counted` at the end of training: the share of visited states
+# whose every joint action was executed at least k times, the median tries per (visited
+# state, joint action) pair, and, from the visits n(s), the share of training steps taken
+# with ε < 0.01 and the share taken so at states that still had an untried joint action at
+# the end (every such step chose among untried actions almost greedily). *Prediction 2*:
+# under p = 1 fewer than 10% of visited states have all 216 joint actions tried, and under
+# p = 1/3 that share is several times larger; refuted if the two differ by less than a
+# factor of 2.
+
+# %% tags=["hide-input"]
+cov = results["coverage"]
+by = cov.groupby("training", sort=False).mean(numeric_only=True).drop(columns="seed").reset_index()
+F.table(by, caption="coverage at the end of training, mean over seeds")
+
+# %% tags=["hide-input"]
+three = by.set_index("training")
+if {"n=3 p=1", "n=3 p=1/3"} <= set(three.index):
+    low, high = three.loc["n=3 p=1", "all tried >= 1"], three.loc["n=3 p=1/3", "all tried >= 1"]
+    ratio = high / low if low > 0 else (float("inf") if high > 0 else 1.0)  # (both 0: no difference)
+    verdict = "supported" if low < 0.10 and ratio >= 2 else ("refuted" if ratio < 2 else "partly (the share under p = 1 is not below 10%)")
+    print(f"prediction 2: all 216 joint actions tried in {F.percent(low)} of visited states under p = 1, "
+          f"{F.percent(high)} under p = 1/3 (x{ratio:.1f}): {verdict}")
+F.publish(MF.tries_figure(results["tries"], ["n=3 p=1", "n=3 p=1/2", "n=3 p=1/3", "n=3 p=1/4"]), "why_tries",
+          figures_dir)
+F.table(mechanism.epsilon_by_visit(1.0).merge(mechanism.epsilon_by_visit(1 / 3), on="visit k",
+                                              suffixes=(" (p = 1)", " (p = 1/3)")),
+        caption="GLIE's ε = c / k^p at a state's k-th visit (Sec. III), c = 1")
+
+# %% [markdown]
+# ## 3. Is the local maximum the reward's?
+#
+# A box that does not move earns w2·R_rotation + w3·R_obstacle = 0.05·0.1 + 0.25·1.0 =
+# +0.255 a step when nothing is detected (eqs. 3-5), so standing still is a positive-return
+# policy. The shifted reward R' = R − 0.255 on every step (`Config.reward_offset`) makes a
+# box at rest earn 0 with nothing detected and less beside an obstacle; every other step is
+# shifted by the same constant, so a round's return now falls with its length. One more
+# effect, which the prediction did not name: Q starts at 0, which under R' is above every
+# value a policy can reach, so the untried actions look best (optimism under R'). *Prediction
+# 3* (the paper's "local maximum" reading): with R', Team Q under p = 1 learns; refuted if it
+# still fails (then the failure is exploration's, not the reward's).
+
+# %% tags=["hide-input"]
+pick = ["single", "single R'", "n=3 p=1", "n=3 p=1 R'", "n=3 p=1/3", "n=3 p=1/3 R'"]
+display(show(table.set_index("training").loc[[p for p in pick if p in set(table["training"])]].reset_index(),
+             "the reward ablation: R against R' (random11, 95% over seeds x maps)"))
+judged = table.set_index("training")["judged"]
+if "n=3 p=1 R'" in judged:
+    shifted = judged["n=3 p=1 R'"]
+    print(f"prediction 3: Team Q under p = 1 with R' {shifted}: "
+          + {"learns": "supported", "fails": "refuted"}.get(shifted, "inconclusive"))
+
+# %% [markdown]
+# How often does the box stand still against an obstacle, and for how long? One traced test
+# round per seed on each of the first six random11 maps (`mechanism.stillness`): the share
+# of steps at rest (the centre moves less than 0.01, the box turns less than 1e-4 rad), the
+# share at rest while touching an obstacle, and the longest such spell of a round.
+
+# %% tags=["hide-input"]
+still = results["stillness"]
+summary = still.groupby("training", sort=False).apply(lambda g: pd.Series({
+    "rounds": len(g), "success": g["success"].mean(), "steps (mean)": g["steps"].mean(),
+    "share of steps at rest": g["at rest"].sum() / g["steps"].sum(),
+    "share at rest touching": g["at rest touching"].sum() / g["steps"].sum(),
+    "longest spell (median)": g["longest spell"].median(), "longest spell (max)": g["longest spell"].max()}),
+    include_groups=False).reset_index()
+F.table(summary, caption="the box at rest in traced test rounds of the trained teams")
+
+# %% [markdown]
+# ## 4. Is peer noise what saves single-agent Q?
+#
+# Two ablations of the paper's explanation. (a) Single-agent Q whose robots draw their
+# Boltzmann actions from one shared uniform per step (`single_shared`): their random choices
+# are correlated, so the peers no longer add independent noise. *Prediction 4a*: a loss;
+# refuted if its trained success is within 0.05 of independent single-agent Q's, or higher.
+# (b) Team Q under p = 1 whose robots each replace their action by a uniform one at the rate
+# at which single-agent Q's robots take non-greedy actions, measured over its training
+# (`team_noisy`). *Prediction 4b*: Team Q then learns; refuted if it still fails.
+
+# %% tags=["hide-input"]
+probe = results["probe"]
+if len(probe):
+    rate = probe["non_greedy"].sum() / probe["actions"].sum()
+    print(f"single-agent Q's robots took {probe['actions'].sum():,} actions in training, "
+          f"{F.percent(rate)} of them not greedy (per seed: "
+          + ", ".join(F.percent(v) for v in probe["non_greedy"] / probe["actions"]) + ")")
+pick = ["single", "single shared stream", "n=3 p=1", "n=3 p=1 + peer noise"]
+part = table.set_index("training").loc[[p for p in pick if p in set(table["training"])]].reset_index()
+display(show(part, "peer-noise ablations (random11, 95% over seeds x maps)"))
+t = table.set_index("training")
+if {"single", "single shared stream"} <= set(t.index):
+    gap = t.loc["single shared stream", "success after"] - t.loc["single", "success after"]
+    print(f"prediction 4a: shared-stream minus independent trained success {gap:+.3f}: "
+          + ("refuted" if gap >= -0.05 else "supported"))
+if "n=3 p=1 + peer noise" in t.index:
+    j = t.loc["n=3 p=1 + peer noise", "judged"]
+    print(f"prediction 4b: Team Q under p = 1 with peer noise {j}: "
+          + ("supported" if j == "learns" else "refuted" if j == "fails" else "inconclusive"))
+
+# %% [markdown]
+# ## 5. How map-specific is the paper's Fig. 6-7 pattern?
+#
+# On the 40 held-out 11-obstacle maps of the confirmatory study (notebook 07; 10 seeds x
+# 10,000 rounds, 5 test rounds per seed and map), the share of (seed, map) cells that show
+# the paper's whole pattern: single-agent Q from at least 4,000 steps untrained to at most
+# 1,500 trained, and Team Q at least 4,750 both untrained and trained (the registered
+# definition). That share is the chance that one run on one map, as the lost Fig. 6a shows,
+# displays the whole pattern.
+
+# %% tags=["hide-input"]
+held = confirmatory.run(scale)
+F.table(mechanism.pattern_share(held), caption="cells of the held-out family showing the Fig. 6-7 pattern")
+
+# %% [markdown]
+# ## What the evidence supports
+#
+# Generated from the tables above:
+
+# %% tags=["hide-input"]
+# NBVAL_IGNORE_OUTPUT
+for line in mechanism.answers(table, boundary, by, results["probe"]):
+    print("*", line)
