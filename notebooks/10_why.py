@@ -33,8 +33,9 @@
 # **Scale (declared).** Every experiment trains 8 seeds x 2,000 rounds (a fifth of the
 # paper's 10,000) and tests on the 24 maps of random11, 2 rounds per map and seed, τ
 # restarting, learning on, trained tables against zero tables; intervals are 95% over
-# seeds x maps (`verdict_v2.crossed_ci`). The paper-scale points are version 1's n = 3
-# trainings of p = 1 and p = 1/3 (10 seeds x 10,000 rounds, 5 test rounds per map). The
+# seeds x maps (`verdict_v2.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds,
+# 5 test rounds per map) are version 1's n = 3 trainings of p = 1 and p = 1/3 and, for
+# n = 2 and 4, one training each at the predicted boundary p = 1/n. The
 # learners `team_counted` and `single_probed` play Team Q and single-agent Q to the bit and
 # also count what they did (`boxpush.learners.ablations`).
 
@@ -95,7 +96,7 @@ def show(t, caption):
 sweep = MF.sweep_points(table)
 display(show(sweep, "Team Q by team size n and GLIE power p (random11, 95% over seeds x maps)"))
 points = MF.sweep_points(paper_table)
-display(show(points, "paper-scale points: n = 3, 10 seeds x 10,000 rounds, 5 test rounds per map"))
+display(show(points, "paper-scale points: 10 seeds x 10,000 rounds, 5 test rounds per map"))
 F.publish(MF.boundary_figure(table, points), "why_boundary", figures_dir)
 
 # %% tags=["hide-input"]

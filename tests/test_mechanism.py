@@ -122,7 +122,7 @@ def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_pat
     log = why.run("quick", store=store, cache=cache, workers=0)
     noise = why.measured_noise(store, cache, "quick")
     assert 0 < noise < 1 and "n=3 p=1 + peer noise" in set(log["decision"])
-    assert why.missing("quick", store=TableStore(tmp_path / "empty"), cache=cache) == []  # the rate is cached
+    assert why.missing("quick", store=TableStore(tmp_path / "empty"), cache=cache) == []  # (the rate is cached)
     assert set(mechanism.outcomes(log)["judged"]) <= {"learns", "fails", "neither"}
     got = why.derived("quick", store=TableStore(tmp_path / "empty"), cache=cache, needed=False)  # from the cache alone
     counted = {j.label for j in jobs if j.algo == "team_counted"}

@@ -22,7 +22,8 @@ Scale (declared): `SCALES` "paper" is the study's reduced scale, 8 seeds x 2,000
 2 test rounds per map and seed on the 24 maps of random11; its results go to ``data/cache``
 as every committed result does. Paper-scale points (10 seeds x 10,000 rounds, 5 test rounds
 per map) come from `paper_points`: at n = 3 version 1's multiverse trainings of p = 1 and
-p = 1/3 (the same jobs, so the same cache entries).
+p = 1/3 (the same jobs, so the same cache entries), at n = 2 and 4 one training each at the
+predicted boundary p = 1/n.
 """
 
 from __future__ import annotations
@@ -199,11 +200,20 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
     return jobs, units
 
 
+PAPER_ROBOTS = (2, 4)
+"""The team sizes whose paper-scale point is trained here, each at its predicted boundary
+p = 1/n (n = 3's points are version 1's trainings)."""
+PAPER_SCALE = {"paper": {"seeds": tuple(range(10)), "rounds": 10_000, "rounds_per_map": 5},
+               "quick": {"seeds": tuple(range(2)), "rounds": 8, "rounds_per_map": 1}}
+"""Seeds, rounds and test rounds per map of those points (paper: as version 1's)."""
+
+
 def paper_points(scale: str = "paper") -> tuple[list[Job], list[TestUnit]]:
-    """The paper-scale points on the sweep's curves: version 1's multiverse trainings of Team Q
-    at n = 3 under p = 1 and p = 1/3 (10 seeds x 10,000 rounds at paper scale), tested as
-    version 1 did on random11 (5 rounds per map, restart, learning on), before and after;
-    at another scale, that scale's version-1 jobs and units."""
+    """The paper-scale points on the sweep's curves (10 seeds x 10,000 rounds, tested on
+    random11 with 5 rounds per map, restart, learning on, before and after): version 1's
+    multiverse trainings of Team Q at n = 3 under p = 1 and p = 1/3, and Team Q
+    (``team_counted``) at n = 2 and 4 under p = 1/n (`PAPER_ROBOTS`); at another scale,
+    that scale's version-1 jobs and the same points at `PAPER_SCALE`'s."""
     from .multiverse import SCALES as V1
 
     v1 = V1[scale]
@@ -211,17 +221,22 @@ def paper_points(scale: str = "paper") -> tuple[list[Job], list[TestUnit]]:
     jobs = [training_job("team", "GLIE c/n(s) (p = 1)", scale), training_job("team", "baseline", scale)]
     units = [TestUnit(j, after, FAMILY, PROTOCOL, True, v1["rounds_per_map"][FAMILY], maps)
              for j in jobs for after in (False, True)]
+    s = PAPER_SCALE[scale]
+    for n in PAPER_ROBOTS:
+        job = Job("team_counted", s["seeds"], s["rounds"], (("glie_exponent", 1 / n), ("n_robots", n)),
+                  label=f"n={n} p=1/{n}")
+        jobs.append(job)
+        units += [TestUnit(job, after, FAMILY, PROTOCOL, True, s["rounds_per_map"], maps) for after in (False, True)]
     return jobs, units
 
 
 def run_paper_points(scale: str = "paper", *, cache: ResultCache | str | None = None, **kw) -> pd.DataFrame:
-    """The test log of `paper_points` (``decision`` "n=3 p=1", "n=3 p=1/3"), computing what is
-    missing (at paper scale version 1's multiverse has it all)."""
+    """The test log of `paper_points` (``decision`` "n=N p=P"), computing what is missing."""
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     jobs, units = paper_points(scale)
     log = run_plan(jobs, units, cache=cache, **kw)
     names = {"GLIE c/n(s) (p = 1)": "n=3 p=1", "baseline": "n=3 p=1/3"}
-    return log.assign(decision=log["decision"].map(names))
+    return log.assign(decision=log["decision"].replace(names))
 
 
 def run(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
@@ -241,6 +256,7 @@ def run(scale: str = "paper", *, base: Config | None = None, store: TableStore |
         log = run_plan(jobs, units, **kw)
     if tuple(parts) == ("sweep", "reward", "noise"):
         derived(scale, base=base, store=store, cache=cache)
+        run_paper_points(scale, **kw)
     return log
 
 
@@ -257,6 +273,8 @@ def missing(scale: str = "paper", *, base: Config | None = None, store: TableSto
     gaps = [describe_piece(("test", u)) for u in units if not cache.is_valid(u.key(base), unit_schema(u))]
     gaps += [f"the {kind} of {job.label}" for job in jobs for kind in _derived_kinds(job)
              if not cache.is_valid(_derived_key(kind, job, base)[0])]
+    gaps += [f"paper-scale point {describe_piece(('test', u))}" for u in paper_points(scale)[1]
+             if not cache.is_valid(u.key(base), unit_schema(u))]
     return gaps
 
 
