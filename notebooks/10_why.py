@@ -161,7 +161,8 @@ if "n=3 p=1 R'" in judged:
 # How often does the box stand still against an obstacle, and for how long? One traced test
 # round per seed on each of the first six random11 maps (`mechanism.stillness`): the share
 # of steps at rest (the centre moves less than 0.01, the box turns less than 1e-4 rad), the
-# share at rest while touching an obstacle, and the longest such spell of a round.
+# share at rest while touching an obstacle, and the longest such spell of a round; for Team Q
+# also GLIE's ε over the round's steps (its mean, and the share of steps with ε < 0.01).
 
 # %% tags=["hide-input"]
 still = results["stillness"]
@@ -169,8 +170,10 @@ summary = still.groupby("training", sort=False).apply(lambda g: pd.Series({
     "rounds": len(g), "success": g["success"].mean(), "steps (mean)": g["steps"].mean(),
     "share of steps at rest": g["at rest"].sum() / g["steps"].sum(),
     "share at rest touching": g["at rest touching"].sum() / g["steps"].sum(),
-    "longest spell (median)": g["longest spell"].median(), "longest spell (max)": g["longest spell"].max()}),
-    include_groups=False).reset_index()
+    "longest spell (median)": g["longest spell"].median(), "longest spell (max)": g["longest spell"].max(),
+    "GLIE ε (mean over steps)": (g["eps (mean)"] * g["steps"]).sum() / g["steps"].sum() if "eps (mean)" in g else None,
+    "steps with ε < 0.01": (g["eps < 0.01 (share)"] * g["steps"]).sum() / g["steps"].sum()
+    if "eps < 0.01 (share)" in g else None}), include_groups=False).reset_index()
 F.table(summary, caption="the box at rest in traced test rounds of the trained teams")
 
 # %% [markdown]

@@ -108,6 +108,7 @@ def test_stillness_traces_rounds_and_counts_resting_steps_touching_an_obstacle()
     assert len(out) == 4 and set(out["training"]) == {"toy"}
     assert (out["steps"] <= 200).all() and (out["at rest"] <= out["steps"]).all()
     assert (out["at rest touching"] <= out["at rest"]).all() and (out["longest spell"] <= out["at rest touching"]).all()
+    assert ((0 < out["eps (mean)"]) & (out["eps (mean)"] <= 1)).all()  # Team Q: GLIE's ε at each step
 
 
 def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_path):

@@ -218,11 +218,35 @@ class StillnessTracker:
             self.fresh[k] = True
 
 
+EPS_LOW = 0.01
+"""The ε below which a Team Q step counts as almost greedy in the traces."""
+
+
+def _epsilon_recorder(learner, config):
+    """Wrap a Team Q learner's `act` so that it records, per world and step, GLIE's ε at the
+    visit it is about to count (c / (n(s) + 1)^p, Sec. III); None for other learners."""
+    if "visits" not in getattr(learner, "arrays", {}):
+        return None
+    visits = learner.arrays["visits"]
+    sums, low = np.zeros(len(visits)), np.zeros(len(visits), np.int64)
+    act = learner.act
+
+    def recording(s, active):
+        eps = config.glie_c / (visits[np.arange(len(s)), s] + 1.0) ** config.glie_power
+        sums[active] += eps[active]
+        low[active] += eps[active] < EPS_LOW
+        return act(s, active)
+
+    learner.act = recording
+    return sums, low
+
+
 def stillness(tables, scenes, *, label: str = "", seed: int = 0, learn: bool = True) -> pd.DataFrame:
     """One test round of every team of `tables` on each scene of `scenes` (as
     `evaluation.evaluate` runs them: streams from ``[seed, team, map]``, the learner exploring
     as in training), traced by `StillnessTracker`: one row per (team, map) with the round's
-    steps, success, steps at rest, at rest touching an obstacle and the longest such spell."""
+    steps, success, steps at rest, at rest touching an obstacle and the longest such spell;
+    for Team Q also the round's mean GLIE ε and its share of steps with ε < `EPS_LOW`."""
     from ..training import make_learner, run_rounds, seed_streams
 
     config = tables.config.replace(algorithm=tables.algo, map=None)
@@ -232,11 +256,15 @@ def stillness(tables, scenes, *, label: str = "", seed: int = 0, learn: bool = T
         keys = [[seed, int(k), m] for k in ks]
         streams = seed_streams(keys, config)
         learner = make_learner(config, len(ks), streams, tables, teams=ks, exploration="train")
+        eps = _epsilon_recorder(learner, config)
         tracker = StillnessTracker()
         log, _ = run_rounds(config, learner, keys, streams[0], 1, fixed_map=scene, learn=learn, on_step=tracker)
         for w, success in zip(log["world"], log["success"]):
-            rows.append({"training": label, "seed": int(tables.seeds[w]), "map": m, "success": bool(success),
-                         **tracker.rounds[w][0]})
+            row = {"training": label, "seed": int(tables.seeds[w]), "map": m, "success": bool(success),
+                   **tracker.rounds[w][0]}
+            if eps is not None:
+                row |= {"eps (mean)": eps[0][w] / row["steps"], "eps < 0.01 (share)": eps[1][w] / row["steps"]}
+            rows.append(row)
     return pd.DataFrame(rows)
 
 
