@@ -171,9 +171,9 @@ summary = still.groupby("training", sort=False).apply(lambda g: pd.Series({
     "share of steps at rest": g["at rest"].sum() / g["steps"].sum(),
     "share at rest touching": g["at rest touching"].sum() / g["steps"].sum(),
     "longest spell (median)": g["longest spell"].median(), "longest spell (max)": g["longest spell"].max(),
-    "GLIE ε (mean over steps)": (g["eps (mean)"] * g["steps"]).sum() / g["steps"].sum() if "eps (mean)" in g else None,
+    "GLIE ε (mean over steps)": (g["eps (mean)"] * g["steps"]).sum() / g["steps"].sum() if g.get("eps (mean)", pd.Series([None])).notna().all() else None,
     "steps with ε < 0.01": (g["eps < 0.01 (share)"] * g["steps"]).sum() / g["steps"].sum()
-    if "eps < 0.01 (share)" in g else None}), include_groups=False).reset_index()
+    if g.get("eps (mean)", pd.Series([None])).notna().all() else None}), include_groups=False).reset_index()
 F.table(summary, caption="the box at rest in traced test rounds of the trained teams")
 
 # %% [markdown]
