@@ -166,14 +166,21 @@ if "n=3 p=1 R'" in judged:
 
 # %% tags=["hide-input"]
 still = results["stillness"]
+
+
+def per_step(g, column):  # a per-round share, weighted by the rounds' steps (None where not recorded)
+    if column not in g or g[column].isna().any():
+        return None
+    return (g[column] * g["steps"]).sum() / g["steps"].sum()
+
+
 summary = still.groupby("training", sort=False).apply(lambda g: pd.Series({
     "rounds": len(g), "success": g["success"].mean(), "steps (mean)": g["steps"].mean(),
     "share of steps at rest": g["at rest"].sum() / g["steps"].sum(),
     "share at rest touching": g["at rest touching"].sum() / g["steps"].sum(),
     "longest spell (median)": g["longest spell"].median(), "longest spell (max)": g["longest spell"].max(),
-    "GLIE ε (mean over steps)": (g["eps (mean)"] * g["steps"]).sum() / g["steps"].sum() if g.get("eps (mean)", pd.Series([None])).notna().all() else None,
-    "steps with ε < 0.01": (g["eps < 0.01 (share)"] * g["steps"]).sum() / g["steps"].sum()
-    if g.get("eps (mean)", pd.Series([None])).notna().all() else None}), include_groups=False).reset_index()
+    "GLIE ε (mean over steps)": per_step(g, "eps (mean)"), "steps with ε < 0.01": per_step(g, "eps < 0.01 (share)")}),
+    include_groups=False).reset_index()
 F.table(summary, caption="the box at rest in traced test rounds of the trained teams")
 
 # %% [markdown]
