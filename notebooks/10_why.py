@@ -99,6 +99,18 @@ points = MF.sweep_points(paper_table)
 display(show(points, "paper-scale points: 10 seeds x 10,000 rounds, 5 test rounds per map"))
 F.publish(MF.boundary_figure(table, points), "why_boundary", figures_dir)
 
+# %% [markdown]
+# Team size changes more than the joint space: fewer robots push the box less far per step,
+# and more robots explore more often per step (with n robots each exploring with probability
+# ε, some robot explores with probability 1 − (1 − ε)ⁿ ≈ n·ε). The control below, single-agent
+# Q with 2 and 4 robots, was added after the sweep's first results showed Team Q failing with
+# two robots at every p; it tells whether a team of that size learns the task at all.
+
+# %% tags=["hide-input"]
+controls = ["single n=2", "single", "single n=4"]
+display(show(table.set_index("training").loc[[c for c in controls if c in set(table["training"])]].reset_index(),
+             "control: single-agent Q by team size (random11, 95% over seeds x maps)"))
+
 # %% tags=["hide-input"]
 boundary = mechanism.judge_boundary(table)
 F.table(boundary, caption="prediction 1, per team size")

@@ -118,7 +118,7 @@ def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_pat
 
     store, cache = TableStore(tmp_path / "tables"), ResultCache(tmp_path / "cache")
     jobs, units = why.plan("quick", store=store, cache=cache)
-    assert len(jobs) == 15 + 1 + 3 + 1 and len(units) == 2 * len(jobs)
+    assert len(jobs) == 15 + 1 + 3 + 2 + 1 and len(units) == 2 * len(jobs)
     assert not any(j.algo == "team_noisy" for j in jobs) and why.measured_noise(store, cache, "quick") is None
     log = why.run("quick", store=store, cache=cache, workers=0)
     noise = why.measured_noise(store, cache, "quick")

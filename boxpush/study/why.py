@@ -13,6 +13,8 @@ other result:
 * ``reward``: single-agent Q and Team Q (p = 1 and 1/3) with the shifted reward R' =
   R + `AT_REST_SHIFT` (`Config.reward_offset`), so a box at rest earns at most 0
   (prediction 3); their references are ``single_probed`` and the sweep's n = 3 trainings.
+* ``controls``: single-agent Q with 2 and 4 robots (added after the sweep's first results:
+  whether a team of that size can learn the task at all).
 * ``noise``: single-agent Q whose robots share one random stream (``single_shared``), and
   Team Q (p = 1) with each robot's action replaced by a uniform one at single-agent Q's
   measured non-greedy rate (``team_noisy``; the rate is `measured_noise`, read from the
@@ -97,6 +99,14 @@ def probe_job(scale: str = "paper") -> Job:
     return _job("single_probed", "single", scale)
 
 
+def control_jobs(scale: str = "paper") -> list[Job]:
+    """Single-agent Q with n = 2 and 4 robots: whether a team of that size can learn the task at
+    all (added after the sweep's first results showed Team Q failing with two robots at every
+    p: team size changes the task, a box pushed by fewer robots moving less, besides the
+    joint space)."""
+    return [_job("single_probed", f"single n={n}", scale, n_robots=n) for n in ROBOTS if n != 3]
+
+
 def reward_jobs(scale: str = "paper") -> list[Job]:
     """Single-agent Q and Team Q (p = 1, 1/3) with the shifted reward R' (prediction 3)."""
     return [_job("single_probed", "single R'", scale, reward_offset=AT_REST_SHIFT),
@@ -177,7 +187,7 @@ def measured_noise(store: TableStore | None = None, cache: ResultCache | None = 
 
 
 def plan(scale: str = "paper", *, store: TableStore | None = None, cache: ResultCache | None = None,
-         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise")
+         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise", "controls")
          ) -> tuple[list[Job], list[TestUnit]]:
     """The trainings and test units of the study's `parts` at `scale`: every job tested after
     training and with zero tables. The noisy Team Q job is included once `measured_noise` is
@@ -190,6 +200,8 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
         jobs.append(probe_job(scale))
     if "reward" in parts:
         jobs += reward_jobs(scale)
+    if "controls" in parts:
+        jobs += control_jobs(scale)
     if "noise" in parts:
         jobs.append(shared_job(scale))
         noise = measured_noise(store, cache, scale, base)
@@ -241,7 +253,8 @@ def run_paper_points(scale: str = "paper", *, cache: ResultCache | str | None = 
 
 def run(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
         cache: ResultCache | str | None = None, workers: int | None = None, scheduler: str | None = None,
-        parts: Sequence[str] = ("sweep", "reward", "noise"), on_done=None, progress=None) -> pd.DataFrame:
+        parts: Sequence[str] = ("sweep", "reward", "noise", "controls"), on_done=None,
+        progress=None) -> pd.DataFrame:
     """Compute what is missing of the study at `scale` and return its test log (one row per
     round, ``decision`` = the training's label). The noisy Team Q job runs in a second pass,
     once single-agent Q's training has given its rate."""
@@ -254,7 +267,7 @@ def run(scale: str = "paper", *, base: Config | None = None, store: TableStore |
     if "noise" in parts and not any(j.algo == "team_noisy" for j in jobs):
         jobs, units = plan(scale, store=store, cache=cache, base=base, parts=parts)
         log = run_plan(jobs, units, **kw)
-    if tuple(parts) == ("sweep", "reward", "noise"):
+    if tuple(parts) == ("sweep", "reward", "noise", "controls"):
         derived(scale, base=base, store=store, cache=cache)
         run_paper_points(scale, **kw)
     return log
