@@ -137,9 +137,16 @@ three = by.set_index("training")
 if {"n=3 p=1", "n=3 p=1/3"} <= set(three.index):
     low, high = three.loc["n=3 p=1", "all tried >= 1"], three.loc["n=3 p=1/3", "all tried >= 1"]
     ratio = high / low if low > 0 else (float("inf") if high > 0 else 1.0)  # (both 0: no difference)
-    verdict = "supported" if low < 0.10 and ratio >= 2 else ("refuted" if ratio < 2 else "partly (the share under p = 1 is not below 10%)")
-    print(f"prediction 2: all 216 joint actions tried in {F.percent(low)} of visited states under p = 1, "
-          f"{F.percent(high)} under p = 1/3 (x{ratio:.1f}): {verdict}")
+    verdict = "supported" if low < 0.10 and ratio >= 2 else "refuted" if ratio < 2 else "not supported"
+    print(f"prediction 2: all 216 joint actions tried in {low:.4%} of visited states under p = 1 and "
+          f"{high:.4%} under p = 1/3 (x{ratio:.1f}): {verdict} by the registered rule")
+    if high < 0.01:
+        print("  but under neither schedule has any but a handful of states had every joint action tried: the "
+              "schedules differ in the share of pairs ever tried "
+              f"({1 - three.loc['n=3 p=1', 'pairs never tried']:.1%} against "
+              f"{1 - three.loc['n=3 p=1/3', 'pairs never tried']:.1%}) and in the steps taken almost greedily "
+              f"({three.loc['n=3 p=1', 'steps with eps < 0.01']:.1%} against "
+              f"{three.loc['n=3 p=1/3', 'steps with eps < 0.01']:.1%}), not in complete states")
 F.publish(MF.tries_figure(results["tries"], ["n=3 p=1", "n=3 p=1/2", "n=3 p=1/3", "n=3 p=1/4"]), "why_tries",
           figures_dir)
 F.table(mechanism.epsilon_by_visit(1.0).merge(mechanism.epsilon_by_visit(1 / 3), on="visit k",

@@ -319,10 +319,11 @@ def answers(table: pd.DataFrame, boundary: pd.DataFrame, coverage_by: pd.DataFra
     if {"n=3 p=1", "n=3 p=1/3"} <= set(cov.index):
         a, b = cov.loc["n=3 p=1"], cov.loc["n=3 p=1/3"]
         key = "... at states with an untried pair"
-        lines.append(f"joint space (n = 3): every joint action tried in {a['all tried >= 1']:.1%} of visited states "
-                     f"under p = 1 and {b['all tried >= 1']:.1%} under p = 1/3; {a[key]:.0%} of p = 1's training "
-                     f"steps were taken with ε < 0.01 at states with an untried joint action ({b[key]:.0%} under "
-                     "p = 1/3)")
+        lines.append(f"joint space (n = 3): under p = 1 the team ever tried {1 - a['pairs never tried']:.1%} of "
+                     f"the (visited state, joint action) pairs and took {a[key]:.1%} of its training steps with "
+                     f"ε < 0.01 at states with an untried joint action; under p = 1/3, "
+                     f"{1 - b['pairs never tried']:.1%} and {b[key]:.1%}; every joint action of a state was tried "
+                     f"in {a['all tried >= 1']:.2%} and {b['all tried >= 1']:.2%} of visited states")
 
     def judged(name):
         return t.loc[name, "judged"] if name in t.index else "not run"
