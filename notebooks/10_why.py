@@ -229,9 +229,11 @@ if {"single", "single shared stream"} <= set(t.index):
     print(f"prediction 4a: shared-stream minus independent trained success {gap:+.3f}: "
           + ("refuted" if gap >= -0.05 else "supported"))
 if "n=3 p=1 + peer noise" in t.index:
-    j = t.loc["n=3 p=1 + peer noise", "judged"]
-    print(f"prediction 4b: Team Q under p = 1 with peer noise {j}: "
-          + ("supported" if j == "learns" else "refuted" if j == "fails" else "inconclusive"))
+    r = t.loc["n=3 p=1 + peer noise"]
+    print(f"prediction 4b: Team Q under p = 1 with peer noise {r['judged']}: "
+          + {"learns": "supported", "fails": "refuted"}.get(r["judged"], "inconclusive")
+          + f" (trained success {F.percent(r['success after'])}, zero tables {F.percent(r['success before'])}: "
+          f"gain {r['gain']:+.3f} [{r['gain low']:+.3f}, {r['gain high']:+.3f}])")
 
 # %% [markdown]
 # ## 5. How map-specific is the paper's Fig. 6-7 pattern?
@@ -256,3 +258,33 @@ F.table(mechanism.pattern_share(held), caption="cells of the held-out family sho
 # NBVAL_IGNORE_OUTPUT
 for line in mechanism.answers(table, boundary, by, results["probe"]):
     print("*", line)
+
+# %% [markdown]
+# **Reading the evidence** (written after the results above were computed):
+#
+# * *The boundary does not fall as 1/n; it rises with n* (prediction 1 refuted): four robots
+#   learn at p = 2/3 and 1/2, three at 1/2, two at no p tried, and the paper-scale points
+#   agree with the reduced scale. Two things change with n besides the joint space: the
+#   chance per step that some robot explores (about n·ε), and the task itself (two robots
+#   move the box less far, and single-agent Q with two robots learns little: the control).
+#   The argument of decision 4, that Σ εⁿ = ∞ is needed to try every joint action infinitely
+#   often, is about the limit; within 2,000 to 10,000 rounds no schedule tried every joint
+#   action of more than a handful of states, the learning ones included.
+# * *Under c/n(s) Team Q is greedy on a table of zeros*: ε is below 0.01 after a state's
+#   hundredth visit, so almost every training step is greedy at states whose joint actions
+#   are mostly untried; under c/n(s)^(1/3) ε stays above 0.01 for a million visits.
+# * *The local maximum is the reward's*: the trained c/n(s) team leaves the box at rest on
+#   almost every step, mostly away from any obstacle, a policy that earns the at-rest
+#   +0.255 a step, more than the 0 an untried action promises. With R' standing still no
+#   longer beats the untried actions (and the zero start becomes optimistic), and Team Q
+#   under c/n(s) learns (prediction 3 supported).
+# * *Peer noise helps by its amount, not its independence*: Team Q with single-agent Q's
+#   measured rate of non-greedy actions per robot no longer fails (prediction 4b not
+#   refuted; the noise alone lifts even zero tables, so the gain from learning is small),
+#   while correlating single-agent Q's robots' draws does not hurt it (prediction 4a
+#   refuted). The paper's explanation is right that random actions rescue the team, not
+#   that single-agent Q needs its peers' choices to be independent noise.
+# * *The Fig. 6-7 pattern is rare map by map*: on the held-out family only a few percent of
+#   (seed, map) cells show the whole pattern (R1, R3, learning on), none under R2 or with
+#   learning off; a single map showing it, as Fig. 6a did, was the exception on random
+#   11-obstacle maps.

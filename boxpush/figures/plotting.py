@@ -38,8 +38,11 @@ class _PerLearner(dict):
 _PALETTE = ("#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 ALGO_LABELS = _PerLearner({"single": "single-agent Q", "team": "Team Q"},
                           lambda a: getattr(get_learner(a), "label", "") or a)
-ALGO_COLOURS = _PerLearner({"single": "#1f77b4", "team": "#d62728"},
-                           lambda a: _PALETTE[[n for n in learner_names() if n not in ALGOS].index(a) % len(_PALETTE)])
+_LATER = {"distributed": _PALETTE[0], "hysteretic": _PALETTE[1], "lenient": _PALETTE[2], "sqkf": _PALETTE[3]}
+"""The later learners' colours, fixed (a new learner's name must not shift them)."""
+ALGO_COLOURS = _PerLearner({"single": "#1f77b4", "team": "#d62728", **_LATER},
+                           lambda a: _PALETTE[4 + [n for n in learner_names() if n not in ALGOS and n not in _LATER]
+                                              .index(a) % (len(_PALETTE) - 4)])
 PHASE_COLOURS = {False: "#7f7f7f", True: "#2ca02c"}  # before / after training
 SEED_ALPHA = 0.3  # how faintly each seed is drawn
 CAP_STYLE = {"color": "black", "ls": ":", "lw": 1.4}  # the step limit, wherever a figure draws it
