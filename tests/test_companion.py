@@ -78,15 +78,18 @@ def test_run_all_runs_the_multiverse_unless_told_not_to(monkeypatch, multiverse)
 @pytest.mark.slow
 def test_missing_names_what_run_all_would_compute(tmp_path):
     """companion.missing: nothing at paper scale (data/cache is complete); for an empty cache every job,
-    multiverse decision and confirmatory test unit."""
+    multiverse decision, confirmatory test unit and piece of the mechanism study."""
     assert companion.missing("paper") == []
     gaps = companion.missing("quick", cache=tmp_path / "empty")
     jobs = companion.all_jobs("quick")
     from boxpush.study import confirmatory
 
+    from boxpush.study import why
+
     units = confirmatory.plan("quick")[1]
-    assert len(gaps) == len(jobs) + len(multiverse.available_decisions()) + len(units)
-    assert gaps[-1].startswith("the confirmatory test")
+    mechanism_gaps = why.missing("quick", cache=tmp_path / "empty")
+    assert len(gaps) == len(jobs) + len(multiverse.available_decisions()) + len(units) + len(mechanism_gaps)
+    assert gaps[-1].startswith("the mechanism study's") and len(mechanism_gaps) > 2 * 21
 
 
 def test_cached_only_computes_nothing_and_exits_2_naming_a_gap(tmp_path, monkeypatch, capsys):

@@ -70,7 +70,7 @@ def boundary_figure(table: pd.DataFrame, paper: pd.DataFrame | None = None):
 
 
 def _power(p: float) -> str:
-    from ..study.why import power_label
+    from ..study.mechanism import power_label
 
     return power_label(p)
 

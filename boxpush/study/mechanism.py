@@ -110,9 +110,15 @@ def _fraction(text: str) -> float:
 
 
 def _power_text(p: float) -> str:
-    from .why import power_label
-
     return power_label(float(p))
+
+
+def power_label(p: float) -> str:
+    """The label of GLIE power p: "1", "2/3", "1/2", "1/3", "1/4"."""
+    for text, value in (("1", 1.0), ("2/3", 2 / 3), ("1/2", 1 / 2), ("1/3", 1 / 3), ("1/4", 1 / 4)):
+        if p == value:
+            return text
+    return f"{p:g}"
 
 
 # --------------------------------------------------------------------------- joint-space coverage

@@ -18,7 +18,8 @@ other result:
 * ``noise``: single-agent Q whose robots share one random stream (``single_shared``), and
   Team Q (p = 1) with each robot's action replaced by a uniform one at single-agent Q's
   measured non-greedy rate (``team_noisy``; the rate is `measured_noise`, read from the
-  ``single_probed`` training, so this training is planned only once that one is stored).
+  ``single_probed`` training, so this training is planned only once that rate is in the
+  results cache, where `run` puts it after that training).
 
 Scale (declared): `SCALES` "paper" is the study's reduced scale, 8 seeds x 2,000 rounds, with
 2 test rounds per map and seed on the 24 maps of random11; its results go to ``data/cache``
@@ -38,6 +39,7 @@ import pandas as pd
 from ..config import Config
 from ..io.cache import ResultCache, default_cache, entry_key
 from ..io.tablestore import TableStore
+from .mechanism import power_label
 from .multiverse import TestUnit, run_plan, training_job, unit_schema
 from .sweep import Job
 
@@ -76,14 +78,6 @@ def _scale(scale: str) -> dict:
 def _job(algo: str, label: str, scale: str, **overrides) -> Job:
     s = _scale(scale)
     return Job(algo, s["seeds"], s["rounds"], tuple(sorted(overrides.items())), label=label)
-
-
-def power_label(p: float) -> str:
-    """The label of GLIE power p: "1", "2/3", "1/2", "1/3", "1/4"."""
-    for text, value in (("1", 1.0), ("2/3", 2 / 3), ("1/2", 1 / 2), ("1/3", 1 / 3), ("1/4", 1 / 4)):
-        if p == value:
-            return text
-    return f"{p:g}"
 
 
 def sweep_jobs(scale: str = "paper") -> list[Job]:
@@ -170,19 +164,22 @@ def _probe_frame(tables) -> pd.DataFrame:
 
 
 def probe_counts(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
-                 base: Config | None = None) -> pd.DataFrame | None:
+                 base: Config | None = None, *, cached_only: bool = False) -> pd.DataFrame | None:
     """Per seed of single-agent Q's training (`probe_job`): the actions its robots took and how
     many were not greedy (Q(s, a) below the row's maximum); None while neither the results
-    cache nor the table store holds it."""
+    cache nor (unless `cached_only`) the table store holds it."""
     cache = cache or ResultCache(default_cache(scale))
+    if cached_only:
+        got = cache.get(_derived_key("probe", probe_job(scale), base)[0])
+        return None if got is None else _labelled(got["probe"], probe_job(scale).label)
     return _derived("probe", probe_job(scale), _probe_frame, store or TableStore(), cache, base, needed=False)
 
 
 def measured_noise(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
-                   base: Config | None = None) -> float | None:
+                   base: Config | None = None, *, cached_only: bool = False) -> float | None:
     """Single-agent Q's non-greedy share over its whole training, all seeds pooled
     (`probe_counts`), or None while it is not known."""
-    counts = probe_counts(store, cache, scale, base)
+    counts = probe_counts(store, cache, scale, base, cached_only=cached_only)
     return None if counts is None else float(counts["non_greedy"].sum() / counts["actions"].sum())
 
 
@@ -190,8 +187,9 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
          base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise", "controls")
          ) -> tuple[list[Job], list[TestUnit]]:
     """The trainings and test units of the study's `parts` at `scale`: every job tested after
-    training and with zero tables. The noisy Team Q job is included once `measured_noise` is
-    known (its rate is read from the stored single-agent Q training)."""
+    training and with zero tables. The noisy Team Q job is included once single-agent Q's rate
+    (`measured_noise`) is in the results cache; planning reads nothing else and writes
+    nothing."""
     s = _scale(scale)
     jobs: list[Job] = []
     if "sweep" in parts:
@@ -204,7 +202,7 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
         jobs += control_jobs(scale)
     if "noise" in parts:
         jobs.append(shared_job(scale))
-        noise = measured_noise(store, cache, scale, base)
+        noise = measured_noise(None, cache, scale, base, cached_only=True)
         if noise is not None:
             jobs.append(noisy_job(noise, scale))
     units = [TestUnit(j, after, FAMILY, PROTOCOL, True, s["rounds_per_map"], s["maps"])
@@ -265,6 +263,7 @@ def run(scale: str = "paper", *, base: Config | None = None, store: TableStore |
     jobs, units = plan(scale, store=store, cache=cache, base=base, parts=parts)
     log = run_plan(jobs, units, **kw)
     if "noise" in parts and not any(j.algo == "team_noisy" for j in jobs):
+        probe_counts(store, cache, scale, base)  # single-agent Q's stored training gives the rate (then cached)
         jobs, units = plan(scale, store=store, cache=cache, base=base, parts=parts)
         log = run_plan(jobs, units, **kw)
     if tuple(parts) == ("sweep", "reward", "noise", "controls"):
