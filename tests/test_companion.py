@@ -82,9 +82,7 @@ def test_missing_names_what_run_all_would_compute(tmp_path):
     assert companion.missing("paper") == []
     gaps = companion.missing("quick", cache=tmp_path / "empty")
     jobs = companion.all_jobs("quick")
-    from boxpush.study import confirmatory
-
-    from boxpush.study import why
+    from boxpush.study import confirmatory, why
 
     units = confirmatory.plan("quick")[1]
     mechanism_gaps = why.missing("quick", cache=tmp_path / "empty")
