@@ -371,13 +371,17 @@ def test_stored_tables_of_another_job_are_reported_and_trained_again(tmp_path, c
 
 def test_committed_cache_entries_all_pass_their_jobs_schema():
     """Every entry of data/cache reads back through its job's schema (units, trainings, study jobs,
-    the confirmatory study's)."""
+    the confirmatory study's, the mechanism study's and its analyses)."""
     cache, base = ResultCache(DEFAULT_CACHE), Config()
     jobs, units = M.plan("paper", config=base)
     jobs += M.plan("quick", config=base)[0]
     held_jobs, held_units = confirmatory.plan("paper")  # the version-2 study on the held-out family
     jobs, units = jobs + held_jobs, units + held_units
-    read = set()
+    from boxpush.study import why  # the mechanism study (notebook 10) and its paper-scale points
+
+    for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper")):
+        jobs, units = jobs + w_jobs, units + w_units
+    read = {cache.path(key).name for key in why.analysis_keys("paper", cache=cache) if cache.is_valid(key)}
     for u in units:
         assert cache.is_valid(u.key(base), M.unit_schema(u)), u
         read.add(cache.path(u.key(base)).name)

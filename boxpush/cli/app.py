@@ -74,7 +74,8 @@ class _Parser(argparse.ArgumentParser):
 MAP_HELP = "a map shipped with boxpush, by name (fig5, fig6), or the path of a JSON map file"
 SEEDS_METAVAR = "S"
 ALGO_HELP = ("the learner: the paper's 'single' (Sec. II) or 'team' (Sec. III), the built-in 'distributed', "
-             "'hysteretic', 'lenient' or 'sqkf', or a registered plugin's")
+             "'hysteretic', 'lenient' or 'sqkf', the mechanism study's 'single_probed', 'single_shared', "
+             "'team_counted' or 'team_noisy' (notebook 10), or a registered plugin's")
 
 
 def _add_seed(parser: argparse.ArgumentParser, help: str, several: bool = True, required: bool = False) -> None:

@@ -318,3 +318,12 @@ def derived(scale: str = "paper", *, base: Config | None = None, store: TableSto
     probe = probe_counts(store, cache, scale, base)
     out["probe"] = probe if probe is not None else pd.DataFrame()
     return out
+
+
+def analysis_keys(scale: str = "paper", *, base: Config | None = None, cache: ResultCache | str | None = None
+                  ) -> list[str]:
+    """The results-cache keys of the analyses `derived` keeps (probe, coverage, tries,
+    stillness), for every job the study plans at `scale`."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    jobs = plan(scale, cache=cache, base=base)[0]
+    return [_derived_key(kind, job, base)[0] for job in jobs for kind in _derived_kinds(job)]
