@@ -18,6 +18,10 @@ Families (`test_maps()` returns them by name, each a list of `Map`):
   12 ``open`` (a corridor of half-width box width / 2 + 5 around the segment is clear).
 * ``obstacles``: 10 random maps for each obstacle count 0, 3, 6, 11, 15, start–goal in
   [680, 700], obstacles placed as in training (how success falls with clutter).
+* ``heldout``: the verdict's confirmatory family, 20 blocked and 20 open random 11-obstacle
+  maps from `HELDOUT_SEED`.
+* ``validation``: the contest's tuning family, 10 blocked and 10 open from
+  `VALIDATION_SEED` (docs/decisions.md, "The contest and the SQKF verdict").
 
 Random maps follow `world.random_map`'s rules (obstacles apart, 5 units clear of the box,
 the goal reachable, radii uniform in `Config.obstacle_radius_train`, box angle uniform),
@@ -48,6 +52,11 @@ on it, and not in `FAMILY_NAMES`, so version 1's multiverse never touches it."""
 HELDOUT_SEED = 20261217
 """The seed of the held-out family (fixed with the version-2 rules; never change it)."""
 HELDOUT_PER_KIND = 20
+VALIDATION = "validation"
+"""The contest's validation family (docs/decisions.md, "The contest and the SQKF verdict
+(pre-registered)"): where tuning trials are scored, apart from every test family."""
+VALIDATION_SEED = 20261218
+VALIDATION_PER_KIND = 10
 
 LADDER_SHIFTS = (0.0, 20.0, 40.0, 60.0)
 LADDER_RADIUS_SCALES = (1.0, 0.8, 0.6)
@@ -190,6 +199,15 @@ def generate_heldout(config: Config | None = None, seed: int = HELDOUT_SEED) -> 
             for k in range(HELDOUT_PER_KIND) for kind in ("blocked", "open")]
 
 
+def generate_validation(config: Config | None = None, seed: int = VALIDATION_SEED) -> list[Map]:
+    """The validation family: `VALIDATION_PER_KIND` blocked and as many open random
+    11-obstacle maps, drawn like the held-out family but from `seed`."""
+    config = config or Config()
+    rng = np.random.default_rng(seed)
+    return [random_scene(rng, config, 11, kind, name=f"{VALIDATION}-{kind}-{k:02d}")
+            for k in range(VALIDATION_PER_KIND) for kind in ("blocked", "open")]
+
+
 def family_json(name: str, maps: list[Map], seed: int = FAMILY_SEED) -> str:
     """The text of ``data/maps/families/<name>.json``: the maps and how they were drawn."""
     # "boxpush.maps": the generator's module when the families were committed (the pre-registration); kept
@@ -209,7 +227,9 @@ def write_families(folder: str | Path = FAMILIES_DIR, config: Config | None = No
         paths.append(path)
     path = folder / f"{HELDOUT}.json"
     path.write_text(family_json(HELDOUT, generate_heldout(config), HELDOUT_SEED))
-    return paths + [path]
+    valid = folder / f"{VALIDATION}.json"
+    valid.write_text(family_json(VALIDATION, generate_validation(config), VALIDATION_SEED))
+    return paths + [path, valid]
 
 
 def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
@@ -231,8 +251,8 @@ def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
 
 def test_maps(folder: str | Path = FAMILIES_DIR) -> dict[str, list[Map]]:
     """The pre-registered test map families by name, read from the committed files: the
-    exploratory `FAMILY_NAMES`, then the confirmatory `HELDOUT`."""
-    return {name: load_family(Path(folder) / f"{name}.json") for name in (*FAMILY_NAMES, HELDOUT)}
+    exploratory `FAMILY_NAMES`, the confirmatory `HELDOUT`, then the contest's `VALIDATION`."""
+    return {name: load_family(Path(folder) / f"{name}.json") for name in (*FAMILY_NAMES, HELDOUT, VALIDATION)}
 
 
 test_maps.__test__ = False  # not a pytest test, despite its name
