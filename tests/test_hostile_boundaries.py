@@ -377,9 +377,11 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
     jobs += M.plan("quick", config=base)[0]
     held_jobs, held_units = confirmatory.plan("paper")  # the version-2 study on the held-out family
     jobs, units = jobs + held_jobs, units + held_units
-    from boxpush.study import why  # the mechanism study (notebook 10) and its paper-scale points
+    # the mechanism study (notebook 10) with its paper-scale points, the SQKF verdict's training, the tuning trials
+    from boxpush.study import contest, why
 
-    for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper")):
+    for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper"), contest.sqkf_plan("paper"),
+                            contest.tuning_plan("paper")):
         jobs, units = jobs + w_jobs, units + w_units
     read = {cache.path(key).name for key in why.analysis_keys("paper", cache=cache) if cache.is_valid(key)}
     for u in units:

@@ -12,6 +12,7 @@ contest and the SQKF verdict (pre-registered)").
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from ..config import Config
@@ -83,3 +84,130 @@ def sqkf_verdict(held: pd.DataFrame, sqkf: pd.DataFrame, max_steps: int, metrics
                 r = judge_claim("single better", {"single after": mine, "team after": theirs}, metric)
                 rows.append({"claim": "SQKF better", "against": other, "learn": learn, **r})
     return pd.DataFrame(rows)
+
+
+# --------------------------------------------------------------------------- the tuning budget
+
+CONTEST_SEED = 20261219
+"""The seed of every tuning trial's draw: `SeedSequence([CONTEST_SEED, learner, trial])`."""
+LEARNERS = ("single", "team", "distributed", "hysteretic", "lenient", "sqkf")
+"""The learners of the contest, in the order of their draws."""
+TRIALS = {"paper": 16, "quick": 2}
+"""Random-search trials per learner (besides its default setting, trial 0)."""
+TUNE_SCALES = {"paper": {"seeds": (100, 101, 102, 103), "rounds": 1_000, "rounds_per_map": 2, "maps": None},
+               "quick": {"seeds": (100, 101), "rounds": 6, "rounds_per_map": 1, "maps": (0, 1)}}
+"""Per scale: each trial's training seeds and rounds, and its validation rounds per seed and
+map on the validation family (None: all 20 maps)."""
+
+_TAU = {"tau": ("log", 0.1, 10.0), "1 - tau_decay": ("log", 1e-4, 1e-2), "tau_min": ("log", 1e-3, 0.1)}
+_GLIE = {"glie_c": ("uniform", 0.1, 1.0), "glie_exponent": ("log", 1 / 6, 1.0)}
+_RATE = {"epsilon": ("uniform", 0.1, 0.9)}
+SPACES: dict[str, dict[str, tuple]] = {
+    "single": {**_RATE, **_TAU},
+    "team": {**_RATE, **_GLIE, "team_exploration": ("choice", "robot", "team")},
+    "distributed": {**_GLIE, "distributed_q0": ("uniform", -1.0, 1.0)},
+    "hysteretic": {"hysteretic_increase": ("uniform", 0.1, 0.9), "decrease / increase": ("log", 0.01, 1.0), **_TAU},
+    "lenient": {"lenient_alpha": ("uniform", 0.1, 0.9), "lenient_max_temp": ("log", 0.5, 100.0),
+                "min_temp / max_temp": ("log", 1e-3, 0.5), "1 - lenient_temp_decay": ("log", 1e-4, 0.05),
+                "lenient_theta": ("log", 0.1, 100.0), "lenient_selection": ("log", 0.01, 10.0)},
+    "sqkf": {**_RATE, **_TAU, "sqkf_process_var": ("log", 0.005, 0.5),
+             "sqkf_observe": ("choice", "previous", "all", "none")},
+}
+"""Each learner's search space, as registered (docs/decisions.md): a dimension is
+("uniform", lo, hi), ("log", lo, hi) (log-uniform) or ("choice", *values); a name with " / "
+or "1 - " is a derived dimension (`settings` turns it into the fields)."""
+
+
+def _draw(rng, spec: tuple):
+    kind, *args = spec
+    if kind == "choice":
+        return args[int(rng.integers(len(args)))]
+    lo, hi = args
+    x = np.exp(rng.uniform(np.log(lo), np.log(hi))) if kind == "log" else rng.uniform(lo, hi)
+    return float(f"{x:.4g}")  # four significant digits: a setting one can read and type
+
+
+def settings(learner: str, trial: int) -> dict:
+    """The Config fields and learner parameters of `learner`'s tuning trial `trial` (0: its
+    defaults, {}), drawn from `SeedSequence([CONTEST_SEED, learner index, trial])`."""
+    if learner not in SPACES:
+        raise ValueError(f"learner {learner!r} is not in the contest: choose one of {list(SPACES)}")
+    if trial == 0:
+        return {}
+    rng = np.random.default_rng(np.random.SeedSequence([CONTEST_SEED, LEARNERS.index(learner), trial]))
+    raw = {name: _draw(rng, spec) for name, spec in SPACES[learner].items()}
+    out = {}
+    for name, v in raw.items():
+        if name == "1 - tau_decay":
+            out["tau_decay"] = float(f"{1 - v:.6g}")
+        elif name == "1 - lenient_temp_decay":
+            out["lenient_temp_decay"] = float(f"{1 - v:.6g}")
+        elif name == "decrease / increase":
+            out["hysteretic_decrease"] = float(f"{v * raw['hysteretic_increase']:.4g}")
+        elif name == "min_temp / max_temp":
+            out["lenient_min_temp"] = float(f"{v * raw['lenient_max_temp']:.4g}")
+        else:
+            out[name] = v
+    if "tau_min" in out:
+        out["tau_min"] = min(out["tau_min"], out["tau"])
+    return out
+
+
+def overrides(setting: dict) -> tuple[tuple[str, object], ...]:
+    """A setting as a `sweep.Job`'s overrides, sorted by name (a `Config` takes the learners'
+    parameters by name too, `config.field_names`)."""
+    return tuple(sorted(setting.items()))
+
+
+def trial_job(learner: str, trial: int, scale: str = "paper") -> Job:
+    """The training of one tuning trial (label "LEARNER trial K")."""
+    s = TUNE_SCALES[scale]
+    return Job(learner, s["seeds"], s["rounds"], overrides(settings(learner, trial)), label=f"{learner} trial {trial}")
+
+
+def tuning_plan(scale: str = "paper", learners=LEARNERS) -> tuple[list[Job], list[TestUnit]]:
+    """Every learner's default (trial 0) and `TRIALS` random trials, each validated on the
+    validation family (restart protocol, learning on), trial by trial across learners."""
+    from .maps import VALIDATION
+
+    s = TUNE_SCALES[scale]
+    jobs = [trial_job(a, k, scale) for k in range(TRIALS[scale] + 1) for a in learners]
+    units = [TestUnit(j, True, VALIDATION, confirmatory.PROTOCOL, True, s["rounds_per_map"], s["maps"]) for j in jobs]
+    return jobs, units
+
+
+def run_tuning(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
+               cache: ResultCache | str | None = None, workers: int | None = None, scheduler: str | None = None,
+               on_done=None, progress=None, learners=LEARNERS) -> pd.DataFrame:
+    """The validation log of every tuning trial (``decision`` = "LEARNER trial K"), computing
+    what is missing; each trial is cached as it completes."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    jobs, units = tuning_plan(scale, learners)
+    return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, scheduler=scheduler,
+                    on_done=on_done, progress=progress)
+
+
+def tuning_table(log: pd.DataFrame) -> pd.DataFrame:
+    """Per learner and trial: the validation score (mean success), mean steps, the setting,
+    whether it is the learner's best so far (ties: fewer steps, then the earlier trial) and
+    the best score so far (the tuning curve)."""
+    t = log.groupby("decision", sort=False).agg(success=("success", "mean"), steps=("steps", "mean")).reset_index()
+    parts = t["decision"].str.extract(r"^(\w+) trial (\d+)$")
+    t = t.assign(learner=parts[0], trial=parts[1].astype(int)).sort_values(["learner", "trial"], kind="stable")
+    rows = []
+    for learner, g in t.groupby("learner", sort=False):
+        best = None
+        for r in g.itertuples():
+            better = best is None or (r.success, -r.steps) > (best.success, -best.steps)
+            best = r if better else best
+            rows.append({"learner": learner, "trial": r.trial, "success": r.success, "steps": r.steps,
+                         "best so far": best.success, "best trial so far": best.trial,
+                         "setting": ", ".join(f"{k}={v}" for k, v in settings(learner, r.trial).items()) or "defaults"})
+    return pd.DataFrame(rows)
+
+
+def tuned(table: pd.DataFrame) -> dict[str, dict]:
+    """Each learner's tuned setting: its best trial of `tuning_table` (by score, then steps,
+    then the earlier trial), as the dict `settings` gives."""
+    last = table.groupby("learner", sort=False).tail(1)
+    return {r["learner"]: settings(r["learner"], int(r["best trial so far"])) for _, r in last.iterrows()}

@@ -1,0 +1,92 @@
+"""Tests of boxpush.study.contest: the registered tuning budget and the SQKF verdict."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from boxpush import Config
+from boxpush.study import contest
+
+
+def test_every_trial_draws_the_same_setting_inside_its_registered_ranges():
+    """settings() is a pure function of (learner, trial); every value lies in its range; trial 0 is the defaults."""
+    for learner, space in contest.SPACES.items():
+        assert contest.settings(learner, 0) == {}
+        for trial in range(1, 17):
+            got = contest.settings(learner, trial)
+            assert got == contest.settings(learner, trial)
+            Config(algorithm=learner).replace(**dict(contest.overrides(got)))  # a valid config
+            for name, spec in space.items():
+                if spec[0] == "choice":
+                    assert got[name] in spec[1:]
+                elif name in got:
+                    assert spec[1] * 0.9999 <= got[name] <= spec[2] * 1.0001, (learner, name, got[name])
+            if "tau" in got:
+                assert 0.99 - 1e-9 <= got["tau_decay"] <= 0.9999 + 1e-9 and got["tau_min"] <= got["tau"]
+            if "hysteretic_decrease" in got:
+                assert got["hysteretic_decrease"] <= got["hysteretic_increase"] * 1.0001
+            if "lenient_min_temp" in got:
+                assert got["lenient_min_temp"] <= 0.5 * got["lenient_max_temp"] * 1.0001
+    assert contest.settings("team", 1) != contest.settings("team", 2) != contest.settings("single", 2)
+    with pytest.raises(ValueError, match="not in the contest"):
+        contest.settings("team_noisy", 1)
+
+
+def test_overrides_are_sorted_and_give_the_learners_parameters_to_the_config():
+    """A setting's overrides are sorted pairs; the Config they make holds the learner's parameters."""
+    o = contest.overrides({"sqkf_process_var": 0.1, "epsilon": 0.5, "sqkf_observe": "all"})
+    assert o == (("epsilon", 0.5), ("sqkf_observe", "all"), ("sqkf_process_var", 0.1)) and contest.overrides({}) == ()
+    c = Config(algorithm="sqkf").replace(**dict(o))
+    assert c.epsilon == 0.5 and dict(c.params)["sqkf_observe"] == "all"
+
+
+def test_the_tuning_plan_is_default_plus_trials_per_learner_on_the_validation_family():
+    """17 trainings per learner at the tuning scale, each validated on the validation family, learning on."""
+    jobs, units = contest.tuning_plan("paper")
+    assert len(jobs) == 6 * 17 and len(units) == len(jobs)
+    assert {j.seeds for j in jobs} == {(100, 101, 102, 103)} and {j.rounds for j in jobs} == {1000}
+    assert {u.family for u in units} == {"validation"} and all(u.learn and u.after for u in units)
+    assert jobs[0].label == "single trial 0" and jobs[0].overrides == ()
+
+
+def test_the_tuning_table_keeps_the_best_so_far_and_breaks_ties_by_steps():
+    """best so far never falls; a tie in success goes to fewer steps, then to the earlier trial."""
+    rows = [("single trial 0", 0.5, 3000), ("single trial 1", 0.5, 2000), ("single trial 2", 0.4, 1000),
+            ("single trial 3", 0.5, 2000)]
+    log = pd.DataFrame([{"decision": d, "success": s, "steps": st} for d, s, st in rows])
+    t = contest.tuning_table(log)
+    assert list(t["best trial so far"]) == [0, 1, 1, 1] and list(t["best so far"]) == [0.5] * 4
+    assert contest.tuned(t) == {"single": contest.settings("single", 1)}
+
+
+def test_the_sqkf_verdict_is_version_twos_c3_rule_against_each_learner():
+    """SQKF at the cap against a learner at half of it: effect -0.5 on steps, "not reproduced"; reversed, reproduced."""
+    rng = np.random.default_rng(0)
+    def log(decision, steps):
+        return pd.DataFrame([{"decision": decision, "learn": True, "after": True, "seed": s, "map": m,
+                              "steps": steps + rng.integers(0, 10), "success": steps < 5000,
+                              "final_distance": 1.0, "start_distance": 2.0, "contact_steps": 0}
+                             for s in range(4) for m in range(5)])
+    held = pd.concat([log("single", 2500), log("R1", 5000), log("R2", 2500)])
+    out = contest.sqkf_verdict(held, log("sqkf", 5000), 5000, metrics=("steps",)).set_index("against")
+    assert out.loc["single", "verdict"] == "not reproduced" and math.isclose(out.loc["single", "estimate"], -0.5,
+                                                                             abs_tol=0.01)
+    assert out.loc["R1", "verdict"] == "inconclusive" or out.loc["R1", "estimate"] == pytest.approx(0, abs=0.01)
+    good = contest.sqkf_verdict(held, log("sqkf", 500), 5000, metrics=("steps",)).set_index("against")
+    assert good.loc["R1", "verdict"] == "reproduced"
+
+
+def test_the_quick_contest_runs_and_caches_every_trial(tmp_path):
+    """The quick tuning runs every learner's trials into the cache; a second run computes nothing."""
+    from boxpush.io.cache import ResultCache
+    from boxpush.io.tablestore import TableStore
+
+    cache, store = ResultCache(tmp_path / "cache"), TableStore(tmp_path / "tables")
+    log = contest.run_tuning("quick", cache=cache, store=store, workers=0, learners=("single", "sqkf"))
+    assert set(log["decision"]) == {f"{a} trial {k}" for a in ("single", "sqkf") for k in range(3)}
+    n = len(list((tmp_path / "cache").glob("*.npz")))
+    again = contest.run_tuning("quick", cache=cache, store=TableStore(tmp_path / "empty"), workers=0,
+                               learners=("single", "sqkf"))
+    assert again.equals(log) and len(list((tmp_path / "cache").glob("*.npz"))) == n
