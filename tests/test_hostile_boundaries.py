@@ -380,10 +380,15 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
     # the mechanism study (notebook 10) with its paper-scale points, the SQKF verdict's training, the tuning trials
     from boxpush.study import contest, why
 
-    for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper"), contest.sqkf_plan("paper"),
-                            contest.tuning_plan("paper")):
+    for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper")):
         jobs, units = jobs + w_jobs, units + w_units
     read = {cache.path(key).name for key in why.analysis_keys("paper", cache=cache) if cache.is_valid(key)}
+    for c_jobs, c_units in (contest.sqkf_plan("paper"), contest.tuning_plan("paper")):  # computed piece by piece
+        jobs += c_jobs
+        for u in c_units:
+            if cache.path(u.key(base)).exists():
+                assert cache.is_valid(u.key(base), M.unit_schema(u)), u
+                read.add(cache.path(u.key(base)).name)
     for u in units:
         assert cache.is_valid(u.key(base), M.unit_schema(u)), u
         read.add(cache.path(u.key(base)).name)
