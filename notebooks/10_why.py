@@ -35,7 +35,8 @@
 # restarting, learning on, trained tables against zero tables; intervals are 95% over
 # seeds x maps (`verdict_v2.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds,
 # 5 test rounds per map) are version 1's n = 3 trainings of p = 1 and p = 1/3 and, for
-# n = 2 and 4, one training each at the predicted boundary p = 1/n. The
+# n = 2 and 4, one training each at the predicted boundary p = 1/n (chosen after the first
+# sweep results had been seen: a check of the reduced scale, not a prediction). The
 # learners `team_counted` and `single_probed` play Team Q and single-agent Q to the bit and
 # also count what they did (`boxpush.learners.ablations`).
 
