@@ -91,3 +91,33 @@ print(f"highest success after training: {best} ({summary.loc[best, 'success']:.2
       f"{single['success']:.2f} [{single['success_low']:.2f}, {single['success_high']:.2f}]; "
       f"{'separated from' if separated else 'not separated from'} single-agent Q; "
       f"{summary.loc[best, 'table_mb']:.1f} MB per team")
+
+# %% [markdown]
+# ## The authors' successor: the SQKF verdict
+#
+# Wang & de Silva's own next learner, SQKF (2010; `learners.sqkf`, docs/decisions.md
+# "SQKF"), claims "better performance than the conventional single-agent Q-learning
+# algorithm or the team Q-learning algorithm". The claim is judged by a rule registered
+# before its results (docs/decisions.md, "The contest and the SQKF verdict"): version 2's
+# C3 rule (the unpaired effect of SQKF's trained steps against the other learner's, share of
+# the cap, positive = SQKF better, margin 0.2, 95% interval over seeds x maps) on the
+# held-out family, SQKF at its documented defaults trained as the confirmatory study trains
+# (10 seeds x 10,000 rounds), against that study's single-agent Q and Team Q under R1
+# (ε = c/n(s) per robot) and R2 (c/n(s)^(1/3)); success beside it. The contest with every
+# learner tuned on an equal budget is the secondary comparison.
+
+# %% tags=["hide-input"]
+from boxpush import Config
+from boxpush.figures import verdict as VF
+from boxpush.study import confirmatory, contest
+
+held = confirmatory.run(scale)
+sqkf_log = contest.run_sqkf(scale)
+sqkf_verdict = contest.sqkf_verdict(held, sqkf_log, Config().max_steps)
+F.table(sqkf_verdict.assign(**{
+    "test rounds": sqkf_verdict["learn"].map(VF.LEARN_WORDS),
+    "effect [seeds x maps]": [f"{e:+.3f} [{lo:+.3f}, {hi:+.3f}]" for e, lo, hi in
+                              zip(sqkf_verdict["estimate"], sqkf_verdict["ci_low"], sqkf_verdict["ci_high"])]})[
+    ["claim", "against", "test rounds", "metric", "effect [seeds x maps]", "margin", "verdict"]],
+    caption="SQKF against the paper's learners on the held-out family (rules v2, C3)",
+    colours=VF.OUTCOME_COLOURS, columns=["verdict"])

@@ -90,3 +90,25 @@ def test_the_quick_contest_runs_and_caches_every_trial(tmp_path):
     again = contest.run_tuning("quick", cache=cache, store=TableStore(tmp_path / "empty"), workers=0,
                                learners=("single", "sqkf"))
     assert again.equals(log) and len(list((tmp_path / "cache").glob("*.npz"))) == n
+
+
+def test_the_lenient_trace_records_each_chunk_of_training():
+    """One row per chunk: success in [0, 1], mean T at most MaxTemp, share greedy in [0, 1]; a setting applies."""
+    out = contest.lenient_trace(seeds=(0,), rounds=4, chunk=2, label="toy")
+    assert list(out["rounds"]) == [2, 4] and set(out["training"]) == {"toy"}
+    assert out["success"].between(0, 1).all() and (out["mean T"] <= 50).all()
+    assert out["share greedy"].between(0, 1).all()
+    greedy = contest.lenient_trace({"lenient_min_temp": 49.9}, seeds=(0,), rounds=2, chunk=2)
+    assert greedy["share greedy"].iloc[0] > out["share greedy"].iloc[0]
+    assert set(contest.LENIENT_PROBES) >= {"defaults"} and contest.LENIENT_PROBES["defaults"] == {}
+
+
+def test_the_lenient_diagnosis_is_cached_per_probe(tmp_path):
+    """Every probe's trace goes to the results cache; a second call reads it back unchanged."""
+    from boxpush.io.cache import ResultCache
+
+    cache = ResultCache(tmp_path / "cache")
+    probes = {"defaults": {}, "no leniency": {"lenient_theta": 1e-6}}
+    first = contest.run_lenient_diagnosis("quick", cache=cache, probes=probes)
+    assert set(first["training"]) == set(probes) and len(list((tmp_path / "cache").glob("*.npz"))) == 2
+    assert contest.run_lenient_diagnosis("quick", cache=cache, probes=probes).equals(first)
