@@ -82,12 +82,14 @@ def test_missing_names_what_run_all_would_compute(tmp_path):
     assert companion.missing("paper") == []
     gaps = companion.missing("quick", cache=tmp_path / "empty")
     jobs = companion.all_jobs("quick")
-    from boxpush.study import confirmatory, why
+    from boxpush.study import confirmatory, contest, why
 
     units = confirmatory.plan("quick")[1]
     mechanism_gaps = why.missing("quick", cache=tmp_path / "empty")
-    assert len(gaps) == len(jobs) + len(multiverse.available_decisions()) + len(units) + len(mechanism_gaps)
-    assert gaps[-1].startswith("the mechanism study's") and len(mechanism_gaps) > 2 * 21
+    sqkf_gaps = contest.missing("quick", cache=tmp_path / "empty")
+    assert len(gaps) == (len(jobs) + len(multiverse.available_decisions()) + len(units) + len(mechanism_gaps)
+                         + len(sqkf_gaps))
+    assert gaps[-1].startswith("the SQKF verdict's") and len(mechanism_gaps) > 2 * 21 and len(sqkf_gaps) == 2
 
 
 def test_cached_only_computes_nothing_and_exits_2_naming_a_gap(tmp_path, monkeypatch, capsys):

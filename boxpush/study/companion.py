@@ -176,6 +176,10 @@ def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> lis
         from .why import missing as why_missing
 
         gaps += [f"the mechanism study's {gap}" for gap in why_missing(scale, cache=ResultCache(cache))]
+        from .contest import missing as sqkf_missing
+
+        gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit"
+                 for u in sqkf_missing(scale, cache=ResultCache(cache))]
     return gaps
 
 
@@ -188,11 +192,12 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     ETA, and at the end the tail (first worker idle to last job end), which is returned
     in seconds.
 
-    Then the pre-registered multiverse of issue 9 (`boxpush.study.multiverse`, read by notebooks
-    05-08) runs, decision by decision, and the confirmatory study of the verdict's version 2
-    (`boxpush.study.confirmatory`, notebook 07) and the mechanism study (`boxpush.study.why`,
-    notebook 10), unless `multiverse` is False; they reuse the tables the sweeps kept (the
-    study's trainings are its baseline's).
+    Then, unless `multiverse` is False, the pre-registered multiverse (`boxpush.study.multiverse`,
+    read by notebooks 05-08) runs, decision by decision, then the confirmatory study of the
+    verdict's version 2 (`boxpush.study.confirmatory`, notebook 07), the mechanism study
+    (`boxpush.study.why`, notebook 10) and SQKF's training for its verdict
+    (`boxpush.study.contest`, notebook 09); they reuse the tables the sweeps kept (the study's
+    trainings are its baseline's).
     """
     jobs = all_jobs(scale)
     cache = cache or default_cache(scale)
@@ -218,6 +223,11 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
 
     why.run(scale, workers=workers, scheduler=scheduler, cache=cache,
             progress=Progress(stream, describe=lambda piece: f"mechanism {describe_piece(piece)}"))
+    # SQKF at its defaults on the held-out family (notebook 09's SQKF verdict)
+    from . import contest
+
+    contest.run_sqkf(scale, workers=workers, scheduler=scheduler, cache=cache,
+                     progress=Progress(stream, describe=lambda piece: f"SQKF {describe_piece(piece)}"))
     return progress.tail_seconds
 
 
