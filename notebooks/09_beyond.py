@@ -116,6 +116,7 @@ sqkf_log = contest.run_sqkf(scale)
 sqkf_verdict = contest.sqkf_verdict(held, sqkf_log, Config().max_steps)
 F.table(sqkf_verdict.assign(**{
     "test rounds": sqkf_verdict["learn"].map(VF.LEARN_WORDS),
+    "verdict": sqkf_verdict["verdict"].where(sqkf_verdict["metric"] == "steps", "(reported beside)"),
     "effect [seeds x maps]": [f"{e:+.3f} [{lo:+.3f}, {hi:+.3f}]" for e, lo, hi in
                               zip(sqkf_verdict["estimate"], sqkf_verdict["ci_low"], sqkf_verdict["ci_high"])]})[
     ["claim", "against", "test rounds", "metric", "effect [seeds x maps]", "margin", "verdict"]],
