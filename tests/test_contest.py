@@ -112,3 +112,16 @@ def test_the_lenient_diagnosis_is_cached_per_probe(tmp_path):
     first = contest.run_lenient_diagnosis("quick", cache=cache, probes=probes)
     assert set(first["training"]) == set(probes) and len(list((tmp_path / "cache").glob("*.npz"))) == 2
     assert contest.run_lenient_diagnosis("quick", cache=cache, probes=probes).equals(first)
+
+
+def test_the_fall_compares_the_first_and_last_thousand_rounds():
+    """fall = success over the first 1,000 rounds minus the last 1,000; gone when at most FALL_GONE."""
+    rounds = np.arange(100, 3100, 100)
+    falls = np.where(rounds <= 1000, 0.3, 0.01)
+    trace = pd.concat([pd.DataFrame({"training": "falls", "rounds": rounds, "success": falls, "share greedy": 0.1,
+                                     "mean T": 20.0}),
+                       pd.DataFrame({"training": "flat", "rounds": rounds, "success": 0.3, "share greedy": 0.0,
+                                     "mean T": 20.0})])
+    out = contest.lenient_falls(trace).set_index("probe")
+    assert out.loc["falls", "fall"] == pytest.approx(0.29) and not out.loc["falls", "fall gone"]
+    assert out.loc["flat", "fall gone"] and out.loc["flat", "fall"] == pytest.approx(0.0)

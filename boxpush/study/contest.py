@@ -282,3 +282,22 @@ def run_lenient_diagnosis(scale: str = "paper", *, cache: ResultCache | str | No
             frame = got["trace"]
         parts.append(frame.assign(training=label))
     return pd.concat(parts, ignore_index=True)
+
+
+FALL_GONE = 0.05
+"""A probe removes the fall when its success over the last 1,000 traced rounds is at most
+this much below its success over the first 1,000 (written after the defaults' trace, before
+any probe's)."""
+
+
+def lenient_falls(trace: pd.DataFrame, window: int = 1_000) -> pd.DataFrame:
+    """Per probe of a `run_lenient_diagnosis` trace: success over the first and the last
+    `window` rounds, the fall between them, and whether the fall is gone (`FALL_GONE`)."""
+    rows = []
+    for label, g in trace.groupby("training", sort=False):
+        first = g.loc[g["rounds"] <= window, "success"].mean()
+        last = g.loc[g["rounds"] > g["rounds"].max() - window, "success"].mean()
+        rows.append({"probe": label, "success, first rounds": first, "success, last rounds": last,
+                     "fall": first - last, "fall gone": bool(first - last <= FALL_GONE),
+                     "share greedy at the end": g["share greedy"].iloc[-1], "mean T at the end": g["mean T"].iloc[-1]})
+    return pd.DataFrame(rows)

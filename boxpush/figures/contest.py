@@ -1,0 +1,34 @@
+"""Figures of the contest (notebook 09): Lenient Q's training traced under the diagnosis's
+probes (`study.contest.run_lenient_diagnosis`).
+
+Pure functions of the study's outputs, returning a `matplotlib.figure.Figure` built with the
+object API.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from .plotting import figure_grid
+
+PANELS = (("success", "training success (per 100 rounds)"), ("share greedy", "share of rows greedy (T̄ < MinTemp)"),
+          ("mean T", "mean temperature T̄(s)"), ("Q spread", "mean Q spread of a row (max − min)"))
+"""The traced quantities, one panel each."""
+
+
+def lenient_figure(trace: pd.DataFrame):
+    """Lenient Q's traced training, one line per probe (``training``), one panel per quantity
+    of `PANELS`, against training rounds (all seeds pooled per 100-round chunk)."""
+    fig, axes = figure_grid(2, 2, figsize=(11.0, 6.4), sharex=True)
+    for ax, (column, title) in zip(axes.ravel(), PANELS):
+        for label, g in trace.groupby("training", sort=False):
+            ax.plot(g["rounds"], g[column], lw=1.4, label=label)
+        ax.set_title(title, fontsize="medium")
+    for ax in axes[1]:
+        ax.set_xlabel("training rounds")
+    axes[0][1].set_yscale("linear")
+    axes[1][0].set_yscale("log")
+    axes[0][0].legend(fontsize="small")
+    fig.suptitle("Lenient Q's training under the diagnosis's probes (one change each to its defaults)",
+                 fontsize="medium")
+    return fig
