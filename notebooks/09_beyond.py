@@ -122,3 +122,49 @@ F.table(sqkf_verdict.assign(**{
     ["claim", "against", "test rounds", "metric", "effect [seeds x maps]", "margin", "verdict"]],
     caption="SQKF against the paper's learners on the held-out family (rules v2, C3)",
     colours=VF.OUTCOME_COLOURS, columns=["verdict"])
+
+# %% [markdown]
+# ## Why Lenient Q unlearns
+#
+# Lenient Q's training success rises in its first rounds and then falls (the learning curves
+# above). The diagnosis registered in docs/decisions.md ("Lenient Q's unlearning") probes
+# three suspected causes with one change each to Wei & Luke (2016)'s defaults, 4 seeds x
+# 3,000 rounds, traced every 100 rounds: (a) *cooling into greediness* (MinTemp 10⁻⁶ keeps
+# every state Boltzmann), (b) *leniency itself* (θ = 10⁻⁶ applies every negative update),
+# (c) *the Boltzmann scale* (ω = 0.02 puts ω·T̄ at the rewards' scale). A probe removes the
+# fall when its success over the last 1,000 rounds is within 0.05 of its first 1,000 (that
+# measure was written after the defaults' trace, before any probe's).
+
+# %% tags=["hide-input"]
+from boxpush.figures import contest as CF
+
+trace = contest.run_lenient_diagnosis(scale)
+falls = contest.lenient_falls(trace)
+F.table(falls, caption="Lenient Q's fall under each probe (success over the first and last 1,000 rounds)")
+
+# %% tags=["hide-input"]
+F.publish(CF.lenient_figure(trace), "lenient_diagnosis", figures_dir)
+
+# %% tags=["hide-input"]
+f = falls.set_index("probe")
+base = f.loc["defaults"]
+names = {"(a) cooling into greediness": "never greedy (MinTemp 1e-6)", "(b) leniency itself": "no leniency (theta 1e-6)",
+         "(c) the Boltzmann scale": "Boltzmann at the rewards' scale (omega 0.02)"}
+for cause, probe in names.items():
+    if probe not in f.index:
+        continue
+    r = f.loc[probe]
+    early_drop = r["success, first rounds"] < base["success, first rounds"] - 0.05
+    holds = r["fall gone"] and (early_drop if cause.startswith("(c)") else True)
+    print(f"{cause}: with {probe} the fall is {r['fall']:+.3f} (defaults {base['fall']:+.3f}); "
+          f"{'supported' if holds else 'not supported'}")
+
+# %% [markdown]
+# **Reading the diagnosis** (written after its results): the fall goes with the states that
+# cool below MinTemp and turn greedy. They are few (under a tenth of the rows Lenient Q
+# updated) but they are the states the team visits most. Keeping every state Boltzmann
+# removes the fall; applying every negative update (no leniency) does not. At ω = 0.02 the
+# early success does not drop, so (c) is not supported as stated: the early rounds' success
+# is not exploration's alone. But the Boltzmann scale matched to the rewards is the best
+# setting probed, high from the start and with no fall, and a documented fix
+# (`lenient_selection = 0.02`).

@@ -125,3 +125,14 @@ def test_the_fall_compares_the_first_and_last_thousand_rounds():
     out = contest.lenient_falls(trace).set_index("probe")
     assert out.loc["falls", "fall"] == pytest.approx(0.29) and not out.loc["falls", "fall gone"]
     assert out.loc["flat", "fall gone"] and out.loc["flat", "fall"] == pytest.approx(0.0)
+
+
+def test_the_lenient_figure_draws_one_line_per_probe_in_each_panel():
+    """Four panels (success, share greedy, mean T, Q spread), one line per probe."""
+    from boxpush.figures.contest import PANELS, lenient_figure
+
+    rounds = np.arange(100, 400, 100)
+    trace = pd.concat([pd.DataFrame({"training": name, "rounds": rounds, "success": 0.2, "share greedy": 0.1,
+                                     "mean T": 20.0, "Q spread": 1.0}) for name in ("a", "b")])
+    fig = lenient_figure(trace)
+    assert len(fig.axes) == len(PANELS) == 4 and all(len(ax.lines) == 2 for ax in fig.axes)

@@ -19,16 +19,15 @@ PANELS = (("success", "training success (per 100 rounds)"), ("share greedy", "sh
 def lenient_figure(trace: pd.DataFrame):
     """Lenient Q's traced training, one line per probe (``training``), one panel per quantity
     of `PANELS`, against training rounds (all seeds pooled per 100-round chunk)."""
-    fig, axes = figure_grid(2, 2, figsize=(11.0, 6.4), sharex=True)
+    fig, axes = figure_grid(2, 2, figsize=(11.0, 7.0), sharex=True)
     for ax, (column, title) in zip(axes.ravel(), PANELS):
         for label, g in trace.groupby("training", sort=False):
             ax.plot(g["rounds"], g[column], lw=1.4, label=label)
         ax.set_title(title, fontsize="medium")
     for ax in axes[1]:
         ax.set_xlabel("training rounds")
-    axes[0][1].set_yscale("linear")
-    axes[1][0].set_yscale("log")
-    axes[0][0].legend(fontsize="small")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize="small")
     fig.suptitle("Lenient Q's training under the diagnosis's probes (one change each to its defaults)",
                  fontsize="medium")
     return fig
