@@ -383,6 +383,7 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
     for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper")):
         jobs, units = jobs + w_jobs, units + w_units
     read = {cache.path(key).name for key in why.analysis_keys("paper", cache=cache) if cache.is_valid(key)}
+    read |= {cache.path(contest.lenient_key(setting)[0]).name for setting in contest.LENIENT_PROBES.values()}
     for c_jobs, c_units in (contest.sqkf_plan("paper"), contest.tuning_plan("paper")):  # computed piece by piece
         jobs += c_jobs
         for u in c_units:

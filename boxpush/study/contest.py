@@ -261,19 +261,26 @@ LENIENT_SCALES = {"paper": {"seeds": (0, 1, 2, 3), "rounds": 3_000, "chunk": 100
 """Per scale: the diagnosis's seeds, training rounds and trace interval."""
 
 
+def lenient_key(setting: dict, scale: str = "paper") -> tuple[str, dict, Config]:
+    """The results-cache key of one probe's trace at `scale`, with what it describes and its
+    config."""
+    from ..io.cache import entry_key
+
+    s = LENIENT_SCALES[scale]
+    config = Config(algorithm="lenient", sync_rounds=s["chunk"]).replace(**setting)
+    what = {"kind": "lenient-trace", "seeds": list(s["seeds"]), "rounds": s["rounds"], "chunk": s["chunk"]}
+    return entry_key(what, config.to_dict()), what, config
+
+
 def run_lenient_diagnosis(scale: str = "paper", *, cache: ResultCache | str | None = None,
                           probes: dict | None = None) -> pd.DataFrame:
     """`lenient_trace` of every probe of `LENIENT_PROBES` at `scale`, each read from the results
-    cache or computed and cached (keyed by its setting, seeds, rounds and chunk)."""
-    from ..io.cache import entry_key
-
+    cache or computed and cached (keyed by its setting, seeds, rounds and chunk: `lenient_key`)."""
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     s = LENIENT_SCALES[scale]
     parts = []
     for label, setting in (probes or LENIENT_PROBES).items():
-        config = Config(algorithm="lenient", sync_rounds=s["chunk"]).replace(**setting)
-        what = {"kind": "lenient-trace", "seeds": list(s["seeds"]), "rounds": s["rounds"], "chunk": s["chunk"]}
-        key = entry_key(what, config.to_dict())
+        key, what, config = lenient_key(setting, scale)
         got = cache.get(key)
         if got is None:
             frame = lenient_trace(setting, s["seeds"], s["rounds"], s["chunk"]).drop(columns="training")
