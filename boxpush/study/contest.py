@@ -114,8 +114,8 @@ SPACES: dict[str, dict[str, tuple]] = {
              "sqkf_observe": ("choice", "previous", "all", "none")},
 }
 """Each learner's search space, as registered (docs/decisions.md): a dimension is
-("uniform", lo, hi), ("log", lo, hi) (log-uniform) or ("choice", *values); a name with " / "
-or "1 - " is a derived dimension (`settings` turns it into the fields)."""
+``("uniform", lo, hi)``, ``("log", lo, hi)`` (log-uniform) or ``("choice", value, ...)``; a
+name with " / " or "1 - " is a derived dimension (`settings` turns it into the fields)."""
 
 
 def _draw(rng, spec: tuple):
