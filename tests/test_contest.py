@@ -136,3 +136,14 @@ def test_the_lenient_figure_draws_one_line_per_probe_in_each_panel():
                                      "mean T": 20.0, "Q spread": 1.0}) for name in ("a", "b")])
     fig = lenient_figure(trace)
     assert len(fig.axes) == len(PANELS) == 4 and all(len(ax.lines) == 2 for ax in fig.axes)
+
+
+def test_the_tuning_figure_draws_a_curve_per_learner():
+    """One step curve (best so far) and one set of dots (each trial) per learner."""
+    from boxpush.figures.contest import tuning_figure
+
+    rows = [(f"{a} trial {k}", s, 3000) for a, scores in (("single", (0.2, 0.5, 0.3)), ("sqkf", (0.1, 0.1, 0.4)))
+            for k, s in enumerate(scores)]
+    table = contest.tuning_table(pd.DataFrame([{"decision": d, "success": s, "steps": st} for d, s, st in rows]))
+    fig = tuning_figure(table)
+    assert len(fig.axes[0].lines) == 4 and list(table["best so far"]) == [0.2, 0.5, 0.5, 0.1, 0.1, 0.4]

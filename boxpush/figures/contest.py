@@ -31,3 +31,22 @@ def lenient_figure(trace: pd.DataFrame):
     fig.suptitle("Lenient Q's training under the diagnosis's probes (one change each to its defaults)",
                  fontsize="medium")
     return fig
+
+
+def tuning_figure(table: pd.DataFrame):
+    """The tuning curve of each learner (`study.contest.tuning_table`): its best validation
+    success so far against the trials drawn (trial 0: its defaults), each trial's own score as
+    a dot."""
+    from .plotting import ALGO_COLOURS, ALGO_LABELS
+
+    fig, axes = figure_grid(1, 1, figsize=(8.0, 4.2))
+    ax = axes[0][0]
+    for learner, g in table.groupby("learner", sort=False):
+        colour = ALGO_COLOURS[learner]
+        ax.step(g["trial"], g["best so far"], where="post", color=colour, lw=1.6, label=ALGO_LABELS[learner])
+        ax.plot(g["trial"], g["success"], "o", color=colour, ms=3, alpha=0.6)
+    ax.set_xlabel("tuning trials drawn (0: the learner's defaults)")
+    ax.set_ylabel("validation success")
+    ax.legend(fontsize="small", loc="best")
+    ax.set_title("Tuning curves: best validation success so far (dots: each trial)", fontsize="medium")
+    return fig
