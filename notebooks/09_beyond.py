@@ -148,7 +148,8 @@ F.publish(CF.lenient_figure(trace), "lenient_diagnosis", figures_dir)
 # %% tags=["hide-input"]
 f = falls.set_index("probe")
 base = f.loc["defaults"]
-names = {"(a) cooling into greediness": "never greedy (MinTemp 1e-6)", "(b) leniency itself": "no leniency (theta 1e-6)",
+names = {"(a) cooling into greediness": "never greedy (MinTemp 1e-6)",
+         "(b) leniency itself": "no leniency (theta 1e-6)",
          "(c) the Boltzmann scale": "Boltzmann at the rewards' scale (omega 0.02)"}
 for cause, probe in names.items():
     if probe not in f.index:
@@ -168,3 +169,32 @@ for cause, probe in names.items():
 # is not exploration's alone. But the Boltzmann scale matched to the rewards is the best
 # setting probed, high from the start and with no fall, and a documented fix
 # (`lenient_selection = 0.02`).
+
+# %% [markdown]
+# ## An equal tuning budget
+#
+# Each learner gets its defaults plus 16 random-search trials over its own registered ranges
+# (docs/decisions.md, "The contest and the SQKF verdict"; `contest.SPACES`), every trial
+# trained 4 seeds (100-103, apart from every test seed) x 1,000 rounds and scored on the
+# validation family (20 random 11-obstacle maps apart from every test family; 2 rounds per
+# seed and map, τ restarting, learning on): the score is the validation success, ties broken
+# by steps, then by the earlier trial. The tuned setting is the best of the 17; the contest
+# of the tuned settings at paper scale on the held-out family comes next.
+
+# %% tags=["hide-input"]
+import pandas as pd
+
+tuning = contest.tuning_table(contest.run_tuning(scale))
+best = tuning.loc[tuning.groupby("learner", sort=False)["trial"].idxmax()]
+defaults = tuning[tuning["trial"] == 0].set_index("learner")
+F.table(pd.DataFrame({
+    "learner": [F.ALGO_LABELS[a] for a in best["learner"]],
+    "default success": [defaults.loc[a, "success"] for a in best["learner"]],
+    "tuned success": best["best so far"].to_numpy(),
+    "tuned trial": best["best trial so far"].to_numpy(),
+    "tuned setting": [", ".join(f"{k}={v}" for k, v in contest.settings(a, int(k_)).items()) or "defaults"
+                      for a, k_ in zip(best["learner"], best["best trial so far"])]}),
+    caption="validation success of each learner's defaults and of its tuned setting (4 seeds x 1,000 rounds)")
+
+# %% tags=["hide-input"]
+F.publish(CF.tuning_figure(tuning), "contest_tuning", figures_dir)

@@ -177,9 +177,15 @@ def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> lis
 
         gaps += [f"the mechanism study's {gap}" for gap in why_missing(scale, cache=ResultCache(cache))]
         from .contest import missing as sqkf_missing
+        from .contest import tuning_missing
 
         gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit"
                  for u in sqkf_missing(scale, cache=ResultCache(cache))]
+        gaps += [f"the contest's tuning trial {u.job.label!r}" for u in tuning_missing(scale, cache=ResultCache(cache))]
+        from .contest import LENIENT_PROBES, lenient_key
+
+        gaps += [f"Lenient Q's diagnosis trace {label!r}" for label, setting in LENIENT_PROBES.items()
+                 if not ResultCache(cache).is_valid(lenient_key(setting, scale)[0])]
     return gaps
 
 
@@ -195,9 +201,9 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     Then, unless `multiverse` is False, the pre-registered multiverse (`boxpush.study.multiverse`,
     read by notebooks 05-08) runs, decision by decision, then the confirmatory study of the
     verdict's version 2 (`boxpush.study.confirmatory`, notebook 07), the mechanism study
-    (`boxpush.study.why`, notebook 10) and SQKF's training for its verdict
-    (`boxpush.study.contest`, notebook 09); they reuse the tables the sweeps kept (the study's
-    trainings are its baseline's).
+    (`boxpush.study.why`, notebook 10), and SQKF's training for its verdict, the contest's
+    tuning trials and Lenient Q's diagnosis (`boxpush.study.contest`, notebook 09); they
+    reuse the tables the sweeps kept (the study's trainings are its baseline's).
     """
     jobs = all_jobs(scale)
     cache = cache or default_cache(scale)
@@ -228,6 +234,9 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
 
     contest.run_sqkf(scale, workers=workers, scheduler=scheduler, cache=cache,
                      progress=Progress(stream, describe=lambda piece: f"SQKF {describe_piece(piece)}"))
+    contest.run_tuning(scale, workers=workers, scheduler=scheduler, cache=cache,
+                       progress=Progress(stream, describe=lambda piece: f"tuning {describe_piece(piece)}"))
+    contest.run_lenient_diagnosis(scale, cache=cache)
     return progress.tail_seconds
 
 

@@ -187,6 +187,14 @@ def run_tuning(scale: str = "paper", *, base: Config | None = None, store: Table
                     on_done=on_done, progress=progress)
 
 
+def tuning_missing(scale: str = "paper", *, base: Config | None = None,
+                   cache: ResultCache | str | None = None) -> list[TestUnit]:
+    """The tuning trials' validation units at `scale` not (validly) in the results cache."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    base = base or Config()
+    return [u for u in tuning_plan(scale)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+
+
 def tuning_table(log: pd.DataFrame) -> pd.DataFrame:
     """Per learner and trial: the validation score (mean success), mean steps, the setting,
     whether it is the learner's best so far (ties: fewer steps, then the earlier trial) and
