@@ -29,6 +29,7 @@ from ..engine.fused import Kernels, kernel
 from ..engine.jitcache import njit
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
+from . import single_q, team_q
 from .params import LearnerParams
 from .registry import register_learner
 from .single_q import SingleQ
@@ -75,9 +76,8 @@ def probe_greedy(rows, base, s, actions, active, probe):
 def team_fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
                    team_draw, cols, epsilon, beta, tries, noise, first):
     """Team Q's act (`team_q.fused_act`), then the per-robot noise when `noise` > 0."""
-    tie_u = u[:, out.shape[1]] if random_ties else no_tie
-    team_u = u[:, out.shape[1] + int(random_ties)] if team_draw else no_tie
-    kernels.team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out)
+    team_q.fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
+                     team_draw, cols, epsilon, beta)
     if noise > 0.0:
         add_noise(u, first, noise, n_actions, active, out)
 
@@ -85,10 +85,10 @@ def team_fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_po
 @kernel
 def team_fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
                      random_ties, no_tie, team_draw, cols, epsilon, beta, tries, noise, first):
-    """Team Q's update of the executed joint action, and its count."""
-    kernels.joint_columns(a, n_actions, base.shape[1], cols)
+    """Team Q's update (`team_q.fused_learn`, which leaves the executed joint action in `cols`), and its count."""
+    team_q.fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
+                       random_ties, no_tie, team_draw, cols, epsilon, beta)
     count_tries(tries, vbase, s, cols, active)
-    kernels.q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta)
 
 
 TEAM_KERNELS = Kernels(team_fused_act, team_fused_learn)
@@ -119,26 +119,13 @@ class CountedTeamQ(TeamQ):
         self._first_noise = self.config.n_robots + TeamQ.extra_streams(self.config)
 
     def fused_step(self):
-        """Team Q's fused step (`TeamQ.fused_step`) with the count and the noise."""
-        c = self.config
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        return TEAM_KERNELS, (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c,
-                              float(c.glie_power), self.n_actions, c.team_tie_break == "random", self._no_tie,
-                              c.team_exploration == "team", np.empty(self._base.shape, np.int64), float(c.epsilon),
-                              float(c.beta), self._tries, float(self.noise), self._first_noise)
+        """Team Q's fused step (`TeamQ.fused_arrays`) with the count and the noise."""
+        return TEAM_KERNELS, (*self.fused_arrays(), self._tries, float(self.noise), self._first_noise)
 
     def act(self, s, active):
-        """Team Q's move (`TeamQ.act`), then each robot's noise (none in "greedy" mode)."""
-        c = self.config
+        """Team Q's move (`TeamQ.move`), then each robot's noise (none in "greedy" mode)."""
         u = self.streams.next()
-        n = c.n_robots
-        ties = c.team_tie_break == "random"
-        tie_u = u[:, n] if ties else self._no_tie
-        team_u = u[:, n + ties] if c.team_exploration == "team" else self._no_tie
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        out = np.empty((len(s), n), np.int64)
-        kernels.team_act(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
-                         glie_c, float(c.glie_power), self.n_actions, tie_u, team_u, out)
+        out = self.move(u, s, active)
         if self.noise > 0.0 and self.exploration != "greedy":
             add_noise(u, self._first_noise, float(self.noise), self.n_actions, active, out)
         return out
@@ -190,7 +177,7 @@ def single_fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, f
                 u_one[b, i] = u[b, 0]
         kernels.single_act(rows, base, s, tau, u_one, active, out)
     else:
-        kernels.single_act(rows, base, s, tau, u, active, out)
+        single_q.fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor)
     probe_greedy(rows, base, s, out, active, probe)
 
 
@@ -198,8 +185,7 @@ def single_fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, f
 def single_fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor, probe, shared,
                        u_one):
     """Single-agent Q's update, then τ decays (`single_q.fused_learn`)."""
-    kernels.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
-    kernels.decay_tau(tau, active, decay, floor)
+    single_q.fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor)
 
 
 SINGLE_KERNELS = Kernels(single_fused_act, single_fused_learn)
@@ -219,13 +205,10 @@ class ProbedSingleQ(SingleQ):
         return {**specs, "probe": ((n_worlds, 2), "int64")}
 
     def fused_step(self):
-        """Single-agent Q's fused step (`SingleQ.fused_step`) with the probe: not in "greedy" mode."""
+        """Single-agent Q's fused step (`SingleQ.fused_arrays`) with the probe: not in "greedy" mode."""
         if self.exploration == "greedy":
             return None
-        c = self.config
-        return SINGLE_KERNELS, (self._rows, self._base, self.tau, float(c.epsilon), float(c.beta),
-                                float(c.tau_decay), float(c.tau_min), self.arrays["probe"], self.shared,
-                                np.empty(self._base.shape))
+        return SINGLE_KERNELS, (*self.fused_arrays(), self.arrays["probe"], self.shared, np.empty(self._base.shape))
 
     def act(self, s, active):
         """Single-agent Q's draws (`SingleQ.act`; one uniform per world when `shared`), probed."""

@@ -74,9 +74,13 @@ class SingleQ(TabularLearner):
         subclass that changes either (it gives its own)."""
         if self.exploration == "greedy" or not self.keeps(SingleQ, "act", "update", "decay_tau"):
             return None
+        return KERNELS, self.fused_arrays()
+
+    def fused_arrays(self) -> tuple:
+        """The arrays and numbers `KERNELS` take after the step's own (`fused.Kernels`)."""
         c = self.config
-        return KERNELS, (self._rows, self._base, self.tau, float(c.epsilon), float(c.beta), float(c.tau_decay),
-                         float(c.tau_min))
+        return (self._rows, self._base, self.tau, float(c.epsilon), float(c.beta), float(c.tau_decay),
+                float(c.tau_min))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Each robot updates Q(s, a_i) with the shared reward; then τ ← max(0.999·τ, τ_min)."""

@@ -80,8 +80,12 @@ class TeamQ(TabularLearner):
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot plays its part of argmax_a Q(s, a), or explores with prob. c / n(s)^p,
         alone or with the team (`Config.team_exploration`; never in "greedy" mode)."""
+        return self.move(self.streams.next(), s, active)
+
+    def move(self, u: np.ndarray, s: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """`act` with this step's uniforms `u` (B, n + `extra_streams`) given: a subclass that
+        reads more of them (`learners.ablations`) moves the same way first."""
         c = self.config
-        u = self.streams.next()
         n = c.n_robots
         ties = c.team_tie_break == "random"
         tie_u = u[:, n] if ties else self._no_tie
@@ -92,15 +96,19 @@ class TeamQ(TabularLearner):
                          glie_c, float(c.glie_power), self.n_actions, tie_u, team_u, out)
         return out
 
+    def fused_arrays(self) -> tuple:
+        """The arrays and numbers `KERNELS` take after the step's own (`fused.Kernels`)."""
+        c = self.config
+        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        return (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c, float(c.glie_power),
+                self.n_actions, c.team_tie_break == "random", self._no_tie, c.team_exploration == "team",
+                np.empty(self._base.shape, np.int64), float(c.epsilon), float(c.beta))
+
     def fused_step(self):
         """The fused form of `act` then `update` (`KERNELS`), unless a subclass changes either."""
         if not self.keeps(TeamQ, "act", "update"):
             return None
-        c = self.config
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        return KERNELS, (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c, float(c.glie_power),
-                         self.n_actions, c.team_tie_break == "random", self._no_tie, c.team_exploration == "team",
-                         np.empty(self._base.shape, np.int64), float(c.epsilon), float(c.beta))
+        return KERNELS, self.fused_arrays()
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Every copy updates Q(s, a*) for the executed joint action a* with the shared reward."""
