@@ -94,9 +94,9 @@ def show(t, caption):
 # the interval's top below 10%.
 
 # %% tags=["hide-input"]
-sweep = MF.sweep_points(table)
+sweep = mechanism.sweep_points(table)
 display(show(sweep, "Team Q by team size n and GLIE power p (random11, 95% over seeds x maps)"))
-points = MF.sweep_points(paper_table)
+points = mechanism.sweep_points(paper_table)
 display(show(points, "paper-scale points: 10 seeds x 10,000 rounds, 5 test rounds per map"))
 F.publish(MF.boundary_figure(table, points), "why_boundary", figures_dir)
 

@@ -11,22 +11,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..study.mechanism import sweep_points
 from .plotting import figure_grid
 
 ROBOT_COLOURS = {2: "#1b9e77", 3: "#d95f02", 4: "#7570b3"}
 """A colour per team size n."""
 JUDGED_MARKERS = {"learns": "o", "fails": "X", "neither": "s"}
 """A marker per registered judgement of a training (`study.mechanism.judge_learning`)."""
-
-
-def sweep_points(table: pd.DataFrame) -> pd.DataFrame:
-    """The sweep's rows of an `outcomes` table (labels ``n=N p=P``) with n and p as numbers."""
-    parsed = table["training"].str.extract(r"^n=(\d) p=(\d+)(?:/(\d+))?$")
-    keep = parsed[0].notna()
-    t = table[keep].copy()
-    t["n"] = parsed.loc[keep, 0].astype(int)
-    t["p"] = parsed.loc[keep, 1].astype(float) / parsed.loc[keep, 2].fillna("1").astype(float)
-    return t.sort_values(["n", "p"]).reset_index(drop=True)
 
 
 def boundary_figure(table: pd.DataFrame, paper: pd.DataFrame | None = None):

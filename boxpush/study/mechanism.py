@@ -80,13 +80,23 @@ def outcomes(log: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def sweep_points(table: pd.DataFrame) -> pd.DataFrame:
+    """The sweep's rows of an `outcomes` table (labels ``n=N p=P``) with n and p as numbers,
+    sorted by n, then p."""
+    parsed = table["training"].str.extract(r"^n=(\d) p=(\d+)(?:/(\d+))?$")
+    keep = parsed[0].notna()
+    t = table[keep].copy()
+    t["n"] = parsed.loc[keep, 0].astype(int)
+    t["p"] = parsed.loc[keep, 1].astype(float) / parsed.loc[keep, 2].fillna("1").astype(float)
+    return t.sort_values(["n", "p"]).reset_index(drop=True)
+
+
 def judge_boundary(table: pd.DataFrame) -> pd.DataFrame:
     """Prediction 1 per team size n, from `outcomes` rows labelled ``n=N p=P`` (the sweep's):
     *supported* when every p ≤ 1/n learns and every p ≥ 2/n fails, *refuted* when some p ≤ 1/n
     fails or some p ≥ 2/n learns, else *inconclusive*; with the largest p that learns."""
     rows = []
-    parsed = table["training"].str.extract(r"^n=(\d) p=([\d/]+)$")
-    t = table.assign(n=pd.to_numeric(parsed[0]), p=parsed[1].map(_fraction, na_action="ignore")).dropna(subset=["n"])
+    t = sweep_points(table)
     for n, g in t.groupby("n"):
         low, high = g[g["p"] <= 1 / n + 1e-12], g[g["p"] >= 2 / n - 1e-12]
         if (low["judged"] == "fails").any() or (high["judged"] == "learns").any():
@@ -102,11 +112,6 @@ def judge_boundary(table: pd.DataFrame) -> pd.DataFrame:
                      "p >= 2/n": ", ".join(f"{_power_text(p)}: {j}" for p, j in zip(high["p"], high["judged"])),
                      "prediction 1": verdict})
     return pd.DataFrame(rows)
-
-
-def _fraction(text: str) -> float:
-    num, _, den = text.partition("/")
-    return float(num) / float(den or 1)
 
 
 def _power_text(p: float) -> str:
