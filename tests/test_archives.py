@@ -91,7 +91,8 @@ def test_a_stop_inside_a_write_waits_for_the_file_to_be_complete(tmp_path):
     """A SIGINT whose handler defers (`defer_stop`) inside `atomic_write` is raised again only after the rename."""
     import signal
 
-    from boxpush.io.archives import atomic_write, defer_stop
+    from boxpush.io.archives import atomic_write
+    from boxpush.io.stops import defer_stop
 
     seen = []
 

@@ -16,8 +16,9 @@ from pathlib import Path
 from tqdm import tqdm
 
 from ..config import INT_RANGES, MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, load_map
-from ..io.archives import CHECKPOINT_NAME, defer_stop, package_version
+from ..io.archives import CHECKPOINT_NAME, package_version
 from ..io.safeio import InputError, loads, short
+from ..io.stops import defer_stop
 
 RUN_FILE = "run.json"
 TABLES_FILE = "tables.npz"
@@ -193,7 +194,7 @@ def report_stop(prog: str, e: BaseException, kept: str) -> int:
 class InterruptNow:
     """SIGINT's handler while a command runs outside `StopSignals`: one line, ``WHERE:
     interrupted; nothing was written``, and exit status 130 at once, or at the end of a file
-    being written (`boxpush.io.archives.stops_held`).
+    being written (`boxpush.io.stops.stops_held`).
 
     Why not raise KeyboardInterrupt there: the signal lands wherever the main thread is, often
     inside a library's import or compile. A finalizer (``__del__``) or a bare ``except`` there
@@ -217,7 +218,7 @@ class InterruptNow:
 
 class StopSignals:
     """While installed, SIGINT and SIGTERM raise `_Stopped`, except inside `hold()` or a file
-    being written (`boxpush.io.archives.stops_held`): a signal that arrives there waits for the
+    being written (`boxpush.io.stops.stops_held`): a signal that arrives there waits for the
     end of the block, so a file being saved is finished.
 
     Python runs signal handlers in the main thread whichever thread the signal reached, so a

@@ -24,7 +24,8 @@ import stat
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from .archives import fsync_dir, stops_held
+from .archives import fsync_dir
+from .stops import stops_held
 
 LOCK_NAME = ".boxpush.lock"
 STAGING_NAME = ".boxpush-new"

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..io.archives import stops_held
+from ..io.stops import stops_held
 
 WAIT_SLICE = 1.0
 """Seconds of one wait on running jobs: between two, a stop signal is handled and a cluster
