@@ -304,16 +304,15 @@ def derived(scale: str = "paper", *, base: Config | None = None, store: TableSto
     store = store or TableStore()
     jobs = plan(scale, store=store, cache=cache, base=base)[0]
     scenes = test_maps()[FAMILY][:6]
-    parts: dict[str, list] = {"coverage": [], "tries": [], "stillness": []}
+    analyses = {"coverage": mechanism.coverage, "tries": mechanism.tries_histogram,
+                "stillness": lambda tables, label: mechanism.stillness(tables, scenes, label=label)}
+    parts: dict[str, list] = {kind: [] for kind in analyses}
     for job in jobs:
-        if job.algo in ("team_counted", "team_noisy"):
-            for kind, fn in (("coverage", mechanism.coverage), ("tries", mechanism.tries_histogram)):
-                got = _derived(kind, job, lambda t, fn=fn, j=job: fn(t, j.label), store, cache, base, needed=needed)
+        for kind in _derived_kinds(job):  # the same kinds `missing` and `analysis_keys` look for
+            if kind in analyses:
+                got = _derived(kind, job, lambda t, fn=analyses[kind], j=job: fn(t, j.label), store, cache, base,
+                               needed=needed)
                 parts[kind] += [got] if got is not None else []
-        if job.label in TRACED:
-            got = _derived("stillness", job, lambda t, j=job: mechanism.stillness(t, scenes, label=j.label), store,
-                           cache, base, needed=needed)
-            parts["stillness"] += [got] if got is not None else []
     out = {k: pd.concat(v, ignore_index=True) if v else pd.DataFrame() for k, v in parts.items()}
     probe = probe_counts(store, cache, scale, base)
     out["probe"] = probe if probe is not None else pd.DataFrame()
