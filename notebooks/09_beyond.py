@@ -9,7 +9,7 @@
 # ---
 
 # %% [markdown]
-# # 09 · Beyond the paper: the cooperative learners that came after it
+# # 09 · Beyond the paper: a fair contest of the learners that came after it
 #
 # The paper compares two learners: single-agent Q-learning, where every robot learns alone
 # over its own six actions, and Team Q-learning over the 6ⁿ joint actions. The field has
@@ -21,7 +21,11 @@
 # * **Hysteretic Q** (Matignon, Laurent & Le Fort-Piat 2007): a smaller learning rate for
 #   negative TD errors, so a teammate's exploration lowers a value only slowly;
 # * **Lenient Q** (LMRL2, Wei & Luke 2016): negative updates forgiven with a probability
-#   that cools with the visits of each state-action pair.
+#   that cools with the visits of each state-action pair;
+# * **SQKF** (Wang & de Silva 2010), the paper's authors' own successor: the robots decide in
+#   a predefined sequence, and each learns from a local reward that a Kalman filter extracts
+#   from the global one (Chang, Ho & Kaelbling 2003); docs/decisions.md, "SQKF", gives every
+#   detail the sources leave open.
 #
 # Each is one module of `boxpush.learners`, fully distributed (own tables and random stream
 # per robot) and run by the same batched engine; their parameters are `Config` fields whose
@@ -29,8 +33,10 @@
 # Boutilier (1998) they find the coordinated optimum that independent Q-learners miss
 # (their tests, `tests/test_*_q.py`, and docs/decisions.md give the numbers).
 #
-# Here every learner is trained as the paper trains (random scenes, `companion.SCALES`) and
-# then tested on random scenes with 11 obstacles, the same test scenes for every learner.
+# A contest between them is fair only if every learner is tuned alike and all are tested on
+# the same maps with the same protocol. The design below (the tuning budget, the test bed,
+# the SQKF verdict) was registered in docs/decisions.md ("The contest and the SQKF verdict")
+# before any tuning trial or held-out test round ran; what was known then is listed there.
 
 # %% tags=["parameters", "hide-input"]
 import os
@@ -39,94 +45,74 @@ scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 r
 figures_dir = None  # None: ../figures at paper scale, ../build/<scale>/figures otherwise
 
 # %% tags=["hide-input"]
+import pandas as pd
+
+from boxpush import Config
 from boxpush import figures as F
-from boxpush.study import beyond, companion
+from boxpush.figures import contest as CF
+from boxpush.figures import verdict as VF
+from boxpush.study import beyond, companion, confirmatory, contest, lenient
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
+max_steps = Config().max_steps
 print(f"scale: {scale}; figures: {figures_dir}")
-results = companion.run("beyond", scale)  # read from data/cache; computed only if missing
-train, test = results["train"], results["test"]
-print(f"{len(beyond.learners_in(train))} learners; {train['seed'].nunique()} seeds x "
-      f"{train['round'].max() + 1:,} training rounds; {test['round'].max() + 1} test rounds per seed on random "
-      f"scenes with {companion.BEYOND_OBSTACLES} obstacles")
 
 # %% [markdown]
-# ## Learning curves
+# ## At their defaults
 #
-# Steps and success per training round (random scenes with 0-11 obstacles), in blocks of
-# rounds: each seed faint, the mean over seeds with its 95% bootstrap band.
+# First every learner at its source's defaults, trained as the paper trains (random scenes
+# with 0-11 obstacles, `companion.SCALES`). Steps and success per training round, in blocks
+# of rounds: each seed faint, the mean over seeds with its 95% bootstrap band. Lenient Q's
+# success rises in its first rounds and then falls; its diagnosis follows the tuning budget.
 
 # %% tags=["hide-input"]
+results = companion.run("beyond", scale)  # read from data/cache; computed only if missing
+train, test = results["train"], results["test"]
+print(f"{len(beyond.learners_in(train))} learners at their defaults; {train['seed'].nunique()} seeds x "
+      f"{train['round'].max() + 1:,} training rounds")
 F.publish(beyond.learning_curves(train), "fig9_learning_curves", figures_dir)
 
 # %% [markdown]
-# ## After training: success, steps and memory
-#
-# One value per seed (its mean over the test rounds), the mean over seeds and its 95%
-# percentile-bootstrap interval over seeds; the table memory is that of one team of three
-# robots (Team Q's grows as 6ⁿ, the others' as n).
+# After that training, on random test scenes with 11 obstacles (start–goal ≥ 300), one value
+# per seed, the mean over seeds and its 95% interval over seeds. These scenes are not the
+# verdict's map families and the settings are untuned, so this table is where the contest
+# starts, not its result.
 
 # %% tags=["hide-input"]
-summary = beyond.after_training(test)
-F.publish(beyond.learner_comparison(summary, test), "fig9_after_training", figures_dir)
-
-# %% tags=["hide-input"]
-F.table(summary, 3, digits={"steps": 0, "table_mb": 2})
+F.table(beyond.after_training(test), 3, digits={"steps": 0, "table_mb": 2},
+        caption="at their defaults, after training, on random 11-obstacle scenes (95% over seeds)")
 
 # %% [markdown]
-# ## Which learner would the paper's authors have wanted?
+# ## An equal tuning budget
 #
-# The paper asks for a learner whose robots keep their own small tables, need no
-# communication and still coordinate. The table above answers at the scale this notebook
-# ran at: the learner with the highest success rate after training, and whether its 95%
-# interval separates it from single-agent Q, are printed below. At the quick scale (a few
-# seeds and rounds) the intervals are wide and the ranking is not a finding.
+# Each learner gets its defaults plus 16 random-search trials over its own registered ranges
+# (docs/decisions.md, "The contest and the SQKF verdict"; `contest.SPACES`), every trial
+# trained 4 seeds (100-103, apart from every test seed) x 1,000 rounds and scored on the
+# validation family (20 random 11-obstacle maps apart from every test family; 2 rounds per
+# seed and map, τ restarting, learning on): the score is the validation success, ties broken
+# by steps, then by the earlier trial. The tuned setting is the best of the 17
+# (`contest.TUNED`, checked against the trials by the tests).
 
 # %% tags=["hide-input"]
-best = summary["success"].idxmax()
-single = summary.loc[F.ALGO_LABELS["single"]]
-separated = summary.loc[best, "success_low"] > single["success_high"]
-print(f"highest success after training: {best} ({summary.loc[best, 'success']:.2f}, 95% interval "
-      f"[{summary.loc[best, 'success_low']:.2f}, {summary.loc[best, 'success_high']:.2f}]); single-agent Q "
-      f"{single['success']:.2f} [{single['success_low']:.2f}, {single['success_high']:.2f}]; "
-      f"{'separated from' if separated else 'not separated from'} single-agent Q; "
-      f"{summary.loc[best, 'table_mb']:.1f} MB per team")
-
-# %% [markdown]
-# ## The authors' successor: the SQKF verdict
-#
-# Wang & de Silva's own next learner, SQKF (2010; `learners.sqkf`, docs/decisions.md
-# "SQKF"), claims "better performance than the conventional single-agent Q-learning
-# algorithm or the team Q-learning algorithm". The claim is judged by a rule registered
-# before its results (docs/decisions.md, "The contest and the SQKF verdict"): version 2's
-# C3 rule (the unpaired effect of SQKF's trained steps against the other learner's, share of
-# the cap, positive = SQKF better, margin 0.2, 95% interval over seeds x maps) on the
-# held-out family, SQKF at its documented defaults trained as the confirmatory study trains
-# (10 seeds x 10,000 rounds), against that study's single-agent Q and Team Q under R1
-# (ε = c/n(s) per robot) and R2 (c/n(s)^(1/3)); success beside it. The contest with every
-# learner tuned on an equal budget is the secondary comparison.
+tuning = contest.tuning_table(contest.run_tuning(scale))
+best = tuning.loc[tuning.groupby("learner", sort=False)["trial"].idxmax()]
+defaults = tuning[tuning["trial"] == 0].set_index("learner")
+F.table(pd.DataFrame({
+    "learner": [F.ALGO_LABELS[a] for a in best["learner"]],
+    "default success": [defaults.loc[a, "success"] for a in best["learner"]],
+    "tuned success": best["best so far"].to_numpy(),
+    "tuned trial": best["best trial so far"].to_numpy(),
+    "tuned setting": [", ".join(f"{k}={v}" for k, v in contest.settings(a, int(k_)).items()) or "defaults"
+                      for a, k_ in zip(best["learner"], best["best trial so far"])]}),
+    caption="validation success of each learner's defaults and of its tuned setting (4 seeds x 1,000 rounds)")
 
 # %% tags=["hide-input"]
-from boxpush import Config
-from boxpush.figures import verdict as VF
-from boxpush.study import confirmatory, contest
-
-held = confirmatory.run(scale)
-sqkf_log = contest.run_sqkf(scale)
-sqkf_verdict = contest.sqkf_verdict(held, sqkf_log, Config().max_steps)
-F.table(sqkf_verdict.assign(**{
-    "test rounds": sqkf_verdict["learn"].map(VF.LEARN_WORDS),
-    "verdict": sqkf_verdict["verdict"].where(sqkf_verdict["metric"] == "steps", "(reported beside)"),
-    "effect [seeds x maps]": [f"{e:+.3f} [{lo:+.3f}, {hi:+.3f}]" for e, lo, hi in
-                              zip(sqkf_verdict["estimate"], sqkf_verdict["ci_low"], sqkf_verdict["ci_high"])]})[
-    ["claim", "against", "test rounds", "metric", "effect [seeds x maps]", "margin", "verdict"]],
-    caption="SQKF against the paper's learners on the held-out family (rules v2, C3)",
-    colours=VF.OUTCOME_COLOURS, columns=["verdict"])
+F.publish(CF.tuning_figure(tuning), "contest_tuning", figures_dir)
 
 # %% [markdown]
 # ## Why Lenient Q unlearns
 #
-# Lenient Q's training success rises in its first rounds and then falls (the learning curves
+# Lenient Q's training success at its defaults rises and then falls (the learning curves
 # above). The diagnosis registered in docs/decisions.md ("Lenient Q's unlearning") probes
 # three suspected causes with one change each to Wei & Luke (2016)'s defaults, 4 seeds x
 # 3,000 rounds, traced every 100 rounds: (a) *cooling into greediness* (MinTemp 10⁻⁶ keeps
@@ -136,10 +122,8 @@ F.table(sqkf_verdict.assign(**{
 # measure was written after the defaults' trace, before any probe's).
 
 # %% tags=["hide-input"]
-from boxpush.figures import contest as CF
-
-trace = contest.run_lenient_diagnosis(scale)
-falls = contest.lenient_falls(trace)
+trace = lenient.run_lenient_diagnosis(scale)
+falls = lenient.lenient_falls(trace)
 F.table(falls, caption="Lenient Q's fall under each probe (success over the first and last 1,000 rounds)")
 
 # %% tags=["hide-input"]
@@ -168,33 +152,107 @@ for cause, probe in names.items():
 # early success does not drop, so (c) is not supported as stated: the early rounds' success
 # is not exploration's alone. But the Boltzmann scale matched to the rewards is the best
 # setting probed, high from the start and with no fall, and a documented fix
-# (`lenient_selection = 0.02`).
+# (`lenient_selection = 0.02`). The tuning budget found its own cure: its best trial cools
+# from MaxTemp 3.7 with ω ≈ 0.1, a Boltzmann scale near the rewards'.
 
 # %% [markdown]
-# ## An equal tuning budget
+# ## The contest: the tuned learners on the held-out family
 #
-# Each learner gets its defaults plus 16 random-search trials over its own registered ranges
-# (docs/decisions.md, "The contest and the SQKF verdict"; `contest.SPACES`), every trial
-# trained 4 seeds (100-103, apart from every test seed) x 1,000 rounds and scored on the
-# validation family (20 random 11-obstacle maps apart from every test family; 2 rounds per
-# seed and map, τ restarting, learning on): the score is the validation success, ties broken
-# by steps, then by the earlier trial. The tuned setting is the best of the 17; the contest
-# of the tuned settings at paper scale on the held-out family comes next.
+# Every learner at its tuned setting, trained as the confirmatory study trains its learners
+# (10 seeds x 10,000 rounds on random scenes), then tested with the verdict's protocol on
+# the held-out family (40 maps, 20 blocked and 20 open, drawn apart from every map the
+# project had looked at): 5 rounds per seed and map, τ restarting (Team Q and Distributed Q:
+# GLIE from the saved visits), with learning on in the test rounds (the headline, as the
+# paper's robots go on learning) and off. Intervals are 95% bootstrap over seeds x maps, so
+# they hold for other maps drawn the same way, not just these. The memory is what one team
+# keeps, measured from the learner's arrays at its tuned setting.
 
 # %% tags=["hide-input"]
-import pandas as pd
-
-tuning = contest.tuning_table(contest.run_tuning(scale))
-best = tuning.loc[tuning.groupby("learner", sort=False)["trial"].idxmax()]
-defaults = tuning[tuning["trial"] == 0].set_index("learner")
-F.table(pd.DataFrame({
-    "learner": [F.ALGO_LABELS[a] for a in best["learner"]],
-    "default success": [defaults.loc[a, "success"] for a in best["learner"]],
-    "tuned success": best["best so far"].to_numpy(),
-    "tuned trial": best["best trial so far"].to_numpy(),
-    "tuned setting": [", ".join(f"{k}={v}" for k, v in contest.settings(a, int(k_)).items()) or "defaults"
-                      for a, k_ in zip(best["learner"], best["best trial so far"])]}),
-    caption="validation success of each learner's defaults and of its tuned setting (4 seeds x 1,000 rounds)")
+contest_log = contest.run_contest(scale)
+table = contest.contest_table(contest_log)
+held_table = table[table["family"] == "heldout"].assign(
+    learner=lambda t: t["learner"].map(F.ALGO_LABELS), **{"test rounds": lambda t: t["learn"].map(VF.LEARN_WORDS)})
+F.table(held_table[["learner", "test rounds", "success", "success_low", "success_high", "steps", "steps_low",
+                    "steps_high", "MB per team"]],
+        3, digits={"steps": 0, "MB per team": 2},
+        caption="the tuned learners on the held-out family (95% over seeds x maps)")
 
 # %% tags=["hide-input"]
-F.publish(CF.tuning_figure(tuning), "contest_tuning", figures_dir)
+n_maps = int(contest_log.loc[contest_log["family"] == "heldout", "map"].nunique())
+F.publish(CF.contest_figure(table, "heldout", max_steps, n_maps), "contest_heldout", figures_dir)
+
+# %% [markdown]
+# ### On the exploratory families
+#
+# The same trainings on the families the project explored before the held-out one was drawn
+# (fig6's invented map, the ladder of its variants, random11's 24 maps like fig6, and the
+# obstacle-count family with 0-15 obstacles): success per test round with learning on, 95%
+# over seeds x maps (fig6 is one map, so its interval is over seeds only).
+
+# %% tags=["hide-input"]
+on = table[table["learn"]]
+wide = on.assign(cell=[f"{s:.2f} [{lo:.2f}, {hi:.2f}]" for s, lo, hi in
+                       zip(on["success"], on["success_low"], on["success_high"])])
+wide = wide.pivot(index="learner", columns="family", values="cell")
+wide = wide.reindex([a for a in contest.LEARNERS if a in wide.index])[
+    [f for f in contest.CONTEST_FAMILIES["paper"] if f in wide.columns]]
+wide.index = [F.ALGO_LABELS[a] for a in wide.index]
+F.table(wide.rename_axis("learner").reset_index(), caption="success with learning on, per family (95% over seeds x maps)")
+
+# %% [markdown]
+# ## The authors' successor: the SQKF verdict
+#
+# SQKF claims "better performance than the conventional single-agent Q-learning algorithm or
+# the team Q-learning algorithm" (Wang & de Silva 2010). The rule, registered before its
+# results: version 2's C3 rule (the unpaired effect of SQKF's trained steps against the other
+# learner's, share of the cap, positive = SQKF better, margin 0.2, 95% interval over seeds x
+# maps) on the held-out family, success beside it. *Primary*: SQKF at its documented
+# defaults, trained as the confirmatory study trains, against that study's single-agent Q and
+# Team Q under R1 (ε = c/n(s) per robot, the textbook reading of "the GLIE policy") and R2
+# (c/n(s)^(1/3)). *Secondary*: every learner at its tuned setting, SQKF against tuned
+# single-agent Q and tuned Team Q (whose tuning chose its exploration reading among the
+# registered ranges). The claim is reproduced against a learner only if that comparison is.
+
+# %% tags=["hide-input"]
+held = confirmatory.run(scale)
+primary = contest.sqkf_verdict(held, contest.run_sqkf(scale), max_steps).assign(setting="defaults (primary)")
+held_contest = contest_log[contest_log["family"] == "heldout"]
+secondary = contest.sqkf_verdict(held_contest, held_contest[held_contest["decision"] == "tuned sqkf"], max_steps,
+                                 against=("tuned single", "tuned team")).assign(setting="tuned (secondary)")
+sqkf_verdict = pd.concat([primary, secondary], ignore_index=True)
+F.table(sqkf_verdict.assign(**{
+    "test rounds": sqkf_verdict["learn"].map(VF.LEARN_WORDS),
+    "verdict": sqkf_verdict["verdict"].where(sqkf_verdict["metric"] == "steps", "(reported beside)"),
+    "effect [seeds x maps]": [f"{e:+.3f} [{lo:+.3f}, {hi:+.3f}]" for e, lo, hi in
+                              zip(sqkf_verdict["estimate"], sqkf_verdict["ci_low"], sqkf_verdict["ci_high"])]})[
+    ["setting", "claim", "against", "test rounds", "metric", "effect [seeds x maps]", "margin", "verdict"]],
+    caption="SQKF against the paper's learners on the held-out family (rules v2, C3)",
+    colours=VF.OUTCOME_COLOURS, columns=["verdict"])
+
+# %% [markdown]
+# ## Which learner would the paper's authors have wanted?
+#
+# The paper asks for a learner whose robots keep their own small tables, need no
+# communication and still coordinate. The rule (written with the contest's code, before its
+# results): on the held-out family with learning on, the learner with the highest mean
+# success; it is *ahead of* another learner when the 95% interval (seeds x maps) of its
+# success effect against it lies above 0, *tied with* it otherwise; its memory per team and
+# what its robots must know of each other are printed beside. At the quick scale (a few seeds
+# and rounds) the intervals are wide and the ranking is not a finding.
+
+# %% tags=["hide-input"]
+ranking = contest.best_learner(contest_log, max_steps)
+if len(ranking):
+    winner = ranking["best"].iloc[0]
+    F.table(ranking.assign(against=ranking["against"].map(F.ALGO_LABELS),
+                           best=ranking["best"].map(F.ALGO_LABELS))[
+        ["best", "against", "estimate", "ci_low", "ci_high", "ahead"]],
+        caption="the best learner's success effect against each other learner (held-out, learning on)")
+    needs = {"team": "every robot observes the others' actions (joint-action tables)",
+             "sqkf": "a predefined order; at its tuned setting a robot observes no earlier robot"}
+    mb = table.loc[(table["learner"] == winner) & (table["family"] == "heldout"), "MB per team"].iloc[0]
+    ahead = [F.ALGO_LABELS[a] for a in ranking.loc[ranking["ahead"], "against"]]
+    tied = [F.ALGO_LABELS[a] for a in ranking.loc[~ranking["ahead"], "against"]]
+    print(f"highest success on the held-out family: {F.ALGO_LABELS[winner]}; ahead of "
+          f"{', '.join(ahead) or 'none'}; tied with {', '.join(tied) or 'none'}; {mb:.2f} MB per team; "
+          f"{needs.get(winner, 'each robot sees only its own action and the shared reward')}")

@@ -1,4 +1,4 @@
-"""Tests of boxpush.study.beyond: notebook 09's after-training table and figures."""
+"""Tests of boxpush.study.beyond: notebook 09's learners at their defaults (table and learning curves)."""
 
 import numpy as np
 import pandas as pd
@@ -29,15 +29,9 @@ def test_after_training_gives_means_over_seeds_intervals_and_memory():
     assert summary.iloc[1]["table_mb"] == table_bytes("hysteretic", 3) / 2**20
 
 
-def test_figures_draw_every_learner():
-    """The comparison figure has three panels, a row per learner, the step cap, its seeds and scenes named;
-    curves draw each learner."""
+def test_the_learning_curves_draw_every_learner():
+    """One legend entry per learner of the training log."""
     test = fake_test()
-    fig = beyond.learner_comparison(beyond.after_training(test), test)
-    assert len(fig.axes) == 3 and len(fig.axes[0].get_yticks()) == 2
-    title = fig._suptitle.get_text()
-    assert "seeds 0-2" in title and "random scenes with 11 obstacles" in title and "95% percentile" in title
-    assert [line.get_xdata()[0] for line in fig.axes[1].lines if line.get_gid() == "step-cap"] == [5000]
     train = test.assign(round=np.tile(np.arange(4), 6))
     curves = beyond.learning_curves(train, bins=2)
     assert len(curves.axes[0].get_legend().get_texts()) == 2

@@ -1,4 +1,4 @@
-"""Tests of boxpush.study.contest: the registered tuning budget and the SQKF verdict."""
+"""Tests of boxpush.study.contest: the registered tuning budget, the SQKF verdict and the contest."""
 
 import math
 
@@ -92,41 +92,6 @@ def test_the_quick_contest_runs_and_caches_every_trial(tmp_path):
     assert again.equals(log) and len(list((tmp_path / "cache").glob("*.npz"))) == n
 
 
-def test_the_lenient_trace_records_each_chunk_of_training():
-    """One row per chunk: success in [0, 1], mean T at most MaxTemp, share greedy in [0, 1]; a setting applies."""
-    out = contest.lenient_trace(seeds=(0,), rounds=4, chunk=2, label="toy")
-    assert list(out["rounds"]) == [2, 4] and set(out["training"]) == {"toy"}
-    assert out["success"].between(0, 1).all() and (out["mean T"] <= 50).all()
-    assert out["share greedy"].between(0, 1).all()
-    greedy = contest.lenient_trace({"lenient_min_temp": 49.9}, seeds=(0,), rounds=2, chunk=2)
-    assert greedy["share greedy"].iloc[0] > out["share greedy"].iloc[0]
-    assert set(contest.LENIENT_PROBES) >= {"defaults"} and contest.LENIENT_PROBES["defaults"] == {}
-
-
-def test_the_lenient_diagnosis_is_cached_per_probe(tmp_path):
-    """Every probe's trace goes to the results cache; a second call reads it back unchanged."""
-    from boxpush.io.cache import ResultCache
-
-    cache = ResultCache(tmp_path / "cache")
-    probes = {"defaults": {}, "no leniency": {"lenient_theta": 1e-6}}
-    first = contest.run_lenient_diagnosis("quick", cache=cache, probes=probes)
-    assert set(first["training"]) == set(probes) and len(list((tmp_path / "cache").glob("*.npz"))) == 2
-    assert contest.run_lenient_diagnosis("quick", cache=cache, probes=probes).equals(first)
-
-
-def test_the_fall_compares_the_first_and_last_thousand_rounds():
-    """fall = success over the first 1,000 rounds minus the last 1,000; gone when at most FALL_GONE."""
-    rounds = np.arange(100, 3100, 100)
-    falls = np.where(rounds <= 1000, 0.3, 0.01)
-    trace = pd.concat([pd.DataFrame({"training": "falls", "rounds": rounds, "success": falls, "share greedy": 0.1,
-                                     "mean T": 20.0}),
-                       pd.DataFrame({"training": "flat", "rounds": rounds, "success": 0.3, "share greedy": 0.0,
-                                     "mean T": 20.0})])
-    out = contest.lenient_falls(trace).set_index("probe")
-    assert out.loc["falls", "fall"] == pytest.approx(0.29) and not out.loc["falls", "fall gone"]
-    assert out.loc["flat", "fall gone"] and out.loc["flat", "fall"] == pytest.approx(0.0)
-
-
 def test_the_lenient_figure_draws_one_line_per_probe_in_each_panel():
     """Four panels (success, share greedy, mean T, Q spread), one line per probe."""
     from boxpush.figures.contest import PANELS, lenient_figure
@@ -147,3 +112,79 @@ def test_the_tuning_figure_draws_a_curve_per_learner():
     table = contest.tuning_table(pd.DataFrame([{"decision": d, "success": s, "steps": st} for d, s, st in rows]))
     fig = tuning_figure(table)
     assert len(fig.axes[0].lines) == 4 and list(table["best so far"]) == [0.2, 0.5, 0.5, 0.1, 0.1, 0.4]
+
+
+def test_the_registered_tuned_settings_are_the_tuning_trials_best():
+    """contest.TUNED equals what tuned(tuning_table(...)) gives from the cached paper-scale tuning trials."""
+    log = contest.run_tuning("paper", workers=0)
+    assert contest.TUNED == contest.tuned(contest.tuning_table(log))
+
+
+def test_the_contest_plan_trains_every_tuned_learner_and_tests_it_on_every_family():
+    """Six trainings of 10 seeds x 10,000 rounds at their tuned settings; each tested on the held-out family
+    first, then the exploratory ones, learning on and off, with the confirmatory protocol."""
+    from boxpush.study import confirmatory
+
+    jobs, units = contest.contest_plan("paper")
+    assert [j.label for j in jobs] == [f"tuned {a}" for a in contest.LEARNERS]
+    assert {j.seeds for j in jobs} == {tuple(range(10))} and {j.rounds for j in jobs} == {10_000}
+    assert all(dict(j.overrides) == contest.TUNED[j.algo] for j in jobs)
+    assert [u.family for u in units[:12]] == ["heldout"] * 12
+    assert {u.family for u in units} == {"heldout", "fig6", "ladder", "random11", "obstacles"}
+    assert len(units) == 6 * 5 * 2 and all(u.after and u.protocol == confirmatory.PROTOCOL for u in units)
+    assert {u.rounds_per_map for u in units} == {confirmatory.ROUNDS_PER_MAP}
+    with pytest.raises(ValueError, match="not in the contest"):
+        contest.contest_job("team_noisy")
+
+
+def test_the_quick_contest_runs_end_to_end_and_caches_its_units(tmp_path):
+    """run_contest at quick scale tests the tuned learners on its families; a second run reads the cache."""
+    from boxpush.io.cache import ResultCache
+    from boxpush.io.tablestore import TableStore
+
+    cache = ResultCache(tmp_path / "cache")
+    log = contest.run_contest("quick", cache=cache, store=TableStore(tmp_path / "tables"), workers=0,
+                              learners=("single", "sqkf"))
+    assert set(log["decision"]) == {"tuned single", "tuned sqkf"} and set(log["learn"]) == {True, False}
+    assert contest.contest_missing("quick", cache=cache) != []  # the other learners are still missing
+    again = contest.run_contest("quick", cache=cache, store=TableStore(tmp_path / "empty"), workers=0,
+                                learners=("single", "sqkf"))
+    assert again.equals(log)
+
+
+def _contest_log(rng, learners=("single", "sqkf"), families=("heldout", "random11"), seeds=3, maps=4):
+    return pd.DataFrame([{"decision": f"tuned {a}", "family": f, "learn": learn, "after": True, "seed": s, "map": m,
+                          "steps": int(rng.integers(100, 5001)), "success": bool(rng.random() < 0.5),
+                          "final_distance": 1.0, "start_distance": 2.0, "contact_steps": 0}
+                         for a in learners for f in families for learn in (True, False) for s in range(seeds)
+                         for m in range(maps)])
+
+
+def test_the_contest_table_has_seeds_x_maps_intervals_and_measured_memory():
+    """One row per learner, family and test mode, held-out first; the interval holds the mean; memory is measured."""
+    table = contest.contest_table(_contest_log(np.random.default_rng(1)))
+    assert list(table["family"][:4]) == ["heldout"] * 4 and list(table["learner"][:4]) == ["single"] * 2 + ["sqkf"] * 2
+    assert (table["success_low"] <= table["success"]).all() and (table["success"] <= table["success_high"]).all()
+    assert set(table["seeds"]) == {3} and set(table["maps"]) == {4}
+    assert contest.learner_memory("single") == pytest.approx(1.125, rel=1e-3)  # 3 robots x 8192 states x 6 x 8 B
+    assert contest.learner_memory("sqkf", {"sqkf_observe": "none"}) < contest.learner_memory("sqkf")
+
+
+def test_the_contest_figure_draws_every_learner_in_both_test_modes():
+    """Success and steps panels: one marker pair per learner (learning on and off); the memory panel one bar each."""
+    from boxpush.figures.contest import contest_figure
+
+    fig = contest_figure(contest.contest_table(_contest_log(np.random.default_rng(2))))
+    success, steps, memory = fig.axes[:3]
+    assert len(success.containers) == 4 and len(memory.patches) == 2
+    assert [t.get_text() for t in success.get_yticklabels()] == ["single-agent Q", "SQKF"]
+
+
+def test_the_best_learner_is_ahead_only_when_its_interval_clears_zero():
+    """A learner that always succeeds is best and ahead of a coin flip; two coin flips are tied."""
+    log = _contest_log(np.random.default_rng(3), learners=("single", "team", "sqkf"), seeds=8, maps=10)
+    log.loc[log["decision"] == "tuned sqkf", "success"] = True
+    out = contest.best_learner(log, 5000).set_index("against")
+    assert set(out["best"]) == {"sqkf"} and out["ahead"].all() and (out["estimate"] > 0.3).all()
+    tied = contest.best_learner(log[log["decision"] != "tuned sqkf"], 5000)
+    assert len(tied) == 1 and not tied["ahead"].iloc[0]

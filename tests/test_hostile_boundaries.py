@@ -378,13 +378,14 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
     held_jobs, held_units = confirmatory.plan("paper")  # the version-2 study on the held-out family
     jobs, units = jobs + held_jobs, units + held_units
     # the mechanism study (notebook 10) with its paper-scale points, the SQKF verdict's training, the tuning trials
-    from boxpush.study import contest, why
+    from boxpush.study import contest, lenient, why
 
     for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper")):
         jobs, units = jobs + w_jobs, units + w_units
     read = {cache.path(key).name for key in why.analysis_keys("paper", cache=cache) if cache.is_valid(key)}
-    read |= {cache.path(contest.lenient_key(setting)[0]).name for setting in contest.LENIENT_PROBES.values()}
-    for c_jobs, c_units in (contest.sqkf_plan("paper"), contest.tuning_plan("paper")):  # computed piece by piece
+    read |= {cache.path(lenient.lenient_key(setting)[0]).name for setting in lenient.LENIENT_PROBES.values()}
+    for c_jobs, c_units in (contest.sqkf_plan("paper"), contest.tuning_plan("paper"),
+                           contest.contest_plan("paper")):  # computed piece by piece
         jobs += c_jobs
         for u in c_units:
             if cache.path(u.key(base)).exists():

@@ -1,5 +1,5 @@
 """Figures of the contest (notebook 09): Lenient Q's training traced under the diagnosis's
-probes (`study.contest.run_lenient_diagnosis`).
+probes (`study.lenient.run_lenient_diagnosis`).
 
 Pure functions of the study's outputs, returning a `matplotlib.figure.Figure` built with the
 object API.
@@ -49,4 +49,45 @@ def tuning_figure(table: pd.DataFrame):
     ax.set_ylabel("validation success")
     ax.legend(fontsize="small", loc="best")
     ax.set_title("Tuning curves: best validation success so far (dots: each trial)", fontsize="medium")
+    return fig
+
+
+def contest_figure(table: pd.DataFrame, family: str = "heldout", max_steps: int = 5000, n_maps: int | None = None):
+    """The contest on one family (`study.contest.contest_table`): per learner, success and steps
+    per test round with their 95% intervals over seeds x maps, learning on in the test rounds
+    (filled) and off (open), and the memory one team keeps (log scale)."""
+    import numpy as np
+
+    from .plotting import ALGO_COLOURS, ALGO_LABELS, mark_cap
+
+    t = table[table["family"] == family]
+    learners = list(dict.fromkeys(t["learner"]))
+    fig, axes = figure_grid(1, 3, figsize=(13.0, 3.6))
+    for i, learner in enumerate(learners):
+        colour = ALGO_COLOURS[learner]
+        for learn, dy, face in ((True, -0.12, colour), (False, 0.12, "white")):
+            row = t[(t["learner"] == learner) & (t["learn"] == learn)]
+            if not len(row):
+                continue
+            r = row.iloc[0]
+            for ax, value in ((axes[0][0], "success"), (axes[0][1], "steps")):
+                err = np.nan_to_num([[r[value] - r[f"{value}_low"]], [r[f"{value}_high"] - r[value]]])
+                named = i == 0 and value == "success"  # one legend entry per test mode
+                ax.errorbar([r[value]], [i + dy], xerr=err, fmt="o", color=colour, mfc=face, capsize=3, ms=6,
+                            label=("learning on" if learn else "learning off") if named else None)
+        axes[0][2].barh(i, t.loc[t["learner"] == learner, "MB per team"].iloc[0], color=colour)
+    for ax in axes[0]:
+        ax.set_yticks(range(len(learners)), [ALGO_LABELS[a] for a in learners])
+        ax.invert_yaxis()
+    axes[0][0].set(xlabel="success per test round", xlim=(-0.02, 1.02))
+    mark_cap(axes[0][1], max_steps, axis="x")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    cap_handles, cap_labels = axes[0][1].get_legend_handles_labels()
+    fig.legend(handles + cap_handles, labels + cap_labels, loc="outside lower center", ncols=3, fontsize="small")
+    axes[0][1].set(xlabel="steps per test round", xlim=(0, max_steps * 1.03))
+    axes[0][2].set(xlabel="MB per team (log)", xscale="log")
+    seeds = int(t["seeds"].max()) if len(t) else 0
+    maps = n_maps if n_maps is not None else (int(t["maps"].max()) if len(t) else 0)
+    fig.suptitle(f"the tuned learners on the {family} family ({maps} maps), {seeds} seeds each; "
+                 f"intervals: 95% bootstrap over seeds x maps", fontsize="medium")
     return fig

@@ -182,10 +182,14 @@ def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> lis
         gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit"
                  for u in sqkf_missing(scale, cache=ResultCache(cache))]
         gaps += [f"the contest's tuning trial {u.job.label!r}" for u in tuning_missing(scale, cache=ResultCache(cache))]
-        from .contest import LENIENT_PROBES, lenient_key
+        from .lenient import LENIENT_PROBES, lenient_key
 
         gaps += [f"Lenient Q's diagnosis trace {label!r}" for label, setting in LENIENT_PROBES.items()
                  if not ResultCache(cache).is_valid(lenient_key(setting, scale)[0])]
+        from .contest import contest_missing
+
+        gaps += [f"the contest's {describe_piece(('test', u))} unit"
+                 for u in contest_missing(scale, cache=ResultCache(cache))]
     return gaps
 
 
@@ -202,7 +206,8 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     read by notebooks 05-08) runs, decision by decision, then the confirmatory study of the
     verdict's version 2 (`boxpush.study.confirmatory`, notebook 07), the mechanism study
     (`boxpush.study.why`, notebook 10), and SQKF's training for its verdict, the contest's
-    tuning trials and Lenient Q's diagnosis (`boxpush.study.contest`, notebook 09); they
+    tuning trials, Lenient Q's diagnosis (`boxpush.study.lenient`) and the contest of the
+    tuned learners (`boxpush.study.contest`, notebook 09); they
     reuse the tables the sweeps kept (the study's trainings are its baseline's).
     """
     jobs = all_jobs(scale)
@@ -230,13 +235,15 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     why.run(scale, workers=workers, scheduler=scheduler, cache=cache,
             progress=Progress(stream, describe=lambda piece: f"mechanism {describe_piece(piece)}"))
     # SQKF at its defaults on the held-out family (notebook 09's SQKF verdict)
-    from . import contest
+    from . import contest, lenient
 
     contest.run_sqkf(scale, workers=workers, scheduler=scheduler, cache=cache,
                      progress=Progress(stream, describe=lambda piece: f"SQKF {describe_piece(piece)}"))
     contest.run_tuning(scale, workers=workers, scheduler=scheduler, cache=cache,
                        progress=Progress(stream, describe=lambda piece: f"tuning {describe_piece(piece)}"))
-    contest.run_lenient_diagnosis(scale, cache=cache)
+    lenient.run_lenient_diagnosis(scale, cache=cache)
+    contest.run_contest(scale, workers=workers, scheduler=scheduler, cache=cache,
+                        progress=Progress(stream, describe=lambda piece: f"contest {describe_piece(piece)}"))
     return progress.tail_seconds
 
 

@@ -221,98 +221,124 @@ def tuned(table: pd.DataFrame) -> dict[str, dict]:
     return {r["learner"]: settings(r["learner"], int(r["best trial so far"])) for _, r in last.iterrows()}
 
 
-# --------------------------------------------------------------------------- Lenient Q's unlearning
 
-LENIENT_PROBES = {
-    "defaults": {},
-    "never greedy (MinTemp 1e-6)": {"lenient_min_temp": 1e-6},
-    "no leniency (theta 1e-6)": {"lenient_theta": 1e-6},
-    "Boltzmann at the rewards' scale (omega 0.02)": {"lenient_selection": 0.02},
+
+# --------------------------------------------------------------------------- the contest
+
+TUNED: dict[str, dict] = {
+    "single": {"epsilon": 0.4315, "tau": 2.752, "tau_decay": 0.998771, "tau_min": 0.06453},
+    "team": {"epsilon": 0.814, "glie_c": 0.9936, "glie_exponent": 0.2094, "team_exploration": "robot"},
+    "distributed": {"distributed_q0": -0.3899, "glie_c": 0.7334, "glie_exponent": 0.2361},
+    "hysteretic": {"hysteretic_decrease": 0.3634, "hysteretic_increase": 0.7354, "tau": 0.3941,
+                   "tau_decay": 0.99967, "tau_min": 0.0204},
+    "lenient": {"lenient_alpha": 0.8267, "lenient_max_temp": 3.696, "lenient_min_temp": 0.0209,
+                "lenient_selection": 0.09912, "lenient_temp_decay": 0.998788, "lenient_theta": 0.2815},
+    "sqkf": {"epsilon": 0.3908, "sqkf_observe": "none", "sqkf_process_var": 0.4521, "tau": 3.94,
+             "tau_decay": 0.999056, "tau_min": 0.02516},
 }
-"""The diagnosis's settings (docs/decisions.md, "Lenient Q's unlearning"): Lenient Q's
-defaults and one change each, aimed at one suspected cause."""
+"""Each learner's tuned setting at paper scale, as `tuned(tuning_table(run_tuning("paper")))`
+gives it from the cached tuning trials (a test checks the two agree). Written down so the
+contest's plan does not depend on what the cache holds; the quick scale uses it too."""
+
+CONTEST_FAMILIES = {"paper": (HELDOUT, "fig6", "ladder", "random11", "obstacles"), "quick": (HELDOUT, "random11")}
+"""Per scale, the families the contest tests on: the held-out family (the verdict's headline)
+first, then the exploratory ones (`maps.FAMILY_NAMES`)."""
 
 
-def lenient_trace(setting: dict | None = None, seeds=(0, 1, 2, 3), rounds: int = 3_000, chunk: int = 100,
-                  label: str = "") -> pd.DataFrame:
-    """Train Lenient Q with `setting` and, every `chunk` rounds, record the chunk's training
-    success and mean steps and, over the (robot, state) rows it has updated (some T(s, a)
-    below MaxTemp): the mean temperature T̄(s), the share of rows greedy (T̄(s) < MinTemp) and
-    the mean spread max Q − min Q of a row. One row per chunk, all seeds pooled."""
+def tuned_label(learner: str) -> str:
+    """The label of `learner`'s contest training ("tuned LEARNER")."""
+    return f"tuned {learner}"
+
+
+def contest_job(learner: str, scale: str = "paper") -> Job:
+    """`learner` at its tuned setting (`TUNED`), trained with the confirmatory study's seeds
+    and rounds at `scale` (paper: 10 seeds x 10,000 rounds)."""
+    if learner not in TUNED:
+        raise ValueError(f"learner {learner!r} is not in the contest: choose one of {list(TUNED)}")
+    s = confirmatory.SCALES[scale]
+    return Job(learner, s["seeds"], s["rounds"], overrides(TUNED[learner]), label=tuned_label(learner))
+
+
+def contest_plan(scale: str = "paper", learners=LEARNERS, families=None) -> tuple[list[Job], list[TestUnit]]:
+    """The contest's trainings and test units: every tuned learner tested on each family of
+    `CONTEST_FAMILIES` (held-out first) with the confirmatory protocol, learning on and off."""
+    s = confirmatory.SCALES[scale]
+    jobs = [contest_job(a, scale) for a in learners]
+    units = [TestUnit(j, True, fam, confirmatory.PROTOCOL, learn, s["rounds_per_map"], s["maps"])
+             for fam in (families or CONTEST_FAMILIES[scale]) for j in jobs for learn in (True, False)]
+    return jobs, units
+
+
+def run_contest(scale: str = "paper", *, families=None, base: Config | None = None, store: TableStore | None = None,
+                cache: ResultCache | str | None = None, workers: int | None = None, scheduler: str | None = None,
+                on_done=None, progress=None, learners=LEARNERS) -> pd.DataFrame:
+    """The contest's test log (``decision`` = "tuned LEARNER", ``family`` per family), computing
+    what is missing; every training and test unit is cached as it completes."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    jobs, units = contest_plan(scale, learners, families)
+    return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, scheduler=scheduler,
+                    on_done=on_done, progress=progress)
+
+
+def contest_missing(scale: str = "paper", *, base: Config | None = None,
+                    cache: ResultCache | str | None = None) -> list[TestUnit]:
+    """The contest's test units at `scale` not (validly) in the results cache."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    base = base or Config()
+    return [u for u in contest_plan(scale)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+
+
+def learner_memory(learner: str, setting: dict | None = None, n_robots: int = 3) -> float:
+    """MB of everything one team of `learner` at `setting` learns and keeps (the arrays of its
+    learner for one world: tables, visits, temperatures, filters), measured, not modelled:
+    SQKF's depends on what a robot observes (`sqkf_observe`)."""
     from ..training import Trainer
 
-    config = Config(algorithm="lenient", sync_rounds=chunk).replace(**(setting or {}))
-    params = dict(config.params)
-    max_temp = params.get("lenient_max_temp", 50.0)
-    min_temp = params.get("lenient_min_temp", 2.0)
-    trainer = Trainer("lenient", seeds, rounds, config)
+    config = Config(algorithm=learner, n_robots=n_robots).replace(**(setting or {}))
+    arrays = Trainer(learner, (0,), 1, config).learner.arrays
+    return sum(v.nbytes for v in arrays.values()) / 2**20
+
+
+def contest_table(log: pd.DataFrame) -> pd.DataFrame:
+    """Per learner, family and test mode (learning on/off) of a `run_contest` log: success and
+    steps per test round, each the mean over the (seed, map) cells with its 95% interval over
+    seeds x maps (`verdict_v2.summarise_crossed`), and the learner's memory per team
+    (`learner_memory` at its tuned setting). Learners in `LEARNERS` order, the held-out family
+    first."""
+    from .verdict_v2 import summarise_crossed
+
+    log = log.assign(learner=log["decision"].str.removeprefix("tuned "),
+                     steps=log["steps"].astype(float), success=log["success"].astype(float))
+    out = summarise_crossed(log, ("success", "steps"), by=("learner", "family", "learn"))
+    memory = {a: learner_memory(a, TUNED.get(a)) for a in out["learner"].unique()}
+    families = [f for f in CONTEST_FAMILIES["paper"] if f in set(out["family"])]
+    families += sorted(set(out["family"]) - set(families))
+    order = {a: i for i, a in enumerate(LEARNERS)}
+    out = out.assign(**{"MB per team": out["learner"].map(memory),
+                        "_l": out["learner"].map(lambda a: order.get(a, len(order))),
+                        "_f": out["family"].map(families.index)})
+    return out.sort_values(["_f", "_l", "learn"], ascending=[True, True, False], kind="stable").drop(
+        columns=["_l", "_f"]).reset_index(drop=True)
+
+
+def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, learn: bool = True) -> pd.DataFrame:
+    """The contest's answer on `family` (rule written before the contest's results): the learner
+    with the highest mean success over its (seed, map) cells, and its unpaired success effect
+    against every other learner (best minus other, 95% interval over seeds x maps,
+    `verdict_v2.unpaired_effect`); it is *ahead of* a learner when the interval lies above 0,
+    *tied with* it otherwise."""
+    from .verdict import normalise
+    from .verdict_v2 import cell_means, unpaired_effect
+
+    d = normalise(log[(log["family"] == family) & (log["learn"] == learn)], max_steps)
+    parts = {a.removeprefix("tuned "): g for a, g in d.groupby("decision", sort=False)}
+    means = {a: float(np.nanmean(cell_means(g, "success_frac"))) for a, g in parts.items()}
+    best = max(means, key=lambda a: (means[a], -LEARNERS.index(a) if a in LEARNERS else 0))
     rows = []
-
-    def on_chunk(t) -> None:
-        temp, q = t.learner.arrays["temperature"], t.learner.arrays["q"]
-        used = (temp < max_temp).any(axis=-1)  # (B, n, S): rows with an update
-        tbar = temp.mean(axis=-1)[used]
-        spread = (q.max(axis=-1) - q.min(axis=-1))[used]
-        log = t.log[t.log["round"] >= t.rounds_done - chunk]
-        rows.append({"training": label, "rounds": t.rounds_done, "success": log["success"].mean(),
-                     "steps": log["steps"].mean(), "rows updated": int(used.sum()),
-                     "mean T": float(tbar.mean()) if len(tbar) else float("nan"),
-                     "share greedy": float((tbar < min_temp).mean()) if len(tbar) else float("nan"),
-                     "Q spread": float(spread.mean()) if len(spread) else float("nan")})
-
-    trainer.run(on_chunk=on_chunk)
-    return pd.DataFrame(rows)
-
-
-LENIENT_SCALES = {"paper": {"seeds": (0, 1, 2, 3), "rounds": 3_000, "chunk": 100},
-                  "quick": {"seeds": (0,), "rounds": 4, "chunk": 2}}
-"""Per scale: the diagnosis's seeds, training rounds and trace interval."""
-
-
-def lenient_key(setting: dict, scale: str = "paper") -> tuple[str, dict, Config]:
-    """The results-cache key of one probe's trace at `scale`, with what it describes and its
-    config."""
-    from ..io.cache import entry_key
-
-    s = LENIENT_SCALES[scale]
-    config = Config(algorithm="lenient", sync_rounds=s["chunk"]).replace(**setting)
-    what = {"kind": "lenient-trace", "seeds": list(s["seeds"]), "rounds": s["rounds"], "chunk": s["chunk"]}
-    return entry_key(what, config.to_dict()), what, config
-
-
-def run_lenient_diagnosis(scale: str = "paper", *, cache: ResultCache | str | None = None,
-                          probes: dict | None = None) -> pd.DataFrame:
-    """`lenient_trace` of every probe of `LENIENT_PROBES` at `scale`, each read from the results
-    cache or computed and cached (keyed by its setting, seeds, rounds and chunk: `lenient_key`)."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    s = LENIENT_SCALES[scale]
-    parts = []
-    for label, setting in (probes or LENIENT_PROBES).items():
-        key, what, config = lenient_key(setting, scale)
-        got = cache.get(key)
-        if got is None:
-            frame = lenient_trace(setting, s["seeds"], s["rounds"], s["chunk"]).drop(columns="training")
-            cache.put(key, {"trace": frame}, what, config.to_dict())
-        else:
-            frame = got["trace"]
-        parts.append(frame.assign(training=label))
-    return pd.concat(parts, ignore_index=True)
-
-
-FALL_GONE = 0.05
-"""A probe removes the fall when its success over the last 1,000 traced rounds is at most
-this much below its success over the first 1,000 (written after the defaults' trace, before
-any probe's)."""
-
-
-def lenient_falls(trace: pd.DataFrame, window: int = 1_000) -> pd.DataFrame:
-    """Per probe of a `run_lenient_diagnosis` trace: success over the first and the last
-    `window` rounds, the fall between them, and whether the fall is gone (`FALL_GONE`)."""
-    rows = []
-    for label, g in trace.groupby("training", sort=False):
-        first = g.loc[g["rounds"] <= window, "success"].mean()
-        last = g.loc[g["rounds"] > g["rounds"].max() - window, "success"].mean()
-        rows.append({"probe": label, "success, first rounds": first, "success, last rounds": last,
-                     "fall": first - last, "fall gone": bool(first - last <= FALL_GONE),
-                     "share greedy at the end": g["share greedy"].iloc[-1], "mean T at the end": g["mean T"].iloc[-1]})
+    for other, g in parts.items():
+        if other == best:
+            continue
+        e = unpaired_effect(parts[best], g, "success")
+        rows.append({"best": best, "against": other, "estimate": e["estimate"], "ci_low": e["ci_low"],
+                     "ci_high": e["ci_high"], "ahead": bool(e["ci_low"] > 0)})
     return pd.DataFrame(rows)
