@@ -1,0 +1,77 @@
+"""Benchmark (not a test): the companion's rebuild on W Dask workers, predicted, and one
+measured point that checks the prediction.
+
+Usage::
+
+    python benchmarks/scale_out.py [--workers 1 2 4 16 64] [--factor F]
+    python benchmarks/scale_out.py --check single team [--check-workers 2]
+
+The first form prints `boxpush.study.scaleout.predict` for an empty results cache: per
+phase of `companion.run_all` and worker count, the compute, the wall time and the tail, then
+the rebuild's speed-up curve. `--factor` scales every piece's cost (measured / estimated
+seconds, e.g. from a `--check`). The second runs the contest's tuning trials of the given
+learners (`contest.tuning_plan`, paper scale) on a Dask LocalCluster of `--check-workers`
+processes into an empty temporary cache and table store, and prints the measured wall time
+beside the one `scaleout.simulate` predicts for that plan, and the measured / estimated
+ratio of the pieces' own times (the factor).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+
+def check(learners: tuple[str, ...], workers: int) -> None:
+    from distributed import LocalCluster
+
+    from boxpush import Config
+    from boxpush.io.cache import ResultCache, default_cache
+    from boxpush.io.tablestore import TableStore
+    from boxpush.study import contest, scaleout, schedule
+    from boxpush.study.multiverse import run_plan
+
+    base = Config()
+    jobs, units = contest.tuning_plan("paper", learners)
+    committed = ResultCache(default_cache("paper"))
+    phase = scaleout.plan_phase("check", jobs, units, set(), base, committed,
+                                schedule.StepsPerRound.from_cache(committed.folder))
+    predicted = scaleout.simulate(phase, workers)[0]
+    with tempfile.TemporaryDirectory() as d, open(os.devnull, "w") as quiet, \
+            LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+        progress = schedule.Progress(quiet)
+        t0 = time.time()
+        run_plan(jobs, units, base=base, cache=ResultCache(os.path.join(d, "cache")),
+                 store=TableStore(os.path.join(d, "tables")), scheduler=c.scheduler_address, progress=progress)
+        wall = time.time() - t0
+    ran = sum(t["end"] - t["start"] for t in progress.timings)
+    print(f"tuning trials of {', '.join(learners)}: {len(phase.costs)} pieces on {workers} Dask workers")
+    print(f"measured wall {wall / 60:.2f} min; predicted {predicted / 60:.2f} min (measured / predicted "
+          f"{wall / predicted:.2f}); pieces measured {ran / 60:.2f} CPU-min against {sum(phase.costs) / 60:.2f} "
+          f"estimated (factor {ran / sum(phase.costs):.2f})")
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2, 4, 16, 64])
+    p.add_argument("--factor", type=float, default=1.0, help="measured / estimated seconds of a piece")
+    p.add_argument("--check", nargs="+", default=None, help="learners whose tuning trials to run and time")
+    p.add_argument("--check-workers", type=int, default=2)
+    a = p.parse_args(argv)
+    if a.check:
+        check(tuple(a.check), a.check_workers)
+        return
+    import pandas as pd
+
+    from boxpush.study import scaleout
+
+    table = scaleout.predict(scaleout.rebuild_phases("paper"), a.workers, a.factor)
+    with pd.option_context("display.width", 200, "display.max_rows", 200):
+        print(table.to_string(index=False, float_format=lambda x: f"{x:.1f}"))
+        print(scaleout.speedup(table).to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,210 @@
+"""The companion's rebuild on more workers, predicted (docs/speed.md, "Scale-out").
+
+`python -m boxpush.study.companion` with an empty results cache runs its experiments phase
+after phase (`companion.run_all`), and each phase hands its pieces to the workers by its own
+rule: the sweeps longest first (`sweep.run_sweep`), every `multiverse.run_plan` study in plan
+order, a free worker taking the first piece that can run (a training, or a test unit whose
+tables exist), and Lenient Q's diagnosis in the calling process. A phase ends when its last
+piece does, so each phase has a tail in which workers idle, and more workers shorten a
+rebuild less than they multiply its cores.
+
+`rebuild_phases` lists every piece of a rebuild from an empty cache and table store, in
+each phase's order, with its cost in seconds of one core: `schedule.world_step_seconds` of
+the world-steps the piece runs, counted from the committed results where they hold the
+piece's rounds (its test log, or its training log), else the cost model's step fractions
+(`schedule.TRAIN_STEP_FRACTION`, `schedule.TEST_STEP_FRACTION`). `simulate` replays a
+phase's rule on W workers; `predict` sums the phases' wall times. Nothing here computes a
+result; only a forecast depends on it.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import pandas as pd
+
+from ..config import Config
+from ..io.cache import ResultCache, default_cache, entry_key
+from ..io.tablestore import tables_key
+from . import schedule
+from .maps import test_maps
+from .multiverse import UNIT_BATCH, TestUnit, unit_schema
+from .sweep import Job, job_schema, train_key, train_schema
+
+
+@dataclass
+class Phase:
+    """One phase of a rebuild: its pieces in the order its rule sees them, each one's cost
+    (seconds of one core), what each waits for (a training piece's index, or None), and the
+    rule: "longest first", "plan order" or "in process" (one piece at a time)."""
+
+    name: str
+    rule: str
+    costs: list[float] = field(default_factory=list)
+    needs: list[int | None] = field(default_factory=list)
+    labels: list[str] = field(default_factory=list)
+
+    def add(self, label: str, cost: float, needs: int | None = None) -> int:
+        self.labels.append(label)
+        self.costs.append(float(cost))
+        self.needs.append(needs)
+        return len(self.costs) - 1
+
+
+def simulate(phase: Phase, workers: int) -> tuple[float, float]:
+    """The wall time of `phase` on `workers` workers under its rule, and its tail (from the
+    first worker going idle for good to the end). "plan order": a free worker takes the first
+    waiting piece whose training is done (`multiverse.run_plan`); "longest first": the pieces
+    sorted by cost, none waiting (`sweep.run_sweep`); "in process": one at a time."""
+    n = len(phase.costs)
+    if n == 0:
+        return 0.0, 0.0
+    if phase.rule == "in process":
+        return float(sum(phase.costs)), 0.0
+    order = sorted(range(n), key=lambda i: -phase.costs[i]) if phase.rule == "longest first" else list(range(n))
+    done: set[int] = set()
+    waiting, running, free = list(order), [], list(range(workers))
+    now, last_end = 0.0, [0.0] * workers
+    while waiting or running:
+        while free and waiting:
+            pick = next((i for i in waiting if phase.needs[i] is None or phase.needs[i] in done), None)
+            if pick is None:  # every piece left waits for a training under way
+                break
+            waiting.remove(pick)
+            heapq.heappush(running, (now + phase.costs[pick], pick, free.pop()))
+        now, i, worker = heapq.heappop(running)
+        done.add(i)
+        free.append(worker)
+        last_end[worker] = now
+    # the tail as `schedule.tail` measures it: from the first worker idle for good to the end
+    return now, now - min(last_end)
+
+
+def _steps_of(cache: ResultCache, key: str, schema, column: str = "steps") -> float | None:
+    got = cache.get(key, schema)
+    if got is None:
+        return None
+    frame = got.get("test") if "test" in got else got.get("train")
+    return None if frame is None or not len(frame) else float(frame[column].sum())
+
+
+def _train_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> float:
+    config = job.config(base)
+    got = cache.get(train_key(job, base), train_schema(job))
+    if got is not None and "train" in got and len(got["train"]):
+        world_steps = float(got["train"]["steps"].sum())
+        return schedule.world_step_seconds(job.algo, config.n_robots, world_steps, len(job.seeds))
+    return schedule.job_cost(Job(job.algo, job.seeds, job.rounds, job.overrides), base, steps)
+
+
+def _test_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> float:
+    """A sweep job's test rounds: from its own cache entry's log, else the cost model's."""
+    if not job.test_rounds:
+        return 0.0
+    config, k = job.config(base), len(job.seeds)
+    world_steps = _steps_of(cache, entry_key(job.to_dict(), config.to_dict()), job_schema(job))
+    if world_steps is None:
+        bare = Job(job.algo, job.seeds, job.rounds, job.overrides)
+        return schedule.job_cost(job, base, steps) - schedule.job_cost(bare, base, steps)
+    return schedule.world_step_seconds(job.algo, config.n_robots, world_steps, min(schedule.TEST_BATCH,
+                                                                                   k * job.test_rounds))
+
+
+def _unit_cost(unit: TestUnit, base: Config, cache: ResultCache) -> float:
+    from .multiverse import piece_cost
+
+    world_steps = _steps_of(cache, unit.key(base), unit_schema(unit))
+    if world_steps is None:
+        return piece_cost(("test", unit), base)
+    config = unit.test_config(base)
+    n_maps = len(unit.maps) if unit.maps is not None else len(test_maps()[unit.family])
+    worlds = len(unit.job.seeds) * unit.rounds_per_map * n_maps
+    return schedule.world_step_seconds(unit.job.algo, config.n_robots, world_steps, min(UNIT_BATCH, max(worlds, 1)))
+
+
+def plan_phase(name: str, jobs: Sequence[Job], units: Sequence[TestUnit], trained: set, base: Config,
+               cache: ResultCache, steps: schedule.StepsPerRound) -> Phase:
+    """A `multiverse.run_plan` study from an empty results cache, whose table store holds
+    `trained` (table keys; the phase adds its own): its pieces in run_plan's order."""
+    phase, owner = Phase(name, "plan order"), {}
+    for u in units:
+        owner.setdefault(u.key(base), u)
+    for j in jobs:
+        key = tables_key(j, base)
+        mine = [u for u in owner.values() if u.job == j]
+        needs = None
+        if any(u.after for u in mine) and key not in trained:
+            needs = phase.add(f"train {j.algo} {j.label}", _train_cost(j, base, cache, steps))
+            trained.add(key)
+        for u in mine:
+            phase.add(f"test {j.label} {u.family} learn={u.learn} {'after' if u.after else 'before'}",
+                      _unit_cost(u, base, cache), needs if u.after else None)
+    return phase
+
+
+def rebuild_phases(scale: str = "paper", *, base: Config | None = None,
+                   cache: ResultCache | None = None) -> list[Phase]:
+    """Every phase of `companion.run_all(scale)` from an empty results cache and table store,
+    in its order, with every piece's cost from the results `cache` holds (default: the
+    committed one)."""
+    from . import companion, confirmatory, contest, lenient, why
+    from .multiverse import plan as multiverse_plan
+
+    base = base or Config()
+    cache = cache or ResultCache(default_cache(scale))
+    steps = schedule.StepsPerRound.from_cache(cache.folder)
+    sweep, trained = Phase("sweeps", "longest first"), set()
+    for j in companion.all_jobs(scale):  # jobs that share a training (`train_key`) train once
+        first = train_key(j, base) not in trained
+        trained.add(train_key(j, base))
+        cost = (_train_cost(j, base, cache, steps) if first else 0.0) + _test_cost(j, base, cache, steps)
+        sweep.add(f"{j.algo} {j.label or 'study'}", cost)
+    trained = {tables_key(j, base) for j in companion.all_jobs(scale)}  # the sweeps keep their tables
+    phases = [sweep]
+    studies = [("multiverse", *multiverse_plan(scale, config=base)), ("confirmatory", *confirmatory.plan(scale)),
+               ("mechanism", *why.plan(scale, cache=cache, base=base)),
+               ("mechanism paper points", *why.paper_points(scale)),
+               ("SQKF verdict", *contest.sqkf_plan(scale)), ("tuning", *contest.tuning_plan(scale))]
+    for name, jobs, units in studies:
+        phases.append(plan_phase(name, jobs, units, trained, base, cache, steps))
+    diagnosis = Phase("Lenient Q's diagnosis", "in process")
+    s = lenient.LENIENT_SCALES[scale]
+    for label, setting in lenient.LENIENT_PROBES.items():
+        job = Job("lenient", s["seeds"], s["rounds"], tuple(sorted(setting.items())))
+        diagnosis.add(label, schedule.job_cost(job, base, steps))
+    phases.append(diagnosis)
+    phases.append(plan_phase("contest", *contest.contest_plan(scale), trained, base, cache, steps))
+    return phases
+
+
+def predict(phases: Sequence[Phase], workers: Sequence[int] = (1, 2, 4, 16, 64), factor: float = 1.0) -> pd.DataFrame:
+    """Per worker count and phase: the phase's compute (CPU-minutes), its predicted wall time
+    and tail (minutes), each cost scaled by `factor` (measured / estimated seconds, from a
+    measured run); a "rebuild" row per worker count sums the phases."""
+    rows = []
+    for w in workers:
+        total = {"workers": w, "phase": "rebuild", "pieces": 0, "compute min": 0.0, "wall min": 0.0,
+                 "tail min": 0.0}
+        for p in phases:
+            scaled = Phase(p.name, p.rule, [c * factor for c in p.costs], p.needs, p.labels)
+            wall, tail = simulate(scaled, w)
+            row = {"workers": w, "phase": p.name, "pieces": len(p.costs), "compute min": sum(scaled.costs) / 60,
+                   "wall min": wall / 60, "tail min": tail / 60}
+            rows.append(row)
+            for k in ("pieces", "compute min", "wall min", "tail min"):
+                total[k] += row[k]
+        rows.append(total)
+    return pd.DataFrame(rows)
+
+
+def speedup(table: pd.DataFrame) -> pd.DataFrame:
+    """Per worker count of a `predict` table: the rebuild's predicted wall time, its speed-up
+    over one worker (the compute, when one worker is not listed), the workers' busy share
+    (compute / (wall x workers)) and the phases' tails summed."""
+    r = table[table["phase"] == "rebuild"].set_index("workers")
+    one = r["wall min"].get(1, r["compute min"].iloc[0])
+    return pd.DataFrame({"wall min": r["wall min"], "speed-up": one / r["wall min"],
+                         "busy share": r["compute min"] / (r["wall min"] * r.index.to_numpy()),
+                         "tails min": r["tail min"]}).reset_index()

@@ -1,0 +1,60 @@
+"""Tests of boxpush.study.scaleout: the rebuild's phases replayed on W workers."""
+
+import pytest
+
+from boxpush import Config
+from boxpush.io.cache import ResultCache
+from boxpush.study import scaleout
+
+
+def test_longest_first_on_two_workers_gives_the_list_schedule_and_its_tail():
+    """Costs 5, 4, 3 on two workers: 5 | 4 then 3 ends at 7; the first worker idles for good at 5."""
+    phase = scaleout.Phase("toy", "longest first", [3.0, 5.0, 4.0], [None] * 3, ["a", "b", "c"])
+    assert scaleout.simulate(phase, 2) == (7.0, 2.0)
+    assert scaleout.simulate(phase, 3) == (5.0, 2.0)
+    assert scaleout.simulate(phase, 1) == (12.0, 0.0)
+
+
+def test_plan_order_makes_a_test_wait_for_its_training():
+    """A training (10) and its two tests (1 each) take 11 on any number of workers; a free test runs at once."""
+    phase = scaleout.Phase("toy", "plan order")
+    train = phase.add("train", 10.0)
+    phase.add("test 1", 1.0, train)
+    phase.add("test 2", 1.0, train)
+    assert scaleout.simulate(phase, 4)[0] == 11.0
+    phase.add("zero tables", 3.0)  # needs nothing: runs beside the training
+    assert scaleout.simulate(phase, 2)[0] == 11.0 and scaleout.simulate(phase, 1)[0] == 15.0
+
+
+def test_in_process_phases_run_one_piece_at_a_time():
+    """Lenient Q's diagnosis runs in the calling process: its wall time is its compute on any worker count."""
+    phase = scaleout.Phase("serial", "in process", [2.0, 3.0], [None, None], ["a", "b"])
+    assert scaleout.simulate(phase, 64) == (5.0, 0.0)
+
+
+def test_a_plan_phase_trains_only_what_the_store_lacks(tmp_path):
+    """A job whose tables an earlier phase made adds no training piece; its tests then wait for nothing."""
+    from boxpush.io.tablestore import tables_key
+    from boxpush.study import confirmatory, schedule
+
+    jobs, units = confirmatory.plan("quick")
+    base, cache = Config(), ResultCache(tmp_path / "empty")
+    fresh = scaleout.plan_phase("c", jobs, units, set(), base, cache, schedule.StepsPerRound())
+    assert sum(label.startswith("train") for label in fresh.labels) == len(jobs)
+    assert len(fresh.costs) == len(jobs) + len({u.key(base) for u in units}) and min(fresh.costs) > 0
+    known = {tables_key(j, base) for j in jobs}
+    reused = scaleout.plan_phase("c", jobs, units, known, base, cache, schedule.StepsPerRound())
+    assert not any(label.startswith("train") for label in reused.labels) and set(reused.needs) == {None}
+
+
+def test_the_prediction_sums_its_phases_and_more_workers_never_take_longer():
+    """The rebuild row is the sum of the phases; wall time falls (weakly) with workers, never below the compute/W."""
+    phases = [scaleout.Phase("a", "longest first", [5.0, 4.0, 3.0], [None] * 3, list("xyz")),
+              scaleout.Phase("b", "in process", [2.0], [None], ["w"])]
+    t = scaleout.predict(phases, workers=(1, 2, 4))
+    rebuild = t[t["phase"] == "rebuild"].set_index("workers")
+    assert rebuild.loc[1, "wall min"] == pytest.approx(14 / 60) and rebuild.loc[2, "wall min"] == pytest.approx(9 / 60)
+    assert list(rebuild["wall min"]) == sorted(rebuild["wall min"], reverse=True)
+    s = scaleout.speedup(t).set_index("workers")
+    assert s.loc[1, "speed-up"] == 1.0 and s.loc[2, "speed-up"] == pytest.approx(14 / 9)
+    assert scaleout.predict(phases, workers=(2,), factor=2.0)["wall min"].iloc[-1] == pytest.approx(18 / 60)
