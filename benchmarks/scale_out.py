@@ -31,7 +31,7 @@ def check(learners: tuple[str, ...], workers: int) -> None:
     from boxpush.io.cache import ResultCache, default_cache
     from boxpush.io.tablestore import TableStore
     from boxpush.study import contest, scaleout, schedule
-    from boxpush.study.multiverse import run_plan
+    from boxpush.study.multiverse import describe_piece, run_plan
 
     base = Config()
     jobs, units = contest.tuning_plan("paper", learners)
@@ -41,7 +41,7 @@ def check(learners: tuple[str, ...], workers: int) -> None:
     predicted = scaleout.simulate(phase, workers)[0]
     with tempfile.TemporaryDirectory() as d, open(os.devnull, "w") as quiet, \
             LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as c:
-        progress = schedule.Progress(quiet)
+        progress = schedule.Progress(quiet, describe=describe_piece)
         t0 = time.time()
         run_plan(jobs, units, base=base, cache=ResultCache(os.path.join(d, "cache")),
                  store=TableStore(os.path.join(d, "tables")), scheduler=c.scheduler_address, progress=progress)

@@ -256,3 +256,18 @@ if len(ranking):
     print(f"highest success on the held-out family: {F.ALGO_LABELS[winner]}; ahead of "
           f"{', '.join(ahead) or 'none'}; tied with {', '.join(tied) or 'none'}; {mb:.2f} MB per team; "
           f"{needs.get(winner, 'each robot sees only its own action and the shared reward')}")
+
+# %% [markdown]
+# **Reading the contest** (written after its results): tuned alike and tested on the same
+# held-out maps, the learner the paper rejects wins. Team Q is ahead of every other learner,
+# and its tuning chose a per-robot GLIE power of about 1/5, close to the schedule under
+# which the confirmatory study's Team Q learns (notebook 07): the paper's finding that Team
+# Q fails among many obstacles belongs to one reading of its unstated exploration schedule,
+# not to Team Q. The paper's authors wanted small, separate tables and no communication;
+# Team Q gives neither (13.6 MB per team, and every robot must see the others' actions). Of
+# the learners that do, single-agent Q, Hysteretic Q and SQKF are within a few points of
+# each other and of Team Q; of the three, Hysteretic Q alone keeps about half its success
+# when learning stops (48%, against 0.6% and 0%), so its greedy policy is the learned one.
+# It is the learner that best fits what the authors asked for. SQKF's filtered reward
+# reaches single-agent Q's success at 1.4 times its steps, so the authors' own successor
+# does not beat the learner it was built to improve on.
