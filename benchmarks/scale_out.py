@@ -5,15 +5,18 @@ Usage::
 
     python benchmarks/scale_out.py [--workers 1 2 4 16 64] [--factor F]
     python benchmarks/scale_out.py --check single team [--check-workers 2]
+    python benchmarks/scale_out.py --check confirmatory
 
 The first form prints `boxpush.study.scaleout.predict` for an empty results cache: per
 phase of `companion.run_all` and worker count, the compute, the wall time and the tail, then
 the rebuild's speed-up curve. `--factor` scales every piece's cost (measured / estimated
-seconds, e.g. from a `--check`). The second runs the contest's tuning trials of the given
-learners (`contest.tuning_plan`, paper scale) on a Dask LocalCluster of `--check-workers`
-processes into an empty temporary cache and table store, and prints the measured wall time
-beside the one `scaleout.simulate` predicts for that plan, and the measured / estimated
-ratio of the pieces' own times (the factor).
+seconds, e.g. from a `--check`). The second runs a plan on a Dask LocalCluster of
+`--check-workers` processes into an empty temporary cache and table store: the contest's
+tuning trials of the given learners (`contest.tuning_plan`, paper scale), or, given
+"confirmatory", the confirmatory study (`confirmatory.plan`: 7 paper-scale trainings and
+their units, about an hour on 2 workers). It prints the measured wall time beside the one
+`scaleout.simulate` predicts for that plan, and the measured / estimated ratio of the
+pieces' own times (the factor).
 """
 
 from __future__ import annotations
@@ -25,16 +28,21 @@ import time
 
 
 def check(learners: tuple[str, ...], workers: int) -> None:
+    """Time one plan on `workers` Dask workers against its prediction (module docstring)."""
     from distributed import LocalCluster
 
     from boxpush import Config
     from boxpush.io.cache import ResultCache, default_cache
     from boxpush.io.tablestore import TableStore
-    from boxpush.study import contest, scaleout, schedule
+    from boxpush.study import confirmatory, contest, scaleout, schedule
     from boxpush.study.multiverse import describe_piece, run_plan
 
     base = Config()
-    jobs, units = contest.tuning_plan("paper", learners)
+    if learners == ("confirmatory",):
+        jobs, units, what = *confirmatory.plan("paper"), "the confirmatory study"
+    else:
+        jobs, units = contest.tuning_plan("paper", learners)
+        what = f"tuning trials of {', '.join(learners)}"
     committed = ResultCache(default_cache("paper"))
     phase = scaleout.plan_phase("check", jobs, units, set(), base, committed,
                                 schedule.StepsPerRound.from_cache(committed.folder))
@@ -47,7 +55,13 @@ def check(learners: tuple[str, ...], workers: int) -> None:
                  store=TableStore(os.path.join(d, "tables")), scheduler=c.scheduler_address, progress=progress)
         wall = time.time() - t0
     ran = sum(t["end"] - t["start"] for t in progress.timings)
-    print(f"tuning trials of {', '.join(learners)}: {len(phase.costs)} pieces on {workers} Dask workers")
+    estimated = dict(zip(phase.labels, phase.costs))
+    for t in progress.timings:
+        kind, item = t["job"]
+        if kind == "train":
+            label = f"train {item.algo} {item.label}"
+            print(f"  {label}: {(t['end'] - t['start']) / 60:.2f} min measured, {estimated[label] / 60:.2f} estimated")
+    print(f"{what}: {len(phase.costs)} pieces on {workers} Dask workers")
     print(f"measured wall {wall / 60:.2f} min; predicted {predicted / 60:.2f} min (measured / predicted "
           f"{wall / predicted:.2f}); pieces measured {ran / 60:.2f} CPU-min against {sum(phase.costs) / 60:.2f} "
           f"estimated (factor {ran / sum(phase.costs):.2f})")
