@@ -49,7 +49,7 @@ def default_cache(scale: str = "paper") -> Path:
     """The results cache of a study `scale`: `DEFAULT_CACHE` (``data/cache``, committed) at
     paper scale; ``build/<scale>/cache`` beside it, not committed, at any other scale.
 
-    Why: ``data/`` is kept within 25 MB and holds the paper-scale results, which take hours;
+    Why: ``data/`` is kept within 100 MB and holds the paper-scale results, which take hours;
     the quick scale's (a smoke test of every experiment, ~1.5 MB) are recomputed in about
     5 minutes on two cores wherever they are missing, as on a fresh clone's ``make test``.
     """
