@@ -129,7 +129,7 @@ def main(argv=None) -> int:
 
     p = argparse.ArgumentParser(prog="python -m boxpush.study.companion", description=main.__doc__.splitlines()[0])
     p.add_argument("--scale", choices=["paper", "quick"], default="paper",
-                   help="paper: 10 seeds x 10,000 rounds (about 4 h 30 min on 2 cores when nothing is cached); "
+                   help="paper: 10 seeds x 10,000 rounds (3-5 hours on 2 cores when nothing is cached); "
                    "quick: a smoke test of every experiment (default paper)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, help="a Dask scheduler address, tcp://HOST:PORT")
