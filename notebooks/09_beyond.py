@@ -197,7 +197,8 @@ wide = wide.pivot(index="learner", columns="family", values="cell")
 wide = wide.reindex([a for a in contest.LEARNERS if a in wide.index])[
     [f for f in contest.CONTEST_FAMILIES["paper"] if f in wide.columns]]
 wide.index = [F.ALGO_LABELS[a] for a in wide.index]
-F.table(wide.rename_axis("learner").reset_index(), caption="success with learning on, per family (95% over seeds x maps)")
+F.table(wide.rename_axis("learner").reset_index(),
+        caption="success with learning on, per family (95% over seeds x maps)")
 
 # %% [markdown]
 # ## The authors' successor: the SQKF verdict

@@ -29,6 +29,17 @@ AGAINST = ("single", "R1", "R2")
 """The confirmatory trainings SQKF is compared with (the primary comparisons)."""
 
 
+def _cache(cache: ResultCache | str | None, scale: str) -> ResultCache:
+    """The results cache given (a folder or a cache), else `scale`'s default."""
+    return cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+
+
+def _uncached(units, base: Config | None, cache: ResultCache) -> list[TestUnit]:
+    """The test units not (validly) in `cache`."""
+    base = base or Config()
+    return [u for u in units if not cache.is_valid(u.key(base), unit_schema(u))]
+
+
 def sqkf_job(scale: str = "paper") -> Job:
     """SQKF at its defaults, with the confirmatory study's seeds and rounds at `scale`."""
     s = confirmatory.SCALES[scale]
@@ -49,18 +60,14 @@ def run_sqkf(scale: str = "paper", family: str = HELDOUT, *, base: Config | None
              store: TableStore | None = None, cache: ResultCache | str | None = None, workers: int | None = None,
              scheduler: str | None = None, on_done=None, progress=None) -> pd.DataFrame:
     """SQKF's test log on `family` (``decision`` = "sqkf"), computing what is missing."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    jobs, units = sqkf_plan(scale, family)
-    return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, scheduler=scheduler,
-                    on_done=on_done, progress=progress)
+    return run_plan(*sqkf_plan(scale, family), base=base, store=store, cache=_cache(cache, scale), workers=workers,
+                    scheduler=scheduler, on_done=on_done, progress=progress)
 
 
 def missing(scale: str = "paper", family: str = HELDOUT, *, base: Config | None = None,
             cache: ResultCache | str | None = None) -> list[TestUnit]:
     """SQKF's test units on `family` not (validly) in the results cache."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    base = base or Config()
-    return [u for u in sqkf_plan(scale, family)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+    return _uncached(sqkf_plan(scale, family)[1], base, _cache(cache, scale))
 
 
 def sqkf_verdict(held: pd.DataFrame, sqkf: pd.DataFrame, max_steps: int, metrics=("steps", "success"),
@@ -181,18 +188,14 @@ def run_tuning(scale: str = "paper", *, base: Config | None = None, store: Table
                on_done=None, progress=None, learners=LEARNERS) -> pd.DataFrame:
     """The validation log of every tuning trial (``decision`` = "LEARNER trial K"), computing
     what is missing; each trial is cached as it completes."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    jobs, units = tuning_plan(scale, learners)
-    return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, scheduler=scheduler,
-                    on_done=on_done, progress=progress)
+    return run_plan(*tuning_plan(scale, learners), base=base, store=store, cache=_cache(cache, scale),
+                    workers=workers, scheduler=scheduler, on_done=on_done, progress=progress)
 
 
 def tuning_missing(scale: str = "paper", *, base: Config | None = None,
                    cache: ResultCache | str | None = None) -> list[TestUnit]:
     """The tuning trials' validation units at `scale` not (validly) in the results cache."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    base = base or Config()
-    return [u for u in tuning_plan(scale)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+    return _uncached(tuning_plan(scale)[1], base, _cache(cache, scale))
 
 
 def tuning_table(log: pd.DataFrame) -> pd.DataFrame:
@@ -274,18 +277,14 @@ def run_contest(scale: str = "paper", *, families=None, base: Config | None = No
                 on_done=None, progress=None, learners=LEARNERS) -> pd.DataFrame:
     """The contest's test log (``decision`` = "tuned LEARNER", ``family`` per family), computing
     what is missing; every training and test unit is cached as it completes."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    jobs, units = contest_plan(scale, learners, families)
-    return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, scheduler=scheduler,
-                    on_done=on_done, progress=progress)
+    return run_plan(*contest_plan(scale, learners, families), base=base, store=store, cache=_cache(cache, scale),
+                    workers=workers, scheduler=scheduler, on_done=on_done, progress=progress)
 
 
 def contest_missing(scale: str = "paper", *, base: Config | None = None,
                     cache: ResultCache | str | None = None) -> list[TestUnit]:
     """The contest's test units at `scale` not (validly) in the results cache."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    base = base or Config()
-    return [u for u in contest_plan(scale)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+    return _uncached(contest_plan(scale)[1], base, _cache(cache, scale))
 
 
 def learner_memory(learner: str, setting: dict | None = None, n_robots: int = 3) -> float:
