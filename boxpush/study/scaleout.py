@@ -91,12 +91,11 @@ def _steps_of(cache: ResultCache, key: str, schema, column: str = "steps") -> fl
 
 
 def _train_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> float:
-    config = job.config(base)
-    got = cache.get(train_key(job, base), train_schema(job))
-    if got is not None and "train" in got and len(got["train"]):
-        world_steps = float(got["train"]["steps"].sum())
-        return schedule.world_step_seconds(job.algo, config.n_robots, world_steps, len(job.seeds))
-    return schedule.job_cost(Job(job.algo, job.seeds, job.rounds, job.overrides), base, steps)
+    """A job's training: from its cached training log, else the cost model's."""
+    world_steps = _steps_of(cache, train_key(job, base), train_schema(job))
+    if world_steps is None:
+        return schedule.job_cost(Job(job.algo, job.seeds, job.rounds, job.overrides), base, steps)
+    return schedule.world_step_seconds(job.algo, job.config(base).n_robots, world_steps, len(job.seeds))
 
 
 def _test_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> float:
