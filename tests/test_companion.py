@@ -103,3 +103,19 @@ def test_cached_only_computes_nothing_and_exits_2_naming_a_gap(tmp_path, monkeyp
     assert companion.main(["--scale", "quick", "--cached-only"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and "result(s) at quick scale are not in" in err[1]
+
+
+def test_run_all_runs_the_named_phases_in_order_and_refuses_unknown_ones(monkeypatch):
+    """run_all(phases=...) runs just those PHASES, in PHASES' order whatever the order asked, and
+    names an unknown phase; the phases are the ones the scale-out model prices, in its order."""
+    from boxpush.study import scaleout
+
+    calls = []
+    for name in companion.PHASES:
+        monkeypatch.setitem(companion.PHASES, name, lambda scale, _n=name, **kw: calls.append(_n))
+    companion.run_all("quick", phases=["contest", "tuning"])
+    assert calls == ["tuning", "contest"]
+    with pytest.raises(ValueError, match="unknown phase"):
+        companion.run_all("quick", phases=["tuning", "everything"])
+    modelled = [p.name for p in scaleout.rebuild_phases("quick")]
+    assert [n for n in modelled if n != "mechanism paper points"] == list(companion.PHASES)

@@ -193,58 +193,112 @@ def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> lis
     return gaps
 
 
-def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str | None = None,
-            cache=None, stream=None, multiverse: bool = True) -> float:
-    """Compute every experiment of the companion at `scale`, longest jobs first.
+def _named(stream, what: str) -> Progress:
+    from .multiverse import describe_piece
 
-    Progress goes to `stream` (default stderr): the plan with its estimated compute, then
-    one line per job (cached, or run with its time against its estimate) with a running
-    ETA, and at the end the tail (first worker idle to last job end), which is returned
-    in seconds.
+    return Progress(stream, describe=lambda piece: f"{what} {describe_piece(piece)}")
 
-    Then, unless `multiverse` is False, the pre-registered multiverse (`boxpush.study.multiverse`,
-    read by notebooks 05-08) runs, decision by decision, then the confirmatory study of the
-    verdict's version 2 (`boxpush.study.confirmatory`, notebook 07), the mechanism study
-    (`boxpush.study.why`, notebook 10), and SQKF's training for its verdict, the contest's
-    tuning trials, Lenient Q's diagnosis (`boxpush.study.lenient`) and the contest of the
-    tuned learners (`boxpush.study.contest`, notebook 09); they
-    reuse the tables the sweeps kept (the study's trainings are its baseline's).
-    """
-    jobs = all_jobs(scale)
-    cache = cache or default_cache(scale)
-    progress = Progress(stream)
+
+def _sweeps(scale, *, cache, stream, **pool):
     from ..io.tablestore import tables_dir
-    from .multiverse import describe_piece, run_multiverse
 
     # every trained job keeps its tables in the store (issue 9), so the multiverse reuses the
     # study's and the sensitivity study's training instead of repeating it
-    run_sweep(jobs, workers=workers, scheduler=scheduler, cache=cache, progress=progress, tables=str(tables_dir()))
-    if not multiverse:
-        return progress.tail_seconds
-    # the multiverse: test rounds into the results cache, on the same processes or cluster
-    run_multiverse(scale, workers=workers, scheduler=scheduler, cache=cache,
-                   progress=Progress(stream, describe=lambda piece: f"multiverse {describe_piece(piece)}"))
-    # the version-2 verdict's confirmatory study on the held-out family (notebook 07)
-    from . import confirmatory
+    progress = Progress(stream)
+    run_sweep(all_jobs(scale), cache=cache, progress=progress, tables=str(tables_dir()), **pool)
+    return progress
 
-    confirmatory.run(scale, workers=workers, scheduler=scheduler, cache=cache,
-                     progress=Progress(stream, describe=lambda piece: f"confirmatory {describe_piece(piece)}"))
-    # the mechanism study (notebook 10)
+
+def _multiverse(scale, *, cache, stream, **pool):
+    from .multiverse import run_multiverse  # test rounds into the results cache
+
+    run_multiverse(scale, cache=cache, progress=(progress := _named(stream, "multiverse")), **pool)
+    return progress
+
+
+def _confirmatory(scale, *, cache, stream, **pool):
+    from . import confirmatory  # the version-2 verdict's study on the held-out family
+
+    confirmatory.run(scale, cache=cache, progress=(progress := _named(stream, "confirmatory")), **pool)
+    return progress
+
+
+def _mechanism(scale, *, cache, stream, **pool):
     from . import why
 
-    why.run(scale, workers=workers, scheduler=scheduler, cache=cache,
-            progress=Progress(stream, describe=lambda piece: f"mechanism {describe_piece(piece)}"))
-    # SQKF at its defaults on the held-out family (notebook 09's SQKF verdict)
-    from . import contest, lenient
+    why.run(scale, cache=cache, progress=(progress := _named(stream, "mechanism")), **pool)
+    return progress
 
-    contest.run_sqkf(scale, workers=workers, scheduler=scheduler, cache=cache,
-                     progress=Progress(stream, describe=lambda piece: f"SQKF {describe_piece(piece)}"))
-    contest.run_tuning(scale, workers=workers, scheduler=scheduler, cache=cache,
-                       progress=Progress(stream, describe=lambda piece: f"tuning {describe_piece(piece)}"))
-    lenient.run_lenient_diagnosis(scale, cache=cache)
-    contest.run_contest(scale, workers=workers, scheduler=scheduler, cache=cache,
-                        progress=Progress(stream, describe=lambda piece: f"contest {describe_piece(piece)}"))
-    return progress.tail_seconds
+
+def _sqkf(scale, *, cache, stream, **pool):
+    from . import contest  # SQKF at its defaults on the held-out family
+
+    contest.run_sqkf(scale, cache=cache, progress=(progress := _named(stream, "SQKF")), **pool)
+    return progress
+
+
+def _tuning(scale, *, cache, stream, **pool):
+    from . import contest
+
+    contest.run_tuning(scale, cache=cache, progress=(progress := _named(stream, "tuning")), **pool)
+    return progress
+
+
+def _lenient(scale, *, cache, stream, **pool):
+    from . import lenient
+
+    lenient.run_lenient_diagnosis(scale, cache=cache)  # four traces, in this process
+    return None
+
+
+def _contest(scale, *, cache, stream, **pool):
+    from . import contest
+
+    contest.run_contest(scale, cache=cache, progress=(progress := _named(stream, "contest")), **pool)
+    return progress
+
+
+PHASES: dict[str, Callable] = {
+    "sweeps": _sweeps, "multiverse": _multiverse, "confirmatory": _confirmatory, "mechanism": _mechanism,
+    "SQKF verdict": _sqkf, "tuning": _tuning, "Lenient Q's diagnosis": _lenient, "contest": _contest,
+}
+"""`run_all`'s phases in the order it runs them, each ``phase(scale, *, cache, stream,
+workers, scheduler)`` computing what its experiment lacks into the results cache (returning its
+`Progress`, or None in process). Each starts when the one before has ended, so a rebuild's
+wall time is the sum of its phases' (benchmarks/rebuild.py times them one by one). A phase
+reuses the tables earlier ones kept in the table store: the multiverse, the confirmatory
+study and the mechanism study's paper-scale points test trainings of the sweeps (the study's
+trainings are the multiverse's baseline) and of the multiverse."""
+
+
+def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str | None = None,
+            cache=None, stream=None, multiverse: bool = True, phases=None) -> float:
+    """Compute every experiment of the companion at `scale`: the `PHASES` (or those named
+    in `phases`), in their order, each computing what the cache lacks.
+
+    Progress goes to `stream` (default stderr): the plan with its estimated compute, then
+    one line per job (cached, or run with its time against its estimate) with a running
+    ETA, and at the end the tail (first worker idle to last job end). Returns the sweeps'
+    tail in seconds (0 when they do not run).
+
+    Unless `multiverse` is False (then only the sweeps), the sweeps are followed by the
+    pre-registered multiverse (`boxpush.study.multiverse`, notebooks 05-08), the
+    confirmatory study of the verdict's version 2 (`confirmatory`, notebook 07), the
+    mechanism study (`why`, notebook 10), SQKF's training for its verdict, the contest's
+    tuning trials, Lenient Q's diagnosis (`lenient`) and the contest of the tuned learners
+    (`contest`, notebook 09).
+    """
+    cache = cache or default_cache(scale)
+    names = list(phases) if phases is not None else (list(PHASES) if multiverse else ["sweeps"])
+    unknown = [n for n in names if n not in PHASES]
+    if unknown:
+        raise ValueError(f"unknown phase(s) {unknown}: the phases are {list(PHASES)}")
+    tail = 0.0
+    for name in [n for n in PHASES if n in names]:  # in run order, whatever order was asked
+        progress = PHASES[name](scale, workers=workers, scheduler=scheduler, cache=cache, stream=stream)
+        if name == "sweeps":
+            tail = progress.tail_seconds
+    return tail
 
 
 if __name__ == "__main__":

@@ -1,0 +1,278 @@
+"""Benchmark (not a test): the empty-cache rebuild of the companion, timed phase by phase, in
+pieces that each fit a session, every rebuilt result checked against the committed one.
+
+`companion.run_all` runs its `PHASES` one after the other, each starting when the one before
+has ended, so an empty-cache ``make reproduce`` takes the sum of its phases' wall times plus
+the notebooks'. A rebuild of 4-5 hours on 2 cores does not fit in one working session (its
+processes end with it), so this script times any subset of the phases, in `run_all`'s
+order, each from an empty results cache, and appends each phase's measurement to a ledger
+as soon as the phase ends; later sessions time the rest. A phase is timed exactly as
+`run_all` runs it (the same function, on local processes, all cores by default) with two
+conditions a one-command rebuild meets by itself, which this script restores first and does
+not time:
+
+* the table store holds the trainings earlier phases kept that the phase tests (the
+  multiverse, the confirmatory study and the mechanism study's paper-scale points reuse the
+  sweeps' and the multiverse's): they are trained again, into the scratch store;
+* the compiled kernels are in numba's cache, as they are after a rebuild's first minutes:
+  the selected phases run first at quick scale into a throwaway cache and store, which
+  compiles what they use (`--fresh-jit` skips this and starts from an empty numba cache,
+  as a fresh clone's sweeps do).
+
+Every file a phase writes is compared with the committed results (`--reference`, default
+``data/cache``): byte for byte, else array by array. The ledger line of a phase records its
+wall time, the pieces it ran and their summed compute (seconds of one core, the workers' own
+clocks), how many rebuilt files are identical, differ, or are not committed (the training
+logs dropped to keep ``data/`` within its budget), the commit, the workers and the load.
+
+Usage::
+
+    python benchmarks/rebuild.py --phases mechanism "SQKF verdict" tuning "Lenient Q's diagnosis" contest \\
+        --scratch /tmp/rebuild [--workers 2] [--fresh-jit] [--ledger benchmarks/rebuild_ledger.json]
+    python benchmarks/rebuild.py --report [--ledger ...]
+
+`--report` prints the ledger's latest line per phase, and the rebuild's sum once every phase
+is in it. The scratch folder must not exist or be empty; nothing outside it and the ledger
+is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+LEDGER = ROOT / "benchmarks" / "rebuild_ledger.json"
+
+
+class Tee(io.TextIOBase):
+    """The progress lines to stderr and to a log file in the scratch folder."""
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text):
+        for s in self.streams:
+            s.write(text)
+            s.flush()
+        return len(text)
+
+
+def plans(scale: str, base, reference) -> dict:
+    """Per phase of `companion.PHASES` run by `multiverse.run_plan`: its (jobs, units)."""
+    from boxpush.study import confirmatory, contest, why
+    from boxpush.study.multiverse import plan as multiverse_plan
+
+    jobs, units = why.plan(scale, cache=reference, base=base)  # with the noisy Team Q job (its rate is known)
+    pj, pu = why.paper_points(scale)
+    return {"multiverse": multiverse_plan(scale, config=base), "confirmatory": confirmatory.plan(scale),
+            "mechanism": (jobs + pj, units + pu), "SQKF verdict": contest.sqkf_plan(scale),
+            "tuning": contest.tuning_plan(scale), "contest": contest.contest_plan(scale)}
+
+
+def to_restore(selected: list[str], scale: str, base, reference) -> list[tuple[str, object, list]]:
+    """The trainings the selected phases test but an earlier, unselected phase keeps in the
+    store: (phase that trains it, its job, one of its units after training) each."""
+    from boxpush.io.tablestore import tables_key
+    from boxpush.study import companion
+
+    every = plans(scale, base, reference)
+    made: dict[str, tuple[str, object, list]] = {}  # table key -> (phase, job, units), first phase only
+    out, seen = [], set()
+    for name in companion.PHASES:
+        if name == "sweeps":
+            own = {tables_key(j, base): (name, j, []) for j in companion.all_jobs(scale)}
+        elif name in every:
+            jobs, units = every[name]
+            own = {tables_key(u.job, base): (name, u.job, [u]) for u in units if u.after}
+        else:
+            own = {}
+        if name in selected:
+            for key in own:
+                if key in made and made[key][0] not in selected and key not in seen:
+                    out.append(made[key])
+                    seen.add(key)
+        for key, what in own.items():
+            made.setdefault(key, what)
+    return out
+
+
+def restore(pieces, scale: str, base, store, workers) -> float:
+    """Train `to_restore`'s pieces into `store` (their results into a throwaway cache); seconds taken."""
+    import tempfile
+
+    from boxpush.study.multiverse import run_plan
+    from boxpush.study.sweep import run_sweep
+
+    t0 = time.time()
+    with tempfile.TemporaryDirectory() as throwaway:
+        sweep_jobs = [job for phase, job, _ in pieces if phase == "sweeps"]
+        if sweep_jobs:
+            run_sweep(sweep_jobs, base=base, cache=throwaway, workers=workers, tables=str(store.folder))
+        for phase, job, units in pieces:
+            if phase != "sweeps":
+                run_plan([job], units, base=base, store=store, cache=_cache(throwaway), workers=workers)
+    return time.time() - t0
+
+
+def _cache(folder):
+    from boxpush.io.cache import ResultCache
+
+    return ResultCache(folder)
+
+
+def compare(new: Path, reference: Path) -> str:
+    """"identical", "same arrays" (the archive's bytes differ, its arrays' checksums do not),
+    "differs" or "not committed"."""
+    ref = reference / new.name
+    if not ref.exists():
+        return "not committed"
+    if ref.read_bytes() == new.read_bytes():
+        return "identical"
+    from boxpush.io.archives import read_npz
+
+    try:
+        meta_new = read_npz(new, "boxpush-result", "result", finite=False)[0]
+        meta_ref = read_npz(ref, "boxpush-result", "result", finite=False)[0]
+    except Exception:  # noqa: BLE001 - an unreadable file is a difference
+        return "differs"
+    return "same arrays" if meta_new.get("arrays") == meta_ref.get("arrays") else "differs"
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "boxpush"], cwd=ROOT,
+                               capture_output=True, text=True).stdout.strip()
+    except OSError:
+        return "unknown"
+    return out.stdout.strip() + ("+changes" if dirty else "")
+
+
+def _append(ledger: Path, line: dict) -> None:
+    lines = json.loads(ledger.read_text()) if ledger.exists() else []
+    lines.append(line)
+    tmp = ledger.with_suffix(".tmp")
+    tmp.write_text(json.dumps(lines, indent=1) + "\n")
+    os.replace(tmp, ledger)
+
+
+def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, workers: int | None,
+        fresh_jit: bool, scale: str = "paper") -> int:
+    # the scratch store and (with --fresh-jit) numba's cache, before boxpush is imported
+    os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
+    if fresh_jit:
+        os.environ["NUMBA_CACHE_DIR"] = str(scratch / "numba")
+    from boxpush import Config
+    from boxpush.io.cache import ResultCache
+    from boxpush.io.tablestore import TableStore
+    from boxpush.study import companion
+
+    base = Config()
+    cache_dir = scratch / "cache"
+    cache_dir.mkdir(parents=True)
+    log = open(scratch / "progress.log", "a")
+    stream = Tee(sys.stderr, log)
+    if not fresh_jit:  # compile what the phases use: their quick-scale runs, thrown away
+        t0 = time.time()
+        os.environ["BOXPUSH_TABLES"] = str(scratch / "warm-tables")
+        for name in [n for n in companion.PHASES if n in selected]:
+            companion.PHASES[name]("quick", cache=ResultCache(scratch / "warm-cache"), stream=io.StringIO(),
+                                   workers=workers, scheduler=None)
+        os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
+        print(f"rebuild: compiled the phases' kernels in {(time.time() - t0) / 60:.1f} min (not timed)", file=stream)
+    pieces = to_restore(selected, scale, base, ResultCache(reference))
+    if pieces:
+        print(f"rebuild: restoring {len(pieces)} training(s) earlier phases keep: "
+              + ", ".join(f"{p}: {j.algo} {j.label}" for p, j, _ in pieces), file=stream)
+        took = restore(pieces, scale, base, TableStore(scratch / "tables"), workers)
+        print(f"rebuild: restored in {took / 60:.1f} min (not timed)", file=stream)
+    for name in [n for n in companion.PHASES if n in selected]:
+        before = set(cache_dir.iterdir())
+        load = os.getloadavg()[0]
+        print(f"rebuild: phase {name!r} starts", file=stream)
+        t0, c0 = time.time(), os.times()
+        progress = companion.PHASES[name](scale, cache=ResultCache(cache_dir), stream=stream, workers=workers,
+                                          scheduler=None)
+        wall = time.time() - t0
+        c1 = os.times()
+        timings = progress.timings if progress is not None else []
+        written = sorted(set(cache_dir.iterdir()) - before)
+        verdicts = [compare(f, reference) for f in written]
+        line = {
+            "phase": name, "scale": scale, "wall_s": round(wall, 1),
+            "pieces_run": len(timings), "pieces_compute_s": round(sum(t["end"] - t["start"] for t in timings), 1),
+            "in_process_cpu_s": round((c1.user - c0.user) + (c1.system - c0.system), 1),
+            "files": len(written), **{k: verdicts.count(k) for k in ("identical", "same arrays", "differs",
+                                                                       "not committed")},
+            "differing": [f.name for f, v in zip(written, verdicts) if v == "differs"][:20],
+            "workers": workers or os.cpu_count(), "restored": len(pieces), "fresh_jit": fresh_jit,
+            "load_at_start": round(load, 2), "commit": _commit(),
+            "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        }
+        _append(ledger, line)
+        print(f"rebuild: phase {name!r}: {wall / 60:.1f} min, {line['pieces_run']} pieces, "
+              f"{line['identical']} identical, {line['same arrays']} same arrays, {line['differs']} differ, "
+              f"{line['not committed']} not committed", file=stream)
+    return 0
+
+
+def report(ledger: Path) -> int:
+    from boxpush.study import companion
+
+    lines = json.loads(ledger.read_text()) if ledger.exists() else []
+    latest = {line["phase"]: line for line in lines if line["scale"] == "paper"}
+    print("| phase | wall min | pieces | compute CPU-min | identical | not committed | differ | commit | ended |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    total = compute = 0.0
+    for name in companion.PHASES:
+        if name not in latest:
+            print(f"| {name} | (not yet timed) | | | | | | | |")
+            continue
+        x = latest[name]
+        cpu = (x["pieces_compute_s"] or x["in_process_cpu_s"]) / 60
+        total, compute = total + x["wall_s"] / 60, compute + cpu
+        print(f"| {name} | {x['wall_s'] / 60:.1f} | {x['pieces_run']} | {cpu:.1f} | {x['identical']} "
+              f"| {x['not committed']} | {x['differs']} | {x['commit']} | {x['ended']} |")
+    done = all(n in latest for n in companion.PHASES)
+    print(f"| {'rebuild' if done else 'so far'} | {total:.1f} | | {compute:.1f} | | | | | |")
+    return 0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--phases", nargs="+", default=None, help="phase names of companion.PHASES (default: all)")
+    p.add_argument("--scratch", type=Path, help="a new or empty folder for the cache, the store and the log")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores, as make reproduce)")
+    p.add_argument("--fresh-jit", action="store_true", help="compile every kernel again (numba cache in --scratch)")
+    p.add_argument("--reference", type=Path, default=ROOT / "data" / "cache", help="the committed results")
+    p.add_argument("--ledger", type=Path, default=LEDGER)
+    p.add_argument("--report", action="store_true", help="print the ledger and exit")
+    a = p.parse_args(argv)
+    if a.report:
+        return report(a.ledger)
+    from boxpush.study.companion import PHASES
+
+    selected = a.phases or list(PHASES)
+    unknown = [n for n in selected if n not in PHASES]
+    if unknown:
+        print(f"rebuild: unknown phase(s) {unknown}; the phases are {list(PHASES)}", file=sys.stderr)
+        return 2
+    if a.scratch is None or (a.scratch.exists() and any(a.scratch.iterdir())):
+        print("rebuild: --scratch must name a new or empty folder", file=sys.stderr)
+        return 2
+    if a.workers is not None and a.workers < 1:
+        print("rebuild: --workers must be at least 1", file=sys.stderr)
+        return 2
+    return run(selected, a.scratch, a.ledger, a.reference, a.workers, a.fresh_jit)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
