@@ -65,47 +65,9 @@ class Tee(io.TextIOBase):
         return len(text)
 
 
-def plans(scale: str, base, reference) -> dict:
-    """Per phase of `companion.PHASES` run by `multiverse.run_plan`: its (jobs, units)."""
-    from boxpush.study import confirmatory, contest, why
-    from boxpush.study.multiverse import plan as multiverse_plan
-
-    jobs, units = why.plan(scale, cache=reference, base=base)  # with the noisy Team Q job (its rate is known)
-    pj, pu = why.paper_points(scale)
-    return {"multiverse": multiverse_plan(scale, config=base), "confirmatory": confirmatory.plan(scale),
-            "mechanism": (jobs + pj, units + pu), "SQKF verdict": contest.sqkf_plan(scale),
-            "tuning": contest.tuning_plan(scale), "contest": contest.contest_plan(scale)}
-
-
-def to_restore(selected: list[str], scale: str, base, reference) -> list[tuple[str, object, list]]:
-    """The trainings the selected phases test but an earlier, unselected phase keeps in the
-    store: (phase that trains it, its job, one of its units after training) each."""
-    from boxpush.io.tablestore import tables_key
-    from boxpush.study import companion
-
-    every = plans(scale, base, reference)
-    made: dict[str, tuple[str, object, list]] = {}  # table key -> (phase, job, units), first phase only
-    out, seen = [], set()
-    for name in companion.PHASES:
-        if name == "sweeps":
-            own = {tables_key(j, base): (name, j, []) for j in companion.all_jobs(scale)}
-        elif name in every:
-            jobs, units = every[name]
-            own = {tables_key(u.job, base): (name, u.job, [u]) for u in units if u.after}
-        else:
-            own = {}
-        if name in selected:
-            for key in own:
-                if key in made and made[key][0] not in selected and key not in seen:
-                    out.append(made[key])
-                    seen.add(key)
-        for key, what in own.items():
-            made.setdefault(key, what)
-    return out
-
-
 def restore(pieces, scale: str, base, store, workers) -> float:
-    """Train `to_restore`'s pieces into `store` (their results into a throwaway cache); seconds taken."""
+    """Train `scaleout.restored_trainings`' pieces into `store` (their results into a throwaway
+    cache; a study's training through one of its units); seconds taken."""
     import tempfile
 
     from boxpush.study.multiverse import run_plan
@@ -118,7 +80,7 @@ def restore(pieces, scale: str, base, store, workers) -> float:
             run_sweep(sweep_jobs, base=base, cache=throwaway, workers=workers, tables=str(store.folder))
         for phase, job, units in pieces:
             if phase != "sweeps":
-                run_plan([job], units, base=base, store=store, cache=_cache(throwaway), workers=workers)
+                run_plan([job], units[:1], base=base, store=store, cache=_cache(throwaway), workers=workers)
     return time.time() - t0
 
 
@@ -173,7 +135,7 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
     from boxpush import Config
     from boxpush.io.cache import ResultCache
     from boxpush.io.tablestore import TableStore
-    from boxpush.study import companion
+    from boxpush.study import companion, scaleout
 
     base = Config()
     cache_dir = scratch / "cache"
@@ -188,7 +150,7 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
                                    workers=workers, scheduler=None)
         os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
         print(f"rebuild: compiled the phases' kernels in {(time.time() - t0) / 60:.1f} min (not timed)", file=stream)
-    pieces = to_restore(selected, scale, base, ResultCache(reference))
+    pieces = scaleout.restored_trainings(selected, scale, base=base, cache=ResultCache(reference))
     if pieces:
         print(f"rebuild: restoring {len(pieces)} training(s) earlier phases keep: "
               + ", ".join(f"{p}: {j.algo} {j.label}" for p, j, _ in pieces), file=stream)

@@ -58,3 +58,30 @@ def test_the_prediction_sums_its_phases_and_more_workers_never_take_longer():
     s = scaleout.speedup(t).set_index("workers")
     assert s.loc[1, "speed-up"] == 1.0 and s.loc[2, "speed-up"] == pytest.approx(14 / 9)
     assert scaleout.predict(phases, workers=(2,), factor=2.0)["wall min"].iloc[-1] == pytest.approx(18 / 60)
+
+
+@pytest.mark.parametrize("scale", ["quick", "paper"])
+def test_a_partial_rebuild_restores_exactly_the_trainings_earlier_phases_keep(scale):
+    """restored_trainings: nothing for the whole rebuild or any run of phases from the first;
+    for later phases alone, each training a selected phase tests after training and an
+    earlier, unselected phase trains (the sweeps' for the multiverse, theirs and the
+    multiverse's for the confirmatory study), once each."""
+    from boxpush.io.tablestore import tables_key
+    from boxpush.study import companion
+
+    names = list(companion.PHASES)
+    base = Config()
+    for k in range(1, len(names) + 1):
+        assert scaleout.restored_trainings(names[:k], scale) == []
+    plans = scaleout.study_plans(scale)
+    sweep_keys = {tables_key(j, base) for j in companion.all_jobs(scale)}
+    tested = {tables_key(u.job, base) for u in plans["multiverse"][1] if u.after}
+    got = scaleout.restored_trainings(["multiverse"], scale)
+    assert {tables_key(j, base) for _, j, _ in got} == tested & sweep_keys
+    assert {p for p, _, _ in got} == {"sweeps"} and all(units == [] for _, _, units in got)
+    conf = scaleout.restored_trainings(["confirmatory"], scale)
+    keys = [tables_key(j, base) for _, j, _ in conf]
+    assert len(keys) == len(set(keys)) and {p for p, _, _ in conf} == {"sweeps", "multiverse"}
+    for phase, job, units in conf:
+        assert phase == "sweeps" or (units and all(u.job == job and u.after for u in units))
+    assert set(keys) <= {tables_key(u.job, base) for u in plans["confirmatory"][1] if u.after}

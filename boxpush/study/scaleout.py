@@ -148,8 +148,7 @@ def rebuild_phases(scale: str = "paper", *, base: Config | None = None,
     """Every phase of `companion.run_all(scale)` from an empty results cache and table store,
     in its order, with every piece's cost from the results `cache` holds (default: the
     committed one)."""
-    from . import companion, confirmatory, contest, lenient, why
-    from .multiverse import plan as multiverse_plan
+    from . import companion, lenient
 
     base = base or Config()
     cache = cache or ResultCache(default_cache(scale))
@@ -162,20 +161,63 @@ def rebuild_phases(scale: str = "paper", *, base: Config | None = None,
         sweep.add(f"{j.algo} {j.label or 'study'}", cost)
     trained = {tables_key(j, base) for j in companion.all_jobs(scale)}  # the sweeps keep their tables
     phases = [sweep]
-    studies = [("multiverse", *multiverse_plan(scale, config=base)), ("confirmatory", *confirmatory.plan(scale)),
-               ("mechanism", *why.plan(scale, cache=cache, base=base)),
-               ("mechanism paper points", *why.paper_points(scale)),
-               ("SQKF verdict", *contest.sqkf_plan(scale)), ("tuning", *contest.tuning_plan(scale))]
-    for name, jobs, units in studies:
+    for name, (jobs, units) in study_plans(scale, base=base, cache=cache).items():
+        if name == "contest":  # after Lenient Q's diagnosis, as run_all runs it
+            diagnosis = Phase("Lenient Q's diagnosis", "in process")
+            s = lenient.LENIENT_SCALES[scale]
+            for label, setting in lenient.LENIENT_PROBES.items():
+                job = Job("lenient", s["seeds"], s["rounds"], tuple(sorted(setting.items())))
+                diagnosis.add(label, schedule.job_cost(job, base, steps))
+            phases.append(diagnosis)
         phases.append(plan_phase(name, jobs, units, trained, base, cache, steps))
-    diagnosis = Phase("Lenient Q's diagnosis", "in process")
-    s = lenient.LENIENT_SCALES[scale]
-    for label, setting in lenient.LENIENT_PROBES.items():
-        job = Job("lenient", s["seeds"], s["rounds"], tuple(sorted(setting.items())))
-        diagnosis.add(label, schedule.job_cost(job, base, steps))
-    phases.append(diagnosis)
-    phases.append(plan_phase("contest", *contest.contest_plan(scale), trained, base, cache, steps))
     return phases
+
+
+def study_plans(scale: str = "paper", *, base: Config | None = None,
+                cache: ResultCache | None = None) -> dict[str, tuple[list[Job], list[TestUnit]]]:
+    """The (jobs, units) of every `multiverse.run_plan` study of `companion.run_all`, in its
+    order, by phase name; the mechanism study's paper-scale points (run last by `why.run`)
+    as "mechanism paper points". `cache` (default: the committed one) tells the mechanism
+    study's plan whether single-agent Q's noise rate is known (then it holds the noisy Team Q
+    job, as a rebuild's second pass does)."""
+    from . import confirmatory, contest, why
+    from .multiverse import plan as multiverse_plan
+
+    base = base or Config()
+    cache = cache or ResultCache(default_cache(scale))
+    return {"multiverse": multiverse_plan(scale, config=base), "confirmatory": confirmatory.plan(scale),
+            "mechanism": why.plan(scale, cache=cache, base=base), "mechanism paper points": why.paper_points(scale),
+            "SQKF verdict": contest.sqkf_plan(scale), "tuning": contest.tuning_plan(scale),
+            "contest": contest.contest_plan(scale)}
+
+
+def restored_trainings(selected: Sequence[str], scale: str = "paper", *, base: Config | None = None,
+                       cache: ResultCache | None = None) -> list[tuple[str, Job, list[TestUnit]]]:
+    """What a rebuild of only the `selected` phases of `companion.PHASES` must train first so
+    that each finds the table store as a whole rebuild leaves it: the trainings a selected
+    phase tests that an earlier, unselected phase keeps (the multiverse, the confirmatory
+    study and the mechanism study's paper points test the sweeps' and the multiverse's).
+    Each as (the phase that trains it, its job, that phase's units testing it after
+    training; none for a sweep job, whose `run_sweep` tests it itself), in phase order."""
+    from . import companion
+
+    base = base or Config()
+    plans = study_plans(scale, base=base, cache=cache)
+    plans["mechanism"] = tuple(a + b for a, b in zip(plans["mechanism"], plans.pop("mechanism paper points")))
+    made: dict[str, tuple[str, Job, list[TestUnit]]] = {}  # table key -> its first trainer
+    out: dict[str, tuple[str, Job, list[TestUnit]]] = {}
+    for name in companion.PHASES:
+        own: dict[str, tuple[str, Job, list[TestUnit]]] = {}
+        if name == "sweeps":
+            own = {tables_key(j, base): (name, j, []) for j in companion.all_jobs(scale)}
+        for u in plans.get(name, ((), ()))[1]:
+            if u.after:
+                own.setdefault(tables_key(u.job, base), (name, u.job, []))[2].append(u)
+        if name in selected:
+            out.update({k: made[k] for k in own if k in made and made[k][0] not in selected})
+        for key, what in own.items():
+            made.setdefault(key, what)
+    return list(out.values())
 
 
 def predict(phases: Sequence[Phase], workers: Sequence[int] = (1, 2, 4, 16, 64), factor: float = 1.0) -> pd.DataFrame:
