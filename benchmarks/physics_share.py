@@ -18,12 +18,14 @@ Samples of libm are not counted as physics, though Chipmunk calls pow, exp and a
 our kernels call them too): the share is a lower bound. Needs ``perf`` (Debian's
 linux-perf); where it cannot sample, the script says so and exits 2.
 
-`--repeats K` runs each workload K times (each in its own subprocess) and reports the median
+`--symbols` lists, per workload, the libm and CPython functions over 0.5% of the median
+run's samples (exp, atan2, sincos, pow: which of them Chipmunk calls is said in
+docs/speed.md). `--repeats K` runs each workload K times (each in its own subprocess) and reports the median
 run / physics multiple (the shares are those of the median run); `--study-batch` adds the
 batch a study job trains (its seeds). `make bench` runs it with ``--tests --study-batch``.
 
 Usage: ``python benchmarks/physics_share.py [--algos single team] [--batches 10 64]
-[--rounds 60] [--repeats 1] [--tests] [--study-batch]``; prints a Markdown table.
+[--rounds 60] [--repeats 1] [--tests] [--study-batch] [--symbols]``; prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -91,9 +93,9 @@ def sample(kind: str, algo: str, batch: int, rounds: int) -> dict:
         out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
         marks = {line.split()[0]: float(line.split()[1]) for line in out.splitlines() if line.split()[:1] in
                  (["start"], ["end"])}
-        script = subprocess.run(["perf", "script", "-i", str(data), "-F", "time,ip,dso"], capture_output=True,
+        script = subprocess.run(["perf", "script", "-i", str(data), "-F", "time,ip,sym,dso"], capture_output=True,
                                 text=True, check=True).stdout
-    counts = collections.Counter()
+    counts, symbols = collections.Counter(), collections.Counter()
     for line in script.splitlines():
         parts = line.split()
         if len(parts) < 3:
@@ -102,8 +104,23 @@ def sample(kind: str, algo: str, batch: int, rounds: int) -> dict:
         if not marks["start"] <= t <= marks["end"]:
             continue
         dso = parts[-1].strip("()")
-        counts[_where(dso)] += 1
+        where = _where(dso)
+        counts[where] += 1
+        if where in ("libm", "libpython") and len(parts) >= 4:
+            symbols[(where, _function(parts[2]))] += 1
+    counts.symbols = symbols  # the libm and Python functions, for --symbols
     return counts
+
+
+def _function(sym: str) -> str:
+    """A libm or CPython symbol as the function it implements: ``__ieee754_atan2_fma`` and
+    ``atan2@GLIBC_2.2.5`` are both atan2, ``__sincos_fma`` is sincos."""
+    name = sym.split("@")[0].split("+")[0]
+    for prefix in ("__ieee754_", "__"):
+        name = name.removeprefix(prefix)
+    for suffix in ("_fma4", "_fma", "_avx2", "_sse2", "_finite"):
+        name = name.removesuffix(suffix)
+    return name
 
 
 def main(argv=None) -> int:
@@ -114,6 +131,8 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=1, help="runs per workload; the median multiple is reported")
     p.add_argument("--tests", action="store_true", help="also the test-unit workload (batch: the unit's)")
     p.add_argument("--study-batch", action="store_true", help="also the batch a study job trains (its seeds)")
+    p.add_argument("--symbols", action="store_true",
+                   help="after the table, each median run's libm and CPython functions over 0.5%% of its samples")
     p.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.one:
@@ -146,6 +165,7 @@ def main(argv=None) -> int:
     print("| workload | algo | batch | samples | physics % | compiled % | libm % | python % | kernel % | other % "
           "| run / physics | each run |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    notes = []
     for kind, algo, batch in runs:
         repeats = []
         for _ in range(a.repeats):
@@ -164,6 +184,10 @@ def main(argv=None) -> int:
         each = ", ".join(f"{m:.2f}" for m in multiples)
         print(f"| {kind} | {algo} | {batch} | {n:,} | {cells} | {other:.1f} | {n / max(c['physics'], 1):.2f} "
               f"| {each} |", flush=True)
+        top = [f"{fn} {100 * k / n:.1f}" for (where, fn), k in c.symbols.most_common() if k / n >= 0.005]
+        notes.append(f"- {kind} {algo} {batch}: " + (", ".join(top) or "none over 0.5%"))
+    if a.symbols:
+        print("\nlibm and CPython functions, % of the median run's samples:\n\n" + "\n".join(notes))
     return 0
 
 

@@ -208,3 +208,29 @@ def test_retiring_worlds_changes_nothing_for_the_others():
     assert len(twins[0].space.bodies) == 4 and len(twins[0].space.constraints) == 8
     with pytest.raises(ValueError, match="retired"):
         twins[0].place(4, scenes[4])
+
+
+@pytest.mark.parametrize("error_bias", [0.5, (1 - 0.1) ** 60])
+def test_the_friction_joints_error_bias_changes_no_number(error_bias):
+    """The friction joints' error_bias is 0 (glibc's pow returns at once) and changes nothing:
+    with any other error bias, pymunk's default included, every pose is the same to the bit
+    over pushes into walls and obstacles (max_bias = 0 clamps whatever the bias scales)."""
+    config = Config(n_obstacles_train=(15, 15))
+    rng = np.random.default_rng(5)
+    scenes = [random_map(rng, config) for _ in range(6)]
+    twins = [Worlds(config, 6), Worlds(config, 6)]
+    for w in twins:
+        for k, scene in enumerate(scenes):
+            w.place(k, scene)
+    assert {c.error_bias for c in twins[0].space.constraints} == {0.0}
+    for c in twins[1].space.constraints:
+        c.error_bias = error_bias
+    touched = 0
+    for _ in range(300):
+        actions = np.where(rng.random((6, 1)) < 0.7, 0, rng.integers(0, 6, (6, 3)))
+        a, b = (w.push(actions) for w in twins)
+        assert a.tobytes() == b.tobytes()
+        assert twins[0].box_xy.tobytes() == twins[1].box_xy.tobytes()
+        assert twins[0].box_angle.tobytes() == twins[1].box_angle.tobytes()
+        touched += int(twins[0].in_contact().sum())
+    assert touched > 0
