@@ -59,7 +59,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py
 	$(BIN)/python benchmarks/learners_speed.py
-	-$(BIN)/python benchmarks/physics_share.py --tests --study-batch --repeats 3
+	-$(BIN)/python benchmarks/physics_share.py --tests --study-batch --repeats 3 --symbols
 
 # --- the companion -----------------------------------------------------------------------
 # `make reproduce` computes every experiment into data/cache (python -m boxpush.study.companion,

@@ -29,11 +29,15 @@ Usage::
 
     python benchmarks/rebuild.py --phases mechanism "SQKF verdict" tuning "Lenient Q's diagnosis" contest \\
         --scratch /tmp/rebuild [--workers 2] [--fresh-jit] [--ledger benchmarks/rebuild_ledger.json]
+    python benchmarks/rebuild.py --notebooks [--ledger ...]
     python benchmarks/rebuild.py --report [--ledger ...]
 
-`--report` prints the ledger's latest line per phase, and the rebuild's sum once every phase
-is in it. The scratch folder must not exist or be empty; nothing outside it and the ledger
-is written.
+`--notebooks` times the rebuild's last part, ``make reproduce`` in this checkout once every
+result is in ``data/cache`` (it then computes nothing and executes every notebook), as the
+ledger's "notebooks" line. `--report` prints the ledger's latest line per phase beside the
+wall time the scale-out model (`boxpush.study.scaleout`) predicts for it on this machine's
+cores, and the sums. The scratch folder must not exist or be empty; nothing outside it and
+the ledger is written.
 """
 
 from __future__ import annotations
@@ -186,25 +190,60 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
     return 0
 
 
+def notebooks(ledger: Path) -> int:
+    """Time ``make reproduce`` with every result cached: the notebooks' part of a rebuild."""
+    from boxpush.study import companion
+
+    gaps = companion.missing("paper")
+    if gaps:
+        print(f"rebuild: {len(gaps)} result(s) are not in data/cache yet (e.g. {gaps[0]}); the notebooks' "
+              "part is timed once every phase has run", file=sys.stderr)
+        return 2
+    load = os.getloadavg()[0]
+    t0, c0 = time.time(), os.times()
+    done = subprocess.run(["make", "reproduce"], cwd=ROOT)
+    wall, c1 = time.time() - t0, os.times()
+    cpu = (c1.children_user - c0.children_user) + (c1.children_system - c0.children_system)
+    if done.returncode:
+        print(f"rebuild: make reproduce failed (exit {done.returncode})", file=sys.stderr)
+        return 2
+    _append(ledger, {"phase": "notebooks", "scale": "paper", "wall_s": round(wall, 1), "pieces_run": 0,
+                     "pieces_compute_s": 0, "in_process_cpu_s": round(cpu, 1), "files": 0, "identical": 0,
+                     "same arrays": 0, "differs": 0, "not committed": 0, "differing": [], "workers": os.cpu_count(),
+                     "restored": 0,
+                     "fresh_jit": False, "load_at_start": round(load, 2), "commit": _commit(),
+                     "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")})
+    print(f"rebuild: the notebooks' part took {wall / 60:.1f} min", file=sys.stderr)
+    return 0
+
+
 def report(ledger: Path) -> int:
     from boxpush.study import companion
 
     lines = json.loads(ledger.read_text()) if ledger.exists() else []
     latest = {line["phase"]: line for line in lines if line["scale"] == "paper"}
-    print("| phase | wall min | pieces | compute CPU-min | identical | not committed | differ | commit | ended |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    total = compute = 0.0
-    for name in companion.PHASES:
+    from boxpush.study import scaleout
+
+    model = scaleout.predict(scaleout.rebuild_phases(), workers=[os.cpu_count() or 1]).set_index("phase")
+    model.loc["mechanism"] += model.loc["mechanism paper points"]  # why.run runs both
+    print("| phase | wall min | predicted | pieces | compute CPU-min | identical | not committed | differ | commit "
+          "| ended |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    total = compute = predicted = 0.0
+    for name in [*companion.PHASES, "notebooks"]:
+        guess = f"{model.loc[name, 'wall min']:.1f}" if name in model.index else ""
         if name not in latest:
-            print(f"| {name} | (not yet timed) | | | | | | | |")
+            print(f"| {name} | (not yet timed) | {guess} | | | | | | | |")
             continue
         x = latest[name]
         cpu = (x["pieces_compute_s"] or x["in_process_cpu_s"]) / 60
         total, compute = total + x["wall_s"] / 60, compute + cpu
-        print(f"| {name} | {x['wall_s'] / 60:.1f} | {x['pieces_run']} | {cpu:.1f} | {x['identical']} "
+        predicted += model.loc[name, "wall min"] if name in model.index else 0.0
+        print(f"| {name} | {x['wall_s'] / 60:.1f} | {guess} | {x['pieces_run']} | {cpu:.1f} | {x['identical']} "
               f"| {x['not committed']} | {x['differs']} | {x['commit']} | {x['ended']} |")
-    done = all(n in latest for n in companion.PHASES)
-    print(f"| {'rebuild' if done else 'so far'} | {total:.1f} | | {compute:.1f} | | | | | |")
+    done = all(n in latest for n in [*companion.PHASES, "notebooks"])
+    print(f"| {'rebuild' if done else 'timed so far'} | {total:.1f} | {predicted:.1f} (the same phases, notebooks apart) | "
+          f"| {compute:.1f} | | | | | |")
     return 0
 
 
@@ -216,10 +255,13 @@ def main(argv=None) -> int:
     p.add_argument("--fresh-jit", action="store_true", help="compile every kernel again (numba cache in --scratch)")
     p.add_argument("--reference", type=Path, default=ROOT / "data" / "cache", help="the committed results")
     p.add_argument("--ledger", type=Path, default=LEDGER)
+    p.add_argument("--notebooks", action="store_true", help="time make reproduce with every result cached")
     p.add_argument("--report", action="store_true", help="print the ledger and exit")
     a = p.parse_args(argv)
     if a.report:
         return report(a.ledger)
+    if a.notebooks:
+        return notebooks(a.ledger)
     from boxpush.study.companion import PHASES
 
     selected = a.phases or list(PHASES)
