@@ -242,8 +242,8 @@ def report(ledger: Path) -> int:
         print(f"| {name} | {x['wall_s'] / 60:.1f} | {guess} | {x['pieces_run']} | {cpu:.1f} | {x['identical']} "
               f"| {x['not committed']} | {x['differs']} | {x['commit']} | {x['ended']} |")
     done = all(n in latest for n in [*companion.PHASES, "notebooks"])
-    print(f"| {'rebuild' if done else 'timed so far'} | {total:.1f} | {predicted:.1f} (the same phases, notebooks apart) | "
-          f"| {compute:.1f} | | | | | |")
+    print(f"| {'rebuild' if done else 'timed so far'} | {total:.1f} | {predicted:.1f} (the same phases, "
+          f"notebooks apart) | | {compute:.1f} | | | | | |")
     return 0
 
 
