@@ -28,7 +28,7 @@ logs dropped to keep ``data/`` within its budget), the commit, the workers and t
 Usage::
 
     python benchmarks/rebuild.py --phases mechanism "SQKF verdict" tuning "Lenient Q's diagnosis" contest \\
-        --scratch /tmp/rebuild [--workers 2] [--fresh-jit] [--ledger benchmarks/rebuild_ledger.json]
+        --scratch FOLDER [--workers 2] [--fresh-jit] [--ledger benchmarks/rebuild_ledger.json]
     python benchmarks/rebuild.py --notebooks [--ledger ...]
     python benchmarks/rebuild.py --report [--ledger ...]
 

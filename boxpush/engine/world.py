@@ -220,10 +220,8 @@ class Worlds:
             gear = pymunk.GearJoint(static, body, 0.0, 1.0)
             gear.max_bias = 0
             gear.max_force = config.friction_torque
-            # Each joint's preStep scales its error by 1 - pow(error_bias, dt) and clamps the
-            # bias to max_bias = 0, so error_bias changes no number: the pivot's bias is zeros
-            # with the signs of -delta and the gear's +0, for any error bias in [0, 1). At 0,
-            # glibc's pow returns at once: four full pows a world-step less (issue 24).
+            # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
+            # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
             pivot.error_bias = gear.error_bias = 0.0
             objects += [body, shape, pivot, gear]
             self.boxes.append(body)

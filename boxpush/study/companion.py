@@ -26,6 +26,7 @@ import pandas as pd
 
 from ..config import Config
 from ..io.cache import ResultCache, default_cache
+from . import confirmatory, contest, lenient, multiverse, why
 from .schedule import Progress
 from .sweep import Job, make_jobs, run_sweep, uncached
 
@@ -194,9 +195,7 @@ def missing(scale: str = "paper", *, cache=None, multiverse: bool = True) -> lis
 
 
 def _named(stream, what: str) -> Progress:
-    from .multiverse import describe_piece
-
-    return Progress(stream, describe=lambda piece: f"{what} {describe_piece(piece)}")
+    return Progress(stream, describe=lambda piece: f"{what} {multiverse.describe_piece(piece)}")
 
 
 def _sweeps(scale, *, cache, stream, **pool):
@@ -209,58 +208,30 @@ def _sweeps(scale, *, cache, stream, **pool):
     return progress
 
 
-def _multiverse(scale, *, cache, stream, **pool):
-    from .multiverse import run_multiverse  # test rounds into the results cache
-
-    run_multiverse(scale, cache=cache, progress=(progress := _named(stream, "multiverse")), **pool)
-    return progress
-
-
-def _confirmatory(scale, *, cache, stream, **pool):
-    from . import confirmatory  # the version-2 verdict's study on the held-out family
-
-    confirmatory.run(scale, cache=cache, progress=(progress := _named(stream, "confirmatory")), **pool)
-    return progress
-
-
-def _mechanism(scale, *, cache, stream, **pool):
-    from . import why
-
-    why.run(scale, cache=cache, progress=(progress := _named(stream, "mechanism")), **pool)
-    return progress
-
-
-def _sqkf(scale, *, cache, stream, **pool):
-    from . import contest  # SQKF at its defaults on the held-out family
-
-    contest.run_sqkf(scale, cache=cache, progress=(progress := _named(stream, "SQKF")), **pool)
-    return progress
-
-
-def _tuning(scale, *, cache, stream, **pool):
-    from . import contest
-
-    contest.run_tuning(scale, cache=cache, progress=(progress := _named(stream, "tuning")), **pool)
-    return progress
+def _study(module, function: str, what: str) -> Callable:
+    """The phase that runs the study ``module.function`` (looked up when it runs), its
+    progress lines named `what`."""
+    def phase(scale, *, cache, stream, **pool):
+        progress = _named(stream, what)
+        getattr(module, function)(scale, cache=cache, progress=progress, **pool)
+        return progress
+    return phase
 
 
 def _lenient(scale, *, cache, stream, **pool):
-    from . import lenient
-
     lenient.run_lenient_diagnosis(scale, cache=cache)  # four traces, in this process
     return None
 
 
-def _contest(scale, *, cache, stream, **pool):
-    from . import contest
-
-    contest.run_contest(scale, cache=cache, progress=(progress := _named(stream, "contest")), **pool)
-    return progress
-
-
 PHASES: dict[str, Callable] = {
-    "sweeps": _sweeps, "multiverse": _multiverse, "confirmatory": _confirmatory, "mechanism": _mechanism,
-    "SQKF verdict": _sqkf, "tuning": _tuning, "Lenient Q's diagnosis": _lenient, "contest": _contest,
+    "sweeps": _sweeps,
+    "multiverse": _study(multiverse, "run_multiverse", "multiverse"),  # test rounds into the results cache
+    "confirmatory": _study(confirmatory, "run", "confirmatory"),  # the version-2 verdict's held-out study
+    "mechanism": _study(why, "run", "mechanism"),
+    "SQKF verdict": _study(contest, "run_sqkf", "SQKF"),  # SQKF at its defaults on the held-out family
+    "tuning": _study(contest, "run_tuning", "tuning"),
+    "Lenient Q's diagnosis": _lenient,
+    "contest": _study(contest, "run_contest", "contest"),
 }
 """`run_all`'s phases in the order it runs them, each ``phase(scale, *, cache, stream,
 workers, scheduler)`` computing what its experiment lacks into the results cache (returning its
