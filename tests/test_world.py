@@ -177,15 +177,21 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
     assert [b.torque for b in w.boxes] == [4.0, 3.0, 2.0, 1.0, 0.0]
 
 
-def test_retiring_worlds_changes_nothing_for_the_others():
-    """Worlds retired in any order keep their pose; every other world moves bit for bit as if none were."""
+def crowded_twins(rng, n):
+    """Two identical `Worlds` of n 15-obstacle scenes drawn from rng, and the scenes."""
     config = Config(n_obstacles_train=(15, 15))
-    rng = np.random.default_rng(11)
-    scenes = [random_map(rng, config) for _ in range(9)]
-    twins = [Worlds(config, 9), Worlds(config, 9)]
+    scenes = [random_map(rng, config) for _ in range(n)]
+    twins = [Worlds(config, n), Worlds(config, n)]
     for w in twins:
         for k, scene in enumerate(scenes):
             w.place(k, scene)
+    return twins, scenes
+
+
+def test_retiring_worlds_changes_nothing_for_the_others():
+    """Worlds retired in any order keep their pose; every other world moves bit for bit as if none were."""
+    rng = np.random.default_rng(11)
+    twins, scenes = crowded_twins(rng, 9)
     active = np.ones(9, bool)
     retire_at = {40: 4, 90: 0, 91: 8, 150: 5, 200: 2}  # the first, the last, the middle, twice in a row
     frozen, touched = {}, 0
@@ -215,13 +221,8 @@ def test_the_friction_joints_error_bias_changes_no_number(error_bias):
     """The friction joints' error_bias is 0 (glibc's pow returns at once) and changes nothing:
     with any other error bias, pymunk's default included, every pose is the same to the bit
     over pushes into walls and obstacles (max_bias = 0 clamps whatever the bias scales)."""
-    config = Config(n_obstacles_train=(15, 15))
     rng = np.random.default_rng(5)
-    scenes = [random_map(rng, config) for _ in range(6)]
-    twins = [Worlds(config, 6), Worlds(config, 6)]
-    for w in twins:
-        for k, scene in enumerate(scenes):
-            w.place(k, scene)
+    twins, _ = crowded_twins(rng, 6)
     assert {c.error_bias for c in twins[0].space.constraints} == {0.0}
     for c in twins[1].space.constraints:
         c.error_bias = error_bias
