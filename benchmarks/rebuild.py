@@ -13,7 +13,9 @@ not time:
 
 * the table store holds the trainings earlier phases kept that the phase tests (the
   multiverse, the confirmatory study and the mechanism study's paper-scale points reuse the
-  sweeps' and the multiverse's): they are trained again, into the scratch store;
+  sweeps' and the multiverse's): they are trained again, into the scratch store, or, with
+  `--tables-from`, copied from the store of the earlier segment that timed those phases
+  (only entries under the same key, so the same code, that hold that job's tables);
 * the compiled kernels are in numba's cache, as they are after a rebuild's first minutes:
   the selected phases run first at quick scale into a throwaway cache and store, which
   compiles what they use (`--fresh-jit` skips this and starts from an empty numba cache,
@@ -28,7 +30,8 @@ logs dropped to keep ``data/`` within its budget), the commit, the workers and t
 Usage::
 
     python benchmarks/rebuild.py --phases mechanism "SQKF verdict" tuning "Lenient Q's diagnosis" contest \\
-        --scratch FOLDER [--workers 2] [--fresh-jit] [--ledger benchmarks/rebuild_ledger.json]
+        --scratch FOLDER [--workers 2] [--fresh-jit] [--tables-from EARLIER/tables]
+        [--ledger benchmarks/rebuild_ledger.json]
     python benchmarks/rebuild.py --notebooks [--ledger ...]
     python benchmarks/rebuild.py --report [--ledger ...]
 
@@ -67,6 +70,25 @@ class Tee(io.TextIOBase):
             s.write(text)
             s.flush()
         return len(text)
+
+
+def reuse(pieces, earlier: Path, store, base) -> list:
+    """Copy into `store` the tables of those `pieces` that an earlier segment's store holds
+    (the same key, so the same code, and `TableStore.get`'s check that they are that job's);
+    the pieces still to train."""
+    import shutil
+
+    from boxpush.io.tablestore import TableStore, tables_key
+
+    source, left = TableStore(earlier), []
+    for piece in pieces:
+        key = tables_key(piece[1], base)
+        if source.get(key, piece[1], base) is None:
+            left.append(piece)
+            continue
+        store.folder.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source.path(key), store.path(key))
+    return left
 
 
 def restore(pieces, scale: str, base, store, workers) -> float:
@@ -131,7 +153,7 @@ def _append(ledger: Path, line: dict) -> None:
 
 
 def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, workers: int | None,
-        fresh_jit: bool, scale: str = "paper") -> int:
+        fresh_jit: bool, scale: str = "paper", tables_from: Path | None = None) -> int:
     # the scratch store and (with --fresh-jit) numba's cache, before boxpush is imported
     os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
     if fresh_jit:
@@ -155,6 +177,12 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
         os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
         print(f"rebuild: compiled the phases' kernels in {(time.time() - t0) / 60:.1f} min (not timed)", file=stream)
     pieces = scaleout.restored_trainings(selected, scale, base=base, cache=ResultCache(reference))
+    needed = len(pieces)
+    if pieces and tables_from is not None:
+        left = reuse(pieces, tables_from, TableStore(scratch / "tables"), base)
+        print(f"rebuild: {len(pieces) - len(left)} of {len(pieces)} training(s) to restore copied from "
+              f"{tables_from}", file=stream)
+        pieces = left
     if pieces:
         print(f"rebuild: restoring {len(pieces)} training(s) earlier phases keep: "
               + ", ".join(f"{p}: {j.algo} {j.label}" for p, j, _ in pieces), file=stream)
@@ -179,7 +207,8 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
             "files": len(written), **{k: verdicts.count(k) for k in ("identical", "same arrays", "differs",
                                                                        "not committed")},
             "differing": [f.name for f, v in zip(written, verdicts) if v == "differs"][:20],
-            "workers": workers or os.cpu_count(), "restored": len(pieces), "fresh_jit": fresh_jit,
+            "workers": workers or os.cpu_count(), "restored": needed,
+            "restored_by_copy": needed - len(pieces), "fresh_jit": fresh_jit,
             "load_at_start": round(load, 2), "commit": _commit(),
             "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         }
@@ -253,6 +282,8 @@ def main(argv=None) -> int:
     p.add_argument("--scratch", type=Path, help="a new or empty folder for the cache, the store and the log")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores, as make reproduce)")
     p.add_argument("--fresh-jit", action="store_true", help="compile every kernel again (numba cache in --scratch)")
+    p.add_argument("--tables-from", type=Path, default=None,
+                   help="an earlier segment's store (its scratch/tables): trainings to restore are copied from it")
     p.add_argument("--reference", type=Path, default=ROOT / "data" / "cache", help="the committed results")
     p.add_argument("--ledger", type=Path, default=LEDGER)
     p.add_argument("--notebooks", action="store_true", help="time make reproduce with every result cached")
@@ -275,7 +306,10 @@ def main(argv=None) -> int:
     if a.workers is not None and a.workers < 1:
         print("rebuild: --workers must be at least 1", file=sys.stderr)
         return 2
-    return run(selected, a.scratch, a.ledger, a.reference, a.workers, a.fresh_jit)
+    if a.tables_from is not None and not a.tables_from.is_dir():
+        print(f"rebuild: --tables-from {a.tables_from} is not a folder", file=sys.stderr)
+        return 2
+    return run(selected, a.scratch, a.ledger, a.reference, a.workers, a.fresh_jit, tables_from=a.tables_from)
 
 
 if __name__ == "__main__":
