@@ -15,7 +15,8 @@ not time:
   multiverse, the confirmatory study and the mechanism study's paper-scale points reuse the
   sweeps' and the multiverse's): they are trained again, into the scratch store, or, with
   `--tables-from`, copied from the store of the earlier segment that timed those phases
-  (only entries under the same key, so the same code, that hold that job's tables);
+  (only entries under the same key, so the same job, config and results version, that hold
+  that job's tables);
 * the compiled kernels are in numba's cache, as they are after a rebuild's first minutes:
   the selected phases run first at quick scale into a throwaway cache and store, which
   compiles what they use (`--fresh-jit` skips this and starts from an empty numba cache,
@@ -74,8 +75,8 @@ class Tee(io.TextIOBase):
 
 def reuse(pieces, earlier: Path, store, base) -> list:
     """Copy into `store` the tables of those `pieces` that an earlier segment's store holds
-    (the same key, so the same code, and `TableStore.get`'s check that they are that job's);
-    the pieces still to train."""
+    under the same key (job, config and results version) and that pass `TableStore.get`'s
+    check that they are that job's. Returns the pieces still to train."""
     import shutil
 
     from boxpush.io.tablestore import TableStore, tables_key
