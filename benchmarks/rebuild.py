@@ -145,6 +145,20 @@ def _commit() -> str:
     return out.stdout.strip() + ("+changes" if dirty else "")
 
 
+VERDICTS = ("identical", "same arrays", "differs", "not committed")
+
+
+def _line(phase: str, scale: str, wall: float, load: float, cpu: float, **measured) -> dict:
+    """One ledger line: a phase's wall time and its own process's CPU seconds, then what
+    `measured` gives (its pieces, files and their verdicts, workers, restored trainings),
+    zero where a part (the notebooks) has none."""
+    return {"phase": phase, "scale": scale, "wall_s": round(wall, 1), "pieces_run": 0, "pieces_compute_s": 0,
+            "in_process_cpu_s": round(cpu, 1), "files": 0, **dict.fromkeys(VERDICTS, 0), "differing": [],
+            "workers": os.cpu_count(), "restored": 0, "restored_by_copy": 0, "fresh_jit": False,
+            **measured, "load_at_start": round(load, 2), "commit": _commit(),
+            "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+
+
 def _append(ledger: Path, line: dict) -> None:
     lines = json.loads(ledger.read_text()) if ledger.exists() else []
     lines.append(line)
@@ -201,18 +215,12 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
         timings = progress.timings if progress is not None else []
         written = sorted(set(cache_dir.iterdir()) - before)
         verdicts = [compare(f, reference) for f in written]
-        line = {
-            "phase": name, "scale": scale, "wall_s": round(wall, 1),
-            "pieces_run": len(timings), "pieces_compute_s": round(sum(t["end"] - t["start"] for t in timings), 1),
-            "in_process_cpu_s": round((c1.user - c0.user) + (c1.system - c0.system), 1),
-            "files": len(written), **{k: verdicts.count(k) for k in ("identical", "same arrays", "differs",
-                                                                       "not committed")},
-            "differing": [f.name for f, v in zip(written, verdicts) if v == "differs"][:20],
-            "workers": workers or os.cpu_count(), "restored": needed,
-            "restored_by_copy": needed - len(pieces), "fresh_jit": fresh_jit,
-            "load_at_start": round(load, 2), "commit": _commit(),
-            "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        }
+        line = _line(name, scale, wall, load, (c1.user - c0.user) + (c1.system - c0.system),
+                     pieces_run=len(timings), pieces_compute_s=round(sum(t["end"] - t["start"] for t in timings), 1),
+                     files=len(written), **{k: verdicts.count(k) for k in VERDICTS},
+                     differing=[f.name for f, v in zip(written, verdicts) if v == "differs"][:20],
+                     workers=workers or os.cpu_count(), restored=needed, restored_by_copy=needed - len(pieces),
+                     fresh_jit=fresh_jit)
         _append(ledger, line)
         print(f"rebuild: phase {name!r}: {wall / 60:.1f} min, {line['pieces_run']} pieces, "
               f"{line['identical']} identical, {line['same arrays']} same arrays, {line['differs']} differ, "
@@ -237,12 +245,7 @@ def notebooks(ledger: Path) -> int:
     if done.returncode:
         print(f"rebuild: make reproduce failed (exit {done.returncode})", file=sys.stderr)
         return 2
-    _append(ledger, {"phase": "notebooks", "scale": "paper", "wall_s": round(wall, 1), "pieces_run": 0,
-                     "pieces_compute_s": 0, "in_process_cpu_s": round(cpu, 1), "files": 0, "identical": 0,
-                     "same arrays": 0, "differs": 0, "not committed": 0, "differing": [], "workers": os.cpu_count(),
-                     "restored": 0,
-                     "fresh_jit": False, "load_at_start": round(load, 2), "commit": _commit(),
-                     "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")})
+    _append(ledger, _line("notebooks", "paper", wall, load, cpu))
     print(f"rebuild: the notebooks' part took {wall / 60:.1f} min", file=sys.stderr)
     return 0
 
