@@ -129,3 +129,18 @@ def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_pat
     counted = {j.label for j in jobs if j.algo == "team_counted"}
     assert set(got["coverage"]["training"]) == counted | {"n=3 p=1 + peer noise"}
     assert set(got["stillness"]["training"]) == set(why.TRACED) and len(got["probe"]) == 2
+
+
+def test_the_traced_epsilon_is_the_c_library_pow_of_the_visit_about_to_be_counted():
+    """The recorder's ε is c / pow(n(s) + 1, p) by math.pow (as the kernels), summed over active worlds only."""
+    import math
+    from types import SimpleNamespace
+
+    visits = np.array([[0, 7, 41], [123456, 2, 9]], dtype=np.int64)
+    learner = SimpleNamespace(arrays={"visits": visits}, act=lambda s, active: "acted")
+    config = Config(glie_exponent=1 / 3)
+    sums, low = mechanism._epsilon_recorder(learner, config)
+    assert learner.act(np.array([2, 0]), np.array([True, False])) == "acted"
+    assert learner.act(np.array([1, 0]), np.array([True, True])) == "acted"
+    want0 = 1.0 / math.pow(42.0, 1 / 3) + 1.0 / math.pow(8.0, 1 / 3)
+    assert sums.tolist() == [want0, 1.0 / math.pow(123457.0, 1 / 3)] and low.tolist() == [0, 0]

@@ -102,3 +102,25 @@ def test_eta_scales_the_remaining_estimates_by_measured_over_estimated():
     assert p.eta() == 50.0
     p.done(b, "ran", {"worker": "w", "start": 20.0, "end": 80.0})
     assert p.eta() == 0.0
+
+
+def test_a_progress_reused_for_a_second_plan_reports_that_plan_alone():
+    """A second plan on one Progress counts, estimates and sums busy time over its own jobs; `timings` keeps all."""
+    now = [0.0]
+    out = io.StringIO()
+    p = Progress(out, clock=lambda: now[0])
+    a, b, c = Job("single", (0,), 1), Job("single", (1,), 1), Job("single", (2,), 1)
+    p.plan([a, b], [a, b], {a: 10.0, b: 10.0}, 1)
+    p.done(a, "ran", {"worker": "w", "start": 0.0, "end": 100.0})
+    now[0] = 200.0
+    p.done(b, "ran", {"worker": "w", "start": 100.0, "end": 200.0})
+    p.finish()
+    p.plan([c], [c], {c: 10.0}, 1)
+    assert p.eta() == 10.0  # not scaled by the first plan's 10x overrun, nor less its busy time
+    now[0] = 210.0
+    p.done(c, "ran", {"worker": "w", "start": 200.0, "end": 210.0})
+    assert p.finish() == 0.0
+    lines = out.getvalue().splitlines()
+    assert lines[-2].startswith("[1/1]")
+    assert "workers busy 100% of the run" in lines[-1] and "done in 10 s" in lines[-1]
+    assert [t["job"] for t in p.timings] == [a, b, c]

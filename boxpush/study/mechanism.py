@@ -11,6 +11,8 @@ GLIE's ε (Sec. III).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -241,9 +243,13 @@ def _epsilon_recorder(learner, config):
     visits = learner.arrays["visits"]
     sums, low = np.zeros(len(visits)), np.zeros(len(visits), np.int64)
     act = learner.act
+    c, p = config.glie_c, config.glie_power
 
     def recording(s, active):
-        eps = config.glie_c / (visits[np.arange(len(s)), s] + 1.0) ** config.glie_power
+        # math.pow is the C library's pow, as in the kernels; numpy's vectorised power
+        # dispatches by CPU (SVML on AVX-512), so its last bit would depend on the machine
+        n = visits[np.arange(len(s)), s]
+        eps = np.array([c / math.pow(float(v) + 1.0, p) for v in n.tolist()])
         sums[active] += eps[active]
         low[active] += eps[active] < EPS_LOW
         return act(s, active)

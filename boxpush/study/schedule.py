@@ -170,7 +170,10 @@ class Progress:
 
     `run_sweep` calls `plan` once, `done` per job and `finish` at the end; so does
     `multiverse.run_multiverse`, whose jobs are its pieces (a training or a test unit), each
-    named by `describe` (default: a sweep job's algorithm, label and size).
+    named by `describe` (default: a sweep job's algorithm, label and size). One Progress may
+    report several plans in turn (a companion phase runs a study's plans one after the
+    other): each plan's count, ETA, tail and busy share are its own, while `timings` keeps
+    every job timed since the Progress was made.
     """
 
     def __init__(self, stream=None, clock=time.time, describe=None):
@@ -185,6 +188,7 @@ class Progress:
         self.workers = 1
         self.start = clock()
         self.tail_seconds = 0.0
+        self.first = 0  # index in `timings` of the current plan's first job
 
     def _print(self, line: str) -> None:
         print(line, file=self.stream, flush=True)
@@ -192,14 +196,18 @@ class Progress:
     def plan(self, jobs: Sequence, todo: Sequence, costs: dict, workers: int, *, what: str = "jobs",
              order: str = "longest first") -> None:
         """Called before the first job: what runs, in which order, and the first estimate."""
-        self.start = self.clock()
+        self.start, self.first, self.count = self.clock(), len(self.timings), 0
         self.total, self.workers, self.costs, self.left = len(jobs), max(workers, 1), dict(costs), set(todo)
         cpu = sum(costs[j] for j in todo)
         self._print(f"{len(jobs)} {what}: {len(jobs) - len(todo)} cached, {len(todo)} to run on {self.workers} "
                     f"worker(s), {order}; estimated {_minutes(cpu)} of compute, ETA {_minutes(self.eta())}")
 
+    def _own(self) -> list[dict]:
+        """The timings of the current plan's jobs."""
+        return self.timings[self.first:]
+
     def _factor(self) -> float:
-        ran = [t for t in self.timings if t["job"] in self.costs]
+        ran = [t for t in self._own() if t["job"] in self.costs]
         est = sum(self.costs[t["job"]] for t in ran)
         return sum(t["end"] - t["start"] for t in ran) / est if est > 0 else 1.0
 
@@ -210,7 +218,7 @@ class Progress:
             return 0.0
         k = self._factor()
         remaining = sorted((k * self.costs[j] for j in self.left), reverse=True)
-        busy = max(0.0, (self.clock() - self.start) * self.workers - sum(t["end"] - t["start"] for t in self.timings))
+        busy = max(0.0, (self.clock() - self.start) * self.workers - sum(t["end"] - t["start"] for t in self._own()))
         return max(0.0, sum(remaining) - busy) / min(self.workers, len(remaining))
 
     def done(self, job, how: str, timing: dict | None = None) -> None:
@@ -227,11 +235,12 @@ class Progress:
 
     def finish(self) -> float:
         """At the end: print and return the tail (seconds)."""
-        if not self.timings:
+        own = self._own()
+        if not own:
             return 0.0
         wall = self.clock() - self.start
-        t = self.tail_seconds = tail(self.timings, self.workers, self.start)
-        busy = sum(x["end"] - x["start"] for x in self.timings)
+        t = self.tail_seconds = tail(own, self.workers, self.start)
+        busy = sum(x["end"] - x["start"] for x in own)
         self._print(f"done in {_minutes(wall)}: tail {_minutes(t)} (first worker idle to last job end), "
                     f"workers busy {100 * busy / max(wall * self.workers, 1e-9):.0f}% of the run")
         return t
