@@ -40,8 +40,9 @@ Usage::
 result is in ``data/cache`` (it then computes nothing and executes every notebook), as the
 ledger's "notebooks" line. `--report` prints the ledger's latest line per phase beside the
 wall time the scale-out model (`boxpush.study.scaleout`) predicts for it on this machine's
-cores, and the sums. The scratch folder must not exist or be empty; nothing outside it and
-the ledger is written.
+cores, and the sums; its compute is the pieces' (on the workers) plus the main process's own
+CPU time (its coordination and the analyses it runs itself). The scratch folder must not
+exist or be empty; nothing outside it and the ledger is written.
 """
 
 from __future__ import annotations
@@ -269,10 +270,11 @@ def report(ledger: Path) -> int:
             print(f"| {name} | (not yet timed) | {guess} | | | | | | | |")
             continue
         x = latest[name]
-        cpu = (x["pieces_compute_s"] or x["in_process_cpu_s"]) / 60
+        cpu = (x["pieces_compute_s"] + x["in_process_cpu_s"]) / 60  # the workers' pieces and the main process
         total, compute = total + x["wall_s"] / 60, compute + cpu
+        same = f"{x['identical']}" + (f" + {x['same arrays']} same arrays" if x["same arrays"] else "")
         predicted += model.loc[name, "wall min"] if name in model.index else 0.0
-        print(f"| {name} | {x['wall_s'] / 60:.1f} | {guess} | {x['pieces_run']} | {cpu:.1f} | {x['identical']} "
+        print(f"| {name} | {x['wall_s'] / 60:.1f} | {guess} | {x['pieces_run']} | {cpu:.1f} | {same} "
               f"| {x['not committed']} | {x['differs']} | {x['commit']} | {x['ended']} |")
     done = all(n in latest for n in [*companion.PHASES, "notebooks"])
     print(f"| {'rebuild' if done else 'timed so far'} | {total:.1f} | {predicted:.1f} (the same phases, "
