@@ -262,7 +262,7 @@ def _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
     if not all(_own_loop(getattr(kernels_, part, None)) for part in ("act", "learn")):
         return None
     return FusedLoop(worlds, learner, kernels_, arrays, learn=learn, steps=steps, ret=ret, ended=ended,
-                     contacts=contacts)
+                     contacts=contacts, check=lambda a: checked_actions(learner, a, worlds.n, worlds.config.n_robots))
 
 
 def _own_loop(kernel) -> bool:

@@ -150,16 +150,17 @@ def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch):
     from numba import njit
 
     from boxpush.engine import fused
-    from boxpush.engine import kernels as k
+    from boxpush.learners import equations
+    from boxpush.learners.single_q import single_act
 
     @njit
     def act(s, active, u, out, rows, base, tau, *rest):
-        k.single_act(rows, base, s, tau, u, active, out)
+        single_act(rows, base, s, tau, u, active, out)
 
     @njit
     def learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor):
-        k.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
-        k.decay_tau(tau, active, decay, floor)
+        equations.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
+        equations.decay_tau(tau, active, decay, floor)
 
     single = get_learner("single")
     real = single.fused_step
@@ -170,3 +171,20 @@ def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch):
     assert fused.loop(fused.Kernels(act, learn), 7).py_func.__code__.co_filename.startswith("<boxpush fused")
     with pytest.raises(TypeError, match="not a numba njit function"):
         fused.Kernels(act.py_func, learn)
+
+
+def test_arrays_given_by_name_go_in_the_order_the_kernels_name_them():
+    """A learner's arrays given as a mapping reach the loop in the order of the kernels' parameters; a missing or
+    unknown name, or act and learn naming their arrays differently, is a TypeError naming the problem."""
+    from boxpush.engine.fused import Kernels
+    from boxpush.learners import hysteretic_q, single_q
+
+    k = single_q.KERNELS
+    assert k.array_names == ("rows", "base", "tau", "epsilon", "beta", "decay", "floor")
+    given = {name: i for i, name in enumerate(reversed(k.array_names))}
+    assert k.ordered(given) == tuple(given[n] for n in k.array_names)
+    assert k.ordered((1, 2)) == (1, 2)  # a tuple goes by position, as it is
+    with pytest.raises(TypeError, match=r"missing \['floor'\], unknown \['floors'\]"):
+        k.ordered({**{n: 0 for n in k.array_names if n != "floor"}, "floors": 0})
+    with pytest.raises(TypeError, match="must be the same"):
+        Kernels(single_q.fused_act, hysteretic_q.fused_learn)

@@ -47,7 +47,7 @@ import os
 import sys
 import threading
 from collections import namedtuple
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -138,9 +138,11 @@ class Kernels:
     `act` does. ``learn(s, a, r, s2, terminal, active, u, *arrays)``: the learner's `update`
     of the executed actions a (B, n); u is the next column of draws when `learn_draws` is 1
     (Lenient Q's lenience test), else the act's column again. `arrays` are the arrays (and
-    numbers) the learner's `fused_step` gives, the same for both, by position. Decorate them
-    with `kernel` (inlined into the loop: they then name every array); a plain njit function
-    works too, and may end with ``*rest`` to ignore the arrays it does not read.
+    numbers) the learner's `fused_step` gives, the same for both: a mapping by the names the
+    kernels give them (`array_names`), or a tuple in their order. Decorate them with `kernel`
+    (inlined into the loop: they then name every array); a plain njit function works too,
+    and may end with ``*rest`` to ignore the arrays it does not read (its arrays then go by
+    position, unless the other kernel names them all).
     """
 
     act: Callable
@@ -153,6 +155,37 @@ class Kernels:
                 raise TypeError(f"Kernels.{role} = {getattr(self, role)!r} is not a numba njit function")
         if self.learn_draws not in (0, 1):
             raise ValueError(f"Kernels.learn_draws = {self.learn_draws!r} is invalid: must be 0 or 1")
+        named = [n for n in (_array_names(self.act, 4), _array_names(self.learn, 7)) if n is not None]
+        if len(named) == 2 and named[0] != named[1]:
+            raise TypeError(f"Kernels: act names its arrays {named[0]}, learn {named[1]}: they must be the same")
+
+    @property
+    def array_names(self) -> tuple[str, ...] | None:
+        """The names of the arrays after the step's own, as the kernels' parameters give them;
+        None where both end with ``*rest``."""
+        return _array_names(self.act, 4) or _array_names(self.learn, 7)
+
+    def ordered(self, arrays) -> tuple:
+        """The learner's arrays as the loop passes them: a tuple as it is, a mapping in the
+        order of `array_names` (TypeError naming what is missing or unknown)."""
+        if not isinstance(arrays, Mapping):
+            return tuple(arrays)
+        names = self.array_names
+        if names is None:
+            raise TypeError("arrays given by name need kernels that name them (not only *rest): give a tuple")
+        missing, unknown = [n for n in names if n not in arrays], [n for n in arrays if n not in names]
+        if missing or unknown:
+            raise TypeError(f"the fused arrays do not match the kernels' parameters: missing {missing}, "
+                            f"unknown {unknown}")
+        return tuple(arrays[n] for n in names)
+
+
+def _array_names(f, fixed: int) -> tuple[str, ...] | None:
+    """The parameters of kernel f after its `fixed` step arguments; None where it takes ``*rest``."""
+    params = list(inspect.signature(f.py_func).parameters.values())
+    if any(p.kind is p.VAR_POSITIONAL for p in params):
+        return None
+    return tuple(p.name for p in params[fixed:])
 
 
 TEMPLATE = '''\
@@ -274,16 +307,20 @@ class FusedLoop:
 
     It owns the observation the robots act on (`code`, `hit`, `directions`, `distance`) and
     the outcome of the last step (`reward`, `goal`, `distance2`); `advance` moves every
-    world on until a round ends somewhere.
+    world on until a round ends somewhere. `check` vets the actions of a step the learner's
+    own `act` makes (`training` gives `learners.checked_actions`: the engine, below the
+    learners, imports none of them).
     """
 
-    def __init__(self, worlds, learner, kernels: Kernels, arrays: tuple, *, learn: bool, steps, ret, ended,
-                 contacts: np.ndarray | None):
+    def __init__(self, worlds, learner, kernels: Kernels, arrays, *, learn: bool, steps, ret, ended,
+                 contacts: np.ndarray | None, check: Callable[[np.ndarray], np.ndarray]):
         if not isinstance(kernels, Kernels):
             raise TypeError(f"{type(learner).__name__}.fused_step() must give (fused.Kernels, arrays), "
                             f"not ({type(kernels).__name__}, ...)")
-        self.worlds, self.learner, self.arrays, self.learn = worlds, learner, arrays, learn
-        self._advance = loop(kernels, len(arrays))
+        self.worlds, self.learner, self.learn = worlds, learner, learn
+        self.arrays = kernels.ordered(arrays)
+        self.check = check
+        self._advance = loop(kernels, len(self.arrays))
         c = worlds.config
         n, m = worlds.n, worlds.max_obstacles
         self.n_robots = c.n_robots
@@ -337,11 +374,9 @@ class FusedLoop:
         return n_ended
 
     def _plain_step(self, env, params, active) -> tuple[int, int]:
-        """One step with the learner's own `act` and `update`, which refill the draws when
-        they run out mid-step (Lenient Q reads two columns a step)."""
-        from ..learners.protocol import checked_actions  # here: the learners import this module
-
-        self.actions[:] = checked_actions(self.learner, self.learner.act(self.code, active), *self.actions.shape)
+        """One step with the learner's own `act` (its actions checked by `check`) and `update`,
+        which refill the draws when they run out mid-step (Lenient Q reads two columns a step)."""
+        self.actions[:] = self.check(self.learner.act(self.code, active))
         bad = env_step(env, params, self.actions, active)
         if bad:
             return 0, bad

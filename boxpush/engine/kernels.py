@@ -1,18 +1,18 @@
-"""Compiled kernels (numba) of one training step: the same maths as the array functions of
-`state`, `reward`, `world` and `learners`, fused into a few loops over the batch.
+"""Compiled kernels (numba) of the world's part of one step: the same maths as the array
+functions of `state`, `reward` and `world`, fused into a few loops over the batch.
 
 Why: at the batch sizes a study uses (10 seeds per job) a step of the array code is about
 a hundred small numpy calls, ~170 µs of fixed cost against ~15 µs of pymunk. Each kernel
-here replaces one stage of the step (act, push forces, observe-and-reward, learn) with one
-call. The array functions stay the reference: they carry the paper's equations, serve the
-PettingZoo environment, and `tests/test_kernels.py` checks every kernel against them.
+here replaces one stage of the world's step (push forces, observe-and-reward, tally, the
+contact count) with one call. The array functions stay the reference: they carry the
+paper's equations, serve the PettingZoo environment, and `tests/test_kernels.py` checks
+every kernel against them. The learning rules (act and learn) are the learners' own:
+their kernels live beside their equations in `boxpush.learners`.
 
-Every kernel writes into arrays the caller owns and draws nothing at random: the uniforms
-come from `learners.RobotStreams`, so the seeding is the array code's.
+Every kernel writes into arrays the caller owns and draws nothing at random.
 
-Size (~450 lines): one kernel per stage of the step, each a short function; they are compiled
-and cached together (`jitcache`), and `fused` inlines them into one loop, so splitting the
-module would split the cache and the one place that states the compiled step.
+Size (~270 lines): one kernel per stage of the step, each a short function; `fused` inlines
+them into one loop, so this module is the one place that states the world's compiled step.
 """
 
 from __future__ import annotations
@@ -181,205 +181,6 @@ def psi_and_reward(force, directions, hit, dist_old, dist_new, angle_old, angle_
         terms[b, 0] = r_dist
         terms[b, 1] = r_rot
         terms[b, 2] = r_obs
-
-
-@_jit
-def single_act(rows, base, s, tau, u, active, out):
-    """Boltzmann draw of every robot (Sec. II), as `learners.boltzmann_probabilities` then
-    `learners.sample_categorical`. rows (R, m) flat table view; base (B, n) row offsets.
-    A resting world (not `active`) plays action 0, which nothing executes."""
-    m = rows.shape[1]
-    z, p, cdf = np.empty(m), np.empty(m), np.empty(m)
-    for b in range(base.shape[0]):
-        if not active[b]:
-            out[b, :] = 0
-            continue
-        for i in range(base.shape[1]):
-            row = base[b, i] + s[b]
-            z_max = -math.inf
-            for k in range(m):
-                z[k] = rows[row, k] / tau[b]
-                z_max = max(z_max, z[k])
-            total = 0.0
-            for k in range(m):
-                d = z[k] - z_max
-                # exp(0) is 1 and exp(d) rounds to 0 below -745.2: exactly what exp returns, for
-                # a greedy entry (every entry of an unvisited row) and at a low τ without the call
-                p[k] = 1.0 if d == 0.0 else (0.0 if d < -746.0 else math.exp(d))
-                total += p[k]
-            out[b, i] = draw_from_weights(p, total, cdf, u[b, i])
-
-
-@_jit
-def draw_from_weights(p, total, cdf, u):
-    """The index drawn by the uniform u from weights p (m,) summing to `total`, as
-    `learners.sample_categorical`: the count of cumulative shares u·cdf[-1] reaches, capped
-    at m - 1; `cdf` (m,) is scratch. Single-agent Q's and SQKF's Boltzmann draws."""
-    m = p.shape[0]
-    cdf[0] = p[0] / total
-    for k in range(1, m):
-        cdf[k] = cdf[k - 1] + p[k] / total
-    threshold = u * cdf[m - 1]
-    count = 0
-    for k in range(m):
-        count += threshold >= cdf[k]
-    return min(count, m - 1)
-
-
-WIDE = 16
-"""Rows at least this wide (Team Q's 6^n joint actions) are scanned by `_wide_max`."""
-
-
-@_jit
-def _wide_max(rows, row):
-    """max_a rows[row, a] of a wide row in four interleaved chains of selects, which the CPU
-    runs side by side (one chain of comparisons waits on each: ~2.7 ns a column at 216
-    columns, against ~0.7 here).
-
-    Exactly what the scan in column order returns: the maximum is the same value in any
-    order and NaN is skipped both ways; the one thing order can change, the sign of a zero
-    maximum where +0 and -0 both occur, is settled by returning the first entry equal to it
-    (the scan keeps the first of equal values)."""
-    m = rows.shape[1]
-    a0 = a1 = a2 = a3 = -math.inf
-    j = 0
-    while j + 4 <= m:
-        x0, x1, x2, x3 = rows[row, j], rows[row, j + 1], rows[row, j + 2], rows[row, j + 3]
-        a0 = x0 if x0 > a0 else a0
-        a1 = x1 if x1 > a1 else a1
-        a2 = x2 if x2 > a2 else a2
-        a3 = x3 if x3 > a3 else a3
-        j += 4
-    while j < m:
-        x0 = rows[row, j]
-        a0 = x0 if x0 > a0 else a0
-        j += 1
-    a0 = a1 if a1 > a0 else a0
-    a2 = a3 if a3 > a2 else a2
-    best = a2 if a2 > a0 else a0
-    if best == 0.0:  # +0 or -0: the scan keeps the first zero it meets
-        for k in range(m):
-            if rows[row, k] == 0.0:
-                return rows[row, k]
-    return best
-
-
-@_jit
-def row_max(rows, row):
-    """max_a rows[row, a], as a scan in column order returns it (-inf for no column)."""
-    if rows.shape[1] >= WIDE:
-        return _wide_max(rows, row)
-    best = -math.inf
-    for j in range(rows.shape[1]):
-        best = max(best, rows[row, j])
-    return best
-
-
-@_jit
-def td_target(rows, nxt, r, terminal, beta):
-    """The bootstrapped target of every Q update here, r + β·max_a Q(s', a) (Secs. II-III),
-    with no bootstrap at a terminal step (the goal): the one place the learners compute it."""
-    return r + (0.0 if terminal else beta * row_max(rows, nxt))
-
-
-@_jit
-def q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta):
-    """The Q update of Secs. II-III on every table row (b, k) of state s and column cols[b, k],
-    as `learners.q_update`: no bootstrap at a terminal step, nothing where a world rests."""
-    for b in range(base.shape[0]):
-        if not active[b]:
-            continue
-        for k in range(base.shape[1]):
-            row, nxt = base[b, k] + s[b], base[b, k] + s2[b]
-            target = td_target(rows, nxt, r[b], terminal[b], beta)
-            col = cols[b, k]
-            rows[row, col] = (1.0 - epsilon) * rows[row, col] + epsilon * target
-
-
-@_jit
-def team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out):
-    """Team Q's move (Sec. III): count the visit, then each robot plays its digit of the
-    greedy joint action or, with prob. c / n(s)^p, explores.
-
-    rows (R, 6^n) flat table view; base (B, copies); with one copy every robot reads it,
-    otherwise robot i reads copy i. visits flat (B·S,), vbase (B,) offsets. Ties go to the
-    lowest index where tie_u[b] < 0, else to the k-th maximal entry, k = INT(tie_u[b]·count).
-    Where team_u[b] < 0 each robot draws its own exploration (u[b, i] < ε, reading R1/R2 of
-    docs/decisions.md); else the team explores together when team_u[b] < ε, every robot then
-    playing the uniform action INT(6·u[b, i]) (reading R3: ε-greedy over joint actions).
-    """
-    n = out.shape[1]
-    m_joint = rows.shape[1]
-    shared = base.shape[1] == 1
-    for b in range(base.shape[0]):
-        if not active[b]:  # a resting world: nothing executes its move, and it counts no visit
-            out[b, :] = 0
-            continue
-        v = vbase[b] + s[b]
-        visits[v] += 1
-        eps = glie_c / max(visits[v], 1) ** glie_power
-        greedy = -1
-        for i in range(n):
-            if greedy < 0 or not shared:
-                row = base[b, 0 if shared else i] + s[b]
-                greedy, best = 0, rows[row, 0]
-                for j in range(1, m_joint):
-                    if rows[row, j] > best:
-                        greedy, best = j, rows[row, j]
-                if tie_u[b] >= 0.0:
-                    count = 0
-                    for j in range(m_joint):
-                        count += rows[row, j] == best
-                    pick = min(int(tie_u[b] * count), count - 1)
-                    for j in range(m_joint):
-                        if rows[row, j] == best:
-                            if pick == 0:
-                                greedy = j
-                                break
-                            pick -= 1
-            digit = greedy
-            for _ in range(n - 1 - i):
-                digit //= n_actions
-            digit %= n_actions
-            if team_u[b] >= 0.0:  # one draw for the team
-                if team_u[b] < eps:
-                    out[b, i] = min(int(u[b, i] * n_actions), n_actions - 1)
-                else:
-                    out[b, i] = digit
-            elif u[b, i] < eps:
-                out[b, i] = min(int(u[b, i] / eps * n_actions), n_actions - 1)
-            else:
-                out[b, i] = digit
-
-
-@_jit
-def joint_columns(actions, n_actions, copies, out):
-    """Joint action index of each world (robot 0 the most significant digit), repeated for
-    every table copy: out (B, copies), as `learners.joint_index`."""
-    for b in range(actions.shape[0]):
-        idx = 0
-        for i in range(actions.shape[1]):
-            idx = idx * n_actions + actions[b, i]
-        for k in range(copies):
-            out[b, k] = idx
-
-
-@_jit
-def decay_tau(tau, active, decay, floor):
-    """τ ← max(decay·τ, τ_min) in every active world (Sec. II), in place."""
-    for b in range(tau.shape[0]):
-        if active[b]:
-            tau[b] = max(tau[b] * decay, floor)
-
-
-@_jit
-def actions_in_range(actions, n_actions):
-    """Whether every entry of actions (B, n) is in 0..n_actions-1 (`learners.checked_actions`)."""
-    for b in range(actions.shape[0]):
-        for i in range(actions.shape[1]):
-            if not 0 <= actions[b, i] < n_actions:
-                return False
-    return True
 
 
 @_jit

@@ -24,12 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import is_number
-from ..engine import kernels
 from ..engine.fused import Kernels, kernel
 from ..engine.jitcache import njit
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
-from . import single_q, team_q
+from . import equations, single_q, team_q
 from .params import LearnerParams
 from .registry import register_learner
 from .single_q import SingleQ
@@ -120,7 +119,8 @@ class CountedTeamQ(TeamQ):
 
     def fused_step(self):
         """Team Q's fused step (`TeamQ.fused_arrays`) with the count and the noise."""
-        return TEAM_KERNELS, (*self.fused_arrays(), self._tries, float(self.noise), self._first_noise)
+        return TEAM_KERNELS, {**self.fused_arrays(), "tries": self._tries, "noise": float(self.noise),
+                              "first": self._first_noise}
 
     def act(self, s, active):
         """Team Q's move (`TeamQ.move`), then each robot's noise (none in "greedy" mode)."""
@@ -132,7 +132,7 @@ class CountedTeamQ(TeamQ):
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         cols = np.empty(self._base.shape, np.int64)
-        kernels.joint_columns(a, self.n_actions, self._base.shape[1], cols)
+        equations.joint_columns(a, self.n_actions, self._base.shape[1], cols)
         count_tries(self._tries, self._vbase, s, cols, active)
         TeamQ.update(self, s, a, r, s2, terminal, active)
 
@@ -175,7 +175,7 @@ def single_fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, f
         for b in range(u.shape[0]):
             for i in range(out.shape[1]):
                 u_one[b, i] = u[b, 0]
-        kernels.single_act(rows, base, s, tau, u_one, active, out)
+        single_q.single_act(rows, base, s, tau, u_one, active, out)
     else:
         single_q.fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor)
     probe_greedy(rows, base, s, out, active, probe)
@@ -208,7 +208,8 @@ class ProbedSingleQ(SingleQ):
         """Single-agent Q's fused step (`SingleQ.fused_arrays`) with the probe: not in "greedy" mode."""
         if self.exploration == "greedy":
             return None
-        return SINGLE_KERNELS, (*self.fused_arrays(), self.arrays["probe"], self.shared, np.empty(self._base.shape))
+        return SINGLE_KERNELS, {**self.fused_arrays(), "probe": self.arrays["probe"], "shared": self.shared,
+                                "u_one": np.empty(self._base.shape)}
 
     def act(self, s, active):
         """Single-agent Q's draws (`SingleQ.act`; one uniform per world when `shared`), probed."""
@@ -217,7 +218,7 @@ class ProbedSingleQ(SingleQ):
         else:
             u = self.streams.next()
             out = np.empty(self._base.shape, np.int64)
-            kernels.single_act(self._rows, self._base, s, self.tau, np.repeat(u[:, :1], out.shape[1], axis=1),
+            single_q.single_act(self._rows, self._base, s, self.tau, np.repeat(u[:, :1], out.shape[1], axis=1),
                                active, out)
         probe_greedy(self._rows, self._base, s, out, active, self.arrays["probe"])
         return out

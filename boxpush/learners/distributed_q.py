@@ -24,9 +24,9 @@ import numpy as np
 from ..config import is_number
 from ..engine.fused import Kernels, kernel
 from ..engine.jitcache import njit
-from ..engine.kernels import row_max, td_target
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
+from . import equations
 from .base import TabularLearner, per_robot_table_bytes
 from .params import LearnerParams
 from .registry import register_learner
@@ -71,8 +71,8 @@ def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
             continue
         for i in range(base.shape[1]):
             row, nxt = base[b, i] + s[b], base[b, i] + s2[b]
-            old_max = row_max(rows, row)
-            target = td_target(rows, nxt, r[b], terminal[b], beta)
+            old_max = equations.row_max(rows, row)
+            target = equations.td_target(rows, nxt, r[b], terminal[b], beta)
             k = a[b, i]
             if target > rows[row, k]:
                 rows[row, k] = target
@@ -136,8 +136,9 @@ class DistributedQ(TabularLearner):
             return None
         c = self.config
         glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        return KERNELS, (self._rows, self.policy.reshape(-1), self.visits.reshape(-1), self._base, glie_c,
-                         float(c.glie_power), self.n_actions, float(c.beta))
+        return KERNELS, dict(rows=self._rows, policy=self.policy.reshape(-1), visits=self.visits.reshape(-1),
+                             base=self._base, glie_c=glie_c, glie_power=float(c.glie_power), n_actions=self.n_actions,
+                             beta=float(c.beta))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """q_i(s, a_i) ← max(q_i(s, a_i), r + β·max q_i(s', ·)); π_i(s) ← a_i on strict improvement."""

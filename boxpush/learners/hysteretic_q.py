@@ -15,10 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..config import is_number
-from ..engine import kernels
 from ..engine.fused import Kernels, kernel
 from ..engine.jitcache import njit
-from ..engine.kernels import td_target
+from . import equations, single_q
 from .params import LearnerParams
 from .registry import register_learner
 from .single_q import SingleQ
@@ -59,21 +58,21 @@ def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
         for i in range(base.shape[1]):
             row, nxt = base[b, i] + s[b], base[b, i] + s2[b]
             k = a[b, i]
-            delta = td_target(rows, nxt, r[b], terminal[b], beta) - rows[row, k]
+            delta = equations.td_target(rows, nxt, r[b], terminal[b], beta) - rows[row, k]
             rows[row, k] += (alpha if delta >= 0.0 else decrease) * delta
 
 
 @kernel
 def fused_act(s, active, u, out, rows, base, tau, alpha, decrease, beta, decay, floor):
     """`HystereticQ.act` in the fused loop (`fused.Kernels`): single-agent Q's Boltzmann draw."""
-    kernels.single_act(rows, base, s, tau, u, active, out)
+    single_q.single_act(rows, base, s, tau, u, active, out)
 
 
 @kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, alpha, decrease, beta, decay, floor):
     """`HystereticQ.update` in the fused loop (`fused.Kernels`): the hysteretic update, then τ decays."""
     _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta)
-    kernels.decay_tau(tau, active, decay, floor)
+    equations.decay_tau(tau, active, decay, floor)
 
 
 KERNELS = Kernels(fused_act, fused_learn)
@@ -96,8 +95,9 @@ class HystereticQ(SingleQ):
         if self.exploration == "greedy" or not self.keeps(HystereticQ, "act", "update", "decay_tau"):
             return None
         c = self.config
-        return KERNELS, (self._rows, self._base, self.tau, self.alpha, float(self.params.decrease), float(c.beta),
-                         float(c.tau_decay), float(c.tau_min))
+        return KERNELS, dict(rows=self._rows, base=self._base, tau=self.tau, alpha=self.alpha,
+                             decrease=float(self.params.decrease), beta=float(c.beta), decay=float(c.tau_decay),
+                             floor=float(c.tau_min))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Q ← Q + α·δ (δ ≥ 0) or Q + β_h·δ (δ < 0) with the shared reward; then τ decays as in Sec. II."""

@@ -43,9 +43,9 @@ import numpy as np
 from ..config import is_number
 from ..engine.fused import Kernels, kernel
 from ..engine.jitcache import njit
-from ..engine.kernels import td_target
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
+from . import equations
 from .base import TabularLearner, per_robot_table_bytes
 from .params import LearnerParams
 from .registry import register_learner
@@ -172,7 +172,7 @@ def _learn(rows, temps, base, s, a, r, s2, terminal, active, u, alpha, beta, the
                 next_temp += temps[nxt, j]
             next_temp /= m
             k = a[b, i]
-            target = td_target(rows, nxt, r[b], terminal[b], beta)
+            target = equations.td_target(rows, nxt, r[b], terminal[b], beta)
             delta = target - rows[row, k]
             t = temps[row, k]
             if delta >= 0.0:
@@ -248,9 +248,10 @@ class LenientQ(TabularLearner):
         if not self.keeps(LenientQ, "act", "update"):
             return None
         p = self.params
-        return KERNELS, (self._rows, self._temps, self._base, float(p.min_temp), float(p.selection),
-                         self.exploration == "greedy", self.alpha, float(self.config.beta), float(p.theta),
-                         float(p.temp_decay), float(p.diffusion))
+        return KERNELS, dict(rows=self._rows, temps=self._temps, base=self._base, min_temp=float(p.min_temp),
+                             omega=float(p.selection), greedy_only=self.exploration == "greedy", alpha=self.alpha,
+                             beta=float(self.config.beta), theta=float(p.theta), decay=float(p.temp_decay),
+                             tau=float(p.diffusion))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """The lenient update (δ ≥ 0 always, δ < 0 with prob. 1 - exp(-1/(θ·T))), then T(s, a) cools."""

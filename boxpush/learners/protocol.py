@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..engine import kernels
+from ..engine.jitcache import njit
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
 from ..io.safeio import short
@@ -32,6 +32,16 @@ class LearnerTypeError(LearnerError, TypeError):
     """A learner's `act` returned something that is not an integer array (`checked_actions`)."""
 
 
+@njit
+def actions_in_range(actions, n_actions):
+    """Whether every entry of actions (B, n) is in 0..n_actions-1 (`checked_actions`'s one compiled call)."""
+    for b in range(actions.shape[0]):
+        for i in range(actions.shape[1]):
+            if not 0 <= actions[b, i] < n_actions:
+                return False
+    return True
+
+
 def checked_actions(learner, a, n_worlds: int, n_robots: int, n_actions: int = N_ACTIONS) -> np.ndarray:
     """`a`, what ``learner.act`` returned, as an int64 array (B, n), once it is checked to be every
     robot's action: an integer array (not bool, float or object) of shape (n_worlds, n_robots),
@@ -47,7 +57,7 @@ def checked_actions(learner, a, n_worlds: int, n_robots: int, n_actions: int = N
     (`training._fused_loop`). The common case costs two comparisons and one compiled call.
     """
     if (type(a) is np.ndarray and a.dtype == np.int64 and a.shape == (n_worlds, n_robots)
-            and kernels.actions_in_range(a, n_actions)):
+            and actions_in_range(a, n_actions)):
         return a
     cls = type(learner)
     who = f"learner {getattr(learner, 'algorithm', '') or cls.__qualname__!r} ({cls.__module__}.{cls.__qualname__})"

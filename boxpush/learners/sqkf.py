@@ -42,11 +42,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import is_int, is_number
-from ..engine import kernels
 from ..engine.fused import Kernels, kernel
 from ..engine.jitcache import njit
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
+from . import equations
 from .base import TabularLearner
 from .params import LearnerParams
 from .registry import register_learner
@@ -189,7 +189,7 @@ def _context(c, observe, action, m):
 @njit
 def _act(rows, base, off, ctx, order, s, tau, u, active, observe, exclusive, greedy, out):
     """Each robot in `order` draws from its row's Boltzmann policy (the arithmetic of
-    `kernels.single_act`; taken locations get probability 0 when `exclusive`), or in `greedy`
+    `single_q.single_act`; taken locations get probability 0 when `exclusive`), or in `greedy`
     mode plays its argmax, ties by its uniform; its choice sets the next robot's context."""
     m = rows.shape[1]
     z, p, cdf = np.empty(m), np.empty(m), np.empty(m)
@@ -230,7 +230,7 @@ def _act(rows, base, off, ctx, order, s, tau, u, active, observe, exclusive, gre
                     if exclusive and _taken(out, b, order, k, a):
                         p[a] = 0.0
                     total += p[a]
-                out[b, i] = kernels.draw_from_weights(p, total, cdf, u[b, i])
+                out[b, i] = equations.draw_from_weights(p, total, cdf, u[b, i])
             c = _context(c, observe, out[b, i], m)
 
 
@@ -281,14 +281,6 @@ def _learn(rows, base, off, ctx, order, s, a, r, s2, terminal, active, observe, 
             c = _context(c, observe, act, m)
 
 
-@njit
-def _decay(tau, active, decay, floor):
-    """τ ← max(decay·τ, τ_min) in every active world (as `kernels.decay_tau`)."""
-    for b in range(tau.shape[0]):
-        if active[b]:
-            tau[b] = max(tau[b] * decay, floor)
-
-
 @kernel
 def fused_act(s, active, u, out, rows, base, off, ctx, order, tau, flags, params, rhat, rvar, noise, noise_var, drift,
               values, chosen):
@@ -304,7 +296,7 @@ def fused_learn(s, a, r, s2, terminal, active, u, rows, base, off, ctx, order, t
     """`SQKF.update` in the fused loop: filter, Q update, then τ decays."""
     _learn(rows, base, off, ctx, order, s, a, r, s2, terminal, active, flags[0], flags[1] != 0, params[0], params[1],
            flags[3] != 0, rhat, rvar, noise, noise_var, drift, params[4], params[5], params[6], values, chosen)
-    _decay(tau, active, params[2], params[3])
+    equations.decay_tau(tau, active, params[2], params[3])
 
 
 KERNELS = Kernels(fused_act, fused_learn)
@@ -389,7 +381,7 @@ class SQKF(TabularLearner):
                self._observe, self._exclusive, float(c.epsilon), float(c.beta), bool(c.sqkf_kalman), *f,
                float(c.sqkf_process_var), float(c.sqkf_obs_var), float(c.sqkf_drift_rate), self._values,
                self._chosen)
-        _decay(self.tau, active, float(c.tau_decay), float(c.tau_min))
+        equations.decay_tau(self.tau, active, float(c.tau_decay), float(c.tau_min))
 
     def new_round(self, worlds: np.ndarray) -> None:
         """As single-agent Q: τ restarts if `tau_reset_each_round` ("floor" mode: τ = τ_min); the

@@ -12,19 +12,77 @@ same state, same executed joint action, same reward, same deterministic update),
 default one copy per world is stored and read by every robot (``share_tables=True``). With
 ``share_tables=False`` each robot keeps and updates its own copy; a test checks the copies
 stay equal, which is what licenses the sharing. Arrays: q (B, copies, 8192, 6^n), visits (B, 8192).
+Compiled: the move (`team_act`) here; the update (`equations.q_learn` of the executed joint
+action's column, `equations.joint_columns`), single-agent Q's too, beside its equation.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..engine import kernels
 from ..engine.fused import Kernels, kernel
+from ..engine.jitcache import njit
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
+from . import equations
 from .base import TabularLearner
-from .equations import joint_actions
 from .registry import register_learner
+
+
+@njit
+def team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out):
+    """Team Q's move (Sec. III): count the visit, then each robot plays its digit of the
+    greedy joint action or, with prob. c / n(s)^p, explores.
+
+    rows (R, 6^n) flat table view; base (B, copies); with one copy every robot reads it,
+    otherwise robot i reads copy i. visits flat (B·S,), vbase (B,) offsets. Ties go to the
+    lowest index where tie_u[b] < 0, else to the k-th maximal entry, k = INT(tie_u[b]·count).
+    Where team_u[b] < 0 each robot draws its own exploration (u[b, i] < ε, reading R1/R2 of
+    docs/decisions.md); else the team explores together when team_u[b] < ε, every robot then
+    playing the uniform action INT(6·u[b, i]) (reading R3: ε-greedy over joint actions).
+    """
+    n = out.shape[1]
+    m_joint = rows.shape[1]
+    shared = base.shape[1] == 1
+    for b in range(base.shape[0]):
+        if not active[b]:  # a resting world: nothing executes its move, and it counts no visit
+            out[b, :] = 0
+            continue
+        v = vbase[b] + s[b]
+        visits[v] += 1
+        eps = glie_c / max(visits[v], 1) ** glie_power
+        greedy = -1
+        for i in range(n):
+            if greedy < 0 or not shared:
+                row = base[b, 0 if shared else i] + s[b]
+                greedy, best = 0, rows[row, 0]
+                for j in range(1, m_joint):
+                    if rows[row, j] > best:
+                        greedy, best = j, rows[row, j]
+                if tie_u[b] >= 0.0:
+                    count = 0
+                    for j in range(m_joint):
+                        count += rows[row, j] == best
+                    pick = min(int(tie_u[b] * count), count - 1)
+                    for j in range(m_joint):
+                        if rows[row, j] == best:
+                            if pick == 0:
+                                greedy = j
+                                break
+                            pick -= 1
+            digit = greedy
+            for _ in range(n - 1 - i):
+                digit //= n_actions
+            digit %= n_actions
+            if team_u[b] >= 0.0:  # one draw for the team
+                if team_u[b] < eps:
+                    out[b, i] = min(int(u[b, i] * n_actions), n_actions - 1)
+                else:
+                    out[b, i] = digit
+            elif u[b, i] < eps:
+                out[b, i] = min(int(u[b, i] / eps * n_actions), n_actions - 1)
+            else:
+                out[b, i] = digit
 
 
 @kernel
@@ -33,15 +91,15 @@ def fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, 
     """`TeamQ.act` in the fused loop (`fused.Kernels`): the greedy joint action or GLIE's random one."""
     tie_u = u[:, out.shape[1]] if random_ties else no_tie
     team_u = u[:, out.shape[1] + int(random_ties)] if team_draw else no_tie
-    kernels.team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out)
+    team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out)
 
 
 @kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
                 random_ties, no_tie, team_draw, cols, epsilon, beta):
     """`TeamQ.update` in the fused loop: the update of the executed joint action."""
-    kernels.joint_columns(a, n_actions, base.shape[1], cols)
-    kernels.q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta)
+    equations.joint_columns(a, n_actions, base.shape[1], cols)
+    equations.q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta)
 
 
 KERNELS = Kernels(fused_act, fused_learn)
@@ -92,17 +150,19 @@ class TeamQ(TabularLearner):
         team_u = u[:, n + ties] if c.team_exploration == "team" else self._no_tie
         glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
         out = np.empty((len(s), n), np.int64)
-        kernels.team_act(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
+        team_act(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
                          glie_c, float(c.glie_power), self.n_actions, tie_u, team_u, out)
         return out
 
-    def fused_arrays(self) -> tuple:
-        """The arrays and numbers `KERNELS` take after the step's own (`fused.Kernels`)."""
+    def fused_arrays(self) -> dict:
+        """The arrays and numbers `KERNELS` take after the step's own, by name (`fused.Kernels`)."""
         c = self.config
         glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        return (self._rows, self._base, self.visits.reshape(-1), self._vbase, glie_c, float(c.glie_power),
-                self.n_actions, c.team_tie_break == "random", self._no_tie, c.team_exploration == "team",
-                np.empty(self._base.shape, np.int64), float(c.epsilon), float(c.beta))
+        return dict(rows=self._rows, base=self._base, visits=self.visits.reshape(-1), vbase=self._vbase,
+                    glie_c=glie_c, glie_power=float(c.glie_power), n_actions=self.n_actions,
+                    random_ties=c.team_tie_break == "random", no_tie=self._no_tie,
+                    team_draw=c.team_exploration == "team", cols=np.empty(self._base.shape, np.int64),
+                    epsilon=float(c.epsilon), beta=float(c.beta))
 
     def fused_step(self):
         """The fused form of `act` then `update` (`KERNELS`), unless a subclass changes either."""
@@ -114,8 +174,8 @@ class TeamQ(TabularLearner):
         """Every copy updates Q(s, a*) for the executed joint action a* with the shared reward."""
         c = self.config
         cols = np.empty(self._base.shape, np.int64)
-        kernels.joint_columns(a, self.n_actions, self._base.shape[1], cols)
-        kernels.q_learn(self._rows, self._base, s, cols, r, s2, terminal, active, c.epsilon, c.beta)
+        equations.joint_columns(a, self.n_actions, self._base.shape[1], cols)
+        equations.q_learn(self._rows, self._base, s, cols, r, s2, terminal, active, c.epsilon, c.beta)
 
     def new_round(self, worlds: np.ndarray) -> None:
         """Nothing restarts between rounds: the visit counts (and so GLIE's ε) carry over."""
@@ -123,4 +183,4 @@ class TeamQ(TabularLearner):
     def greedy_actions(self, s: np.ndarray) -> np.ndarray:
         """Every robot's digit of the greedy joint action of copy 0, ties to the lowest index."""
         best = self.q[np.arange(len(s)), 0, s].argmax(axis=-1)
-        return joint_actions(best, self.config.n_robots, self.n_actions)
+        return equations.joint_actions(best, self.config.n_robots, self.n_actions)
