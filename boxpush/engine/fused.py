@@ -20,7 +20,9 @@ The loop is written once, here (`TEMPLATE`): act → `env_step` (the world's par
 `after_learning`, step after step. A learner opts in with ``fused_step(self) ->
 (Kernels, arrays) | None``: its act and learn kernels (numba njit functions, `Kernels` says
 their signatures) and the arrays they read after the step's own (its tables and
-exploration state, numbers too; every built-in learner has one). `loop` makes the compiled
+exploration state, numbers too, by the names the kernels give them; every built-in learner
+has one). The engine imports no learner: `training` hands it the learner's form and the
+check of the actions of the steps the learner's own `act` makes. `loop` makes the compiled
 loop of a pair of kernels: numba's cache (``cache=True``) cannot keep a function that
 closes over other compiled functions, nor one that takes them as arguments (a dispatcher
 pickles with a per-process id, so the cache key would change every run), so the

@@ -9,10 +9,8 @@ paper's equations, serve the PettingZoo environment, and `tests/test_kernels.py`
 every kernel against them. The learning rules (act and learn) are the learners' own:
 their kernels live beside their equations in `boxpush.learners`.
 
-Every kernel writes into arrays the caller owns and draws nothing at random.
-
-Size (~270 lines): one kernel per stage of the step, each a short function; `fused` inlines
-them into one loop, so this module is the one place that states the world's compiled step.
+Every kernel writes into arrays the caller owns and draws nothing at random; `fused` calls
+them from its one loop.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""The learners: the `Learner` protocol, the shared array functions, the registry and one
-module per learner.
+"""The learners: the `Learner` protocol, the shared equations with their compiled kernels
+(`equations`), the registry and one module per learner (its own rules and kernels).
 
 `registry` names the learners; `load_builtins` imports every other module of this package,
 each of which registers its learner, so adding a learner is adding one file. This package

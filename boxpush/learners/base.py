@@ -2,9 +2,10 @@
 
 The paper's two learners (`single_q`, `team_q`) and the later cooperative learners each live
 in their own module of this package, vectorised over a batch of independent worlds. What
-they share is split by concern: the `Learner` protocol (`protocol`), the array functions of
-the paper's equations (`equations`), the robots' random streams (`streams`), their own
-parameters (`params`) and the memory their tables live in (`boxpush.engine.memory`).
+they share is split by concern: the `Learner` protocol (`protocol`), the paper's shared
+equations and their compiled kernels (`equations`), the robots' random streams (`streams`),
+their own parameters (`params`) and the memory their tables live in
+(`boxpush.engine.memory`).
 
 Each robot is its own learner: it has its own Q table and its own random stream, and what
 reaches it is the state code, its own action (and, for Team Q, its peers' actions, which
