@@ -59,8 +59,6 @@ from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c
 from .jitcache import njit
 from .world import CONTACT_TOLERANCE, to_slots, unpack
 
-_jit = njit
-
 kernel = njit(inline="always")
 """The decorator of a learner's act and learn kernels (`Kernels`): compiled into the loop at
 numba's level (``inline="always"``), so a step pays no call into them (a call each cost
@@ -79,7 +77,7 @@ Params = namedtuple("Params", "n_in dt radius c_d w1 w2 w3 offset goal_tolerance
                               "contact_tolerance off_a off_p count_contacts")
 
 
-@_jit
+@njit
 def _push(env, p, actions, active):
     """`world.Worlds.push`: the robots' net push into the batch records, the records into
     pymunk, two ``cpSpaceStep`` of Δt, the poses back (world-local); the world-frame force
@@ -97,7 +95,7 @@ def _push(env, p, actions, active):
             env.box_angle, env.push)
 
 
-@_jit
+@njit
 def env_step(env, p, actions, active):
     """`step.step` on the fused arrays: push, observe into the …2 arrays, eq. (5) with ψ from
     the observation acted on, goal flags. Returns the number of non-finite worlds (then the
@@ -115,7 +113,7 @@ def env_step(env, p, actions, active):
     return 0
 
 
-@_jit
+@njit
 def after_learning(env, p, active):
     """The step's tally (`kernels.tally`), the contact count of an evaluation, and the next
     observation becomes the one acted on. Returns how many rounds ended."""
@@ -298,7 +296,7 @@ def _make(k: Kernels, n_arrays: int) -> Callable:
         return namespace["advance"]
     spec = importlib.util.spec_from_file_location(f"boxpush_fused_{name}", path)
     module = importlib.util.module_from_spec(spec)
-    module.__dict__.update(given, jit=_jit)
+    module.__dict__.update(given, jit=njit)
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module.advance
