@@ -4,9 +4,12 @@
 means here and where its value comes from ("paper" = Wang & de Silva 2006, Sec. V;
 "decision" = this project's choice where the paper is silent, see ``DECISIONS.md``).
 Invalid values are refused when the config is made, with a message that names the field,
-the value and the allowed range.
+the value and the allowed range. A learner's own parameters (`Config.params`) are its own:
+`Config` keeps them and the learner registry checks them when the learner is made, so making
+a config loads no learner, no engine, no numba and no pymunk (this module is on the lowest
+floor of the package, with `checks`, `safeio` and `scene`: CONTRIBUTING.md, "The floors").
 
-Size (~490 lines): most of it is the one `Config` dataclass, whose every field carries its
+Size (~450 lines): most of it is the one `Config` dataclass, whose every field carries its
 docstring (what it means, where its value comes from) and whose checks sit beside the
 fields; splitting the class would separate a field from its check.
 
@@ -22,19 +25,19 @@ import dataclasses
 import json
 import math
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 from .checks import ConfigError, as_int, as_sequence, is_int, is_number
-from .io.safeio import InputError, load_json_file, short
-from .learners.registry import is_learner, learner_names, learner_parameters
+from .safeio import InputError, load_json_file, short
 from .scene import MAX_ANGLE, MAX_COORD, MAX_MAP_OBSTACLES, MAX_NAME, Map, box_circle_gap
 
 __all__ = [  # what other modules import from here, the re-exported names of checks and scene included
     "BOOL_FIELDS", "DATA_DIR", "FIELD_NAMES", "FLOAT_RANGES", "INT_RANGES", "LATER_FIELDS", "MAX_ANGLE", "MAX_ARENA",
     "MAX_COORD", "MAX_MAP_BYTES", "MAX_MAP_OBSTACLES", "MAX_NAME", "MAX_SEED", "MAX_SEEDS", "MAX_TEST_ROUNDS",
-    "MAX_TRAIN_OBSTACLES", "Config", "ConfigError", "Map", "as_int", "box_circle_gap", "check_seeds", "field_names",
-    "fig6_map", "is_int", "is_number", "load_map", "map_names", "maps_dir",
+    "MAX_TRAIN_OBSTACLES", "RESULTS_V1_PARAMS", "Config", "ConfigError", "Map", "as_int", "box_circle_gap",
+    "check_seeds", "fig6_map", "is_int", "is_number", "load_map", "map_names", "maps_dir",
 ]
 
 # Documented ranges of every number of a Config (docs/decisions.md, "Hostile input"; a Map's are in `scene`).
@@ -266,16 +269,17 @@ class Config:
     ``Config(params={"lenient_alpha": 0.1})``, a learner's ``Params`` instance, or the pairs.
     Each learner declares its parameters beside it (`learners.params.LearnerParams`, e.g.
     ``lenient_alpha`` of `learners.lenient_q.LenientParams`) and reads them as
-    ``learner.params``; `Config` knows none of them, it keeps the values given (a value equal
-    to its default is dropped) and checks them with their learner's class. `from_dict`,
-    `replace`, ``train --set`` and the sweeps' overrides take them by name like any field,
-    ``config.lenient_alpha`` reads one (given or default), and `to_dict` lists them by name
-    (`learners.params`: keys as when they were fields of `Config`)."""
+    ``learner.params``. `Config` knows none of them and imports no learner: it keeps the values
+    given (those of `RESULTS_V1_PARAMS` at their default dropped), and the registry checks them
+    when the learner is made (`learners.registry.learner_params`: a value its learner refuses,
+    or a parameter the config's learner does not read, is a `ConfigError`). `from_dict`,
+    `replace`, ``train --set`` and the sweeps' overrides take them by name like any field, and
+    `to_dict` lists them by name (keys as when they were fields of `Config`)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.algorithm, str) or not is_learner(self.algorithm):
-            raise ConfigError(f"Config.algorithm = {short(self.algorithm)} is invalid: "
-                              f"must be one of {learner_names()}")
+        if not isinstance(self.algorithm, str) or not NAME.fullmatch(self.algorithm):
+            raise ConfigError(f"Config.algorithm = {short(self.algorithm)} is invalid: must be a learner's name "
+                              "(lower-case letters, digits, '_', at most 32)")
         if not isinstance(self.team_tie_break, str) or self.team_tie_break not in ("lowest", "random"):
             raise ConfigError(f"Config.team_tie_break = {short(self.team_tie_break)} is invalid: "
                               "must be 'lowest' or 'random'")
@@ -338,10 +342,7 @@ class Config:
             if not isinstance(self.map, Map):
                 raise ConfigError(f"Config.map = {short(self.map)} is invalid: must be a boxpush.Map or None")
             self.map.check(self)
-        object.__setattr__(self, "params", _learner_params(self.params, keep_defaults=True))
-        for params in {_parameter_classes()[name] for name, _ in self.params}:  # each learner checks its own
-            params.of(self)
-        object.__setattr__(self, "params", _learner_params(self.params))  # checked: now without the defaults
+        object.__setattr__(self, "params", _learner_params(self.params))
 
     @property
     def farthest_start_goal(self) -> float:
@@ -370,49 +371,34 @@ class Config:
         """Largest spin-friction torque on the box, c_t·m·g·r."""
         return self.c_t * self.box_mass * self.gravity * self.box_radius
 
-    def __getattr__(self, name: str):
-        """A learner's parameter by its name (``config.lenient_alpha``): the value given, else its default."""
-        if name.startswith("_") or name == "params":
-            raise AttributeError(name)
-        params = _parameter_classes().get(name)
-        if params is None:
-            raise AttributeError(f"'Config' object has no attribute {name!r}")
-        return dict(self.params).get(name, params.defaults()[name])
-
     def replace(self, **changes) -> Config:
-        """A copy with some fields (or learner parameters, by name) changed (validated again)."""
+        """A copy with some fields changed (validated again); a name that is no field is a
+        learner parameter (``replace(lenient_alpha=0.1)``), checked when its learner is made."""
         given = {k: v for k, v in changes.items() if k not in FIELD_NAMES and k != "params"}
         own = {k: v for k, v in changes.items() if k not in given}
         if given:
-            unknown = sorted(k for k in given if k not in _parameter_classes())
-            if unknown:
-                raise TypeError(f"Config has no field {unknown[0]!r}")
-            own["params"] = {**dict(own.get("params", self.params)), **given}
+            own["params"] = {**dict(_learner_params(own.get("params", self.params))), **given}
         return dataclasses.replace(self, **own)
 
     def to_dict(self) -> dict:
         """The config as plain JSON-ready data (the map included): every field, then every
-        learner parameter by name (those of results version 1 always, any later one only when
+        learner parameter by name (those of `RESULTS_V1_PARAMS` always, any later one as
         given; `learners.params`), without `LATER_FIELDS` at their defaults."""
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)
              if f.name != "params" and not (f.name in LATER_FIELDS and getattr(self, f.name) == f.default)}
         d["map"] = self.map.to_dict() if self.map is not None else None
         given = dict(self.params)
-        for name, params in _parameter_classes().items():
-            default = params.defaults()[name]
-            if params.RESULTS_V1 or (name in given and given[name] != default):  # later ones: as LATER_FIELDS
-                d[name] = given.get(name, default)
+        d |= {name: given.pop(name, default) for name, default in RESULTS_V1_PARAMS.items()}
+        d |= given  # later ones: only when given, as LATER_FIELDS
         return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
     @classmethod
     def from_dict(cls, d: dict) -> Config:
-        """Rebuild a config from `to_dict` data; unknown fields are refused."""
+        """Rebuild a config from `to_dict` data; a name that is no field is a learner parameter
+        (checked when its learner is made, `learners.registry.check_config`)."""
         if not isinstance(d, dict):
             raise ConfigError(f"a config must be a JSON object of Config fields, got {short(d)}")
         learner = set(d) - FIELD_NAMES
-        unknown = {k for k in learner if not isinstance(k, str) or k not in _parameter_classes()}
-        if unknown:
-            raise ConfigError(f"unknown Config fields: {short(sorted(map(str, unknown)))}")
         kw = {k: v for k, v in d.items() if k not in learner}  # pairs (arena_size...) may be lists: made tuples
         if kw.get("map") is not None:
             kw["map"] = Map.from_dict(kw["map"])
@@ -427,45 +413,31 @@ field existed keeps its key and stays valid (its default reproduces that result)
 FIELD_NAMES = frozenset(f.name for f in dataclasses.fields(Config)) - {"params"}
 """The names of `Config`'s own fields (learner parameters aside)."""
 
-_dataclass_init = Config.__init__
+NAME = re.compile(r"[a-z][a-z0-9_]{0,31}")
+"""A learner's name (`Config.algorithm`, as `learners.registry` takes it), matched whole
+(`re.fullmatch`: ``$`` would also match before a final newline)."""
+
+PARAMETER = re.compile(r"[a-z][a-z0-9_]*_[a-z0-9]+")
+"""A learner parameter's name outside its class: its learner's prefix (the learner's name and an
+underscore, `learners.params.LearnerParams.PREFIX`), then its field's name."""
+
+RESULTS_V1_PARAMS = {
+    "distributed_q0": 0.0, "hysteretic_increase": None, "hysteretic_decrease": 0.08, "lenient_alpha": None,
+    "lenient_max_temp": 50.0, "lenient_min_temp": 2.0, "lenient_temp_decay": 0.995, "lenient_theta": 1.0,
+    "lenient_selection": 1.0, "lenient_diffusion": 0.1, "lenient_initial_q": 0.0,
+}
+"""The learner parameters that were `Config` fields in results version 1, with their defaults,
+in that version's order (`learners.params`, ``RESULTS_V1``): `to_dict` lists them always, at
+their defaults too, as every cache key of that version does, so `Config` knows these names and
+defaults without importing their learners. Each is its learner's own parameter all the same;
+tests/test_config.py pins that they equal the learners' declared defaults (a changed default
+must change the keys)."""
 
 
-def _init(self, *args, params=(), **fields) -> None:
-    given = {k: v for k, v in fields.items() if k not in FIELD_NAMES}
-    if given:
-        unknown = sorted(k for k in given if k not in _parameter_classes())
-        if unknown:
-            raise TypeError(f"Config has no field {unknown[0]!r}")
-        params = {**dict(_learner_params(params)), **given}
-    _dataclass_init(self, *args, params=params, **{k: v for k, v in fields.items() if k in FIELD_NAMES})
-
-
-_init.__doc__ = """Config(field=value, ...): a learner's parameter may be given by its name too
-(``Config(lenient_alpha=0.1)`` is ``Config(params={"lenient_alpha": 0.1})``)."""
-_init.__wrapped__ = _dataclass_init
-Config.__init__ = _init
-
-
-def field_names() -> frozenset[str]:
-    """Every name a config takes: its own fields and every registered learner's parameters."""
-    return FIELD_NAMES | frozenset(_parameter_classes())
-
-
-def _parameter_classes() -> dict[str, type]:
-    """Every learner parameter's name -> its learner's ``Params`` class (`learner_parameters`);
-    a name that is also a `Config` field is refused (it could not be told apart)."""
-    found = learner_parameters()
-    clash = set(found) & FIELD_NAMES
-    if clash:
-        raise ConfigError(f"learner parameter {sorted(clash)[0]!r} of {found[sorted(clash)[0]].__qualname__} "
-                          "is also a Config field: rename it")
-    return found
-
-
-def _learner_params(given, *, keep_defaults: bool = False) -> tuple[tuple[str, object], ...]:
+def _learner_params(given) -> tuple[tuple[str, object], ...]:
     """Learner parameters (a mapping, a ``Params`` instance or (name, value) pairs) as sorted
-    (name, value) pairs without those equal to their default (for results version 1's, of its
-    type too, as `Config.to_dict` lists those always)."""
+    (name, value) pairs, lists made tuples, without those of `RESULTS_V1_PARAMS` at their
+    default (of its type too: `to_dict` lists those always, and 1 and 1.0 differ in JSON)."""
     if hasattr(type(given), "names") and dataclasses.is_dataclass(given):  # a learner's Params instance
         given = {full: getattr(given, short) for full, short in type(given).names().items()}
     try:
@@ -473,19 +445,21 @@ def _learner_params(given, *, keep_defaults: bool = False) -> tuple[tuple[str, o
     except (TypeError, ValueError):
         raise ConfigError(f"Config.params = {short(given)} is invalid: must map learner parameter names "
                           "to values") from None
-    if not pairs:
-        return ()
-    known = _parameter_classes()
-    unknown = [k for k in pairs if not isinstance(k, str) or k not in known]
-    if unknown:
-        raise ConfigError(f"unknown Config fields: {short(sorted(map(str, unknown)))}")
     pairs = {k: tuple(v) if isinstance(v, list) else v for k, v in pairs.items()}
-    defaults = {k: known[k].defaults()[k] for k in pairs}
+    for k, v in pairs.items():
+        if not isinstance(k, str) or not PARAMETER.fullmatch(k) or k in FIELD_NAMES:
+            raise ConfigError(f"unknown Config field {short(k)}: a learner's parameter is named after its "
+                              "learner, LEARNER_NAME (e.g. 'lenient_alpha'), and is not a field")
+        try:
+            hash(v)  # a Config is hashable (a cache's dict key)
+        except TypeError:
+            raise ConfigError(f"Config.{k} = {short(v)} is invalid: must be a number, a string, a boolean, "
+                              "null or a list of them") from None
 
-    def default(k, v) -> bool:  # results version 1's parameters keep a value of another type (its JSON differs)
-        return v == defaults[k] and (type(v) is type(defaults[k]) or not known[k].RESULTS_V1)
+    def default(k, v) -> bool:
+        return k in RESULTS_V1_PARAMS and v == RESULTS_V1_PARAMS[k] and type(v) is type(RESULTS_V1_PARAMS[k])
 
-    return tuple(sorted((k, v) for k, v in pairs.items() if keep_defaults or not default(k, v)))
+    return tuple(sorted((k, v) for k, v in pairs.items() if not default(k, v)))
 
 
 BOOL_FIELDS = tuple(f.name for f in dataclasses.fields(Config) if f.type == "bool")

@@ -22,7 +22,7 @@ from .engine.state import N_STATES
 from .engine.step import observe, step
 from .engine.world import ACTION_NAMES, N_ACTIONS, Worlds, random_map
 from .figures.rendering import RENDER_FPS, draw_frame
-from .io.safeio import short
+from .safeio import short
 
 DEFAULT_SEED = 0
 """Seed of the env's generator when `reset` has never been given one (determinism first)."""

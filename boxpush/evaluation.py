@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .config import MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, as_int, fig6_map, is_int
-from .io.safeio import short
+from .safeio import short
 from .training import Tables, make_learner, run_rounds, seed_streams
 
 RANDOM_SCENES = "random"

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from .checks import ConfigError, as_sequence, is_number
-from .io.safeio import short
+from .safeio import short
 
 if TYPE_CHECKING:
     from .config import Config

@@ -33,7 +33,7 @@ from .engine.fused import FusedLoop
 from .engine.step import observe, step
 from .engine.world import Worlds, random_map
 from .learners import RobotStreams, TabularLearner, checked_actions
-from .learners.registry import get_learner, is_learner, learner_names
+from .learners.registry import get_learner, is_learner, learner_names, learner_params
 
 
 @dataclass
@@ -136,6 +136,8 @@ def make_learner(config: Config, n_worlds: int, streams, tables: Tables | None =
     (`TabularLearner` ``teams=``, `engine.memory.cow_take`): 50 test worlds of Team Q
     copied 675 MB per map, twice before (index, then the learner's own copy)."""
     cls = get_learner(config.algorithm)
+    if not issubclass(cls, TabularLearner):
+        learner_params(cls, config)  # what a TabularLearner checks when made: its parameters, no other's
     rs = streams[1]
     if tables is None:
         return cls(config, n_worlds, rs, **kw)

@@ -172,15 +172,18 @@ def test_help_names_every_built_in_learner_and_the_usage_matches_it(tmp_path):
 
 
 def test_train_set_changes_config_fields_and_refuses_clashes(tmp_path):
-    """train --set FIELD=VALUE sets Config fields and learner parameters (run.json shows them); a clash with a
-    flag or a bad field exits 2."""
-    r = boxpush("train", *TINY, "--set", "tau_min=0.5", "--set", "glie_exponent=1", "--set", "lenient_theta=2",
+    """train --set FIELD=VALUE sets Config fields and the learner's parameters (run.json shows them); a clash
+    with a flag, a bad field, a bad value of a learner's parameter or another learner's parameter exits 2."""
+    lenient = ["--algo", "lenient", *TINY[2:]]
+    r = boxpush("train", *lenient, "--set", "tau_min=0.5", "--set", "glie_exponent=1", "--set", "lenient_theta=2",
                 "--out", "run", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     config = json.loads((tmp_path / "run" / "run.json").read_text())["config"]
     assert config["tau_min"] == 0.5 and config["glie_exponent"] == 1.0 and config["lenient_theta"] == 2
     for bad, says in ((["--set", "rounds=3"], "clashes with --rounds"), (["--set", "nope=1"], "no field 'nope'"),
-                      (["--set", "tau_min=0.1", "--set", "tau_min=0.2"], "given twice")):
+                      (["--set", "tau_min=0.1", "--set", "tau_min=0.2"], "given twice"),
+                      (["--set", "lenient_theta=2"], "a parameter of learner 'lenient', not of 'single'"),
+                      (["--set", "lenient_theta=-1"], "lenient_theta = -1 is invalid")):
         line = assert_one_line_error(boxpush("train", *TINY, *bad, "--out", "other", cwd=tmp_path))
         assert says in line and not (tmp_path / "other").exists()
 

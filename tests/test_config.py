@@ -19,7 +19,7 @@ def test_defaults_are_the_papers_values():
 @pytest.mark.parametrize(
     "field, value",
     [("beta", -0.1), ("beta", 1.5), ("epsilon", 1.2), ("tau", 0.0), ("tau", -1.0), ("w1", 0.8),
-     ("algorithm", "nash"), ("n_robots", 0), ("max_steps", -5), ("glie_c", 2.0), ("push_force", 0.0),
+     ("algorithm", "Nash Q"), ("n_robots", 0), ("max_steps", -5), ("glie_c", 2.0), ("push_force", 0.0),
      ("n_obstacles_train", (5, 2)), ("rounds", 2.5)],
 )
 def test_invalid_values_are_refused_with_field_and_value(field, value):
@@ -162,29 +162,48 @@ def test_config_keys_are_those_of_when_the_learner_parameters_were_config_fields
 
 
 def test_config_knows_no_learner_and_each_learner_owns_its_parameters():
-    """No Config field is a learner parameter; each later learner's Params names them with its prefix, reads
-    the config's values, and a bad one is refused when the config is made."""
+    """No Config field is a learner parameter; each learner's Params names them with its prefix and reads
+    the config's values; a bad value, or a parameter the config's learner does not read, is refused when the
+    learner is made, naming the learner whose parameter it is."""
     import dataclasses
 
     from boxpush.learners import get_learner
     from boxpush.learners.lenient_q import LenientParams
+    from boxpush.learners.registry import check_config, learner_params
+    from boxpush.training import seed_streams
 
     fields = {f.name for f in dataclasses.fields(Config)}
     assert not {f for f in fields if f.startswith(("lenient_", "hysteretic_", "distributed_"))}
     assert LenientParams.names()["lenient_theta"] == "theta"
     config = Config(algorithm="lenient", params=LenientParams(alpha=0.1))
-    assert config.params == (("lenient_alpha", 0.1),) and config.lenient_alpha == 0.1 and config.lenient_theta == 1.0
+    assert config.params == (("lenient_alpha", 0.1),)
+    params = learner_params(get_learner("lenient"), config)
+    assert params.alpha == 0.1 and params.theta == 1.0
     assert config == Config(algorithm="lenient").replace(lenient_alpha=0.1) == Config.from_dict(config.to_dict())
-    assert Config(params={"lenient_theta": 1.0}) == Config()  # a default is not kept
+    assert Config(params={"lenient_theta": 1.0}) == Config()  # a default of results version 1 is not kept
     assert get_learner("lenient").Params is LenientParams
     with pytest.raises(ConfigError, match=r"Config.lenient_theta = -1 is invalid: must be a number > 0"):
-        Config(params={"lenient_theta": -1})
+        check_config(Config(algorithm="lenient", params={"lenient_theta": -1}))
     with pytest.raises(ConfigError, match="Config.hysteretic_decrease = 2 is invalid"):
-        Config.from_dict({"hysteretic_decrease": 2})
-    with pytest.raises(ConfigError, match="unknown Config fields"):
-        Config.from_dict({"lenient_nope": 1})
-    with pytest.raises(TypeError, match="no field 'lenient_nope'"):
-        Config().replace(lenient_nope=1)
+        check_config(Config.from_dict({"algorithm": "hysteretic", "hysteretic_decrease": 2}))
+    with pytest.raises(ConfigError, match="lenient_theta: a parameter of learner 'lenient', not of 'single'"):
+        check_config(Config(params={"lenient_theta": 2.0}))
+    with pytest.raises(ConfigError, match="no field 'lenient_nope' and no learner a parameter"):
+        check_config(Config().replace(lenient_nope=1))
+    with pytest.raises(ConfigError, match="not of 'single'"):  # making the learner checks the same
+        get_learner("single")(Config(params={"lenient_theta": 2.0}), 1, seed_streams([0], Config())[1])
+    with pytest.raises(ConfigError, match="unknown Config field 'beta'"):
+        Config(params={"beta": 0.5})  # a field is not a learner's parameter
+
+
+def test_the_results_v1_record_of_config_is_the_learners_own_defaults():
+    """Config's record of the parameters of results version 1 (listed in every key) names exactly the
+    parameters of the learners marked RESULTS_V1, with their declared defaults, in registration order."""
+    from boxpush.config import RESULTS_V1_PARAMS
+    from boxpush.learners.registry import learner_parameters
+
+    declared = {name: params.defaults()[name] for name, params in learner_parameters().items() if params.RESULTS_V1}
+    assert list(declared.items()) == list(RESULTS_V1_PARAMS.items())
 
 
 def test_a_new_learner_with_one_parameter_needs_no_edit_of_config(monkeypatch):
@@ -216,5 +235,5 @@ def test_a_new_learner_with_one_parameter_needs_no_edit_of_config(monkeypatch):
     assert config.to_dict()["scaled_gain"] == 2.0 and Config.from_dict(config.to_dict()) == config
     assert json.dumps(Config().to_dict()) == before  # a later learner's parameter is listed only when given
     with pytest.raises(ConfigError, match="Config.scaled_gain = 20 is invalid"):
-        config.replace(scaled_gain=20)
+        registry.check_config(config.replace(scaled_gain=20))
     assert ScaledParams.of(config).gain == 2.0

@@ -29,7 +29,7 @@ from boxpush.cli.app import main
 from boxpush.engine.kernels import SimulationError
 from boxpush.engine.world import random_map
 from boxpush.io.cache import RESULT_FORMAT, ResultCache
-from boxpush.io.safeio import InputError, loads
+from boxpush.safeio import InputError, loads
 
 HANG = 1800.0
 """Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a

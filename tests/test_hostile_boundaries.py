@@ -72,11 +72,17 @@ def test_a_read_only_install_imports_and_compiles_without_a_cache(tmp_path):
 def test_config_bool_fields_take_only_real_bools(value):
     """A Config yes/no field (its own, or a learner's switch) refuses "no", None, 2, 0/1 and numpy bools with
     one message."""
+    from boxpush.learners.sqkf import SqkfParams
+
     assert BOOL_FIELDS == ("tau_reset_each_round",)
-    for name in (*BOOL_FIELDS, "sqkf_sequential", "sqkf_kalman", "sqkf_exclusive"):
+    for name in BOOL_FIELDS:
         with pytest.raises(ConfigError, match=f"{name} .* must be true or false"):
             Config(**{name: value})
         assert getattr(Config(**{name: False}), name) is False
+    for name in ("sqkf_sequential", "sqkf_kalman", "sqkf_exclusive"):  # checked when the learner is made
+        with pytest.raises(ConfigError, match=f"{name} .* must be true or false"):
+            registry.check_config(Config(algorithm="sqkf", params={name: value}))
+        assert getattr(SqkfParams.of(Config(params={name: False})), name.removeprefix("sqkf_")) is False
 
 
 def test_the_integer_helper_refuses_bools_floats_and_strings_and_keeps_numpy_integers_as_ints():

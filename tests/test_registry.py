@@ -49,9 +49,14 @@ def test_every_learner_follows_the_protocol(name, exploration):
 
 
 def test_config_algorithm_validates_against_the_registry():
-    """An unregistered algorithm is refused by Config with the known names in the message."""
+    """An unregistered algorithm is refused with the known names when its learner is checked (Config, which
+    imports no learner, takes any well-formed name), and a malformed name by Config itself."""
+    from boxpush.learners.registry import check_config
+
     with pytest.raises(ConfigError, match="single"):
-        Config(algorithm="nope")
+        check_config(Config(algorithm="nope"))
+    with pytest.raises(ConfigError, match="algorithm"):
+        Config(algorithm="No pe")
 
 
 def test_registration_refuses_bad_names_taken_names_and_non_learners():

@@ -7,11 +7,17 @@ from test_registry import EASY
 
 from boxpush import Config, ConfigError, evaluate, train, training
 from boxpush.learners import get_learner
-from boxpush.learners.sqkf import kalman_step
+from boxpush.learners.registry import check_config
+from boxpush.learners.sqkf import SqkfParams, kalman_step
 from boxpush.training import seed_streams
 
 LOCAL = np.array([0.1, 0.9, 0.4, -0.3, 0.6])
 """The known local rewards of the filtering robot's five actions in the global-reward game."""
+
+
+def sqkf_config(**settings) -> Config:
+    """A config of SQKF with some fields and sqkf_* parameters (by name, as ``train --set`` takes them)."""
+    return Config(algorithm="sqkf").replace(**settings)
 
 
 def lone_robot(config, n_worlds=1, n_states=1, n_actions=5, exploration="train"):
@@ -46,7 +52,7 @@ def test_the_filter_recovers_known_local_rewards_that_the_global_reward_buries()
     """In a global-reward game with known local rewards, the reward the Q update uses (the filtered r̂)
     is within 0.05 (centred RMS, second half) of the true local reward, over 100x closer than the raw
     global reward, and ranks the five actions as the true rewards do."""
-    true, g, filtered, learner = global_reward_game(Config(sqkf_process_var=0.01))
+    true, g, filtered, learner = global_reward_game(sqkf_config(sqkf_process_var=0.01))
     half = len(true) // 2
     filt_err, raw_err = centred_rms(filtered[half:] - true[half:]), centred_rms(g[half:] - true[half:])
     assert filt_err < 0.05 and filt_err < raw_err / 100, (filt_err, raw_err)
@@ -66,7 +72,7 @@ def test_the_filter_with_its_default_parameters_still_beats_the_global_reward_te
 
 def test_without_the_filter_the_update_uses_the_global_reward():
     """With sqkf_kalman off ("sequential only") the Q update takes the shared reward itself and keeps no filter."""
-    config = Config(n_robots=1, epsilon=1.0, sqkf_kalman=False)
+    config = sqkf_config(n_robots=1, epsilon=1.0, sqkf_kalman=False)
     learner = lone_robot(config)
     s, on = np.zeros(1, np.int64), np.ones(1, bool)
     learner.update(s, np.array([[2]]), np.array([7.5]), s, on, on)
@@ -76,7 +82,7 @@ def test_without_the_filter_the_update_uses_the_global_reward():
 def test_the_compiled_filter_computes_the_reference_kalman_step():
     """The learner's filter equals `kalman_step` entry by entry, observation noise and drift estimate included."""
     rng = np.random.default_rng(5)
-    config = Config(n_robots=2, epsilon=0.5, sqkf_sequential=False, sqkf_obs_var=0.2, sqkf_drift_rate=0.3,
+    config = sqkf_config(n_robots=2, epsilon=0.5, sqkf_sequential=False, sqkf_obs_var=0.2, sqkf_drift_rate=0.3,
                     sqkf_process_var=0.07)
     n_worlds, m = 16, 3
     learner = lone_robot(config, n_worlds=n_worlds, n_states=4, n_actions=m)
@@ -110,7 +116,7 @@ def set_best(learner, position, context, best, m=6):
 def test_a_later_robot_chooses_by_what_the_earlier_robots_chose(observe):
     """Sequential part: robot 1 (second in the order) plays the best action of the row its predecessor's
     choice selects, so changing robot 0's choice changes robot 1's; with "none" it does not."""
-    config = Config(n_robots=2, sqkf_observe=observe)
+    config = sqkf_config(n_robots=2, sqkf_observe=observe)
     learner = lone_robot(config, n_actions=6, exploration="greedy")
     s, on = np.zeros(1, np.int64), np.ones(1, bool)
     set_best(learner, 1, 3, 5)
@@ -128,7 +134,7 @@ def test_a_later_robot_chooses_by_what_the_earlier_robots_chose(observe):
 
 def test_the_order_decides_who_sees_whom():
     """With sqkf_order = (1, 0) robot 1 decides first and robot 0 follows its choice."""
-    learner = lone_robot(Config(n_robots=2, sqkf_order=(1, 0)), n_actions=6, exploration="greedy")
+    learner = lone_robot(sqkf_config(n_robots=2, sqkf_order=(1, 0)), n_actions=6, exploration="greedy")
     s, on = np.zeros(1, np.int64), np.ones(1, bool)
     set_best(learner, 0, 0, 4)  # position 0 is robot 1
     set_best(learner, 1, 4, 0)  # position 1 (robot 0) after a5
@@ -139,7 +145,7 @@ def test_an_exclusive_sequence_never_gives_two_robots_one_location():
     """With sqkf_exclusive three exploring robots never share a pushing location (1,000 Boltzmann draws in 50
     worlds); without it they do."""
     for exclusive, shared in ((True, False), (False, True)):
-        config = Config(sqkf_exclusive=exclusive, tau=100.0)
+        config = sqkf_config(sqkf_exclusive=exclusive, tau=100.0)
         learner = lone_robot(config, n_worlds=50, n_actions=6)
         s, on = np.zeros(50, np.int64), np.ones(50, bool)
         clashes = 0
@@ -151,7 +157,7 @@ def test_an_exclusive_sequence_never_gives_two_robots_one_location():
 
 def test_the_bootstrap_follows_the_earlier_robots_greedy_choices():
     """A later robot's target at s' is the max of the row its predecessor's greedy choice at s' selects."""
-    config = Config(n_robots=2, epsilon=1.0, beta=0.5, sqkf_kalman=False)
+    config = sqkf_config(n_robots=2, epsilon=1.0, beta=0.5, sqkf_kalman=False)
     learner = lone_robot(config, n_states=2, n_actions=6)
     row = lambda k, state, c=0: learner.rows_of(k, state, c)[0]  # noqa: E731
     learner._rows[row(0, 1), 4] = 1.0  # robot 0's greedy choice at s' = 1 is a5
@@ -183,7 +189,7 @@ def test_every_variant_resumes_bit_identically_and_evaluates(over, tmp_path):
     import boxpush.io.files as bf
     from boxpush import Trainer
 
-    config = Config(max_steps=40, sync_rounds=2, **over)
+    config = sqkf_config(max_steps=40, sync_rounds=2, **over)
     straight = Trainer("sqkf", [0, 1], 4, config).run()
     t = Trainer("sqkf", [0, 1], 4, config)
     t.run_chunk()
@@ -209,7 +215,7 @@ def _both(monkeypatch, run):
 @pytest.mark.parametrize("over", VARIANTS)
 def test_the_fused_loop_trains_and_tests_as_the_step_by_step_loop(over, monkeypatch):
     """Training rows and tables, and test rows in every exploration mode, are the same fused and step by step."""
-    config = Config(max_steps=120, sync_rounds=3, **over)
+    config = sqkf_config(max_steps=120, sync_rounds=3, **over)
     fused, plain = _both(monkeypatch, lambda: train("sqkf", [4, 0, 9], 5, config))
     pd.testing.assert_frame_equal(fused.log, plain.log)
     for k in fused.tables.arrays:
@@ -241,21 +247,21 @@ def test_the_fused_loop_is_used_in_every_exploration_mode():
 def test_bad_sqkf_parameters_are_refused_in_one_line_naming_the_field(field, value):
     """An invalid sqkf_* value raises ConfigError naming the field, in one line."""
     with pytest.raises(ConfigError, match=field) as e:
-        Config(**{field: value})
+        check_config(sqkf_config(**{field: value}))
     assert "\n" not in str(e.value)
 
 
 def test_a_zero_process_variance_needs_an_observation_noise():
     """σ_w² = 0 is refused unless σ_v² > 0 (the innovation variance could reach 0), and allowed with it."""
     with pytest.raises(ConfigError, match="sqkf_process_var"):
-        Config(sqkf_process_var=0.0)
-    assert Config(sqkf_process_var=0.0, sqkf_obs_var=0.1).sqkf_process_var == 0.0
+        check_config(sqkf_config(sqkf_process_var=0.0))
+    assert SqkfParams.of(sqkf_config(sqkf_process_var=0.0, sqkf_obs_var=0.1)).process_var == 0.0
 
 
 def test_sqkf_fields_stay_out_of_cache_keys_at_their_defaults():
     """Config.to_dict leaves every sqkf_* field out at its default (existing keys unchanged) and lists a
     changed one, which round-trips (an order given as a JSON list comes back as a tuple)."""
     assert not [k for k in Config().to_dict() if k.startswith("sqkf_")]
-    d = Config(sqkf_order=(2, 1, 0), sqkf_kalman=False).to_dict()
+    d = sqkf_config(sqkf_order=(2, 1, 0), sqkf_kalman=False).to_dict()
     assert d["sqkf_order"] == [2, 1, 0] and d["sqkf_kalman"] is False
-    assert Config.from_dict(d).sqkf_order == (2, 1, 0)
+    assert SqkfParams.of(Config.from_dict(d)).order == (2, 1, 0)

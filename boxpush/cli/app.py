@@ -36,8 +36,8 @@ from pathlib import Path
 from ..config import MAX_SEEDS, ConfigError
 from ..io.archives import FileFormatError, package_version
 from ..io.runfolder import FolderError
-from ..io.safeio import clip
 from ..learners.registry import is_learner, learner_names
+from ..safeio import clip
 from .support import (
     CliError,
     InterruptNow,

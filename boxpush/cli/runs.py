@@ -28,7 +28,7 @@ from ..io.files import (
 )
 from ..io.logs import save_log
 from ..io.runfolder import Staging, locked, locked_file, output_dir, output_file
-from ..io.safeio import clip, short
+from ..safeio import clip, short
 from ..training import Tables
 from .support import (
     EVALUATION_FILE,

@@ -15,10 +15,11 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..config import INT_RANGES, MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, load_map
+from ..config import FIELD_NAMES, INT_RANGES, MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, load_map
 from ..io.archives import CHECKPOINT_NAME, package_version
-from ..io.safeio import InputError, loads, short
 from ..io.stops import defer_stop
+from ..learners.registry import learner_parameters
+from ..safeio import InputError, loads, short
 
 RUN_FILE = "run.json"
 TABLES_FILE = "tables.npz"
@@ -159,11 +160,13 @@ def config_values(item: str, base: Config, clashes: dict, *, several: bool) -> t
         except InputError:
             v = part
         values.append(tuple(v) if isinstance(v, list) else v)
+    owner = learner_parameters().get(field)
+    if field not in FIELD_NAMES and owner is None:
+        raise CliError(f"--set {field}: Config has no field {short(field)} and no learner a parameter of that name")
     for v in values:
-        try:
-            base.replace(**{field: v})
-        except TypeError:
-            raise CliError(f"--set {field}: Config has no field {short(field)}") from None
+        config = base.replace(**{field: v})
+        if owner is not None:
+            owner.of(config)  # the value, checked by its learner's parameters (the learner, when it is made)
     return field, values
 
 

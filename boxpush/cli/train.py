@@ -25,8 +25,8 @@ from ..io.files import (
 )
 from ..io.logs import save_log
 from ..io.runfolder import Staging, locked, output_dir
-from ..io.safeio import InputError, check_memory, load_json_file
-from ..learners.registry import learner_names
+from ..learners.registry import check_config, learner_names
+from ..safeio import InputError, check_memory, load_json_file
 from ..training import Trainer
 from .support import (
     LOG_FILE,
@@ -70,7 +70,10 @@ def _requested(args) -> tuple[str | None, Config]:
     base = base.replace(**_settings(args.set, base))
     changes = {"max_steps": args.max_steps, "rounds": args.rounds, "sync_rounds": args.checkpoint_every,
                "algorithm": args.algo}
-    return args.algo, base.replace(**{k: v for k, v in changes.items() if v is not None})
+    config = base.replace(**{k: v for k, v in changes.items() if v is not None})
+    if args.algo is not None:
+        check_config(config)  # what making the learner would refuse, before anything is written
+    return args.algo, config
 
 
 def _mismatches(args, t: dict) -> list[str]:

@@ -282,7 +282,7 @@ def render_round(
         raise ValueError(f"every = {every} with max_steps = {config.max_steps} may draw {frames_max:,} frames, "
                          f"more than the {MAX_FRAMES:,} held in memory at most (rendering.MAX_FRAMES); use every >= "
                          f"{-(-config.max_steps // (MAX_FRAMES - 2)):,} or fewer steps")
-    from ..io.safeio import InputError, check_memory
+    from ..safeio import InputError, check_memory
 
     width, height = FIGURE_INCHES
     try:

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .safeio import MAX_JSON_BYTES, InputError, check_memory, check_regular_file, clip, loads, short
+from ..safeio import MAX_JSON_BYTES, InputError, check_memory, check_regular_file, clip, loads, short
 from .stops import stops_held
 
 MAX_NPZ_BYTES = 64 * 2**30

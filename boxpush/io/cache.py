@@ -36,8 +36,8 @@ import numpy as np
 import pandas as pd
 
 from ..config import DATA_DIR, maps_dir
+from ..safeio import clip
 from .archives import FileFormatError, read_npz, write_npz
-from .safeio import clip
 
 RESULT_FORMAT = "boxpush-result"
 DEFAULT_CACHE = DATA_DIR / "cache" if (DATA_DIR / "cache").is_dir() else Path("data") / "cache"

@@ -43,7 +43,8 @@ import numpy as np
 import pandas as pd
 
 from ..config import FLOAT_RANGES, INT_RANGES, Config, ConfigError
-from ..learners.registry import get_learner, is_learner, learner_names
+from ..learners.registry import field_names, get_learner, is_learner, learner_names
+from ..safeio import InputError, clip, load_json_file, short
 from ..training import Tables, Trainer, stream_count
 from .archives import (
     CHECKPOINT_NAME,
@@ -56,7 +57,6 @@ from .archives import (
     write_npz,
 )
 from .logs import LOG_DTYPES, config_from_meta, seeds_from_meta
-from .safeio import InputError, clip, load_json_file, short
 
 TABLES_FORMAT = "boxpush-tables"
 CHECKPOINT_FORMAT = "boxpush-checkpoint"
@@ -189,6 +189,9 @@ def load_config(path: str | Path) -> Config:
         raise ConfigError(str(e)) from None
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: a config file must hold a JSON object of Config fields")
+    unknown = sorted(map(str, set(data) - field_names()))
+    if unknown:
+        raise ConfigError(f"{path}: unknown Config fields (nor any learner's parameters): {short(unknown)}")
     try:
         return Config.from_dict(data)
     except (ConfigError, TypeError, ValueError, OverflowError) as e:

@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config, ConfigError, check_seeds
+from ..safeio import MAX_JSON_BYTES, InputError, clip, load_json_file, loads, read_bytes, short
 from .archives import (
     FileFormatError,
     error_text,
@@ -26,7 +27,6 @@ from .archives import (
     package_version,
     write_together,
 )
-from .safeio import MAX_JSON_BYTES, InputError, clip, load_json_file, loads, read_bytes, short
 
 LOG_FORMAT = "boxpush-log"
 LOG_VERSION = 2

@@ -27,7 +27,7 @@ from ..engine.memory import cow_take, lazy_zeros
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
 from .protocol import EXPLORATION_MODES
-from .registry import get_learner
+from .registry import get_learner, learner_params
 from .streams import RobotStreams
 
 if TYPE_CHECKING:
@@ -57,7 +57,7 @@ class TabularLearner:
         if exploration not in EXPLORATION_MODES:
             raise ValueError(f"exploration = {exploration!r} is invalid: must be one of {EXPLORATION_MODES}")
         self.config = config
-        self.params = None if self.Params is None else self.Params.of(config)
+        self.params = learner_params(type(self), config)  # its own, checked; another learner's refused
         self.n_worlds = n_worlds
         self.streams = streams
         self.exploration = exploration

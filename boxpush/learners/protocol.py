@@ -11,7 +11,7 @@ import numpy as np
 from ..engine import kernels
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
-from ..io.safeio import short
+from ..safeio import short
 
 if TYPE_CHECKING:
     from ..config import Config

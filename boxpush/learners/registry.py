@@ -6,22 +6,23 @@ the first look-up here), so a new learner is one new file; user code calls `regi
 installed package can offer learners through the entry point group ``boxpush.learners``
 (each entry point loads a class; its name is the algorithm name).
 
-This module imports nothing of boxpush at load time but `safeio` (which imports none), so
-`config` can validate against it without an import cycle: the learner modules are loaded on
-the first look-up.
+It also checks what a config gives a learner (`learner_params`, `check_config`): `Config`,
+a floor below, imports no learner and keeps the learners' parameters as given; the learner
+made from it reads its own (its ``Params``) through here, and a parameter it does not read is
+refused. This module imports nothing of boxpush at load time but the lowest floor (`checks`,
+`safeio`, `config`): the learner modules are loaded on the first look-up.
 """
 
 from __future__ import annotations
 
 import importlib
-import re
 import sys
 
-from ..io.safeio import clip, short
+from ..checks import ConfigError
+from ..config import FIELD_NAMES, NAME
+from ..safeio import clip, short
 
 ENTRY_POINT_GROUP = "boxpush.learners"
-_NAME = re.compile(r"[a-z][a-z0-9_]{0,31}")
-"""A learner name, matched whole (`re.fullmatch`: ``$`` would also match before a final newline)."""
 _LEARNERS: dict[str, type] = {}
 _loaded = False
 
@@ -34,7 +35,7 @@ def register_learner(name: str, cls: type | None = None, *, replace: bool = Fals
     (an instance of one, a function) raises TypeError: the engine calls the class's
     classmethods and makes one learner per run.
     """
-    if not isinstance(name, str) or not _NAME.fullmatch(name):
+    if not isinstance(name, str) or not NAME.fullmatch(name):
         raise ValueError(f"learner name {name!r} is invalid: lower-case letters, digits, '_', at most 32")
 
     def add(c: type) -> type:
@@ -115,3 +116,41 @@ def get_learner(name: str) -> type:
     if not is_learner(name):
         raise KeyError(f"no learner {name!r}: known are {learner_names()}")
     return _LEARNERS[name]
+
+
+def field_names() -> frozenset[str]:
+    """Every name a config takes: its own fields and every registered learner's parameters."""
+    return FIELD_NAMES | frozenset(learner_parameters())
+
+
+def learner_params(cls: type, config):
+    """The parameters `config` gives the learner class `cls`: its ``Params`` read from the
+    config and checked (`learners.params.LearnerParams.of`), or None for a learner without any.
+
+    A parameter of `config` that `cls` does not read is refused (`ConfigError`) naming the
+    learner whose parameter it is: ``train --algo single --set lenient_theta=2`` would
+    otherwise run single-agent Q and record a setting that changed nothing."""
+    own = getattr(cls, "Params", None)
+    names = own.names() if own is not None else {}
+    for name, _ in config.params:
+        if name not in names:
+            whose = [a for a, c in learner_parameters_by_learner().items() if name in c]
+            raise ConfigError(f"Config.{name}: " + (
+                f"a parameter of learner {' and '.join(map(repr, whose))}, not of {cls.algorithm!r}" if whose else
+                f"Config has no field {name!r} and no learner a parameter of that name"))
+    return None if own is None else own.of(config)
+
+
+def learner_parameters_by_learner() -> dict[str, tuple[str, ...]]:
+    """Each registered learner's name -> the prefixed names of its parameters (none: ())."""
+    _load()
+    return {a: tuple(c.Params.names()) if getattr(c, "Params", None) is not None else () for a, c in _LEARNERS.items()}
+
+
+def check_config(config) -> None:
+    """Refuse (`ConfigError`, one line) a config whose algorithm is not registered, or whose
+    learner parameters its learner does not read or finds invalid: what making its learner
+    would refuse, checked before a run starts (the command line, a config file)."""
+    if not is_learner(config.algorithm):
+        raise ConfigError(f"Config.algorithm = {short(config.algorithm)} is invalid: must be one of {learner_names()}")
+    learner_params(get_learner(config.algorithm), config)

@@ -120,18 +120,18 @@ class SqkfParams(LearnerParams):
 
 
 
-def order_of(config) -> np.ndarray:
+def order_of(config, params: SqkfParams) -> np.ndarray:
     """The robots in the order they decide (`SqkfParams.order`, ``sqkf_order``, default 0..n-1)."""
-    order = config.sqkf_order
+    order = params.order
     return np.arange(config.n_robots, dtype=np.int64) if order is None else np.asarray(order, dtype=np.int64)
 
 
-def contexts(config, n_actions: int = N_ACTIONS) -> np.ndarray:
+def contexts(config, params: SqkfParams, n_actions: int = N_ACTIONS) -> np.ndarray:
     """Number of contexts (rows per state) of the robot at each position of the order."""
     n = config.n_robots
-    if not config.sqkf_sequential or config.sqkf_observe == "none":
+    if not params.sequential or params.observe == "none":
         return np.ones(n, np.int64)
-    if config.sqkf_observe == "previous":
+    if params.observe == "previous":
         return np.array([1] + [n_actions] * (n - 1), np.int64)
     return np.array([n_actions**k for k in range(n)], np.int64)
 
@@ -321,9 +321,10 @@ class SQKF(TabularLearner):
     @classmethod
     def array_specs(cls, config, n_worlds, *, share_tables=True, n_states=N_STATES, n_actions=N_ACTIONS):
         n = config.n_robots
-        rows = (n_worlds, n_states * int(contexts(config, n_actions).sum()), n_actions)
+        params = SqkfParams.of(config)
+        rows = (n_worlds, n_states * int(contexts(config, params, n_actions).sum()), n_actions)
         specs = {"q": (rows, "float64"), "tau": ((n_worlds,), "float64")}
-        if config.sqkf_kalman:
+        if params.kalman:
             specs.update(rhat=(rows, "float64"), rvar=(rows, "float64"), noise=((n_worlds, n), "float64"),
                          noise_var=((n_worlds, n), "float64"), drift=((n_worlds, n), "float64"))
         return specs
@@ -334,21 +335,20 @@ class SQKF(TabularLearner):
         return 3 * n_states * n_actions * (1 + n_actions * (n_robots - 1)) * itemsize
 
     def initial_values(self):
-        c = self.config
-        return {"tau": c.tau, "rvar": c.sqkf_prior_var, "noise_var": c.sqkf_prior_var}
+        return {"tau": self.config.tau, "rvar": self.params.prior_var, "noise_var": self.params.prior_var}
 
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
-        c = self.config
+        c, p = self.config, self.params
         m = self.n_actions
         self._rows = self.q.reshape(-1, m)
         self._base = np.arange(self.n_worlds, dtype=np.int64) * self.q.shape[1]
-        self._order = order_of(c)
-        self._ctx = contexts(c, m)
+        self._order = order_of(c, p)
+        self._ctx = contexts(c, p, m)
         self._off = np.concatenate([[0], np.cumsum(self._ctx)[:-1]]).astype(np.int64) * self.n_states
-        self._observe = OBSERVE.index(c.sqkf_observe) if c.sqkf_sequential else 0
-        self._exclusive = bool(c.sqkf_sequential and c.sqkf_exclusive)
-        if c.sqkf_kalman:
+        self._observe = OBSERVE.index(p.observe) if p.sequential else 0
+        self._exclusive = bool(p.sequential and p.exclusive)
+        if p.kalman:
             self._filter = (self.rhat.reshape(-1, m), self.rvar.reshape(-1, m), self.noise, self.noise_var, self.drift)
         else:
             empty = np.zeros((0, m))
@@ -358,10 +358,10 @@ class SQKF(TabularLearner):
 
     def _arrays(self) -> tuple:
         """The arrays of both kernels, in `fused_act`'s order after `out` (numbers packed in two arrays)."""
-        c = self.config
-        flags = np.array([self._observe, self._exclusive, self.exploration == "greedy", c.sqkf_kalman], np.int64)
-        params = np.array([c.epsilon, c.beta, c.tau_decay, c.tau_min, c.sqkf_process_var, c.sqkf_obs_var,
-                           c.sqkf_drift_rate], np.float64)
+        c, p = self.config, self.params
+        flags = np.array([self._observe, self._exclusive, self.exploration == "greedy", p.kalman], np.int64)
+        params = np.array([c.epsilon, c.beta, c.tau_decay, c.tau_min, p.process_var, p.obs_var, p.drift_rate],
+                          np.float64)
         return (self._rows, self._base, self._off, self._ctx, self._order, self.tau, flags, params, *self._filter,
                 self._values, self._chosen)
 
@@ -383,11 +383,11 @@ class SQKF(TabularLearner):
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Filter the local reward of every robot (when `sqkf_kalman`), update the entries played,
         then τ ← max(0.999·τ, τ_min) as in single-agent Q."""
-        c = self.config
+        c, p = self.config, self.params
         f = self._filter
         _learn(self._rows, self._base, self._off, self._ctx, self._order, s, a, r, s2, terminal, active,
-               self._observe, self._exclusive, float(c.epsilon), float(c.beta), bool(c.sqkf_kalman), *f,
-               float(c.sqkf_process_var), float(c.sqkf_obs_var), float(c.sqkf_drift_rate), self._values,
+               self._observe, self._exclusive, float(c.epsilon), float(c.beta), bool(p.kalman), *f,
+               float(p.process_var), float(p.obs_var), float(p.drift_rate), self._values,
                self._chosen)
         _decay(self.tau, active, float(c.tau_decay), float(c.tau_min))
 

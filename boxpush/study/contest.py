@@ -162,7 +162,7 @@ def settings(learner: str, trial: int) -> dict:
 
 def overrides(setting: dict) -> tuple[tuple[str, object], ...]:
     """A setting as a `sweep.Job`'s overrides, sorted by name (a `Config` takes the learners'
-    parameters by name too, `config.field_names`)."""
+    parameters by name too, `learners.registry.field_names`)."""
     return tuple(sorted(setting.items()))
 
 

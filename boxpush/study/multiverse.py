@@ -40,11 +40,12 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from ..config import Config, field_names
+from ..config import Config
 from ..evaluation import evaluate
 from ..io.archives import FileFormatError
 from ..io.cache import ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
+from ..learners.registry import field_names
 from ..training import Tables, train
 from . import schedule
 from .executors import make_executor
