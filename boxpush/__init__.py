@@ -35,7 +35,7 @@ _EXPORTS = {
                  "q_update"),
     "study.maps": ("test_maps",),
     "study.multiverse": ("study_tables",),
-    "io.shipped": ("pretrained",),
+    "study.pretrained": ("pretrained",),
     "learners.registry": ("get_learner", "learner_names", "register_learner"),
     "figures.rendering": ("draw_frame", "render_round", "save_gif", "save_png"),
     "engine.reward": ("r_distance", "r_obstacle", "r_rotation", "reward", "rewards", "total_reward"),

@@ -1,5 +1,5 @@
-"""Tests of boxpush.io.shipped: the sparse tables format is exact, checked on reading, and
-`pretrained` names what it can return."""
+"""Tests of boxpush.io.shipped and boxpush.study.pretrained: the sparse tables format is exact, checked on
+reading, and `pretrained` names what it can return."""
 
 
 import numpy as np
@@ -7,7 +7,8 @@ import pytest
 
 from boxpush import Config, train
 from boxpush.io.archives import FileFormatError
-from boxpush.io.shipped import load_sparse, pretrained, save_sparse
+from boxpush.io.shipped import load_sparse, save_sparse
+from boxpush.study.pretrained import pretrained
 
 
 @pytest.fixture(scope="module")

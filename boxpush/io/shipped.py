@@ -1,8 +1,9 @@
 """The trained tables behind the verdict, shipped with the companion (``data/pretrained``).
 
-`pretrained(algo, decision)` returns the paper-scale `Tables` (10 seeds x 10,000 rounds) of a
-training of the confirmatory study (`boxpush.study.confirmatory.TRAININGS`) without computing, so
-testing a trained team on a new map costs seconds instead of a training.
+The paper-scale `Tables` (10 seeds x 10,000 rounds) of the trainings of the confirmatory study,
+one file each (`file_name`), read without computing, so testing a trained team on a new map
+costs seconds instead of a training: `boxpush.pretrained` (`boxpush.study.pretrained`, a floor
+above, knows which trainings there are).
 
 Format ``boxpush-sparse-tables``: an .npz (`archives` writer: fixed timestamps, atomic) with
 the same metadata as `files.save_tables` (algorithm, seeds, config) plus, per array, either
@@ -104,36 +105,3 @@ def load_sparse(path: str | Path) -> Tables:
 def file_name(label: str) -> str:
     """The file of a training's shipped tables: its label with "-" for spaces ("R1-remedy.npz")."""
     return label.replace(" ", "-") + ".npz"
-
-
-def pretrained(algo: str = "team", decision: str | None = None, folder: str | Path | None = None) -> Tables:
-    """The paper-scale trained tables of a training of the confirmatory study, from
-    ``data/pretrained`` (never computed).
-
-    Parameters
-    ----------
-    algo : {"single", "team"}
-        The learner.
-    decision : str, optional
-        The training's label in `boxpush.study.confirmatory.TRAININGS`: for Team Q "R1", "R2"
-        (the version-1 baseline, ε = c/n(s)^(1/3)), "R3", their remedies ("R1 remedy", ...)
-        or "R2 3x"; "baseline" means "R2" for Team Q and "single" for single-agent Q.
-        Default: "baseline".
-    folder : str or Path, optional
-        Where the files are (default `PRETRAINED_DIR`).
-
-    Examples
-    --------
-    >>> from boxpush import evaluate, fig6_map, pretrained  # doctest: +SKIP
-    >>> evaluate(pretrained("team", "R3"), fig6_map(), rounds=5)  # doctest: +SKIP
-    """
-    from ..study.confirmatory import SINGLE, TRAININGS
-
-    label = {"single": SINGLE, "team": "R2"}.get(algo, algo) if decision in (None, "baseline") else decision
-    if label not in TRAININGS or TRAININGS[label][0] != algo:
-        known = sorted(k for k, v in TRAININGS.items() if v[0] == algo)
-        raise ValueError(f"no pretrained {algo!r} tables for {decision!r}: choose one of {['baseline', *known]}")
-    path = Path(folder or PRETRAINED_DIR) / file_name(label)
-    if not path.exists():
-        raise FileFormatError(f"{path}: no such file (the pretrained tables of {algo} {label!r} are not shipped here)")
-    return load_sparse(path)
