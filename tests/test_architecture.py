@@ -1,4 +1,5 @@
-"""The package's import graph: no cycle but the declared plugin loop, and no private name crosses a module.
+"""The package's import graph: its folders are floors, no cycle but the declared plugin loop, and no private
+name crosses a module.
 
 Every module of boxpush is parsed with `ast`; its imports are the ``import`` and ``from ...
 import`` statements anywhere in it (inside functions too) and its ``importlib.import_module``
@@ -10,6 +11,8 @@ from their code.
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -19,6 +22,37 @@ PLUGIN_LOOP = {("boxpush.learners.registry", "boxpush.learners")}
 """The declared plugin loop: the registry loads the learners (`boxpush.learners.load_builtins`)
 on its first look-up, and each learner module registers itself with the registry. These
 edges, and those of `boxpush.learners` to its own learner modules, are the only way back."""
+FLOORS = (
+    ("checks", "safeio", "scene", "config"),
+    ("engine",),
+    ("learners",),
+    ("training", "evaluation", "env"),
+    ("io",),
+    ("judge", "study"),
+    ("figures",),
+    ("cli",),
+    ("__init__", "__main__"),
+)
+"""The top-level parts of boxpush (its folders and top-level modules) as floors, low to high: an
+import never climbs to a higher floor (function-level and lazy imports included); parts of one
+floor may import each other (no cycle: `test_no_import_cycle_but_the_declared_plugin_loop`).
+
+0. ``checks``, ``safeio``, ``scene``, ``config``: what a valid number, file and JSON are, a map,
+   and `Config`, the paper's parameters; making a config loads nothing above (no learner, no
+   engine, no numba, no pymunk: the learners' parameters are checked when a learner is made).
+1. ``engine``: the worlds, pymunk behind one door, the state code, the reward, the fused loop.
+2. ``learners``: the protocol, the registry and one module per learner, each on the engine.
+3. ``training``, ``evaluation``, ``env``: the rounds of Sec. V (training, testing) and the
+   PettingZoo environment, each a user of the engine and the learners; none writes files.
+4. ``io``: file formats, run folders, the results cache and the table store; they read and
+   write what training makes (a checkpoint is a `Trainer`'s state), so they sit above it.
+5. ``judge``, ``study``: the experiments and the verdict rules over their results.
+6. ``figures``: tables and plots of the studies' results (and the renderer of a round).
+7. ``cli``: the command line over everything below.
+8. ``__init__`` (the package's lazy public API, `_EXPORTS`) and ``__main__``: above everything.
+
+The one exception is `PLUGIN_LOOP`, the registry's lazy load of the learner modules: it stays
+inside the learners' floor (so no climb needs excusing), and it is the only way back there."""
 DYNAMIC = {"boxpush", "boxpush.learners", "boxpush.cli.app"}
 """Modules that import by a computed name: the package's lazy public API (`_EXPORTS`), the
 learners' loader and the command line's lazily imported commands (`_command`)."""
@@ -38,11 +72,12 @@ def _resolve(module: str, is_package: bool, level: int, target: str | None) -> s
     return ".".join(base + ([target] if target else []))
 
 
-def _exports(tree: ast.Module) -> list[str]:
+def _exports(tree: ast.Module) -> dict[str, tuple[str, ...]]:
+    """A lazy API's `_EXPORTS`: module -> the names it gives."""
     for node in tree.body:
         if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "_EXPORTS" for t in node.targets):
-            return list(ast.literal_eval(node.value))
-    return []
+            return ast.literal_eval(node.value)
+    return {}
 
 
 def imports_of(module: str) -> list[tuple[str, str | None, bool]]:
@@ -141,9 +176,79 @@ def test_no_import_cycle_but_the_declared_plugin_loop():
     for n in sorted(g):
         if n not in state:
             visit(n, [])
-    assert "boxpush.learners.registry" in g["boxpush.config"]  # the test sees what it should
-    rendering = "boxpush.figures.rendering"  # the env draws with the renderer, which never imports the env
-    assert rendering in g["boxpush.env"] and "boxpush.env" not in g[rendering]
+    assert "boxpush.learners.registry" in g["boxpush.training"]  # the test sees what it should
+
+
+def part_of(module: str) -> str:
+    """The top-level part of boxpush a module belongs to: ``boxpush.io.cache`` -> ``io``; the
+    package itself -> ``__init__``."""
+    return module.split(".")[1] if "." in module else "__init__"
+
+
+def floor_of(part: str) -> int:
+    for level, parts in enumerate(FLOORS):
+        if part in parts:
+            return level
+    raise AssertionError(f"boxpush.{part} is on no floor: add it to FLOORS (tests/test_architecture.py)")
+
+
+def test_every_part_of_the_package_is_on_a_floor():
+    """Each top-level module and folder of boxpush is on one floor of `FLOORS`."""
+    parts = {part_of(m) for m in MODULES}
+    assert {"checks", "config", "engine", "learners", "io", "study", "figures", "cli"} <= parts
+    assert sum(part in floor for floor in FLOORS for part in parts) == len(parts)
+    for part in parts:
+        floor_of(part)
+
+
+def test_no_import_climbs_a_floor():
+    """No module imports a module of a higher floor than its own (`FLOORS`), at load time, in a function or
+    by `import_module`, but the declared plugin loop (a name the package's ``__init__`` defines itself, such
+    as ``__version__``, is no climb: that module always runs first, and none of its lazy names is taken)."""
+    lazy = {n for names in _exports(ast.parse(MODULES["boxpush"].read_text(encoding="utf-8"))).values() for n in names}
+    climbs = []
+    for module in MODULES:
+        for target, name, at_top in imports_of(module):
+            if (module, target) in PLUGIN_LOOP:
+                continue
+            if target == "boxpush" and name is not None and name not in lazy:
+                continue  # a name the package defines itself (``__version__``): it ran first, this loads nothing
+            if floor_of(part_of(target)) > floor_of(part_of(module)):
+                where = "at load time" if at_top else "in a function"
+                climbs.append(f"{module} (floor {floor_of(part_of(module))}) imports {target} "
+                              f"(floor {floor_of(part_of(target))}) {where}")
+    assert not climbs, "\n".join(sorted(set(climbs)))
+    assert floor_of(part_of("boxpush.training")) > floor_of("engine")  # the test sees what it should
+    assert "boxpush.engine.fused" in {t for t, _, _ in imports_of("boxpush.training")}
+
+
+def loaded_by(statement: str) -> list[str]:
+    """The modules a fresh interpreter has loaded after running `statement` (no timeout: a slow machine
+    takes longer, never fails)."""
+    code = f"import sys; {statement}; print('\\n'.join(sorted(sys.modules)))"
+    got = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT.parent)
+    assert got.returncode == 0, got.stderr
+    return got.stdout.split()
+
+
+def test_making_a_config_loads_nothing_above_its_floor():
+    """`import boxpush.config` and making configs (learner parameters and a learner's name included) load
+    no module of boxpush.engine or boxpush.learners, no numba and no pymunk."""
+    loaded = loaded_by("from boxpush.config import Config; Config(); "
+                       "Config(algorithm='lenient', params={'lenient_theta': 2.0}).to_dict()")
+    assert "boxpush.config" in loaded
+    above = [m for m in loaded if m.startswith(("boxpush.engine", "boxpush.learners", "numba", "pymunk"))]
+    assert not above, above
+
+
+def test_importing_the_env_loads_no_study_judge_figures_pandas_or_scipy():
+    """`import boxpush.env` loads neither pandas nor scipy nor any module of boxpush.study, boxpush.judge or
+    boxpush.figures: the environment is on the training floor."""
+    loaded = loaded_by("import boxpush.env")
+    assert "boxpush.env" in loaded
+    above = [m for m in loaded if m.split(".")[0] in ("pandas", "scipy")
+             or m.startswith(("boxpush.study", "boxpush.judge", "boxpush.figures"))]
+    assert not above, above[:20]
 
 
 def test_no_private_name_is_imported_from_another_module():
