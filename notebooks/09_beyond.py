@@ -28,8 +28,9 @@
 #   detail the sources leave open.
 #
 # Each is one module of `boxpush.learners`, fully distributed (own tables and random stream
-# per robot) and run by the same batched engine; their parameters are `Config` fields whose
-# docstrings give the source of every default. In the climbing and penalty games of Claus &
+# per robot) and run by the same batched engine; each declares its own parameters beside it
+# (its ``Params``, e.g. `boxpush.learners.lenient_q.LenientParams`, given to a `Config` by name
+# as ``lenient_alpha``), whose docstrings give the source of every default. In the climbing and penalty games of Claus &
 # Boutilier (1998) they find the coordinated optimum that independent Q-learners miss
 # (their tests, `tests/test_*_q.py`, and docs/decisions.md give the numbers).
 #

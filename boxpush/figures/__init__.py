@@ -1,8 +1,11 @@
 """The companion's figures, in one namespace for the notebooks (``from boxpush import figures as F``).
 
-The functions live by concern in `plotting` (saving, colours, helpers), `figures_learning`
-(Secs. II-III), `figures_world` (Sec. IV), `figures_results` (Figs. 5-7, sensitivity, n robots)
-and `multiverse_figures` (the verdict); this module re-exports them.
+The functions live by concern in `plotting` (saving, colours, helpers), `learning` (Secs.
+II-III), `world` (Sec. IV) and `results` (Figs. 5-7, sensitivity, n robots), which this module
+re-exports, and in `multiverse` and `verdict` (the verdict), `mechanism` (why Team Q fails),
+`contest` (the tuned learners) and `rendering` (a round drawn frame by frame), imported by
+name. The figures sit on the floor above the studies (CONTRIBUTING.md, "The floors"): they
+import the studies' results and rules, and no study imports them.
 
 Every function that makes a figure is pure: it takes result DataFrames (`companion.run`,
 `train(...).trace`) or arrays and returns a `matplotlib.figure.Figure` built with the object
