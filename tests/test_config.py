@@ -207,8 +207,8 @@ def test_the_results_v1_record_of_config_is_the_learners_own_defaults():
 
 
 def test_a_new_learner_with_one_parameter_needs_no_edit_of_config(monkeypatch):
-    """A learner registered with a Params class of one field: Config takes the parameter by name, checks it,
-    the learner reads it; a config that does not give it keeps its key."""
+    """A learner registered with a Params class of one field: Config takes the parameter by name, the registry
+    checks it, the learner reads it; a config that does not give it keeps its key."""
     import json
     from dataclasses import dataclass
 

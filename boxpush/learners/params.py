@@ -19,14 +19,17 @@ declares its parameters as a subclass of `LearnerParams` and names it as its ``P
 Each field is known to the rest of the package by its prefixed name (``hysteretic_decrease``):
 a config file, ``Config.from_dict``, ``Config.replace``, ``train --set hysteretic_decrease=0.1``
 and the sweeps' overrides take it under that name, and ``Config.to_dict`` lists it under that
-name (so every cache key is what it was when these were `Config` fields). The learner reads
-its values as ``self.params`` (`Params.of(config)`), checked when it is made; a value given
-to a `Config` is checked when the config is made too.
+name (so every cache key is what it was when these were `Config` fields). `Config` keeps the
+values as given and imports no learner; the learner reads its own as ``self.params``
+(`registry.learner_params`, then `Params.of(config)`), checked when it is made, and a
+parameter of another learner is refused then (`registry.check_config` checks the same
+before a run starts).
 
 `RESULTS_V1`: the parameters of the learners of results version 1 (distributed, hysteretic,
 lenient) were `Config` fields then, so ``Config.to_dict`` lists them always, at their
-defaults too, as every cache key of that version does; any later learner's parameters are
-listed only when they differ from their defaults (as `config.LATER_FIELDS`), so adding a
+defaults too, as every cache key of that version does (`config.RESULTS_V1_PARAMS` records
+their names and defaults, pinned equal to these classes' by tests/test_config.py); any later
+learner's parameters are listed only when given (as `config.LATER_FIELDS`), so adding a
 learner changes no existing key.
 """
 
