@@ -18,7 +18,7 @@ class RecordingExecutor(cf.Executor):
         self.order = []
 
     def submit(self, fn, *args, **kwargs):
-        self.order.append(args[0])
+        self.order.append(next(a for a in args if isinstance(a, Job)))  # the job among the worker's arguments
         fut = cf.Future()
         fut.set_result(fn(*args, **kwargs))
         return fut

@@ -29,12 +29,10 @@ its verdicts stay reproducible.
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import functools
 import hashlib
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -49,6 +47,7 @@ from ..training import Tables, train
 from . import schedule
 from .executors import make_executor
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
+from .runner import run_pieces
 from .sweep import Job, record_training
 from .verdict import CLAIMS, OUTCOMES, Rules, judge_world, normalise
 
@@ -267,13 +266,6 @@ def _test_worker(unit: TestUnit, base: Config | None, folder: str, cache_folder:
     return run_unit(unit, tables, base)
 
 
-def _timed(fn, *args):
-    """fn(*args) and its timing (worker, start, end), for `schedule.Progress`."""
-    start = time.time()
-    out = fn(*args)
-    return out, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
-
-
 def piece_cost(piece: tuple, base: Config | None = None, steps: schedule.StepsPerRound | None = None) -> float:
     """Estimated seconds of one core for a piece of the multiverse: ("train", job) as
     `schedule.job_cost` says; ("test", unit): its rounds at `schedule.TEST_STEP_FRACTION` of
@@ -351,38 +343,30 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
         pieces = [("train", j) for j in jobs] + [("test", u) for u in owner.values()]
         costs = {p: piece_cost(p, base, steps) for p in pieces}
         progress.plan(pieces, work, costs, slots, what="pieces", order="decision by decision")
-    running: dict = {}
+
+    def run(piece: tuple) -> tuple:
+        return (_train_worker if piece[0] == "train" else _test_worker), (piece[1], base, *folders)
+
+    def store_piece(piece: tuple, out) -> None:
+        kind, item = piece
+        if kind == "test":
+            cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
+
+    def report(piece: tuple, how: str, timing: dict | None) -> None:
+        if progress is not None:
+            progress.done(piece, how, timing)
+        if on_done and how != "failed":
+            kind, item = piece
+            if kind == "train":
+                on_done("trained", f"{item.algo} {item.label}")
+            else:
+                on_done("tested", describe_piece(piece).removeprefix("test "))
+
     interrupted = True
     try:
-        while work or running:
-            while work and len(running) < slots:
-                pick = next((w for w in work if w[0] == "train" or not w[1].after or w[1].job not in untrained),
-                            None)
-                if pick is None:  # every test left waits for a training under way
-                    break
-                work.remove(pick)
-                fn = _train_worker if pick[0] == "train" else _test_worker
-                if pool is None:
-                    fut = cf.Future()
-                    fut.set_result(_timed(fn, pick[1], base, *folders))
-                else:
-                    fut = pool.submit(_timed, fn, pick[1], base, *folders)
-                running[fut] = pick
-            finished = pool.wait(running) if pool is not None else cf.wait(running)[0]
-            for fut in finished:
-                kind, item = piece = running.pop(fut)
-                out, timing = fut.result()
-                if progress is not None:
-                    progress.done(piece, "ran", timing)
-                if kind == "train":
-                    untrained.discard(item)
-                    if on_done:
-                        on_done("trained", f"{item.algo} {item.label}")
-                    continue
-                cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
-                if on_done:
-                    on_done("tested", f"{item.job.algo} {item.job.label} {item.family} {item.protocol} "
-                            f"learn={item.learn} {'after' if item.after else 'before'}")
+        run_pieces(work, run, store_piece, pool=pool, report=report, window=slots, describe=describe_piece,
+                   gives=lambda p: p[1] if p[0] == "train" else None,
+                   waits_for=lambda p: p[1].job if p[0] == "test" and p[1].after and p[1].job in untrained else None)
         interrupted = False
     finally:
         if pool is not None:

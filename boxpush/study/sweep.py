@@ -9,7 +9,8 @@ cluster (``scheduler="tcp://HOST:PORT"``, via ``distributed.Client(...).get_exec
 workers need only boxpush installed). Results
 go into the `cache.ResultCache` the notebooks read, so a rerun skips finished jobs. A job
 that fails is retried once; if it fails again the sweep reports it with its error
-(`SweepError`) after every other job has finished and been stored.
+(`SweepError`) after every other job has finished and been stored (`runner.run_pieces`, the
+runner every study shares).
 """
 
 from __future__ import annotations
@@ -17,7 +18,6 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import itertools
-import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 
@@ -30,6 +30,7 @@ from ..io.tablestore import TableStore, tables_key
 from ..training import Tables, train
 from . import schedule
 from .executors import Pool, make_executor
+from .runner import SweepError, run_pieces
 
 PROTOCOL = 1
 """Version of what `run_job` does with a job's fields; part of every cache key."""
@@ -65,16 +66,6 @@ class Job:
         if d["test_obstacles"] is None:  # the fig6 protocol: keys as before the field existed
             d.pop("test_obstacles")
         return d
-
-
-class SweepError(RuntimeError):
-    """Some jobs of a sweep failed twice; `.failures` maps each such job to its error."""
-
-    def __init__(self, failures: dict[Job, BaseException]):
-        self.failures = failures
-        lines = [f"{j.algo} seeds {list(j.seeds)} {dict(j.overrides)}: {type(e).__name__}: {e}"
-                 for j, e in failures.items()]
-        super().__init__(f"{len(failures)} job(s) failed twice:\n  " + "\n  ".join(lines))
 
 
 TRAIN_LOG = {"seed": "int64", "round": "int64", "steps": "int64", "success": "bool", "return": "float64",
@@ -155,12 +146,9 @@ def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None
     return out
 
 
-def _timed_job(job: Job, base: Config | None = None, keep_tables: str | None = None, trained: bool = False
-               ) -> tuple[dict[str, pd.DataFrame], dict]:
-    """`run_job` in a worker, with who ran it and when (wall clock), for the schedule's tail."""
-    start = time.time()
-    result = run_job(job, base, keep_tables, trained)
-    return result, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
+def describe_job(job: Job) -> str:
+    """One line's name of a job: its algorithm, seeds and overrides."""
+    return f"{job.algo} seeds {list(job.seeds)} {dict(job.overrides)}"
 
 
 def make_jobs(algos: Iterable[str], seeds: Sequence[int], rounds: int,
@@ -234,15 +222,10 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
         pool = make_executor(scheduler, workers)
     else:  # a caller's executor (it closes it) or nothing to run
         pool = Pool(executor, int(getattr(executor, "_max_workers", 0) or workers or 1), lambda interrupted: None)
-    n_workers = pool.slots
-    # one leader per training; its followers are submitted when it has finished
+    # one leader per training; the others wait for it, then test the tables it kept
     leaders: dict[str, Job] = {}
-    followers: dict[str, list[Job]] = {}
     for j in todo:
-        if tkeys[j] in leaders:
-            followers.setdefault(tkeys[j], []).append(j)
-        else:
-            leaders[tkeys[j]] = j
+        leaders.setdefault(tkeys[j], j)
 
     def report(job: Job, how: str, timing: dict | None = None) -> None:
         if on_done:
@@ -250,55 +233,37 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
         if progress is not None:
             progress.done(job, how, timing)
 
+    def work(job: Job) -> tuple:
+        trained = state[job][0] or leaders[tkeys[job]] != job  # a follower's leader has trained
+        return run_job, (job, base, tables, trained)
+
     def store(job: Job, result: dict[str, pd.DataFrame]) -> None:
         if result.get("train") is not None:
             record_training(cache, job, base, result["train"])
         own_part = {k: v for k, v in result.items() if k != "train"}
         cache.put(keys[job], own_part, job.to_dict(), job.config(base).to_dict())
 
-    failures: dict[Job, BaseException] = {}
+    failed = None
     interrupted = True
     try:
         if progress is not None:
-            progress.plan(jobs, todo, costs, n_workers)
+            progress.plan(jobs, todo, costs, pool.slots)
         for j in jobs:
             if j not in todo:
                 report(j, "cached")
-
-        def submit(job: Job, tries: int) -> None:
-            trained = state[job][0] or job not in leaders.values()  # a follower's leader has trained
-            pending[pool.submit(_timed_job, job, base, tables, trained)] = (job, tries)
-
-        pending: dict = {}
-        for j in leaders.values():  # all at once, longest first
-            submit(j, 0)
-        while pending:
-            for fut in pool.wait(pending):
-                job, tries = pending.pop(fut)
-                try:
-                    result, timing = fut.result()
-                    store(job, result)
-                except Exception as e:  # noqa: BLE001 - any worker failure is retried once
-                    if tries == 0:
-                        submit(job, 1)
-                    else:
-                        failures[job] = e
-                        report(job, "failed")
-                        for f in followers.pop(tkeys[job], []) if leaders.get(tkeys[job]) == job else []:
-                            failures[f] = e
-                            report(f, "failed")
-                    continue
-                report(job, "retried" if tries else "ran", timing)
-                if leaders.get(tkeys[job]) == job:
-                    for f in followers.pop(tkeys[job], []):
-                        submit(f, 0)
+        try:
+            run_pieces(todo, work, store, pool=pool, report=report, describe=describe_job,
+                       gives=lambda j: tkeys[j] if leaders[tkeys[j]] == j else None,
+                       waits_for=lambda j: None if leaders[tkeys[j]] == j else tkeys[j])
+        except SweepError as e:  # every other job has finished and is stored
+            failed = e
         interrupted = False
     finally:
         pool.close(interrupted)
     if progress is not None:
         progress.finish()
-    if failures:
-        raise SweepError(failures)
+    if failed is not None:
+        raise failed
     return collect(jobs, base=base, cache=cache)
 
 
