@@ -48,7 +48,7 @@ CLOCK = time.process_time
 
 def study_batch() -> int:
     """How many worlds a paper-scale study job trains at once (its seeds)."""
-    from boxpush.study.companion import study_jobs
+    from boxpush.study.experiments import study_jobs
 
     return max(len(j.seeds) for j in study_jobs("paper"))
 

@@ -152,7 +152,7 @@ def main(argv=None) -> int:
     algos = a.algos or boxpush.learner_names()
     batches = list(a.batches)
     if a.study_batch:
-        from boxpush.study.companion import study_jobs
+        from boxpush.study.experiments import study_jobs
 
         study = max(len(j.seeds) for j in study_jobs("paper"))
         batches += [study] if study not in batches else []

@@ -1,7 +1,7 @@
 """Benchmark (not a test): the empty-cache rebuild of the companion, timed phase by phase, in
 pieces that each fit a session, every rebuilt result checked against the committed one.
 
-`companion.run_all` runs its `PHASES` one after the other, each starting when the one before
+`companion.run_all` runs its `STUDIES` one after the other, each starting when the one before
 has ended, so an empty-cache ``make reproduce`` takes the sum of its phases' wall times plus
 the notebooks'. A rebuild of 4-5 hours on 2 cores does not fit in one working session (its
 processes end with it), so this script times any subset of the phases, in `run_all`'s
@@ -187,9 +187,9 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
     if not fresh_jit:  # compile what the phases use: their quick-scale runs, thrown away
         t0 = time.time()
         os.environ["BOXPUSH_TABLES"] = str(scratch / "warm-tables")
-        for name in [n for n in companion.PHASES if n in selected]:
-            companion.PHASES[name]("quick", cache=ResultCache(scratch / "warm-cache"), stream=io.StringIO(),
-                                   workers=workers, scheduler=None)
+        for name in [n for n in companion.STUDIES if n in selected]:
+            companion.STUDIES[name].run("quick", cache=ResultCache(scratch / "warm-cache"), stream=io.StringIO(),
+                                       workers=workers, scheduler=None)
         os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
         print(f"rebuild: compiled the phases' kernels in {(time.time() - t0) / 60:.1f} min (not timed)", file=stream)
     pieces = scaleout.restored_trainings(selected, scale, base=base, cache=ResultCache(reference))
@@ -204,13 +204,13 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
               + ", ".join(f"{p}: {j.algo} {j.label}" for p, j, _ in pieces), file=stream)
         took = restore(pieces, scale, base, TableStore(scratch / "tables"), workers)
         print(f"rebuild: restored in {took / 60:.1f} min (not timed)", file=stream)
-    for name in [n for n in companion.PHASES if n in selected]:
+    for name in [n for n in companion.STUDIES if n in selected]:
         before = set(cache_dir.iterdir())
         load = os.getloadavg()[0]
         print(f"rebuild: phase {name!r} starts", file=stream)
         t0, c0 = time.time(), os.times()
-        progress = companion.PHASES[name](scale, cache=ResultCache(cache_dir), stream=stream, workers=workers,
-                                          scheduler=None)
+        progress = companion.STUDIES[name].run(scale, cache=ResultCache(cache_dir), stream=stream, workers=workers,
+                                              scheduler=None)
         wall = time.time() - t0
         c1 = os.times()
         timings = progress.timings if progress is not None else []
@@ -264,7 +264,7 @@ def report(ledger: Path) -> int:
           "| ended |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     total = compute = predicted = 0.0
-    for name in [*companion.PHASES, "notebooks"]:
+    for name in [*companion.STUDIES, "notebooks"]:
         guess = f"{model.loc[name, 'wall min']:.1f}" if name in model.index else ""
         if name not in latest:
             print(f"| {name} | (not yet timed) | {guess} | | | | | | | |")
@@ -276,7 +276,7 @@ def report(ledger: Path) -> int:
         predicted += model.loc[name, "wall min"] if name in model.index else 0.0
         print(f"| {name} | {x['wall_s'] / 60:.1f} | {guess} | {x['pieces_run']} | {cpu:.1f} | {same} "
               f"| {x['not committed']} | {x['differs']} | {x['commit']} | {x['ended']} |")
-    done = all(n in latest for n in [*companion.PHASES, "notebooks"])
+    done = all(n in latest for n in [*companion.STUDIES, "notebooks"])
     print(f"| {'rebuild' if done else 'timed so far'} | {total:.1f} | {predicted:.1f} (the same phases, "
           f"notebooks apart) | | {compute:.1f} | | | | | |")
     return 0
@@ -284,7 +284,7 @@ def report(ledger: Path) -> int:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--phases", nargs="+", default=None, help="phase names of companion.PHASES (default: all)")
+    p.add_argument("--phases", nargs="+", default=None, help="phase names of companion.STUDIES (default: all)")
     p.add_argument("--scratch", type=Path, help="a new or empty folder for the cache, the store and the log")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores, as make reproduce)")
     p.add_argument("--fresh-jit", action="store_true", help="compile every kernel again (numba cache in --scratch)")
@@ -299,12 +299,12 @@ def main(argv=None) -> int:
         return report(a.ledger)
     if a.notebooks:
         return notebooks(a.ledger)
-    from boxpush.study.companion import PHASES
+    from boxpush.study.companion import STUDIES
 
-    selected = a.phases or list(PHASES)
-    unknown = [n for n in selected if n not in PHASES]
+    selected = a.phases or list(STUDIES)
+    unknown = [n for n in selected if n not in STUDIES]
     if unknown:
-        print(f"rebuild: unknown phase(s) {unknown}; the phases are {list(PHASES)}", file=sys.stderr)
+        print(f"rebuild: unknown phase(s) {unknown}; the phases are {list(STUDIES)}", file=sys.stderr)
         return 2
     if a.scratch is None or (a.scratch.exists() and any(a.scratch.iterdir())):
         print("rebuild: --scratch must name a new or empty folder", file=sys.stderr)

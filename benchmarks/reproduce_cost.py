@@ -21,7 +21,7 @@ from __future__ import annotations
 import argparse
 
 from boxpush.io.cache import ResultCache, default_cache, entry_key
-from boxpush.study import companion, multiverse
+from boxpush.study import experiments, multiverse
 from boxpush.study.schedule import world_step_seconds
 from boxpush.study.sweep import train_key
 
@@ -53,7 +53,7 @@ def main(argv=None) -> None:
         rows.append((label, "training", job.algo, log["steps"].sum(), world_step_seconds(
             job.algo, job.config().n_robots, log["steps"].sum(), len(job.seeds))))
 
-    for name, make in companion.EXPERIMENTS.items():
+    for name, make in experiments.EXPERIMENTS.items():
         for job in make(a.scale):
             training(name, job)
             own = cache.get(entry_key(job.to_dict(), job.config().to_dict()))

@@ -168,7 +168,7 @@ F.publish(F.climbing_outcomes(outcomes), "02_climbing", figures_dir)
 # ## More robots: does Team Q's learning space explode?
 #
 # The introduction argues that Team Q's learning space explodes with the number of robots
-# while single-agent Q's stays fixed. `companion.run("robots", scale)` trains both learners
+# while single-agent Q's stays fixed. `experiments.run("robots", scale)` trains both learners
 # with n = 2, 3, 4 and 5 robots on random scenes (3 seeds, 200 rounds at paper scale) and
 # we count the rounds until a team first succeeds in half of 50 consecutive rounds. The
 # training speed comes from the benchmark (`python benchmarks/bench.py --robots 2 3 4 5
@@ -179,13 +179,13 @@ F.publish(F.climbing_outcomes(outcomes), "02_climbing", figures_dir)
 # %% tags=["hide-input"]
 from pathlib import Path
 
-from boxpush.study import companion
+from boxpush.study import experiments
 
-robots = companion.run("robots", scale)["train"]
+robots = experiments.run("robots", scale)["train"]
 summary = F.robots_summary(robots)
 bench_file = Path("../data/bench_robots.jsonl")
 speed = pd.read_json(bench_file, lines=True) if bench_file.exists() else None
-rounds = companion.ROBOTS["quick" if scale == "quick" else "paper"]["rounds"]
+rounds = experiments.ROBOTS["quick" if scale == "quick" else "paper"]["rounds"]
 F.table(summary.groupby(["algo", "n_robots"])[["table_mb", "success", "steps", "rounds_to_success"]]
         .agg({"table_mb": "first", "success": "mean", "steps": "mean", "rounds_to_success": "median"}), 2)
 

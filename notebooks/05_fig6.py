@@ -17,7 +17,7 @@
 # "the total number of steps per round is decreased from 5,000 to 1,000" (5,000 is the step
 # limit: a failed round).
 #
-# The study (`companion.run("study", scale)`) does this for 10 seeds at paper scale: each
+# The study (`experiments.run("study", scale)`) does this for 10 seeds at paper scale: each
 # seed trains its own team, then plays 50 test rounds on `data/maps/fig6.json` from its
 # trained tables ("after") and 50 from zero tables ("before"). Test rounds start from the
 # same tables each time and the robots go on learning within a round, as the paper's robots
@@ -34,11 +34,11 @@ algo = "single"
 # %% tags=["hide-input"]
 from boxpush import Config, fig6_map
 from boxpush import figures as F
-from boxpush.study import companion
+from boxpush.study import experiments
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 print(f"scale: {scale}; figures: {figures_dir}")
-study = companion.run("study", scale)  # read from data/cache; computed only if missing
+study = experiments.run("study", scale)  # read from data/cache; computed only if missing
 train, test = study["train"], study["test"]
 print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training rounds; "
       f"{test['round'].max() + 1} test rounds per seed before and after")

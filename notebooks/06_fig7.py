@@ -17,7 +17,7 @@
 # any useful policy for pushing the box", and that "the total number of steps per round has
 # a high probability of 5,000 before and after training".
 #
-# The data are the Team Q half of the study of notebook 05 (`companion.run("study", scale)`):
+# The data are the Team Q half of the study of notebook 05 (`experiments.run("study", scale)`):
 # the same seeds, training rounds and test protocol, with Team Q learners (GLIE exploration
 # ε = 1/n(s)^(1/3), a decision: notebooks 02 and 08).
 
@@ -30,11 +30,11 @@ algo = "team"
 
 # %% tags=["hide-input"]
 from boxpush import figures as F
-from boxpush.study import companion
+from boxpush.study import experiments
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 print(f"scale: {scale}; figures: {figures_dir}")
-study = companion.run("study", scale)  # read from data/cache; computed only if missing
+study = experiments.run("study", scale)  # read from data/cache; computed only if missing
 train, test = study["train"], study["test"]
 print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training rounds; "
       f"{test['round'].max() + 1} test rounds per seed before and after")

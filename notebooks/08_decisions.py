@@ -34,7 +34,7 @@ from IPython.display import Markdown, display
 
 from boxpush import Config
 from boxpush import figures as F
-from boxpush.study import companion
+from boxpush.study import experiments
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 print(f"scale: {scale}; figures: {figures_dir}")
@@ -83,7 +83,7 @@ F.table(pd.DataFrame({"field": [f for f in fields if f in known],
 # %% [markdown]
 # ## The sensitivity study
 #
-# `companion.SENSITIVITY` lists the decisions whose effect is measured, each changed alone
+# `experiments.SENSITIVITY` lists the decisions whose effect is measured, each changed alone
 # from the baseline, at the paper's scale: 10 seeds, 10,000 training rounds, then 50 test
 # rounds per seed on the 11-obstacle map after training (at quick scale 3 seeds, 20
 # rounds, 3 test rounds). The baseline is the Figs. 6-7 study of notebooks 05-07 itself.
@@ -95,12 +95,12 @@ F.table(pd.DataFrame({"field": [f for f in fields if f in known],
 plan = pd.DataFrame([{"decision": label, "algorithms": ", ".join(algos),
                       "change": ", ".join(f"{k} = {v!r}" for k, v in overrides.items()) or "none",
                       "test rounds": "learning" if learn else "frozen tables"}
-                     for label, (algos, overrides, learn) in companion.SENSITIVITY.items()])
+                     for label, (algos, overrides, learn) in experiments.SENSITIVITY.items()])
 F.table(plan)
 
 # %% tags=["hide-input"]
-sens = companion.run("sensitivity", scale)
-s = companion.SCALES[scale]
+sens = experiments.run("sensitivity", scale)
+s = experiments.SCALES[scale]
 print(f"{len(s['seeds'])} seeds x {s['rounds']:,} training rounds, {s['test_rounds']} test rounds per seed")
 
 # %% [markdown]

@@ -51,7 +51,7 @@ from boxpush import Config
 from boxpush import figures as F
 from boxpush.figures import contest as CF
 from boxpush.figures import verdict as VF
-from boxpush.study import beyond, companion, confirmatory, contest, lenient
+from boxpush.study import beyond, confirmatory, contest, experiments, lenient
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 max_steps = Config().max_steps
@@ -61,12 +61,12 @@ print(f"scale: {scale}; figures: {figures_dir}")
 # ## At their defaults
 #
 # First every learner at its source's defaults, trained as the paper trains (random scenes
-# with 0-11 obstacles, `companion.SCALES`). Steps and success per training round, in blocks
+# with 0-11 obstacles, `experiments.SCALES`). Steps and success per training round, in blocks
 # of rounds: each seed faint, the mean over seeds with its 95% bootstrap band. Lenient Q's
 # success rises in its first rounds and then falls; its diagnosis follows the tuning budget.
 
 # %% tags=["hide-input"]
-results = companion.run("beyond", scale)  # read from data/cache; computed only if missing
+results = experiments.run("beyond", scale)  # read from data/cache; computed only if missing
 train, test = results["train"], results["test"]
 print(f"{len(beyond.learners_in(train))} learners at their defaults; {train['seed'].nunique()} seeds x "
       f"{train['round'].max() + 1:,} training rounds")

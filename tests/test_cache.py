@@ -104,12 +104,12 @@ def test_only_paper_scale_results_go_to_the_committed_cache():
 
 
 def test_the_quick_scale_never_reads_or_writes_the_committed_cache(monkeypatch, tmp_path):
-    """companion.run and the multiverse at quick scale use build/quick/cache, not data/cache."""
-    from boxpush.study import companion, multiverse
+    """experiments.run and the multiverse at quick scale use build/quick/cache, not data/cache."""
+    from boxpush.study import experiments, multiverse
 
     seen = []
-    monkeypatch.setattr(companion, "run_sweep", lambda jobs, base=None, cache=None, **kw: seen.append(cache))
-    companion.run("study", "quick")
+    monkeypatch.setattr(experiments, "run_sweep", lambda jobs, base=None, cache=None, **kw: seen.append(cache))
+    experiments.run("study", "quick")
     assert seen == [default_cache("quick")]
     monkeypatch.setattr(multiverse, "ResultCache", lambda folder: seen.append(folder) or ResultCache(tmp_path))
     multiverse.cached_decisions("quick")

@@ -2,29 +2,29 @@
 
 import pytest
 
-from boxpush.study import companion, multiverse
+from boxpush.study import companion, experiments, multiverse
 
 
 def test_study_is_the_papers_protocol_at_paper_scale():
     """The Figs. 6-7 study trains 10 seeds x 10,000 rounds per algorithm and tests before and after."""
-    jobs = companion.study_jobs("paper")
+    jobs = experiments.study_jobs("paper")
     assert [j.algo for j in jobs] == ["single", "team"]
     assert all(len(j.seeds) == 10 and j.rounds == 10_000 and j.test_before and j.test_rounds == 50 for j in jobs)
 
 
 def test_sensitivity_changes_one_decision_per_labelled_job():
     """Each sensitivity job carries its decision's label and only that decision's overrides."""
-    jobs = companion.sensitivity_jobs("paper")
+    jobs = experiments.sensitivity_jobs("paper")
     labels = {j.label for j in jobs}
-    assert labels == set(companion.SENSITIVITY)
+    assert labels == set(experiments.SENSITIVITY)
     for j in jobs:
-        algos, overrides, learn = companion.SENSITIVITY[j.label]
+        algos, overrides, learn = experiments.SENSITIVITY[j.label]
         assert j.algo in algos and dict(j.overrides) == overrides and j.test_learn == learn
 
 
 def test_robots_study_covers_two_to_five_robots_for_both_algorithms():
     """The n-robot study has one job per algorithm and robot count."""
-    jobs = companion.robots_jobs("paper")
+    jobs = experiments.robots_jobs("paper")
     assert sorted((j.algo, dict(j.overrides)["n_robots"]) for j in jobs) == sorted(
         (a, n) for a in ("single", "team") for n in (2, 3, 4, 5))
 
@@ -32,47 +32,48 @@ def test_robots_study_covers_two_to_five_robots_for_both_algorithms():
 def test_beyond_trains_notebook_09s_learners_at_the_papers_scale_and_tests_on_random_scenes():
     """Notebook 09's experiment: its five learners (a learner registered later, sqkf, is not added by
     registering it), 10 seeds x 10,000 rounds, 50 test rounds on random scenes with 11 obstacles."""
-    jobs = companion.beyond_jobs("paper")
+    jobs = experiments.beyond_jobs("paper")
     assert [j.algo for j in jobs] == ["single", "team", "distributed", "hysteretic", "lenient"]
     assert all(len(j.seeds) == 10 and j.rounds == 10_000 and j.test_rounds == 50 and j.test_obstacles == 11
                for j in jobs)
-    assert "beyond" in companion.EXPERIMENTS
+    assert "beyond" in experiments.EXPERIMENTS
 
 
 def test_unknown_scale_is_refused():
     """A scale that is not defined raises a ValueError naming the choices."""
     with pytest.raises(ValueError, match="unknown"):
-        companion._scale("huge")
+        experiments._scale("huge")
 
 
 @pytest.mark.slow
 def test_quick_study_returns_labelled_train_and_test_logs():
     """run('study', 'quick') gives both logs, the algorithm on every row (build/quick/cache; computed if missing)."""
-    res = companion.run("study", "quick")
+    res = experiments.run("study", "quick")
     assert set(res) == {"train", "test"}
     assert set(res["train"].algo) == {"single", "team"} and set(res["test"].after) == {False, True}
 
 
 @pytest.mark.parametrize("multiverse", [False, True])
 def test_run_all_runs_the_multiverse_unless_told_not_to(monkeypatch, multiverse):
-    """run_all sweeps every experiment's jobs, then runs the multiverse and the confirmatory study (the
-    default) unless multiverse=False."""
+    """run_all sweeps every experiment's jobs, then runs every other study in order (the default)
+    unless multiverse=False; a study's progress goes to run_all's stream."""
+    import dataclasses
     import io
 
-    from boxpush.study import multiverse as M
-
     calls, seen = [], {}
-    monkeypatch.setattr(companion, "run_sweep", lambda jobs, **kw: calls.append(("sweep", len(jobs))))
-    monkeypatch.setattr(M, "run_multiverse", lambda scale, **kw: calls.append(("multiverse", scale)) or seen.update(kw))
-    from boxpush.study import confirmatory
-
-    monkeypatch.setattr(confirmatory, "run", lambda scale, **kw: calls.append(("confirmatory", scale)))
+    monkeypatch.setattr(experiments, "run_sweep", lambda jobs, **kw: calls.append(("sweep", len(jobs))))
+    for name, study in list(companion.STUDIES.items())[1:]:
+        def compute(scale, _n=name, **kw):
+            calls.append((_n, scale))
+            seen.setdefault(_n, kw)
+        monkeypatch.setitem(companion.STUDIES, name, dataclasses.replace(study, compute=compute))
     stream = io.StringIO()
     companion.run_all("quick", stream=stream, multiverse=multiverse)
-    expected = len(dict.fromkeys(j for make in companion.EXPERIMENTS.values() for j in make("quick")))
-    assert calls == [("sweep", expected)] + ([("multiverse", "quick"), ("confirmatory", "quick")] if multiverse else [])
+    expected = len(dict.fromkeys(j for make in experiments.EXPERIMENTS.values() for j in make("quick")))
+    others = [(n, "quick") for n in list(companion.STUDIES)[1:]]
+    assert calls == [("sweep", expected)] + (others if multiverse else [])
     if multiverse:  # its progress (plan, a line per piece with an ETA, the tail) goes to the same stream
-        assert seen["progress"].stream is stream
+        assert seen["multiverse"]["progress"].stream is stream
 
 
 @pytest.mark.slow
@@ -81,7 +82,7 @@ def test_missing_names_what_run_all_would_compute(tmp_path):
     multiverse decision, confirmatory test unit and piece of the mechanism study."""
     assert companion.missing("paper") == []
     gaps = companion.missing("quick", cache=tmp_path / "empty")
-    jobs = companion.all_jobs("quick")
+    jobs = experiments.all_jobs("quick")
     from boxpush.study import confirmatory, contest, lenient, why
 
     units = confirmatory.plan("quick")[1]
@@ -106,16 +107,19 @@ def test_cached_only_computes_nothing_and_exits_2_naming_a_gap(tmp_path, monkeyp
 
 
 def test_run_all_runs_the_named_phases_in_order_and_refuses_unknown_ones(monkeypatch):
-    """run_all(phases=...) runs just those PHASES, in PHASES' order whatever the order asked, and
+    """run_all(phases=...) runs just those STUDIES, in STUDIES' order whatever the order asked, and
     names an unknown phase; the phases are the ones the scale-out model prices, in its order."""
+    import dataclasses
+
     from boxpush.study import scaleout
 
     calls = []
-    for name in companion.PHASES:
-        monkeypatch.setitem(companion.PHASES, name, lambda scale, _n=name, **kw: calls.append(_n))
+    for name, study in companion.STUDIES.items():
+        monkeypatch.setitem(companion.STUDIES, name, dataclasses.replace(
+            study, compute=lambda scale, _n=name, **kw: calls.append(_n)))
     companion.run_all("quick", phases=["contest", "tuning"])
     assert calls == ["tuning", "contest"]
     with pytest.raises(ValueError, match="unknown phase"):
         companion.run_all("quick", phases=["tuning", "everything"])
     modelled = [p.name for p in scaleout.rebuild_phases("quick")]
-    assert [n for n in modelled if n != "mechanism paper points"] == list(companion.PHASES)
+    assert [n for n in modelled if n != "mechanism paper points"] == list(companion.STUDIES)

@@ -27,7 +27,7 @@ from boxpush.io.archives import _spec, read_npz
 from boxpush.io.cache import DEFAULT_CACHE, RESULT_FORMAT, ResultCache, entry_key
 from boxpush.io.tablestore import TableStore
 from boxpush.learners import LearnerError, LearnerTypeError, registry
-from boxpush.study import companion, confirmatory
+from boxpush.study import confirmatory, experiments
 from boxpush.study import multiverse as M
 from boxpush.study.sweep import job_schema, make_jobs, run_sweep, train_key, train_schema
 from boxpush.training import seed_streams
@@ -394,8 +394,8 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
     for u in units:
         assert cache.is_valid(u.key(base), M.unit_schema(u)), u
         read.add(cache.path(u.key(base)).name)
-    studies = [j for f in (companion.study_jobs, companion.sensitivity_jobs, companion.robots_jobs,
-                           companion.beyond_jobs) for j in f("paper")]
+    studies = [j for f in (experiments.study_jobs, experiments.sensitivity_jobs, experiments.robots_jobs,
+                           experiments.beyond_jobs) for j in f("paper")]
     for j in jobs + studies:
         for key, schema in ((train_key(j, base), train_schema(j)),
                             (entry_key(j.to_dict(), j.config(base).to_dict()), job_schema(j))):

@@ -67,14 +67,14 @@ def test_a_partial_rebuild_restores_exactly_the_trainings_earlier_phases_keep(sc
     earlier, unselected phase trains (the sweeps' for the multiverse, theirs and the
     multiverse's for the confirmatory study), once each."""
     from boxpush.io.tablestore import tables_key
-    from boxpush.study import companion
+    from boxpush.study import companion, experiments
 
-    names = list(companion.PHASES)
+    names = list(companion.STUDIES)
     base = Config()
     for k in range(1, len(names) + 1):
         assert scaleout.restored_trainings(names[:k], scale) == []
     plans = scaleout.study_plans(scale)
-    sweep_keys = {tables_key(j, base) for j in companion.all_jobs(scale)}
+    sweep_keys = {tables_key(j, base) for j in experiments.all_jobs(scale)}
     tested = {tables_key(u.job, base) for u in plans["multiverse"][1] if u.after}
     got = scaleout.restored_trainings(["multiverse"], scale)
     assert {tables_key(j, base) for _, j, _ in got} == tested & sweep_keys

@@ -4,7 +4,7 @@ The functions live by concern in `plotting` (saving, colours, helpers), `figures
 (Secs. II-III), `figures_world` (Sec. IV), `figures_results` (Figs. 5-7, sensitivity, n robots)
 and `multiverse_figures` (the verdict); this module re-exports them.
 
-Every function that makes a figure is pure: it takes result DataFrames (`companion.run`,
+Every function that makes a figure is pure: it takes result DataFrames (`experiments.run`,
 `train(...).trace`) or arrays and returns a `matplotlib.figure.Figure` built with the object
 API (never pyplot, so no global state; a notebook shows the returned figure once).
 `save_figure` writes a figure to ``FOLDER/NAME.png`` and ``.pdf`` atomically, the PDF

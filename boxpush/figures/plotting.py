@@ -210,7 +210,7 @@ def resolve_parameters(scale: str, figures_dir: str | None) -> tuple[str, str]:
     """
     import os
 
-    from ..study.companion import SCALES
+    from ..study.experiments import SCALES
 
     scale = os.environ.get("BOXPUSH_SCALE", scale)
     if scale not in SCALES:

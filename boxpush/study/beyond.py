@@ -1,4 +1,4 @@
-"""Notebook 09, the learners after the paper at their defaults: the `companion.beyond_jobs`
+"""Notebook 09, the learners after the paper at their defaults: the `experiments.beyond_jobs`
 experiment's learning curves and its after-training table (random 11-obstacle scenes).
 
 The table gives success rate and steps per test round after training, one value per seed

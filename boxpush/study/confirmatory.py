@@ -37,6 +37,7 @@ import pandas as pd
 from ..config import Config
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import TableStore
+from .declaration import Study, scale_of
 from .maps import HELDOUT
 from .multiverse import TestUnit, run_plan
 from .schedule import Progress
@@ -82,9 +83,7 @@ the family's first two, a blocked and an open map in random11 and heldout)."""
 
 
 def _scale(scale: str) -> dict:
-    if scale not in SCALES:
-        raise ValueError(f"scale {scale!r} is unknown: choose one of {sorted(SCALES)}")
-    return SCALES[scale]
+    return scale_of(SCALES, scale)
 
 
 def training_job(label: str, scale: str = "paper") -> Job:
@@ -128,3 +127,14 @@ def missing(scale: str = "paper", family: str = HELDOUT, *, base: Config | None 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     base = base or Config()
     return [u for u in plan(scale, family, **plan_kw)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+
+
+def _missing(scale: str, cache: ResultCache) -> list[str]:
+    from .multiverse import describe_piece
+
+    return [f"the confirmatory {describe_piece(('test', u))} unit" for u in missing(scale, cache=cache)]
+
+
+STUDY = Study("confirmatory", SCALES, run, _missing, lambda scale, base=None, cache=None: {"confirmatory": plan(scale)},
+              run, what="confirmatory")
+"""The confirmatory study of version 2 on the held-out family."""

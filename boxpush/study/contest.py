@@ -19,6 +19,7 @@ from ..config import Config
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import TableStore
 from . import confirmatory
+from .declaration import Study
 from .maps import HELDOUT
 from .multiverse import TestUnit, run_plan, unit_schema
 from .sweep import Job
@@ -341,3 +342,26 @@ def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, learn
         rows.append({"best": best, "against": other, "estimate": e["estimate"], "ci_low": e["ci_low"],
                      "ci_high": e["ci_high"], "ahead": bool(e["ci_low"] > 0)})
     return pd.DataFrame(rows)
+
+
+def _describe(prefix: str, units) -> list[str]:
+    from .multiverse import describe_piece
+
+    return [f"{prefix} {describe_piece(('test', u))} unit" for u in units]
+
+
+SQKF_VERDICT = Study("SQKF verdict", confirmatory.SCALES, run_sqkf,
+                     lambda scale, cache: _describe("the SQKF verdict's", missing(scale, cache=cache)),
+                     lambda scale, base=None, cache=None: {"SQKF verdict": sqkf_plan(scale)}, run_sqkf, what="SQKF")
+"""SQKF at its defaults on the held-out family, for its verdict."""
+
+TUNING = Study("tuning", TUNE_SCALES, run_tuning,
+               lambda scale, cache: [f"the contest's tuning trial {u.job.label!r}"
+                                     for u in tuning_missing(scale, cache=cache)],
+               lambda scale, base=None, cache=None: {"tuning": tuning_plan(scale)}, run_tuning, what="tuning")
+"""The tuning trials of every learner on the validation family."""
+
+CONTEST = Study("contest", confirmatory.SCALES, run_contest,
+                lambda scale, cache: _describe("the contest's", contest_missing(scale, cache=cache)),
+                lambda scale, base=None, cache=None: {"contest": contest_plan(scale)}, run_contest, what="contest")
+"""The contest of the tuned learners on every family."""

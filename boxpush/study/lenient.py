@@ -12,6 +12,7 @@ import pandas as pd
 
 from ..config import Config
 from ..io.cache import ResultCache, default_cache
+from .declaration import Study
 
 LENIENT_PROBES = {
     "defaults": {},
@@ -106,3 +107,23 @@ def lenient_falls(trace: pd.DataFrame, window: int = 1_000) -> pd.DataFrame:
                      "fall": first - last, "fall gone": bool(first - last <= FALL_GONE),
                      "share greedy at the end": g["share greedy"].iloc[-1], "mean T at the end": g["mean T"].iloc[-1]})
     return pd.DataFrame(rows)
+
+
+def _missing(scale: str, cache: ResultCache) -> list[str]:
+    return [f"Lenient Q's diagnosis trace {label!r}" for label, setting in LENIENT_PROBES.items()
+            if not cache.is_valid(lenient_key(setting, scale)[0])]
+
+
+def _plans(scale: str, base: Config | None = None, cache: ResultCache | None = None) -> dict:
+    """The diagnosis's trainings (one per probe, labelled by it), for the scale-out model."""
+    from .sweep import Job
+
+    s = LENIENT_SCALES[scale]
+    jobs = [Job("lenient", s["seeds"], s["rounds"], tuple(sorted(setting.items())), label=label)
+            for label, setting in LENIENT_PROBES.items()]
+    return {"Lenient Q's diagnosis": (jobs, [])}
+
+
+DIAGNOSIS = Study("Lenient Q's diagnosis", LENIENT_SCALES, run_lenient_diagnosis, _missing, _plans,
+                  run_lenient_diagnosis, rule="in process")
+"""Lenient Q's diagnosis: four traces, in this process."""

@@ -45,6 +45,7 @@ from ..io.cache import ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
 from ..training import Tables, train
 from . import schedule
+from .declaration import Study, scale_of
 from .executors import make_executor
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
 from .runner import run_pieces
@@ -103,9 +104,7 @@ def available_decisions(config: Config | None = None) -> dict[str, tuple]:
 
 
 def _scale(scale: str) -> dict:
-    if scale not in SCALES:
-        raise ValueError(f"scale {scale!r} is unknown: choose one of {sorted(SCALES)}")
-    return SCALES[scale]
+    return scale_of(SCALES, scale)
 
 
 def training_job(algo: str, decision: str, scale: str = "paper", seeds: Sequence[int] | None = None) -> Job:
@@ -471,3 +470,16 @@ def headline(judged: pd.DataFrame, rules: Rules | None = None) -> pd.DataFrame:
     w = judged[(judged["family"] == rules.headline_family) & (judged["protocol"] == rules.headline_protocol)
                & (judged["learn"] == rules.headline_learn) & (judged["decision"] == BASELINE)]
     return w.reset_index(drop=True)
+
+
+def _missing(scale: str, cache: ResultCache) -> list[str]:
+    done = set(cached_decisions(scale, cache=cache))
+    return [f"the multiverse decision {d!r}" for d in available_decisions() if d not in done]
+
+
+def _plans(scale: str, base: Config | None = None, cache: ResultCache | None = None) -> dict:
+    return {"multiverse": plan(scale, config=base or Config())}
+
+
+STUDY = Study("multiverse", SCALES, run_multiverse, _missing, _plans, run_multiverse, what="multiverse")
+"""Version 1's multiverse: every decision's trainings and their test units in every world."""

@@ -148,71 +148,70 @@ def rebuild_phases(scale: str = "paper", *, base: Config | None = None,
     """Every phase of `companion.run_all(scale)` from an empty results cache and table store,
     in its order, with every piece's cost from the results `cache` holds (default: the
     committed one)."""
-    from . import companion, lenient
+    from .companion import STUDIES
 
     base = base or Config()
     cache = cache or ResultCache(default_cache(scale))
     steps = schedule.StepsPerRound.from_cache(cache.folder)
-    sweep, trained = Phase("sweeps", "longest first"), set()
-    for j in companion.all_jobs(scale):  # jobs that share a training (`train_key`) train once
-        first = train_key(j, base) not in trained
-        trained.add(train_key(j, base))
-        cost = (_train_cost(j, base, cache, steps) if first else 0.0) + _test_cost(j, base, cache, steps)
-        sweep.add(f"{j.algo} {j.label or 'study'}", cost)
-    trained = {tables_key(j, base) for j in companion.all_jobs(scale)}  # the sweeps keep their tables
-    phases = [sweep]
-    for name, (jobs, units) in study_plans(scale, base=base, cache=cache).items():
-        if name == "contest":  # after Lenient Q's diagnosis, as run_all runs it
-            diagnosis = Phase("Lenient Q's diagnosis", "in process")
-            s = lenient.LENIENT_SCALES[scale]
-            for label, setting in lenient.LENIENT_PROBES.items():
-                job = Job("lenient", s["seeds"], s["rounds"], tuple(sorted(setting.items())))
-                diagnosis.add(label, schedule.job_cost(job, base, steps))
-            phases.append(diagnosis)
-        phases.append(plan_phase(name, jobs, units, trained, base, cache, steps))
+    trained: set = set()
+    phases = []
+    for study in STUDIES.values():
+        for name, (jobs, units) in study.plans(scale, base, cache).items():
+            if study.rule == "longest first":  # jobs that share a training (`train_key`) train once
+                phase, first = Phase(name, study.rule), set()
+                for j in jobs:
+                    cost = (0.0 if train_key(j, base) in first else _train_cost(j, base, cache, steps))
+                    first.add(train_key(j, base))
+                    phase.add(f"{j.algo} {j.label or 'study'}", cost + _test_cost(j, base, cache, steps))
+                trained |= {tables_key(j, base) for j in jobs}  # the sweeps keep their tables
+            elif study.rule == "in process":
+                phase = Phase(name, study.rule)
+                for j in jobs:
+                    phase.add(j.label, schedule.job_cost(j, base, steps))
+            else:
+                phase = plan_phase(name, jobs, units, trained, base, cache, steps)
+            phases.append(phase)
     return phases
 
 
 def study_plans(scale: str = "paper", *, base: Config | None = None,
                 cache: ResultCache | None = None) -> dict[str, tuple[list[Job], list[TestUnit]]]:
-    """The (jobs, units) of every `multiverse.run_plan` study of `companion.run_all`, in its
-    order, by phase name; the mechanism study's paper-scale points (run last by `why.run`)
-    as "mechanism paper points". `cache` (default: the committed one) tells the mechanism
-    study's plan whether single-agent Q's noise rate is known (then it holds the noisy Team Q
-    job, as a rebuild's second pass does)."""
-    from . import confirmatory, contest, why
-    from .multiverse import plan as multiverse_plan
+    """The (jobs, units) of every study of `companion.STUDIES` run in plan order (a
+    `multiverse.run_plan` study), in its order, by phase name; the mechanism study's
+    paper-scale points (run last by `why.run`) as "mechanism paper points". `cache` (default:
+    the committed one) tells the mechanism study's plan whether single-agent Q's noise rate is
+    known (then it holds the noisy Team Q job, as a rebuild's second pass does)."""
+    from .companion import STUDIES
 
     base = base or Config()
     cache = cache or ResultCache(default_cache(scale))
-    return {"multiverse": multiverse_plan(scale, config=base), "confirmatory": confirmatory.plan(scale),
-            "mechanism": why.plan(scale, cache=cache, base=base), "mechanism paper points": why.paper_points(scale),
-            "SQKF verdict": contest.sqkf_plan(scale), "tuning": contest.tuning_plan(scale),
-            "contest": contest.contest_plan(scale)}
+    return {name: plan for study in STUDIES.values() if study.rule == "plan order"
+            for name, plan in study.plans(scale, base, cache).items()}
 
 
 def restored_trainings(selected: Sequence[str], scale: str = "paper", *, base: Config | None = None,
                        cache: ResultCache | None = None) -> list[tuple[str, Job, list[TestUnit]]]:
-    """What a rebuild of only the `selected` phases of `companion.PHASES` must train first so
+    """What a rebuild of only the `selected` phases of `companion.STUDIES` must train first so
     that each finds the table store as a whole rebuild leaves it: the trainings a selected
     phase tests that an earlier, unselected phase keeps (the multiverse, the confirmatory
     study and the mechanism study's paper points test the sweeps' and the multiverse's).
     Each as (the phase that trains it, its job, that phase's units testing it after
     training; none for a sweep job, whose `run_sweep` tests it itself), in phase order."""
-    from . import companion
+    from .companion import STUDIES
 
     base = base or Config()
-    plans = study_plans(scale, base=base, cache=cache)
-    plans["mechanism"] = tuple(a + b for a, b in zip(plans["mechanism"], plans.pop("mechanism paper points")))
+    cache = cache or ResultCache(default_cache(scale))
     made: dict[str, tuple[str, Job, list[TestUnit]]] = {}  # table key -> its first trainer
     out: dict[str, tuple[str, Job, list[TestUnit]]] = {}
-    for name in companion.PHASES:
+    for name, study in STUDIES.items():
         own: dict[str, tuple[str, Job, list[TestUnit]]] = {}
-        if name == "sweeps":
-            own = {tables_key(j, base): (name, j, []) for j in companion.all_jobs(scale)}
-        for u in plans.get(name, ((), ()))[1]:
-            if u.after:
-                own.setdefault(tables_key(u.job, base), (name, u.job, []))[2].append(u)
+        for jobs, units in study.plans(scale, base, cache).values():
+            if study.rule == "longest first":  # a sweep job tests its own tables
+                own.update({tables_key(j, base): (name, j, []) for j in jobs})
+            elif study.rule == "plan order":
+                for u in units:
+                    if u.after:
+                        own.setdefault(tables_key(u.job, base), (name, u.job, []))[2].append(u)
         if name in selected:
             out.update({k: made[k] for k in own if k in made and made[k][0] not in selected})
         for key, what in own.items():

@@ -326,7 +326,7 @@ def verdict_table(test: pd.DataFrame, fig5: pd.DataFrame, rules: VerdictRules = 
     Parameters
     ----------
     test : DataFrame
-        The study's test log: algo, after, seed, round, steps, success (`companion.run("study")["test"]`).
+        The study's test log: algo, after, seed, round, steps, success (`experiments.run("study")["test"]`).
     fig5 : DataFrame
         `fig5_summary` of the untrained Fig. 5 runs: algo, seed, success, settle_ratio.
     rules : VerdictRules

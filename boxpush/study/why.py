@@ -39,6 +39,7 @@ import pandas as pd
 from ..config import Config
 from ..io.cache import ResultCache, default_cache, entry_key
 from ..io.tablestore import TableStore
+from .declaration import Study, scale_of
 from .mechanism import power_label
 from .multiverse import TestUnit, run_plan, training_job, unit_schema
 from .sweep import Job
@@ -70,9 +71,7 @@ SCALES = {
 
 
 def _scale(scale: str) -> dict:
-    if scale not in SCALES:
-        raise ValueError(f"scale {scale!r} is unknown: choose one of {sorted(SCALES)}")
-    return SCALES[scale]
+    return scale_of(SCALES, scale)
 
 
 def _job(algo: str, label: str, scale: str, **overrides) -> Job:
@@ -326,3 +325,18 @@ def analysis_keys(scale: str = "paper", *, base: Config | None = None, cache: Re
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     jobs = plan(scale, cache=cache, base=base)[0]
     return [_derived_key(kind, job, base)[0] for job in jobs for kind in _derived_kinds(job)]
+
+
+def _missing(scale: str, cache: ResultCache) -> list[str]:
+    return [f"the mechanism study's {gap}" for gap in missing(scale, cache=cache)]
+
+
+def _plans(scale: str, base: Config | None = None, cache: ResultCache | None = None) -> dict:
+    """The study's plan (as `cache` knows it: the noisy Team Q job once its rate is known) and
+    its paper-scale points, run last by `run`."""
+    cache = cache or ResultCache(default_cache(scale))
+    return {"mechanism": plan(scale, cache=cache, base=base or Config()), "mechanism paper points": paper_points(scale)}
+
+
+STUDY = Study("mechanism", SCALES, run, _missing, _plans, run, what="mechanism")
+"""The mechanism study of notebook 10 at its declared scale, with its paper-scale points."""

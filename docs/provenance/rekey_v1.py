@@ -102,12 +102,12 @@ def main(folders: list[str]) -> int:
 def split_training_logs(cache: ResultCache) -> int:
     """Entries of the companion's jobs that hold their training log (the layout before
     `sweep.train_key`): the log goes to the entry of its training, the job keeps its tests."""
-    from boxpush.study import companion
+    from boxpush.study import experiments
     from boxpush.study.sweep import record_training
 
     n = 0
     for scale in ("quick", "paper"):
-        for jobs in (fn(scale) for fn in companion.EXPERIMENTS.values()):
+        for jobs in (fn(scale) for fn in experiments.EXPERIMENTS.values()):
             for j in jobs:
                 key = entry_key(j.to_dict(), j.config().to_dict())
                 got = cache.get(key)
