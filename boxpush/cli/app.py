@@ -206,6 +206,9 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     st.add_argument("--no-multiverse", action="store_true",
                     help="skip the pre-registered multiverse of map families x test protocols x decisions that "
                     "notebooks 05-08 read (boxpush.study.multiverse; the longest part at paper scale)")
+    st.add_argument("--phases", nargs="+", metavar="STUDY", default=None,
+                    help="compute only these studies of boxpush.study.companion.STUDIES, in its order "
+                    "(a name that is not one is refused, naming them)")
     st.set_defaults(func=_command("cli.runs", "cmd_study"))
 
     v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",

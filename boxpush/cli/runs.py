@@ -288,19 +288,24 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
 
 
 def cmd_study(args, argv: Sequence[str], prog: str) -> int:
-    from ..study.companion import run_all
+    from ..study.companion import STUDIES, run_all
     from ..study.sweep import SweepError
 
+    unknown = [n for n in args.phases or () if n not in STUDIES]
+    if unknown:
+        raise CliError(f"--phases: {', '.join(map(repr, unknown))} is not a study; the studies are "
+                       f"{', '.join(map(repr, STUDIES))}")
     if args.scheduler:
         _check_scheduler(args.scheduler)
     from ..io.cache import default_cache
 
     try:
         with StopSignals(), _cluster_errors():
-            run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse)
+            run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse,
+                    phases=args.phases)
     except SweepError as e:
-        job, err = next(iter(e.failures.items()))
-        raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {job.algo} seeds {list(job.seeds)}: "
+        piece, err = next(iter(e.failures.items()))
+        raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {e.describe(piece)}: "
                        f"{type(err).__name__}: {clip(err)}") from None
     except KeyboardInterrupt as e:
         return report_stop(prog, e, f"the finished jobs are kept in {default_cache(args.scale)} (the lines above "

@@ -35,6 +35,8 @@ class SweepError(RuntimeError):
 
     def __init__(self, failures: dict, describe: Callable[[object], str] = str):
         self.failures = failures
+        self.describe = describe
+        """One line's name of a piece (`sweep.describe_job`, `multiverse.describe_piece`)."""
         lines = [f"{describe(p)}: {type(e).__name__}: {e}" for p, e in failures.items()]
         super().__init__(f"{len(failures)} job(s) failed twice:\n  " + "\n  ".join(lines))
 
