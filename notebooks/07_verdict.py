@@ -66,17 +66,18 @@ from boxpush import Config, load_map, train
 from boxpush import figures as F
 from boxpush.figures import multiverse as MF
 from boxpush.figures import verdict as VF
+from boxpush.judge import tables as T
+from boxpush.judge import verdict_v2 as V
+from boxpush.judge import worlds as W
+from boxpush.judge.verdict import OUTCOMES, Rules
 from boxpush.study import confirmatory, multiverse
-from boxpush.study import verdict_tables as T
-from boxpush.study import verdict_v2 as V
-from boxpush.study.verdict import OUTCOMES, Rules
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 rules = Rules()
 print(f"scale: {scale}; figures: {figures_dir}")
 F.table(pd.DataFrame({"rule": [f.name for f in dataclasses.fields(rules)],
                       "value": [repr(getattr(rules, f.name)) for f in dataclasses.fields(rules)]}),
-        caption="the pre-registered rules (boxpush.study.verdict.Rules)")
+        caption="the pre-registered rules (boxpush.judge.verdict.Rules)")
 
 # %% [markdown]
 # ## The data
@@ -175,8 +176,8 @@ F.table(cov.drop(columns="seed").groupby("training", sort=False).mean().reset_in
 # learning mode and decision each world has.
 
 # %% tags=["hide-input"]
-grid = T.judge_grid(log, max_steps)
-board = T.dashboard(log, max_steps)
+grid = T.judge_grid(log, max_steps, decisions=multiverse.DECISIONS)
+board = T.dashboard(log, max_steps, decisions=multiverse.DECISIONS)
 F.table(T.outcome_counts(board), colours=None)
 
 # %% tags=["hide-input"]
@@ -215,7 +216,7 @@ F.table(moves.pivot_table(index=["claim", "verdict v1"], columns="verdict v2", v
 # on 0..1 scales (0.1 of steps = 500 steps).
 
 # %% tags=["hide-input"]
-head = multiverse.headline(judged, rules)
+head = W.headline(judged, rules)
 MF.headline_table(head, rules)
 
 # %% [markdown]
@@ -230,7 +231,7 @@ MF.headline_table(head, rules)
 # the pre-registered verdicts, it does not change them.
 
 # %% tags=["hide-input"]
-robust = multiverse.robustness_table(judged, "steps")
+robust = W.robustness_table(judged, "steps")
 display(F.table(robust[["claim", "paper", *OUTCOMES, "worlds"]]))
 display(F.table(robust[["claim", "hinges on", "verdict moves with"]].replace("; ", "\n", regex=True)))
 
@@ -353,7 +354,7 @@ print(f"scripted team: success {scripted['success']} after {scripted['steps']} s
 # ## Summary
 
 # %% tags=["hide-input"]
-for _, r in multiverse.robustness_table(judged, "steps").iterrows():
+for _, r in W.robustness_table(judged, "steps").iterrows():
     print(f"{r['claim']}: reproduced in {r['reproduced']} of {r['worlds']} worlds (partly {r['partly']}, "
           f"not reproduced {r['not reproduced']}, "
           f"inconclusive {r['inconclusive']}); headline: "

@@ -70,7 +70,7 @@ results = experiments.run("beyond", scale)  # read from data/cache; computed onl
 train, test = results["train"], results["test"]
 print(f"{len(beyond.learners_in(train))} learners at their defaults; {train['seed'].nunique()} seeds x "
       f"{train['round'].max() + 1:,} training rounds")
-F.publish(beyond.learning_curves(train), "fig9_learning_curves", figures_dir)
+F.publish(F.learning_curve(train, algos=beyond.learners_in(train)), "fig9_learning_curves", figures_dir)
 
 # %% [markdown]
 # After that training, on random test scenes with 11 obstacles (start–goal ≥ 300), one value

@@ -33,7 +33,7 @@
 # **Scale (declared).** Every experiment trains 8 seeds x 2,000 rounds (a fifth of the
 # paper's 10,000) and tests on the 24 maps of random11, 2 rounds per map and seed, τ
 # restarting, learning on, trained tables against zero tables; intervals are 95% over
-# seeds x maps (`verdict_v2.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds,
+# seeds x maps (`judge.stats.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds,
 # 5 test rounds per map) are version 1's n = 3 trainings of p = 1 and p = 1/3 and, for
 # n = 2 and 4, one training each at the predicted boundary p = 1/n (chosen after the first
 # sweep results had been seen: a check of the reduced scale, not a prediction). The

@@ -1,8 +1,9 @@
-"""Tests of boxpush.study.beyond: notebook 09's learners at their defaults (table and learning curves)."""
+"""Tests of boxpush.study.beyond: notebook 09's learners at their defaults (table; learning curves by figures)."""
 
 import numpy as np
 import pandas as pd
 
+from boxpush import figures as F
 from boxpush.learners import table_bytes
 from boxpush.study import beyond
 
@@ -33,5 +34,5 @@ def test_the_learning_curves_draw_every_learner():
     """One legend entry per learner of the training log."""
     test = fake_test()
     train = test.assign(round=np.tile(np.arange(4), 6))
-    curves = beyond.learning_curves(train, bins=2)
+    curves = F.learning_curve(train, algos=beyond.learners_in(train), bins=2)
     assert len(curves.axes[0].get_legend().get_texts()) == 2

@@ -1,5 +1,5 @@
 """Tests of the version-2 verdict's study (boxpush.study.confirmatory) and its judging
-(boxpush.study.verdict_v2.judge_claim; boxpush.study.verdict_tables: coprimary, dashboard), on synthetic
+(boxpush.judge.verdict_v2.judge_claim; boxpush.judge.tables: coprimary, dashboard), on synthetic
 logs and at quick scale on an exploratory family."""
 
 import numpy as np
@@ -7,11 +7,11 @@ import pandas as pd
 import pytest
 
 from boxpush.io.tablestore import TableStore, tables_key
+from boxpush.judge import tables as T
+from boxpush.judge import verdict_v2 as V
+from boxpush.judge.effects import normalise
 from boxpush.study import confirmatory as C
 from boxpush.study import multiverse as M
-from boxpush.study import verdict_tables as T
-from boxpush.study import verdict_v2 as V
-from boxpush.study.verdict import normalise
 
 CAP = 5000
 
@@ -101,7 +101,7 @@ def test_the_dashboard_merges_worlds_whose_rounds_are_identical():
                   _rounds("baseline", "single", True, lambda s, m, k=shift: 1000 + k + m, protocol=protocol),
                   _rounds("baseline", "team", False, CAP, protocol=protocol),
                   _rounds("baseline", "team", True, lambda s, m: 2000 + m, protocol=protocol)]
-    board = T.dashboard(pd.concat(parts, ignore_index=True), CAP)
+    board = T.dashboard(pd.concat(parts, ignore_index=True), CAP, decisions=M.DECISIONS)
     team = board[board["claim"] == "team flat"]
     single = board[board["claim"] == "single improves"]
     assert len(team) == 1 and team["worlds"].iloc[0] == 2 and "restart" in team["same as"].iloc[0]
@@ -169,7 +169,7 @@ def test_the_forest_plot_and_the_specification_curve_draw_every_comparison_insid
         for algo, after, steps in (("single", False, CAP), ("single", True, lambda s, m, k=shift: 1000 + 90 * m + k),
                                    ("team", False, CAP), ("team", True, lambda s, m: 2000 + m)):
             parts.append(_rounds("baseline", algo, after, steps, protocol=p, family=f))
-    board = T.dashboard(pd.concat(parts, ignore_index=True), CAP)
+    board = T.dashboard(pd.concat(parts, ignore_index=True), CAP, decisions=M.DECISIONS)
     fig = VF.specification_curve(board, "single improves")
     top, bottom = fig.axes[:2]
     points = sum(len(line.get_xdata()) for line in top.lines if line.get_marker() == "o")

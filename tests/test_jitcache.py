@@ -26,7 +26,7 @@ def test_hash_changes_with_any_compiled_file_and_only_with_them(tmp_path):
     pkg = _copy_package(tmp_path)
     first = jitcache.sources_hash(pkg)
     assert first == jitcache.sources_hash(pkg)
-    for name in ("notes.py", "cli/app.py", "study/verdict.py", "figures/plotting.py"):
+    for name in ("notes.py", "cli/app.py", "judge/verdict.py", "figures/plotting.py"):
         path = pkg / name
         path.write_text((path.read_text() if path.exists() else "") + "\nx = 1\n")
         assert jitcache.sources_hash(pkg) == first, name

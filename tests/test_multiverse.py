@@ -9,9 +9,10 @@ import pytest
 
 from boxpush import Config
 from boxpush.io.cache import ResultCache
+from boxpush.judge import worlds as W
+from boxpush.judge.verdict import CLAIMS, OUTCOMES
 from boxpush.study import multiverse as M
 from boxpush.study.schedule import Progress
-from boxpush.study.verdict import CLAIMS, OUTCOMES
 
 TINY = Config(max_steps=30)
 
@@ -98,11 +99,11 @@ def test_verdicts_and_robustness_table_from_the_quick_run(quick):
     """Every claim is judged in every world; the robustness table counts them consistently."""
     judged = M.verdicts(quick["log"], max_steps=TINY.max_steps)
     assert set(judged["claim"]) == set(CLAIMS) and set(judged["verdict"]) <= set(OUTCOMES)
-    table = M.robustness_table(judged)
+    table = W.robustness_table(judged)
     assert list(table["claim"]) == list(dict.fromkeys(judged["claim"]))
     assert (table[["reproduced", "partly", "not reproduced", "inconclusive"]].sum(axis=1) == table["worlds"]).all()
     assert (table["worlds"] == judged[judged["metric"] == "steps"].groupby("claim", sort=False).size().values).all()
-    head = M.headline(judged)
+    head = W.headline(judged)
     assert set(head["family"]) == {"random11"} and set(head["protocol"]) == {"restart"} and len(head) == 9
 
 
@@ -121,7 +122,7 @@ def test_robustness_table_names_the_dimension_that_flips_a_claim():
     rows = [{"claim": "single improves", "metric": "steps", "family": f, "protocol": p, "learn": True,
              "decision": "baseline", "verdict": "reproduced" if p == "floor" else "not reproduced"}
             for f in ("fig6", "random11") for p in ("restart", "floor")]
-    table = M.robustness_table(pd.DataFrame(rows))
+    table = W.robustness_table(pd.DataFrame(rows))
     assert table.loc[0, "reproduced"] == 2 and table.loc[0, "worlds"] == 4
     assert table.loc[0, "hinges on"].startswith("protocol (2 of 2")
     assert table.loc[0, "verdict moves with"].startswith("protocol (2 of 2")
@@ -132,7 +133,7 @@ def test_robustness_table_says_what_a_claim_that_never_holds_moves_with():
     rows = [{"claim": "team flat", "metric": "steps", "family": f, "protocol": p, "learn": True,
              "decision": "baseline", "verdict": "inconclusive" if f == "fig6" else "not reproduced"}
             for f in ("fig6", "random11") for p in ("restart", "floor", "greedy")]
-    table = M.robustness_table(pd.DataFrame(rows))
+    table = W.robustness_table(pd.DataFrame(rows))
     assert table.loc[0, "reproduced"] == 0 and table.loc[0, "hinges on"] == "nothing: reproduced in no world"
     assert table.loc[0, "verdict moves with"] == "family (3 of 3: fig6, random11)"
 

@@ -5,7 +5,8 @@ import pandas as pd
 import pytest
 
 from boxpush.figures import multiverse as MF
-from boxpush.study.verdict import OUTCOMES, Rules
+from boxpush.judge import worlds as W
+from boxpush.judge.verdict import OUTCOMES, Rules
 
 
 def synthetic_log(seeds=4):
@@ -118,7 +119,7 @@ def test_headline_table_gives_one_coloured_row_per_claim():
     and its interval, coloured by outcome; the caption names the seeds."""
     from boxpush.study import multiverse
 
-    head = multiverse.headline(multiverse.verdicts(synthetic_log()))
+    head = W.headline(multiverse.verdicts(synthetic_log()))
     html = MF.headline_table(head).data
     for claim, margin in (("single improves", "0.4"), ("team flat", "0.1"), ("single better", "0.2")):
         assert f">{claim}\n(margin {margin})</td>" in html

@@ -1,10 +1,10 @@
-"""Tests of boxpush.study.stats: the seed is the unit, intervals are seeded bootstraps."""
+"""Tests of boxpush.judge.stats: the seed is the unit, intervals are seeded bootstraps."""
 
 import numpy as np
 import pandas as pd
 
 from boxpush import figures as F
-from boxpush.study import stats
+from boxpush.judge import stats
 
 
 def test_figures_reexports_the_statistics():

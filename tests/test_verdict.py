@@ -1,11 +1,12 @@
-"""Tests of boxpush.study.verdict: rules that can abstain, judged against the zero-table baseline."""
+"""Tests of boxpush.judge.verdict: rules that can abstain, judged against the zero-table baseline."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from boxpush import figures as F
-from boxpush.study import verdict as V
+from boxpush.judge import verdict as V
+from boxpush.judge.effects import normalise
 
 
 @pytest.mark.parametrize("ci, expected", [
@@ -15,8 +16,8 @@ from boxpush.study import verdict as V
     ((-0.1, 0.6), "inconclusive"),     # covers both no effect and the claimed effect
 ])
 def test_judge_improvement_regions(ci, expected):
-    """The four outcomes of an improvement claim with margin 0.4 follow the interval."""
-    assert V.judge_improvement(sum(ci) / 2, *ci, 0.4) == expected
+    """The four outcomes of version 1's improvement claim with margin 0.4 follow the interval."""
+    assert V.improvement_v1({"estimate": sum(ci) / 2, "ci_low": ci[0], "ci_high": ci[1], "bound": ""}, 0.4) == expected
 
 
 @pytest.mark.parametrize("ci, expected", [
@@ -32,9 +33,10 @@ def test_judge_flat_regions(ci, expected):
 
 def test_floor_ceiling_and_missing_estimates_abstain():
     """A bound flag or a NaN interval makes every rule answer inconclusive."""
-    assert V.judge_improvement(0.9, 0.8, 1.0, 0.4, bounded=True) == "inconclusive"
+    assert V.improvement_v1({"estimate": 0.9, "ci_low": 0.8, "ci_high": 1.0, "bound": "floor"}, 0.4) == "inconclusive"
     assert V.judge_flat(0.0, -0.01, 0.01, 0.1, bounded=True) == "inconclusive"
-    assert V.judge_improvement(np.nan, np.nan, np.nan, 0.4) == "inconclusive"
+    assert V.improvement_v1({"estimate": np.nan, "ci_low": np.nan, "ci_high": np.nan, "bound": ""}, 0.4) \
+        == "inconclusive"
 
 
 def _world(single_after_success: float, seeds=8, rounds=4) -> pd.DataFrame:
@@ -52,7 +54,7 @@ def _world(single_after_success: float, seeds=8, rounds=4) -> pd.DataFrame:
                                      "steps": int(rng.integers(10, 60)) if ok else 100,
                                      "success": ok, "final_distance": 0.0 if ok else 600.0 + rng.random(),
                                      "start_distance": 690.0, "contact_steps": 10})
-    return V.normalise(pd.DataFrame(rows), 100)  # a step cap of 100
+    return normalise(pd.DataFrame(rows), 100)  # a step cap of 100
 
 
 def test_everything_at_the_step_cap_is_inconclusive_not_a_verdict():

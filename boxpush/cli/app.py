@@ -214,7 +214,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",
                        description="Judge the paper's claims in every world of the multiverse (map family x "
                        "test protocol x learning on/off x training decision; boxpush.study.multiverse) by the "
-                       "pre-registered rules of boxpush.study.verdict, from the test rounds in the results cache. "
+                       "pre-registered rules of boxpush.judge.verdict, from the test rounds in the results cache. "
                        "Prints the headline world, in how many worlds each claim is reproduced, the counts per "
                        "decision and what each verdict hinges on. Without --compute it uses the decisions "
                        "complete in the cache.")

@@ -363,9 +363,10 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
     from ..figures.multiverse import verdict_counts
     from ..io.cache import default_cache
     from ..io.tablestore import tables_dir
+    from ..judge import worlds as W
+    from ..judge.verdict import OUTCOMES
     from ..study import multiverse as M
     from ..study.schedule import Progress
-    from ..study.verdict import OUTCOMES
 
     decisions = _verdict_decisions(args)
     progress = Progress(sys.stderr, describe=M.describe_piece) if args.compute else None
@@ -382,8 +383,8 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
     if args.rules == "v2":
         return _verdict_v2(args, log, decisions, out, progress)
     judged = M.verdicts(log)
-    table = M.robustness_table(judged, args.metric)
-    head = M.headline(judged)
+    table = W.robustness_table(judged, args.metric)
+    head = W.headline(judged)
     added = args.decision and M.BASELINE not in args.decision
     print(f"{len(log):,} test rounds at {args.scale} scale; {log['seed'].nunique()} seeds; decisions: "
           + ", ".join(decisions) + (f" ({M.BASELINE!r} added: every decision is compared with it)" if added else ""))
@@ -410,8 +411,9 @@ def _verdict_v2(args, log, decisions: list[str], out: Path | None, progress) -> 
 
     from ..config import Config
     from ..figures.verdict import coprimary_table
+    from ..judge import tables as T
     from ..study import confirmatory
-    from ..study import verdict_tables as T
+    from ..study.multiverse import DECISIONS
 
     max_steps = Config().max_steps
     if not args.compute and confirmatory.missing(args.scale):
@@ -422,7 +424,7 @@ def _verdict_v2(args, log, decisions: list[str], out: Path | None, progress) -> 
         test = confirmatory.run(args.scale, workers=args.workers if args.compute else 0,
                                 scheduler=args.scheduler if args.compute else None, progress=progress)
     table = T.coprimary(test, max_steps)
-    board = T.dashboard(log, max_steps, args.metric)
+    board = T.dashboard(log, max_steps, args.metric, decisions=DECISIONS)
     print(f"version-2 rules; confirmatory: {len(test):,} test rounds on the held-out family at {args.scale} scale, "
           f"{test['seed'].nunique()} seeds x {test['map'].nunique()} maps; exploratory: {len(log):,} test rounds, "
           "decisions: " + ", ".join(decisions))

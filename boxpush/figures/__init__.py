@@ -1,8 +1,10 @@
 """The companion's figures, in one namespace for the notebooks (``from boxpush import figures as F``).
 
-The functions live by concern in `plotting` (saving, colours, helpers), `figures_learning`
-(Secs. II-III), `figures_world` (Sec. IV), `figures_results` (Figs. 5-7, sensitivity, n robots)
-and `multiverse_figures` (the verdict); this module re-exports them.
+The functions live by concern in `plotting` (saving, colours, helpers), `learning`
+(Secs. II-III), `world` (Sec. IV), `results` (Figs. 5-7, sensitivity, n robots), `multiverse`
+and `verdict` (the verdict's two versions), `mechanism` (notebook 10), `contest` (notebook 09)
+and `rendering` (frames and GIFs); this module re-exports the first four's, and the statistics
+(`boxpush.judge.stats`) and version 1's first tables (`boxpush.judge.verdict`) for the notebooks.
 
 Every function that makes a figure is pure: it takes result DataFrames (`experiments.run`,
 `train(...).trace`) or arrays and returns a `matplotlib.figure.Figure` built with the object
@@ -19,18 +21,16 @@ The worked examples of notebooks 01-03 (a 2-state MDP, the τ schedule, the clim
 pushing the box with one, two and three robots) are small library calls, computed by
 `boxpush.study.examples` and importable from here too, so that the notebooks only call and plot.
 
-The statistics are `boxpush.study.stats` and the verdict rules `boxpush.study.verdict`; their names
+The statistics are `boxpush.judge.stats` and the verdict rules `boxpush.judge.verdict`; their names
 (`bootstrap_ci`, `VerdictRules`, `verdict_table`, ...) are re-exported here for the notebooks.
 """
 
 # ruff: noqa: F401
 from __future__ import annotations
 
-from ..study.examples import CLIMBING, climbing_game, learn_tiny_mdp, push_displacements, tau_history, value_iteration
-
 # The statistics and the verdict rules live in their own modules; their names stay
 # importable from here for the notebooks.
-from ..study.stats import (
+from ..judge.stats import (
     CONFIDENCE,
     N_RESAMPLES,
     binned_rounds,
@@ -44,7 +44,7 @@ from ..study.stats import (
     summarise,
     training_drop,
 )
-from ..study.verdict import (
+from ..judge.verdict import (
     OUTCOMES,
     VerdictRules,
     claim_after_training,
@@ -57,6 +57,7 @@ from ..study.verdict import (
     sensitivity_table,
     verdict_table,
 )
+from ..study.examples import CLIMBING, climbing_game, learn_tiny_mdp, push_displacements, tau_history, value_iteration
 from .learning import boltzmann_policy, climbing_outcomes, glie_schedules, mdp_convergence, table_growth, tau_schedule
 from .plotting import (
     ALGO_COLOURS,

@@ -3,7 +3,7 @@ p and the team size n vary, and how often its joint actions were tried.
 
 Pure functions of `study.mechanism.outcomes` and `study.mechanism.tries_histogram` outputs,
 returning a `matplotlib.figure.Figure` built with the object API. Every interval is the 95%
-percentile bootstrap over seeds x maps (`study.verdict_v2.crossed_ci`).
+percentile bootstrap over seeds x maps (`judge.stats.crossed_ci`).
 """
 
 from __future__ import annotations

@@ -16,16 +16,17 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
+from ..judge.effects import normalise
+from ..judge.stats import CONFIDENCE
+from ..judge.verdict import CLAIMS, OUTCOMES, Rules
+from ..judge.verdict_v2 import summarise_crossed
 from ..study.maps import FAMILY_NAMES, test_maps
 from ..study.multiverse import DECISIONS
-from ..study.stats import CONFIDENCE
-from ..study.verdict import CLAIMS, OUTCOMES, Rules, normalise
-from ..study.verdict_v2 import summarise_crossed
 from .plotting import ALGO_COLOURS, ALGO_LABELS, figure_grid, interval_note, seeds_note, table
 
 METRIC_LABELS = {"steps_frac": "steps / step cap", "success_frac": "success rate",
                  "distance_frac": "final / start distance to the goal", "contact_frac": "share of steps in contact"}
-"""The per-round metrics of `verdict.normalise`, as the axes name them (0..1 each)."""
+"""The per-round metrics of `judge.effects.normalise`, as the axes name them (0..1 each)."""
 
 OUTCOME_COLOURS = {"reproduced": "#1b9e77", "partly": "#a6d96a", "not reproduced": "#d95f02",
                    "inconclusive": "#bdbdbd"}
@@ -73,7 +74,7 @@ def claim_margins(rules: Rules | None = None) -> dict[str, float]:
 
 
 def headline_table(head: pd.DataFrame, rules: Rules | None = None, metrics: Sequence[str] | None = None):
-    """The headline verdicts (`multiverse.headline`) at a glance: one row per claim (its name
+    """The headline verdicts (`judge.worlds.headline`) at a glance: one row per claim (its name
     and the margin it is judged against), one column per metric, each cell the verdict over
     the effect and its 95% interval (0..1 scale, positive = better; "at the floor" when both
     conditions hit the step cap), coloured by outcome (`OUTCOME_COLOURS`); the caption gives

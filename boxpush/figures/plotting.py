@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..judge.stats import CONFIDENCE, N_RESAMPLES
 from ..learners.registry import get_learner, learner_names
-from ..study.stats import CONFIDENCE, N_RESAMPLES
 
 ALGOS = ("single", "team")
 """The paper's two learners, the ones its figures compare."""
@@ -36,8 +36,8 @@ class _PerLearner(dict):
 
 
 _PALETTE = ("#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
-ALGO_LABELS = _PerLearner({"single": "single-agent Q", "team": "Team Q"},
-                          lambda a: getattr(get_learner(a), "label", "") or a)
+ALGO_LABELS = _PerLearner({}, lambda a: getattr(get_learner(a), "label", "") or a)
+"""Each learner's own `label` (the learner's class attribute: the one place a label is kept)."""
 _LATER = {"distributed": _PALETTE[0], "hysteretic": _PALETTE[1], "lenient": _PALETTE[2], "sqkf": _PALETTE[3]}
 """The later learners' colours, fixed (a new learner's name must not shift them)."""
 ALGO_COLOURS = _PerLearner({"single": "#1f77b4", "team": "#d62728", **_LATER},

@@ -1,7 +1,7 @@
 """Figures of the results (notebooks 04-08): Fig. 5, Figs. 6-7 before and after training,
 learning curves, condition comparisons, the sensitivity study and the n-robot study.
 Statistics follow one rule throughout: the unit of replication is the seed (one trained
-team), so every interval is a 95% percentile bootstrap over seeds (`boxpush.study.stats`).
+team), so every interval is a 95% percentile bootstrap over seeds (`boxpush.judge.stats`).
 
 Size (~420 lines): one short function per figure of notebooks 04-08, sharing the same
 helpers of `plotting`; split by notebook they would share nothing but imports, so they stay
@@ -17,7 +17,7 @@ import pandas as pd
 
 from ..config import Config, Map
 from ..engine.world import ACTION_NAMES
-from ..study.stats import binned_rounds, bootstrap_ci, mean_band, per_seed, training_drop
+from ..judge.stats import binned_rounds, bootstrap_ci, mean_band, per_seed, training_drop
 from .plotting import (
     ALGO_COLOURS,
     ALGO_LABELS,

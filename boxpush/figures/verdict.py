@@ -3,7 +3,7 @@ the held-out family and the specification curve of the exploratory dashboard.
 
 Pure functions of `verdict_v2.coprimary` and `verdict_v2.dashboard` outputs, returning a
 DataFrame or a `matplotlib.figure.Figure` built with the object API. Every interval is the
-95% percentile bootstrap over seeds x maps (`verdict_v2.crossed_ci`); the seeds-only interval
+95% percentile bootstrap over seeds x maps (`judge.stats.crossed_ci`); the seeds-only interval
 of version 1 is the table's labelled second column.
 """
 
@@ -12,8 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..judge.verdict_v2 import CLAIMS, OUTCOMES
 from ..study.multiverse import DECISIONS
-from ..study.verdict_v2 import CLAIMS, OUTCOMES
 from .plotting import figure_grid
 
 OUTCOME_COLOURS = {"reproduced": "#1b9e77", "smaller than claimed": "#a6d96a", "size unresolved": "#fee08b",

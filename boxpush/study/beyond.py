@@ -1,22 +1,21 @@
 """Notebook 09, the learners after the paper at their defaults: the `experiments.beyond_jobs`
-experiment's learning curves and its after-training table (random 11-obstacle scenes).
+experiment's after-training table (random 11-obstacle scenes); its learning curves are
+`figures.learning_curve` of `learners_in` the training log.
 
 The table gives success rate and steps per test round after training, one value per seed
 (its mean over test rounds) with the mean over seeds and its 95% percentile-bootstrap
-interval (`figures.bootstrap_ci`), and each learner's table memory per team
+interval (`judge.stats.bootstrap_ci`), and each learner's table memory per team
 (`Learner.table_bytes`). The contest of the tuned learners on the verdict's map families is
 `study.contest`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import pandas as pd
 
-from .. import figures as F
+from ..judge.stats import bootstrap_ci
 from ..learners import table_bytes
-from ..learners.registry import learner_names
+from ..learners.registry import get_learner, learner_names
 
 
 def learners_in(test: pd.DataFrame) -> list[str]:
@@ -32,16 +31,12 @@ def after_training(test: pd.DataFrame, n_robots: int = 3) -> pd.DataFrame:
     for algo in learners_in(test):
         d = test[test["algo"] == algo]
         per_seed = d.groupby("seed").agg(success=("success", "mean"), steps=("steps", "mean"))
-        row = {"learner": F.ALGO_LABELS[algo], "algo": algo, "seeds": len(per_seed)}
+        row = {"learner": get_learner(algo).label, "algo": algo, "seeds": len(per_seed)}
         for value in ("success", "steps"):
             v = per_seed[value].to_numpy(dtype=float)
-            lo, hi = F.bootstrap_ci(v)
+            lo, hi = bootstrap_ci(v)
             row |= {value: float(v.mean()), f"{value}_low": lo, f"{value}_high": hi}
         row["table_mb"] = table_bytes(algo, n_robots) / 2**20
         rows.append(row)
     return pd.DataFrame(rows).set_index("learner")
 
-
-def learning_curves(train: pd.DataFrame, algos: Sequence[str] | None = None, bins: int = 100) -> object:
-    """`figures.learning_curve` for every learner of the frame."""
-    return F.learning_curve(train, algos=list(algos) if algos is not None else learners_in(train), bins=bins)

@@ -14,7 +14,7 @@ exploration schedule, "the GLIE policy" (Sec. III):
 and, per reading, the paper's remedy "increase the probability of random actions" (Sec. V)
 as the GLIE power halved (R1, R3: p = 1/2; R2: p = 1/6). The paper's other remedy, "increase
 the training numbers" (3x the rounds), is judged on the exploratory families only, where
-version 1's multiverse trained it for R2 (`verdict_tables.dashboard`; docs/decisions.md).
+version 1's multiverse trained it for R2 (`judge.tables.dashboard`; docs/decisions.md).
 
 Test units (`multiverse.TestUnit`): each training's tables and, for the four baselines, zero
 tables, under the `restart` protocol (τ restarting, Team Q's GLIE from the saved visits), with

@@ -77,8 +77,8 @@ def sqkf_verdict(held: pd.DataFrame, sqkf: pd.DataFrame, max_steps: int, metrics
     with learning on and off: one row per (against, learn, metric) with the effect (SQKF
     minus the other, positive = SQKF better), its seeds x maps interval, the margin and the
     version-2 outcome (`verdict_v2.judge_claim("single better")`)."""
-    from .verdict import normalise
-    from .verdict_v2 import judge_claim
+    from ..judge.effects import normalise
+    from ..judge.verdict_v2 import judge_claim
 
     held, sqkf = normalise(held, max_steps), normalise(sqkf, max_steps)
     rows = []
@@ -305,7 +305,7 @@ def contest_table(log: pd.DataFrame) -> pd.DataFrame:
     seeds x maps (`verdict_v2.summarise_crossed`), and the learner's memory per team
     (`learner_memory` at its tuned setting). Learners in `LEARNERS` order, the held-out family
     first."""
-    from .verdict_v2 import summarise_crossed
+    from ..judge.verdict_v2 import summarise_crossed
 
     log = log.assign(learner=log["decision"].str.removeprefix("tuned "),
                      steps=log["steps"].astype(float), success=log["success"].astype(float))
@@ -325,10 +325,10 @@ def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, learn
     """The contest's answer on `family` (rule written before the contest's results): the learner
     with the highest mean success over its (seed, map) cells, and its unpaired success effect
     against every other learner (best minus other, 95% interval over seeds x maps,
-    `verdict_v2.unpaired_effect`); it is *ahead of* a learner when the interval lies above 0,
+    `judge.effects.unpaired_effect`); it is *ahead of* a learner when the interval lies above 0,
     *tied with* it otherwise."""
-    from .verdict import normalise
-    from .verdict_v2 import cell_means, unpaired_effect
+    from ..judge.effects import normalise, unpaired_effect
+    from ..judge.stats import cell_means
 
     d = normalise(log[(log["family"] == family) & (log["learn"] == learn)], max_steps)
     parts = {a.removeprefix("tuned "): g for a, g in d.groupby("decision", sort=False)}

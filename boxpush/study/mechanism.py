@@ -62,8 +62,8 @@ def judge_learning(gain: tuple[float, float, float], after: tuple[float, float, 
 def outcomes(log: pd.DataFrame) -> pd.DataFrame:
     """Per training (``decision``) of a test log with zero-table ("before") and trained
     ("after") rounds: success before and after, the gain, steps after, each with its 95%
-    seeds × maps interval (`verdict_v2.crossed_ci`), and the registered judgement."""
-    from .verdict_v2 import cell_means, crossed_ci
+    seeds × maps interval (`judge.stats.crossed_ci`), and the registered judgement."""
+    from ..judge.stats import cell_means, crossed_ci
 
     rows = []
     for decision, g in log.groupby("decision", sort=False):
@@ -297,7 +297,7 @@ def pattern_share(log: pd.DataFrame, single: str = "single", readings=("R1", "R2
     """Per Team Q reading and protocol (``learn``) of the confirmatory study's test log: the
     share of (seed, map) cells showing the whole Fig. 6-7 pattern (`PATTERN`), single-agent Q's
     seed i beside Team Q's seed i, with its seeds × maps interval."""
-    from .verdict_v2 import cell_means, crossed_ci
+    from ..judge.stats import cell_means, crossed_ci
 
     rows = []
     def steps(g, decision, after):

@@ -43,6 +43,9 @@ from ..evaluation import evaluate
 from ..io.archives import FileFormatError
 from ..io.cache import ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
+from ..judge import worlds
+from ..judge.verdict import Rules
+from ..judge.worlds import BASELINE, WORLD  # noqa: F401 - the multiverse's baseline decision and world
 from ..training import Tables, train
 from . import schedule
 from .declaration import Study, scale_of
@@ -50,7 +53,6 @@ from .executors import make_executor
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
 from .runner import run_pieces
 from .sweep import Job, record_training
-from .verdict import CLAIMS, OUTCOMES, Rules, judge_world, normalise
 
 PROTOCOL = 2
 """Version of what `run_unit` does with a unit; part of every test unit's cache key (2: the
@@ -63,10 +65,6 @@ at τ0 each test round when `tau_reset_each_round`, as by default; Team Q: GLIE 
 saved visits); floor: τ held at τ_min (Team Q as restart: its GLIE state already carries
 over); greedy: no random action (argmax, ties at random from the robot's stream for
 single-agent Q; Team Q's greedy joint action)."""
-
-BASELINE = "baseline"
-"""The decision every other one is compared with (`verdicts` takes the learners a decision does
-not concern from it); the `verdict` command always includes it."""
 
 DECISIONS = {
     # label: (algorithms it concerns, Config overrides, training rounds factor, remedy?)
@@ -397,79 +395,10 @@ def cached_decisions(scale: str = "paper", *, base: Config | None = None, cache:
     return [d for d in available_decisions(base) if d in {u.job.label for u in units} and d not in missing]
 
 
-WORLD = ("family", "protocol", "learn", "decision")
-
-
-def _claim_decisions(claim: str, decisions: dict) -> list[str]:
-    """The decisions in which a claim is judged: those that concern its algorithms (the
-    remedy claim: the remedies only; the others: every non-remedy decision)."""
-    algos = {"single improves": {"single"}, "team flat": {"team"}, "single better": {"single", "team"},
-             "team improves": {"team"}}[claim]
-    remedy = claim == "team improves"
-    return [d for d, (a, _, _, r) in decisions.items() if set(a) & algos and r == remedy]
-
-
 def verdicts(log: pd.DataFrame, rules: Rules | None = None, max_steps: int | None = None) -> pd.DataFrame:
-    """Every claim x metric judged in every world of a `run_multiverse` log. An algorithm a
-    decision does not concern is taken from the baseline of the same family and protocol."""
-    rules = rules or Rules()
-    log = normalise(log, max_steps or Config().max_steps)
-    decisions = {d: v for d, v in DECISIONS.items() if d in set(log["decision"])}
-    if decisions and BASELINE not in decisions:
-        raise ValueError(f"the multiverse log holds decisions {sorted(decisions)} but not {BASELINE!r}, which "
-                         "each of them is compared with: run it with the baseline too")
-    rows = []
-    for (fam, protocol, learn), world in log.groupby(["family", "protocol", "learn"], sort=True):
-        for claim in CLAIMS:
-            for d in _claim_decisions(claim, decisions):
-                own = DECISIONS[d][0]
-                part = pd.concat([world[(world["algo"] == a) & (world["decision"] == (d if a in own else BASELINE))]
-                                  for a in ("single", "team")], ignore_index=True)
-                out = judge_world(part, rules, claims=[claim])
-                rows.append(out.assign(family=fam, protocol=protocol, learn=bool(learn), decision=d))
-    cols = ["claim", "metric", *WORLD, "estimate", "ci_low", "ci_high", "bound", "seeds", "verdict"]
-    return pd.concat(rows, ignore_index=True)[cols]
-
-
-def _flips(g: pd.DataFrame, column: str) -> str:
-    """The world dimensions whose value alone changes `column` between two worlds that agree
-    in every other dimension, each with its count of such groups: "protocol (2 of 8: ...)"."""
-    found = []
-    for dim in WORLD:
-        rest = [d for d in WORLD if d != dim]
-        flips = g.groupby(rest)[column].agg(lambda v: int(v.nunique() > 1))
-        if flips.sum():
-            values = sorted(map(str, g[dim].unique()))
-            found.append(f"{dim} ({int(flips.sum())} of {len(flips)}: {', '.join(values)})")
-    return "; ".join(found)
-
-
-def robustness_table(judged: pd.DataFrame, metric: str = "steps") -> pd.DataFrame:
-    """Per claim, on `metric`: in how many worlds it is reproduced, partly reproduced, not
-    reproduced, inconclusive (the columns are `verdict.OUTCOMES`, the words of the verdicts
-    themselves), out of how many; the world dimensions it hinges on: a dimension whose value
-    alone flips "reproduced" between two worlds that agree in every other dimension (with the
-    number of such flipping groups); and, in the same way, the dimensions the verdict moves
-    with (any change of outcome, e.g. partly to inconclusive), which says what a claim that is
-    never reproduced depends on."""
-    rows = []
-    for claim, g in judged[judged["metric"] == metric].groupby("claim", sort=False):
-        counts = g["verdict"].value_counts()
-        g = g.assign(reproduced=g["verdict"] == "reproduced")
-        hinges = _flips(g, "reproduced") or ("nothing: reproduced in every world" if g["reproduced"].all()
-                                             else "nothing: reproduced in no world")
-        rows.append({"claim": claim, "paper": CLAIMS[claim], **{o: int(counts.get(o, 0)) for o in OUTCOMES},
-                     "worlds": len(g), "hinges on": hinges, "verdict moves with": _flips(g, "verdict") or "nothing"})
-    return pd.DataFrame(rows)
-
-
-def headline(judged: pd.DataFrame, rules: Rules | None = None) -> pd.DataFrame:
-    """The verdict of every claim in the pre-registered headline world (`verdict.Rules`:
-    family, protocol, learning; baseline decisions), on every metric."""
-    rules = rules or Rules()
-    w = judged[(judged["family"] == rules.headline_family) & (judged["protocol"] == rules.headline_protocol)
-               & (judged["learn"] == rules.headline_learn) & (judged["decision"] == BASELINE)]
-    return w.reset_index(drop=True)
+    """Every claim x metric judged in every world of a `run_multiverse` log by version 1's rules
+    (`judge.worlds.verdicts` over `DECISIONS`)."""
+    return worlds.verdicts(log, DECISIONS, rules, max_steps)
 
 
 def _missing(scale: str, cache: ResultCache) -> list[str]:

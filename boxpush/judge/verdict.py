@@ -47,15 +47,12 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .stats import CONFIDENCE, bootstrap_ci, bootstrap_diff_ci, per_seed, relative_drop, seed_means, training_drop
+from .effects import judge_improvement, paired_effect, unpaired_effect
+from .stats import CONFIDENCE, bootstrap_ci, bootstrap_diff_ci, per_seed, relative_drop, training_drop
 
 OUTCOMES = ("reproduced", "partly", "not reproduced", "inconclusive")
 METRICS = ("steps", "success", "distance", "contact")
 JUDGED = ("steps", "success", "distance")
-SIGN = {"steps": -1.0, "success": +1.0, "distance": -1.0}
-"""+1 where more is better, -1 where less is better: effect = SIGN·(after - before)."""
-
-
 @dataclass(frozen=True)
 class Rules:
     """The pre-registered thresholds of the verdict (issue 9). Scales are the metrics' 0..1
@@ -96,21 +93,12 @@ class Rules:
     """Robots go on learning in test rounds, as the paper's robots always do."""
 
 
-def judge_improvement(estimate: float, low: float, high: float, margin: float, bounded: bool = False) -> str:
-    """A claim that an effect is positive and at least `margin`:
-    inconclusive at a floor/ceiling or without an estimate; reproduced when low >= margin;
-    partly when 0 < low < margin (real, size not established); not reproduced when high <
-    margin and low <= 0 (the claimed size excluded, no improvement shown); inconclusive when
-    the interval covers both 0 and the margin."""
-    if bounded or not (np.isfinite(estimate) and np.isfinite(low) and np.isfinite(high)):
+def improvement_v1(effect: dict, margin: float) -> str:
+    """Version 1's verdict on an improvement of at least `margin` (`effects.judge_improvement`,
+    one "partly"): inconclusive at a floor/ceiling or without an estimate."""
+    if effect["bound"] or not np.isfinite(effect["estimate"]):
         return "inconclusive"
-    if low >= margin:
-        return "reproduced"
-    if low > 0:
-        return "partly"
-    if high < margin:
-        return "not reproduced"
-    return "inconclusive"
+    return judge_improvement(effect["ci_low"], effect["ci_high"], margin, one_partly=True)
 
 
 def judge_flat(estimate: float, low: float, high: float, margin: float, bounded: bool = False) -> str:
@@ -127,56 +115,6 @@ def judge_flat(estimate: float, low: float, high: float, margin: float, bounded:
     return "inconclusive"
 
 
-def normalise(test: pd.DataFrame, max_steps: int) -> pd.DataFrame:
-    """Add the metric columns (module docstring) to a test log with columns steps, success,
-    final_distance, start_distance and contact_steps."""
-    out = test.copy()
-    out["steps_frac"] = out["steps"] / max_steps
-    out["success_frac"] = out["success"].astype(float)
-    out["distance_frac"] = out["final_distance"] / out["start_distance"]
-    out["contact_frac"] = out["contact_steps"] / out["steps"]
-    return out
-
-
-def _col(metric: str) -> str:
-    return f"{metric}_frac"
-
-
-def bounded(a: pd.DataFrame, b: pd.DataFrame, metric: str, share: float) -> str:
-    """"floor", "ceiling" or "" for `metric` compared between the rounds a and b."""
-    fail_a, fail_b = 1 - a["success"].astype(float).mean(), 1 - b["success"].astype(float).mean()
-    if metric in ("steps", "success") and fail_a > share and fail_b > share:
-        return "floor"
-    if metric in ("success", "distance") and 1 - fail_a > share and 1 - fail_b > share:
-        return "ceiling"
-    return ""
-
-
-def paired_effect(before: pd.DataFrame, after: pd.DataFrame, metric: str, rules: Rules) -> dict:
-    """Per seed SIGN·(after - before) of `metric`, its mean, interval and bound flag."""
-    c = _col(metric)
-    b = seed_means(before, [c]).set_index("seed")[c]
-    a = seed_means(after, [c]).set_index("seed")[c]
-    common = b.index.intersection(a.index)
-    d = SIGN[metric] * (a[common] - b[common]).to_numpy(dtype=float)
-    lo, hi = bootstrap_ci(d, confidence=rules.confidence)
-    return {"estimate": float(d.mean()) if len(d) else math.nan, "ci_low": lo, "ci_high": hi,
-            "bound": bounded(before, after, metric, rules.bound_share), "seeds": len(d)}
-
-
-def unpaired_effect(better: pd.DataFrame, worse: pd.DataFrame, metric: str, rules: Rules) -> dict:
-    """SIGN·(better - worse) of per-seed means of `metric`, for independent seeds."""
-    c = _col(metric)
-    x = seed_means(better, [c])[c].to_numpy(dtype=float)
-    y = seed_means(worse, [c])[c].to_numpy(dtype=float)
-    if SIGN[metric] < 0:
-        x, y = y, x
-    lo, hi = bootstrap_diff_ci(x, y, confidence=rules.confidence)
-    est = float(x.mean() - y.mean()) if len(x) and len(y) else math.nan
-    return {"estimate": est, "ci_low": lo, "ci_high": hi,
-            "bound": bounded(better, worse, metric, rules.bound_share), "seeds": min(len(x), len(y))}
-
-
 CLAIMS = {
     "single improves": "Single-agent Q improves with training (Fig. 6: ~5,000 -> ~1,000 steps)",
     "team flat": "Team Q does not improve with training (Fig. 7: near 5,000 before and after)",
@@ -184,6 +122,11 @@ CLAIMS = {
     "team improves": "A remedy of Sec. V makes Team Q improve (more exploration; more training)",
 }
 """The test claims of Secs. V-VI judged in every world, and the remedy question of Sec. V."""
+
+
+def _seeds(rules: Rules) -> dict:
+    """Version 1's design of an effect (`effects.paired_effect`), with its rules' thresholds."""
+    return {"design": "seeds", "confidence": rules.confidence, "bound_share": rules.bound_share}
 
 
 def judge_world(test: pd.DataFrame, rules: Rules = Rules(), claims: Sequence[str] = ("single improves",
@@ -196,17 +139,18 @@ def judge_world(test: pd.DataFrame, rules: Rules = Rules(), claims: Sequence[str
         for metric in metrics:
             if claim == "single better":
                 after = test[test["after"]]
-                e = unpaired_effect(after[after["algo"] == "single"], after[after["algo"] == "team"], metric, rules)
-                v = judge_improvement(e["estimate"], e["ci_low"], e["ci_high"], rules.better_margin, bool(e["bound"]))
+                e = unpaired_effect(after[after["algo"] == "single"], after[after["algo"] == "team"], metric,
+                                    **_seeds(rules))
+                v = improvement_v1(e, rules.better_margin)
             else:
                 algo = "single" if claim == "single improves" else "team"
                 part = test[test["algo"] == algo]
-                e = paired_effect(part[~part["after"]], part[part["after"]], metric, rules)
+                e = paired_effect(part[~part["after"]], part[part["after"]], metric, **_seeds(rules))
                 if claim == "team flat":
                     v = judge_flat(e["estimate"], e["ci_low"], e["ci_high"], rules.flat_margin, bool(e["bound"]))
                 else:
                     margin = rules.improve_margin if claim == "single improves" else rules.flat_margin
-                    v = judge_improvement(e["estimate"], e["ci_low"], e["ci_high"], margin, bool(e["bound"]))
+                    v = improvement_v1(e, margin)
             rows.append({"claim": claim, "metric": metric, **e, "verdict": v})
     return pd.DataFrame(rows)
 
@@ -214,7 +158,6 @@ def judge_world(test: pd.DataFrame, rules: Rules = Rules(), claims: Sequence[str
 # --------------------------------------------------------------------------- notebooks 07-08 (until rewritten)
 
 _ALGOS = ("single", "team")  # the paper's two algorithms, which its claims are about
-_LABELS = {"single": "single-agent Q", "team": "Team Q"}
 
 
 @dataclass(frozen=True)
@@ -338,6 +281,8 @@ def verdict_table(test: pd.DataFrame, fig5: pd.DataFrame, rules: VerdictRules = 
         Columns claim, paper, measured, rule, verdict, estimate, ci_low, ci_high (the numbers
         behind the verdict; for two-algorithm claims, those of the weaker algorithm).
     """
+    from ..learners.registry import get_learner
+
     rows = []
 
     def per_algo(values: dict[str, np.ndarray], judge, threshold, fmt) -> dict:
@@ -346,7 +291,7 @@ def verdict_table(test: pd.DataFrame, fig5: pd.DataFrame, rules: VerdictRules = 
             est, (lo, hi) = _mean_ci(values.get(algo, []))
             v = judge(est, lo, hi, threshold)
             verdicts.append(v)
-            parts.append(f"{_LABELS[algo]} {fmt(est, lo, hi)} -> {v}")
+            parts.append(f"{get_learner(algo).label} {fmt(est, lo, hi)} -> {v}")
             if worst is None or OUTCOMES.index(v) > OUTCOMES.index(worst[3]):
                 worst = (est, lo, hi, v)
         return {"estimate": worst[0], "ci_low": worst[1], "ci_high": worst[2], "measured": "; ".join(parts),

@@ -5,9 +5,13 @@ grid (`judge_grid`, `dashboard`, `outcome_counts`, `versions_side_by_side`), all
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import pandas as pd
 
+from .effects import normalise
 from .verdict_v2 import CLAIMS, OUTCOMES, judge_claim
+from .worlds import BASELINE, WORLD
 
 # --------------------------------------------------------------------------- the co-primary table
 
@@ -35,7 +39,6 @@ def coprimary(log: pd.DataFrame, max_steps: int, metrics: tuple[str, ...] = ("st
     C3 and C4 (the remedy against the reading's own training); and, not co-primary, "3x
     training" against R2 where the log holds an "R2 3x" training. One row per comparison
     (and per metric of `metrics` for C1, C3, C4)."""
-    from .verdict import normalise
 
     log = normalise(log, max_steps)
     rows = []
@@ -77,14 +80,13 @@ def _fingerprint(parts: dict[str, pd.DataFrame], claim: str) -> str:
     return h.hexdigest()
 
 
-def dashboard(log: pd.DataFrame, max_steps: int, metric: str = "steps") -> pd.DataFrame:
+def dashboard(log: pd.DataFrame, max_steps: int, metric: str = "steps", *, decisions: Mapping[str, tuple]
+              ) -> pd.DataFrame:
     """Every claim judged by the version-2 rules in every *distinct* world of a version-1
     multiverse log (`multiverse.run_multiverse`): `judge_grid`, then worlds whose test rounds
     for the claim are identical merged (column ``worlds``: how many grid worlds it stands for,
     ``same as`` the others)."""
-    from .multiverse import WORLD
-
-    grid = judge_grid(log, max_steps, metric)
+    grid = judge_grid(log, max_steps, metric, decisions=decisions)
     out = []
     for _, g in grid.groupby(["claim", "key"], sort=False):
         first = g.iloc[0].to_dict()
@@ -94,17 +96,15 @@ def dashboard(log: pd.DataFrame, max_steps: int, metric: str = "steps") -> pd.Da
     return pd.DataFrame(out).drop(columns="key").reset_index(drop=True)
 
 
-def judge_grid(log: pd.DataFrame, max_steps: int, metric: str = "steps") -> pd.DataFrame:
+def judge_grid(log: pd.DataFrame, max_steps: int, metric: str = "steps", *, decisions: Mapping[str, tuple]
+               ) -> pd.DataFrame:
     """Every claim judged by the version-2 rules in every world of the version-1 grid (family,
     protocol, learning, decision), identical worlds not merged; column ``key`` is the digest of
     the rounds the claim reads. C4 compares each remedy with baseline-trained Team Q of the
     same family, protocol and learning. An algorithm a decision does not concern comes from
-    the baseline."""
-    from .multiverse import BASELINE, DECISIONS
-    from .verdict import normalise
-
+    the baseline. `decisions`: the grid's training decisions (`multiverse.DECISIONS`)."""
     log = normalise(log, max_steps)
-    present = {d: v for d, v in DECISIONS.items() if d in set(log["decision"])}
+    present = {d: v for d, v in decisions.items() if d in set(log["decision"])}
     rows = []
     for (fam, protocol, learn), world in log.groupby(["family", "protocol", "learn"], sort=True):
         for d, (algos, _, _, remedy) in present.items():
@@ -132,8 +132,6 @@ def versions_side_by_side(judged_v1: pd.DataFrame, grid: pd.DataFrame, metric: s
     """Per claim, how the verdicts of the grid's worlds move from version 1
     (`multiverse.verdicts`) to version 2 (`judge_grid`) on `metric`: one row per (claim,
     v1 verdict, v2 verdict) with its number of worlds."""
-    from .multiverse import WORLD
-
     v1 = judged_v1[judged_v1["metric"] == metric][["claim", *WORLD, "verdict"]]
     both = v1.merge(grid[["claim", *WORLD, "verdict"]], on=["claim", *WORLD], suffixes=(" v1", " v2"))
     return both.groupby(["claim", "verdict v1", "verdict v2"], sort=False).size().rename("worlds").reset_index()

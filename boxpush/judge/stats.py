@@ -190,3 +190,82 @@ def summarise(df: pd.DataFrame, values: Sequence[str], by: Sequence[str] = (), *
             row |= {v: float(np.nanmean(x)) if len(x) else math.nan, f"{v}_low": lo, f"{v}_high": hi}
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def cell_means(test: pd.DataFrame, column: str, seeds=None, maps=None) -> np.ndarray:
+    """The seeds × maps matrix of the mean of `column` over each (seed, map)'s test rounds
+    (NaN where a seed has no round on a map); rows and columns in the order of `seeds` and
+    `maps` (default: sorted)."""
+    means = test.groupby(["seed", "map"])[column].mean().unstack("map")
+    seeds = sorted(means.index) if seeds is None else list(seeds)
+    maps = sorted(means.columns) if maps is None else list(maps)
+    return means.reindex(index=seeds, columns=maps).to_numpy(dtype=float)
+
+
+def _weights(rng: np.random.Generator, n: int, draws: int) -> np.ndarray:
+    """How often each of n items is drawn in each of `draws` resamples of n with replacement."""
+    return rng.multinomial(n, np.full(n, 1.0 / n), size=draws).astype(float)
+
+
+def _weighted_means(x: np.ndarray, w: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Per resample, the mean of the present cells of x (S, M) with seed weights w (B, S) and
+    map weights v (B, M)."""
+    present = ~np.isnan(x)
+    num = np.einsum("bs,sm,bm->b", w, np.where(present, x, 0.0), v)
+    den = np.einsum("bs,sm,bm->b", w, present.astype(float), v)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return num / den
+
+
+def crossed_ci(x, y=None, *, paired: bool = True, confidence: float = CONFIDENCE,
+               n_resamples: int = N_RESAMPLES, seed: int = 0) -> tuple[float, float, float]:
+    """Estimate and percentile bootstrap interval over seeds × maps.
+
+    Parameters
+    ----------
+    x : array_like, shape (S, M)
+        Per-(seed, map) means (`cell_means`); NaN marks a missing cell.
+    y : array_like, optional
+        None: the interval of the mean of x. Paired (`paired=True`, same shape as x): of the
+        mean of x − y per cell, both sharing each resample's seeds and maps (trained vs zero
+        tables; a remedy vs the baseline training). Unpaired (shape (S2, M)): of mean(x) −
+        mean(y), seeds resampled separately for each, maps jointly (two learners trained
+        independently, tested on the same maps).
+    confidence, n_resamples, seed
+        Coverage, resamples, the resampling generator's seed (same data, same interval).
+
+    Returns
+    -------
+    (estimate, low, high); NaN when fewer than two seeds or no map remain.
+
+    Examples
+    --------
+    >>> est, lo, hi = crossed_ci([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
+    >>> round(est, 2), lo <= est <= hi
+    (3.5, True)
+    """
+    x = np.asarray(x, dtype=float)
+    if y is not None and paired:
+        y = np.asarray(y, dtype=float)
+        if y.shape != x.shape:
+            raise ValueError(f"paired cells differ in shape: {x.shape} and {y.shape}")
+        x, y = x - y, None
+    if x.ndim != 2 or x.shape[0] < 2 or x.shape[1] < 1 or np.isnan(x).all():
+        return (math.nan, math.nan, math.nan)
+    rng = np.random.default_rng(seed)
+    s, m = x.shape
+    v = _weights(rng, m, n_resamples)
+    w = _weights(rng, s, n_resamples)
+    ones_s, ones_m = np.ones((1, s)), np.ones((1, m))
+    estimate = float(_weighted_means(x, ones_s, ones_m)[0])
+    stats = _weighted_means(x, w, v)
+    if y is not None:
+        y = np.asarray(y, dtype=float)
+        if y.ndim != 2 or y.shape[1] != m or y.shape[0] < 2 or np.isnan(y).all():
+            return (math.nan, math.nan, math.nan)
+        estimate -= float(_weighted_means(y, np.ones((1, y.shape[0])), ones_m)[0])
+        stats = stats - _weighted_means(y, _weights(rng, y.shape[0], n_resamples), v)
+    stats = stats[np.isfinite(stats)]
+    alpha = (1 - confidence) / 2
+    low, high = np.quantile(stats, [alpha, 1 - alpha])
+    return (estimate, float(low), float(high))
