@@ -4,7 +4,7 @@ One invented map (``fig6``) cannot carry the verdict: it is one point in a space
 The families below are drawn by `generate_families`, a pure function of `FAMILY_SEED` and a
 `Config` (arena, box, goal tolerance, training radii), and written to
 ``data/maps/families/<family>.json``. They were committed before any result was computed
-on them, so the git history is the pre-registration; `tests/test_maps.py` regenerates them
+on them, so the git history is the pre-registration; `tests/study/test_maps.py` regenerates them
 and checks the committed files are byte-identical, so they cannot drift.
 
 Families (`test_maps()` returns them by name, each a list of `Map`):

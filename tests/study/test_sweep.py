@@ -226,7 +226,7 @@ def test_make_reproduce_hands_its_scheduler_to_the_companion():
     from pathlib import Path
 
     assert shutil.which("make"), "make is needed: the README's test command is `make test`"
-    top = Path(__file__).resolve().parent.parent
+    top = Path(__file__).resolve().parents[2]
     r = subprocess.run(["make", "-n", "-B", "reproduce", "SCHEDULER=tcp://10.0.0.7:8786"], cwd=top,
                        capture_output=True, text=True, timeout=HANG)
     assert r.returncode == 0, r.stderr
