@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+from .runner import describe_piece
 from .schedule import Progress
 
 RULES = ("longest first", "plan order", "in process")
@@ -30,8 +31,6 @@ def scale_of(scales: Mapping[str, dict], scale: str) -> dict:
 
 def named_progress(stream, what: str) -> Progress:
     """A `Progress` printing to `stream` whose piece lines start with `what`."""
-    from .multiverse import describe_piece
-
     return Progress(stream, describe=lambda piece: f"{what} {describe_piece(piece)}")
 
 

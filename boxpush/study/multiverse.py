@@ -51,7 +51,7 @@ from . import schedule
 from .declaration import Study, scale_of
 from .executors import make_executor
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
-from .runner import run_pieces
+from .runner import describe_piece, run_pieces
 from .sweep import Job, record_training
 
 PROTOCOL = 2
@@ -276,16 +276,6 @@ def piece_cost(piece: tuple, base: Config | None = None, steps: schedule.StepsPe
     return schedule.world_step_seconds(item.job.algo, config.n_robots,
                                        worlds * schedule.TEST_STEP_FRACTION * config.max_steps,
                                        min(UNIT_BATCH, worlds))
-
-
-def describe_piece(piece: tuple) -> str:
-    """One line's name of a piece: "train team 3x training (10 seeds x 30000 rounds)" or
-    "test single baseline random11 restart learn=True after"."""
-    kind, item = piece
-    if kind == "train":
-        return f"train {item.algo} {item.label} ({len(item.seeds)} seeds x {item.rounds} rounds)"
-    return (f"test {item.job.algo} {item.job.label} {item.family} {item.protocol} learn={item.learn} "
-            f"{'after' if item.after else 'before'}")
 
 
 def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: Sequence[int] | None = None,

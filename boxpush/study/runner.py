@@ -48,6 +48,16 @@ def timed(fn: Callable, *args):
     return out, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
 
 
+def describe_piece(piece: tuple) -> str:
+    """One line's name of a piece: "train team 3x training (10 seeds x 30000 rounds)" or
+    "test single baseline random11 restart learn=True after"."""
+    kind, item = piece
+    if kind == "train":
+        return f"train {item.algo} {item.label} ({len(item.seeds)} seeds x {item.rounds} rounds)"
+    return (f"test {item.job.algo} {item.job.label} {item.family} {item.protocol} learn={item.learn} "
+            f"{'after' if item.after else 'before'}")
+
+
 def run_pieces(pieces: Sequence, work: Callable[[object], tuple], store: Callable[[object, object], None], *,
                pool: Pool | None, waits_for: Callable[[object], Hashable | None] = lambda piece: None,
                gives: Callable[[object], Hashable | None] = lambda piece: None,
