@@ -1,12 +1,13 @@
-"""The multiverse (issue 9): every claim of Secs. V-VI judged in every world that could flip it.
+"""The multiverse: every claim of Secs. V-VI judged in every world that could flip it.
 
 A *world* is a map family (`maps.test_maps`) x a test protocol (`PROTOCOLS`) x
 learning on/off in test rounds x a training *decision* (`DECISIONS`: the baseline, τ never
 restarting, GLIE c/n(s), Team Q's random common tie-break, l = 30, and the paper's two
 remedies for Team Q, more exploration and 3x the training rounds). In each world the test
 rounds of the trained teams are judged against the zero-table "before" baseline tested in
-the same world (`verdict.judge_world`), and `robustness_table` says per claim in how many
-worlds it holds and which decisions it hinges on.
+the same world (`verdicts`, version 1's rules: `judge.worlds`), and
+`judge.worlds.robustness_table` says per claim in how many worlds it holds and which
+decisions it hinges on.
 
 The work is two kinds of units:
 
@@ -21,10 +22,10 @@ The work is two kinds of units:
 `run_multiverse(scale)` computes what is missing (processes of all cores, or in-process
 with ``workers=0``) and returns one test log over every world.
 
-Size (~480 lines): the plan of the grid (decisions, protocols, test units), the runner of
-its pieces (`run_plan`, shared with `confirmatory`) and version 1's judging of the grid read
-the same `DECISIONS`, `PROTOCOLS` and `WORLD`; version 1's judging stays as it was so that
-its verdicts stay reproducible.
+Size (~400 lines): the plan of the grid (decisions, protocols, test units) and `run_plan`,
+which hands the pieces of this study and of every other test-unit study (`confirmatory`,
+`why`, `contest`) to the one runner (`runner.run_pieces`), with their cache keys and logs.
+`STUDY` declares it.
 """
 
 from __future__ import annotations
