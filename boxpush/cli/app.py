@@ -206,12 +206,15 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     st.add_argument("--no-multiverse", action="store_true",
                     help="skip the pre-registered multiverse of map families x test protocols x decisions that "
                     "notebooks 05-08 read (boxpush.study.multiverse; the longest part at paper scale)")
+    st.add_argument("--phases", nargs="+", metavar="STUDY", default=None,
+                    help="compute only these studies of boxpush.study.companion.STUDIES, in its order "
+                    "(a name that is not one is refused, naming them)")
     st.set_defaults(func=_command("cli.runs", "cmd_study"))
 
     v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",
                        description="Judge the paper's claims in every world of the multiverse (map family x "
                        "test protocol x learning on/off x training decision; boxpush.study.multiverse) by the "
-                       "pre-registered rules of boxpush.study.verdict, from the test rounds in the results cache. "
+                       "pre-registered rules of boxpush.judge.verdict, from the test rounds in the results cache. "
                        "Prints the headline world, in how many worlds each claim is reproduced, the counts per "
                        "decision and what each verdict hinges on. Without --compute it uses the decisions "
                        "complete in the cache.")

@@ -19,6 +19,7 @@ from ..config import Config
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import TableStore
 from . import confirmatory
+from .declaration import Study
 from .maps import HELDOUT
 from .multiverse import TestUnit, run_plan, unit_schema
 from .sweep import Job
@@ -76,8 +77,8 @@ def sqkf_verdict(held: pd.DataFrame, sqkf: pd.DataFrame, max_steps: int, metrics
     with learning on and off: one row per (against, learn, metric) with the effect (SQKF
     minus the other, positive = SQKF better), its seeds x maps interval, the margin and the
     version-2 outcome (`verdict_v2.judge_claim("single better")`)."""
-    from .verdict import normalise
-    from .verdict_v2 import judge_claim
+    from ..judge.effects import normalise
+    from ..judge.verdict_v2 import judge_claim
 
     held, sqkf = normalise(held, max_steps), normalise(sqkf, max_steps)
     rows = []
@@ -304,7 +305,7 @@ def contest_table(log: pd.DataFrame) -> pd.DataFrame:
     seeds x maps (`verdict_v2.summarise_crossed`), and the learner's memory per team
     (`learner_memory` at its tuned setting). Learners in `LEARNERS` order, the held-out family
     first."""
-    from .verdict_v2 import summarise_crossed
+    from ..judge.verdict_v2 import summarise_crossed
 
     log = log.assign(learner=log["decision"].str.removeprefix("tuned "),
                      steps=log["steps"].astype(float), success=log["success"].astype(float))
@@ -324,10 +325,10 @@ def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, learn
     """The contest's answer on `family` (rule written before the contest's results): the learner
     with the highest mean success over its (seed, map) cells, and its unpaired success effect
     against every other learner (best minus other, 95% interval over seeds x maps,
-    `verdict_v2.unpaired_effect`); it is *ahead of* a learner when the interval lies above 0,
+    `judge.effects.unpaired_effect`); it is *ahead of* a learner when the interval lies above 0,
     *tied with* it otherwise."""
-    from .verdict import normalise
-    from .verdict_v2 import cell_means, unpaired_effect
+    from ..judge.effects import normalise, unpaired_effect
+    from ..judge.stats import cell_means
 
     d = normalise(log[(log["family"] == family) & (log["learn"] == learn)], max_steps)
     parts = {a.removeprefix("tuned "): g for a, g in d.groupby("decision", sort=False)}
@@ -341,3 +342,26 @@ def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, learn
         rows.append({"best": best, "against": other, "estimate": e["estimate"], "ci_low": e["ci_low"],
                      "ci_high": e["ci_high"], "ahead": bool(e["ci_low"] > 0)})
     return pd.DataFrame(rows)
+
+
+def _describe(prefix: str, units) -> list[str]:
+    from .multiverse import describe_piece
+
+    return [f"{prefix} {describe_piece(('test', u))} unit" for u in units]
+
+
+SQKF_VERDICT = Study("SQKF verdict", confirmatory.SCALES, run_sqkf,
+                     lambda scale, cache: _describe("the SQKF verdict's", missing(scale, cache=cache)),
+                     lambda scale, base=None, cache=None: {"SQKF verdict": sqkf_plan(scale)}, run_sqkf, what="SQKF")
+"""SQKF at its defaults on the held-out family, for its verdict."""
+
+TUNING = Study("tuning", TUNE_SCALES, run_tuning,
+               lambda scale, cache: [f"the contest's tuning trial {u.job.label!r}"
+                                     for u in tuning_missing(scale, cache=cache)],
+               lambda scale, base=None, cache=None: {"tuning": tuning_plan(scale)}, run_tuning, what="tuning")
+"""The tuning trials of every learner on the validation family."""
+
+CONTEST = Study("contest", confirmatory.SCALES, run_contest,
+                lambda scale, cache: _describe("the contest's", contest_missing(scale, cache=cache)),
+                lambda scale, base=None, cache=None: {"contest": contest_plan(scale)}, run_contest, what="contest")
+"""The contest of the tuned learners on every family."""

@@ -1,12 +1,13 @@
-"""The multiverse (issue 9): every claim of Secs. V-VI judged in every world that could flip it.
+"""The multiverse: every claim of Secs. V-VI judged in every world that could flip it.
 
 A *world* is a map family (`maps.test_maps`) x a test protocol (`PROTOCOLS`) x
 learning on/off in test rounds x a training *decision* (`DECISIONS`: the baseline, τ never
 restarting, GLIE c/n(s), Team Q's random common tie-break, l = 30, and the paper's two
 remedies for Team Q, more exploration and 3x the training rounds). In each world the test
 rounds of the trained teams are judged against the zero-table "before" baseline tested in
-the same world (`verdict.judge_world`), and `robustness_table` says per claim in how many
-worlds it holds and which decisions it hinges on.
+the same world (`verdicts`, version 1's rules: `judge.worlds`), and
+`judge.worlds.robustness_table` says per claim in how many worlds it holds and which
+decisions it hinges on.
 
 The work is two kinds of units:
 
@@ -21,20 +22,18 @@ The work is two kinds of units:
 `run_multiverse(scale)` computes what is missing (processes of all cores, or in-process
 with ``workers=0``) and returns one test log over every world.
 
-Size (~480 lines): the plan of the grid (decisions, protocols, test units), the runner of
-its pieces (`run_plan`, shared with `confirmatory`) and version 1's judging of the grid read
-the same `DECISIONS`, `PROTOCOLS` and `WORLD`; version 1's judging stays as it was so that
-its verdicts stay reproducible.
+Size (~400 lines): the plan of the grid (decisions, protocols, test units) and `run_plan`,
+which hands the pieces of this study and of every other test-unit study (`confirmatory`,
+`why`, `contest`) to the one runner (`runner.run_pieces`), with their cache keys and logs.
+`STUDY` declares it.
 """
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import dataclasses
 import functools
 import hashlib
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -46,12 +45,16 @@ from ..io.archives import FileFormatError
 from ..io.cache import ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
 from ..learners.registry import field_names
+from ..judge import worlds
+from ..judge.verdict import Rules
+from ..judge.worlds import BASELINE, WORLD  # noqa: F401 - the multiverse's baseline decision and world
 from ..training import Tables, train
 from . import schedule
+from .declaration import Study, scale_of
 from .executors import make_executor
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
+from .runner import describe_piece, run_pieces
 from .sweep import Job, record_training
-from .verdict import CLAIMS, OUTCOMES, Rules, judge_world, normalise
 
 PROTOCOL = 2
 """Version of what `run_unit` does with a unit; part of every test unit's cache key (2: the
@@ -64,10 +67,6 @@ at τ0 each test round when `tau_reset_each_round`, as by default; Team Q: GLIE 
 saved visits); floor: τ held at τ_min (Team Q as restart: its GLIE state already carries
 over); greedy: no random action (argmax, ties at random from the robot's stream for
 single-agent Q; Team Q's greedy joint action)."""
-
-BASELINE = "baseline"
-"""The decision every other one is compared with (`verdicts` takes the learners a decision does
-not concern from it); the `verdict` command always includes it."""
 
 DECISIONS = {
     # label: (algorithms it concerns, Config overrides, training rounds factor, remedy?)
@@ -105,9 +104,7 @@ def available_decisions(config: Config | None = None) -> dict[str, tuple]:
 
 
 def _scale(scale: str) -> dict:
-    if scale not in SCALES:
-        raise ValueError(f"scale {scale!r} is unknown: choose one of {sorted(SCALES)}")
-    return SCALES[scale]
+    return scale_of(SCALES, scale)
 
 
 def training_job(algo: str, decision: str, scale: str = "paper", seeds: Sequence[int] | None = None) -> Job:
@@ -268,13 +265,6 @@ def _test_worker(unit: TestUnit, base: Config | None, folder: str, cache_folder:
     return run_unit(unit, tables, base)
 
 
-def _timed(fn, *args):
-    """fn(*args) and its timing (worker, start, end), for `schedule.Progress`."""
-    start = time.time()
-    out = fn(*args)
-    return out, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
-
-
 def piece_cost(piece: tuple, base: Config | None = None, steps: schedule.StepsPerRound | None = None) -> float:
     """Estimated seconds of one core for a piece of the multiverse: ("train", job) as
     `schedule.job_cost` says; ("test", unit): its rounds at `schedule.TEST_STEP_FRACTION` of
@@ -288,16 +278,6 @@ def piece_cost(piece: tuple, base: Config | None = None, steps: schedule.StepsPe
     return schedule.world_step_seconds(item.job.algo, config.n_robots,
                                        worlds * schedule.TEST_STEP_FRACTION * config.max_steps,
                                        min(UNIT_BATCH, worlds))
-
-
-def describe_piece(piece: tuple) -> str:
-    """One line's name of a piece: "train team 3x training (10 seeds x 30000 rounds)" or
-    "test single baseline random11 restart learn=True after"."""
-    kind, item = piece
-    if kind == "train":
-        return f"train {item.algo} {item.label} ({len(item.seeds)} seeds x {item.rounds} rounds)"
-    return (f"test {item.job.algo} {item.job.label} {item.family} {item.protocol} learn={item.learn} "
-            f"{'after' if item.after else 'before'}")
 
 
 def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: Sequence[int] | None = None,
@@ -352,38 +332,30 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
         pieces = [("train", j) for j in jobs] + [("test", u) for u in owner.values()]
         costs = {p: piece_cost(p, base, steps) for p in pieces}
         progress.plan(pieces, work, costs, slots, what="pieces", order="decision by decision")
-    running: dict = {}
+
+    def run(piece: tuple) -> tuple:
+        return (_train_worker if piece[0] == "train" else _test_worker), (piece[1], base, *folders)
+
+    def store_piece(piece: tuple, out) -> None:
+        kind, item = piece
+        if kind == "test":
+            cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
+
+    def report(piece: tuple, how: str, timing: dict | None) -> None:
+        if progress is not None:
+            progress.done(piece, how, timing)
+        if on_done and how != "failed":
+            kind, item = piece
+            if kind == "train":
+                on_done("trained", f"{item.algo} {item.label}")
+            else:
+                on_done("tested", describe_piece(piece).removeprefix("test "))
+
     interrupted = True
     try:
-        while work or running:
-            while work and len(running) < slots:
-                pick = next((w for w in work if w[0] == "train" or not w[1].after or w[1].job not in untrained),
-                            None)
-                if pick is None:  # every test left waits for a training under way
-                    break
-                work.remove(pick)
-                fn = _train_worker if pick[0] == "train" else _test_worker
-                if pool is None:
-                    fut = cf.Future()
-                    fut.set_result(_timed(fn, pick[1], base, *folders))
-                else:
-                    fut = pool.submit(_timed, fn, pick[1], base, *folders)
-                running[fut] = pick
-            finished = pool.wait(running) if pool is not None else cf.wait(running)[0]
-            for fut in finished:
-                kind, item = piece = running.pop(fut)
-                out, timing = fut.result()
-                if progress is not None:
-                    progress.done(piece, "ran", timing)
-                if kind == "train":
-                    untrained.discard(item)
-                    if on_done:
-                        on_done("trained", f"{item.algo} {item.label}")
-                    continue
-                cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
-                if on_done:
-                    on_done("tested", f"{item.job.algo} {item.job.label} {item.family} {item.protocol} "
-                            f"learn={item.learn} {'after' if item.after else 'before'}")
+        run_pieces(work, run, store_piece, pool=pool, report=report, window=slots, describe=describe_piece,
+                   gives=lambda p: p[1] if p[0] == "train" else None,
+                   waits_for=lambda p: p[1].job if p[0] == "test" and p[1].after and p[1].job in untrained else None)
         interrupted = False
     finally:
         if pool is not None:
@@ -415,76 +387,20 @@ def cached_decisions(scale: str = "paper", *, base: Config | None = None, cache:
     return [d for d in available_decisions(base) if d in {u.job.label for u in units} and d not in missing]
 
 
-WORLD = ("family", "protocol", "learn", "decision")
-
-
-def _claim_decisions(claim: str, decisions: dict) -> list[str]:
-    """The decisions in which a claim is judged: those that concern its algorithms (the
-    remedy claim: the remedies only; the others: every non-remedy decision)."""
-    algos = {"single improves": {"single"}, "team flat": {"team"}, "single better": {"single", "team"},
-             "team improves": {"team"}}[claim]
-    remedy = claim == "team improves"
-    return [d for d, (a, _, _, r) in decisions.items() if set(a) & algos and r == remedy]
-
-
 def verdicts(log: pd.DataFrame, rules: Rules | None = None, max_steps: int | None = None) -> pd.DataFrame:
-    """Every claim x metric judged in every world of a `run_multiverse` log. An algorithm a
-    decision does not concern is taken from the baseline of the same family and protocol."""
-    rules = rules or Rules()
-    log = normalise(log, max_steps or Config().max_steps)
-    decisions = {d: v for d, v in DECISIONS.items() if d in set(log["decision"])}
-    if decisions and BASELINE not in decisions:
-        raise ValueError(f"the multiverse log holds decisions {sorted(decisions)} but not {BASELINE!r}, which "
-                         "each of them is compared with: run it with the baseline too")
-    rows = []
-    for (fam, protocol, learn), world in log.groupby(["family", "protocol", "learn"], sort=True):
-        for claim in CLAIMS:
-            for d in _claim_decisions(claim, decisions):
-                own = DECISIONS[d][0]
-                part = pd.concat([world[(world["algo"] == a) & (world["decision"] == (d if a in own else BASELINE))]
-                                  for a in ("single", "team")], ignore_index=True)
-                out = judge_world(part, rules, claims=[claim])
-                rows.append(out.assign(family=fam, protocol=protocol, learn=bool(learn), decision=d))
-    cols = ["claim", "metric", *WORLD, "estimate", "ci_low", "ci_high", "bound", "seeds", "verdict"]
-    return pd.concat(rows, ignore_index=True)[cols]
+    """Every claim x metric judged in every world of a `run_multiverse` log by version 1's rules
+    (`judge.worlds.verdicts` over `DECISIONS`)."""
+    return worlds.verdicts(log, DECISIONS, rules, max_steps)
 
 
-def _flips(g: pd.DataFrame, column: str) -> str:
-    """The world dimensions whose value alone changes `column` between two worlds that agree
-    in every other dimension, each with its count of such groups: "protocol (2 of 8: ...)"."""
-    found = []
-    for dim in WORLD:
-        rest = [d for d in WORLD if d != dim]
-        flips = g.groupby(rest)[column].agg(lambda v: int(v.nunique() > 1))
-        if flips.sum():
-            values = sorted(map(str, g[dim].unique()))
-            found.append(f"{dim} ({int(flips.sum())} of {len(flips)}: {', '.join(values)})")
-    return "; ".join(found)
+def _missing(scale: str, cache: ResultCache) -> list[str]:
+    done = set(cached_decisions(scale, cache=cache))
+    return [f"the multiverse decision {d!r}" for d in available_decisions() if d not in done]
 
 
-def robustness_table(judged: pd.DataFrame, metric: str = "steps") -> pd.DataFrame:
-    """Per claim, on `metric`: in how many worlds it is reproduced, partly reproduced, not
-    reproduced, inconclusive (the columns are `verdict.OUTCOMES`, the words of the verdicts
-    themselves), out of how many; the world dimensions it hinges on: a dimension whose value
-    alone flips "reproduced" between two worlds that agree in every other dimension (with the
-    number of such flipping groups); and, in the same way, the dimensions the verdict moves
-    with (any change of outcome, e.g. partly to inconclusive), which says what a claim that is
-    never reproduced depends on."""
-    rows = []
-    for claim, g in judged[judged["metric"] == metric].groupby("claim", sort=False):
-        counts = g["verdict"].value_counts()
-        g = g.assign(reproduced=g["verdict"] == "reproduced")
-        hinges = _flips(g, "reproduced") or ("nothing: reproduced in every world" if g["reproduced"].all()
-                                             else "nothing: reproduced in no world")
-        rows.append({"claim": claim, "paper": CLAIMS[claim], **{o: int(counts.get(o, 0)) for o in OUTCOMES},
-                     "worlds": len(g), "hinges on": hinges, "verdict moves with": _flips(g, "verdict") or "nothing"})
-    return pd.DataFrame(rows)
+def _plans(scale: str, base: Config | None = None, cache: ResultCache | None = None) -> dict:
+    return {"multiverse": plan(scale, config=base or Config())}
 
 
-def headline(judged: pd.DataFrame, rules: Rules | None = None) -> pd.DataFrame:
-    """The verdict of every claim in the pre-registered headline world (`verdict.Rules`:
-    family, protocol, learning; baseline decisions), on every metric."""
-    rules = rules or Rules()
-    w = judged[(judged["family"] == rules.headline_family) & (judged["protocol"] == rules.headline_protocol)
-               & (judged["learn"] == rules.headline_learn) & (judged["decision"] == BASELINE)]
-    return w.reset_index(drop=True)
+STUDY = Study("multiverse", SCALES, run_multiverse, _missing, _plans, run_multiverse, what="multiverse")
+"""Version 1's multiverse: every decision's trainings and their test units in every world."""
