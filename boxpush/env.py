@@ -3,29 +3,40 @@
 The step is `step.step`, the one `training.run_rounds` calls (push → ψ → reward → goal
 test → observe), on a `world.Worlds` of a single world, so an agent that drives this env
 with the learners' random streams follows the same trajectory as the batched engine does
-on a fixed map (a test checks it). Frames are drawn by `boxpush.figures.rendering`, which does not
-import this module.
+on a fixed map (a test checks it). Frames are drawn by `boxpush.engine.drawing`; the env loads
+no figure, study or file module (no pandas, no scipy).
+
+PettingZoo's module conventions: `parallel_env` (this class), `raw_env` (its AEC form) and
+`env` (the AEC form with PettingZoo's order check), each taking ``max_cycles``,
+``render_mode``, ``observation`` and any `Config` field.
 """
 
 from __future__ import annotations
 
 import math
+import reprlib
 import warnings
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
-from .config import Config, ConfigError, Map, as_int
+from .checks import as_int
+from .config import Config, ConfigError, Map
+from .engine.drawing import RENDER_FPS, Window, draw_frame
 from .engine.state import N_STATES
 from .engine.step import observe, step
-from .engine.world import ACTION_NAMES, N_ACTIONS, Worlds, random_map
-from .figures.rendering import RENDER_FPS, draw_frame
-from .io.safeio import short
+from .engine.world import ACTION_NAMES, N_ACTIONS, Worlds, action_geometry, random_map
 
-DEFAULT_SEED = 0
-"""Seed of the env's generator when `reset` has never been given one (determinism first)."""
+STATE_BITS = 13
+"""Bits of the state code (5 goal bits, 8 sector bits): the length of the ``"bits"`` observation."""
+OBSERVATIONS = ("code", "bits")
+"""The observation options: the state code as ``Discrete(8192)`` (default) or its bits as a float32 Box."""
+OBSTACLE_FEATURES = 5
+"""Numbers per obstacle slot of `state`: offset x, y in the box frame, radius, detected, present."""
 
 
 class BoxPushingEnv(ParallelEnv):
@@ -62,10 +73,8 @@ class BoxPushingEnv(ParallelEnv):
 
     .. rubric:: Observation Space
 
-    Each agent observes ``Discrete(8192)``, the same 13-bit state code (Sec. IV-A, Figs. 2-3,
-    `state.encode_state`), given as a numpy scalar of the space's dtype (``np.int64``), as
-    PettingZoo's AEC wrappers and SuperSuit's vector envs expect; angles are measured
-    counter-clockwise from the box's long axis:
+    Each agent observes the 13-bit state code (Sec. IV-A, Figs. 2-3, `state.encode_state`);
+    angles are measured counter-clockwise from the box's long axis:
 
     ======  ==============================================================================
     bits    meaning
@@ -74,8 +83,27 @@ class BoxPushingEnv(ParallelEnv):
     5-12    bit 5+k: sector k = [45k°, 45k° + 45°) of the detection circle holds an obstacle
     ======  ==============================================================================
 
-    The detection circle has radius `detection_radius` (150) around the box centre; an
-    obstacle counts when its disc reaches into it.
+    ``observation="code"`` (default, what the paper's tables index): ``Discrete(8192)``, the
+    code as a numpy scalar of the space's dtype (``np.int64``). ``observation="bits"``:
+    ``Box(0, 1, (13,), float32)``, element k = bit k of the code, for the wrappers and
+    networks that need vectors (SuperSuit's ``dtype``, ``flatten``, ``normalize_obs``,
+    ``frame_stack``; Stable-Baselines3's MLPs). The detection circle has radius
+    `detection_radius` (150) around the box centre; an obstacle counts when its disc reaches into it.
+
+    .. rubric:: Global state (centralised critics)
+
+    `state` returns a float32 vector in `state_space` = ``Box(-1, 1, (8 + 3n + 5K,))``, all
+    the world holds that the robots' 13 bits coarsen, for critics trained with the whole
+    picture (MAPPO, QMIX, COMA): [0:2] box centre / arena size, [2:4] cos and sin of the box
+    heading, [4:6] goal / arena size, [6:8] goal minus box centre in the box frame / arena
+    diagonal (what eq. 1 bins); per robot i, [8+3i : 11+3i] its contact point of the last
+    push / arena size and 1 (all 0 before the first push: robots are points that stand where
+    they push); then K = `max_obstacles` slots, nearest obstacle disc first, each its centre
+    minus the box centre in the box frame / arena diagonal, radius / arena diagonal,
+    detected (reaches into the detection circle: 0 or 1) and 1 (empty slots all 0). K is
+    the most obstacles a scene of the config can hold (``n_obstacles_train[1]``, or the
+    fixed map's count); a scene given by ``reset(options=...)`` with more shows its K nearest.
+    The box is at rest between steps, so this state is Markov for the physics.
 
     .. rubric:: Rewards
 
@@ -101,55 +129,102 @@ class BoxPushingEnv(ParallelEnv):
 
     * Termination: the box centre comes within `goal_tolerance` (40) of the goal; every
       agent's ``terminations`` is True.
-    * Truncation: `max_steps` (5,000) steps pass without reaching the goal; every agent's
-      ``truncations`` is True. A step that reaches the goal is a termination, never also a
-      truncation (the learners bootstrap from a truncated step, not from a terminal one).
+    * Truncation: ``max_cycles`` (= `Config.max_steps`, 5,000) steps pass without reaching
+      the goal; every agent's ``truncations`` is True. A step that reaches the goal is a
+      termination, never also a truncation (learners bootstrap from a truncated step, not
+      from a terminal one).
 
-    At the end ``agents`` is emptied; `reset` starts the next episode. Infos carry, per
-    agent, ``distance`` (box centre to goal), ``psi`` (ψ of the step in radians, None when
-    no obstacle was detected), the three reward terms (0 at reset), ``step``, ``box_xy``, ``box_angle``
-    and ``success`` (goal reached).
+    At the end ``agents`` is emptied; `reset` starts the next episode.
+
+    .. rubric:: Infos
+
+    Every value is a number, a bool or a pair of floats (never None or NaN: replay buffers
+    stack them). A step's infos carry, per agent, ``distance`` (box centre to goal), ``psi``
+    (ψ of the step in radians; 0.0 when ``obstacle_detected`` is False), ``obstacle_detected``,
+    the three reward terms ``r_distance``, ``r_rotation``, ``r_obstacle``, ``step``,
+    ``box_xy``, ``box_angle``, ``success`` (goal reached) and ``TimeLimit.truncated`` (the
+    step limit ended the episode: Stable-Baselines3 then bootstraps). Reset's infos have
+    other keys, ``start_distance``, ``start_box_xy``, ``start_box_angle``, so a vector env
+    that merges the next episode's reset infos into the last step's (SuperSuit's
+    ``pettingzoo_env_to_vec_env_v1``) overwrites none of them.
+
+    .. rubric:: Seeding and copies
+
+    ``reset(seed=s)`` (0 included) restarts the env's generator with
+    ``np.random.default_rng(s)``; without a seed the generator goes on. An env never seeded
+    draws its generator's seed from the operating system at its first reset (as Gymnasium
+    does; `np_random_seed` then holds it), so copies made before that (SuperSuit's
+    ``concat_vec_envs_v1``, ``SubprocVecEnv``) draw different scenes. An env pickles and
+    deep-copies at any moment and the copy continues bit for bit: the copy rebuilds its
+    pymunk world from the scene and replays the episode's pushes (`__setstate__`), since a
+    world rebuilt at the last pose, or pymunk's own ``Space.copy``, loses the contact and
+    joint impulses that the next step warm-starts from.
 
     .. rubric:: Arguments
 
-    ``BoxPushingEnv(config=None, *, render_mode=None, **config_kwargs)``
+    ``BoxPushingEnv(config=None, *, max_cycles=None, render_mode=None, observation="code", **config_kwargs)``
 
-    * ``config_kwargs``: any `Config` field, e.g. ``n_robots=2, max_steps=500,
-      map=boxpush.fig6_map()``; they change ``config`` (default `Config()`, the paper's
-      values) and are validated by it.
-    * ``render_mode``: None or ``"rgb_array"`` (`render` returns an (H, W, 3) uint8 frame
-      drawn with matplotlib's Agg backend, no display needed).
+    * ``config_kwargs``: any `Config` field, e.g. ``n_robots=2, map=boxpush.fig6_map()``;
+      they change ``config`` (default `Config()`, the paper's values) and are validated by it.
+    * ``max_cycles``: the step limit, PettingZoo's name for `Config.max_steps`.
+    * ``render_mode``: None, ``"rgb_array"`` (`render` returns an (H, W, 3) uint8 frame drawn
+      with matplotlib's Agg backend, no display needed) or ``"human"`` (`render` shows the
+      frame in a matplotlib window; where there is no display it says so once, in one warning
+      line, and draws nothing).
+    * ``observation``: ``"code"`` or ``"bits"`` (see Observation Space).
 
-    ``reset(seed=None, options=None)``: a seed (0 included) restarts the env's generator
-    with ``np.random.default_rng(seed)``; with no seed the generator goes on, and an env
-    never seeded starts from `DEFAULT_SEED`, so runs are reproducible by default. Option
-    keys other than ``"map"`` are ignored (PettingZoo's API test passes one).
+    Option keys of `reset` other than ``"map"`` are ignored (PettingZoo's API test passes one).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": RENDER_FPS, "name": "boxpush_v0"}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": RENDER_FPS, "name": "boxpush_v0"}
 
-    def __init__(self, config: Config | None = None, *, render_mode: str | None = None, **config_kwargs):
+    def __init__(self, config: Config | None = None, *, max_cycles: int | None = None,
+                 render_mode: str | None = None, observation: str = "code", **config_kwargs):
         base = config if config is not None else Config()
         if not isinstance(base, Config):
             raise ConfigError(f"config = {config!r} is invalid: must be a boxpush.Config or None")
+        if max_cycles is not None:
+            if config_kwargs.get("max_steps", max_cycles) != max_cycles:
+                raise ConfigError(f"max_cycles = {max_cycles!r} and max_steps = {config_kwargs['max_steps']!r} "
+                                  "disagree: give one of them (max_cycles is PettingZoo's name for max_steps)")
+            config_kwargs["max_steps"] = max_cycles
         self.config = base.replace(**config_kwargs) if config_kwargs else base
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r} is invalid: must be None or one of "
                              f"{self.metadata['render_modes']}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation = {observation!r} is invalid: must be one of {list(OBSERVATIONS)}")
         self.render_mode = render_mode
+        self.observation = observation
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
         self.agents: list[str] = []
         self.action_spaces = {a: spaces.Discrete(N_ACTIONS) for a in self.possible_agents}
-        self.observation_spaces = {a: spaces.Discrete(N_STATES) for a in self.possible_agents}
-        self.np_random = np.random.default_rng(DEFAULT_SEED)
+        self.observation_spaces = {a: spaces.Discrete(N_STATES) if observation == "code"
+                                   else spaces.Box(0.0, 1.0, (STATE_BITS,), np.float32) for a in self.possible_agents}
+        c = self.config
+        self.max_obstacles = max(c.n_obstacles_train[1], len(c.map.obstacles) if c.map is not None else 0)
+        self.state_space = spaces.Box(-1.0, 1.0, (8 + 3 * c.n_robots + OBSTACLE_FEATURES * self.max_obstacles,),
+                                      np.float32)
+        self.np_random_seed: int | None = None
+        self._np_random: np.random.Generator | None = None
         self.scene: Map | None = None
         self.worlds: Worlds | None = None
         self.steps = 0
         self.last_actions: np.ndarray | None = None
+        self.played: list[np.ndarray] = []  # the episode's actions, which a copy replays
         self.trail: list[tuple[float, float]] = []
+        self._window: Any = None
 
-    def observation_space(self, agent: str) -> spaces.Discrete:
-        """``Discrete(8192)``: the 13-bit state code (the same object on every call)."""
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The env's generator of scenes; seeded from the operating system on first use if `reset` never got a seed."""
+        if self._np_random is None:
+            entropy = np.random.SeedSequence().entropy
+            self._np_random, self.np_random_seed = np.random.default_rng(entropy), entropy
+        return self._np_random
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        """``Discrete(8192)`` or ``Box(0, 1, (13,), float32)``: the state code (the same object on every call)."""
         return self.observation_spaces[agent]
 
     def action_space(self, agent: str) -> spaces.Discrete:
@@ -159,7 +234,7 @@ class BoxPushingEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode; returns (observations, infos). See the class docstring."""
         if seed is not None:
-            self.np_random = np.random.default_rng(seed)
+            self._np_random, self.np_random_seed = np.random.default_rng(seed), seed
         scene = (options or {}).get("map")
         if scene is not None:
             if not isinstance(scene, Map):
@@ -170,19 +245,29 @@ class BoxPushingEnv(ParallelEnv):
         else:
             scene = random_map(self.np_random, self.config)
         self.scene = scene
-        self.worlds = Worlds(self.config, 1, max_obstacles=len(scene.obstacles))
-        self.worlds.place(0, scene)
-        self._seen = observe(self.worlds)
+        self._build_world()
         self.steps = 0
         self.last_actions = None
+        self.played = []
         self.trail = [tuple(float(v) for v in self.worlds.box_xy[0])]
         self.agents = list(self.possible_agents)
-        info = self._info(psi=None, terms=(0.0, 0.0, 0.0), success=False)
+        w = self.worlds
+        info = {"start_distance": float(self._seen.distance[0]), "start_box_xy": self.trail[0],
+                "start_box_angle": float(w.box_angle[0])}
         return self._observations(self._seen.state[0]), {a: dict(info) for a in self.agents}
+
+    def _build_world(self) -> None:
+        """A new pymunk world of one box in `scene`, and what the robots observe of it."""
+        self.worlds = Worlds(self.config, 1, max_obstacles=len(self.scene.obstacles))
+        self.worlds.place(0, self.scene)
+        self._seen = observe(self.worlds)
 
     def step(self, actions: dict[str, int]):
         """Every robot pushes for Δt; returns (observations, rewards, terminations,
-        truncations, infos), each keyed by the agents that acted."""
+        truncations, infos), each keyed by the agents that acted. With no live agent, ``step({})`` returns
+        five empty dicts (PettingZoo's convention, which wrappers that keep stepping rely on)."""
+        if not self.agents and not actions:
+            return {}, {}, {}, {}, {}
         if not self.agents:
             raise RuntimeError("the episode has ended (or never started): call reset() before step()")
         missing = [a for a in self.agents if a not in actions]
@@ -193,43 +278,80 @@ class BoxPushingEnv(ParallelEnv):
         picked = {ag: as_int(actions[ag]) for ag in self.possible_agents}
         bad = [ag for ag, k in picked.items() if k is None or not 0 <= k < N_ACTIONS]
         if bad:
-            given = ", ".join(f"{ag}: {short(actions[ag])}" for ag in bad)
+            given = ", ".join(f"{ag}: {reprlib.repr(actions[ag])}" for ag in bad)
             raise ValueError(f"actions {{{given}}} are not in Discrete({N_ACTIONS}): each must be an integer "
                              f"0..{N_ACTIONS - 1} (a1..a6), not a bool, float or string")
         a = np.array([[picked[ag] for ag in self.possible_agents]], dtype=np.int64)
+        out = self._push(a)
         c, w = self.config, self.worlds
-        out = step(w, a, None, self._seen, c)
         r = float(out.reward[0])
         psi = float(out.psi[0])
-        terms = tuple(float(v) for v in out.terms[0])
-        s2, dist2 = out.next.state, out.next.distance
-        goal = bool(dist2[0] <= c.goal_tolerance)
+        goal = bool(out.goal[0])
         self.steps += 1
         truncated = not goal and self.steps >= c.max_steps
-        self._seen = out.next
-        self.last_actions = a[0].copy()
+        self.last_actions = a[0]
+        self.played.append(self.last_actions)
         self.trail.append(tuple(float(v) for v in w.box_xy[0]))
-        info = self._info(psi=None if math.isnan(psi) else psi, terms=terms, success=goal)
+        detected = not math.isnan(psi)  # ψ is NaN exactly when no obstacle reached into the detection circle
+        terms = out.terms[0]
+        info = {"distance": float(self._seen.distance[0]), "psi": psi if detected else 0.0,
+                "obstacle_detected": detected, "r_distance": float(terms[0]), "r_rotation": float(terms[1]),
+                "r_obstacle": float(terms[2]), "step": self.steps, "box_xy": self.trail[-1],
+                "box_angle": float(w.box_angle[0]), "success": goal, "TimeLimit.truncated": truncated}
         agents = self.agents
-        out = (self._observations(s2[0]), {ag: r for ag in agents}, {ag: goal for ag in agents},
-               {ag: truncated for ag in agents}, {ag: dict(info) for ag in agents})
+        result = (self._observations(self._seen.state[0]), {ag: r for ag in agents}, {ag: goal for ag in agents},
+                  {ag: truncated for ag in agents}, {ag: dict(info) for ag in agents})
         if goal or truncated:
             self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return result
+
+    def _push(self, a: np.ndarray):
+        """One push of the robots' actions a (1, n) on the world; the next observation becomes `_seen`."""
+        out = step(self.worlds, a, None, self._seen, self.config)
+        self._seen = out.next
         return out
 
-    def _observations(self, code) -> dict[str, np.integer]:
-        """Each live agent's observation: the state code as a numpy scalar of its observation space's dtype
-        (np.int64 for Discrete), which is what PettingZoo's API test and SuperSuit's vector envs expect."""
-        return {a: self.observation_spaces[a].dtype.type(code) for a in self.agents}
+    def _observations(self, code) -> dict[str, Any]:
+        """Each live agent's observation of state code `code`: a numpy scalar of Discrete's dtype (what
+        PettingZoo's API test and SuperSuit's vector envs expect), or its 13 bits as float32 (one array each)."""
+        if self.observation == "code":
+            return {a: self.observation_spaces[a].dtype.type(code) for a in self.agents}
+        bits = ((int(code) >> np.arange(STATE_BITS)) & 1).astype(np.float32)
+        return {a: bits.copy() for a in self.agents}
 
-    def _info(self, psi, terms, success) -> dict[str, Any]:
-        w = self.worlds
-        return {"distance": float(self._seen.distance[0]), "psi": psi, "r_distance": terms[0], "r_rotation": terms[1],
-                "r_obstacle": terms[2], "step": self.steps, "box_xy": tuple(float(v) for v in w.box_xy[0]),
-                "box_angle": float(w.box_angle[0]), "success": success}
+    def state(self) -> np.ndarray:
+        """The global state, float32 in `state_space` (see the class docstring): box, goal, robots, obstacles."""
+        if self.worlds is None:
+            raise RuntimeError("no world yet: call reset() before state()")
+        c, w = self.config, self.worlds
+        size = np.asarray(c.arena_size, dtype=float)
+        diagonal = math.hypot(*c.arena_size)
+        xy, angle = w.box_xy[0], float(w.box_angle[0])
+        cos, sin = math.cos(angle), math.sin(angle)
+        to_box = np.array([[cos, sin], [-sin, cos]])  # world frame -> box frame
+        robots = np.zeros((c.n_robots, 3))
+        if self.last_actions is not None:
+            points, _ = action_geometry(c)
+            robots[:, :2] = (points[self.last_actions] @ to_box + xy) / size
+            robots[:, 2] = 1.0
+        obstacles = np.zeros((self.max_obstacles, OBSTACLE_FEATURES))
+        discs = np.asarray(self.scene.obstacles, dtype=float).reshape(-1, 3)
+        if len(discs):
+            gap = np.hypot(*(discs[:, :2] - xy).T) - discs[:, 2]
+            near = np.argsort(gap, kind="stable")[: self.max_obstacles]
+            obstacles[: len(near), :2] = (discs[near, :2] - xy) @ to_box.T / diagonal
+            obstacles[: len(near), 2] = discs[near, 2] / diagonal
+            obstacles[: len(near), 3] = self._seen.hit[0, near]  # the state code's own flags
+            obstacles[: len(near), 4] = 1.0
+        goal = np.asarray(w.goal_xy[0])
+        out = np.concatenate([xy / size, [cos, sin], goal / size, to_box @ (goal - xy) / diagonal,
+                              robots.ravel(), obstacles.ravel()])
+        return np.clip(out, -1.0, 1.0).astype(np.float32)
 
     def frame_data(self) -> dict[str, Any]:
-        """The scene as `rendering.draw_frame` takes it: pose, goal, obstacles, last actions, trail."""
+        """The scene as `drawing.draw_frame` takes it: pose, goal, obstacles, last actions, trail."""
         if self.worlds is None:
             raise RuntimeError("nothing to draw yet: call reset() first")
         w = self.worlds
@@ -237,10 +359,17 @@ class BoxPushingEnv(ParallelEnv):
                 "obstacles": self.scene.obstacles, "actions": self.last_actions, "trail": np.array(self.trail)}
 
     def render(self) -> np.ndarray | None:
-        """An (H, W, 3) uint8 frame in ``"rgb_array"`` mode; None (with a warning) otherwise."""
+        """An (H, W, 3) uint8 frame in ``"rgb_array"`` mode; in ``"human"`` mode the frame goes to a window and
+        None is returned; without a render_mode, None with a warning."""
         if self.render_mode is None:
-            warnings.warn("render() called without a render_mode; make the env with render_mode='rgb_array'",
-                          stacklevel=2)
+            warnings.warn("render() called without a render_mode; make the env with render_mode='rgb_array' "
+                          "or 'human'", stacklevel=2)
+            return None
+        if self.render_mode == "human":
+            if self._window is None:
+                self._window = Window.open()
+            if self._window:
+                self._window.show(draw_frame(self.config, **self.frame_data(), title=self.caption()))
             return None
         return draw_frame(self.config, **self.frame_data(), title=self.caption())
 
@@ -254,6 +383,48 @@ class BoxPushingEnv(ParallelEnv):
         return text
 
     def close(self) -> None:
-        """Release the pymunk world."""
+        """Release the pymunk world and close the window, if any."""
         self.worlds = None
         self.agents = []
+        if self._window:
+            self._window.close()
+        self._window = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """What a copy needs: everything but the pymunk world (C objects) and the window; see `__setstate__`."""
+        state = {k: v for k, v in self.__dict__.items() if k not in ("worlds", "_seen", "_window")}
+        state["live"] = self.worlds is not None
+        if state["live"]:
+            w = self.worlds
+            state["pose"] = (w.box_xy.copy(), w.box_angle.copy())
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the world from the scene and replay the episode's pushes: the copy is where the original was,
+        to the bit, with the same contact and joint impulses for the next push (checked against the pose saved)."""
+        live, pose = state.pop("live"), state.pop("pose", None)
+        self.__dict__.update(state, worlds=None, _window=None)
+        if not live:
+            return
+        self._build_world()
+        for a in self.played:
+            self._push(a[None, :])
+        w = self.worlds
+        if not (np.array_equal(w.box_xy, pose[0]) and np.array_equal(w.box_angle, pose[1])):
+            raise RuntimeError("this env copy did not replay to the pose it was saved at: it was pickled by another "
+                               "version of boxpush or pymunk; copy it with the same versions")
+
+
+def parallel_env(**kwargs) -> BoxPushingEnv:
+    """The env as a PettingZoo `ParallelEnv` (PettingZoo's convention): ``BoxPushingEnv(**kwargs)``."""
+    return BoxPushingEnv(**kwargs)
+
+
+def raw_env(**kwargs):
+    """The env as a PettingZoo `AECEnv`, unwrapped: robots act in turn, one parallel step per cycle."""
+    return parallel_to_aec_wrapper(BoxPushingEnv(**kwargs))
+
+
+def env(**kwargs):
+    """The env as a PettingZoo `AECEnv` with PettingZoo's order check (what ``parallel_to_aec`` gives)."""
+    return OrderEnforcingWrapper(raw_env(**kwargs))

@@ -40,7 +40,7 @@ def test_spaces_and_agents_follow_the_config():
     env = BoxPushingEnv(n_robots=2)
     assert env.possible_agents == ["robot_0", "robot_1"]
     assert env.action_space("robot_1").n == 6 and env.observation_space("robot_1").n == 8192
-    assert env.metadata["name"] == "boxpush_v0" and env.metadata["render_modes"] == ["rgb_array"]
+    assert env.metadata["name"] == "boxpush_v0" and env.metadata["render_modes"] == ["human", "rgb_array"]
     obs, infos = env.reset(seed=0)
     assert set(obs) == set(infos) == set(env.agents) == {"robot_0", "robot_1"}
     assert all(env.observation_space(a).contains(o) for a, o in obs.items())
@@ -69,16 +69,30 @@ def test_same_seed_gives_identical_episodes_whatever_came_before():
 
 
 def test_unseeded_resets_go_on_with_the_generator():
-    """Resets without a seed draw new scenes from one reproducible stream."""
-    def scenes(env):
+    """Resets without a seed draw new scenes from one stream, replayed by reset(seed=env.np_random_seed)."""
+    def scenes(env, **seed):
         out = []
         for _ in range(3):
-            env.reset()
+            env.reset(**seed)
+            seed = {}
             out.append(env.scene)
         return out
 
-    first, again = scenes(BoxPushingEnv()), scenes(BoxPushingEnv())
-    assert first == again and first[0] != first[1]
+    env = BoxPushingEnv()
+    first = scenes(env)
+    assert first[0] != first[1] and isinstance(env.np_random_seed, int)
+    assert scenes(BoxPushingEnv(), seed=env.np_random_seed) == first
+
+
+def test_unseeded_envs_draw_their_seed_from_the_os():
+    """Two envs never seeded, or copies of one made before its first reset, draw different scenes."""
+    import copy
+
+    fresh = BoxPushingEnv()
+    envs = [BoxPushingEnv(), BoxPushingEnv(), copy.deepcopy(fresh), copy.deepcopy(fresh)]
+    for e in envs:
+        e.reset()
+    assert len({e.np_random_seed for e in envs}) == 4 and len({e.scene for e in envs}) == 4
 
 
 def test_reward_of_a_straight_push_is_the_worked_number():
@@ -88,10 +102,11 @@ def test_reward_of_a_straight_push_is_the_worked_number():
     obs, rew, term, trunc, infos = env.step(A1)
     info = infos["robot_0"]
     assert info["box_xy"] == pytest.approx((302.0, 350.0)) and info["box_angle"] == pytest.approx(0.0)
-    assert info["psi"] is None and info["distance"] == pytest.approx(398.0)
+    assert info["psi"] == 0.0 and not info["obstacle_detected"] and info["distance"] == pytest.approx(398.0)
     assert set(rew.values()) == {rew["robot_0"]}  # one shared reward
     assert rew["robot_0"] == pytest.approx(0.955, abs=1e-9)
-    assert rew["robot_0"] == pytest.approx(reward(400.0, info["distance"], 0.0, info["box_angle"], None, env.config))
+    psi = info["psi"] if info["obstacle_detected"] else None
+    assert rew["robot_0"] == pytest.approx(reward(400.0, info["distance"], 0.0, info["box_angle"], psi, env.config))
 
 
 def test_reward_with_an_obstacle_straight_ahead_uses_psi_zero():
@@ -100,7 +115,7 @@ def test_reward_with_an_obstacle_straight_ahead_uses_psi_zero():
     obs, _ = env.reset(seed=0)
     assert obs["robot_0"] >> 5 & 1  # sector 0 (straight ahead) is occupied
     _, rew, _, _, infos = env.step(A1)
-    assert infos["robot_0"]["psi"] == pytest.approx(0.0)
+    assert infos["robot_0"]["psi"] == pytest.approx(0.0) and infos["robot_0"]["obstacle_detected"]
     assert infos["robot_0"]["r_obstacle"] == pytest.approx(-0.45)
     assert rew["robot_0"] == pytest.approx(0.7 * 1.0 + 0.05 * 0.1 + 0.25 * -0.45, abs=1e-9)
     assert rew["robot_0"] == pytest.approx(reward(400.0, 398.0, 0.0, 0.0, 0.0, env.config), abs=1e-9)
