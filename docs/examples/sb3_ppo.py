@@ -4,11 +4,13 @@ PPO sees each robot as one slot of a vector env (SuperSuit's ``pettingzoo_env_to
 three robots sharing one policy network, each acting on its own 13 state bits
 (``observation="bits"``), all learning from the team reward of eq. (5). The companion's
 single-agent Q-learner (Sec. III) trains on the same random scenes for as many pushes, and both
-are tested greedily on the same maps. The scale is declared by the arguments (default: 30,000
-PPO agent-steps = 10,000 pushes, rounds of at most 200 steps); the test suite runs it at a tiny one.
+are tested greedily on the same maps: the Fig. 6 map and an open one whose goal lies 320 units
+ahead (160 pushes of three robots straight on). The scale is declared by the arguments (default:
+20,000 pushes per robot = 60,000 PPO agent-steps, rounds of at most 400 steps); the test suite
+runs it at a tiny one.
 
 Needs ``pip install torch==2.13.0 stable-baselines3`` (SuperSuit and PettingZoo come with boxpush).
-Usage: ``python docs/examples/sb3_ppo.py [--pushes 10000] [--max-steps 200] [--test-rounds 3]``.
+Usage: ``python docs/examples/sb3_ppo.py [--pushes 20000] [--max-steps 400] [--test-rounds 3]``.
 """
 
 from __future__ import annotations
@@ -57,8 +59,8 @@ def test_own(tables, scene, rounds: int, config) -> dict:
 
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--pushes", type=int, default=10_000, help="training pushes of each robot")
-    parser.add_argument("--max-steps", type=int, default=200, help="step limit of a round")
+    parser.add_argument("--pushes", type=int, default=20_000, help="training pushes of each robot")
+    parser.add_argument("--max-steps", type=int, default=400, help="step limit of a round")
     parser.add_argument("--test-rounds", type=int, default=3, help="greedy test rounds per map")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
@@ -68,7 +70,7 @@ def main(argv=None) -> list[dict]:
     own = boxpush.train("single", seeds=[args.seed], rounds=max(1, args.pushes // args.max_steps), config=config)
     rows = []
     for name, scene in [("fig6", boxpush.fig6_map()), ("open", boxpush.Map(box_xy=(200, 350), box_angle=0.0,
-                                                                          goal_xy=(700, 350), name="open"))]:
+                                                                          goal_xy=(520, 350), name="open"))]:
         rows.append({"map": name, "learner": "SB3 PPO (shared policy)",
                      **test_ppo(model, scene, args.test_rounds, args.max_steps)})
         rows.append({"map": name, "learner": "boxpush single", **test_own(own.tables, scene, args.test_rounds, config)})
