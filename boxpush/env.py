@@ -156,9 +156,11 @@ class BoxPushingEnv(ParallelEnv):
     does; `np_random_seed` then holds it), so copies made before that (SuperSuit's
     ``concat_vec_envs_v1``, ``SubprocVecEnv``) draw different scenes. An env pickles and
     deep-copies at any moment and the copy continues bit for bit: the copy rebuilds its
-    pymunk world from the scene and replays the episode's pushes (`__setstate__`), since a
-    world rebuilt at the last pose, or pymunk's own ``Space.copy``, loses the contact and
-    joint impulses that the next step warm-starts from.
+    pymunk world from the scene and replays the episode's pushes (`__setstate__`). Chipmunk
+    warm-starts each step from the last one's impulses: a world rebuilt at the last pose loses
+    those of the contacts and the friction joints, and pymunk's own ``Space.copy`` (pymunk
+    7.4) keeps the contacts' but not the joints', so neither continues exactly (each left the
+    original's path in some trials; the replay never does).
 
     .. rubric:: Arguments
 
