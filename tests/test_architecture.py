@@ -243,10 +243,12 @@ def test_making_a_config_loads_nothing_above_its_floor():
 
 def test_importing_the_env_loads_no_study_judge_figures_pandas_or_scipy():
     """`import boxpush.env` loads neither pandas nor scipy nor any module of boxpush.study, boxpush.judge or
-    boxpush.figures: the environment is on the training floor."""
-    loaded = loaded_by("import boxpush.env")
-    assert "boxpush.env" in loaded
-    above = [m for m in loaded if m.split(".")[0] in ("pandas", "scipy")
+    boxpush.figures: the environment is on the training floor. (numba's own import loads scipy, to check
+    its version; so scipy is counted as what `import boxpush.env` adds to an interpreter that has numba.)"""
+    with_numba = set(loaded_by("import numba"))
+    loaded = loaded_by("import numba; import boxpush.env")
+    assert "boxpush.env" in loaded and "numba" in with_numba
+    above = [m for m in loaded if (m.split(".")[0] in ("pandas", "scipy") and m not in with_numba)
              or m.startswith(("boxpush.study", "boxpush.judge", "boxpush.figures"))]
     assert not above, above[:20]
 

@@ -44,10 +44,10 @@ from ..evaluation import evaluate
 from ..io.archives import FileFormatError
 from ..io.cache import ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
-from ..learners.registry import field_names
 from ..judge import worlds
 from ..judge.verdict import Rules
 from ..judge.worlds import BASELINE, WORLD  # noqa: F401 - the multiverse's baseline decision and world
+from ..learners.registry import field_names
 from ..training import Tables, train
 from . import schedule
 from .declaration import Study, scale_of
