@@ -4,26 +4,44 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv lock test check check-outputs lint bench reproduce html docs-check clean
+.PHONY: venv demo lock test check check-outputs lint bench reproduce html docs-check clean
 
 # `make venv` installs requirements.lock (every package pinned, with its hashes: the versions
 # that computed the committed results) and then the project itself, editable, without
 # touching those pins. `make venv LOCKED=0` installs from pyproject.toml's ranges instead.
 # `make lock` re-resolves the lock with uv (the newest versions within the ranges, for every
 # platform, CPython 3.11+) and regenerates environment.yml from it (tools/lock.py).
+# Each step says what it does; pip shows its own progress (a bar per download on a terminal,
+# a line per package in a log). The project is installed in setuptools' "compat" editable mode
+# (a path in a .pth file, not an import hook): a script saved beside the clone, which Python
+# lets see the clone's folder as an empty namespace package named boxpush, then still finds
+# the real package.
 LOCKED ?= 1
-QUIET_PIP := $(BIN)/python -m pip install --quiet --no-warn-script-location
+PIP := $(BIN)/python -m pip install --no-warn-script-location --disable-pip-version-check
+QUIET_PIP := $(PIP) --quiet
+EDITABLE := --config-settings editable_mode=compat -e
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml requirements.lock
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@echo "make venv: [1/3] a virtual environment in $(VENV) ($(PYTHON))"
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 ifeq ($(LOCKED),1)
-	$(QUIET_PIP) --require-hashes -r requirements.lock
-	PYTHONWARNINGS=ignore $(QUIET_PIP) --no-deps --no-build-isolation -e .
+	@echo "make venv: [2/3] the pinned packages of requirements.lock from PyPI (about 1 GB the first time; a few minutes)"
+	$(PIP) --require-hashes -r requirements.lock
+	@echo "make venv: [3/3] boxpush itself, editable"
+	PYTHONWARNINGS=ignore $(QUIET_PIP) --no-deps --no-build-isolation $(EDITABLE) .
 else
-	PYTHONWARNINGS=ignore $(QUIET_PIP) -e ".[test,notebooks,cluster,docs]"
+	@echo "make venv: [2/3] boxpush and its dependencies within pyproject.toml's ranges, from PyPI"
+	PYTHONWARNINGS=ignore $(PIP) $(EDITABLE) ".[test,notebooks,cluster,docs]"
+	@echo "make venv: [3/3] (nothing more: LOCKED=0 installs both at once)"
 endif
-	touch $(STAMP)
+	@touch $(STAMP)
+	@echo "make venv: done; activate it with 'source $(VENV)/bin/activate' or call $(BIN)/python"
+
+# `make demo`: the shipped paper-scale tables of single-agent Q tested on a held-out map (a
+# success rate, and one round as an animated GIF whose path it prints); installs .venv first.
+demo: $(STAMP)
+	$(BIN)/python -m boxpush demo --force
 
 lock: $(STAMP)
 	$(QUIET_PIP) "uv>=0.5"
@@ -37,6 +55,9 @@ lock: $(STAMP)
 # any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
 # text does not depend on the scale) with the stored notebooks; then check-outputs (below:
 # the committed notebooks and figures are what `make reproduce` writes) and the book.
+# The tests keep every cache in the clone (trained tables in build/tables: never the user's
+# ~/.cache/boxpush; numba's compiled kernels beside the package, boxpush.engine.jitcache).
+test check check-outputs: export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
 test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(BIN)/python -m pytest

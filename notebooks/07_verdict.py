@@ -111,9 +111,16 @@ print("not in this run: " + (", ".join(missing) if missing else "none"))
 # intervals, and its improvement on final distance where both conditions sit at the cap.
 
 # %% tags=["hide-input"]
+def verdict_first(shown):
+    """A co-primary table with the verdict as its first column, so that a narrow page shows it,
+    and without the test-rounds column, which the caption states."""
+    shown = shown.drop(columns=["test rounds"])
+    return shown[["verdict", *shown.columns.drop("verdict")]]
+
+
 table = T.coprimary(held, max_steps, metrics=("steps", "success"))
 for learn in (True, False):
-    display(F.table(VF.coprimary_table(table[table["metric"] != "success"], learn=learn),
+    display(F.table(verdict_first(VF.coprimary_table(table[table["metric"] != "success"], learn=learn)),
                     caption=f"test rounds with {VF.LEARN_WORDS[learn]}", colours=VF.OUTCOME_COLOURS,
                     columns=["verdict"]))
 
@@ -124,7 +131,8 @@ F.publish(VF.coprimary_figure(table), "verdict_coprimary", figures_dir)
 # The same comparisons on success (the share of rounds that bring the box home), C2 aside:
 
 # %% tags=["hide-input"]
-F.table(VF.coprimary_table(table[table["metric"] == "success"]), colours=VF.OUTCOME_COLOURS, columns=["verdict"])
+F.table(verdict_first(VF.coprimary_table(table[table["metric"] == "success"])), colours=VF.OUTCOME_COLOURS,
+        columns=["verdict"])
 
 # %% [markdown]
 # ### The answer, conditional on the reading

@@ -30,9 +30,12 @@ import html
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import nbformat
+
+from boxpush.cli.times import duration, measured
 
 TIMING = ("start_time", "end_time", "duration", "input_path", "output_path")
 START_TIMEOUT = 1800
@@ -58,11 +61,58 @@ def execute(notebook: str, executed: str, cwd: str, scale: str, figures_dir: str
     # an error in a cell still fails the run (papermill raises it, with the cell's traceback).
     # Each kernel's IPC sockets go in a folder of its own: two kernels started at once in one
     # folder (`make -j2`) could pick the same socket files, and one then never answered.
+    record = Path(executed).parent / RECORD
+    name = Path(executed).name.removesuffix(".run.ipynb")
+    announce(name, cwd, scale, record)
+    start = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="boxpush-kernel-") as sockets:
         config = Config({"KernelManager": {"transport": "ipc", "ip": os.path.join(sockets, "kernel")}})
         papermill.execute_notebook(notebook, executed, parameters=params, cwd=cwd, progress_bar=False,
                                    log_output=False, config=config, start_timeout=START_TIMEOUT,
                                    extra_arguments=["--IPKernelApp.log_level=CRITICAL"])
+    spent = time.monotonic() - start
+    remember(record, f"{scale}/{name}", spent)
+    print(f"notebook {name}: done in {duration(round(spent))}", file=sys.stderr, flush=True)
+
+
+RECORD = "notebook-times.json"
+"""Beside the executed notebooks (build/SCALE/tmp): each notebook's last execution time, the ETA of the next."""
+
+
+def announce(name: str, cwd: str, scale: str, record: Path) -> None:
+    """One line on stderr as a notebook starts: which of how many, and how long it should take
+    (its last run here; on a first run, an equal share of `make reproduce`'s measured time)."""
+    sources = sorted(p.stem for p in Path(cwd).glob("[0-9][0-9]_*.py"))
+    place = f" ({sources.index(name) + 1} of {len(sources)})" if name in sources else ""
+    last = _records(record).get(f"{scale}/{name}")
+    if last is not None:
+        eta = f"about {duration(round(last))}, as its last run here"
+    elif scale == "paper" and sources:
+        t = measured("make reproduce")
+        eta = (f"about {duration(round(t['seconds'] / len(sources)))}, a share of make reproduce's "
+               f"{duration(t['seconds'])} at load {t['load']}")
+    else:
+        eta = "its first run here"
+    print(f"notebook {name}{place}: executing at {scale} scale ({eta})", file=sys.stderr, flush=True)
+
+
+def _records(record: Path) -> dict:
+    import json
+
+    try:
+        return json.loads(record.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def remember(record: Path, key: str, seconds: float) -> None:
+    """Keep `seconds` as a notebook's last execution time in `record` under `key` (``SCALE/NAME``)."""
+    import json
+
+    times = _records(record) | {key: round(seconds, 1)}
+    tmp = record.with_name(f".{record.name}.{os.getpid()}.tmp")  # `make -j` runs notebooks at once
+    tmp.write_text(json.dumps(times, indent=1, sort_keys=True), encoding="utf-8")
+    os.replace(tmp, record)
 
 
 def finalize(executed: str, out: str) -> None:

@@ -2,12 +2,21 @@
 draws from the same generator), and the platform on which the bit-for-bit digests were
 recorded (tests marked ``digest`` are skipped elsewhere, saying why)."""
 
+import os
 import platform
+import shutil
+import tempfile
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
 import pandas as pd
 import pytest
+
+TABLES_ENV = "BOXPUSH_TABLES"
+"""boxpush.io.tablestore.TABLES_ENV, spelled out: importing the store here would load numba
+before any test sets its environment (tests/test_tablestore.py checks the two agree)."""
+OWN_TABLES: list[str] = []
+"""The temporary table store this session made (removed at its end), if $BOXPUSH_TABLES was unset."""
 
 RECORDED_ON = {"machine": "x86_64", "numpy": "2.4.6", "pymunk": "7.4.0", "numba": "0.68.1", "llvmlite": "0.50.0"}
 """The platform of every digest in the tests (`tests/test_golden.py`, `tests/test_world.py`,
@@ -29,6 +38,17 @@ def this_platform() -> dict:
 
 
 def pytest_configure(config):
+    # The tests leave the user's home alone: trained tables go to $BOXPUSH_TABLES, which
+    # `make test` points under build/; run without it, to a folder of this session's own.
+    # (Numba's compiled kernels go beside the package, in the clone: boxpush.engine.jitcache.)
+    if not os.environ.get(TABLES_ENV):
+        os.environ[TABLES_ENV] = tempfile.mkdtemp(prefix="boxpush-test-tables-")
+        OWN_TABLES.append(os.environ[TABLES_ENV])
+
+
+def pytest_unconfigure(config):
+    for folder in OWN_TABLES:
+        shutil.rmtree(folder, ignore_errors=True)
     config.addinivalue_line("markers", "digest: a bit-for-bit digest recorded on RECORDED_ON; skipped elsewhere")
     config.addinivalue_line("markers", "slow: computes quick-scale results, starts a cluster or runs the README's "
                             "examples; `make check` leaves it to `make test`")

@@ -16,6 +16,7 @@ import pytest
 import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, Tables
+from boxpush.cli.support import PROGRESS_LINE
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
@@ -42,9 +43,10 @@ def start(*args, cwd) -> subprocess.Popen:
 
 
 def assert_one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> str:
-    """Exit `status`, exactly one line on stderr, no traceback; returns that line."""
+    """Exit `status`, exactly one line on stderr besides the progress lines of work done before it
+    (`PROGRESS_LINE`), no traceback; returns that line."""
     assert r.returncode == status, (r.returncode, r.stderr)
-    lines = r.stderr.splitlines()
+    lines = [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
     assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
     return lines[0]
 
@@ -202,9 +204,10 @@ def test_evaluate_tests_zero_tables_of_a_learner(tmp_path, files):
 
 
 def test_train_writes_tables_log_and_run_json_quietly(tmp_path):
-    """train writes tables.npz, log.csv and run.json (config, seeds, version, command line), no bar off a tty."""
+    """train writes tables.npz, log.csv and run.json (config, seeds, version, command line); piped, progress lines."""
     r = boxpush("train", *TINY, "--seed", "4", "--seed", "6", "--out", "run", cwd=tmp_path)
-    assert r.returncode == 0 and r.stderr == "", r.stderr
+    lines = r.stderr.splitlines()
+    assert r.returncode == 0 and lines and all(PROGRESS_LINE.match(line) for line in lines), r.stderr
     out = tmp_path / "run"
     assert sorted(p.name for p in out.iterdir()) == ["log.csv", "log.csv.json", "run.json", "tables.npz"]
     tables = bf.load_tables(out / "tables.npz")

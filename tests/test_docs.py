@@ -1,6 +1,7 @@
 """Tests of the book's build helpers: docs/check_html.py and the Sphinx configuration."""
 
 import importlib.util
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,8 +25,6 @@ def test_check_html_reports_images_without_alt_text(tmp_path):
 
 def test_the_book_lists_every_notebook_and_the_bibliography():
     """The book's table of contents globs the notebooks, and every cited key is in references.bib."""
-    import re
-
     index = (ROOT / "docs" / "index.md").read_text()
     assert "notebooks/[0-9][0-9]_*" in index and (ROOT / "docs" / "notebooks").resolve() == ROOT / "notebooks"
     bib = set(re.findall(r"^@\w+\{(\w+),", (ROOT / "docs" / "references.bib").read_text(), re.M))
@@ -33,3 +32,146 @@ def test_the_book_lists_every_notebook_and_the_bibliography():
     for page in (ROOT / "docs").glob("*.md"):
         cited |= set(re.findall(r"\{cite:[pt]\}`([\w,]+)`", page.read_text()))
     assert cited and cited <= bib
+
+
+# --------------------------------------------------------------------------- times and help texts
+
+DURATION = re.compile(r"\b\d+ h \d+ min\b|\b\d+ min \d+ s\b")
+"""A stated duration of minutes or hours, as `boxpush.cli.times.duration` writes it."""
+
+
+def _known_durations() -> set[str]:
+    from boxpush.cli.times import duration, load_times
+
+    t = load_times()
+    return {duration(v["seconds"]) for v in t["times"].values()} | \
+        {duration(s) for s in t["predicted"]["rebuild"].values()}
+
+
+def test_the_readme_states_the_measured_times_and_no_others():
+    """The README's durations of minutes or hours are all times.json's, and its headline ones are there."""
+    from boxpush.cli.times import duration, measured
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert set(DURATION.findall(readme)) <= _known_durations()
+    for what in ("make venv", "make test", "make reproduce", "rebuild"):
+        t = measured(what)
+        assert f"{duration(t['seconds'])}" in readme and f"load {t['load'].split(' ')[0]}" in readme, what
+
+
+def test_the_books_table_of_times_is_the_times_file():
+    """docs/speed.md's table of the commands' times has one row per entry of the times file, as `stated` writes it."""
+    from boxpush.cli.times import load_times, stated
+
+    speed = (ROOT / "docs" / "speed.md").read_text(encoding="utf-8")
+    for what in load_times()["times"]:
+        assert f"| {what} | {stated(what)} |" in speed, what
+
+
+def test_duration_writes_seconds_minutes_and_hours():
+    """Durations read as the pages write them: seconds under a minute, minutes and seconds, hours and minutes."""
+    from boxpush.cli.times import duration
+
+    assert [duration(10.6), duration(139), duration(15342)] == ["10.6 s", "2 min 19 s", "4 h 16 min"]
+
+
+def _help(*command: str) -> str:
+    import contextlib
+    import io
+
+    from boxpush.cli.app import main
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+        main([*command, "--help"], prog="boxpush")
+    return " ".join(out.getvalue().split())
+
+
+def test_study_help_quotes_the_measured_rebuild():
+    """`study --help` gives the empty-cache rebuild's measured time, not an estimate of its own."""
+    from boxpush.cli.times import duration, measured
+
+    text = _help("study")
+    assert duration(measured("rebuild")["seconds"]) in text
+    assert set(DURATION.findall(text)) <= _known_durations()
+
+
+def test_verdict_help_describes_what_the_default_prints():
+    """`verdict --help` names the default rules' tables, which the v2 printer prints, and the files --out writes."""
+    import inspect
+
+    from boxpush.cli import runs
+
+    text, printer = _help("verdict"), inspect.getsource(runs._verdict_v2)
+    assert "--rules v2" in text or "(default)" in text
+    for heading in ("co-primary comparisons", "exploratory dashboard"):
+        assert heading in text and heading in printer, heading
+    for name in (*runs.VERDICT_FILES_V2, *runs.VERDICT_FILES):
+        assert name in text, name
+
+
+def test_evaluate_defaults_agree_with_the_api():
+    """`evaluate --rounds` defaults to `boxpush.evaluate`'s; its help says the robots learn unless --no-learn."""
+    import inspect
+
+    from boxpush.cli.app import EVALUATE_ROUNDS, build_parser
+    from boxpush.evaluation import evaluate
+
+    assert EVALUATE_ROUNDS == inspect.signature(evaluate).parameters["rounds"].default
+    args = build_parser().parse_args(["evaluate", "--zero-tables", "single", "--map", "fig5", "--out", "x"])
+    assert args.rounds == EVALUATE_ROUNDS and not args.no_learn
+    assert "go on learning" in _help("evaluate")
+
+
+def test_train_and_evaluate_name_every_file_they_write(tmp_path):
+    """train's and evaluate's result lines name every file they write; evaluate's says whether robots learned."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+
+    def run(*args):
+        done = subprocess.run([sys.executable, "-m", "boxpush", *args], capture_output=True, text=True,
+                              cwd=tmp_path, env=env)
+        assert done.returncode == 0, done.stderr
+        return " ".join(done.stdout.split())
+
+    said = run("train", "--algo", "single", "--rounds", "2", "--max-steps", "40", "--out", "t")
+    assert all(f"t/{p.name}" in said.replace(" ", "") for p in (tmp_path / "t").iterdir()), said
+    said = run("evaluate", "--tables", "t/tables.npz", "--map", "fig5", "--rounds", "1", "--max-steps", "40",
+               "--out", "e")
+    assert all(f"e/{p.name}" in said.replace(" ", "") for p in (tmp_path / "e").iterdir()), said
+    assert "learning" in said
+
+
+def test_a_closed_pipe_ends_the_command_quietly():
+    """A reader that closes stdout before the command writes (`| head -1`): status 0, nothing on stderr."""
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "boxpush", "verdict", "--help"], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # before the interpreter has started: the command's first write meets a closed pipe
+    err = p.stderr.read()
+    assert p.wait() == 0 and err == b""
+
+
+def test_the_commands_output_fits_100_columns():
+    """Every help text fits 100 columns, and `say` wraps a long result line to fit."""
+    import contextlib
+    import io
+
+    from boxpush.cli.support import WIDTH, say
+
+    assert WIDTH == 100
+    for command in ("train", "evaluate", "render", "demo", "sweep", "study", "verdict"):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.suppress(SystemExit):
+            from boxpush.cli.app import main
+
+            main([command, "--help"], prog="python -m boxpush")
+        assert max(map(len, out.getvalue().splitlines())) <= WIDTH, command
+    out = io.StringIO()
+    say("word " * 100, file=out)
+    assert max(map(len, out.getvalue().splitlines())) <= WIDTH

@@ -26,6 +26,7 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, ConfigError, Map, Tables, Trainer, evaluate, fig6_map, train
 from boxpush.cli.app import main
+from boxpush.cli.support import PROGRESS_LINE
 from boxpush.engine.kernels import SimulationError
 from boxpush.engine.world import random_map
 from boxpush.io.cache import RESULT_FORMAT, ResultCache
@@ -574,6 +575,11 @@ def boxpush(*args, cwd, timeout=HANG, **kw) -> subprocess.CompletedProcess:
                           text=True, stdin=subprocess.DEVNULL, timeout=timeout, **kw)
 
 
+def errors(r: subprocess.CompletedProcess) -> list[str]:
+    """The lines of `r`'s stderr that are not progress lines (`PROGRESS_LINE`) of work done before them."""
+    return [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
+
+
 def start(*args, cwd) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "boxpush", *map(str, args)], cwd=cwd, env=ENV,
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -722,9 +728,9 @@ def test_force_on_a_full_disk_keeps_the_old_results(tmp_path):
         finally:
             os.close(fd)
         r = boxpush(*ev, "--rounds", "50", "--force", cwd=tmp_path)
-        assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
+        assert r.returncode == 2 and len(errors(r)) == 1, r.stderr
         r = boxpush(*train_args, "--force", cwd=tmp_path)
-        assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
+        assert r.returncode == 2 and len(errors(r)) == 1, r.stderr
         assert {p: p.read_bytes() for p in old} == old
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)

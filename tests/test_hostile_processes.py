@@ -29,6 +29,7 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, Tables
 from boxpush.cli.app import main
+from boxpush.cli.support import PROGRESS_LINE
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
@@ -60,10 +61,12 @@ def start(*args, cwd, env=None, code: str | None = None) -> subprocess.Popen:
 
 
 def one_line(r, status: int = 2) -> str:
-    """Exit `status`, exactly one line on stderr, no traceback; returns that line."""
+    """Exit `status`, exactly one line on stderr besides the progress lines of work done before it
+    (`PROGRESS_LINE`), no traceback; returns that line."""
     assert r.returncode == status, (r.returncode, r.stderr)
-    assert len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr, r.stderr
-    return r.stderr.strip()
+    lines = [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
+    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    return lines[0]
 
 
 def until(condition, proc: subprocess.Popen) -> None:

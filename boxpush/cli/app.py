@@ -1,4 +1,4 @@
-"""Command line: ``python -m boxpush train | evaluate | render | sweep | study | verdict`` (``--help`` on each).
+"""Command line: ``python -m boxpush train | evaluate | render | demo | sweep | study | verdict`` (``--help`` on each).
 
 ``train`` writes into its output folder:
 
@@ -50,6 +50,7 @@ from .support import (
     parse_test_rounds,
     parse_workers,
 )
+from .times import duration, measured, predicted
 
 TRAIN_HELP = """\
 Train one team of robots per seed, all seeds in one batch. Writes DIR/tables.npz,
@@ -73,6 +74,8 @@ class _Parser(argparse.ArgumentParser):
 
 MAP_HELP = "a map shipped with boxpush, by name (fig5, fig6), or the path of a JSON map file"
 SEEDS_METAVAR = "S"
+EVALUATE_ROUNDS = 100
+"""evaluate's default --rounds: `boxpush.evaluate`'s (tests/test_cli.py checks they agree)."""
 ALGO_HELP = ("the learner: the paper's 'single' (Sec. II) or 'team' (Sec. III), the built-in 'distributed', "
              "'hysteretic', 'lenient' or 'sqkf', the mechanism study's 'single_probed', 'single_shared', "
              "'team_counted' or 'team_noisy' (notebook 10), or a registered plugin's")
@@ -115,7 +118,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     p = _Parser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
                 "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round.")
     p.add_argument("--version", action="version", version=f"boxpush {package_version()}")
-    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,sweep,study,verdict}", required=True)
+    sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,demo,sweep,study,verdict}", required=True)
 
     t = sub.add_parser("train", help="train one team per seed; resumable", description=TRAIN_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -140,19 +143,23 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
 
     e = sub.add_parser("evaluate", help="test tables on a fixed map (Figs. 6-7)",
                        description="Run test rounds on a fixed map from the given tables; every round starts "
-                       "from them. Writes DIR/evaluation.csv (one row per team and round) and DIR/run.json.")
+                       "from them. By default the robots go on learning during each test round, as in the "
+                       "paper's Figs. 6-7; --no-learn freezes the tables. Writes DIR/evaluation.csv (one row "
+                       "per team and round; its metadata in DIR/evaluation.csv.json) and DIR/run.json.")
     tables = e.add_mutually_exclusive_group(required=True)
     tables.add_argument("--tables", metavar="FILE", help="tables.npz from 'train'")
     tables.add_argument("--zero-tables", metavar="ALGO", type=_algo,
                         help="test untrained robots: zero tables of this learner (the config of --config or the "
                         "defaults) instead of --tables")
     e.add_argument("--map", required=True, metavar="NAME|FILE", help=MAP_HELP)
-    e.add_argument("--rounds", type=parse_test_rounds, required=True, metavar="N", help="test rounds per team")
+    e.add_argument("--rounds", type=parse_test_rounds, default=EVALUATE_ROUNDS, metavar="N",
+                   help=f"test rounds per team (default {EVALUATE_ROUNDS}, as boxpush.evaluate)")
     e.add_argument("--out", required=True, metavar="DIR", help="output folder (created if needed)")
     e.add_argument("--max-steps", type=parse_steps, metavar="M", help="steps per round at most (default: the tables')")
     e.add_argument("--config", metavar="FILE.json", help="with --zero-tables: a JSON object of Config fields")
     _add_seed(e, "seed of the test rounds' random streams, one (default 0)", several=False)
-    e.add_argument("--no-learn", action="store_true", help="freeze the tables during the test rounds")
+    e.add_argument("--no-learn", action="store_true",
+                   help="freeze the tables during the test rounds (default: the robots go on learning, as the paper's)")
     e.add_argument("--force", action="store_true", help="replace results already in DIR")
     e.set_defaults(func=_command("cli.runs", "cmd_evaluate"))
 
@@ -168,6 +175,19 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     r.add_argument("--no-learn", action="store_true", help="freeze the tables during the round")
     r.add_argument("--force", action="store_true", help="replace FILE.gif if it exists")
     r.set_defaults(func=_command("cli.runs", "cmd_render"))
+
+    d = sub.add_parser("demo", help="trained teams on a held-out map, from the shipped tables (seconds)",
+                       description="Test the shipped paper-scale tables (boxpush.pretrained: 10 teams trained "
+                       "10,000 rounds each) on one map of the held-out family, which no team saw in training: "
+                       "prints the success rate and writes one round as an animated GIF.")
+    d.add_argument("--algo", choices=["single", "team"], default="single",
+                   help="single-agent Q (default) or Team Q (ε = c/n(s)^(1/3), the reading under which it learns)")
+    d.add_argument("--map", type=parse_seed, default=0, metavar="K", help="which held-out map (default 0)")
+    d.add_argument("--rounds", type=parse_test_rounds, default=2, metavar="N", help="test rounds per team (default 2)")
+    d.add_argument("--out", metavar="FILE.gif", help="the animation (default build/demo/ALGO-heldout-K.gif)")
+    d.add_argument("--no-learn", action="store_true", help="freeze the tables during the test rounds")
+    d.add_argument("--force", action="store_true", help="replace FILE.gif if it exists")
+    d.set_defaults(func=_command("cli.demo", "cmd_demo"))
 
     w = sub.add_parser("sweep", help="a grid of algorithms x seeds x config values, on all cores or Dask",
                        description="Run every (algorithm, config values, seed batch) job of a grid on a local "
@@ -198,8 +218,10 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
                         description="Compute the companion's experiments (Figs. 6-7, the sensitivity study, "
                         "the n-robot study) into data/cache at a scale; `make reproduce` runs this first.")
     st.add_argument("--scale", choices=["paper", "quick"], default="paper",
-                    help="paper: the paper's scale, 10 seeds x 10,000 rounds (7-8 h on 2 cores when "
-                    "nothing is cached, see the README); quick: a smoke test of every experiment (minutes) "
+                    help="paper: the paper's scale, 10 seeds x 10,000 rounds (nothing to compute on a clone, "
+                    f"which ships every result; with the cache emptied {duration(measured('rebuild')['seconds'])} "
+                    f"on 2 cores, measured {measured('rebuild')['date']}; the scale-out model predicts "
+                    f"{predicted(4)} on 4 Dask workers); quick: a smoke test of every experiment (minutes) "
                     "(default paper)")
     st.add_argument("--workers", type=parse_workers, metavar="W", help="local processes (default: all cores)")
     st.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
@@ -211,10 +233,14 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",
                        description="Judge the paper's claims in every world of the multiverse (map family x "
                        "test protocol x learning on/off x training decision; boxpush.study.multiverse) by the "
-                       "pre-registered rules of boxpush.study.verdict, from the test rounds in the results cache. "
-                       "Prints the headline world, in how many worlds each claim is reproduced, the counts per "
-                       "decision and what each verdict hinges on. Without --compute it uses the decisions "
-                       "complete in the cache.")
+                       "pre-registered rules, from the test rounds in the results cache. With the default "
+                       "--rules v2 it prints the co-primary comparisons on the held-out maps (one table with "
+                       "learning on in the test rounds, one with it off: claim, reading, effect, 95% interval, "
+                       "verdict) and the exploratory dashboard's counts of distinct worlds per outcome; with "
+                       "--rules v1, version 1's headline world, in how many worlds each claim is reproduced, "
+                       "the counts per decision and what each verdict hinges on. Without --compute it uses the "
+                       f"decisions complete in the cache (about {duration(measured('verdict')['seconds'])} on 2 "
+                       "cores, a line per stage on stderr).")
     v.add_argument("--scale", choices=["paper", "quick"], default="paper", help="default paper")
     v.add_argument("--rules", choices=["v1", "v2"], default="v2",
                    help="v2 (default): the version-2 rules (docs/decisions.md): the co-primary comparisons on the "
@@ -259,6 +285,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{where}: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (`| head -1`): quietly, as Unix tools do
+        return 0
     except CliError as e:
         print(f"{where}: error: {clip(e, 2000)}", file=sys.stderr)
         return e.status

@@ -36,14 +36,17 @@ from .support import (
     RUN_FILE,
     TABLES_FILE,
     CliError,
+    Stages,
     StopSignals,
     config_values,
+    framed,
     load_map_named,
     one_line,
     one_seed,
     out_folder,
     progress_bar,
     report_stop,
+    say,
     versions,
 )
 
@@ -79,8 +82,11 @@ def cmd_evaluate(args, argv: Sequence[str], prog: str) -> int:
             staging.discard()  # e.g. a full disk: the old results stay as they were
             raise
         staging.swap_in([EVALUATION_FILE, EVALUATION_FILE + ".json", RUN_FILE], stale=())
-    print(f"evaluated {len(tables.q)} team(s) x {args.rounds} rounds on map {scene.name!r}: success rate "
-          f"{ev.success.mean():.3f}, mean steps {ev.steps.mean():.1f}; wrote {out / EVALUATION_FILE}")
+    protocol = "tables frozen (--no-learn)" if args.no_learn else \
+        "the robots went on learning during each test round, as in the paper; --no-learn freezes the tables"
+    say(f"evaluated {len(tables.q)} team(s) x {args.rounds} rounds on map {scene.name!r}: success rate "
+        f"{ev.success.mean():.3f}, mean steps {ev.steps.mean():.1f} ({protocol}); wrote {out / EVALUATION_FILE}, "
+        f"{out / (EVALUATION_FILE + '.json')}, {out / RUN_FILE}")
     return 0
 
 
@@ -120,8 +126,8 @@ def _render_locked(args, out: Path) -> int:
         info = render_round(tables, scene, config=None, path=out, seed=seed, every=args.every,
                             max_steps=args.max_steps, learn=not args.no_learn, team=args.team,
                             on_step=lambda step: bar.update(step - bar.n))  # writes atomically
-    print(f"wrote {out}: {info['frames']} frames of a {info['steps']}-step round "
-          f"({'goal reached' if info['success'] else 'goal not reached'})")
+    say(f"wrote {out}: {info['frames']} frames of a {info['steps']}-step round "
+        f"({'goal reached' if info['success'] else 'goal not reached'})")
     return 0
 
 
@@ -364,6 +370,9 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
 
     decisions = _verdict_decisions(args)
     progress = Progress(sys.stderr, describe=M.describe_piece) if args.compute else None
+    stages = Stages(prog, 3 if args.rules == "v2" else 2)
+    stages.begin(f"the multiverse's test rounds, {len(decisions)} decision(s), "
+                 + ("computing what is missing" if args.compute else "from the results cache"))
     try:
         with StopSignals(), _cluster_errors():
             log = M.run_multiverse(args.scale, decisions=decisions, workers=args.workers if args.compute else 0,
@@ -375,21 +384,22 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
         return report_stop(prog, e, f"{kept} finished piece(s) of {progress.total} kept in {default_cache(args.scale)} "
                         f"(tables in {tables_dir()}), {len(progress.left)} not run; the same command goes on from them")
     if args.rules == "v2":
-        return _verdict_v2(args, log, decisions, out, progress)
+        return _verdict_v2(args, log, decisions, out, progress, stages)
+    stages.begin("judging every world by the version-1 rules")
     judged = M.verdicts(log)
     table = M.robustness_table(judged, args.metric)
     head = M.headline(judged)
     added = args.decision and M.BASELINE not in args.decision
-    print(f"{len(log):,} test rounds at {args.scale} scale; {log['seed'].nunique()} seeds; decisions: "
-          + ", ".join(decisions) + (f" ({M.BASELINE!r} added: every decision is compared with it)" if added else ""))
-    with pd.option_context("display.width", 200, "display.max_colwidth", 60):
-        print("\nheadline world (random11, tau restarting, learning on, baseline decisions):")
-        print(head[["claim", "metric", "estimate", "ci_low", "ci_high", "verdict"]].to_string(index=False))
-        print(f"\nin how many worlds each claim is reproduced, on {args.metric}:")
-        print(table[["claim", *OUTCOMES, "worlds"]].to_string(index=False))
-        print(verdict_counts(judged, args.metric, by=("decision",)).to_string(index=False))
+    say(f"{len(log):,} test rounds at {args.scale} scale; {log['seed'].nunique()} seeds; decisions: "
+        + ", ".join(decisions) + (f" ({M.BASELINE!r} added: every decision is compared with it)" if added else ""))
+    with pd.option_context("display.max_colwidth", 40):
+        say("\nheadline world (random11, tau restarting, learning on, baseline decisions):")
+        print(framed(head[["claim", "metric", "estimate", "ci_low", "ci_high", "verdict"]]))
+        say(f"\nin how many worlds each claim is reproduced, on {args.metric}:")
+        print(framed(table[["claim", *OUTCOMES, "worlds"]]))
+        print(framed(verdict_counts(judged, args.metric, by=("decision",))))
     for _, r in table.iterrows():
-        print(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")
+        say(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")
     if out is not None:
         for name, df in zip(VERDICT_FILES, (judged, table)):
             with atomic_write(out / name, "w") as f:
@@ -397,7 +407,7 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
     return 0
 
 
-def _verdict_v2(args, log, decisions: list[str], out: Path | None, progress) -> int:
+def _verdict_v2(args, log, decisions: list[str], out: Path | None, progress, stages: Stages) -> int:
     """The version-2 verdict: the co-primary table of the confirmatory study on the held-out
     family (computed with --compute, else from the cache) and the exploratory dashboard of the
     multiverse's distinct worlds, with seeds x maps intervals."""
@@ -413,23 +423,25 @@ def _verdict_v2(args, log, decisions: list[str], out: Path | None, progress) -> 
         n = len(confirmatory.missing(args.scale))
         raise CliError(f"the confirmatory study (held-out family) at {args.scale} scale has {n} test unit(s) not in "
                        "the results cache; add --compute to compute them, or --rules v1 for version 1's verdict")
+    stages.begin("the confirmatory study's test rounds on the held-out family")
     with StopSignals(), _cluster_errors():
         test = confirmatory.run(args.scale, workers=args.workers if args.compute else 0,
                                 scheduler=args.scheduler if args.compute else None, progress=progress)
+    stages.begin("judging the co-primary comparisons and the dashboard's worlds")
     table = T.coprimary(test, max_steps)
     board = T.dashboard(log, max_steps, args.metric)
-    print(f"version-2 rules; confirmatory: {len(test):,} test rounds on the held-out family at {args.scale} scale, "
-          f"{test['seed'].nunique()} seeds x {test['map'].nunique()} maps; exploratory: {len(log):,} test rounds, "
-          "decisions: " + ", ".join(decisions))
-    with pd.option_context("display.width", 250, "display.max_colwidth", 80, "display.max_columns", 20):
+    say(f"version-2 rules; confirmatory: {len(test):,} test rounds on the held-out family at {args.scale} scale, "
+        f"{test['seed'].nunique()} seeds x {test['map'].nunique()} maps; exploratory: {len(log):,} test rounds, "
+        "decisions: " + ", ".join(decisions))
+    with pd.option_context("display.max_colwidth", 40, "display.max_columns", 20):
         for learn in (True, False):
-            shown = coprimary_table(table, learn=learn)
-            print(f"\nco-primary comparisons, test rounds with learning {'on' if learn else 'off'} "
-                  "(effect: positive = as the paper claims; 95% interval over seeds x maps):")
-            print(shown.drop(columns=["test rounds"]).to_string(index=False))
-        print(f"\nexploratory dashboard, on {args.metric} (distinct worlds per outcome; not a frequency: worlds share "
-              "tables, maps and zero-table units):")
-        print(T.outcome_counts(board).to_string(index=False))
+            shown = coprimary_table(table, learn=learn).drop(columns=["test rounds"])
+            say(f"\nco-primary comparisons, test rounds with learning {'on' if learn else 'off'} "
+                "(effect: positive = as the paper claims; 95% interval over seeds x maps):")
+            print(framed(shown[["verdict", *shown.columns.drop("verdict")]] if "verdict" in shown else shown))
+        say(f"\nexploratory dashboard, on {args.metric} (distinct worlds per outcome; not a frequency: worlds share "
+            "tables, maps and zero-table units):")
+        print(framed(T.outcome_counts(board)))
     if out is not None:
         for name, df in zip(VERDICT_FILES_V2, (table, board)):
             with atomic_write(out / name, "w") as f:

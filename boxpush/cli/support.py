@@ -8,8 +8,11 @@ import argparse
 import contextlib
 import os
 import platform
+import re
 import signal
 import sys
+import textwrap
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -98,10 +101,93 @@ def one_seed(args, command: str) -> int:
     return seeds[0]
 
 
-def progress_bar(total: int, unit: str, desc: str, initial: int = 0) -> tqdm:
-    """A progress bar on stderr (only when it is a terminal) counting in `unit`, as the messages do."""
-    return tqdm(total=total, initial=initial, unit=unit, desc=desc, file=sys.stderr,
-                disable=not sys.stderr.isatty(), dynamic_ncols=True)
+WIDTH = 100
+"""Columns the commands' output fits in: longer lines are wrapped (`say`, `framed`)."""
+
+
+def say(text: str, file=None) -> None:
+    """Print `text` on stdout (or `file`), each paragraph wrapped at `WIDTH` columns."""
+    print("\n".join(textwrap.fill(line, WIDTH, subsequent_indent="  ") if line else line
+                    for line in text.split("\n")), file=file or sys.stdout)
+
+
+def framed(df) -> str:
+    """A data frame's text without its index, its columns wrapped into blocks of `WIDTH` columns."""
+    return df.to_string(index=False, line_width=WIDTH)
+
+
+PROGRESS_LINE = re.compile(r"^[^:\n]+: [\d,]+ of [\d,]+ \w+s \(\d+%\), ")
+"""What a `PipedProgress` line starts with (``DESC: 200 of 2,000 rounds (10%), ``): a log
+reader (or a test) tells the progress from the one-line error or result that follows it."""
+
+
+class PipedProgress:
+    """Progress when stderr is not a terminal (a log, CI, ``nohup``): a line at each tenth of
+    the work, at most one a second and at least one a minute while it goes on, ``DESC: 200 of
+    2,000 rounds (10%), 12 s, about 1 min 48 s left``; the same calls as the tqdm bar it stands for."""
+
+    disable = False
+
+    def __init__(self, total: int, unit: str, desc: str, initial: int = 0, file=None):
+        self.total, self.unit, self.desc, self.n = max(total, 1), unit, desc, initial
+        self.file = file or sys.stderr
+        self.start = self.last = time.monotonic()
+        self.start_n, self.tenth, self.postfix = initial, 10 * initial // self.total, ""
+
+    def update(self, n: int = 1) -> None:
+        self.n += n
+        now, tenth = time.monotonic(), 10 * self.n // self.total
+        if (tenth > self.tenth and now - self.last >= 1) or now - self.last >= 60 or self.n >= self.total:
+            self.tenth, self.last = tenth, now
+            self._line(now)
+
+    def _line(self, now: float) -> None:
+        from .times import duration
+
+        spent, done = now - self.start, self.n - self.start_n
+        left = f", about {duration(round(spent * (self.total - self.n) / done))} left" \
+            if 0 < done and self.n < self.total else ""
+        print(f"{self.desc}: {self.n:,} of {self.total:,} {self.unit}s ({100 * self.n // self.total}%), "
+              f"{duration(round(spent))}{left}{self.postfix}", file=self.file, flush=True)
+
+    def set_postfix(self, values: dict) -> None:
+        self.postfix = "; " + ", ".join(f"{k} {v}" for k, v in values.items())
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> PipedProgress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def progress_bar(total: int, unit: str, desc: str, initial: int = 0) -> tqdm | PipedProgress:
+    """Progress on stderr counting in `unit`, as the messages do: a bar on a terminal, else a
+    line at each tenth (`PipedProgress`), so that no long command is silent in a log."""
+    if not sys.stderr.isatty():
+        return PipedProgress(total, unit, desc, initial)
+    return tqdm(total=total, initial=initial, unit=unit, desc=desc, file=sys.stderr, dynamic_ncols=True)
+
+
+class Stages:
+    """A command's stages, announced on stderr as each begins: ``WHERE: [2/3] judging the
+    claims (41 s so far)``, a line per stage on a terminal and in a log alike, so that a
+    minute of reading and judging is never silent."""
+
+    def __init__(self, where: str, total: int, file=None):
+        self.where, self.total, self.done = where, total, 0
+        self.file = file or sys.stderr
+        self.start = time.monotonic()
+
+    def begin(self, what: str) -> None:
+        from .times import duration
+
+        self.done += 1
+        spent = round(time.monotonic() - self.start)
+        so_far = f" ({duration(spent)} so far)" if spent else ""
+        print(f"{self.where}: [{self.done}/{self.total}] {what}{so_far}", file=self.file, flush=True)
 
 
 # --------------------------------------------------------------------------- helpers

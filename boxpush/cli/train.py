@@ -41,6 +41,7 @@ from .support import (
     out_folder,
     progress_bar,
     report_stop,
+    say,
     versions,
 )
 
@@ -233,8 +234,9 @@ def _train_locked(args, out: Path, algo, config: Config, command_line: str, prog
                             "continue with --resume")
     finally:
         bar.close()
-    print(f"trained {trainer.config.algorithm} for {trainer.rounds} rounds x {k} seed(s): "
-          f"{_learning(res.log, trainer.rounds)}; wrote {out / TABLES_FILE}, {out / LOG_FILE}, {out / RUN_FILE}")
+    say(f"trained {trainer.config.algorithm} for {trainer.rounds} rounds x {k} seed(s): "
+        f"{_learning(res.log, trainer.rounds)}; wrote {out / TABLES_FILE}, {out / LOG_FILE}, "
+        f"{out / (LOG_FILE + '.json')}, {out / RUN_FILE}")
     return 0
 
 
