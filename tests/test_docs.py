@@ -175,3 +175,34 @@ def test_the_commands_output_fits_100_columns():
     out = io.StringIO()
     say("word " * 100, file=out)
     assert max(map(len, out.getvalue().splitlines())) <= WIDTH
+
+
+def test_piped_progress_prints_a_line_per_tenth_that_a_reader_can_tell_from_errors():
+    """Off a terminal, progress is a line at each tenth (and at the end), each matching `PROGRESS_LINE`."""
+    import io
+
+    from boxpush.cli.support import PROGRESS_LINE, PipedProgress
+
+    out = io.StringIO()
+    bar = PipedProgress(20, "round", "train single (1 team)", file=out)
+    for _ in range(20):
+        bar.last -= 2  # as if two seconds had passed: past the one-a-second limit, short of the minute
+        bar.update(1)
+    lines = out.getvalue().splitlines()
+    assert len(lines) == 10 and all(PROGRESS_LINE.match(line) for line in lines), lines
+    assert lines[-1].startswith("train single (1 team): 20 of 20 rounds (100%), ")
+    assert not PROGRESS_LINE.match("python -m boxpush train: error: out of memory")
+
+
+def test_verdict_announces_each_stage():
+    """`Stages` prints a numbered line per stage on stderr, in a log as on a terminal."""
+    import io
+
+    from boxpush.cli.support import Stages
+
+    out = io.StringIO()
+    stages = Stages("python -m boxpush verdict", 2, file=out)
+    stages.begin("reading")
+    stages.begin("judging")
+    assert [line.split(" (")[0] for line in out.getvalue().splitlines()] == [
+        "python -m boxpush verdict: [1/2] reading", "python -m boxpush verdict: [2/2] judging"]

@@ -170,3 +170,17 @@ def test_stored_tables_are_formatted_not_raw_dataframes(source):
             assert 'class="dataframe"' not in html, f"{source.name}: a raw DataFrame in {c.source[:60]!r}"
             if "<table" in html:
                 assert "boxpush-table" in html
+
+
+def test_each_notebook_run_announces_its_place_and_eta(tmp_path, capsys):
+    """nbtools says which notebook of how many starts, with an ETA: its last run's time once one is recorded."""
+    nbtools = _nbtools()
+    record = tmp_path / nbtools.RECORD
+    nbtools.announce("07_verdict", str(NOTEBOOKS), "paper", record)
+    first = capsys.readouterr().err
+    sources = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.py"))
+    assert f"notebook 07_verdict ({[p.stem for p in sources].index('07_verdict') + 1} of {len(sources)})" in first
+    assert "share of make reproduce's" in first
+    nbtools.remember(record, "paper/07_verdict", 83.4)
+    nbtools.announce("07_verdict", str(NOTEBOOKS), "paper", record)
+    assert "about 1 min 23 s, as its last run here" in capsys.readouterr().err
