@@ -44,14 +44,14 @@ def pytest_configure(config):
     if not os.environ.get(TABLES_ENV):
         os.environ[TABLES_ENV] = tempfile.mkdtemp(prefix="boxpush-test-tables-")
         OWN_TABLES.append(os.environ[TABLES_ENV])
+    config.addinivalue_line("markers", "digest: a bit-for-bit digest recorded on RECORDED_ON; skipped elsewhere")
+    config.addinivalue_line("markers", "slow: computes quick-scale results, starts a cluster or runs the README's "
+                            "examples; `make check` leaves it to `make test`")
 
 
 def pytest_unconfigure(config):
     for folder in OWN_TABLES:
         shutil.rmtree(folder, ignore_errors=True)
-    config.addinivalue_line("markers", "digest: a bit-for-bit digest recorded on RECORDED_ON; skipped elsewhere")
-    config.addinivalue_line("markers", "slow: computes quick-scale results, starts a cluster or runs the README's "
-                            "examples; `make check` leaves it to `make test`")
 
 
 def pytest_runtest_setup(item):
