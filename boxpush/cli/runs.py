@@ -35,6 +35,7 @@ from .support import (
     LOG_FILE,
     RUN_FILE,
     TABLES_FILE,
+    WIDTH,
     CliError,
     Stages,
     StopSignals,
@@ -278,14 +279,14 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
             bar.close()
         if progress is None:
             for line in lines:
-                print(line, file=sys.stderr)
+                say(line, file=sys.stderr)
         keys = ["algo", *grid]
         summary = res["train"].groupby(keys, sort=False).agg(rounds=("round", "size"),
                                                               success=("success", "mean"), steps=("steps", "mean"))
         if "test" in res:
             t = res["test"].groupby([*keys, "after"], sort=False)["steps"].mean().unstack("after")
             summary = summary.join(t.rename(columns={False: "test_steps_before", True: "test_steps_after"}))
-        print(summary.to_string())
+        print(summary.to_string(line_width=WIDTH))
         if out is not None:
             for name, df in res.items():
                 with atomic_write(out / f"{name}.csv", "w") as f:
