@@ -128,12 +128,13 @@ $(EXPERIMENTS): $(STAMP) $(wildcard boxpush/*.py boxpush/*/*.py) $(wildcard boxp
 	$(BIN)/python -m boxpush.study.companion --scale $(SCALE) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(COMPANION_FLAGS)
 	@mkdir -p $(@D) && touch $@
 
+# (quiet recipes: nbtools says which notebook starts, of how many, with its ETA, and when it ends)
 $(NB_OUT)/%.ipynb: notebooks/%.py $(EXPERIMENTS) notebooks/nbtools.py $(NB_READS)
 	@mkdir -p $(NB_TMP) $(NB_OUT)
-	$(BIN)/jupytext --quiet --to ipynb --output $(NB_TMP)/$*.ipynb $<
-	BOXPUSH_SCALE=$(SCALE) $(BIN)/python notebooks/nbtools.py execute \
+	@$(BIN)/jupytext --quiet --to ipynb --output $(NB_TMP)/$*.ipynb $<
+	@BOXPUSH_SCALE=$(SCALE) $(BIN)/python notebooks/nbtools.py execute \
 	    $(NB_TMP)/$*.ipynb $(NB_TMP)/$*.run.ipynb notebooks $(SCALE) ../$(FIG_DIR)
-	$(BIN)/python notebooks/nbtools.py finalize $(NB_TMP)/$*.run.ipynb $@
+	@$(BIN)/python notebooks/nbtools.py finalize $(NB_TMP)/$*.run.ipynb $@
 
 # The book: Sphinx + MyST-NB + sphinx-book-theme over docs/ (docs/notebooks links to the
 # committed executed notebooks, rendered as they are: nb_execution_mode = "off", so run
