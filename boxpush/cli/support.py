@@ -117,7 +117,7 @@ def framed(df) -> str:
 
 
 PROGRESS_LINE = re.compile(r"^[^:\n]+: [\d,]+ of [\d,]+ \w+s \(\d+%\), ")
-"""What a `PipedProgress` line starts with (``DESC: 200 of 2,000 rounds (10%), ``): a log
+"""What a `PipedProgress` line starts with (``DESC: 200 of 2,000 rounds (10%),``): a log
 reader (or a test) tells the progress from the one-line error or result that follows it."""
 
 
