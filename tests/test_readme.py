@@ -91,8 +91,17 @@ def test_each_document_has_examples(doc):
 
 
 def test_the_readme_stays_short():
-    """The README is a first page (under 200 lines); the reference lives in the book."""
-    assert len(README.read_text(encoding="utf-8").splitlines()) < 200
+    """The README is a first page (under 200 lines, 1,000 words: five minutes); the reference lives in the book."""
+    text = README.read_text(encoding="utf-8")
+    assert len(text.splitlines()) < 200 and len(text.split()) < 1000
+
+
+def test_the_readme_starts_with_the_robots_and_the_three_minute_road():
+    """The README's order: what the robots do, a picture, make venv and make demo, the quick start, then the answer."""
+    text = README.read_text(encoding="utf-8")
+    marks = ("robots", "![", "\nmake venv", "\nmake demo", "## Quick start", "## The answer", "## The two commands")
+    order = [text.find(mark) for mark in marks]
+    assert -1 not in order and order == sorted(order), order
 
 
 def test_tiny_rewrites_the_scale_and_nothing_else():
