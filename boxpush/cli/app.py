@@ -116,7 +116,8 @@ def _command(module: str, name: str):
 def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     """The argument parser of every command."""
     p = _Parser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
-                "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round.")
+                "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round; 'demo' shows "
+                "the shipped trained teams on a held-out map in seconds.")
     p.add_argument("--version", action="version", version=f"boxpush {package_version()}")
     sub = p.add_subparsers(dest="command", metavar="{train,evaluate,render,demo,sweep,study,verdict}", required=True)
 
