@@ -237,7 +237,8 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     v = sub.add_parser("verdict", help="the pre-registered verdict over the multiverse, from the results cache",
                        description="Judge the paper's claims in every world of the multiverse (map family x "
                        "test protocol x learning on/off x training decision; boxpush.study.multiverse) by the "
-                       "pre-registered rules (boxpush.judge), from the test rounds in the results cache. With the default "
+                       "pre-registered rules (boxpush.judge), from the test rounds in the results cache. With the "
+                       "default "
                        "--rules v2 it prints the co-primary comparisons on the held-out maps (one table with "
                        "learning on in the test rounds, one with it off: claim, reading, effect, 95% interval, "
                        "verdict) and the exploratory dashboard's counts of distinct worlds per outcome; with "
