@@ -293,7 +293,8 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
 
     unknown = [n for n in args.phases or () if n not in STUDIES]
     if unknown:
-        raise CliError(f"--phases: {', '.join(map(repr, unknown))} is not a study; the studies are "
+        verb = "is not a study" if len(unknown) == 1 else "are not studies"
+        raise CliError(f"--phases: {', '.join(map(repr, unknown))} {verb}; the studies are "
                        f"{', '.join(map(repr, STUDIES))}")
     if args.scheduler:
         _check_scheduler(args.scheduler)

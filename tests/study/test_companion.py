@@ -123,3 +123,16 @@ def test_run_all_runs_the_named_phases_in_order_and_refuses_unknown_ones(monkeyp
         companion.run_all("quick", phases=["tuning", "everything"])
     modelled = [p.name for p in scaleout.rebuild_phases("quick")]
     assert [n for n in modelled if n != "mechanism paper points"] == list(companion.STUDIES)
+
+
+def test_the_study_command_takes_the_registrys_names_and_refuses_others(monkeypatch, capsys):
+    """`boxpush study --phases` runs the named studies of STUDIES; an unknown name is one line, exit 2."""
+    from boxpush.cli.app import main
+
+    seen = []
+    monkeypatch.setattr(companion, "run_all", lambda scale, **kw: seen.append(kw["phases"]))
+    assert main(["study", "--scale", "quick", "--phases", "tuning", "contest"]) == 0
+    assert seen == [["tuning", "contest"]]
+    assert main(["study", "--phases", "tuning", "everything"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'everything' is not a study; the studies are 'sweeps'" in err[0]
