@@ -82,15 +82,11 @@ SCALES = {
 the family's first two, a blocked and an open map in random11 and heldout)."""
 
 
-def _scale(scale: str) -> dict:
-    return scale_of(SCALES, scale)
-
-
 def training_job(label: str, scale: str = "paper") -> Job:
     """The training job of `label` (`TRAININGS`) at `scale`."""
     if label not in TRAININGS:
         raise ValueError(f"training {label!r} is unknown: choose one of {list(TRAININGS)}")
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     algo, overrides, factor = TRAININGS[label]
     return Job(algo, s["seeds"], s["rounds"] * factor, tuple(sorted(overrides.items())), label=label)
 
@@ -99,7 +95,7 @@ def plan(scale: str = "paper", family: str = HELDOUT, *, trainings: Sequence[str
          learn: Sequence[bool] = (True, False)) -> tuple[list[Job], list[TestUnit]]:
     """The training jobs and test units of the study on `family` at `scale`: per training,
     its tables (and, for `BASELINES`, zero tables) tested with learning on and off."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     jobs = [training_job(label, scale) for label in (trainings or TRAININGS)]
     units = [TestUnit(job, after, family, PROTOCOL, lrn, s["rounds_per_map"], s["maps"])
              for job in jobs for lrn in learn

@@ -49,20 +49,16 @@ SENSITIVITY = {
 """The decisions whose effect on the verdict the sensitivity study measures."""
 
 
-def _scale(scale: str) -> dict:
-    return scale_of(SCALES, scale)
-
-
 def study_jobs(scale: str = "paper") -> list[Job]:
     """Figs. 6-7: both algorithms, trained then tested before and after, one job per algorithm."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     return make_jobs(["single", "team"], s["seeds"], s["rounds"], seeds_per_job=len(s["seeds"]),
                      test_rounds=s["test_rounds"], test_before=True)
 
 
 def sensitivity_jobs(scale: str = "paper") -> list[Job]:
     """One job per (decision, algorithm) at `scale`; the baseline is the Figs. 6-7 study."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     jobs = []
     for label, (algos, overrides, learn) in SENSITIVITY.items():
         if not overrides and learn:  # the baseline: the study's own jobs, relabelled
@@ -102,7 +98,7 @@ uncached; it joins when its results are computed with the notebook that shows th
 def beyond_jobs(scale: str = "paper") -> list[Job]:
     """Notebook 09: the paper's two learners and the later ones (`BEYOND_LEARNERS`), trained on
     random scenes, then tested on random scenes with `BEYOND_OBSTACLES` obstacles."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     return make_jobs(list(BEYOND_LEARNERS), s["seeds"], s["rounds"], seeds_per_job=len(s["seeds"]),
                      test_rounds=s["test_rounds"], test_obstacles=BEYOND_OBSTACLES)
 

@@ -102,13 +102,9 @@ def available_decisions(config: Config | None = None) -> dict[str, tuple]:
     return {k: v for k, v in DECISIONS.items() if set(v[1]) <= fields}
 
 
-def _scale(scale: str) -> dict:
-    return scale_of(SCALES, scale)
-
-
 def training_job(algo: str, decision: str, scale: str = "paper", seeds: Sequence[int] | None = None) -> Job:
     """The training job of `algo` under `decision` at `scale` (no test rounds: tests are units)."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     if decision not in DECISIONS:
         raise ValueError(f"decision {decision!r} is unknown: choose one of {sorted(DECISIONS)}")
     algos, overrides, factor, _ = DECISIONS[decision]
@@ -182,7 +178,7 @@ def plan(scale: str = "paper", *, seeds: Sequence[int] | None = None, config: Co
     """Every training job and test unit of the multiverse at `scale`, decision by decision in
     the order of `DECISIONS` (or of `decisions`, a subset; decisions the Config cannot
     express yet are left out, `available_decisions`)."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     known = available_decisions(config)
     for d in decisions or ():
         if d not in DECISIONS:

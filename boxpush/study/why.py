@@ -70,12 +70,8 @@ SCALES = {
 24 of random11). "paper" is the study's declared reduced scale (see the module docstring)."""
 
 
-def _scale(scale: str) -> dict:
-    return scale_of(SCALES, scale)
-
-
 def _job(algo: str, label: str, scale: str, **overrides) -> Job:
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     return Job(algo, s["seeds"], s["rounds"], tuple(sorted(overrides.items())), label=label)
 
 
@@ -189,7 +185,7 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
     training and with zero tables. The noisy Team Q job is included once single-agent Q's rate
     (`measured_noise`) is in the results cache; planning reads nothing else and writes
     nothing."""
-    s = _scale(scale)
+    s = scale_of(SCALES, scale)
     jobs: list[Job] = []
     if "sweep" in parts:
         jobs += sweep_jobs(scale)

@@ -42,7 +42,7 @@ def test_beyond_trains_notebook_09s_learners_at_the_papers_scale_and_tests_on_ra
 def test_unknown_scale_is_refused():
     """A scale that is not defined raises a ValueError naming the choices."""
     with pytest.raises(ValueError, match="unknown"):
-        experiments._scale("huge")
+        experiments.study_jobs("huge")
 
 
 @pytest.mark.slow
