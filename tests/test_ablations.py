@@ -33,8 +33,8 @@ def test_noisy_team_q_with_no_noise_is_counted_team_q_and_noise_changes_the_roun
     assert base.log.equals(quiet.log)
     loud = train("team_noisy", [0], rounds=3, config=c.replace(params=(("team_noisy_noise", 1.0),)))
     assert not base.log.equals(loud.log)
-    with pytest.raises(ConfigError, match="noise"):
-        Config(algorithm="team_noisy", params=(("team_noisy_noise", 1.5),))
+    with pytest.raises(ConfigError, match="noise"):  # refused when the learner is made
+        train("team_noisy", [0], rounds=1, config=c.replace(params=(("team_noisy_noise", 1.5),)))
 
 
 def test_probed_single_q_is_single_q_and_counts_non_greedy_actions():
