@@ -17,7 +17,8 @@ GAME = Config(params=HystereticParams(increase=0.1, decrease=0.01), epsilon=0.1,
 
 def optimal_share(algo, payoff, optima, runs=100):
     """Share of runs whose final greedy joint action is an optimum of the game."""
-    a = climbing_game(algo, GAME.replace(algorithm=algo), runs=runs, steps=3000, payoff=payoff)
+    own = GAME.params if algo == "hysteretic" else ()  # single-agent Q reads no hysteretic rate (refused)
+    a = climbing_game(algo, GAME.replace(algorithm=algo, params=own), runs=runs, steps=3000, payoff=payoff)
     return np.mean([tuple(x) in optima for x in a])
 
 
@@ -45,6 +46,7 @@ def test_equal_rates_give_single_agent_q():
     from boxpush import train
 
     config = Config(max_steps=150, params={"hysteretic_decrease": 0.8})
-    a, b = train("hysteretic", [0], rounds=2, config=config), train("single", [0], rounds=2, config=config)
+    a = train("hysteretic", [0], rounds=2, config=config)
+    b = train("single", [0], rounds=2, config=Config(max_steps=150))  # (single-agent Q reads no hysteretic rate)
     np.testing.assert_allclose(a.tables.q, b.tables.q, rtol=1e-9, atol=1e-12)
     assert a.log.steps.tolist() == b.log.steps.tolist()
