@@ -19,6 +19,19 @@ def test_key_depends_on_job_config_and_code():
     assert len(results_fingerprint()) == 64
 
 
+def test_a_later_learner_parameter_at_its_default_keys_as_if_left_out():
+    """A config giving a later learner's parameter at its default (SQKF's `sqkf_kalman=True`, as a
+    tuning trial may) has the key of the config without it: they make the same learner; another
+    value, or a results-version-1 parameter as given, keys apart."""
+    from boxpush.config import Config
+    plain = Config(algorithm="sqkf")
+    at_default = Config(algorithm="sqkf", params={"sqkf_kalman": True, "sqkf_process_var": 0.05})
+    assert at_default.to_dict() != plain.to_dict()  # Config keeps what was given ...
+    assert entry_key({"j": 1}, at_default.to_dict()) == entry_key({"j": 1}, plain.to_dict())  # ... the key does not
+    other = Config(algorithm="sqkf", params={"sqkf_kalman": False})
+    assert entry_key({"j": 1}, other.to_dict()) != entry_key({"j": 1}, plain.to_dict())
+
+
 def test_put_then_get_round_trips_bit_for_bit(tmp_path):
     """A stored result reads back equal, dtypes included."""
     cache = ResultCache(tmp_path)

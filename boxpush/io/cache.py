@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import DATA_DIR, maps_dir
+from ..learners.registry import later_defaults
 from ..safeio import clip
 from .archives import FileFormatError, read_npz, write_npz
 
@@ -124,6 +125,9 @@ def entry_key(job: dict, config: dict, fingerprint: str | None = None) -> str:
     """The key of a job run with a config (both JSON-ready dicts) under a results fingerprint
     (by default that of the config's algorithm, `results_fingerprint`)."""
     fingerprint = fingerprint or results_fingerprint(config.get("algorithm") if isinstance(config, dict) else None)
+    if isinstance(config, dict):  # a later learner's parameter at its default is the config without it
+        later = later_defaults()
+        config = {k: v for k, v in config.items() if not (k in later and v == later[k])}
     blob = json.dumps({"job": job, "config": config, "code": fingerprint},
                       sort_keys=True, default=list)
     return hashlib.sha256(blob.encode()).hexdigest()

@@ -111,6 +111,14 @@ def learner_parameters() -> dict[str, type]:
     return out
 
 
+def later_defaults() -> dict[str, object]:
+    """Each registered learner parameter that was not a `Config` field in results version 1 ->
+    its default. A config that gives one at its default makes the same learner as one that
+    leaves it out, so the cache keys it the same (`io.cache.entry_key`); results version 1's
+    parameters are listed always and keep their key as given (`config.RESULTS_V1_PARAMS`)."""
+    return {name: params.defaults()[name] for name, params in learner_parameters().items() if not params.RESULTS_V1}
+
+
 def get_learner(name: str) -> type:
     """The learner class of algorithm `name`; KeyError naming the known ones otherwise."""
     if not is_learner(name):
