@@ -62,7 +62,8 @@ test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(BIN)/python -m pytest
 	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=build/numba-boundscheck $(BIN)/python -m pytest -q -p no:cacheprovider \
-	    tests/test_kernels.py tests/test_fused.py tests/test_training.py tests/test_world.py tests/test_evaluation.py \
+	    tests/engine/test_kernels.py tests/learners/test_learner_kernels.py tests/engine/test_fused.py \
+	    tests/test_training.py tests/engine/test_world.py tests/test_evaluation.py \
 	    tests/test_hostile.py -k "not flip and not sigint and not second_process and not full_disk"
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 	$(MAKE) --no-print-directory check-outputs

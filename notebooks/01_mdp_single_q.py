@@ -46,7 +46,7 @@ print(f"scale: {scale}; figures: {figures_dir}")
 #
 # The worked example has two states and two actions, and is deterministic: action a0 always
 # leads to state s0, action a1 to state s1. The rewards R(s, a) favour a1, and most of all
-# a1 in s1 (the same MDP the learner tests use, `tests/test_learners.py`).
+# a1 in s1 (the same MDP the learner tests use, `tests/learners/test_learners.py`).
 
 # %% tags=["hide-input"]
 T = np.array([[0, 1], [0, 1]])  # T[s, a] = next state

@@ -14,12 +14,12 @@ import pytest
 
 TABLES_ENV = "BOXPUSH_TABLES"
 """boxpush.io.tablestore.TABLES_ENV, spelled out: importing the store here would load numba
-before any test sets its environment (tests/test_tablestore.py checks the two agree)."""
+before any test sets its environment (tests/io/test_tablestore.py checks the two agree)."""
 OWN_TABLES: list[str] = []
 """The temporary table store this session made (removed at its end), if $BOXPUSH_TABLES was unset."""
 
 RECORDED_ON = {"machine": "x86_64", "numpy": "2.4.6", "pymunk": "7.4.0", "numba": "0.68.1", "llvmlite": "0.50.0"}
-"""The platform of every digest in the tests (`tests/test_golden.py`, `tests/test_world.py`,
+"""The platform of every digest in the tests (`tests/test_golden.py`, `tests/engine/test_world.py`,
 `tests/test_hostile.py`): the processor architecture and the versions of the four packages
 that decide the numbers (the physics, the compiled kernels, the random streams), those of
 requirements.lock. Elsewhere the same code may differ in the last bits, so a digest cannot

@@ -75,7 +75,7 @@ class _Parser(argparse.ArgumentParser):
 MAP_HELP = "a map shipped with boxpush, by name (fig5, fig6), or the path of a JSON map file"
 SEEDS_METAVAR = "S"
 EVALUATE_ROUNDS = 100
-"""evaluate's default --rounds: `boxpush.evaluate`'s (tests/test_cli.py checks they agree)."""
+"""evaluate's default --rounds: `boxpush.evaluate`'s (tests/cli/test_cli.py checks they agree)."""
 ALGO_HELP = ("the learner: the paper's 'single' (Sec. II) or 'team' (Sec. III), the built-in 'distributed', "
              "'hysteretic', 'lenient' or 'sqkf', the mechanism study's 'single_probed', 'single_shared', "
              "'team_counted' or 'team_noisy' (notebook 10), or a registered plugin's")

@@ -17,7 +17,7 @@ imported) turns all of it off. The engine then uses pymunk's public API only
 `Space.step`, `Circle.unsafe_set_offset` / `unsafe_set_radius`, `Space.reindex_shape`) and
 the step-by-step loop of `training.run_rounds`, and never imports ``pymunk._chipmunk_cffi``.
 The C functions called are the same, in the same order, so the numbers are the same to the
-bit (tests/test_chipmunk.py runs every built-in learner both ways); it is just slower.
+bit (tests/engine/test_chipmunk.py runs every built-in learner both ways); it is just slower.
 ``BOXPUSH_FUSED=1`` (or unset) is the default.
 """
 

@@ -12,7 +12,7 @@ It computes exactly what the step-by-step loop of `training.run_rounds` computes
 kernels of `kernels` in the same order on the same arrays, and the same C calls of pymunk
 (``cpSpaceEachBody`` with pymunk.batch's own iterators, then ``cpSpaceStep`` twice) made
 from compiled code through their addresses (`chipmunk.push_in_c`, behind the one door to
-pymunk's internals; ``BOXPUSH_FUSED=0`` turns the fused loop off). tests/test_fused.py runs
+pymunk's internals; ``BOXPUSH_FUSED=0`` turns the fused loop off). tests/engine/test_fused.py runs
 both loops side by side for every learner that has a fused form, and the golden battery
 pins the results.
 

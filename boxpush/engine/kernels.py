@@ -5,7 +5,7 @@ Why: at the batch sizes a study uses (10 seeds per job) a step of the array code
 a hundred small numpy calls, ~170 µs of fixed cost against ~15 µs of pymunk. Each kernel
 here replaces one stage of the world's step (push forces, observe-and-reward, tally, the
 contact count) with one call. The array functions stay the reference: they carry the
-paper's equations, serve the PettingZoo environment, and `tests/test_kernels.py` checks
+paper's equations, serve the PettingZoo environment, and `tests/engine/test_kernels.py` checks
 every kernel against them. The learning rules (act and learn) are the learners' own:
 their kernels live beside their equations in `boxpush.learners`.
 

@@ -71,7 +71,7 @@ ACTION_NAMES = tuple(f"a{k + 1}" for k in range(N_ACTIONS))
 WORLD_SPACING = 2048.0  # arena units between the origins of neighbouring worlds
 CONTACT_TOLERANCE = 0.5
 """A box closer than this to an obstacle disc is in contact with it (arena units): pymunk
-leaves a resting contact at a gap of a fraction of a unit (measured in tests/test_world.py)."""
+leaves a resting contact at a gap of a fraction of a unit (measured in tests/engine/test_world.py)."""
 _PARK_Y = -4096.0  # unused obstacle slots are parked here, far outside every arena
 MAX_START_GOAL_TRIES = 10_000
 """Draws of a box start and goal before `random_map` gives up (the defaults need ~1.3)."""
@@ -268,7 +268,7 @@ class Worlds:
         """Take world k's box out of the Space for good: a world that has done all its rounds
         then costs the physics nothing while the others finish (its pose stays as it was).
 
-        The other worlds compute exactly what they would have (tests/test_world.py and the
+        The other worlds compute exactly what they would have (tests/engine/test_world.py and the
         golden battery pin it): worlds share only the static body, which no impulse moves;
         each box's contacts are found and solved in the same relative order; and the gear
         joint goes before the pivot, so that Chipmunk's swap-with-last removal keeps every

@@ -3,7 +3,7 @@ computes it, as the compiled kernel beside it: Boltzmann selection (Sec. II), th
 (Secs. II-III), the τ schedule (Sec. II), GLIE's exploration schedule (Team Q, Sec. III),
 joint actions and a tie-breaking argmax.
 
-The array functions state the equations and are the reference: tests/test_learner_kernels.py
+The array functions state the equations and are the reference: tests/learners/test_learner_kernels.py
 checks every kernel against them. The kernels (numba, `engine.jitcache.njit`) compute the
 same per step on a batch of worlds, writing into arrays the caller owns and drawing nothing
 at random (the uniforms come from `streams.RobotStreams`). A rule only one learner uses

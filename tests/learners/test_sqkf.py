@@ -3,13 +3,13 @@
 import numpy as np
 import pandas as pd
 import pytest
-from test_registry import EASY
 
 from boxpush import Config, ConfigError, evaluate, train, training
 from boxpush.learners import get_learner
 from boxpush.learners.registry import check_config
 from boxpush.learners.sqkf import SqkfParams, kalman_step
 from boxpush.training import seed_streams
+from tests.learners.test_registry import EASY
 
 LOCAL = np.array([0.1, 0.9, 0.4, -0.3, 0.6])
 """The known local rewards of the filtering robot's five actions in the global-reward game."""

@@ -12,7 +12,7 @@ import pytest
 
 from boxpush.engine import chipmunk
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HANG = 1800  # a hang guard, not a time limit
 
 RUN = """

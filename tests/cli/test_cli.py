@@ -18,7 +18,7 @@ import boxpush.io.logs as bl
 from boxpush import Config, Tables
 from boxpush.cli.support import PROGRESS_LINE
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
 TINY = ["--algo", "single", "--rounds", "2", "--max-steps", "20"]
 KILL_RUN = ["train", "--algo", "single", "--rounds", "60", "--max-steps", "150", "--checkpoint-every", "5",

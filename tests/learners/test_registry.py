@@ -108,7 +108,7 @@ def readme_learner_example() -> str:
     """The code block of docs/extending.md that follows the own-learner marker."""
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parent.parent / "docs" / "extending.md").read_text(encoding="utf-8")
+    text = (Path(__file__).resolve().parents[2] / "docs" / "extending.md").read_text(encoding="utf-8")
     after = text.split("<!-- example: own-learner -->", 1)[1]
     return after.split("```python\n", 1)[1].split("```", 1)[0]
 
