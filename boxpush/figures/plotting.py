@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..judge.stats import CONFIDENCE, N_RESAMPLES
-from ..learners.registry import get_learner, learner_names
+from ..learners.registry import get_learner, is_learner, learner_names
 
 ALGOS = ("single", "team")
 """The paper's two learners, the ones its figures compare."""
@@ -33,6 +33,9 @@ class _PerLearner(dict):
 
     def __missing__(self, algo: str):
         return self.fallback(algo)
+
+    def __contains__(self, algo) -> bool:  # pandas' rename(columns=ALGO_LABELS) asks this first
+        return super().__contains__(algo) or (isinstance(algo, str) and is_learner(algo))
 
 
 _PALETTE = ("#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")

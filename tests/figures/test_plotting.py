@@ -104,3 +104,14 @@ def test_table_folds_each_interval_into_its_value_cell():
     assert ">0.100\N{NO-BREAK SPACE}[-0.050,\N{NO-BREAK SPACE}–]</td>" in html
     assert "steps_frac_low" not in html and "ci_high" not in html
     assert ">0.7\N{NO-BREAK SPACE}[0.7,\N{NO-BREAK SPACE}0.8]</td>" in F.table(df, digits={"steps_frac": 1}).data
+
+
+def test_algo_labels_rename_columns_and_map_values():
+    """`ALGO_LABELS` gives each learner's own label through pandas' rename and map alike (the notebooks use
+    both), and leaves a name that is no learner as it is."""
+    import pandas as pd
+
+    from boxpush.figures.plotting import ALGO_LABELS
+    frame = pd.DataFrame({"single": [1], "team": [2], "sqkf": [3], "other": [4]})
+    assert list(frame.rename(columns=ALGO_LABELS).columns) == ["single-agent Q", "Team Q", "SQKF", "other"]
+    assert list(pd.Series(["team", "single"]).map(ALGO_LABELS)) == ["Team Q", "single-agent Q"]
