@@ -39,18 +39,20 @@ print(json.dumps({"fused": chipmunk.FUSED, "private": chipmunk.lib is not None, 
 """
 
 
-def _run(code: str, switch: str, *flags: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, BOXPUSH_FUSED=switch)
+def _run(code: str, switch: str, *flags: str, version: str = "1") -> subprocess.CompletedProcess:
+    env = dict(os.environ, BOXPUSH_FUSED=switch, BOXPUSH_RESULTS_VERSION=version)
     return subprocess.run([sys.executable, *flags, "-c", code], env=env, capture_output=True, text=True, cwd=ROOT,
                           timeout=HANG)
 
 
-def test_the_public_api_gives_the_rows_of_the_fused_loop():
+@pytest.mark.parametrize("version", ["1", pytest.param("2", marks=pytest.mark.slow)])
+def test_the_public_api_gives_the_rows_of_the_fused_loop(version):
     """BOXPUSH_FUSED=0 (pymunk's public API, step by step) trains and tests every built-in learner to the same
-    logs, tables and test rows, byte for byte, as the fused loop calling Chipmunk directly."""
+    logs, tables and test rows, byte for byte, as the fused loop calling Chipmunk directly, under both results
+    versions (one Space for the batch, one per world)."""
     runs = {}
     for switch in ("1", "0"):
-        out = _run(RUN, switch)
+        out = _run(RUN, switch, version=version)
         assert out.returncode == 0, out.stderr
         runs[switch] = json.loads(out.stdout.strip().splitlines()[-1])
     fused, public = runs["1"], runs["0"]
@@ -70,13 +72,15 @@ def test_an_invalid_switch_is_refused_by_name(value):
     assert chipmunk.read_switch({"BOXPUSH_FUSED": "0"}) is False
 
 
-def test_the_cli_refuses_an_invalid_switch_in_one_line():
-    """`boxpush train` with BOXPUSH_FUSED=maybe prints one line naming it and exits 2 (no traceback)."""
-    env = dict(os.environ, BOXPUSH_FUSED="maybe")
+@pytest.mark.parametrize("switch, value", [("BOXPUSH_FUSED", "maybe"), ("BOXPUSH_RESULTS_VERSION", "3")])
+def test_the_cli_refuses_an_invalid_switch_in_one_line(switch, value):
+    """`boxpush train` with BOXPUSH_FUSED=maybe or BOXPUSH_RESULTS_VERSION=3 (the engine's switches) prints
+    one line naming it and exits 2 (no traceback)."""
+    env = dict(os.environ, **{switch: value})
     out = subprocess.run([sys.executable, "-m", "boxpush", "train", "--algo", "single", "--seeds", "0", "--rounds", "1",
                           "--out", "never-written"], env=env, capture_output=True, text=True, cwd=ROOT, timeout=HANG)
     assert out.returncode == 2
-    assert "BOXPUSH_FUSED = 'maybe' is invalid" in out.stderr and "Traceback" not in out.stderr
+    assert f"{switch} = {value!r} is invalid" in out.stderr and "Traceback" not in out.stderr
 
 
 CHECK = """

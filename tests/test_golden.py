@@ -1,9 +1,15 @@
 """The golden battery: short runs of every built-in learner under every decision the studies
-vary, hashed. It pins the results that `cache.RESULTS_VERSION` names: a change to the code
+vary, hashed. It pins the results that `cache.RESULTS_VERSION` names (the engine's,
+``BOXPUSH_RESULTS_VERSION``: both versions have digests): a change to the code
 that alters any of them fails here, and must bump the version (which retires every cached
 result) and record the new digests."""
 
 import hashlib
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +17,9 @@ import pytest
 from boxpush import Config, fig6_map, train
 from boxpush.evaluation import evaluate
 from boxpush.io.cache import RESULTS_VERSION
+
+ROOT = Path(__file__).resolve().parents[1]
+HANG = 3600  # a hang guard, not a time limit
 
 # sha256 per learner of `battery(algo)`, recorded with the code of commit cafdeb1 (the code
 # whose paper-scale results data/cache holds), on conftest.RECORDED_ON (x86_64; numpy 2.4.6,
@@ -21,6 +30,13 @@ GOLDEN = {
         "distributed": "c297df5a67ad68bbb67d8a55739b74a37cd4f571f177d333e03285731b4303cc",
         "hysteretic": "8bd75dd94bd77f7bf8a40ccc31c16900c58d1c710c0a5373adbaff4056c92554",
         "lenient": "dad89f502a85397b03e7ecbb4819742072295a0bac6fe0c647a34d34e71fdcc5"},
+    # results version 2 (BOXPUSH_RESULTS_VERSION=2: one pymunk Space per world), recorded with
+    # the code that introduced it, on the same platform
+    2: {"single": "35250a7cafa836d7d20905492bc60ecb6add8f21fc07c654bb04b88812b3bf61",
+        "team": "3c7c3c6a512500558144d83736b1c3b6c0f5fe88183fe36aba8716aad5545084",
+        "distributed": "7f8077d034a5edb14d79d62d5f770907a8bd3a2ae088bdebcc12f2784071b7a3",
+        "hysteretic": "e2c3df67df889805d188ef5007aa31fc2619c944664da36e68692cf0ee40e997",
+        "lenient": "f17f902c4e04d7cfc9a3886486963b300881aa73ab47aa32aac25bba6af7e19a"},
 }
 
 VARIANTS = ({}, {"tau_reset_each_round": False}, {"tau_min": 0.1}, {"glie_exponent": 1.0}, {"glie_c": 0.5},
@@ -51,23 +67,25 @@ def battery(algo: str) -> str:
 @pytest.mark.digest
 @pytest.mark.parametrize("algo", ["single", "team", "distributed", "hysteretic", "lenient"])
 def test_results_are_those_the_results_version_names(algo):
-    """Every built-in learner's battery hashes to the digest recorded for RESULTS_VERSION."""
+    """Every built-in learner's battery hashes to the digest recorded for RESULTS_VERSION (run it
+    with BOXPUSH_RESULTS_VERSION=2 for version 2's)."""
     got = battery(algo)
     assert got == GOLDEN[RESULTS_VERSION].get(algo), (
         f"{algo}: results changed ({got}). If intended, bump cache.RESULTS_VERSION and record the new digests.")
 
 
-SQKF_GOLDEN = "6edd22205f36f6d20c1c5bc16af32479402cc591da4891be6d0aee25cd1c6f8b"
-"""`battery("sqkf")`, recorded with the commit that added SQKF, on conftest.RECORDED_ON: a separate
-entry, so that the digests of `GOLDEN` (results version 1) stay exactly those of the code whose
-results data/cache holds."""
+SQKF_GOLDEN = {1: "6edd22205f36f6d20c1c5bc16af32479402cc591da4891be6d0aee25cd1c6f8b",
+               2: "6e86de85c30edab0c7b489437cc675996661cf62f837a09445a92438197083c7"}
+"""`battery("sqkf")` per results version: version 1's recorded with the commit that added SQKF, on
+conftest.RECORDED_ON; a separate entry, so that the digests of `GOLDEN` (results version 1) stay
+exactly those of the code whose results data/cache holds."""
 
 
 @pytest.mark.digest
 def test_sqkf_results_are_those_recorded_when_it_was_added():
     """SQKF's battery hashes to the digest recorded when the learner was added."""
     got = battery("sqkf")
-    assert got == SQKF_GOLDEN, f"sqkf: results changed ({got}); if intended, record the new digest"
+    assert got == SQKF_GOLDEN[RESULTS_VERSION], f"sqkf: results changed ({got}); if intended, record the new digest"
 
 
 # Returns and final distances of 2 seeds x 2 training rounds of 30 steps, recorded on
@@ -93,3 +111,25 @@ def test_short_runs_agree_with_the_recorded_numbers_on_any_platform(algo):
     assert list(log["steps"]) == [30] * 4
     assert list(log["return"]) == pytest.approx(returns, rel=1e-6)
     assert list(log["final_distance"]) == pytest.approx(distances, rel=1e-6)
+
+
+OTHER_VERSION = """
+import json, sys
+sys.path.insert(0, "tests")
+from test_golden import battery
+print(json.dumps({algo: battery(algo) for algo in sys.argv[1:]}))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.digest
+def test_the_other_results_version_is_pinned_too():
+    """The battery under the results version this process does not run (BOXPUSH_RESULTS_VERSION) hashes
+    to that version's digests, for every built-in learner and SQKF."""
+    other = 2 if RESULTS_VERSION == 1 else 1
+    algos = sorted(GOLDEN[other]) + ["sqkf"]
+    out = subprocess.run([sys.executable, "-c", OTHER_VERSION, *algos], capture_output=True, text=True, cwd=ROOT,
+                         env=dict(os.environ, BOXPUSH_RESULTS_VERSION=str(other)), timeout=HANG)
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got == {**GOLDEN[other], "sqkf": SQKF_GOLDEN[other]}

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from boxpush import ACTION_LAYOUT, Config, Map, Worlds, action_geometry, random_map
+from boxpush.engine import RESULTS_VERSION
 from boxpush.engine.world import push_wrench
 
 OPEN = Map(box_xy=(475, 350), box_angle=0.3, goal_xy=(800, 600))
@@ -126,6 +127,7 @@ ENGINE_DIGEST = "6be0bce264bd34ad79a7825be464bf66609894cd0dbfd8dddae7e7d8d839021
 
 
 @pytest.mark.digest
+@pytest.mark.skipif(RESULTS_VERSION != 1, reason="results version 1's digest (version 2: tests/test_golden.py)")
 def test_engine_results_are_bit_identical_to_the_pinned_engine():
     """Short training runs (both algorithms, batches 1 and 10) and their test rounds hash as before the speed work."""
     import hashlib
@@ -156,7 +158,7 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
     from boxpush.engine import chipmunk
 
     config = Config()
-    w = Worlds(config, 5)
+    w = Worlds(config, 5, one_space_per_world=False)
     rng = np.random.default_rng(3)
     for k in range(5):
         w.place(k, random_map(rng, config))
@@ -166,9 +168,9 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
     pb.get_space_bodies(w.space, w._get_fields, buf)
     ref = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(6, -1)
     for _ in range(3):  # repeated reads stay in place and equal
-        assert np.array_equal(w._io.read(), ref)
+        assert np.array_equal(w._ios[0].read(), ref)
     w._records[:5, w._off_t] = np.arange(5.0)
-    w._io.write()
+    w._ios[0].write()
     assert [b.torque for b in w.boxes] == [0.0, 1.0, 2.0, 3.0, 4.0]
     public = chipmunk.PublicBodyIO(w.space, w._set_fields, w._records, w._get_fields, 6)
     assert np.array_equal(public.read(), ref)
@@ -177,11 +179,62 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
     assert [b.torque for b in w.boxes] == [4.0, 3.0, 2.0, 1.0, 0.0]
 
 
+def test_body_io_of_one_space_per_world_reads_and_writes_each_space():
+    """With one Space per world, world k's batch I/O reads what pymunk.batch reads of its own Space, into
+    row k of the pose buffer, and sets its own box's fields only."""
+    import pymunk.batch as pb
+
+    config = Config()
+    w = Worlds(config, 4, one_space_per_world=True)
+    assert w.space is None and len(w.spaces) == 4 and not w.offsets.any()
+    rng = np.random.default_rng(3)
+    for k in range(4):
+        w.place(k, random_map(rng, config))
+    for _ in range(30):
+        w.push(rng.integers(0, 6, (4, 3)))
+    for k, space in enumerate(w.spaces):
+        buf = pb.Buffer()
+        pb.get_space_bodies(space, w._get_fields, buf)
+        ref = np.frombuffer(buf.float_buf(), dtype=np.float64)
+        assert np.array_equal(w._ios[k].read().reshape(-1), ref) and np.array_equal(w._poses[k, :ref.size], ref)
+    w._records[:, w._off_t] = np.arange(4.0)
+    w._ios[2].write()
+    assert [b.torque for b in w.boxes] == [0.0, 0.0, 2.0, 0.0]
+
+
+def test_one_space_per_world_moves_each_world_as_if_it_were_alone():
+    """With one Space per world, each of 9 crowded worlds, some retired on the way, moves bit for bit as
+    the same world alone in a batch of one (it shares no arithmetic and no contact order with the others)."""
+    rng = np.random.default_rng(11)
+    config = Config(n_obstacles_train=(15, 15))
+    scenes = [random_map(rng, config) for _ in range(9)]
+    batch, alone = Worlds(config, 9, one_space_per_world=True), [Worlds(config, 1) for _ in range(9)]
+    for k, scene in enumerate(scenes):
+        batch.place(k, scene)
+        alone[k].place(0, scene)
+    active = np.ones(9, bool)
+    touched = 0
+    for t in range(300):
+        if t in (40, 90, 91):
+            k = {40: 4, 90: 0, 91: 8}[t]
+            active[k] = False
+            batch.retire(k)
+        actions = np.where(rng.random((9, 1)) < 0.8, 0, rng.integers(0, 6, (9, 3)))
+        force = batch.push(actions, active)
+        for k in np.flatnonzero(active):
+            assert force[k].tobytes() == alone[k].push(actions[k:k + 1])[0].tobytes()
+            assert batch.box_xy[k].tobytes() == alone[k].box_xy[0].tobytes()
+            assert batch.box_angle[k] == alone[k].box_angle[0]
+        touched += int(batch.in_contact()[active].sum())
+    assert touched > 0  # boxes met obstacles, where a shared Space's contact order decided the last bits
+
+
 def crowded_twins(rng, n):
-    """Two identical `Worlds` of n 15-obstacle scenes drawn from rng, and the scenes."""
+    """Two identical `Worlds` of n 15-obstacle scenes drawn from rng, all in one Space (version 1's
+    layout, whatever the results version), and the scenes."""
     config = Config(n_obstacles_train=(15, 15))
     scenes = [random_map(rng, config) for _ in range(n)]
-    twins = [Worlds(config, n), Worlds(config, n)]
+    twins = [Worlds(config, n, one_space_per_world=False), Worlds(config, n, one_space_per_world=False)]
     for w in twins:
         for k, scene in enumerate(scenes):
             w.place(k, scene)

@@ -18,7 +18,8 @@ imported) turns all of it off. The engine then uses pymunk's public API only
 the step-by-step loop of `training.run_rounds`, and never imports ``pymunk._chipmunk_cffi``.
 The C functions called are the same, in the same order, so the numbers are the same to the
 bit (tests/test_chipmunk.py runs every built-in learner both ways); it is just slower.
-``BOXPUSH_FUSED=1`` (or unset) is the default.
+``BOXPUSH_FUSED=1`` (or unset) is the default. Under either results version
+(`version`): with one Space per world, the same calls are made on each world's Space.
 """
 
 from __future__ import annotations
@@ -115,17 +116,18 @@ class BodyIO:
     the call records are made once and the poses land in `poses`, a numpy array. pymunk's
     array reallocates when fewer than three slots are left after a push, so `poses` has one
     spare record: with the space's body count fixed (the boxes and the static body), it
-    never reallocates our memory.
+    never reallocates our memory. `poses` may be given: a C-contiguous (n_bodies + 1, stride)
+    view of a larger array (one Space per world: each world's reads land in its row).
     """
 
-    def __init__(self, space: pymunk.Space, set_fields, set_records: np.ndarray, get_fields, n_bodies: int):
+    def __init__(self, space: pymunk.Space, set_fields, set_records: np.ndarray, get_fields, n_bodies: int,
+                 poses: np.ndarray | None = None):
         self._space = _borrow(space._space)
         self._set_buf = pb.Buffer()
         self._set_buf.set_float_buf(set_records.reshape(-1))
         self._set_array, self._set_len = self._set_buf._float_arr, set_records.size
         self._set_call = self._call(set_fields, self._set_buf)
-        stride = pb.get_body_layout(get_fields).float_stride
-        self._poses = np.zeros((n_bodies + 1, stride))
+        self._poses = _pose_buffer(get_fields, n_bodies + 1, poses)
         self.poses = self._poses[:n_bodies]
         self._get_buf = pb.Buffer()
         self._get_buf.set_float_buf(self._poses.reshape(-1))
@@ -164,16 +166,26 @@ class BodyIO:
         return self.poses
 
 
+def _pose_buffer(get_fields, n_records: int, poses: np.ndarray | None) -> np.ndarray:
+    """The (n_records, stride) array the reads land in: `poses` checked, or a new one."""
+    shape = (n_records, pb.get_body_layout(get_fields).float_stride)
+    if poses is None:
+        return np.zeros(shape)
+    if poses.shape != shape or poses.dtype != np.float64 or not poses.flags.c_contiguous:
+        raise ValueError(f"pose buffer {poses.shape} {poses.dtype}: must be C-contiguous float64 {shape}")
+    return poses
+
+
 class PublicBodyIO:
     """`BodyIO` on pymunk's public batch API: `pymunk.batch.set_space_bodies` from the
     records, `get_space_bodies` into a pymunk buffer, copied into `poses`."""
 
-    def __init__(self, space: pymunk.Space, set_fields, set_records: np.ndarray, get_fields, n_bodies: int):
+    def __init__(self, space: pymunk.Space, set_fields, set_records: np.ndarray, get_fields, n_bodies: int,
+                 poses: np.ndarray | None = None):
         self._space, self._set_fields, self._get_fields = space, set_fields, get_fields
         self._set_buf = pb.Buffer()
         self._set_buf.set_float_buf(set_records.reshape(-1))  # kept, not copied: writes to the records reach it
-        stride = pb.get_body_layout(get_fields).float_stride
-        self.poses = np.zeros((n_bodies, stride))
+        self.poses = _pose_buffer(get_fields, n_bodies + 1, poses)[:n_bodies]
         self._get_buf = pb.Buffer()
 
     def write(self) -> None:

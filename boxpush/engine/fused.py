@@ -73,22 +73,29 @@ Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses s
 the observation the robots act on (code, hit, directions, distance) and the next one
 (…2), the outcome (reward, psi, terms, goal) and the round tallies."""
 
-Params = namedtuple("Params", "n_in dt radius c_d w1 w2 w3 offset goal_tolerance max_steps half_l half_w "
+Params = namedtuple("Params", "n_in per_world dt radius c_d w1 w2 w3 offset goal_tolerance max_steps half_l half_w "
                               "contact_tolerance off_a off_p count_contacts")
 
 
 @njit
 def _push(env, p, actions, active):
     """`world.Worlds.push`: the robots' net push into the batch records, the records into
-    pymunk, two ``cpSpaceStep`` of Δt, the poses back (world-local); the world-frame force
+    pymunk, two ``cpSpaceStep`` of Δt (of each world's Space, one Space per world), the poses
+    back (world-local); the world-frame force
     into env.push and the pose before the push into env.angle_old."""
     kernels.push_forces(actions, active, env.box_angle, env.wrench_force, env.wrench_torque, env.force, env.torque)
     n = env.box_xy.shape[0]
-    io, poses = IO_MAIN, env.poses
-    if p.n_in < n:  # some worlds retired: the records go in the Space's body order
-        io, poses = IO_SLOTS, env.slot_poses
-        to_slots(env.records, env.world_at, p.n_in, env.slot_records)
-    push_in_c(env.ptrs, io, p.dt)
+    poses = env.poses
+    if p.per_world:  # one Space per world: each world still in the physics, on its own
+        for b in range(n):
+            if env.slot[b] >= 0:
+                push_in_c(env.ptrs[b], IO_MAIN, p.dt)
+    else:
+        io = IO_MAIN
+        if p.n_in < n:  # some worlds retired: the records go in the Space's body order
+            io, poses = IO_SLOTS, env.slot_poses
+            to_slots(env.records, env.world_at, p.n_in, env.slot_records)
+        push_in_c(env.ptrs[0], io, p.dt)
     env.angle_old[:] = env.box_angle
     # in place: a retired world's pose is its own old pose
     unpack(poses, p.off_a, p.off_p, env.offsets, env.slot, env.force, env.box_xy, env.box_angle, env.box_xy,
@@ -350,10 +357,10 @@ class FusedLoop:
                   directions2=self.directions2, distance2=self.distance2, reward=self.reward, psi=self.psi,
                   terms=self.terms, goal=self.goal, steps=self._steps, ret=self._ret, ended=self._ended,
                   contacts=self._contacts)
-        params = Params(numbers["n_in"], float(c.dt), float(c.detection_radius), float(c.c_d), float(c.w1),
-                        float(c.w2), float(c.w3), float(c.reward_offset), float(c.goal_tolerance), int(c.max_steps),
-                        c.box_size[0] / 2,
-                        c.box_size[1] / 2, CONTACT_TOLERANCE, numbers["off_a"], numbers["off_p"], self._count)
+        params = Params(numbers["n_in"], bool(numbers["per_world"]), float(c.dt), float(c.detection_radius),
+                        float(c.c_d), float(c.w1), float(c.w2), float(c.w3), float(c.reward_offset),
+                        float(c.goal_tolerance), int(c.max_steps), c.box_size[0] / 2, c.box_size[1] / 2,
+                        CONTACT_TOLERANCE, numbers["off_a"], numbers["off_p"], self._count)
         return env, params
 
     def advance(self, active: np.ndarray) -> int:

@@ -17,9 +17,13 @@ Physics (decisions, see ``DECISIONS.md``):
   (and collides) while friction brings it back towards rest.
 * Walls and obstacles (static circles) stop the box through pymunk's collisions.
 
-Worlds sit side by side in one `pymunk.Space`, ``WORLD_SPACING`` apart along x, and are
-driven with `pymunk.batch` (one call sets the pushes of all boxes, one call reads all
-poses), which is what makes stepping hundreds of worlds cheap.
+Results version 1 (the default): worlds sit side by side in one `pymunk.Space`,
+``WORLD_SPACING`` apart along x, and are driven with `pymunk.batch` (one call sets the
+pushes of all boxes, one call reads all poses), which is what makes stepping hundreds of
+worlds cheap. Results version 2 (``BOXPUSH_RESULTS_VERSION=2``, `version`): each world in a
+Space of its own, at the origin, driven with the same calls once per world, so that no world
+touches another's arithmetic or contact order and a seed's results do not depend on its
+batch (docs/decisions.md, "Engine").
 
 Fixed cost per step (docs/speed.md): the batch reads and writes call pymunk.batch's own C
 iterators with buffers and call records made once, and ``cpSpaceStep`` is called without
@@ -31,9 +35,9 @@ neither changes what the physics computes. Training and test rounds make these s
 from compiled code (`boxpush.engine.fused`, `Worlds.c_calls`); `push` is the step-by-step form,
 which the renderer, traces and the env use.
 
-Size (~400 lines): the batched world, its scenes and its observation share the layout of
-the one pymunk Space (slots, offsets, bodies); the private pymunk calls stay in
-`engine.chipmunk`.
+Size (~470 lines): the batched world, its scenes and its observation share the layout of
+the pymunk Space(s) (slots, offsets, bodies, batch records) under both results versions;
+the private pymunk calls stay in `engine.chipmunk`.
 """
 
 from __future__ import annotations
@@ -47,6 +51,7 @@ import pymunk.batch as pb
 from ..config import Config, ConfigError, Map, box_circle_gap
 from . import chipmunk, kernels
 from .jitcache import njit
+from .version import ONE_SPACE_PER_WORLD
 
 N_ACTIONS = 6
 
@@ -179,104 +184,142 @@ def to_slots(records, world_at, n_in, out):
 
 
 class Worlds:
-    """`n_worlds` independent box-pushing worlds in one pymunk Space.
+    """`n_worlds` independent box-pushing worlds: in one pymunk Space (results version 1) or
+    each in a Space of its own (version 2, `version.ONE_SPACE_PER_WORLD`).
 
     Poses are kept in world-local coordinates (origin at each arena's lower-left corner):
     ``box_xy`` (B, 2), ``box_angle`` (B,), ``goal_xy`` (B, 2), ``obstacles`` (B, M, 3) with
-    NaN rows for unused obstacle slots.
+    NaN rows for unused obstacle slots. ``spaces`` are the pymunk Spaces (one, or one per
+    world); ``space`` is the one Space of version 1 (None in version 2).
     """
 
-    def __init__(self, config: Config, n_worlds: int, max_obstacles: int | None = None):
+    def __init__(self, config: Config, n_worlds: int, max_obstacles: int | None = None,
+                 one_space_per_world: bool = ONE_SPACE_PER_WORLD):
         self.config = config
         self.n = n_worlds
         if max_obstacles is None:
             max_obstacles = max(config.n_obstacles_train[1], len(config.map.obstacles) if config.map else 0)
         self.max_obstacles = max_obstacles
+        self.per_world = one_space_per_world
         self.offsets = np.zeros((n_worlds, 2))
-        self.offsets[:, 0] = np.arange(n_worlds) * WORLD_SPACING
-        self.space = space = pymunk.Space()
-        space.iterations = 10
-        w, h = config.arena_size
-        bw, bh = config.box_size
-        moment = pymunk.moment_for_box(config.box_mass, (bw, bh))
+        if not self.per_world:
+            self.offsets[:, 0] = np.arange(n_worlds) * WORLD_SPACING
         self.boxes: list[pymunk.Body] = []
         self._parts: list[tuple] = []
         self.obstacle_shapes: list[list[pymunk.Circle]] = []
-        static = space.static_body
-        # One `space.add` for everything: it adds the bodies first (the boxes, in world
-        # order, as before), then shapes and joints in list order, so the shapes' ids and
-        # their order in the spatial indexes are those of adding them one by one.
+        # One `space.add` per Space for everything: it adds the bodies first (the boxes, in
+        # world order), then shapes and joints in list order, so the shapes' ids and their
+        # order in the spatial indexes are those of adding them one by one.
+        self.spaces: list[pymunk.Space] = []
         objects: list = []
         for k in range(n_worlds):
-            ox = float(self.offsets[k, 0])
-            corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
-            objects += [pymunk.Segment(static, a, b, 1.0) for a, b in zip(corners, corners[1:] + corners[:1])]
-            body = pymunk.Body(config.box_mass, moment)
-            body.position = (ox + w / 2, h / 2)
-            shape = pymunk.Poly.create_box(body, (bw, bh))
-            pivot = pymunk.PivotJoint(static, body, (0, 0), (0, 0))
-            pivot.max_bias = 0  # friction only, no positional correction
-            pivot.max_force = config.friction_force
-            gear = pymunk.GearJoint(static, body, 0.0, 1.0)
-            gear.max_bias = 0
-            gear.max_force = config.friction_torque
-            # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
-            # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
-            pivot.error_bias = gear.error_bias = 0.0
-            objects += [body, shape, pivot, gear]
-            self.boxes.append(body)
-            self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
-            slots = [pymunk.Circle(static, 1.0, (ox + w / 2 + 4 * j, _PARK_Y)) for j in range(max_obstacles)]
-            objects += slots
-            self.obstacle_shapes.append(slots)
-        space.add(*objects)
-        self._calls = chipmunk.space_calls(space, self.obstacle_shapes)
+            if self.per_world or k == 0:
+                self.spaces.append(pymunk.Space())
+                self.spaces[-1].iterations = 10
+            objects += self._world_objects(self.spaces[-1].static_body, float(self.offsets[k, 0]))
+            if self.per_world or k == n_worlds - 1:
+                self.spaces[-1].add(*objects)
+                objects = []
+        self.space = None if self.per_world else self.spaces[0]
+        rows = [[row] for row in self.obstacle_shapes] if self.per_world else [self.obstacle_shapes]
+        self._calls = [chipmunk.space_calls(space, r) for space, r in zip(self.spaces, rows)]
         self.box_xy = np.zeros((n_worlds, 2))
         self.box_angle = np.zeros(n_worlds)
         self.goal_xy = np.zeros((n_worlds, 2))
         self.obstacles = np.full((n_worlds, max_obstacles, 3), np.nan)
-        # pymunk.batch buffers: the pushes we write and the poses we read
-        self._set_fields = (pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
-                            | pb.BodyFields.FORCE | pb.BodyFields.TORQUE)
-        lay = pb.get_body_layout(self._set_fields)
-        self._set_stride = lay.float_stride
-        self._off_v = lay[pb.BodyFields.VELOCITY][0]
-        self._off_w = lay[pb.BodyFields.ANGULAR_VELOCITY][0]
-        self._off_f = lay[pb.BodyFields.FORCE][0]
-        self._off_t = lay[pb.BodyFields.TORQUE][0]
-        # pymunk.batch walks the dynamic bodies (our boxes, in the order added) and then the
-        # space's static body, so the buffers hold one record more than there are worlds.
-        self._records = np.zeros((n_worlds + 1, self._set_stride))
-        self._get_fields = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
-        lay = pb.get_body_layout(self._get_fields)
-        self._off_a = lay[pb.BodyFields.ANGLE][0]
-        self._off_p = lay[pb.BodyFields.POSITION][0]
-        self._io = chipmunk.body_io(space, self._set_fields, self._records, self._get_fields, n_worlds + 1)
+        self._batch_io()
         self._wrenches = action_wrenches(config)
-        self._force = self._records[:n_worlds, self._off_f:self._off_f + 2]  # views the kernel fills
-        self._torque = self._records[:n_worlds, self._off_t]
         self._all = np.ones(n_worlds, bool)
         # which row of the batch records and reads holds each world's box (-1: retired), and
-        # which world each row holds; rows follow the Space's body array (`retire`)
+        # which world each row holds; in one Space rows follow its body array (`retire`)
         self._slot = np.arange(n_worlds)
         self._world_at = np.arange(n_worlds)
         self._n_in = n_worlds
         self._slot_records = self._slot_io = None
         self._c_calls = None
 
-    def retire(self, k: int) -> None:
-        """Take world k's box out of the Space for good: a world that has done all its rounds
-        then costs the physics nothing while the others finish (its pose stays as it was).
+    def _world_objects(self, static: pymunk.Body, ox: float) -> list:
+        """World k's walls, box (body, shape, friction joints) and obstacle slots, its arena's
+        corner at x = ox, in the order they are added to its Space."""
+        config = self.config
+        w, h = config.arena_size
+        bw, bh = config.box_size
+        corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
+        objects: list = [pymunk.Segment(static, a, b, 1.0) for a, b in zip(corners, corners[1:] + corners[:1])]
+        body = pymunk.Body(config.box_mass, pymunk.moment_for_box(config.box_mass, (bw, bh)))
+        body.position = (ox + w / 2, h / 2)
+        shape = pymunk.Poly.create_box(body, (bw, bh))
+        pivot = pymunk.PivotJoint(static, body, (0, 0), (0, 0))
+        pivot.max_bias = 0  # friction only, no positional correction
+        pivot.max_force = config.friction_force
+        gear = pymunk.GearJoint(static, body, 0.0, 1.0)
+        gear.max_bias = 0
+        gear.max_force = config.friction_torque
+        # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
+        # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
+        pivot.error_bias = gear.error_bias = 0.0
+        self.boxes.append(body)
+        self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
+        slots = [pymunk.Circle(static, 1.0, (ox + w / 2 + 4 * j, _PARK_Y)) for j in range(self.max_obstacles)]
+        self.obstacle_shapes.append(slots)
+        return objects + [body, shape, pivot, gear] + slots
 
-        The other worlds compute exactly what they would have (tests/test_world.py and the
-        golden battery pin it): worlds share only the static body, which no impulse moves;
-        each box's contacts are found and solved in the same relative order; and the gear
-        joint goes before the pivot, so that Chipmunk's swap-with-last removal keeps every
-        other world's (pivot, gear) pair in its order. Chipmunk's body array also swaps its
-        last body into the freed place, which `_world_at` and `_slot` follow.
+    def _batch_io(self) -> None:
+        """The pymunk.batch buffers: the pushes we write (`_records`) and the poses we read.
+
+        pymunk.batch walks a Space's dynamic bodies (the boxes, in the order added) and then
+        its static body, so a Space's records hold one record more than it has boxes. One
+        Space: rows 0..B-1 are the boxes, row B the static body. One Space per world: row b
+        holds world b's two records (its box's, then its static body's) side by side, and
+        its pose reads land in row b of one array, so both are indexed by world."""
+        n = self.n
+        self._set_fields = (pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
+                            | pb.BodyFields.FORCE | pb.BodyFields.TORQUE)
+        lay = pb.get_body_layout(self._set_fields)
+        stride = lay.float_stride
+        self._off_f = lay[pb.BodyFields.FORCE][0]
+        self._off_t = lay[pb.BodyFields.TORQUE][0]
+        self._get_fields = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
+        lay = pb.get_body_layout(self._get_fields)
+        self._off_a = lay[pb.BodyFields.ANGLE][0]
+        self._off_p = lay[pb.BodyFields.POSITION][0]
+        if self.per_world:
+            get_stride = lay.float_stride
+            self._records = np.zeros((n, 2 * stride))
+            self._poses = np.zeros((n, 3 * get_stride))  # each world's 2 records and pymunk's spare one
+            self._ios = [chipmunk.body_io(space, self._set_fields, self._records[k], self._get_fields, 2,
+                                          self._poses[k].reshape(3, get_stride))
+                         for k, space in enumerate(self.spaces)]
+        else:
+            self._records = np.zeros((n + 1, stride))
+            self._ios = [chipmunk.body_io(self.space, self._set_fields, self._records, self._get_fields, n + 1)]
+            self._poses = self._ios[0].poses
+        self._force = self._records[:n, self._off_f:self._off_f + 2]  # views the kernel fills
+        self._torque = self._records[:n, self._off_t]
+
+    def _home(self, k: int) -> tuple[int, int]:
+        """(Space, row of its SpaceCalls' circles) of world k."""
+        return (k, 0) if self.per_world else (0, k)
+
+    def retire(self, k: int) -> None:
+        """Take world k's box out of the physics for good: a world that has done all its rounds
+        then costs nothing while the others finish (its pose stays as it was).
+
+        One Space per world: its Space is no longer stepped. One Space: its box, shape and
+        joints are removed, and the other worlds compute exactly what they would have
+        (tests/test_world.py and the golden battery pin it): worlds share only the static
+        body, which no impulse moves; each box's contacts are found and solved in the same
+        relative order; and the gear joint goes before the pivot, so that Chipmunk's
+        swap-with-last removal keeps every other world's (pivot, gear) pair in its order.
+        Chipmunk's body array also swaps its last body into the freed place, which
+        `_world_at` and `_slot` follow.
         """
         s = int(self._slot[k])
         if s < 0:
+            return
+        if self.per_world:
+            self._slot[k] = -1
+            self._n_in -= 1
             return
         for part in self._parts[k]:
             self.space.remove(part)
@@ -292,29 +335,33 @@ class Worlds:
 
     def c_calls(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What `fused` needs to make `push`'s C calls from compiled code (`chipmunk.push_in_c`):
-        the pointer table `chipmunk.c_calls` and the two I/O's pose buffers. Valid while these
-        Worlds live; only with the compiled loop on (`chipmunk.FUSED`)."""
-        if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][chipmunk.IO_SLOTS]):
+        the pointer tables `chipmunk.c_calls`, one row per Space (S, 15), and the pose buffers
+        of the world-order and body-order reads. Valid while these Worlds live; only with the
+        compiled loop on (`chipmunk.FUSED`)."""
+        if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][0, chipmunk.IO_SLOTS]):
             slot_io = self._slot_io
-            self._c_calls = (chipmunk.c_calls(self._calls, self._io, slot_io), self._io.buffer,
-                             (slot_io if slot_io is not None else self._io).buffer)
+            ptrs = np.stack([chipmunk.c_calls(calls, io, slot_io) for calls, io in zip(self._calls, self._ios)])
+            poses = self._poses if self.per_world else self._ios[0].buffer
+            self._c_calls = (ptrs, poses, slot_io.buffer if slot_io is not None else poses)
         return self._c_calls
 
     def fused_arrays(self) -> tuple[dict, dict]:
         """The Worlds' own arrays a fused step reads and writes (`fused.Env`'s first fields),
         with `c_calls`' addresses and pose buffers, and the numbers it needs (`fused.Params`:
-        worlds still in the Space, the pose fields' offsets in a batch read)."""
+        worlds still in the Space, one Space per world or not, the pose fields' offsets in a
+        batch read)."""
         ptrs, poses, slot_poses = self.c_calls()
         slot_records = self._slot_records if self._slot_records is not None else self._records
         return dict(ptrs=ptrs, records=self._records, force=self._force, torque=self._torque,
                     slot_records=slot_records, world_at=self._world_at, poses=poses, slot_poses=slot_poses,
                     offsets=self.offsets, slot=self._slot, box_xy=self.box_xy, box_angle=self.box_angle,
                     goal_xy=self.goal_xy, obstacles=self.obstacles, wrench_force=self._wrenches[0],
-                    wrench_torque=self._wrenches[1]), dict(n_in=self._n_in, off_a=self._off_a, off_p=self._off_p)
+                    wrench_torque=self._wrenches[1]), dict(n_in=self._n_in, per_world=self.per_world,
+                                                           off_a=self._off_a, off_p=self._off_p)
 
     @property
     def retired(self) -> np.ndarray:
-        """(B,) whether each world's box has been taken out of the Space (`retire`)."""
+        """(B,) whether each world's box has been taken out of the physics (`retire`)."""
         return self._slot < 0
 
     @property
@@ -330,12 +377,13 @@ class Worlds:
         ox, oy = float(self.offsets[k, 0]), float(self.offsets[k, 1])
         if self._slot[k] < 0:
             raise ValueError(f"world {k} is retired: it has left the Space")
+        space, row = self._home(k)
         body = self.boxes[k]
         body.position = (ox + scene.box_xy[0], oy + scene.box_xy[1])
         body.angle = scene.box_angle
         body.velocity = (0, 0)
         body.angular_velocity = 0
-        self.space.reindex_shapes_for_body(body)
+        self.spaces[space].reindex_shapes_for_body(body)
         n_obs = len(scene.obstacles)
         self.obstacles[k] = np.nan
         if n_obs:
@@ -344,13 +392,13 @@ class Worlds:
         # `chipmunk`); every slot is reindexed, in order, as always (the static index's stamps
         # count reindexes, and the next step reads them)
         half_w = self.config.arena_size[0] / 2
-        move = self._calls.move_circle
+        move = self._calls[space].move_circle
         for j in range(self.max_obstacles):
             if j < n_obs:
                 x, y, r = scene.obstacles[j]
-                move(k, j, (ox + x, oy + y), r)
+                move(row, j, (ox + x, oy + y), r)
             else:
-                move(k, j, (ox + half_w + 4 * j, _PARK_Y), 1.0)
+                move(row, j, (ox + half_w + 4 * j, _PARK_Y), 1.0)
         self.box_xy[k] = scene.box_xy
         self.box_angle[k] = scene.box_angle
         self.goal_xy[k] = scene.goal_xy
@@ -364,22 +412,32 @@ class Worlds:
         # velocity fields stay zero from __init__ (quasi-static: each push starts from rest)
         kernels.push_forces(actions, self._all if active is None else active, self.box_angle,
                             self._wrenches[0], self._wrenches[1], self._force, self._torque)
-        io = self._io
-        if self._n_in < self.n:  # some worlds retired: the records go in the Space's body order
-            io = self._slot_io
-            to_slots(self._records, self._world_at, self._n_in, self._slot_records)
-        io.write()
         # pymunk moves bodies with the velocity of the previous step before it applies forces,
         # so a push is two steps: the first turns the force (less friction) into velocity,
         # the second, with the robots' forces cleared, moves the box and lets friction act.
         dt = self.config.dt
-        self._calls.step(dt)
-        self._calls.step(dt)
+        if self.per_world:  # each world still in the physics: its records in, two steps, its poses out
+            for k in np.flatnonzero(self._slot >= 0):
+                io, calls = self._ios[k], self._calls[k]
+                io.write()
+                calls.step(dt)
+                calls.step(dt)
+                io.read()
+            poses = self._poses
+        else:
+            io = self._ios[0]
+            if self._n_in < self.n:  # some worlds retired: the records go in the Space's body order
+                io = self._slot_io
+                to_slots(self._records, self._world_at, self._n_in, self._slot_records)
+            io.write()
+            self._calls[0].step(dt)
+            self._calls[0].step(dt)
+            poses = io.read()
         # new arrays each push: callers keep the pose from before the push (ψ, eq. 3)
         old_xy, old_angle = self.box_xy, self.box_angle
         self.box_xy, self.box_angle = np.empty((self.n, 2)), np.empty(self.n)
         force = np.empty((self.n, 2))
-        unpack(io.read(), self._off_a, self._off_p, self.offsets, self._slot, self._force, old_xy, old_angle,
+        unpack(poses, self._off_a, self._off_p, self.offsets, self._slot, self._force, old_xy, old_angle,
                 self.box_xy, self.box_angle, force)
         return force
 

@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import DATA_DIR, maps_dir
+from ..engine import RESULTS_VERSION as ENGINE_RESULTS_VERSION
 from .archives import FileFormatError, read_npz, write_npz
 from .safeio import clip
 
@@ -55,9 +56,11 @@ def default_cache(scale: str = "paper") -> Path:
     """
     return DEFAULT_CACHE if scale == "paper" else DEFAULT_CACHE.parent.parent / "build" / scale / "cache"
 
-RESULTS_VERSION = 1
-"""The version of the numbers the built-in engine and learners compute. Bump it when a change
-alters any result: every cached result and stored table of the older version is then retired
+RESULTS_VERSION = ENGINE_RESULTS_VERSION
+"""The version of the numbers the built-in engine and learners compute: the engine's
+(``BOXPUSH_RESULTS_VERSION``, 1 by default, 2 for one pymunk Space per world:
+`boxpush.engine.version`), so results of the two versions never share a key. Bump the
+engine's when a change alters any result: every cached result and stored table of the older version is then retired
 (`ResultCache.prune`). `tests/test_golden.py` pins the outputs of a battery of short runs of
 every built-in learner under every decision the studies vary, and fails on any change with
 this instruction. Version 1 is the code of commit cafdeb1; its paper-scale single and Team Q
