@@ -97,9 +97,11 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, 
     def raw_cost() -> float:
         n = max(50, int(20000 / batch))
         t0 = CLOCK()
+        spaces = worlds.spaces  # one, or one per world (results version 2)
         for _ in range(n):
-            worlds.space.step(config.dt)
-            worlds.space.step(config.dt)
+            for space in spaces:
+                space.step(config.dt)
+                space.step(config.dt)
         return (CLOCK() - t0) / (n * batch)
 
     # Each repeat times training, then the raw physics right after, and takes their ratio:

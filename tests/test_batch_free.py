@@ -52,13 +52,13 @@ for algo in sys.argv[1:] or boxpush.learner_names():
     # a team's test streams are keyed by its place in the tables (evaluate's [seed, team, round]):
     # seed 2 is team 0 of the first two picks, team 2 of the last two
     every = tables["among 64"]
-    tests, contacts = {}, 0
+    tests = {}
     for case, teams, batch_size in (("alone", [TARGET], 1), ("first", [TARGET, 5, 9], 32),
                                     ("last, one world a batch", [0, 1, TARGET], 1), ("last", [0, 1, TARGET], 32),
                                     ("among 64", list(range(64)), 32)):
         ev = evaluate(every.pick(teams), "random", 2, test_config, batch_size=batch_size)
         mine = ev[ev.seed == TARGET].reset_index(drop=True)
-        contacts += int(mine.contact_steps.sum())
+        contacts = int(ev.contact_steps.sum())  # last: those of the 128 worlds beside seed 2's
         tests[case] = mine.to_csv(index=False)
     out["learners"][algo] = {"train": runs, "test": tests, "steps": steps, "contacts": contacts}
 print(json.dumps(out))
@@ -81,13 +81,15 @@ def test_a_seed_trains_and_tests_the_same_in_any_batch():
     tables and test rows alone, first or last in a batch, and beside 63 other seeds."""
     learners = _runs("2")
     assert len(learners) >= 10
+    own = sum(int(row.split(",")[-1]) for got in learners.values() for row in got["test"]["alone"].splitlines()[1:])
+    assert own > 0  # seed 2's own test rounds met obstacles
     for algo, got in learners.items():
         assert len(set(got["train"].values())) == 1, f"{algo}: training depends on the batch: {got['train']}"
         test = got["test"]
         assert test["alone"] == test["first"], f"{algo}: test rows depend on the batch (first)"
         assert test["last, one world a batch"] == test["last"] == test["among 64"], (
             f"{algo}: test rows depend on the batch (last, among 64)")
-        assert max(got["steps"]) >= 200 and got["contacts"] > 0, f"{algo}: rounds too short to reach contacts"
+        assert max(got["steps"]) >= 200 and got["contacts"] > 0, f"{algo}: no round reached contacts"
 
 
 @pytest.mark.slow
