@@ -311,13 +311,15 @@ def _store_int(typingctx, address, value):
 
 
 @njit
-def push_in_c(ptrs, io, dt):
-    """`BodyIO.write`, two `SpaceCalls.step` of dt and `BodyIO.read`, from compiled code: the
-    records of I/O set `io` (`IO_MAIN` or `IO_SLOTS`) into the Space, the poses out."""
-    _store_int(ptrs[io + 1], 0)  # the set iterator reads from slot 0 on
-    _call_ppp(ptrs[EACH_BODY], ptrs[SPACE], ptrs[SET_ITER], ptrs[io])
-    _store_int(ptrs[io + 1], np.int64(ptrs[io + 2]))
-    _call_p_d(ptrs[STEP], ptrs[SPACE], dt)
-    _call_p_d(ptrs[STEP], ptrs[SPACE], dt)
-    _store_int(ptrs[io + 4], 0)
-    _call_ppp(ptrs[EACH_BODY], ptrs[SPACE], ptrs[GET_ITER], ptrs[io + 3])
+def push_in_c(ptrs, row, io, dt):
+    """`BodyIO.write`, two `SpaceCalls.step` of dt and `BodyIO.read`, from compiled code, on the
+    Space of row `row` of the pointer tables (S, 15): the records of I/O set `io` (`IO_MAIN` or
+    `IO_SLOTS`) into the Space, the poses out. A row index, not a row: a view would cost an
+    atomic reference count up and down per world and step."""
+    _store_int(ptrs[row, io + 1], 0)  # the set iterator reads from slot 0 on
+    _call_ppp(ptrs[row, EACH_BODY], ptrs[row, SPACE], ptrs[row, SET_ITER], ptrs[row, io])
+    _store_int(ptrs[row, io + 1], np.int64(ptrs[row, io + 2]))
+    _call_p_d(ptrs[row, STEP], ptrs[row, SPACE], dt)
+    _call_p_d(ptrs[row, STEP], ptrs[row, SPACE], dt)
+    _store_int(ptrs[row, io + 4], 0)
+    _call_ppp(ptrs[row, EACH_BODY], ptrs[row, SPACE], ptrs[row, GET_ITER], ptrs[row, io + 3])
