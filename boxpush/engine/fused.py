@@ -63,12 +63,7 @@ kernel = njit(inline="always")
 """The decorator of a learner's act and learn kernels (`Kernels`): compiled into the loop at
 numba's level (``inline="always"``), so a step pays no call into them (a call each cost
 ~2% of single-agent Q's fused loop at batch 10). An inlined kernel takes every one of the
-arrays by name (numba's inliner takes no ``*rest``); a plain njit function works too.
-
-The world's part of a step (`env_step`, `_push`, `after_learning`) is inlined the same way: a
-call that takes `Env` (34 arrays) counts a reference up and down for each array it touches,
-atomically, every step; inlined, numba prunes those pairs (a quarter of single-agent Q's
-cost a world-step at batch 1, a tenth at batch 10; same arithmetic, same numbers)."""
+arrays by name (numba's inliner takes no ``*rest``); a plain njit function works too."""
 
 Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses slot_poses offsets slot "
                         "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "
@@ -82,7 +77,7 @@ Params = namedtuple("Params", "n_in per_world dt radius c_d w1 w2 w3 offset goal
                               "contact_tolerance off_a off_p count_contacts")
 
 
-@kernel
+@njit
 def _push(env, p, actions, active):
     """`world.Worlds.push`: the robots' net push into the batch records, the records into
     pymunk, two ``cpSpaceStep`` of Δt (of each world's Space, one Space per world), the poses
@@ -107,7 +102,7 @@ def _push(env, p, actions, active):
             env.box_angle, env.push)
 
 
-@kernel
+@njit
 def env_step(env, p, actions, active):
     """`step.step` on the fused arrays: push, observe into the …2 arrays, eq. (5) with ψ from
     the observation acted on, goal flags. Returns the number of non-finite worlds (then the
@@ -125,7 +120,7 @@ def env_step(env, p, actions, active):
     return 0
 
 
-@kernel
+@njit
 def after_learning(env, p, active):
     """The step's tally (`kernels.tally`), the contact count of an evaluation, and the next
     observation becomes the one acted on. Returns how many rounds ended."""
