@@ -46,7 +46,8 @@ __all__ = [  # what other modules import from here, the re-exported names of che
 MAX_MAP_BYTES = 1 << 20
 """Size of a map or config JSON file (a map of 256 obstacles takes ~15 kB)."""
 MAX_ARENA = 2000.0
-"""Largest arena side: worlds sit `world.WORLD_SPACING` = 2048 units apart in one Space."""
+"""Largest arena side: under results version 1, worlds sit `world.WORLD_SPACING` = 2048 units apart
+in one Space (version 2 gives each world a Space of its own; the limit is kept for both)."""
 MAX_TRAIN_OBSTACLES = 64
 """Largest obstacle count of a random training scene."""
 MAX_SEED = 2**63
