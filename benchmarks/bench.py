@@ -76,7 +76,7 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, 
     from boxpush.config import INT_RANGES
 
     if step_by_step:
-        boxpush.training._fused_loop = lambda *args: None
+        boxpush.training.fused_loop = lambda *args: None
     if unchecked:
         boxpush.training.checked_actions = lambda learner, a, *shape: a
 

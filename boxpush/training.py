@@ -190,7 +190,7 @@ def run_rounds(
     n_active = n_worlds
     if on_step is not None:
         on_step(worlds, None, steps, ended)
-    loop = _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
+    loop = fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
     # what the robots see first: state codes (Figs. 2-3, eq. 1) and the obstacle geometry ψ needs
     if loop is not None:
         loop.observe()
@@ -246,11 +246,12 @@ def run_rounds(
     return log, trace
 
 
-def _fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) -> FusedLoop | None:
+def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) -> FusedLoop | None:
     """The fused loop (`fused`) when it computes what the step-by-step one would: the learner
     has a fused form, no trace is asked for, and the only per-step hook is a contact
     counter that the fused loop can keep (``fused_counts``); never with ``BOXPUSH_FUSED=0``
-    (`chipmunk.FUSED`: pymunk's public API only)."""
+    (`chipmunk.FUSED`: pymunk's public API only). `run_rounds` asks it once per run; it is public
+    so that tests can check which runs go fused and benchmarks can switch it off."""
     form = getattr(learner, "fused_step", None) if chipmunk.FUSED else None
     form = form() if form is not None else None
     if form is None or trace_state is not None:

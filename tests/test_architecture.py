@@ -11,6 +11,7 @@ from their code.
 from __future__ import annotations
 
 import ast
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -285,6 +286,51 @@ def test_no_private_name_of_an_imported_module_is_used():
                     and bound[node.value.id] != module):
                 crossing.append(f"{module}: {bound[node.value.id]}.{node.attr}")
     assert not crossing, "\n".join(sorted(set(crossing)))
+
+
+TESTS = ROOT.parent / "tests"
+PRIVATE_PATH = re.compile(r"boxpush(\.\w+)*\._(?!_)\w*")  # "boxpush.training._x", as monkeypatch names it
+STATE_TESTS_RESTORE = {"boxpush.learners.registry._LEARNERS", "boxpush.io.cache._FINGERPRINTS"}
+"""Module state the tests swap for a copy (monkeypatch puts it back): the learner registry, around a
+learner of their own, and the fingerprint memo, emptied; no public name does either yet."""
+
+
+def private_reads_in_test(path: Path) -> list[str]:
+    """The package's underscore names a test file reads: one imported (``from boxpush.x import _y``), an
+    attribute of a name imported from the package (``fused._y``, ``FusedLoop._y``, after ``from boxpush.engine
+    import fused`` or ``from boxpush.engine.fused import FusedLoop``; ``setattr(fused, "_y", ...)`` too), or
+    a dotted string naming one."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    found, bound = [], {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and not node.level and (node.module or "") in MODULES:
+            for a in node.names:
+                bound[a.asname or a.name] = f"{node.module}.{a.name}"
+                if a.name.startswith("_") and not a.name.startswith("__"):
+                    found.append(f"from {node.module} import {a.name}")
+        elif isinstance(node, ast.Import):
+            bound |= {a.asname: a.name for a in node.names if a.asname and a.name in MODULES}
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and PRIVATE_PATH.fullmatch(node.value):
+            found.append(node.value)
+    for node in ast.walk(tree):
+        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in bound
+                and node.attr.startswith("_") and not node.attr.startswith("__")):
+            found.append(f"{bound[node.value.id]}.{node.attr}")
+        elif (isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "setattr" and len(node.args) > 1
+              and isinstance(node.args[0], ast.Name) and node.args[0].id in bound
+              and isinstance(node.args[1], ast.Constant) and str(node.args[1].value).startswith("_")
+              and not str(node.args[1].value).startswith("__")):  # monkeypatch.setattr(training, "_x", ...)
+            found.append(f"{bound[node.args[0].id]}.{node.args[1].value}")
+    found = [f for f in found if f not in STATE_TESTS_RESTORE]
+    return [f"{path.relative_to(TESTS.parent)}: {f}" for f in found]
+
+
+def test_tests_read_no_private_name_of_the_package():
+    """The tests pin the package through its public names: none imports or reads an underscore name of a
+    boxpush module or of what it imported from one (see `private_reads_in_test`), the registry's state
+    aside (`STATE_TESTS_RESTORE`)."""
+    found = [f for path in sorted(TESTS.rglob("*.py")) for f in private_reads_in_test(path)]
+    assert not found, "\n".join(found)
 
 
 @pytest.mark.parametrize("folder", ["engine", "learners", "io", "study", "figures", "cli"])

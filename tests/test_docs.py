@@ -102,7 +102,7 @@ def test_verdict_help_describes_what_the_default_prints():
 
     from boxpush.cli import runs
 
-    text, printer = _help("verdict"), inspect.getsource(runs._verdict_v2)
+    text, printer = _help("verdict"), inspect.getsource(runs.verdict_v2)
     assert "--rules v2" in text or "(default)" in text
     for heading in ("co-primary comparisons", "exploratory dashboard"):
         assert heading in text and heading in printer, heading

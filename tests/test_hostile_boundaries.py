@@ -23,7 +23,7 @@ from boxpush import Config, ConfigError, SingleQ, TeamQ, learner_names, register
 from boxpush.cli.app import main
 from boxpush.config import BOOL_FIELDS, as_int, check_seeds, is_int
 from boxpush.env import BoxPushingEnv
-from boxpush.io.archives import _spec, read_npz
+from boxpush.io.archives import array_spec, read_npz
 from boxpush.io.cache import DEFAULT_CACHE, RESULT_FORMAT, ResultCache, entry_key
 from boxpush.io.tablestore import TableStore
 from boxpush.learners import LearnerError, LearnerTypeError, registry
@@ -268,7 +268,7 @@ def test_the_multiverse_verdicts_refuse_a_log_without_the_baseline():
 def write_entry(path: Path, arrays: dict, meta: dict) -> None:
     """An entry as `archives.write_npz` writes it (honest checksums), but of any dtype, text included."""
     arrays = {k: np.ascontiguousarray(a) for k, a in arrays.items()}
-    meta = dict(meta) | {"arrays": {k: _spec(a) for k, a in arrays.items()}}
+    meta = dict(meta) | {"arrays": {k: array_spec(a) for k, a in arrays.items()}}
     entries = {"metadata": np.array(json.dumps(meta, sort_keys=True))} | arrays
     with zipfile.ZipFile(path, "w") as zf:
         for name, a in entries.items():

@@ -392,7 +392,7 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
         return report_stop(prog, e, f"{kept} finished piece(s) of {progress.total} kept in {default_cache(args.scale)} "
                         f"(tables in {tables_dir()}), {len(progress.left)} not run; the same command goes on from them")
     if args.rules == "v2":
-        return _verdict_v2(args, log, decisions, out, progress, stages)
+        return verdict_v2(args, log, decisions, out, progress, stages)
     stages.begin("judging every world by the version-1 rules")
     judged = M.verdicts(log)
     table = W.robustness_table(judged, args.metric)
@@ -415,7 +415,7 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
     return 0
 
 
-def _verdict_v2(args, log, decisions: list[str], out: Path | None, progress, stages: Stages) -> int:
+def verdict_v2(args, log, decisions: list[str], out: Path | None, progress, stages: Stages) -> int:
     """The version-2 verdict: the co-primary table of the confirmatory study on the held-out
     family (computed with --compute, else from the cache) and the exploratory dashboard of the
     multiverse's distinct worlds, with seeds x maps intervals."""

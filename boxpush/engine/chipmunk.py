@@ -298,6 +298,10 @@ def _store_int(typingctx, address, value):
     return sig, codegen
 
 
+store_int = _store_int
+"""`_store_int` by a public name, for the test that it writes 4 bytes and no more."""
+
+
 @njit
 def push_in_c(ptrs, io, dt):
     """`BodyIO.write`, two `SpaceCalls.step` of dt and `BodyIO.read`, from compiled code: the

@@ -254,6 +254,10 @@ def _source(k: Kernels, n_arrays: int) -> tuple[str, str]:
     return text, "loop_" + hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
+loop_source = _source
+"""`_source` by a public name: tests check that the file name follows the kernels' sources."""
+
+
 def _written(name: str, text: str):
     """The path of the loop's module file in this version's cache folder, written once
     (atomically: worker processes may write it at the same time); None where it cannot be
@@ -367,15 +371,16 @@ class FusedLoop:
         pos, n_ended, bad = self._advance(env, params, active, self.actions, u, start, self.learn, *self.arrays)
         streams.position = pos
         if pos == start and not bad:  # a step reads more draws than are left: one step as the slow loop does it
-            n_ended, bad = self._plain_step(env, params, active)
+            n_ended, bad = self.plain_step(env, params, active)
         if bad:
             w = self.worlds
             kernels.raise_not_finite(w.box_xy, w.box_angle, w.goal_xy)
         return n_ended
 
-    def _plain_step(self, env, params, active) -> tuple[int, int]:
+    def plain_step(self, env, params, active) -> tuple[int, int]:
         """One step with the learner's own `act` (its actions checked by `check`) and `update`,
-        which refill the draws when they run out mid-step (Lenient Q reads two columns a step)."""
+        which refill the draws when they run out mid-step (Lenient Q reads two columns a step).
+        Public so that tests can count the steps taken this way."""
         self.actions[:] = self.check(self.learner.act(self.code, active))
         bad = env_step(env, params, self.actions, active)
         if bad:

@@ -312,6 +312,13 @@ class Worlds:
                     goal_xy=self.goal_xy, obstacles=self.obstacles, wrench_force=self._wrenches[0],
                     wrench_torque=self._wrenches[1]), dict(n_in=self._n_in, off_a=self._off_a, off_p=self._off_p)
 
+    def batch_io(self) -> dict:
+        """What `push` exchanges with pymunk.batch, for tests that check it against pymunk.batch:
+        the I/O (`chipmunk.body_io`), its records, their torque column (a view) and the body
+        fields it sets and gets."""
+        return dict(io=self._io, records=self._records, torque=self._torque, set_fields=self._set_fields,
+                    get_fields=self._get_fields)
+
     @property
     def retired(self) -> np.ndarray:
         """(B,) whether each world's box has been taken out of the Space (`retire`)."""

@@ -92,8 +92,8 @@ def alt_text(fig, name: str) -> str:
     """A text alternative for `fig`, from what it says: its suptitle, then each panel's title
     and axis labels ("figure fig6: ...; panel 1: ... (x: ..., y: ...)")."""
     parts = [f"figure {name}"]
-    if fig._suptitle is not None and fig._suptitle.get_text():
-        parts[0] += ": " + " ".join(fig._suptitle.get_text().split())
+    if fig.get_suptitle():
+        parts[0] += ": " + " ".join(fig.get_suptitle().split())
     for i, a in enumerate(fig.axes, 1):
         if not a.get_visible() or a.get_label() == "<colorbar>":
             continue

@@ -223,7 +223,9 @@ def _sha256(a: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(a).data).hexdigest()
 
 
-def _spec(a: np.ndarray) -> dict:
+def array_spec(a: np.ndarray) -> dict:
+    """What an archive's metadata records of one array (`write_npz`, checked by `read_npz`):
+    its shape, dtype and SHA-256."""
     return {"shape": list(a.shape), "dtype": a.dtype.str, "sha256": _sha256(a)}
 
 
@@ -239,7 +241,7 @@ def write_npz(path: str | Path, arrays: Mapping[str, np.ndarray], meta: dict,
     for k, a in arrays.items():
         if a.dtype.kind not in "biuf":
             raise ValueError(f"array {k!r} has dtype {a.dtype}: only numbers and booleans are stored")
-    meta = dict(meta) | {"arrays": {k: _spec(a) for k, a in arrays.items()}}
+    meta = dict(meta) | {"arrays": {k: array_spec(a) for k, a in arrays.items()}}
     entries = {"metadata": np.array(json.dumps(meta, sort_keys=True))} | arrays
     with atomic_write(path, "wb") as f, zipfile.ZipFile(f, "w", compression=compression) as zf:
         for name, a in entries.items():

@@ -68,8 +68,9 @@ versions"), whose entries were re-keyed as version 1."""
 _FINGERPRINTS: dict[tuple, str] = {}  # memoised per (algorithm, its class): a source parse costs ~ms
 
 
-def _code_only(source: str) -> str:
-    """The module's syntax tree without docstrings (comments are not in it): its code."""
+def code_only(source: str) -> str:
+    """The module's syntax tree without docstrings (comments are not in it): its code, which a
+    plugin learner's fingerprint hashes (`results_fingerprint`)."""
     tree = ast.parse(source)
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
@@ -97,7 +98,7 @@ def _learner_source(cls: type | None) -> str:
     except (OSError, TypeError, KeyError):
         return f"{cls.__module__}.{cls.__qualname__}"
     try:
-        return _code_only(source)
+        return code_only(source)
     except SyntaxError:
         return source
 

@@ -54,7 +54,7 @@ def checked_actions(learner, a, n_worlds: int, n_robots: int, n_actions: int = N
     numba's typing. The engine calls this on every `act` it makes itself (`run_rounds`' step
     by step loop, `fused.FusedLoop`'s single steps); a fused loop computes its actions in
     the package's own kernels and is used only for the package's own loops
-    (`training._fused_loop`). The common case costs two comparisons and one compiled call.
+    (`training.fused_loop`). The common case costs two comparisons and one compiled call.
     """
     if (type(a) is np.ndarray and a.dtype == np.int64 and a.shape == (n_worlds, n_robots)
             and actions_in_range(a, n_actions)):

@@ -392,7 +392,8 @@ class SQKF(TabularLearner):
             self.tau[worlds] = self.config.tau
 
     def rows_of(self, position: int, state: int, context: int = 0) -> np.ndarray:
-        """The flat row index (B,) of the robot at `position` of the order, at `state` and `context`."""
+        """The flat row index (B,) of the robot at `position` of the order, at `state` and `context`:
+        a row of ``q.reshape(-1, n_actions)``."""
         return self._base + self._off[position] + state * self._ctx[position] + context
 
     def greedy_actions(self, s: np.ndarray) -> np.ndarray:

@@ -235,9 +235,11 @@ EPS_LOW = 0.01
 """The ε below which a Team Q step counts as almost greedy in the traces."""
 
 
-def _epsilon_recorder(learner, config):
+def epsilon_recorder(learner, config):
     """Wrap a Team Q learner's `act` so that it records, per world and step, GLIE's ε at the
-    visit it is about to count (c / (n(s) + 1)^p, Sec. III); None for other learners."""
+    visit it is about to count (c / (n(s) + 1)^p, Sec. III); None for other learners. Returns
+    the (B,) sums of ε over the steps and the (B,) counts of steps with ε < `EPS_LOW`, filled as
+    the learner acts (`stillness` divides them by the steps)."""
     if "visits" not in getattr(learner, "arrays", {}):
         return None
     visits = learner.arrays["visits"]
@@ -273,7 +275,7 @@ def stillness(tables, scenes, *, label: str = "", seed: int = 0, learn: bool = T
         keys = [[seed, int(k), m] for k in ks]
         streams = seed_streams(keys, config)
         learner = make_learner(config, len(ks), streams, tables, teams=ks, exploration="train")
-        eps = _epsilon_recorder(learner, config)
+        eps = epsilon_recorder(learner, config)
         tracker = StillnessTracker()
         log, _ = run_rounds(config, learner, keys, streams[0], 1, fixed_map=scene, learn=learn, on_step=tracker)
         for w, success in zip(log["world"], log["success"]):

@@ -175,17 +175,18 @@ def _parts(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[pd.DataFr
     return (cache.get(tkey, train_schema(job)) or {}).get("train"), None if own is None else own.get("test", _NO_TEST)
 
 
-def _done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool]:
-    """(training log cached, job complete: its own entry exists too)."""
+def job_done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool]:
+    """(training log cached, job complete: its own entry exists too): what a sweep still has to
+    compute for a job under entry key `key` and training key `tkey`."""
     train_log, test = _parts(cache, job, key, tkey)
     return train_log is not None, train_log is not None and test is not None
 
 
 def _cache_state(jobs: Sequence[Job], base: Config, cache: ResultCache) -> tuple[dict, dict, dict]:
-    """Each job's entry key, training key and `_done` state (equal jobs once, in order)."""
+    """Each job's entry key, training key and `job_done` state (equal jobs once, in order)."""
     keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
     tkeys = {j: train_key(j, base) for j in jobs}
-    return keys, tkeys, {j: _done(cache, j, keys[j], tkeys[j]) for j in dict.fromkeys(jobs)}
+    return keys, tkeys, {j: job_done(cache, j, keys[j], tkeys[j]) for j in dict.fromkeys(jobs)}
 
 
 def uncached(jobs: Sequence[Job], *, base: Config | None = None,

@@ -139,7 +139,7 @@ def test_store_int_writes_a_c_int_at_an_address():
 
     @njit
     def put(address, value):
-        chipmunk._store_int(address, value)
+        chipmunk.store_int(address, value)
 
     put(np.uint64(buf.ctypes.data + 4), 123456)
     assert buf.tolist() == [-1, 123456, -1, -1]

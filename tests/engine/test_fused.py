@@ -18,7 +18,7 @@ def _both(monkeypatch, run):
     """run() with the fused loop, then with the step-by-step one."""
     fused = run()
     with monkeypatch.context() as m:
-        m.setattr(training, "_fused_loop", lambda *a: None)
+        m.setattr(training, "fused_loop", lambda *a: None)
         plain = run()
     return fused, plain
 
@@ -57,8 +57,8 @@ def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(m
 
     monkeypatch.setattr(training, "RobotStreams", Odd)
     straddling = []
-    real = FusedLoop._plain_step
-    monkeypatch.setattr(FusedLoop, "_plain_step", lambda self, *a: straddling.append(1) or real(self, *a))
+    real = FusedLoop.plain_step
+    monkeypatch.setattr(FusedLoop, "plain_step", lambda self, *a: straddling.append(1) or real(self, *a))
     fused, plain = _both(monkeypatch, lambda: train("lenient", [3, 8], 4, SMALL))
     _same_tables(fused.tables.arrays, plain.tables.arrays)
     pd.testing.assert_frame_equal(fused.log, plain.log)
@@ -86,23 +86,23 @@ def test_the_fused_loop_is_used_where_it_can_be_and_not_elsewhere():
     streams = seed_streams([0, 1], config)
     worlds = Worlds(config, 2)
     args = (worlds, True, np.zeros(2, np.int64), np.zeros(2), np.zeros(2, bool))
-    assert isinstance(training._fused_loop(make_learner(config, 2, streams), *args, None, None), FusedLoop)
-    assert training._fused_loop(make_learner(config, 2, streams), *args, 5, None) is None
-    assert training._fused_loop(make_learner(config, 2, streams, exploration="greedy"), *args, None, None) is None
-    assert training._fused_loop(make_learner(config, 2, streams), *args, None, lambda *a: None) is None
+    assert isinstance(training.fused_loop(make_learner(config, 2, streams), *args, None, None), FusedLoop)
+    assert training.fused_loop(make_learner(config, 2, streams), *args, 5, None) is None
+    assert training.fused_loop(make_learner(config, 2, streams, exploration="greedy"), *args, None, None) is None
+    assert training.fused_loop(make_learner(config, 2, streams), *args, None, lambda *a: None) is None
     for algo, fused in [("hysteretic", True), ("distributed", True), ("lenient", True)]:
         c = config.replace(algorithm=algo)
-        loop = training._fused_loop(make_learner(c, 2, seed_streams([0, 1], c)), *args, None, None)
+        loop = training.fused_loop(make_learner(c, 2, seed_streams([0, 1], c)), *args, None, None)
         assert isinstance(loop, FusedLoop) == fused, algo
 
     class Changed(get_learner("single")):
         def update(self, *a):
             return super().update(*a)
 
-    assert training._fused_loop(Changed(config, 2, streams[1]), *args, None, None) is None
+    assert training.fused_loop(Changed(config, 2, streams[1]), *args, None, None) is None
     team = config.replace(algorithm="team")
     learner = make_learner(team, 2, seed_streams([0, 1], team), exploration="greedy")
-    assert isinstance(training._fused_loop(learner, *args, None, None), FusedLoop)
+    assert isinstance(training.fused_loop(learner, *args, None, None), FusedLoop)
 
 
 def test_a_round_end_stops_the_fused_call_with_the_worlds_outcome():
@@ -115,7 +115,7 @@ def test_a_round_end_stops_the_fused_call_with_the_worlds_outcome():
     for k in range(2):
         worlds.place(k, easy)
     steps, ret, ended = np.zeros(2, np.int64), np.zeros(2), np.zeros(2, bool)
-    loop = training._fused_loop(learner, worlds, True, steps, ret, ended, None, None)
+    loop = training.fused_loop(learner, worlds, True, steps, ret, ended, None, None)
     loop.observe()
     active = np.ones(2, bool)
     n = 0
@@ -136,7 +136,7 @@ def test_a_non_finite_pose_raises_simulation_error_naming_the_world():
     for k in range(3):
         worlds.place(k, random_map(rng, config))
     steps, ret, ended = np.zeros(3, np.int64), np.zeros(3), np.zeros(3, bool)
-    loop = training._fused_loop(learner, worlds, True, steps, ret, ended, None, None)
+    loop = training.fused_loop(learner, worlds, True, steps, ret, ended, None, None)
     loop.observe()
     worlds.goal_xy[2] = np.nan
     with pytest.raises(SimulationError, match="world 2"):

@@ -59,7 +59,7 @@ def test_fused_loops_are_cached_in_this_versions_folder():
     folder = jitcache.folder()
     assert folder.name == jitcache.PREFIX + jitcache.sources_hash()
     advance = fused.loop(single_q.KERNELS, 7)
-    assert advance._cache._cache_path.startswith(str(folder) + os.sep)
+    assert advance.stats.cache_path.startswith(str(folder) + os.sep)
     assert type(advance._cache._impl.locator).__name__ == "BoxpushLocator"
     assert Path(inspect.getfile(advance.py_func)).parent == folder / "loops"
     assert not numba.config.CACHE_DIR.endswith(folder.name)
@@ -83,12 +83,12 @@ def test_the_generated_fused_loop_loads_from_numbas_cache():
 def test_a_changed_kernel_gets_a_new_loop_file(tmp_path, monkeypatch):
     """The generated module's name changes with the text of a kernel's source file (a plugin's edit is seen)."""
     k = single_q.KERNELS
-    _, before = fused._source(k, 7)
+    _, before = fused.loop_source(k, 7)
     real = fused.inspect.getfile
     copy = tmp_path / "single_q.py"
     copy.write_text(Path(real(k.act.py_func)).read_text() + "\n# changed\n")
     monkeypatch.setattr(fused.inspect, "getfile", lambda f: str(copy) if f is k.act.py_func else real(f))
-    assert fused._source(k, 7)[1] != before
+    assert fused.loop_source(k, 7)[1] != before
 
 
 NO_SIDE_EFFECTS = """
@@ -106,7 +106,7 @@ def theirs(x):
     return x + 1
 theirs(1)
 print(dict(os.environ) == before, numba.config.CACHE_DIR == numba_dir, jitcache.folder())
-print(theirs._cache._cache_path)
+print(theirs.stats.cache_path)
 """
 
 

@@ -162,17 +162,18 @@ def test_body_io_reads_and_writes_what_pymunk_batch_does():
         w.place(k, random_map(rng, config))
     for _ in range(30):
         w.push(rng.integers(0, 6, (5, 3)))
+    io = w.batch_io()
     buf = pb.Buffer()
-    pb.get_space_bodies(w.space, w._get_fields, buf)
+    pb.get_space_bodies(w.space, io["get_fields"], buf)
     ref = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(6, -1)
     for _ in range(3):  # repeated reads stay in place and equal
-        assert np.array_equal(w._io.read(), ref)
-    w._records[:5, w._off_t] = np.arange(5.0)
-    w._io.write()
+        assert np.array_equal(io["io"].read(), ref)
+    io["torque"][:] = np.arange(5.0)
+    io["io"].write()
     assert [b.torque for b in w.boxes] == [0.0, 1.0, 2.0, 3.0, 4.0]
-    public = chipmunk.PublicBodyIO(w.space, w._set_fields, w._records, w._get_fields, 6)
+    public = chipmunk.PublicBodyIO(w.space, io["set_fields"], io["records"], io["get_fields"], 6)
     assert np.array_equal(public.read(), ref)
-    w._records[:5, w._off_t] = np.arange(5.0)[::-1]
+    io["torque"][:] = np.arange(5.0)[::-1]
     public.write()
     assert [b.torque for b in w.boxes] == [4.0, 3.0, 2.0, 1.0, 0.0]
 

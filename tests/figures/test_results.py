@@ -100,7 +100,7 @@ def test_capped_steps_are_drawn_as_an_ecdf_with_the_step_limit_marked(fake_study
         assert set(y[x < 5000]) <= {0.0} and y[-1] == 1.0
     assert all(any(line.get_gid() == "step-cap" for line in ax.lines) for ax in fig.axes[:2])
     assert any("100% of 48 rounds at the limit" in t.get_text() for t in a.get_legend().get_texts())
-    title = fig._suptitle.get_text()
+    title = fig.get_suptitle()
     assert "fig6 map" in title and "seeds 0-5" in title and "95% percentile bootstrap" in title
     assert F.texts_outside(fig) == []
 

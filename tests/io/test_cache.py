@@ -53,11 +53,11 @@ def test_missing_foreign_or_mismatched_entries_are_not_used(tmp_path):
 
 def test_fingerprint_ignores_docstrings_and_comments_but_not_code():
     """Editing prose leaves the code fingerprint alone; editing code changes it."""
-    from boxpush.io.cache import _code_only
+    from boxpush.io.cache import code_only
 
     base = 'def f(x):\n    """Doc."""\n    return x + 1\n'
-    assert _code_only(base) == _code_only('def f(x):\n    """Other doc."""\n    # note\n    return x + 1\n')
-    assert _code_only(base) != _code_only('def f(x):\n    """Doc."""\n    return x + 2\n')
+    assert code_only(base) == code_only('def f(x):\n    """Other doc."""\n    # note\n    return x + 1\n')
+    assert code_only(base) != code_only('def f(x):\n    """Doc."""\n    return x + 2\n')
 
 
 def test_prune_deletes_only_entries_of_other_code_or_unreadable(tmp_path, monkeypatch):

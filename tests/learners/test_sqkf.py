@@ -105,11 +105,18 @@ def test_the_compiled_filter_computes_the_reference_kalman_step():
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
 
 
+def flat_rows(learner):
+    """The learner's Q table as the flat rows `rows_of` indexes (a view: writes reach the table)."""
+    rows = learner.q.reshape(-1, learner.n_actions)
+    assert np.shares_memory(rows, learner.q)
+    return rows
+
+
 def set_best(learner, position, context, best, m=6):
     """Make action `best` the clear maximum of the row of `position` at state 0 and `context`."""
     row = learner.rows_of(position, 0, context)[0]
-    learner._rows[row] = 0.0
-    learner._rows[row, best] = 1.0
+    flat_rows(learner)[row] = 0.0
+    flat_rows(learner)[row, best] = 1.0
 
 
 @pytest.mark.parametrize("observe", ["previous", "all"])
@@ -160,13 +167,14 @@ def test_the_bootstrap_follows_the_earlier_robots_greedy_choices():
     config = sqkf_config(n_robots=2, epsilon=1.0, beta=0.5, sqkf_kalman=False)
     learner = lone_robot(config, n_states=2, n_actions=6)
     row = lambda k, state, c=0: learner.rows_of(k, state, c)[0]  # noqa: E731
-    learner._rows[row(0, 1), 4] = 1.0  # robot 0's greedy choice at s' = 1 is a5
-    learner._rows[row(1, 1, 4), 2] = 8.0  # robot 1's row under a5 at s'
-    learner._rows[row(1, 1, 0), 3] = 100.0  # ... and under a1 (not the greedy context)
+    rows = flat_rows(learner)
+    rows[row(0, 1), 4] = 1.0  # robot 0's greedy choice at s' = 1 is a5
+    rows[row(1, 1, 4), 2] = 8.0  # robot 1's row under a5 at s'
+    rows[row(1, 1, 0), 3] = 100.0  # ... and under a1 (not the greedy context)
     s, s2, off = np.zeros(1, np.int64), np.ones(1, np.int64), np.zeros(1, bool)
     learner.update(s, np.array([[0, 1]]), np.array([1.0]), s2, off, np.ones(1, bool))
-    assert learner._rows[row(1, 0, 0), 1] == 1.0 + 0.5 * 8.0
-    assert learner._rows[row(0, 0), 0] == 1.0 + 0.5 * 1.0
+    assert rows[row(1, 0, 0), 1] == 1.0 + 0.5 * 8.0
+    assert rows[row(0, 0), 0] == 1.0 + 0.5 * 1.0
 
 
 def test_with_both_parts_off_sqkf_is_single_agent_q_bit_for_bit():
@@ -207,7 +215,7 @@ def _both(monkeypatch, run):
     """run() with the fused loop, then with the step-by-step one."""
     fused = run()
     with monkeypatch.context() as m:
-        m.setattr(training, "_fused_loop", lambda *a: None)
+        m.setattr(training, "fused_loop", lambda *a: None)
         plain = run()
     return fused, plain
 
@@ -237,7 +245,7 @@ def test_the_fused_loop_is_used_in_every_exploration_mode():
     args = (Worlds(config, 2), True, np.zeros(2, np.int64), np.zeros(2), np.zeros(2, bool), None, None)
     for mode in ("train", "floor", "greedy"):
         learner = make_learner(config, 2, seed_streams([0, 1], config), exploration=mode)
-        assert isinstance(training._fused_loop(learner, *args), FusedLoop), mode
+        assert isinstance(training.fused_loop(learner, *args), FusedLoop), mode
 
 
 @pytest.mark.parametrize("field, value", [

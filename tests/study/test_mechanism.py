@@ -139,7 +139,7 @@ def test_the_traced_epsilon_is_the_c_library_pow_of_the_visit_about_to_be_counte
     visits = np.array([[0, 7, 41], [123456, 2, 9]], dtype=np.int64)
     learner = SimpleNamespace(arrays={"visits": visits}, act=lambda s, active: "acted")
     config = Config(glie_exponent=1 / 3)
-    sums, low = mechanism._epsilon_recorder(learner, config)
+    sums, low = mechanism.epsilon_recorder(learner, config)
     assert learner.act(np.array([2, 0]), np.array([True, False])) == "acted"
     assert learner.act(np.array([1, 0]), np.array([True, True])) == "acted"
     want0 = 1.0 / math.pow(42.0, 1 / 3) + 1.0 / math.pow(8.0, 1 / 3)

@@ -158,13 +158,13 @@ def test_plan_takes_a_subset_of_decisions_in_order():
 
 def test_trained_tables_leave_their_training_log_for_the_studies(tmp_path):
     """Training in the multiverse caches the log under the sweep's training key: a study job finds it done."""
-    from boxpush.study.sweep import _done, train_key
+    from boxpush.study.sweep import job_done, train_key
 
     job = M.training_job("single", "baseline", "quick", seeds=(0,))
     cache = ResultCache(tmp_path / "c")
     M.trained_tables(job, TINY, M.TableStore(tmp_path / "t"), cache)
     study = dataclasses.replace(job, test_rounds=0)
-    assert _done(cache, study, "no own entry", train_key(study, TINY)) == (True, False)
+    assert job_done(cache, study, "no own entry", train_key(study, TINY)) == (True, False)
     assert len(cache.get(train_key(study, TINY))["train"]) == job.rounds
 
 
