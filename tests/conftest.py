@@ -95,3 +95,12 @@ def _fake_study(single_before=5000.0, single_after=1000.0, team_before=5000.0, t
 def fake_study():
     """A function making a study's test and training logs with chosen mean steps per condition."""
     return _fake_study
+
+
+@pytest.fixture
+def learner_registry():
+    """The learner registry (`boxpush.learners.registry`), left after the test as it was before."""
+    from boxpush.learners import registry
+
+    with registry.temporary_registrations():
+        yield registry

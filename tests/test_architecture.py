@@ -289,10 +289,7 @@ def test_no_private_name_of_an_imported_module_is_used():
 
 
 TESTS = ROOT.parent / "tests"
-PRIVATE_PATH = re.compile(r"boxpush(\.\w+)*\._(?!_)\w*")  # "boxpush.training._x", as monkeypatch names it
-STATE_TESTS_RESTORE = {"boxpush.learners.registry._LEARNERS", "boxpush.io.cache._FINGERPRINTS"}
-"""Module state the tests swap for a copy (monkeypatch puts it back): the learner registry, around a
-learner of their own, and the fingerprint memo, emptied; no public name does either yet."""
+PRIVATE_PATH = re.compile(r"boxpush(\.\w+)*[.:]_(?!_)\w*")  # "boxpush.x._y" (monkeypatch), "boxpush.x:_y" (entry point)
 
 
 def private_reads_in_test(path: Path) -> list[str]:
@@ -321,14 +318,12 @@ def private_reads_in_test(path: Path) -> list[str]:
               and isinstance(node.args[1], ast.Constant) and str(node.args[1].value).startswith("_")
               and not str(node.args[1].value).startswith("__")):  # monkeypatch.setattr(training, "_x", ...)
             found.append(f"{bound[node.args[0].id]}.{node.args[1].value}")
-    found = [f for f in found if f not in STATE_TESTS_RESTORE]
     return [f"{path.relative_to(TESTS.parent)}: {f}" for f in found]
 
 
 def test_tests_read_no_private_name_of_the_package():
     """The tests pin the package through its public names: none imports or reads an underscore name of a
-    boxpush module or of what it imported from one (see `private_reads_in_test`), the registry's state
-    aside (`STATE_TESTS_RESTORE`)."""
+    boxpush module or of what it imported from one (see `private_reads_in_test`)."""
     found = [f for path in sorted(TESTS.rglob("*.py")) for f in private_reads_in_test(path)]
     assert not found, "\n".join(found)
 

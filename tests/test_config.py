@@ -206,7 +206,7 @@ def test_the_results_v1_record_of_config_is_the_learners_own_defaults():
     assert list(declared.items()) == list(RESULTS_V1_PARAMS.items())
 
 
-def test_a_new_learner_with_one_parameter_needs_no_edit_of_config(monkeypatch):
+def test_a_new_learner_with_one_parameter_needs_no_edit_of_config(learner_registry):
     """A learner registered with a Params class of one field: Config takes the parameter by name, the registry
     checks it, the learner reads it; a config that does not give it keeps its key."""
     import json
@@ -229,8 +229,7 @@ def test_a_new_learner_with_one_parameter_needs_no_edit_of_config(monkeypatch):
     class ScaledQ(SingleQ):
         Params = ScaledParams
 
-    monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))
-    registry.register_learner("scaled", ScaledQ)
+    learner_registry.register_learner("scaled", ScaledQ)
     config = Config(algorithm="scaled").replace(scaled_gain=2.0)
     assert config.to_dict()["scaled_gain"] == 2.0 and Config.from_dict(config.to_dict()) == config
     assert json.dumps(Config().to_dict()) == before  # a later learner's parameter is listed only when given

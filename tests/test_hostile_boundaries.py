@@ -100,10 +100,10 @@ def test_the_integer_helper_refuses_bools_floats_and_strings_and_keeps_numpy_int
 
 
 @pytest.fixture
-def registry_copy(monkeypatch):
+def registry_copy():
     """The learner registry, restored after the test."""
-    monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))
-    return registry
+    with registry.temporary_registrations():
+        yield registry
 
 
 def test_registering_an_instance_or_a_function_is_refused(registry_copy):
@@ -114,7 +114,7 @@ def test_registering_an_instance_or_a_function_is_refused(registry_copy):
         register_learner("inst", instance)
     with pytest.raises(TypeError, match="not a class"):
         register_learner("func", lambda *a, **k: instance)
-    assert "inst" not in registry._LEARNERS and "func" not in registry._LEARNERS
+    assert not registry.is_learner("inst") and not registry.is_learner("func")
 
 
 @pytest.mark.parametrize("name", ["ok\n", "ok\n\n", "\nok", "ok "])
@@ -126,11 +126,11 @@ def test_a_learner_name_must_match_whole(registry_copy, name):
 
 def test_a_broken_entry_point_is_skipped_with_one_warning(registry_copy, capsys):
     """An installed package's entry point that loads an instance, or fails to load, is skipped with one
-    line each; the other learners stay usable."""
+    line each (the instance: a string); the other learners stay usable."""
     from importlib.metadata import EntryPoint
 
     eps = [EntryPoint("broken", "no_such_module_xyz:Learner", registry.ENTRY_POINT_GROUP),
-           EntryPoint("instance", "boxpush.learners.registry:_NAME", registry.ENTRY_POINT_GROUP),
+           EntryPoint("instance", "boxpush.learners.registry:ENTRY_POINT_GROUP", registry.ENTRY_POINT_GROUP),
            EntryPoint("plugged", "boxpush.learners.hysteretic_q:HystereticQ", registry.ENTRY_POINT_GROUP)]
     registry.register_entry_points(eps)
     lines = capsys.readouterr().err.strip().splitlines()

@@ -65,7 +65,7 @@ this instruction. Version 1 is the code of commit cafdeb1; its paper-scale singl
 training logs are bit-identical to those of the a71b900 engine (docs/decisions.md, "Results
 versions"), whose entries were re-keyed as version 1."""
 
-_FINGERPRINTS: dict[tuple, str] = {}  # memoised per (algorithm, its class): a source parse costs ~ms
+_FINGERPRINTS: dict[tuple, str] = {}  # memoised per (version, algorithm, its class): a source parse costs ~ms
 
 
 def code_only(source: str) -> str:
@@ -111,7 +111,7 @@ def results_fingerprint(algorithm: str | None = None) -> str:
 
     cls = get_learner(algorithm) if algorithm and is_learner(algorithm) else None
     fig6 = Path(str(maps_dir() / "fig6.json"))
-    stamp = (algorithm, cls, fig6.stat().st_mtime_ns, fig6.stat().st_size)
+    stamp = (RESULTS_VERSION, algorithm, cls, fig6.stat().st_mtime_ns, fig6.stat().st_size)
     if stamp not in _FINGERPRINTS:
         h = hashlib.sha256(f"boxpush results version {RESULTS_VERSION}".encode())
         h.update(fig6.read_bytes())

@@ -15,8 +15,10 @@ refused. This module imports nothing of boxpush at load time but the lowest floo
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
+from collections.abc import Iterator
 
 from ..checks import ConfigError
 from ..config import FIELD_NAMES, NAME
@@ -72,6 +74,20 @@ def _load() -> None:
     from importlib.metadata import entry_points
 
     register_entry_points(entry_points(group=ENTRY_POINT_GROUP))
+
+
+@contextlib.contextmanager
+def temporary_registrations() -> Iterator[None]:
+    """Register learners for a while: on leaving, the registry holds exactly what it held on
+    entering (the built-in ones loaded first). For tests and notebooks that try a learner of
+    their own without leaving it behind."""
+    _load()
+    before = dict(_LEARNERS)
+    try:
+        yield
+    finally:
+        _LEARNERS.clear()
+        _LEARNERS.update(before)
 
 
 def register_entry_points(eps) -> None:

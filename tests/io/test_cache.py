@@ -82,17 +82,13 @@ def test_fingerprint_names_the_results_version(monkeypatch):
     before = {a: results_fingerprint(a) for a in (None, "single", "team", "lenient")}
     assert len(set(before.values())) == 1  # built-in learners: the version covers them
     monkeypatch.setattr(cache_mod, "RESULTS_VERSION", cache_mod.RESULTS_VERSION + 1)
-    monkeypatch.setattr(cache_mod, "_FINGERPRINTS", {})
     assert results_fingerprint("single") != before["single"]
 
 
-def test_a_user_learners_code_is_in_its_fingerprint(tmp_path, monkeypatch):
+def test_a_user_learners_code_is_in_its_fingerprint(tmp_path, monkeypatch, learner_registry):
     """Editing a learner registered from outside the package retires its results; prose edits do not."""
     import importlib
     import sys
-
-    import boxpush.io.cache as cache_mod
-    from boxpush.learners import registry
 
     monkeypatch.syspath_prepend(str(tmp_path))
     src = ("from boxpush.learners.single_q import SingleQ\n"
@@ -101,8 +97,7 @@ def test_a_user_learners_code_is_in_its_fingerprint(tmp_path, monkeypatch):
     for i, (doc, k) in enumerate([("a", 1), ("b", 1), ("a", 2)]):
         (tmp_path / f"mine_fp{i}.py").write_text(src.format(doc=doc, k=k))
         mod = importlib.import_module(f"mine_fp{i}")
-        monkeypatch.setitem(registry._LEARNERS, "mine_fp", mod.Mine)
-        monkeypatch.setattr(cache_mod, "_FINGERPRINTS", {})
+        learner_registry.register_learner("mine_fp", mod.Mine, replace=True)
         prints.append(results_fingerprint("mine_fp"))
         sys.modules.pop(f"mine_fp{i}")
     assert prints[0] == prints[1] != prints[2]

@@ -80,13 +80,10 @@ def test_reward_offset_is_added_to_every_step_and_absent_from_the_default_keys()
 
 @pytest.mark.parametrize("algo, params", [("team_noisy", (("team_noisy_noise", 0.3),)), ("single_shared", ()),
                                           ("single_probed", ()), ("team_counted", ())])
-def test_the_step_by_step_path_plays_the_fused_rounds(algo, params, monkeypatch):
+def test_the_step_by_step_path_plays_the_fused_rounds(algo, params, learner_registry):
     """Each ablation learner's act/update (the step-by-step loop) gives its fused loop's rounds, noise included."""
-    from boxpush.learners import registry
     from boxpush.learners.registry import get_learner, register_learner
 
-    get_learner(algo)  # (the built-ins loaded, then the registry copied: left as it was)
-    monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))
     cls = get_learner(algo)
     slow = type(f"Slow{cls.__name__}", (cls,), {"fused_step": lambda self: None})
     register_learner(f"{algo}_slow", slow, replace=True)

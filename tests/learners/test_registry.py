@@ -114,14 +114,12 @@ def readme_learner_example() -> str:
 
 
 def test_the_readme_learner_example_runs_and_its_learner_does_everything_a_builtin_does(tmp_path, monkeypatch,
-                                                                                       capsys):
+                                                                                       capsys, learner_registry):
     """The book's own-learner block runs as written; its learner then trains, resumes from the CLI,
     saves, evaluates and renders like the built-in ones."""
     from boxpush.cli import app as cli
-    from boxpush.learners import registry
 
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))  # leave the registry as it was
     exec(compile(readme_learner_example(), "docs/extending.md", "exec"), {"__name__": "readme_example"})
     assert "egreedy" in learner_names() and (tmp_path / "runs" / "egreedy.npz").exists()
     assert "success" in capsys.readouterr().out
@@ -140,13 +138,12 @@ def test_the_readme_learner_example_runs_and_its_learner_does_everything_a_built
     assert a.q.tobytes() == b.q.tobytes()
 
 
-def test_entry_points_of_the_group_register_their_learners(monkeypatch):
+def test_entry_points_of_the_group_register_their_learners(learner_registry):
     """An installed package's entry point in group boxpush.learners becomes an algorithm name."""
     from importlib.metadata import EntryPoint
 
     from boxpush.learners import registry
 
-    monkeypatch.setattr(registry, "_LEARNERS", dict(registry._LEARNERS))
     ep = EntryPoint("plugged", "boxpush.learners.hysteretic_q:HystereticQ", registry.ENTRY_POINT_GROUP)
     registry.register_entry_points([ep])
     assert "plugged" in learner_names() and Config(algorithm="plugged").algorithm == "plugged"
