@@ -63,11 +63,11 @@ def workload(kind: str, algo: str, batch: int, rounds: int) -> None:
         config = picked[0].job.config(None)
         tables = dataclasses.replace(mv.Tables.zeros(algo, config, len(picked[0].job.seeds)),
                                      seeds=picked[0].job.seeds)
-        scene = mv._family_maps(picked[0])[0][1]
+        scene = mv.unit_maps(picked[0])[0][1]
         evaluate(tables, scene, 2, config, exploration=mv.PROTOCOLS[picked[0].protocol])
         print("start", time.monotonic(), flush=True)
         logs = [evaluate(tables, s, u.rounds_per_map, config, learn=u.learn, exploration=mv.PROTOCOLS[u.protocol],
-                         batch_size=mv.UNIT_BATCH) for u in picked for _, s in mv._family_maps(u)[1:3]]
+                         batch_size=mv.UNIT_BATCH) for u in picked for _, s in mv.unit_maps(u)[1:3]]
         log = logs[-1]
     print("end", time.monotonic(), int(log["steps"].sum()), flush=True)
 

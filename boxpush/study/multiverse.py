@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import pandas as pd
 
-from ..config import Config
+from ..config import Config, Map
 from ..evaluation import evaluate
 from ..io.archives import FileFormatError
 from ..io.cache import ResultCache, Schema, default_cache, entry_key
@@ -208,7 +208,8 @@ baseline units cached at batch 32 (before this constant): recomputed at 128, 12 
 The cache key does not record the batch, so changing it calls for a results version."""
 
 
-def _family_maps(unit: TestUnit):
+def unit_maps(unit: TestUnit) -> list[tuple[int, Map]]:
+    """(map index, scene) of each test map a unit plays: its family's maps, all or those it names."""
     maps = test_maps()[unit.family]
     idx = range(len(maps)) if unit.maps is None else unit.maps
     return [(i, maps[i]) for i in idx]
@@ -236,7 +237,7 @@ def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.D
     if not unit.after:
         tables = dataclasses.replace(Tables.zeros(unit.job.algo, config, len(unit.job.seeds)), seeds=unit.job.seeds)
     parts = []
-    for i, scene in _family_maps(unit):
+    for i, scene in unit_maps(unit):
         ev = evaluate(tables, scene, unit.rounds_per_map, config, learn=unit.learn,
                       exploration=PROTOCOLS[unit.protocol], batch_size=UNIT_BATCH)
         ev = ev.drop(columns=["team", "return"])  # the seed names the team; no verdict reads the return
