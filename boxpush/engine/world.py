@@ -359,6 +359,13 @@ class Worlds:
                     wrench_torque=self._wrenches[1]), dict(n_in=self._n_in, per_world=self.per_world,
                                                            off_a=self._off_a, off_p=self._off_p)
 
+    def batch_io(self) -> dict:
+        """What `push` exchanges with pymunk.batch, for tests that check it against pymunk.batch:
+        the I/O of each Space (`chipmunk.body_io`: one, or one per world under results version
+        2), the records, their torque column (a view) and the body fields it sets and gets."""
+        return dict(ios=self._ios, records=self._records, torque=self._torque, set_fields=self._set_fields,
+                    get_fields=self._get_fields)
+
     @property
     def retired(self) -> np.ndarray:
         """(B,) whether each world's box has been taken out of the physics (`retire`)."""
