@@ -245,7 +245,8 @@ def test_verdict_for_one_decision_always_includes_the_baseline_and_says_so(tmp_p
     args = ["verdict", "--rules", "v1", "--scale", "paper", "--decision", "3x training"]
     assert main([*args, "--out", str(tmp_path / "alone")]) == 0
     out = capsys.readouterr().out
-    assert "decisions: baseline, 3x training ('baseline' added: every decision is compared with it)" in out
+    flat = " ".join(out.split())  # the line is wrapped at 100 columns
+    assert "decisions: baseline, 3x training ('baseline' added: every decision is compared with it)" in flat
     assert "single improves    steps" in out  # the headline table is not empty
     assert main([*args, "--decision", "baseline", "--out", str(tmp_path / "both")]) == 0
     assert "added" not in capsys.readouterr().out
