@@ -63,6 +63,21 @@ def pytest_runtest_setup(item):
 
 
 @pytest.fixture
+def both_loops(monkeypatch):
+    """both_loops(run): run() with the fused loop, then with the step-by-step one (the fused loop
+    switched off for the second call), as (fused, plain)."""
+    from boxpush import training
+
+    def both(run):
+        fused = run()
+        with monkeypatch.context() as m:
+            m.setattr(training, "fused_loop", lambda *a: None)
+            plain = run()
+        return fused, plain
+    return both
+
+
+@pytest.fixture
 def recorded_on() -> dict:
     """The platform the digests were recorded on (`RECORDED_ON`)."""
     return dict(RECORDED_ON)

@@ -14,15 +14,6 @@ from boxpush.training import make_learner, seed_streams
 SMALL = Config(max_steps=120, sync_rounds=3)
 
 
-def _both(monkeypatch, run):
-    """run() with the fused loop, then with the step-by-step one."""
-    fused = run()
-    with monkeypatch.context() as m:
-        m.setattr(training, "fused_loop", lambda *a: None)
-        plain = run()
-    return fused, plain
-
-
 def _same_tables(a, b):
     assert a.keys() == b.keys()
     for k in a:
@@ -39,15 +30,15 @@ def _same_tables(a, b):
     ("distributed", SMALL),
     ("lenient", SMALL),
 ])
-def test_training_is_bit_identical_to_the_step_by_step_loop(algo, config, monkeypatch):
+def test_training_is_bit_identical_to_the_step_by_step_loop(algo, config, both_loops):
     """Tables, exploration state and log of a training run equal the step-by-step loop's, bit for bit."""
-    fused, plain = _both(monkeypatch, lambda: train(algo, [4, 0, 9], 7, config))
+    fused, plain = both_loops(lambda: train(algo, [4, 0, 9], 7, config))
     _same_tables(fused.tables.arrays, plain.tables.arrays)
     pd.testing.assert_frame_equal(fused.log, plain.log)
     assert len(fused.log) == 21 and fused.log.steps.max() == config.max_steps  # rounds end both ways
 
 
-def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(monkeypatch):
+def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(monkeypatch, both_loops):
     """Lenient Q reads two draws a step: with an odd buffer a step straddles a refill, and equals the slow loop."""
     from boxpush.learners import RobotStreams
 
@@ -59,7 +50,7 @@ def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(m
     straddling = []
     real = FusedLoop.plain_step
     monkeypatch.setattr(FusedLoop, "plain_step", lambda self, *a: straddling.append(1) or real(self, *a))
-    fused, plain = _both(monkeypatch, lambda: train("lenient", [3, 8], 4, SMALL))
+    fused, plain = both_loops(lambda: train("lenient", [3, 8], 4, SMALL))
     _same_tables(fused.tables.arrays, plain.tables.arrays)
     pd.testing.assert_frame_equal(fused.log, plain.log)
     assert len(straddling) > 10
@@ -68,11 +59,11 @@ def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(m
 @pytest.mark.parametrize("algo", ["single", "team", "hysteretic", "distributed", "lenient"])
 @pytest.mark.parametrize("exploration", ["train", "floor", "greedy"])
 @pytest.mark.parametrize("learn", [True, False])
-def test_evaluation_is_bit_identical_to_the_step_by_step_loop(algo, exploration, learn, monkeypatch):
+def test_evaluation_is_bit_identical_to_the_step_by_step_loop(algo, exploration, learn, both_loops):
     """Test rounds (random scenes, contact counts, every exploration mode, learning on or off) are the same."""
     tables = train(algo, [1, 2], 4, SMALL).tables
     crowded = SMALL.replace(max_steps=400, n_obstacles_train=(11, 11))
-    fused, plain = _both(monkeypatch, lambda: evaluate(tables, "random", 5, crowded, learn=learn,
+    fused, plain = both_loops(lambda: evaluate(tables, "random", 5, crowded, learn=learn,
                                                        exploration=exploration, batch_size=4))
     pd.testing.assert_frame_equal(fused, plain)
     if (algo, exploration, learn) == ("single", "train", True):
@@ -144,7 +135,7 @@ def test_a_non_finite_pose_raises_simulation_error_naming_the_world():
 
 
 
-def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch):
+def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch, both_loops):
     """A learner's act and learn kernels that are not module-level names (a plugin made in a function) run in the
     engine's loop, compiled without numba's cache, and compute what its act and update compute."""
     from numba import njit
@@ -165,7 +156,7 @@ def test_kernels_made_in_a_function_run_in_the_one_loop_uncached(monkeypatch):
     single = get_learner("single")
     real = single.fused_step
     monkeypatch.setattr(single, "fused_step", lambda self: (fused.Kernels(act, learn), real(self)[1]))
-    fused_run, plain = _both(monkeypatch, lambda: train("single", [2, 6], 4, SMALL))
+    fused_run, plain = both_loops(lambda: train("single", [2, 6], 4, SMALL))
     _same_tables(fused_run.tables.arrays, plain.tables.arrays)
     pd.testing.assert_frame_equal(fused_run.log, plain.log)
     assert fused.loop(fused.Kernels(act, learn), 7).py_func.__code__.co_filename.startswith("<boxpush fused")

@@ -211,26 +211,17 @@ def test_every_variant_resumes_bit_identically_and_evaluates(over, tmp_path):
         assert len(ev) == 4 and ev.steps.between(1, 40).all()
 
 
-def _both(monkeypatch, run):
-    """run() with the fused loop, then with the step-by-step one."""
-    fused = run()
-    with monkeypatch.context() as m:
-        m.setattr(training, "fused_loop", lambda *a: None)
-        plain = run()
-    return fused, plain
-
-
 @pytest.mark.parametrize("over", VARIANTS)
-def test_the_fused_loop_trains_and_tests_as_the_step_by_step_loop(over, monkeypatch):
+def test_the_fused_loop_trains_and_tests_as_the_step_by_step_loop(over, both_loops):
     """Training rows and tables, and test rows in every exploration mode, are the same fused and step by step."""
     config = sqkf_config(max_steps=120, sync_rounds=3, **over)
-    fused, plain = _both(monkeypatch, lambda: train("sqkf", [4, 0, 9], 5, config))
+    fused, plain = both_loops(lambda: train("sqkf", [4, 0, 9], 5, config))
     pd.testing.assert_frame_equal(fused.log, plain.log)
     for k in fused.tables.arrays:
         assert np.array_equal(fused.tables.arrays[k], plain.tables.arrays[k]), k
     crowded = config.replace(max_steps=300, n_obstacles_train=(11, 11))
     for mode in ("train", "floor", "greedy"):
-        a, b = _both(monkeypatch, lambda mode=mode: evaluate(fused.tables, "random", 3, crowded, exploration=mode,
+        a, b = both_loops(lambda mode=mode: evaluate(fused.tables, "random", 3, crowded, exploration=mode,
                                                              batch_size=2))
         pd.testing.assert_frame_equal(a, b)
 
