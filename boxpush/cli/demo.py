@@ -22,8 +22,8 @@ film than `render`'s (every 10th step) keeps the demo within seconds."""
 def cmd_demo(args, argv: Sequence[str], prog: str) -> int:
     """``demo``: see the module docstring."""
     from ..evaluation import evaluate
-    from ..io.shipped import pretrained
     from ..study.maps import HELDOUT, test_maps
+    from ..study.pretrained import pretrained
 
     heldout = test_maps()[HELDOUT]
     if args.map >= len(heldout):

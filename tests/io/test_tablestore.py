@@ -15,7 +15,7 @@ def test_tables_store_location_comes_from_the_environment(tmp_path, monkeypatch)
 
 def test_the_tests_keep_their_tables_out_of_the_home_folder():
     """The test session's store is $BOXPUSH_TABLES (tests/conftest.py or `make test`), never ~/.cache/boxpush."""
-    from conftest import TABLES_ENV
+    from tests.conftest import TABLES_ENV
 
     assert TABLES_ENV == T.TABLES_ENV
     assert not T.tables_dir().is_relative_to(Path.home() / ".cache")
