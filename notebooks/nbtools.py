@@ -34,6 +34,7 @@ import time
 from pathlib import Path
 
 import nbformat
+from nbconvert.preprocessors import CoalesceStreamsPreprocessor
 
 from boxpush.cli.times import duration, measured
 
@@ -211,7 +212,8 @@ def compare(committed: str, fresh: str, figures: str, fresh_figures: str) -> lis
         if not kept.exists():
             problems.append(f"{kept}: not committed")
             continue
-        a, b = nbformat.read(kept, as_version=4), nbformat.read(run, as_version=4)
+        # how the kernel cut a cell's printing into stream chunks is timing, not content: merged
+        a, b = (CoalesceStreamsPreprocessor().preprocess(nbformat.read(p, as_version=4), {})[0] for p in (kept, run))
         if [c.source for c in a.cells] != [c.source for c in b.cells]:
             problems.append(f"{kept}: its cells differ from its .py source")
             continue

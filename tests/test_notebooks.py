@@ -142,6 +142,30 @@ def test_compare_finds_changed_outputs_and_figures_and_ignores_metadata(tmp_path
     assert "g.png: written by the notebooks but not committed" in problems[2] and "h.png: committed" in problems[3]
 
 
+def test_compare_reads_a_cells_printing_whole_however_the_kernel_cut_it(tmp_path):
+    """nbtools.compare: one printed text in one stream chunk equals the same text cut into two (how the
+    kernel flushes is timing); other text, or the same on stderr, still differs."""
+    compare = _nbtools().compare
+    whole = [{"output_type": "stream", "name": "stdout", "text": "a\nb\n"}]
+    cut = [{"output_type": "stream", "name": "stdout", "text": "a\n"},
+           {"output_type": "stream", "name": "stdout", "text": "b\n"}]
+    _write_notebook(tmp_path / "kept" / "01_a.ipynb", whole)
+    for folder in ("figs", "new/figs"):
+        (tmp_path / folder).mkdir(parents=True, exist_ok=True)
+    import os
+
+    here = os.getcwd()
+    os.chdir(tmp_path)
+    (tmp_path / "notebooks").mkdir()
+    try:
+        _write_notebook(tmp_path / "new" / "01_a.ipynb", cut)
+        assert compare("kept", "new", "figs", "new/figs") == []
+        _write_notebook(tmp_path / "new" / "01_a.ipynb", [cut[0], dict(cut[1], name="stderr")])
+        assert len(compare("kept", "new", "figs", "new/figs")) == 1
+    finally:
+        os.chdir(here)
+
+
 def test_make_test_checks_the_committed_outputs():
     """`make test` runs check-outputs, which executes the notebooks from the committed cache without computing."""
     makefile = (ROOT / "Makefile").read_text()
