@@ -1,7 +1,7 @@
-"""The companion's sweeps: the experiments each a list of `sweep.Job`s (Figs. 6-7, the
+"""The companion's sweeps: the experiments, each a list of jobs (`sweep.Job`: Figs. 6-7, the
 sensitivity study, the n-robot study, notebook 09's learners), declared as one study.
 
-Every experiment is a list of `sweep.Job`s at a named scale; `run(name, scale)` computes
+Every experiment is a list of jobs (`sweep.Job`) at a named scale; `run(name, scale)` computes
 the missing ones through `sweep.run_sweep` (all cores, or a Dask cluster) into the results
 cache and returns the combined logs. Notebooks call `run` and plot; `make reproduce` runs
 ``python -m boxpush study`` first so the notebooks only read the cache. `SWEEPS` declares

@@ -42,7 +42,7 @@ class SweepError(RuntimeError):
 
 
 def timed(fn: Callable, *args):
-    """fn(*args) in a worker, with who ran it and when (wall clock), for `schedule.Progress`."""
+    """``fn(*args)`` in a worker, with who ran it and when (wall clock), for `schedule.Progress`."""
     start = time.time()
     out = fn(*args)
     return out, {"worker": schedule.worker_id(), "start": start, "end": time.time()}
