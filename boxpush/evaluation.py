@@ -6,7 +6,9 @@ how a team with those tables performs. The robots go on learning within a test r
 the paper's robots always do (``learn=True``, the default; Fig. 5 shows untrained robots
 learning while they push); ``learn=False`` freezes the tables. "Before training" is
 `Tables.zeros`: zero tables and a fresh exploration state. Test round r of team k draws its
-robots' random streams from ``SeedSequence([seed, k, r])``.
+robots' random streams from ``SeedSequence([seed, id, r])``, where id (`team_stream_ids`) is
+the team's training seed under results version 2 (its place k in the tables under version 1,
+or when the tables do not know their seeds).
 
 Each test round also counts the steps after which the box touches an obstacle
 (``contact_steps``, `world.Worlds.in_contact`; issue 9), a measure that does not sit at a
@@ -21,12 +23,25 @@ import numpy as np
 import pandas as pd
 
 from .config import MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, as_int, fig6_map, is_int
+from .engine import RESULTS_VERSION
 from .safeio import short
 from .training import Tables, make_learner, run_rounds, seed_streams
 
 RANDOM_SCENES = "random"
 """`evaluate(tables, RANDOM_SCENES, ...)`: each test round on a random scene (`world.random_map`
 with the config's obstacle counts), test round r on the same scene for every team."""
+
+
+def team_stream_ids(tables: Tables, teams, version: int = RESULTS_VERSION) -> list[int]:
+    """The id that keys the test streams of each of `teams` (places in `tables`): under results
+    version 2 its training seed, so that a team's test rows are a function of its tables, the
+    test's seed and config alone, whoever else is tested beside it or before it
+    (tests/test_batch_free.py); under version 1, and for tables that do not know their seeds,
+    its place in the tables (which keeps version 1's committed results)."""
+    teams = [int(k) for k in teams]
+    if version >= 2 and len(tables.seeds) == len(tables):
+        return [int(tables.seeds[k]) for k in teams]
+    return teams
 
 
 class ContactCounter:
@@ -105,7 +120,7 @@ def evaluate(
     for start in range(0, len(jobs), batch_size):
         chunk = jobs[start : start + batch_size]
         ks = np.array([k for k, _ in chunk])
-        keys = [[seed, k, r] for k, r in chunk]
+        keys = [[seed, i, r] for i, (_, r) in zip(team_stream_ids(tables, ks), chunk)]
         streams = seed_streams(keys, config)
         learner = make_learner(config, len(chunk), streams, tables, teams=ks, exploration=exploration)
         contacts = ContactCounter()

@@ -3,8 +3,8 @@
 Each registered learner trains seed 2 alone, first and last in a batch of three, and beside
 63 other seeds; its training log rows and tables must be the same bytes every time. Its test
 rows (`evaluate`, learning on, on random 11-obstacle scenes) must also be the same whether
-its team is tested alone, one world a batch, or beside other teams' worlds (at the same place
-in the tables, which keys its test streams). Rounds run long enough
+its team is tested alone, one world a batch, first or last among other teams, or beside 63
+other teams (its training seed keys its test streams). Rounds run long enough
 (up to 300 steps on scenes of up to 11 obstacles) to reach contacts with walls and obstacles,
 where the order of contacts in a shared Space decided the last bits (docs/decisions.md,
 "Engine"). The runs are made in a child process, since the results version is read once
@@ -49,15 +49,15 @@ for algo in sys.argv[1:] or boxpush.learner_names():
         runs[case] = h.hexdigest()
         tables[case] = res.tables
         steps = [int(s) for s in mine.steps]
-    # a team's test streams are keyed by its place in the tables (evaluate's [seed, team, round]):
-    # seed 2 is team 0 of the first two picks, team 2 of the last two
+    # under version 2 a team's test streams are keyed by its training seed, so seed 2 may sit
+    # anywhere in the tables (under version 1 by its place: 0 alone and first, 2 last and among 64)
     every = tables["among 64"]
     tests = {}
     for case, teams, batch_size in (("alone", [TARGET], 1), ("first", [TARGET, 5, 9], 32),
                                     ("last, one world a batch", [0, 1, TARGET], 1), ("last", [0, 1, TARGET], 32),
                                     ("among 64", list(range(64)), 32)):
-        ev = evaluate(every.pick(teams), "random", 2, test_config, batch_size=batch_size)
-        mine = ev[ev.seed == TARGET].reset_index(drop=True)
+        ev = evaluate(every.pick(teams), "random", 4, test_config, batch_size=batch_size)
+        mine = ev[ev.seed == TARGET].drop(columns="team").reset_index(drop=True)
         contacts = int(ev.contact_steps.sum())  # last: those of the 128 worlds beside seed 2's
         tests[case] = mine.to_csv(index=False)
     out["learners"][algo] = {"train": runs, "test": tests, "steps": steps, "contacts": contacts}
@@ -86,9 +86,8 @@ def test_a_seed_trains_and_tests_the_same_in_any_batch():
     for algo, got in learners.items():
         assert len(set(got["train"].values())) == 1, f"{algo}: training depends on the batch: {got['train']}"
         test = got["test"]
-        assert test["alone"] == test["first"], f"{algo}: test rows depend on the batch (first)"
-        assert test["last, one world a batch"] == test["last"] == test["among 64"], (
-            f"{algo}: test rows depend on the batch (last, among 64)")
+        assert len(set(test.values())) == 1, f"{algo}: test rows depend on the teams beside them: {sorted(test)}"
+        assert len(test["alone"].splitlines()) == 5  # a header and seed 2's four rounds
         assert max(got["steps"]) >= 200 and got["contacts"] > 0, f"{algo}: no round reached contacts"
 
 
@@ -100,6 +99,7 @@ def test_under_version_1_a_seed_depends_on_its_batch():
     got = _runs("1", "single")["single"]
     assert got["train"]["alone"] == got["train"]["first"] != got["train"]["last"]
     assert got["test"]["last, one world a batch"] != got["test"]["last"]
+    assert got["test"]["alone"] != got["test"]["last, one world a batch"]  # keyed by place, not by seed
 
 
 @pytest.mark.parametrize("value", ["3", "0", "two", ""])

@@ -126,3 +126,15 @@ def test_random_scene_tests_are_seeded_and_the_same_for_every_team():
     assert c["final_distance"].tolist() != a["final_distance"].tolist()
     with pytest.raises(ValueError, match="random"):
         evaluate(tables, "nowhere", rounds=1, config=config)
+
+
+def test_test_streams_are_keyed_by_place_under_version_1_and_by_training_seed_under_version_2():
+    """team_stream_ids: a team's place in the tables under results version 1, its training seed
+    under version 2, and its place again for tables that do not know their seeds."""
+    from boxpush.evaluation import team_stream_ids
+
+    tables = train("single", [3, 8, 5], 1, Config(max_steps=10)).tables
+    assert team_stream_ids(tables, [2, 0], version=1) == [2, 0]
+    assert team_stream_ids(tables, np.array([2, 0]), version=2) == [5, 3]
+    assert team_stream_ids(tables.pick(np.array([1])), [0], version=2) == [8]
+    assert team_stream_ids(Tables.zeros("single", k=2), [1, 0], version=2) == [1, 0]

@@ -30,13 +30,13 @@ GOLDEN = {
         "distributed": "c297df5a67ad68bbb67d8a55739b74a37cd4f571f177d333e03285731b4303cc",
         "hysteretic": "8bd75dd94bd77f7bf8a40ccc31c16900c58d1c710c0a5373adbaff4056c92554",
         "lenient": "dad89f502a85397b03e7ecbb4819742072295a0bac6fe0c647a34d34e71fdcc5"},
-    # results version 2 (BOXPUSH_RESULTS_VERSION=2: one pymunk Space per world), recorded with
-    # the code that introduced it, on the same platform
-    2: {"single": "35250a7cafa836d7d20905492bc60ecb6add8f21fc07c654bb04b88812b3bf61",
-        "team": "3c7c3c6a512500558144d83736b1c3b6c0f5fe88183fe36aba8716aad5545084",
-        "distributed": "7f8077d034a5edb14d79d62d5f770907a8bd3a2ae088bdebcc12f2784071b7a3",
-        "hysteretic": "e2c3df67df889805d188ef5007aa31fc2619c944664da36e68692cf0ee40e997",
-        "lenient": "f17f902c4e04d7cfc9a3886486963b300881aa73ab47aa32aac25bba6af7e19a"},
+    # results version 2 (BOXPUSH_RESULTS_VERSION=2: one pymunk Space per world, test streams
+    # keyed by the training seed), recorded with the code that keyed them so, on the same platform
+    2: {"single": "4b3e68b2223c7e6f1c6f3a51a6f72afa287ec58509ddf94c8623fedf5f32e7d2",
+        "team": "bf017b95ffaeb8a9115fd842d0bc0fe05ceb14721296832bc367cf684151a607",
+        "distributed": "3c8684582e2dea1c731b37e14087a347258777663f2ab9f62537664b0366d9a4",
+        "hysteretic": "9648d7b9c8035c918af54358a0f0b7f57deadace80136266d07fca640858768e",
+        "lenient": "5d0433b57554908b6a6356c67a5bbe4b3c36ad45ca425d9d4a6cec90c51b9b0a"},
 }
 
 VARIANTS = ({}, {"tau_reset_each_round": False}, {"tau_min": 0.1}, {"glie_exponent": 1.0}, {"glie_c": 0.5},
@@ -75,7 +75,7 @@ def test_results_are_those_the_results_version_names(algo):
 
 
 SQKF_GOLDEN = {1: "6edd22205f36f6d20c1c5bc16af32479402cc591da4891be6d0aee25cd1c6f8b",
-               2: "6e86de85c30edab0c7b489437cc675996661cf62f837a09445a92438197083c7"}
+               2: "1ef510e5185139d171d4f5c3f570528a4a10871b42e9fbe9d7b51e860087b411"}
 """`battery("sqkf")` per results version: version 1's recorded with the commit that added SQKF, on
 conftest.RECORDED_ON; a separate entry, so that the digests of `GOLDEN` (results version 1) stay
 exactly those of the code whose results data/cache holds."""

@@ -64,9 +64,10 @@ def render_round(
 
     The round is test round 0 of `evaluation.evaluate` with the same `seed`: the robots start
     from team `team`'s tables and exploration state, their random streams come from
-    ``SeedSequence([seed, team, 0])``, and they go on learning unless ``learn=False``. The
-    round runs in the engine itself (`training.run_rounds`, one `step.step` per push), and
-    each frame shows the robots' actual pushes.
+    ``SeedSequence([seed, id, 0])`` (the team's id of `evaluation.team_stream_ids`), and
+    they go on learning unless ``learn=False``. The round runs in the engine itself
+    (`training.run_rounds`, one `step.step` per push), and each frame shows the robots'
+    actual pushes.
 
     Parameters
     ----------
@@ -102,6 +103,7 @@ def render_round(
         ``steps``, ``success``, ``return``, ``final_distance``, ``frames`` (number drawn) and
         ``path`` (of the GIF).
     """
+    from ..evaluation import team_stream_ids
     from ..training import make_learner, run_rounds, seed_streams
 
     if not isinstance(every, int) or every < 1:
@@ -125,7 +127,7 @@ def render_round(
         raise ValueError(str(e)) from None
     if not 0 <= team < len(tables):
         raise ValueError(f"team = {team} is invalid: the tables hold teams 0..{len(tables) - 1}")
-    keys = [[seed, team, 0]]
+    keys = [[seed, team_stream_ids(tables, [team])[0], 0]]
     streams = seed_streams(keys, config)
     learner = make_learner(config, 1, streams, tables, teams=np.array([team]), exploration=exploration)
     label = getattr(learner, "label", "") or tables.algo

@@ -262,17 +262,19 @@ def epsilon_recorder(learner, config):
 
 def stillness(tables, scenes, *, label: str = "", seed: int = 0, learn: bool = True) -> pd.DataFrame:
     """One test round of every team of `tables` on each scene of `scenes` (as
-    `evaluation.evaluate` runs them: streams from ``[seed, team, map]``, the learner exploring
+    `evaluation.evaluate` runs them: streams from ``[seed, id, map]`` with the team's id of
+    `evaluation.team_stream_ids`, the learner exploring
     as in training), traced by `StillnessTracker`: one row per (team, map) with the round's
     steps, success, steps at rest, at rest touching an obstacle and the longest such spell;
     for Team Q also the round's mean GLIE ε and its share of steps with ε < `EPS_LOW`."""
+    from ..evaluation import team_stream_ids
     from ..training import make_learner, run_rounds, seed_streams
 
     config = tables.config.replace(algorithm=tables.algo, map=None)
     rows = []
     ks = np.arange(len(tables))
     for m, scene in enumerate(scenes):
-        keys = [[seed, int(k), m] for k in ks]
+        keys = [[seed, i, m] for i in team_stream_ids(tables, ks)]
         streams = seed_streams(keys, config)
         learner = make_learner(config, len(ks), streams, tables, teams=ks, exploration="train")
         eps = epsilon_recorder(learner, config)
