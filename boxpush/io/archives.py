@@ -280,8 +280,10 @@ def _member_header(npz, name: str) -> tuple[tuple[int, ...], np.dtype]:
     return shape, dtype
 
 
-def read_npz(path: str | Path, fmt: str, what: str, *, finite: bool = True) -> tuple[dict, dict[str, np.ndarray]]:
-    """Metadata and arrays of an archive written by `write_npz` in format `fmt`, all checked.
+def read_npz(path: str | Path, fmt: str, what: str, *, finite: bool = True,
+             newest: int = FORMAT_VERSION) -> tuple[dict, dict[str, np.ndarray]]:
+    """Metadata and arrays of an archive written by `write_npz` in format `fmt` (of a version
+    up to `newest`, the newest its reader knows), all checked.
 
     Every array's shape and dtype are checked from its .npy header against the zip member
     and the metadata before any data is read; with `finite`, float arrays holding NaN or
@@ -325,9 +327,9 @@ def read_npz(path: str | Path, fmt: str, what: str, *, finite: bool = True) -> t
             version = meta.get("format_version")
             if not isinstance(version, int) or version < 1:
                 raise bad(f"format_version {short(version)} is not a positive integer")
-            if version > FORMAT_VERSION:
+            if version > newest:
                 raise bad(f"format version {version} is newer than this boxpush ({package_version()}) reads "
-                          f"(up to {FORMAT_VERSION}); upgrade boxpush")
+                          f"(up to {newest}); upgrade boxpush")
             specs = meta.get("arrays")
             if not isinstance(specs, dict) or set(specs) != names - {"metadata"}:
                 raise bad(f"the metadata lists arrays {clip(name_list(specs if isinstance(specs, dict) else ()), 200)} "

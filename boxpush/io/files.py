@@ -156,19 +156,34 @@ def load_tables(path: str | Path, *, algo: str | None = None) -> Tables:
     path = Path(path)
     meta, arrays = read_npz(path, TABLES_FORMAT, "boxpush tables")
     bad = lambda why: FileFormatError(f"{path}: not a valid boxpush tables file: {why}")
-    file_algo = meta.get("algo")
-    if not is_learner(file_algo):
-        raise bad(f"algo {file_algo!r} is not one of {learner_names()}")
+    file_algo, config, seeds = tables_meta(meta, bad)
     if algo is not None and file_algo != algo:
         raise FileFormatError(f"{path}: holds {file_algo!r} tables, expected {algo!r}")
+    return checked_tables(file_algo, config, seeds, arrays, bad)
+
+
+def tables_meta(meta: Mapping, bad) -> tuple[str, Config, tuple[int, ...]]:
+    """The algo, `Config` and seeds a tables file's metadata records, each checked: a registered
+    learner, a valid config of that learner, distinct seeds. `bad(why)` is the error to raise
+    (naming the file); `load_tables` and the shipped tables (`shipped.load_sparse`) read by it."""
+    algo = meta.get("algo")
+    if not isinstance(algo, str) or not is_learner(algo):
+        raise bad(f"algo {short(algo)} is not one of {learner_names()}")
     config = config_from_meta(meta.get("config"), bad)
-    if config.algorithm != file_algo:
-        raise bad(f"its config is for {config.algorithm!r} but its algo is {file_algo!r}")
-    seeds = seeds_from_meta(meta.get("seeds"), bad)
-    problem = _tables_problem(file_algo, arrays, config, len(seeds)) or _values_problem(arrays)
+    if config.algorithm != algo:
+        raise bad(f"its config is for {config.algorithm!r} but its algo is {algo!r}")
+    return algo, config, seeds_from_meta(meta.get("seeds"), bad)
+
+
+def checked_tables(algo: str, config: Config, seeds: tuple[int, ...], arrays: Mapping[str, np.ndarray],
+                   bad) -> Tables:
+    """The `Tables` of these arrays once they are those `algo` and `config` imply (names,
+    shapes, dtypes, one table layout) and their values are an exploration state's (τ in its
+    range, visits non-negative; `read_npz` has checked floats are finite); else `bad(why)`."""
+    problem = _tables_problem(algo, arrays, config, len(seeds)) or _values_problem(arrays)
     if problem:
         raise bad(problem)
-    return Tables(file_algo, dict(arrays), config, seeds)
+    return Tables(algo, dict(arrays), config, seeds)
 
 
 def load_config(path: str | Path) -> Config:
