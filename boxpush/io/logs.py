@@ -43,6 +43,23 @@ MAX_LOG_BYTES = 2**30
 """Largest log CSV read (a paper-scale log of 10 seeds x 100,000 rounds takes ~60 MB)."""
 
 
+def log_digest(log: pd.DataFrame) -> str:
+    """SHA-256 of a training log's columns (`LOG_DTYPES`) as arrays: each one's name, dtype and
+    bytes in order, so two logs share a digest only when they are equal bit for bit, however
+    they were stored (a log CSV, a cached result). What shipped tables record of the training
+    they came from (`shipped.save_sparse`)."""
+    if list(log.columns) != list(LOG_DTYPES):
+        raise ValueError(f"a training log has the columns {list(LOG_DTYPES)}, not {short(list(log.columns))}")
+    h = hashlib.sha256(f"boxpush training log, {len(log)} rows".encode())
+    for name, dtype in LOG_DTYPES.items():
+        a = np.ascontiguousarray(log[name].to_numpy())
+        if a.dtype != np.dtype(dtype):
+            raise ValueError(f"a training log's {name} column is {dtype}, not {a.dtype}")
+        h.update(f"{name}:{a.dtype.str}".encode())
+        h.update(a.data)
+    return h.hexdigest()
+
+
 # --------------------------------------------------------------------------- metadata
 
 

@@ -1,14 +1,17 @@
-"""Tests of boxpush.io.shipped and boxpush.study.pretrained: the sparse tables format is exact, checked on
-reading, and `pretrained` names what it can return."""
+"""Tests of boxpush.io.shipped: the sparse tables format is exact, records its identity, and is checked on
+reading by value as `load_tables` checks a tables file, a crafted file refused in one line naming it."""
 
 
 import numpy as np
 import pytest
 
 from boxpush import Config, train
-from boxpush.io.archives import FileFormatError
-from boxpush.io.shipped import load_sparse, save_sparse
-from boxpush.study.pretrained import pretrained
+from boxpush.io.archives import FileFormatError, read_npz, write_npz
+from boxpush.io.logs import log_digest
+from boxpush.io.shipped import FORMAT, config_digest, load_sparse, save_sparse
+
+LOG = "ab" * 32
+"""A log digest for tables that come from no shipped training."""
 
 
 @pytest.fixture(scope="module")
@@ -17,25 +20,38 @@ def trained():
     return {algo: train(algo, [0, 3], rounds=3, config=c).tables for algo in ("single", "team")}
 
 
+def craft(path, out, edit_meta=None, edit_arrays=None):
+    """`path` rewritten as `out` with its metadata or stored arrays edited and honest checksums."""
+    meta, stored = read_npz(path, FORMAT, "sparse tables", newest=2)
+    meta.pop("arrays")
+    if edit_meta:
+        edit_meta(meta)
+    if edit_arrays:
+        edit_arrays(stored)
+    write_npz(out, stored, meta)
+    return out
+
+
 @pytest.mark.parametrize("algo", ["single", "team"])
 def test_sparse_tables_read_back_bit_for_bit_and_smaller(trained, tmp_path, algo):
     """save_sparse then load_sparse gives the same arrays to the bit (negative zeros too),
     config and seeds, in a file much smaller than the dense tables."""
     tables = trained[algo]
     tables.arrays["q"].reshape(-1)[7] = -0.0
-    path = save_sparse(tmp_path / "t.npz", tables)
+    path = save_sparse(tmp_path / "t.npz", tables, decision="t", log_sha256=LOG)
     back = load_sparse(path)
     assert back.algo == algo and back.seeds == tables.seeds and back.config == tables.config
     for name, a in tables.arrays.items():
         assert back.arrays[name].dtype == a.dtype and back.arrays[name].tobytes() == a.tobytes()
     assert path.stat().st_size < tables.arrays["q"].nbytes / 20
-    assert save_sparse(tmp_path / "u.npz", tables).read_bytes() == path.read_bytes()  # same bytes each time
+    again = save_sparse(tmp_path / "u.npz", tables, decision="t", log_sha256=LOG)
+    assert again.read_bytes() == path.read_bytes()  # same bytes each time
 
 
 def test_a_damaged_or_foreign_sparse_file_is_refused_with_its_name(trained, tmp_path):
     """A cut file, a plain tables file and a file whose positions run past the table each raise
     FileFormatError naming the file; nothing is returned."""
-    path = save_sparse(tmp_path / "t.npz", trained["team"])
+    path = save_sparse(tmp_path / "t.npz", trained["team"], decision="t", log_sha256=LOG)
     cut = tmp_path / "cut.npz"
     cut.write_bytes(path.read_bytes()[:200])
     with pytest.raises(FileFormatError, match="cut.npz"):
@@ -45,44 +61,90 @@ def test_a_damaged_or_foreign_sparse_file_is_refused_with_its_name(trained, tmp_
     save_tables(tmp_path / "dense.npz", trained["team"])
     with pytest.raises(FileFormatError, match="dense.npz"):
         load_sparse(tmp_path / "dense.npz")
-    # positions past the table's end, in an otherwise valid file (checksums and all)
-    import json
 
-    from boxpush.io.archives import write_npz
+    def past_the_end(stored):
+        stored["q.steps"][-1] = np.uint32(2**31)
 
-    with np.load(path) as z:
-        arrays = {k: z[k] for k in z.files if k != "metadata"}
-        meta = json.loads(str(z["metadata"]))
-    arrays["q.steps"][-1] = np.uint32(2**31)
-    bad = tmp_path / "bad.npz"
-    write_npz(bad, arrays, {k: v for k, v in meta.items() if k not in ("arrays",)})
     with pytest.raises(FileFormatError, match="bad.npz.*out of range"):
+        load_sparse(craft(path, tmp_path / "bad.npz", edit_arrays=past_the_end))
+
+
+def test_a_file_records_its_identity_and_is_checked_against_what_the_reader_expects(trained, tmp_path):
+    """The file records its decision, learner, config digest and log digest; each expectation
+    it does not meet (another label, learner, seeds, config or log) is refused naming both."""
+    tables = trained["team"]
+    path = save_sparse(tmp_path / "R3.npz", tables, decision="R1", log_sha256=LOG)
+    meta, _ = read_npz(path, FORMAT, "sparse tables", newest=2)
+    assert (meta["decision"], meta["algo"], meta["log_sha256"]) == ("R1", "team", LOG)
+    assert meta["config_sha256"] == config_digest(tables.config)
+    assert load_sparse(path, decision="R1", algo="team", seeds=(0, 3), config=tables.config, log_sha256=LOG)
+    wrong = {"decision": ("R3", "holds the tables of team 'R1', not of team 'R3'"),
+             "algo": ("single", "holds the tables of team 'R1', not of single 'R1'"),
+             "seeds": ((0, 1), r"holds seeds \[0, 3\], expected \[0, 1\]"),
+             "config": (tables.config.replace(glie_exponent=0.5), r"another config .*glie_exponent"),
+             "log_sha256": ("cd" * 32, "trained from another log")}
+    for field, (value, message) in wrong.items():
+        with pytest.raises(FileFormatError, match=f"R3.npz: .*{message}"):
+            load_sparse(path, **{field: value})
+
+
+def test_log_digest_tells_logs_apart_bit_for_bit():
+    """Two training logs share a digest only when equal to the bit; a log of other columns or
+    dtypes has none."""
+    log = train("single", [0], rounds=2, config=Config(max_steps=30)).log
+    other = log.copy()
+    other.loc[1, "return"] = np.nextafter(other.loc[1, "return"], np.inf)
+    assert log_digest(log) == log_digest(log.copy()) != log_digest(other)
+    with pytest.raises(ValueError, match="steps column is int64"):
+        log_digest(log.astype({"steps": "float64"}))
+
+
+def _tau_zero(stored):
+    stored["tau"][0] = 0.0
+
+
+def _visits_negative(stored):
+    stored["visits"].reshape(-1)[5] = -1
+
+
+CRAFTED = {
+    "tau = 0": ("single", None, _tau_zero, "tau holds 0"),
+    "negative visits": ("team", None, _visits_negative, r"visits holds a negative count \(-1\)"),
+    "duplicated seeds": ("team", lambda m: m.update(seeds=[0, 0]), None, "repeat a seed"),
+    "another algorithm in the config": ("team", lambda m: m["config"].update(algorithm="single"), None,
+                                        "its config is for 'single' but its algo is 'team'"),
+    "a config that is a number": ("team", lambda m: m.update(config=5), None, "no config in its metadata"),
+    "sparse arrays that are a number": ("team", lambda m: m.update(sparse=5), None,
+                                        "its list of sparse arrays is 5"),
+    "a sparse array named by a list": ("team", lambda m: m["sparse"][0].update(name=["q"]), None,
+                                       r"its list of sparse arrays"),
+    "an algo that is a list": ("team", lambda m: m.update(algo=["team"]), None, r"algo \['team'\] is not one of"),
+    "a config digest not its config's": ("team", lambda m: m.update(config_sha256="0" * 64), None,
+                                         "its config digest 000000000000 is not that of its config"),
+    "no decision": ("team", lambda m: m.pop("decision"), None, "it records no training"),
+    "format version 1 (no identity)": ("team", lambda m: m.update(format_version=1), None,
+                                       "format version 1 .it records no identity."),
+}
+
+
+@pytest.mark.parametrize("case", CRAFTED)
+def test_a_crafted_file_is_refused_by_value_in_one_line_naming_it(trained, tmp_path, case):
+    """Values no training makes (τ = 0, negative visits, repeated seeds, a config of another
+    algorithm) and malformed metadata, with honest checksums, raise FileFormatError naming
+    the file and the problem on one line, never a TypeError."""
+    algo, edit_meta, edit_arrays, message = CRAFTED[case]
+    path = save_sparse(tmp_path / "t.npz", trained[algo], decision="t", log_sha256=LOG)
+    bad = craft(path, tmp_path / "crafted.npz", edit_meta, edit_arrays)
+    with pytest.raises(FileFormatError, match=f"crafted.npz: .*{message}") as e:
         load_sparse(bad)
+    assert "\n" not in str(e.value)
 
 
-def test_pretrained_names_the_trainings_it_knows_and_the_missing_file(tmp_path):
-    """An unknown decision is refused with the list of known ones; a known one whose file is not
-    there raises FileFormatError naming the path; a present one is read."""
-    with pytest.raises(ValueError, match="R3"):
-        pretrained("team", "R9", folder=tmp_path)
-    with pytest.raises(FileFormatError, match="R3.npz"):
-        pretrained("team", "R3", folder=tmp_path)
-    c = Config(max_steps=60, sync_rounds=2)
-    save_sparse(tmp_path / "single.npz", train("single", [1], rounds=1, config=c).tables)
-    assert pretrained("single", folder=tmp_path).seeds == (1,)
+def test_save_sparse_refuses_an_identity_that_is_not_one(trained, tmp_path):
+    """Shipped tables are written only with a training's label and a SHA-256 log digest."""
+    with pytest.raises(ValueError, match="a training's label"):
+        save_sparse(tmp_path / "t.npz", trained["team"], decision="", log_sha256=LOG)
+    with pytest.raises(ValueError, match="SHA-256"):
+        save_sparse(tmp_path / "t.npz", trained["team"], decision="R1", log_sha256="abc")
+    assert not (tmp_path / "t.npz").exists()
 
-
-def test_the_shipped_tables_are_those_of_the_confirmatory_trainings():
-    """Every file in data/pretrained holds the paper-scale tables of the training its name
-    labels (algorithm, seeds, config with its rounds), and the co-primary baselines are there."""
-    from boxpush.io.shipped import PRETRAINED_DIR
-    from boxpush.study import confirmatory
-
-    files = sorted(PRETRAINED_DIR.glob("*.npz"))
-    assert {"single", "R1", "R2", "R3"} <= {f.stem for f in files}
-    for f in files:
-        job = confirmatory.training_job(f.stem.replace("-", " "))
-        tables = load_sparse(f)
-        assert (tables.algo, tables.seeds) == (job.algo, job.seeds)
-        assert tables.config == job.config().replace(rounds=job.rounds)
-    assert pretrained("team").config.glie_power == 1 / 3 and pretrained("team", "R3").config.team_exploration == "team"

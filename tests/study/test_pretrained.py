@@ -1,0 +1,113 @@
+"""Tests of boxpush.study.pretrained: `pretrained` returns a training's shipped tables only when the file is
+that training's (label, learner, seeds, config, log), every decision the docs name loads, and `ship` writes
+exactly the shipped files."""
+
+import re
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from boxpush.io.archives import FileFormatError
+from boxpush.io.cache import ResultCache
+from boxpush.io.shipped import PRETRAINED_DIR, file_name, save_sparse
+from boxpush.study import confirmatory
+from boxpush.study.pretrained import pretrained, ship, training_identity
+from boxpush.study.sweep import TRAIN_LOG, record_training
+from boxpush.training import Tables
+
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "usage.md"
+
+
+def quick_tables(label):
+    """Untrained tables of the quick-scale training `label`: its learner, seeds and config."""
+    job = confirmatory.training_job(label, "quick")
+    return Tables.zeros(job.algo, job.config().replace(rounds=job.rounds), len(job.seeds))
+
+
+@pytest.fixture
+def quick_cache(tmp_path):
+    """A results cache holding a (synthetic) training log of the quick-scale single-agent Q training."""
+    job = confirmatory.training_job("single", "quick")
+    rows = len(job.seeds) * job.rounds
+    log = pd.DataFrame({c: pd.Series(range(rows)).astype(dt) for c, dt in TRAIN_LOG.items()})
+    cache = ResultCache(tmp_path / "cache")
+    record_training(cache, job, None, log)
+    return cache
+
+
+def test_pretrained_names_the_trainings_it_knows_and_the_missing_file(tmp_path):
+    """An unknown decision ("R2 3x" among them: a version-1 training, not shipped) is refused
+    with the list of known ones; a known one whose file is not there raises FileFormatError
+    naming the path."""
+    for decision in ("R9", "R2 3x"):
+        with pytest.raises(ValueError, match=r"no pretrained 'team' tables for .*choose one of .*'R3'"):
+            pretrained("team", decision, folder=tmp_path)
+    with pytest.raises(FileFormatError, match="R3.npz: no such file"):
+        pretrained("team", "R3", folder=tmp_path)
+
+
+@pytest.mark.parametrize(("source", "algo", "asked", "message"), [
+    ("R1", "team", "R3", "holds the tables of team 'R1', not of team 'R3'"),
+    ("R3", "single", "single", "holds the tables of team 'R3', not of single 'single'"),
+])
+def test_a_shipped_file_under_another_trainings_name_is_refused(tmp_path, source, algo, asked, message):
+    """R1's file under R3's name, and Team Q's under single-agent Q's, are refused naming what
+    the file holds and what was asked for, instead of returning the wrong tables."""
+    shutil.copy(PRETRAINED_DIR / file_name(source), tmp_path / file_name(asked))
+    with pytest.raises(FileFormatError, match=f"{file_name(asked)}: {message}"):
+        pretrained(algo, asked, folder=tmp_path)
+
+
+def test_every_decision_the_docs_name_loads_as_the_training_it_names():
+    """Each decision usage.md names for `pretrained` is shipped and loads, checked against its
+    training (learner, seeds, config with its rounds, the digest of its cached training log)."""
+    text = DOCS.read_text(encoding="utf-8")
+    paragraph = text[text.index("`boxpush.pretrained(algo, decision)`"):].split("\n\n")[0]
+    named = set(re.findall(r'"([^"]+)"', paragraph)) - {"baseline"}
+    assert {"single", "R1", "R2", "R3"} <= named
+    assert named == {f.stem.replace("-", " ") for f in PRETRAINED_DIR.glob("*.npz")}
+    for label in sorted(named):
+        want = training_identity(label)
+        assert want["log_sha256"] is not None  # the log it came from is at hand: checked
+        tables = pretrained(want["algo"], label)
+        assert (tables.algo, tables.seeds, tables.config) == (want["algo"], want["seeds"], want["config"])
+    assert pretrained("team").config.glie_power == 1 / 3
+
+
+def test_ship_writes_exactly_the_shipped_file_from_its_tables(tmp_path):
+    """Rewriting a shipped file's tables with `ship` gives the same bytes: the file is what the
+    writer makes of that training's tables, its identity included."""
+    tables = pretrained("team", "R3")
+    out = ship("R3", tables, tmp_path)
+    assert out.read_bytes() == (PRETRAINED_DIR / "R3.npz").read_bytes()
+
+
+def test_ship_refuses_tables_of_another_training_or_without_their_log(tmp_path, quick_cache):
+    """`ship` writes only a training's own tables, and only when its training log is in the
+    cache (its digest is recorded); what it writes `pretrained` reads back."""
+    with pytest.raises(ValueError, match="these team tables .* are not those of the training 'single'"):
+        ship("single", quick_tables("R1"), tmp_path, scale="quick", cache=quick_cache)
+    with pytest.raises(ValueError, match="training log of 'R1' is not in the results cache"):
+        ship("R1", quick_tables("R1"), tmp_path, scale="quick", cache=ResultCache(tmp_path / "empty"))
+    ship("single", quick_tables("single"), tmp_path, scale="quick", cache=quick_cache)
+    assert pretrained("single", folder=tmp_path, scale="quick", cache=quick_cache).seeds == (0, 1, 2)
+
+
+def test_a_file_trained_from_another_log_is_refused(tmp_path, quick_cache):
+    """A file whose recorded training log is not the one the cache holds for its training is
+    refused, naming the log; without the log in the cache the digest cannot be checked."""
+    save_sparse(tmp_path / "single.npz", quick_tables("single"), decision="single", log_sha256="cd" * 32)
+    with pytest.raises(FileFormatError, match="single.npz: single 'single' was trained from another log"):
+        pretrained("single", folder=tmp_path, scale="quick", cache=quick_cache)
+    assert pretrained("single", folder=tmp_path, scale="quick", cache=ResultCache(tmp_path / "empty"))
+
+
+def test_a_file_with_another_config_is_refused_naming_the_fields(tmp_path):
+    """A file under the right label whose config is not that training's (R1's config as R3) is
+    refused naming the differing fields."""
+    r1 = quick_tables("R1")
+    save_sparse(tmp_path / "R3.npz", r1, decision="R3", log_sha256="cd" * 32)
+    with pytest.raises(FileFormatError, match=r"R3.npz: team 'R3' was trained with another config .*team_exploration"):
+        pretrained("team", "R3", folder=tmp_path, scale="quick", cache=ResultCache(tmp_path / "empty"))
