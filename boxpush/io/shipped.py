@@ -116,6 +116,8 @@ def load_sparse(path: str | Path, *, decision: str | None = None, algo: str | No
         name = item["name"]
         if name not in specs or list(specs[name][0]) != item.get("shape"):
             raise bad(f"sparse array {short(name)} is not an array of {file_algo!r} with that shape")
+        if name in stored or name in arrays:
+            raise bad(f"array {name!r} is stored twice (sparse, and sparse or whole)")
         steps, values = stored.pop(f"{name}.steps", None), stored.pop(f"{name}.values", None)
         if steps is None or values is None or steps.dtype != np.uint32 or values.dtype != np.float64 \
                 or steps.shape != values.shape or steps.ndim != 1:

@@ -118,6 +118,8 @@ CRAFTED = {
                                         "its list of sparse arrays is 5"),
     "a sparse array named by a list": ("team", lambda m: m["sparse"][0].update(name=["q"]), None,
                                        r"its list of sparse arrays"),
+    "q both sparse and whole": ("single", None, lambda a: a.update(q=np.zeros((2, 3, 8192, 6))), "stored twice"),
+    "q listed sparse twice": ("team", lambda m: m["sparse"].append(m["sparse"][0]), None, "stored twice"),
     "an algo that is a list": ("team", lambda m: m.update(algo=["team"]), None, r"algo \['team'\] is not one of"),
     "a config digest not its config's": ("team", lambda m: m.update(config_sha256="0" * 64), None,
                                          "its config digest 000000000000 is not that of its config"),

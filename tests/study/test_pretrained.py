@@ -111,3 +111,17 @@ def test_a_file_with_another_config_is_refused_naming_the_fields(tmp_path):
     save_sparse(tmp_path / "R3.npz", r1, decision="R3", log_sha256="cd" * 32)
     with pytest.raises(FileFormatError, match=r"R3.npz: team 'R3' was trained with another config .*team_exploration"):
         pretrained("team", "R3", folder=tmp_path, scale="quick", cache=ResultCache(tmp_path / "empty"))
+
+
+def test_demo_with_a_mislabelled_file_exits_2_in_one_line(tmp_path, monkeypatch, capsys):
+    """`demo` reading Team Q's file under single-agent Q's name prints one line naming the
+    file and the mismatch and exits 2, before testing anything."""
+    import boxpush.study.pretrained as module
+    from boxpush.cli.app import main
+
+    shutil.copy(PRETRAINED_DIR / "R3.npz", tmp_path / "single.npz")
+    monkeypatch.setattr(module, "PRETRAINED_DIR", tmp_path)
+    assert main(["demo", "--out", str(tmp_path / "demo.gif")], prog="boxpush") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert "single.npz: holds the tables of team 'R3', not of single 'single'" in err[-1]
+    assert not any("Traceback" in line for line in err) and not (tmp_path / "demo.gif").exists()
