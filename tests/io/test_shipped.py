@@ -34,8 +34,7 @@ def craft(path, out, edit_meta=None, edit_arrays=None):
 
 @pytest.mark.parametrize("algo", ["single", "team"])
 def test_sparse_tables_read_back_bit_for_bit_and_smaller(trained, tmp_path, algo):
-    """save_sparse then load_sparse gives the same arrays to the bit (negative zeros too),
-    config and seeds, in a file much smaller than the dense tables."""
+    """save_sparse then load_sparse gives every array to the bit (-0.0 too), in a file far smaller than dense."""
     tables = trained[algo]
     tables.arrays["q"].reshape(-1)[7] = -0.0
     path = save_sparse(tmp_path / "t.npz", tables, decision="t", log_sha256=LOG)
@@ -49,8 +48,7 @@ def test_sparse_tables_read_back_bit_for_bit_and_smaller(trained, tmp_path, algo
 
 
 def test_a_damaged_or_foreign_sparse_file_is_refused_with_its_name(trained, tmp_path):
-    """A cut file, a plain tables file and a file whose positions run past the table each raise
-    FileFormatError naming the file; nothing is returned."""
+    """A cut file, a plain tables file and positions past the table's end raise FileFormatError naming the file."""
     path = save_sparse(tmp_path / "t.npz", trained["team"], decision="t", log_sha256=LOG)
     cut = tmp_path / "cut.npz"
     cut.write_bytes(path.read_bytes()[:200])
@@ -70,14 +68,14 @@ def test_a_damaged_or_foreign_sparse_file_is_refused_with_its_name(trained, tmp_
 
 
 def test_a_file_records_its_identity_and_is_checked_against_what_the_reader_expects(trained, tmp_path):
-    """The file records its decision, learner, config digest and log digest; each expectation
-    it does not meet (another label, learner, seeds, config or log) is refused naming both."""
+    """The file records its identity; another label, learner, seeds, config or log than expected is refused by name."""
     tables = trained["team"]
     path = save_sparse(tmp_path / "R3.npz", tables, decision="R1", log_sha256=LOG)
     meta, _ = read_npz(path, FORMAT, "sparse tables", newest=2)
     assert (meta["decision"], meta["algo"], meta["log_sha256"]) == ("R1", "team", LOG)
     assert meta["config_sha256"] == config_digest(tables.config)
-    assert load_sparse(path, decision="R1", algo="team", seeds=(0, 3), config=tables.config, log_sha256=LOG)
+    back = load_sparse(path, decision="R1", algo="team", seeds=(0, 3), config=tables.config, log_sha256=LOG)
+    assert back.arrays["q"].tobytes() == tables.arrays["q"].tobytes()
     wrong = {"decision": ("R3", "holds the tables of team 'R1', not of team 'R3'"),
              "algo": ("single", "holds the tables of team 'R1', not of single 'R1'"),
              "seeds": ((0, 1), r"holds seeds \[0, 3\], expected \[0, 1\]"),
@@ -89,8 +87,7 @@ def test_a_file_records_its_identity_and_is_checked_against_what_the_reader_expe
 
 
 def test_log_digest_tells_logs_apart_bit_for_bit():
-    """Two training logs share a digest only when equal to the bit; a log of other columns or
-    dtypes has none."""
+    """Two training logs share a digest only when equal to the bit; a log of other dtypes has none."""
     log = train("single", [0], rounds=2, config=Config(max_steps=30)).log
     other = log.copy()
     other.loc[1, "return"] = np.nextafter(other.loc[1, "return"], np.inf)
@@ -131,9 +128,7 @@ CRAFTED = {
 
 @pytest.mark.parametrize("case", CRAFTED)
 def test_a_crafted_file_is_refused_by_value_in_one_line_naming_it(trained, tmp_path, case):
-    """Values no training makes (τ = 0, negative visits, repeated seeds, a config of another
-    algorithm) and malformed metadata, with honest checksums, raise FileFormatError naming
-    the file and the problem on one line, never a TypeError."""
+    """A crafted value or malformed metadata (honest checksums) is one FileFormatError line naming it, no TypeError."""
     algo, edit_meta, edit_arrays, message = CRAFTED[case]
     path = save_sparse(tmp_path / "t.npz", trained[algo], decision="t", log_sha256=LOG)
     bad = craft(path, tmp_path / "crafted.npz", edit_meta, edit_arrays)

@@ -38,9 +38,7 @@ def quick_cache(tmp_path):
 
 
 def test_pretrained_names_the_trainings_it_knows_and_the_missing_file(tmp_path):
-    """An unknown decision ("R2 3x" among them: a version-1 training, not shipped) is refused
-    with the list of known ones; a known one whose file is not there raises FileFormatError
-    naming the path."""
+    """An unknown decision ("R2 3x" too: not shipped) lists the known ones; a missing file is named."""
     for decision in ("R9", "R2 3x"):
         with pytest.raises(ValueError, match=r"no pretrained 'team' tables for .*choose one of .*'R3'"):
             pretrained("team", decision, folder=tmp_path)
@@ -53,16 +51,14 @@ def test_pretrained_names_the_trainings_it_knows_and_the_missing_file(tmp_path):
     ("R3", "single", "single", "holds the tables of team 'R3', not of single 'single'"),
 ])
 def test_a_shipped_file_under_another_trainings_name_is_refused(tmp_path, source, algo, asked, message):
-    """R1's file under R3's name, and Team Q's under single-agent Q's, are refused naming what
-    the file holds and what was asked for, instead of returning the wrong tables."""
+    """R1's file under R3's name, and Team Q's under single-agent Q's, are refused naming the mismatch."""
     shutil.copy(PRETRAINED_DIR / file_name(source), tmp_path / file_name(asked))
     with pytest.raises(FileFormatError, match=f"{file_name(asked)}: {message}"):
         pretrained(algo, asked, folder=tmp_path)
 
 
 def test_every_decision_the_docs_name_loads_as_the_training_it_names():
-    """Each decision usage.md names for `pretrained` is shipped and loads, checked against its
-    training (learner, seeds, config with its rounds, the digest of its cached training log)."""
+    """Each decision usage.md names for `pretrained` loads, checked against its training and its cached log."""
     text = DOCS.read_text(encoding="utf-8")
     paragraph = text[text.index("`boxpush.pretrained(algo, decision)`"):].split("\n\n")[0]
     named = set(re.findall(r'"([^"]+)"', paragraph)) - {"baseline"}
@@ -77,16 +73,14 @@ def test_every_decision_the_docs_name_loads_as_the_training_it_names():
 
 
 def test_ship_writes_exactly_the_shipped_file_from_its_tables(tmp_path):
-    """Rewriting a shipped file's tables with `ship` gives the same bytes: the file is what the
-    writer makes of that training's tables, its identity included."""
+    """A shipped file is byte for byte what `ship` writes of its tables, identity included."""
     tables = pretrained("team", "R3")
     out = ship("R3", tables, tmp_path)
     assert out.read_bytes() == (PRETRAINED_DIR / "R3.npz").read_bytes()
 
 
 def test_ship_refuses_tables_of_another_training_or_without_their_log(tmp_path, quick_cache):
-    """`ship` writes only a training's own tables, and only when its training log is in the
-    cache (its digest is recorded); what it writes `pretrained` reads back."""
+    """`ship` writes a training's own tables only, with its log in the cache; `pretrained` reads them back."""
     with pytest.raises(ValueError, match="these team tables .* are not those of the training 'single'"):
         ship("single", quick_tables("R1"), tmp_path, scale="quick", cache=quick_cache)
     with pytest.raises(ValueError, match="training log of 'R1' is not in the results cache"):
@@ -96,17 +90,16 @@ def test_ship_refuses_tables_of_another_training_or_without_their_log(tmp_path, 
 
 
 def test_a_file_trained_from_another_log_is_refused(tmp_path, quick_cache):
-    """A file whose recorded training log is not the one the cache holds for its training is
-    refused, naming the log; without the log in the cache the digest cannot be checked."""
+    """A file recording another log than the cached one is refused; with no log cached it cannot be checked."""
     save_sparse(tmp_path / "single.npz", quick_tables("single"), decision="single", log_sha256="cd" * 32)
     with pytest.raises(FileFormatError, match="single.npz: single 'single' was trained from another log"):
         pretrained("single", folder=tmp_path, scale="quick", cache=quick_cache)
-    assert pretrained("single", folder=tmp_path, scale="quick", cache=ResultCache(tmp_path / "empty"))
+    unchecked = pretrained("single", folder=tmp_path, scale="quick", cache=ResultCache(tmp_path / "empty"))
+    assert unchecked.seeds == (0, 1, 2)
 
 
 def test_a_file_with_another_config_is_refused_naming_the_fields(tmp_path):
-    """A file under the right label whose config is not that training's (R1's config as R3) is
-    refused naming the differing fields."""
+    """R1's config under R3's label and name is refused naming the differing fields."""
     r1 = quick_tables("R1")
     save_sparse(tmp_path / "R3.npz", r1, decision="R3", log_sha256="cd" * 32)
     with pytest.raises(FileFormatError, match=r"R3.npz: team 'R3' was trained with another config .*team_exploration"):
@@ -114,8 +107,7 @@ def test_a_file_with_another_config_is_refused_naming_the_fields(tmp_path):
 
 
 def test_demo_with_a_mislabelled_file_exits_2_in_one_line(tmp_path, monkeypatch, capsys):
-    """`demo` reading Team Q's file under single-agent Q's name prints one line naming the
-    file and the mismatch and exits 2, before testing anything."""
+    """`demo` on Team Q's file under single-agent Q's name prints one line naming it and exits 2."""
     import boxpush.study.pretrained as module
     from boxpush.cli.app import main
 
