@@ -36,6 +36,12 @@ Usage::
     python benchmarks/rebuild.py --notebooks [--ledger ...]
     python benchmarks/rebuild.py --report [--ledger ...]
 
+Under ``BOXPUSH_RESULTS_VERSION=2`` it rebuilds results version 2 (every file then "not
+committed" until version 2's results are); each ledger line records its results version,
+and `--report` shows the version this process runs. `--resume` continues a segment whose
+processes ended (a session's end) in the same scratch folder: the results it cached are
+reused, so a phase's line then says "resumed" and its wall time is that of its last segment.
+
 `--notebooks` times the rebuild's last part, ``make reproduce`` in this checkout once every
 result is in ``data/cache`` (it then computes nothing and executes every notebook), as the
 ledger's "notebooks" line. `--report` prints the ledger's latest line per phase beside the
@@ -153,7 +159,10 @@ def _line(phase: str, scale: str, wall: float, load: float, cpu: float, **measur
     """One ledger line: a phase's wall time and its own process's CPU seconds, then what
     `measured` gives (its pieces, files and their verdicts, workers, restored trainings),
     zero where a part (the notebooks) has none."""
-    return {"phase": phase, "scale": scale, "wall_s": round(wall, 1), "pieces_run": 0, "pieces_compute_s": 0,
+    from boxpush.engine import RESULTS_VERSION
+
+    return {"phase": phase, "scale": scale, "results_version": RESULTS_VERSION, "wall_s": round(wall, 1),
+            "pieces_run": 0, "pieces_compute_s": 0,
             "in_process_cpu_s": round(cpu, 1), "files": 0, **dict.fromkeys(VERDICTS, 0), "differing": [],
             "workers": os.cpu_count(), "restored": 0, "restored_by_copy": 0, "fresh_jit": False,
             **measured, "load_at_start": round(load, 2), "commit": _commit(),
@@ -169,7 +178,7 @@ def _append(ledger: Path, line: dict) -> None:
 
 
 def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, workers: int | None,
-        fresh_jit: bool, scale: str = "paper", tables_from: Path | None = None) -> int:
+        fresh_jit: bool, scale: str = "paper", tables_from: Path | None = None, resume: bool = False) -> int:
     # the scratch store and (with --fresh-jit) numba's cache, before boxpush is imported
     os.environ["BOXPUSH_TABLES"] = str(scratch / "tables")
     if fresh_jit:
@@ -181,10 +190,14 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
 
     base = Config()
     cache_dir = scratch / "cache"
-    cache_dir.mkdir(parents=True)
+    cache_dir.mkdir(parents=True, exist_ok=resume)
     log = open(scratch / "progress.log", "a")
     stream = Tee(sys.stderr, log)
-    if not fresh_jit:  # compile what the phases use: their quick-scale runs, thrown away
+    if resume:
+        print(f"rebuild: resuming in {scratch}: {sum(1 for _ in cache_dir.iterdir())} result(s) already cached",
+              file=stream)
+    warm = resume and (scratch / "warm-cache").is_dir()
+    if not fresh_jit and not warm:  # compile what the phases use: their quick-scale runs, thrown away
         t0 = time.time()
         os.environ["BOXPUSH_TABLES"] = str(scratch / "warm-tables")
         for name in [n for n in companion.STUDIES if n in selected]:
@@ -204,7 +217,10 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
               + ", ".join(f"{p}: {j.algo} {j.label}" for p, j, _ in pieces), file=stream)
         took = restore(pieces, scale, base, TableStore(scratch / "tables"), workers)
         print(f"rebuild: restored in {took / 60:.1f} min (not timed)", file=stream)
-    for name in [n for n in companion.STUDIES if n in selected]:
+    ended = set()
+    if resume:  # the phases an earlier segment finished (and recorded in the ledger) are not run again
+        ended = {n for n in selected if f"rebuild: phase {n!r}: " in (scratch / "progress.log").read_text()}
+    for name in [n for n in companion.STUDIES if n in selected and n not in ended]:
         before = set(cache_dir.iterdir())
         load = os.getloadavg()[0]
         print(f"rebuild: phase {name!r} starts", file=stream)
@@ -221,7 +237,7 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
                      files=len(written), **{k: verdicts.count(k) for k in VERDICTS},
                      differing=[f.name for f, v in zip(written, verdicts) if v == "differs"][:20],
                      workers=workers or os.cpu_count(), restored=needed, restored_by_copy=needed - len(pieces),
-                     fresh_jit=fresh_jit)
+                     fresh_jit=fresh_jit, resumed=resume)
         _append(ledger, line)
         print(f"rebuild: phase {name!r}: {wall / 60:.1f} min, {line['pieces_run']} pieces, "
               f"{line['identical']} identical, {line['same arrays']} same arrays, {line['differs']} differ, "
@@ -252,11 +268,13 @@ def notebooks(ledger: Path) -> int:
 
 
 def report(ledger: Path) -> int:
-    from boxpush.study import companion
+    from boxpush.engine import RESULTS_VERSION
+    from boxpush.study import companion, scaleout
 
     lines = json.loads(ledger.read_text()) if ledger.exists() else []
-    latest = {line["phase"]: line for line in lines if line["scale"] == "paper"}
-    from boxpush.study import scaleout
+    latest = {line["phase"]: line for line in lines
+              if line["scale"] == "paper" and line.get("results_version", 1) == RESULTS_VERSION}
+    print(f"results version {RESULTS_VERSION} (BOXPUSH_RESULTS_VERSION)\n")
 
     model = scaleout.predict(scaleout.rebuild_phases(), workers=[os.cpu_count() or 1]).set_index("phase")
     model.loc["mechanism"] += model.loc["mechanism paper points"]  # why.run runs both
@@ -273,8 +291,9 @@ def report(ledger: Path) -> int:
         cpu = (x["pieces_compute_s"] + x["in_process_cpu_s"]) / 60  # the workers' pieces and the main process
         total, compute = total + x["wall_s"] / 60, compute + cpu
         same = f"{x['identical']}" + (f" + {x['same arrays']} same arrays" if x["same arrays"] else "")
+        wall = f"{x['wall_s'] / 60:.1f}" + (" (resumed: its last segment)" if x.get("resumed") else "")
         predicted += model.loc[name, "wall min"] if name in model.index else 0.0
-        print(f"| {name} | {x['wall_s'] / 60:.1f} | {guess} | {x['pieces_run']} | {cpu:.1f} | {same} "
+        print(f"| {name} | {wall} | {guess} | {x['pieces_run']} | {cpu:.1f} | {same} "
               f"| {x['not committed']} | {x['differs']} | {x['commit']} | {x['ended']} |")
     done = all(n in latest for n in [*companion.STUDIES, "notebooks"])
     print(f"| {'rebuild' if done else 'timed so far'} | {total:.1f} | {predicted:.1f} (the same phases, "
@@ -294,6 +313,8 @@ def main(argv=None) -> int:
     p.add_argument("--ledger", type=Path, default=LEDGER)
     p.add_argument("--notebooks", action="store_true", help="time make reproduce with every result cached")
     p.add_argument("--report", action="store_true", help="print the ledger and exit")
+    p.add_argument("--resume", action="store_true",
+                   help="continue in a scratch folder an earlier segment of the same phases left (its results reused)")
     a = p.parse_args(argv)
     if a.report:
         return report(a.ledger)
@@ -306,8 +327,12 @@ def main(argv=None) -> int:
     if unknown:
         print(f"rebuild: unknown phase(s) {unknown}; the phases are {list(STUDIES)}", file=sys.stderr)
         return 2
-    if a.scratch is None or (a.scratch.exists() and any(a.scratch.iterdir())):
-        print("rebuild: --scratch must name a new or empty folder", file=sys.stderr)
+    if a.resume and (a.scratch is None or not (a.scratch / "progress.log").is_file()):
+        print("rebuild: --resume needs --scratch naming a folder an earlier segment wrote (its progress.log)",
+              file=sys.stderr)
+        return 2
+    if not a.resume and (a.scratch is None or (a.scratch.exists() and any(a.scratch.iterdir()))):
+        print("rebuild: --scratch must name a new or empty folder (or --resume an earlier segment's)", file=sys.stderr)
         return 2
     if a.workers is not None and a.workers < 1:
         print("rebuild: --workers must be at least 1", file=sys.stderr)
@@ -315,7 +340,8 @@ def main(argv=None) -> int:
     if a.tables_from is not None and not a.tables_from.is_dir():
         print(f"rebuild: --tables-from {a.tables_from} is not a folder", file=sys.stderr)
         return 2
-    return run(selected, a.scratch, a.ledger, a.reference, a.workers, a.fresh_jit, tables_from=a.tables_from)
+    return run(selected, a.scratch, a.ledger, a.reference, a.workers, a.fresh_jit, tables_from=a.tables_from,
+               resume=a.resume)
 
 
 if __name__ == "__main__":
