@@ -27,10 +27,11 @@ loop of a pair of kernels: numba's cache (``cache=True``) cannot keep a function
 closes over other compiled functions, nor one that takes them as arguments (a dispatcher
 pickles with a per-process id, so the cache key would change every run), so the
 template's text is written, per pair of kernels and number of arrays, to a module file in
-this version's cache folder (`jitcache.folder`), whose name hashes the template, the
-kernels' names and their source files; numba caches it like any other file, and a changed
-kernel or template is a new file. The built-in kernels are inlined into it (`kernel`).
-Kernels that are not
+this version's cache folder (`jitcache.folder`), whose name hashes its text (the template
+filled in with the kernels' names and the digest of their source files); numba caches it
+like any other file, and a changed kernel or template is a new file. The file is read
+only when it holds that text (`generated_module`), so an edited or cut one is written
+again. The built-in kernels are inlined into it (`kernel`). Kernels that are not
 module-level names (a class made in a function) get the same loop, compiled without the
 cache. A loop whose learn reads a column of draws too (Lenient Q, ``learn_draws=1``) stops
 when fewer are left than a step reads; `FusedLoop` then makes that one step with the
@@ -265,19 +266,26 @@ loop_source = _source
 """`_source` by a public name: tests check that the file name follows the kernels' sources."""
 
 
-def _written(name: str, text: str):
-    """The path of the loop's module file in this version's cache folder, written once
-    (atomically: worker processes may write it at the same time); None where it cannot be
-    (no writable cache folder: `jitcache.folder` is None, the loop compiles uncached)."""
+def generated_module(name: str, text: str):
+    """The path of the loop's module file `name` in this version's cache folder, holding
+    `text`; None where it cannot be written (no writable cache folder: `jitcache.folder` is
+    None, the loop compiles uncached). A file there is used only when it holds exactly
+    `text` (whose digest names it): one edited (a loop that never learns would run
+    silently) or cut (a SyntaxError at import) is written again, after one warning line on
+    stderr naming it. Written atomically: worker processes may write it at the same time."""
     if jitcache.folder() is None:
         return None
     folder = jitcache.folder() / "loops"
     path = folder / f"{name}.py"
     try:
-        if not path.exists():
+        found = path.read_bytes() if path.exists() else None
+        if found != text.encode():
+            if found is not None:
+                print(f"boxpush: warning: the generated loop {path} is not what boxpush writes (edited or cut); "
+                      f"writing it again", file=sys.stderr)
             folder.mkdir(parents=True, exist_ok=True)
             tmp = folder / f".{name}.{os.getpid()}.tmp"
-            tmp.write_text(text)
+            tmp.write_bytes(text.encode())
             os.replace(tmp, path)
     except OSError:
         return None
@@ -298,7 +306,7 @@ def _make(k: Kernels, n_arrays: int) -> Callable:
     """Write (or find) the loop's module file and load it; compile in memory where it cannot be cached."""
     text, name = _source(k, n_arrays)
     given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning)
-    path = _written(name, text) if _module_level(k.act) and _module_level(k.learn) else None
+    path = generated_module(name, text) if _module_level(k.act) and _module_level(k.learn) else None
     if path is None:
         import numba
 

@@ -33,6 +33,15 @@ starts: the one environment variable boxpush writes, its own, so that each worke
 warn again.
 In the package's own folder, the folders of other versions are removed once a day has
 passed since they were last written (~7.5 MB each); ``make clean`` removes them all.
+
+A cache file that cannot be read: numba unpickles its index (``.nbi``) and data (``.nbc``)
+files as they are, so a cut or damaged one ended a run in an ``UnpicklingError`` or
+"unregistered extension code" traceback naming no file, and a data file copied over another
+function's would have been run as that function. Every function `njit` compiles reads its
+cache through `guarded_index_class` (numba's ``IndexDataCacheFile`` with its two readers
+overridden, the one override of numba here besides the locator): a file that cannot be read,
+or data that is not the compiled form of this function for this signature, is a cache miss
+after one warning line naming the file, and the compiled result is written over it.
 """
 
 from __future__ import annotations
@@ -235,12 +244,81 @@ def locator_class() -> type:
     return BoxpushLocator
 
 
+@functools.cache
+def guarded_index_class() -> type:
+    """numba's reader of a function's cache files (``IndexDataCacheFile``, made on first use as
+    `locator_class` is) with its two readers overridden: an index that cannot be read is an
+    empty one, a data file that cannot be read or holds another function's code (another
+    name, module or signature) is a miss; each after one warning line on stderr naming the
+    file. An empty index is what numba then saves over, so the next process finds the cache."""
+    from numba.core.caching import IndexDataCacheFile
+
+    class GuardedIndex(IndexDataCacheFile):
+        __doc__ = guarded_index_class.__doc__
+
+        def __init__(self, cache, py_func):
+            super().__init__(cache.cache_path, cache._impl.filename_base, cache._impl.locator.get_source_stamp())
+            self._owner = (py_func.__module__, py_func.__qualname__)
+            self._warned = set()
+
+        def _unreadable(self, path, why):
+            if path not in self._warned:
+                self._warned.add(path)
+                print(f"boxpush: warning: the compiled-code cache file {path} cannot be used ({why}); "
+                      f"compiling the function again", file=sys.stderr)
+
+        def _load_index(self):
+            try:
+                overloads = super()._load_index()
+                if not isinstance(overloads, dict):
+                    raise TypeError(f"its index is a {type(overloads).__name__}, not a dict")
+            except Exception as error:  # unpickling garbage can raise any exception
+                self._unreadable(self._index_path, f"{type(error).__name__}: {error}")
+                return {}
+            return overloads
+
+        def load(self, key):
+            try:
+                data = super().load(key)  # numba's: a miss (None) for a data file removed meanwhile
+            except Exception as error:
+                self._unreadable(self._data_path(self._load_index()[key]), f"{type(error).__name__}: {error}")
+                return None
+            if data is not None and not self._holds_owner(data, key):
+                self._unreadable(self._data_path(self._load_index()[key]), "it holds another function's code")
+                return None
+            return data
+
+        def _holds_owner(self, data, key) -> bool:
+            """Whether `data` (``CompileResult._reduce``'s tuple) is the owner's, for key's signature."""
+            if not (isinstance(data, tuple) and len(data) == 9):
+                return False
+            fndesc, signature = data[1], data[3]
+            return ((getattr(fndesc, "modname", None), getattr(fndesc, "qualname", None)) == self._owner
+                    and tuple(getattr(signature, "args", ())) == tuple(key[0]))
+
+    return GuardedIndex
+
+
+def _guard(dispatcher):
+    """Read `dispatcher`'s cache through `guarded_index_class` (numba's dispatcher keeps its
+    cache as ``_cache``, its index reader as that cache's ``_cache_file``)."""
+    cache = getattr(dispatcher, "_cache", None)
+    if hasattr(cache, "_cache_file"):
+        cache._cache_file = guarded_index_class()(cache, dispatcher.py_func)
+    return dispatcher
+
+
 def njit(function=None, **options):
     """The decorator of every compiled function of the package: ``numba.njit(cache=...,
     nogil=True, **options)`` (``@njit``, or ``njit(inline="always")`` for a decorator with
-    options), cached in this version's folder (`folder`) when one can be written; numba is
-    imported by the first module that compiles, not by ``import boxpush``."""
+    options), cached in this version's folder (`folder`) when one can be written, its cache
+    read through `guarded_index_class`; numba is imported by the first module that compiles,
+    not by ``import boxpush``."""
     import numba
 
     decorate = numba.njit(cache=cache_enabled(), nogil=True, **options)
-    return decorate if function is None else decorate(function)
+
+    def compiled(f):
+        return _guard(decorate(f))
+
+    return compiled if function is None else compiled(function)
