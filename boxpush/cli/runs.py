@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from ..config import MAX_SEEDS, Config
 from ..evaluation import evaluate
-from ..io.archives import atomic_write, write_json
+from ..io.archives import write_json, write_together
 from ..io.files import (
     CHECKPOINT_NAME,
     FORMAT_VERSION,
@@ -220,6 +220,13 @@ def _locked_out(out: Path | None, names: Sequence[str], force: bool) -> Iterator
         yield
 
 
+def write_csvs(out: Path, frames: dict) -> None:
+    """Write each data frame as ``out/NAME`` (CSV, no index) as one change (`write_together`):
+    a failure (a full disk, a NAME that is a folder) leaves the old files or the new ones,
+    never some of each."""
+    write_together([(out / name, df.to_csv(index=False)) for name, df in frames.items()])
+
+
 def _sweep_targets(args) -> tuple[Path | None, Path]:
     """--out and --cache checked before any work: folders (or creatable), the cache writable."""
     out = _results_folder(args)
@@ -288,9 +295,7 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
             summary = summary.join(t.rename(columns={False: "test_steps_before", True: "test_steps_after"}))
         print(summary.to_string(line_width=WIDTH))
         if out is not None:
-            for name, df in res.items():
-                with atomic_write(out / f"{name}.csv", "w") as f:
-                    df.to_csv(f, index=False)
+            write_csvs(out, {f"{name}.csv": df for name, df in res.items()})
     return 0
 
 
@@ -409,9 +414,7 @@ def _verdict_locked(args, prog: str, out: Path | None) -> int:
     for _, r in table.iterrows():
         say(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")
     if out is not None:
-        for name, df in zip(VERDICT_FILES, (judged, table)):
-            with atomic_write(out / name, "w") as f:
-                df.to_csv(f, index=False)
+        write_csvs(out, dict(zip(VERDICT_FILES, (judged, table))))
     return 0
 
 
@@ -452,7 +455,5 @@ def verdict_v2(args, log, decisions: list[str], out: Path | None, progress, stag
             "tables, maps and zero-table units):")
         print(framed(T.outcome_counts(board)))
     if out is not None:
-        for name, df in zip(VERDICT_FILES_V2, (table, board)):
-            with atomic_write(out / name, "w") as f:
-                df.to_csv(f, index=False)
+        write_csvs(out, dict(zip(VERDICT_FILES_V2, (table, board))))
     return 0

@@ -143,50 +143,66 @@ def write_together(files: Sequence[tuple[str | Path, str]]) -> None:
     """Write text files as one change, so that no old file is touched until every new one is complete.
 
     Each (path, text) goes to a temporary file beside its path (flushed and fsync'ed); only
-    when all are written are they renamed onto their names, in the order given, with SIGINT
-    and SIGTERM held off (`stops_held`). If a rename fails, the files already replaced are
-    put back (from hard links kept of the old ones). A failure before the renames (a full
-    disk, a failing write) leaves every old file as it was and no temporary behind.
+    when all are written are they renamed onto their names (`replace_together`: in the order
+    given, with SIGINT and SIGTERM held off, the files already replaced put back if a rename
+    fails). A failure before the renames (a full disk, a failing write) leaves every old file
+    as it was and no temporary behind.
     """
     files = [(Path(p), text) for p, text in files]
     with stops_held():  # a stop waits for every file to be in place (or every old one back)
-        _write_together(files)
-
-
-def _write_together(files: list[tuple[Path, str]]) -> None:
-    tmps: list[str] = []
-    backups: list[str | None] = []
-    try:
-        for path, text in files:
-            fd, tmp = _temporary(path)
-            tmps.append(tmp)
-            with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-        done: list[Path] = []
+        tmps: list[str] = []
         try:
-            for (path, _), tmp in zip(files, tmps):
-                backups.append(None)
-                if os.path.lexists(path):
-                    with contextlib.suppress(OSError):  # (no hard links here: no way back either)
-                        os.link(path, tmp + ".old", follow_symlinks=False)
-                        backups[-1] = tmp + ".old"
-                os.replace(tmp, path)
-                done.append(path)
-        except BaseException:
-            for path, backup in zip(done, backups):
-                with contextlib.suppress(OSError):
-                    if backup is None:
-                        os.unlink(path)
-                    else:
-                        os.replace(backup, path)
-            raise
+            for path, text in files:
+                fd, tmp = _temporary(path)
+                tmps.append(tmp)
+                with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+                    f.write(text)
+                    f.flush()
+                    os.fsync(f.fileno())
+            _replace_together([(Path(tmp), path) for tmp, (path, _) in zip(tmps, files)])
+        finally:
+            for name in tmps:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(name)
+
+
+def replace_together(moves: Sequence[tuple[str | Path, str | Path]]) -> None:
+    """Rename each complete (new, target) file onto its target as one change: in the order
+    given, with SIGINT and SIGTERM held off (`stops_held`); if a rename fails (a target that
+    is a folder, say), the targets already replaced are put back (from hard links kept of the
+    old files) and the error is raised: the targets hold the old set or the new one, never a
+    mix. The new files are on the targets' file system (beside them, or in a staging folder)."""
+    with stops_held():
+        _replace_together([(Path(new), Path(target)) for new, target in moves])
+
+
+def _replace_together(moves: list[tuple[Path, Path]]) -> None:
+    backups: list[str | None] = []
+    done: list[Path] = []
+    try:
+        for new, path in moves:
+            backups.append(None)
+            if os.path.lexists(path):
+                backup = f"{new}.old"
+                with contextlib.suppress(OSError):  # (no hard links here: no way back either)
+                    os.link(path, backup, follow_symlinks=False)
+                    backups[-1] = backup
+            os.replace(new, path)
+            done.append(path)
+    except BaseException:
+        for path, backup in zip(done, backups):
+            with contextlib.suppress(OSError):
+                if backup is None:
+                    os.unlink(path)
+                else:
+                    os.replace(backup, path)
+        raise
     finally:
-        for name in tmps + [b for b in backups if b]:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(name)
-    for parent in dict.fromkeys(path.parent for path, _ in files):
+        for backup in backups:
+            if backup:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(backup)
+    for parent in dict.fromkeys(path.parent for _, path in moves):
         fsync_dir(parent)
 
 

@@ -9,8 +9,9 @@
   single output file (``render --out FILE.gif``), on a hidden ``.FILE.gif.lock`` beside it.
 * `Staging` is how ``--force`` keeps the old results until the new ones are complete: the
   new files are written into ``DIR/.boxpush-new/`` and `Staging.swap_in` renames them over
-  the old ones (each rename atomic, same file system) and only then removes the old files
-  the new run did not write. A full disk or a kill before the swap leaves the old results
+  the old ones as one change (`archives.replace_together`: a rename that fails puts back the
+  ones already made) and only then removes the old files the new run did not write. A full
+  disk, a kill before the swap or a target that cannot be replaced leaves the old results
   whole.
 """
 
@@ -24,7 +25,7 @@ import stat
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-from .archives import fsync_dir
+from .archives import fsync_dir, replace_together
 from .stops import stops_held
 
 LOCK_NAME = ".boxpush.lock"
@@ -183,12 +184,13 @@ class Staging:
             shutil.rmtree(self.dir)
 
     def swap_in(self, names: Sequence[str], stale: Sequence[str]) -> None:
-        """Rename the staged `names` over the old files, then remove the old `stale` ones not staged.
+        """Rename the staged `names` over the old files as one change (`replace_together`: a
+        rename that fails puts back the files already replaced, so DIR holds the old set or
+        the new one), then remove the old `stale` ones not staged.
 
         SIGINT and SIGTERM wait for the end of the swap, so a stop never leaves half of it."""
         with stops_held():
-            for n in names:
-                os.replace(self.dir / n, self.out / n)
+            replace_together([(self.dir / n, self.out / n) for n in names])
             for n in stale:
                 if n not in names:
                     with contextlib.suppress(FileNotFoundError):

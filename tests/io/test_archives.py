@@ -1,6 +1,8 @@
 """Tests of boxpush.io.archives: atomic writes and checked .npz archives."""
 
+import errno
 import json
+import os
 import zipfile
 from pathlib import Path
 
@@ -9,6 +11,7 @@ import pytest
 
 import boxpush.io.archives as archives
 from boxpush.io.archives import FileFormatError, read_npz, write_npz
+from boxpush.io.runfolder import Staging
 
 ARRAYS = {"a": np.arange(6, dtype=np.int64).reshape(2, 3), "b": np.linspace(0, 1, 5)}
 
@@ -113,3 +116,46 @@ def test_a_stop_inside_a_write_waits_for_the_file_to_be_complete(tmp_path):
         signal.signal(signal.SIGINT, old)
     assert seen == [(signal.SIGINT, "first half second half")]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.txt"]
+
+
+def test_write_together_with_a_folder_as_second_target_leaves_the_old_set(tmp_path):
+    """A rename that fails (the second target is a folder) puts the first file back: old set, no temporary."""
+    first, second = tmp_path / "a.csv", tmp_path / "b.csv"
+    first.write_text("old a\n")
+    second.mkdir()
+    with pytest.raises(IsADirectoryError):
+        archives.write_together([(first, "new a\n"), (second, "new b\n")])
+    assert first.read_text() == "old a\n" and second.is_dir()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]
+
+
+def test_write_together_on_a_full_disk_leaves_the_old_set(tmp_path, monkeypatch):
+    """A write that fails (no space left on the second file) touches no old file and leaves no temporary."""
+    files = [(tmp_path / "a.csv", "new a\n"), (tmp_path / "b.csv", "new b\n")]
+    for path, _ in files:
+        path.write_text(f"old {path.name}\n")
+    calls = []
+
+    def full(fd):
+        calls.append(fd)
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "fsync", full)
+    with pytest.raises(OSError, match="No space left"):
+        archives.write_together(files)
+    assert [p.read_text() for p, _ in files] == ["old a.csv\n", "old b.csv\n"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "b.csv"]
+
+
+def test_a_staged_swap_that_fails_midway_puts_the_first_files_back(tmp_path):
+    """--force's swap (`Staging.swap_in`) whose second target is a folder leaves the old first file in place."""
+    staging = Staging(tmp_path)
+    work = staging.fresh()
+    (tmp_path / "tables.npz").write_text("old tables")
+    (tmp_path / "log.csv").mkdir()
+    for name in ("tables.npz", "log.csv"):
+        (work / name).write_text(f"new {name}")
+    with pytest.raises(IsADirectoryError):
+        staging.swap_in(["tables.npz", "log.csv"], stale=())
+    assert (tmp_path / "tables.npz").read_text() == "old tables" and (tmp_path / "log.csv").is_dir()
