@@ -217,6 +217,18 @@ def test_sigterm_during_sweep_ends_every_worker_and_says_what_was_kept(tmp_path)
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 2  # the finished job stays cached
 
 
+def test_sigkill_of_the_sweeps_main_process_ends_its_workers(tmp_path):
+    """SIGKILL of `sweep`'s main process (an OOM kill, a CI timeout: no handler runs) ends its workers too, the
+    busy one and the idle one (polled with a hang guard only)."""
+    with long_sweep(tmp_path) as (proc, workers):
+        proc.kill()
+        proc.wait(timeout=HANG_GUARD)
+        guard = time.monotonic() + HANG_GUARD
+        while alive(workers):
+            assert time.monotonic() < guard, f"workers {alive(workers)} outlived their parent"
+            time.sleep(0.1)
+
+
 def test_a_second_command_on_a_running_sweeps_out_is_refused_and_sigint_ends_the_first(tmp_path):
     """While `sweep --out o` runs, a second one (even with --force) is refused; Ctrl-C: 130, the kept jobs said."""
     (tmp_path / "o").mkdir()

@@ -1,6 +1,8 @@
 """Where a sweep's jobs run: a local process pool over all cores or a Dask cluster, behind one
 `Pool` that submits with stop signals held, waits in slices (`WAIT_SLICE`) so a stop or a
-lost cluster is noticed, and ends its processes; `check_scheduler` shakes hands with a
+lost cluster is noticed, and ends its processes; a local pool's workers also end when the
+parent dies without ending them (`die_with_parent`; a Dask LocalCluster's workers watch a
+pipe to their nanny for the same, distributed's own); `check_scheduler` shakes hands with a
 scheduler before any work (`ClusterError` says in one line what is wrong).
 """
 
@@ -8,8 +10,11 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
+import ctypes
 import os
 import signal
+import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -67,13 +72,42 @@ def check_scheduler(address: str, timeout: float | None = None) -> dict:
     return info
 
 
-def _worker_signals() -> None:
+PR_SET_PDEATHSIG = 1
+"""Linux's prctl option (<linux/prctl.h>): the signal a process gets when its parent dies."""
+
+
+def die_with_parent(parent: int) -> None:
+    """End this (worker) process when process `parent` dies, however it dies (SIGKILL, an OOM
+    kill, a CI timeout: no handler of the parent runs then, so the parent cannot end its
+    workers itself). On Linux the kernel sends SIGKILL (``prctl(PR_SET_PDEATHSIG)``), and a
+    parent already gone by then ends the worker at once; elsewhere (or where prctl cannot
+    be called) a daemon thread looks every `WAIT_SLICE` s whether the parent is still its
+    parent. The pool's workers are forked by the thread that runs the sweep, which lives
+    as long as the pool (the death signal follows that thread)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            if ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                if os.getppid() != parent:  # it died before the call
+                    os._exit(1)
+                return
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(WAIT_SLICE)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="boxpush-parent-watch", daemon=True).start()
+
+
+def _worker_start(parent: int) -> None:
     """Worker initializer: Ctrl-C is the parent's to handle (it stops the workers), so a worker
     does not print a traceback of its own; SIGTERM ends a worker at once (a forked worker
-    would otherwise inherit the parent's stop handler and treat it as a failed job)."""
+    would otherwise inherit the parent's stop handler and treat it as a failed job); the
+    worker ends with its parent (`die_with_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})  # blocked while it was forked
+    die_with_parent(parent)
 
 
 @dataclass
@@ -91,7 +125,7 @@ class Pool:
         """`executor.submit`, with SIGINT and SIGTERM held off meanwhile: the workers a local pool
         forks here are all registered before a stop can end them (a stop in the middle of a fork
         left an unregistered worker running on), and start with the signals blocked until
-        `_worker_signals` has set them."""
+        `_worker_start` has set them."""
         with stops_held():
             return self.executor.submit(fn, *args)
 
@@ -159,7 +193,7 @@ def make_executor(scheduler: str | None, workers: int | None) -> Pool:
     if scheduler:
         return _dask_pool(scheduler)
     n = workers or os.cpu_count() or 1
-    pool = cf.ProcessPoolExecutor(max_workers=n, initializer=_worker_signals)
+    pool = cf.ProcessPoolExecutor(max_workers=n, initializer=_worker_start, initargs=(os.getpid(),))
 
     def close(interrupted: bool) -> None:
         if not interrupted:
