@@ -56,3 +56,60 @@ def test_sweep_force_on_a_full_disk_keeps_the_old_set(swept, monkeypatch, capsys
     monkeypatch.setattr(os, "fsync", real)
     assert cli.main([*SWEEP, "--force"]) == 0
     assert all(not (swept / "out" / n).read_text().startswith("old") for n in names)
+
+
+@pytest.fixture
+def judged(monkeypatch):
+    """`verdict` (rules v2) over stand-ins for the multiverse, the confirmatory study and their judging: it
+    prints and writes a one-row co-primary table and dashboard, in seconds."""
+    import pandas as pd
+
+    from boxpush.figures import verdict as FV
+    from boxpush.judge import tables as T
+    from boxpush.study import confirmatory
+    from boxpush.study import multiverse as M
+
+    rounds = pd.DataFrame({"seed": [0, 1], "map": ["a", "b"]})
+    monkeypatch.setattr(M, "cached_decisions", lambda scale, decisions=None, **kw: [M.BASELINE])
+    monkeypatch.setattr(M, "run_multiverse", lambda *a, **kw: rounds)
+    monkeypatch.setattr(confirmatory, "missing", lambda scale: [])
+    monkeypatch.setattr(confirmatory, "run", lambda *a, **kw: rounds)
+    monkeypatch.setattr(T, "coprimary", lambda test, max_steps: pd.DataFrame({"label": ["C1"], "effect": [0.5]}))
+    monkeypatch.setattr(T, "dashboard", lambda *a, **kw: pd.DataFrame({"decision": [M.BASELINE], "worlds": [1]}))
+    monkeypatch.setattr(T, "outcome_counts", lambda board: board)
+    monkeypatch.setattr(FV, "coprimary_table", lambda table, learn: table.assign(**{"test rounds": 2}))
+    return ["verdict", "--scale", "quick", "--force", "--out"]
+
+
+def test_verdict_force_with_a_folder_as_second_file_keeps_the_old_set(tmp_path, judged, capsys):
+    """verdict --force whose dashboard.csv is a folder: one error line, exit 2, the old coprimary.csv kept."""
+    (tmp_path / "coprimary.csv").write_text("old coprimary.csv\n")
+    (tmp_path / "dashboard.csv").mkdir()
+    assert cli.main([*judged, str(tmp_path)]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(err) == 1 and "Is a directory" in err[0] and "dashboard.csv" in err[0]
+    assert (tmp_path / "coprimary.csv").read_text() == "old coprimary.csv\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["coprimary.csv", "dashboard.csv"]
+
+
+def test_verdict_force_on_a_full_disk_keeps_the_old_set(tmp_path, judged, monkeypatch, capsys):
+    """verdict --force whose second write fails (no space left): exit 2, both old files as they were, no
+    temporary; with space again, both new."""
+    names = ["coprimary.csv", "dashboard.csv"]
+    for name in names:
+        (tmp_path / name).write_text(f"old {name}\n")
+    real = os.fsync
+
+    def full(fd):
+        if ".dashboard.csv." in os.readlink(f"/proc/self/fd/{fd}"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+
+    monkeypatch.setattr(os, "fsync", full)
+    assert cli.main([*judged, str(tmp_path)]) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == names
+    assert [(tmp_path / n).read_text() for n in names] == [f"old {n}\n" for n in names]
+    monkeypatch.setattr(os, "fsync", real)
+    assert cli.main([*judged, str(tmp_path)]) == 0
+    assert [(tmp_path / n).read_text().splitlines()[0] for n in names] == ["label,effect", "decision,worlds"]

@@ -45,6 +45,38 @@ def test_a_cut_generated_loop_is_written_again_not_imported(loop_file, capsys):
     assert len(capsys.readouterr().err.splitlines()) == 1
 
 
+TRAIN = """
+import hashlib, inspect
+import numpy as np
+from boxpush import Config, train
+from boxpush.engine import fused
+res = train("single", [0], 3, Config(max_steps=60))
+(advance,) = fused._LOOPS.values()
+print(hashlib.sha256(np.ascontiguousarray(res.tables.q).tobytes()).hexdigest(), inspect.getfile(advance.py_func))
+"""
+
+
+def _train() -> tuple[str, Path, str]:
+    """Train single-agent Q briefly in a new process (its fused loop from this version's cache folder): the
+    digest of its tables, the generated loop's file, stderr."""
+    out = subprocess.run([sys.executable, "-c", TRAIN], capture_output=True, text=True, check=True)
+    digest, path = out.stdout.split()
+    return digest, Path(path), out.stderr
+
+
+def test_a_process_never_runs_an_edited_or_cut_generated_loop():
+    """The generated loop edited so that it never learns, or cut short, is written again by the next process,
+    which learns the same tables as before the edit (no silent change, no SyntaxError), after one warning."""
+    tables, path, _ = _train()
+    text = path.read_text()
+    for damaged in (text.replace("        if learn_on:\n", "        if False:\n"), text[: len(text) // 2]):
+        assert damaged != text
+        path.write_text(damaged)
+        again, again_path, err = _train()
+        assert (again, again_path) == (tables, path) and path.read_text() == text
+        assert len(err.splitlines()) == 1 and str(path) in err, err
+
+
 PROBE = """
 import importlib.util, sys
 from boxpush.engine import jitcache
