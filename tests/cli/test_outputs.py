@@ -13,6 +13,18 @@ SWEEP = ["sweep", "--algo", "single", "--seed", "0", "--rounds", "1", "--max-ste
          "--workers", "1", "--cache", "cache", "--out", "out"]
 
 
+def fill_the_disk_for(name: str, monkeypatch) -> None:
+    """Make every fsync of a temporary file of `name` fail as on a full disk (ENOSPC)."""
+    real = os.fsync
+
+    def full(fd):
+        if f".{name}." in os.readlink(f"/proc/self/fd/{fd}"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+
+    monkeypatch.setattr(os, "fsync", full)
+
+
 @pytest.fixture
 def swept(tmp_path):
     """A folder whose --out holds an old train.csv and test.csv of a tiny sweep, whose jobs are in its cache."""
@@ -40,13 +52,7 @@ def test_sweep_force_on_a_full_disk_keeps_the_old_set(swept, monkeypatch, capsys
     no temporary left; then, with space again, both new files."""
     monkeypatch.chdir(swept)
     real = os.fsync
-
-    def full(fd):
-        if ".test.csv." in os.readlink(f"/proc/self/fd/{fd}"):
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return real(fd)
-
-    monkeypatch.setattr(os, "fsync", full)
+    fill_the_disk_for("test.csv", monkeypatch)
     assert cli.main([*SWEEP, "--force"]) == 2
     err = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
     assert len(err) == 1 and "No space left on device" in err[0]
@@ -99,13 +105,7 @@ def test_verdict_force_on_a_full_disk_keeps_the_old_set(tmp_path, judged, monkey
     for name in names:
         (tmp_path / name).write_text(f"old {name}\n")
     real = os.fsync
-
-    def full(fd):
-        if ".dashboard.csv." in os.readlink(f"/proc/self/fd/{fd}"):
-            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return real(fd)
-
-    monkeypatch.setattr(os, "fsync", full)
+    fill_the_disk_for("dashboard.csv", monkeypatch)
     assert cli.main([*judged, str(tmp_path)]) == 2
     assert "No space left on device" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == names
