@@ -396,15 +396,28 @@ def train(
     if run_seeds_separately and len(seeds) > 1:
         parts = [train(algo, [s], rounds, config, trace_state=trace_state, share_tables=share_tables,
                        on_round=on_round) for s in seeds]
-        return _concat(parts)
+        return merge_trainings(parts)
     trainer = Trainer(algo, seeds, rounds, config, share_tables=share_tables)
     return trainer.run(trace_state=trace_state, on_round=on_round, handover=True)  # the trainer goes
 
 
-def _concat(parts: list[TrainResult]) -> TrainResult:
-    t0 = parts[0].tables
-    arrays = {n: np.concatenate([p.tables.arrays[n] for p in parts]) for n in t0.arrays}
-    tables = dataclasses.replace(t0, arrays=arrays, seeds=tuple(s for p in parts for s in p.tables.seeds))
+def merge_tables(parts: Sequence[Tables]) -> Tables:
+    """The teams of every part side by side, in the parts' order, with their seeds (the parts
+    are of one learner and config)."""
+    t0 = parts[0]
+    if any(p.algo != t0.algo or p.config != t0.config or set(p.arrays) != set(t0.arrays) for p in parts):
+        raise ValueError("tables of different learners, configs or arrays cannot be merged")
+    arrays = {n: np.concatenate([p.arrays[n] for p in parts]) for n in t0.arrays}
+    return dataclasses.replace(t0, arrays=arrays, seeds=tuple(s for p in parts for s in p.seeds))
+
+
+def merge_trainings(parts: list[TrainResult]) -> TrainResult:
+    """One training of all the parts' seeds, in the parts' order: their tables' teams side by
+    side, their logs (and traces) one after the other, as `train` orders a batch's (by seed
+    in the order given, then round). Under results version 2, where a seed's result is
+    a function of its seed and config alone, merging ``train(algo, [s])`` for each s of seeds
+    gives exactly ``train(algo, seeds)`` (tests/study/test_sweep.py)."""
+    tables = merge_tables([p.tables for p in parts])
     log = pd.concat([p.log for p in parts], ignore_index=True)
     trace = None if parts[0].trace is None else pd.concat([p.trace for p in parts], ignore_index=True)
     return TrainResult(tables, log, trace)

@@ -24,10 +24,11 @@ from dataclasses import asdict, dataclass, field
 import pandas as pd
 
 from ..config import Config
+from ..engine import RESULTS_VERSION
 from ..evaluation import evaluate
 from ..io.cache import DEFAULT_CACHE, ResultCache, Schema, entry_key
 from ..io.tablestore import TableStore, tables_key
-from ..training import Tables, train
+from ..training import Tables, merge_tables, train
 from . import schedule
 from .executors import Pool, make_executor
 from .runner import SweepError, run_pieces
@@ -144,6 +145,38 @@ def run_job(job: Job, base: Config | None = None, keep_tables: str | None = None
             parts.append(ev)
         out["test"] = pd.concat(parts, ignore_index=True)
     return out
+
+
+def split_job(job: Job, version: int = RESULTS_VERSION) -> list[Job]:
+    """The job as one piece per seed, whose results `merge_pieces` makes into exactly the
+    job's own: under results version 2 only, where a seed's training and test rows are a
+    function of its seed and config alone (under version 1 they depend on the batch, so a
+    job does not split: ValueError)."""
+    if version < 2:
+        raise ValueError("under results version 1 a seed's result depends on its batch: a job splits by seed "
+                         "only under results version 2 (BOXPUSH_RESULTS_VERSION=2)")
+    return [dataclasses.replace(job, seeds=(s,)) for s in job.seeds]
+
+
+def merge_pieces(job: Job, results: Sequence[dict[str, pd.DataFrame]],
+                 tables: Sequence[Tables] = ()) -> tuple[dict[str, pd.DataFrame], Tables | None]:
+    """`run_job`'s result and the trained tables of `job` from those of its `split_job` pieces
+    (in their order): the training logs one after the other, as `train` orders them; the test
+    logs phase by phase ("before", then "after"), each piece's team renumbered to its seed's
+    place in the job, as `evaluate` orders them; the tables side by side (None without
+    them)."""
+    out = {}
+    if all(r.get("train") is not None for r in results):
+        out["train"] = pd.concat([r["train"] for r in results], ignore_index=True)
+    if job.test_rounds:
+        phases = []
+        for after in ([False] if job.test_before else []) + [True]:
+            for team, r in enumerate(results):
+                rows = r["test"][r["test"]["after"] == after].copy()
+                rows["team"] = team
+                phases.append(rows)
+        out["test"] = pd.concat(phases, ignore_index=True)
+    return out, merge_tables(tables) if tables else None
 
 
 def describe_job(job: Job) -> str:

@@ -231,3 +231,58 @@ def test_make_reproduce_hands_its_scheduler_to_the_companion():
                        capture_output=True, text=True, timeout=HANG)
     assert r.returncode == 0, r.stderr
     assert "-m boxpush.study.companion --scale paper --scheduler tcp://10.0.0.7:8786" in r.stdout
+
+
+SPLIT = """
+import json, sys, tempfile
+import numpy as np
+from boxpush import Config
+from boxpush.io.tablestore import TableStore, tables_key
+from boxpush.study.sweep import Job, merge_pieces, run_job, split_job
+
+base = Config(max_steps=1500, sync_rounds=2)
+job = Job("single", (4, 1, 7), 3, (("tau_min", 0.1),), test_rounds=4, test_before=True, test_obstacles=11)
+with tempfile.TemporaryDirectory() as folder:
+    whole = run_job(job, base, keep_tables=folder)
+    pieces = split_job(job, version=2)
+    results = [run_job(p, base, keep_tables=folder) for p in pieces]
+    store = TableStore(folder)
+    merged, tables = merge_pieces(job, results, [store.get(tables_key(p, base), p, base) for p in pieces])
+    own = store.get(tables_key(job, base), job, base)
+same_tables = tables.seeds == own.seeds and all(np.array_equal(tables.arrays[n], own.arrays[n]) for n in own.arrays)
+print(json.dumps({"train": merged["train"].equals(whole["train"]), "test": merged["test"].equals(whole["test"]),
+                  "tables": bool(same_tables), "contacts": int(whole["test"]["contact_steps"].sum()),
+                  "rows": len(whole["test"])}))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("version", ["2", "1"])
+def test_a_job_split_by_seed_merges_into_exactly_the_whole_job_under_version_2(version):
+    """merge_pieces of a job's split_job pieces (one seed each) gives run_job's training log, test log
+    (before and after training, on random 11-obstacle scenes) and tables bit for bit under results
+    version 2; under version 1 (seeds depend on their batch) the merged result differs."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", SPLIT], capture_output=True, text=True, timeout=HANG,
+                         cwd=Path(__file__).resolve().parents[2], env=dict(os.environ, BOXPUSH_RESULTS_VERSION=version))
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["rows"] == 3 * 4 * 2 and got["contacts"] > 0
+    if version == "2":
+        assert got["train"] and got["test"] and got["tables"]
+    else:
+        assert not (got["train"] and got["test"] and got["tables"])
+
+
+def test_a_job_does_not_split_under_results_version_1():
+    """split_job refuses results version 1, where a seed's result depends on its batch, and gives one
+    job per seed, in order, under version 2."""
+    job = sweep.Job("team", (3, 0), 5, test_rounds=1)
+    with pytest.raises(ValueError, match="splits by seed only under results version 2"):
+        sweep.split_job(job, version=1)
+    assert [p.seeds for p in sweep.split_job(job, version=2)] == [(3,), (0,)]
