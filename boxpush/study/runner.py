@@ -19,6 +19,7 @@ run stopped early leaves whole decisions behind (`window`).
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures as cf
 import time
 from collections.abc import Callable, Hashable, Sequence
@@ -66,13 +67,14 @@ def run_pieces(pieces: Sequence, work: Callable[[object], tuple], store: Callabl
     """Compute `pieces` (in their order) on `pool`, storing each as it finishes.
 
     ``work(piece)`` is the worker's (function, arguments); ``store(piece, out)`` keeps what the
-    function returned. A piece with ``waits_for(piece)`` (a key) starts once the piece that
-    ``gives`` that key has finished (a key nothing here gives is taken as given already).
+    function returned. A piece with ``waits_for(piece)`` (a key) starts once every piece that
+    ``gives`` that key has finished (several may: a training split by seed; a key nothing here
+    gives is taken as given already).
     `window`: at most that many pieces under way (None: every piece that can run is
     submitted at once). ``report(piece, how, timing)`` is told "ran", "retried" or "failed".
     Raises `SweepError` with the pieces that failed twice, once the others are done."""
     waiting = [(p, 0) for p in pieces]
-    coming = {gives(p) for p in pieces} - {None}  # keys given by a piece not yet finished
+    coming = collections.Counter(gives(p) for p in pieces if gives(p) is not None)  # key: pieces not yet finished
     failures: dict = {}
     failed_keys: dict = {}
     pending: dict = {}
@@ -91,7 +93,7 @@ def run_pieces(pieces: Sequence, work: Callable[[object], tuple], store: Callabl
         report(piece, "failed", None)
         if gives(piece) is not None:
             failed_keys[gives(piece)] = error
-            coming.discard(gives(piece))
+            coming.pop(gives(piece), None)
 
     while waiting or pending:
         for piece, tries in [w for w in waiting if waits_for(w[0]) in failed_keys]:
@@ -116,7 +118,11 @@ def run_pieces(pieces: Sequence, work: Callable[[object], tuple], store: Callabl
                 else:
                     fail(piece, e)
                 continue
-            coming.discard(gives(piece))
+            key = gives(piece)
+            if key in coming:
+                coming[key] -= 1
+                if not coming[key]:
+                    del coming[key]
             report(piece, "retried" if tries else "ran", timing)
     if failures:
         raise SweepError(failures, describe)

@@ -179,6 +179,24 @@ def merge_pieces(job: Job, results: Sequence[dict[str, pd.DataFrame]],
     return out, merge_tables(tables) if tables else None
 
 
+def merge_into(cache: ResultCache, job: Job, base: Config | None, tables: str | None) -> None:
+    """Cache `job`'s results merged from those of its `split_job` pieces (all cached), and keep
+    its tables, merged from the pieces' (where the store `tables` holds them all)."""
+    pieces = split_job(job)
+    results = []
+    for p in pieces:
+        train_log, test = _parts(cache, p, entry_key(p.to_dict(), p.config(base).to_dict()), train_key(p, base))
+        results.append({"train": train_log, "test": test})
+    store = TableStore(tables) if tables is not None else None
+    kept = [store.get(train_key(p, base), p, base) for p in pieces] if store is not None else []
+    merged, merged_tables = merge_pieces(job, results, kept if all(t is not None for t in kept) else [])
+    record_training(cache, job, base, merged["train"])
+    cache.put(entry_key(job.to_dict(), job.config(base).to_dict()), {k: v for k, v in merged.items() if k != "train"},
+              job.to_dict(), job.config(base).to_dict())
+    if merged_tables is not None:
+        store.put(train_key(job, base), merged_tables)
+
+
 def describe_job(job: Job) -> str:
     """One line's name of a job: its algorithm, seeds and overrides."""
     return f"{job.algo} seeds {list(job.seeds)} {dict(job.overrides)}"
@@ -233,7 +251,8 @@ def uncached(jobs: Sequence[Job], *, base: Config | None = None,
 def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCache | str | None = None,
               executor: cf.Executor | None = None, scheduler: str | None = None, workers: int | None = None,
               on_done: Callable[[Job, str], None] | None = None,
-              progress: schedule.Progress | None = None, tables: str | None = None) -> dict[str, pd.DataFrame]:
+              progress: schedule.Progress | None = None, tables: str | None = None,
+              split: bool | None = None) -> dict[str, pd.DataFrame]:
     """Run the jobs not yet in the cache, store their results, return all results combined.
 
     Returns ``{"train": ..., "test": ...}``: the logs of every job, each row labelled with the
@@ -244,6 +263,11 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     Jobs that share their training (`train_key`: they differ only in their test rounds) train
     once: the first runs, the others wait for it and then test the tables it kept in `tables`
     (a `TableStore` folder; without one, they train again and must get the same log).
+
+    `split`: train each job as one piece per seed (`split_job`), each cached as it finishes,
+    and merge them into the job's own results and tables (`merge_pieces`) once all are in.
+    None (the default) splits when there are more worker slots than trainings to run, under
+    results version 2 only (where the merge is exact; a run stopped midway keeps its pieces).
     """
     base = base or Config()
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or DEFAULT_CACHE)
@@ -260,9 +284,28 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     leaders: dict[str, Job] = {}
     for j in todo:
         leaders.setdefault(tkeys[j], j)
+    training = [j for j in leaders.values() if not state[j][0] and len(j.seeds) > 1]
+    if split is None:
+        split = RESULTS_VERSION >= 2 and pool.slots > len(training)
+    whole_of: dict[Job, Job] = {}  # a piece: the job it is part of
+    merged_at_once: list[Job] = []
+    if split and training:
+        for j in training:
+            whole_of.update((p, j) for p in split_job(j))
+        pkeys, ptkeys, pstate = _cache_state(list(whole_of), base, cache)
+        keys, tkeys, state = {**keys, **pkeys}, {**tkeys, **ptkeys}, {**state, **pstate}
+        pieces = [p for p in whole_of if not state[p][1]]
+        costs |= {p: schedule.job_cost(p, base, steps) for p in pieces}
+        todo = schedule.longest_first(pieces, costs) + [j for j in todo if j not in training]
+        for p in whole_of:
+            leaders.setdefault(tkeys[p], p)
+        for j in training:
+            if all(state[p][1] for p in split_job(j)):  # every piece cached: merge at once
+                merge_into(cache, j, base, tables)
+                merged_at_once.append(j)
 
     def report(job: Job, how: str, timing: dict | None = None) -> None:
-        if on_done:
+        if on_done and job not in whole_of:  # a piece is the progress's; its job is told once merged
             on_done(job, how)
         if progress is not None:
             progress.done(job, how, timing)
@@ -276,19 +319,34 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
             record_training(cache, job, base, result["train"])
         own_part = {k: v for k, v in result.items() if k != "train"}
         cache.put(keys[job], own_part, job.to_dict(), job.config(base).to_dict())
+        whole = whole_of.get(job)
+        if whole is not None and all(job_done(cache, p, keys[p], tkeys[p])[1] for p in split_job(whole)):
+            merge_into(cache, whole, base, tables)
+            if on_done:
+                on_done(whole, "ran")
+
+    def gives(job: Job):
+        whole = whole_of.get(job)
+        if whole is not None:
+            return tkeys[whole]  # every piece gives its whole's training: followers wait for the last
+        return tkeys[job] if leaders[tkeys[job]] == job else None
+
+    def waits_for(job: Job):
+        return None if job in whole_of or leaders[tkeys[job]] == job else tkeys[job]
 
     failed = None
     interrupted = True
     try:
         if progress is not None:
-            progress.plan(jobs, todo, costs, pool.slots)
-        for j in jobs:
-            if j not in todo:
+            progress.plan([j for j in jobs if j not in training] + list(whole_of), todo, costs, pool.slots)
+        for j in [*jobs, *whole_of]:
+            if j in merged_at_once and on_done:  # not the progress's: it counts the pieces
+                on_done(j, "cached")
+            elif j not in todo and j not in training:
                 report(j, "cached")
         try:
-            run_pieces(todo, work, store, pool=pool, report=report, describe=describe_job,
-                       gives=lambda j: tkeys[j] if leaders[tkeys[j]] == j else None,
-                       waits_for=lambda j: None if leaders[tkeys[j]] == j else tkeys[j])
+            run_pieces(todo, work, store, pool=pool, report=report, describe=describe_job, gives=gives,
+                       waits_for=waits_for)
         except SweepError as e:  # every other job has finished and is stored
             failed = e
         interrupted = False

@@ -286,3 +286,59 @@ def test_a_job_does_not_split_under_results_version_1():
     with pytest.raises(ValueError, match="splits by seed only under results version 2"):
         sweep.split_job(job, version=1)
     assert [p.seeds for p in sweep.split_job(job, version=2)] == [(3,), (0,)]
+
+
+SPLIT_SWEEP = """
+import concurrent.futures as cf, json, sys, tempfile
+from pathlib import Path
+import numpy as np
+from boxpush import Config
+from boxpush.io.cache import ResultCache
+from boxpush.io.tablestore import TableStore, tables_key
+from boxpush.study.sweep import Job, run_sweep
+
+base = Config(max_steps=200, sync_rounds=2)
+jobs = [Job("single", (3, 0, 2), 2, test_rounds=2, test_before=True, test_obstacles=11),
+        Job("single", (3, 0, 2), 2, test_rounds=3),  # the same training, tested otherwise
+        Job("team", (1, 4), 2, (("tau_min", 0.1),), test_rounds=1)]
+out = {}
+with tempfile.TemporaryDirectory() as tmp:
+    for split in (False, True):
+        folder = Path(tmp) / str(split)
+        ran = []
+        with cf.ThreadPoolExecutor(4) as ex:
+            res = run_sweep(jobs, base=base, cache=ResultCache(folder / "cache"), executor=ex, split=split,
+                            tables=str(folder / "tables"), on_done=lambda j, how: ran.append((len(j.seeds), how)))
+            again = []
+            run_sweep(jobs, base=base, cache=ResultCache(folder / "cache"), executor=ex, split=split,
+                      tables=str(folder / "tables"), on_done=lambda j, how: again.append(how))
+        store = TableStore(folder / "tables")
+        kept = [store.get(tables_key(j, base), j, base) for j in jobs]
+        out[split] = {"train": res["train"].to_csv(index=False), "test": res["test"].to_csv(index=False),
+                      "tables": [{n: np.asarray(t.arrays[n]).tobytes().hex()[:0] + str(hash(t.arrays[n].tobytes()))
+                                  for n in sorted(t.arrays)} for t in kept],
+                      "ran": sorted(ran), "again": sorted(set(again))}
+print(json.dumps({"same": all(out[True][k] == out[False][k] for k in ("train", "test", "tables")),
+                  "ran": out[True]["ran"], "whole": out[False]["ran"], "again": out[True]["again"]}))
+"""
+
+
+@pytest.mark.slow
+def test_a_sweep_split_by_seed_gives_the_results_and_tables_of_the_whole_jobs():
+    """Under results version 2, run_sweep(split=True) trains each job as one piece per seed and
+    merges them: the same training and test logs and the same kept tables as whole jobs (a job
+    that shares the training tests the merged tables), and a rerun finds everything cached."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", SPLIT_SWEEP], capture_output=True, text=True, timeout=HANG,
+                         cwd=Path(__file__).resolve().parents[2], env=dict(os.environ, BOXPUSH_RESULTS_VERSION="2"))
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["same"]
+    assert got["ran"] == [[2, "ran"], [3, "ran"], [3, "ran"]]  # the jobs, each once (their pieces: the progress's)
+    assert got["whole"] == [[2, "ran"], [3, "ran"], [3, "ran"]]
+    assert got["again"] == ["cached"]
