@@ -377,8 +377,8 @@ def test_stored_tables_of_another_job_are_reported_and_trained_again(tmp_path, c
 
 
 def test_committed_cache_entries_all_pass_their_jobs_schema():
-    """Every entry of data/cache reads back through its job's schema (units, trainings, study jobs,
-    the confirmatory study's, the mechanism study's and its analyses)."""
+    """Every entry of data/cache reads back through its job's schema and the invariants of its values (units,
+    trainings, study jobs, the confirmatory study's, the mechanism study's and its analyses)."""
     cache, base = ResultCache(DEFAULT_CACHE), Config()
     jobs, units = M.plan("paper", config=base)
     jobs += M.plan("quick", config=base)[0]
@@ -389,23 +389,25 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
 
     for w_jobs, w_units in (why.plan("paper", cache=cache), why.paper_points("paper")):
         jobs, units = jobs + w_jobs, units + w_units
-    read = {cache.path(key).name for key in why.analysis_keys("paper", cache=cache) if cache.is_valid(key)}
+    analyses = why.analysis_keys("paper", cache=cache)
+    assert all(cache.is_valid(key, schema) for key, schema in analyses.items() if cache.path(key).exists())
+    read = {cache.path(key).name for key in analyses if cache.path(key).exists()}
     read |= {cache.path(lenient.lenient_key(setting)[0]).name for setting in lenient.LENIENT_PROBES.values()}
     for c_jobs, c_units in (contest.sqkf_plan("paper"), contest.tuning_plan("paper"),
                            contest.contest_plan("paper")):  # computed piece by piece
         jobs += c_jobs
         for u in c_units:
             if cache.path(u.key(base)).exists():
-                assert cache.is_valid(u.key(base), M.unit_schema(u)), u
+                assert cache.is_valid(u.key(base), M.unit_schema(u, base)), u
                 read.add(cache.path(u.key(base)).name)
     for u in units:
-        assert cache.is_valid(u.key(base), M.unit_schema(u)), u
+        assert cache.is_valid(u.key(base), M.unit_schema(u, base)), u
         read.add(cache.path(u.key(base)).name)
     studies = [j for f in (experiments.study_jobs, experiments.sensitivity_jobs, experiments.robots_jobs,
                            experiments.beyond_jobs) for j in f("paper")]
     for j in jobs + studies:
-        for key, schema in ((train_key(j, base), train_schema(j)),
-                            (entry_key(j.to_dict(), j.config(base).to_dict()), job_schema(j))):
+        for key, schema in ((train_key(j, base), train_schema(j, base)),
+                            (entry_key(j.to_dict(), j.config(base).to_dict()), job_schema(j, base))):
             if cache.path(key).exists():
                 assert cache.is_valid(key, schema), j
                 read.add(cache.path(key).name)

@@ -15,7 +15,10 @@ reported, and recomputed, never used.
 An entry whose key and checksums are right is still checked against what its job makes
 (issue 26): each of its columns 1-D and all of one length, and, where the reader gives the
 job's `Schema` (`sweep.train_schema`, `sweep.job_schema`, `multiverse.unit_schema`), the
-frames, the column names in order, their dtypes and the number of rows. An entry that fails
+frames, the column names in order, their dtypes and the number of rows, and then its values
+by the invariants the schema's kind declares (`invariants`: steps within the step limit,
+success consistent with them and the final distance, seeds and maps those its key names, one
+row per seed x map x round, ...). An entry that fails
 is reported on stderr by name in one line (once per file and version of it) and treated as
 absent: the sweep or multiverse recomputes it, and a reader that cannot recompute (``verdict``
 without ``--compute``) refuses with one line.
@@ -29,8 +32,9 @@ import inspect
 import json
 import sys
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -40,6 +44,8 @@ from ..engine import RESULTS_VERSION as ENGINE_RESULTS_VERSION
 from ..learners.registry import later_defaults
 from ..safeio import clip
 from .archives import FileFormatError, read_npz, write_npz
+from .invariants import Check
+from .invariants import problem as broken_invariant
 
 RESULT_FORMAT = "boxpush-result"
 DEFAULT_CACHE = DATA_DIR / "cache" if (DATA_DIR / "cache").is_dir() else Path("data") / "cache"
@@ -137,9 +143,20 @@ def entry_key(job: dict, config: dict, fingerprint: str | None = None) -> str:
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
-Schema = Mapping[str, tuple[Mapping[str, str], int | None]]
-"""What a job's cache entry holds: frame name -> (column name -> dtype, in order; the number
-of rows, or None where the job does not fix it)."""
+class Frame(NamedTuple):
+    """What one frame of a cache entry holds."""
+
+    columns: Mapping[str, str]
+    """Column name -> dtype, in order."""
+    rows: int | None
+    """The number of rows, or None where the job does not fix it."""
+    checks: Sequence[Check] = ()
+    """The invariants of its values (`invariants`), checked in order once the rest holds."""
+
+
+Schema = Mapping[str, Frame | tuple[Mapping[str, str], int | None]]
+"""What a job's cache entry holds: frame name -> its `Frame` (or the pair of its columns and
+rows, for a kind that declares no invariants)."""
 
 _REPORTED: set[tuple] = set()
 
@@ -171,7 +188,7 @@ def schema_problem(columns: Mapping[str, list], arrays: Mapping[str, np.ndarray]
             return f"the columns of {name!r} differ in length ({sorted({len(a) for a in got})})"
         if schema is None:
             continue
-        want, rows = schema[name]
+        want, rows, *_ = schema[name]
         if list(cols) != list(want):
             return f"frame {name!r} has columns {clip(cols, 200)}, its job makes {clip(list(want), 200)}"
         for c, a in zip(cols, got):
@@ -202,8 +219,9 @@ class ResultCache:
 
     def get(self, key: str, schema: Schema | None = None) -> dict[str, pd.DataFrame] | None:
         """The stored result of `key`, or None if absent or not valid (corrupt, foreign, other
-        key, columns not 1-D or of unequal length, or not what `schema`, its job's, says: then
-        reported on stderr in one line, `schema_problem`)."""
+        key, columns not 1-D or of unequal length, not what `schema`, its job's, says
+        (`schema_problem`), or values that break an invariant its schema declares
+        (`invariants.problem`): then reported on stderr in one line)."""
         path = self.path(key)
         if not path.exists():
             return None
@@ -223,7 +241,13 @@ class ResultCache:
         if problem:
             report_unused(path, problem)
             return None
-        return {name: _frame(name, arrays, cols) for name, cols in columns.items()}
+        frames = {name: _frame(name, arrays, cols) for name, cols in columns.items()}
+        for name, spec in (schema or {}).items():
+            problem = broken_invariant(frames[name], Frame(*spec).checks)
+            if problem:
+                report_unused(path, f"frame {name!r}: {problem}")
+                return None
+        return frames
 
     def put(self, key: str, result: dict[str, pd.DataFrame], job: dict, config: dict) -> Path:
         """Store a result (a dict of DataFrames of numbers) under `key`, atomically."""

@@ -122,7 +122,7 @@ def missing(scale: str = "paper", family: str = HELDOUT, *, base: Config | None 
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     base = base or Config()
-    return [u for u in plan(scale, family, **plan_kw)[1] if not cache.is_valid(u.key(base), unit_schema(u))]
+    return [u for u in plan(scale, family, **plan_kw)[1] if not cache.is_valid(u.key(base), unit_schema(u, base))]
 
 
 def _missing(scale: str, cache: ResultCache) -> list[str]:

@@ -38,7 +38,7 @@ def _cache(cache: ResultCache | str | None, scale: str) -> ResultCache:
 def _uncached(units, base: Config | None, cache: ResultCache) -> list[TestUnit]:
     """The test units not (validly) in `cache`."""
     base = base or Config()
-    return [u for u in units if not cache.is_valid(u.key(base), unit_schema(u))]
+    return [u for u in units if not cache.is_valid(u.key(base), unit_schema(u, base))]
 
 
 def sqkf_job(scale: str = "paper") -> Job:

@@ -41,8 +41,9 @@ import pandas as pd
 
 from ..config import Config, Map
 from ..evaluation import evaluate
+from ..io import invariants as inv
 from ..io.archives import FileFormatError
-from ..io.cache import ResultCache, Schema, default_cache, entry_key
+from ..io.cache import Frame, ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TABLES_ENV, TableStore, tables_dir, tables_key  # noqa: F401
 from ..judge import worlds
 from ..judge.verdict import Rules
@@ -221,14 +222,25 @@ UNIT_LOG = {"map": "int64", "seed": "int64", "round": "int64", "steps": "int64",
 
 
 @functools.cache
-def _family_size(family: str) -> int:
-    return len(test_maps()[family])
+def _start_distances(family: str) -> dict[int, float]:
+    """Map index -> the distance from box to goal at its start, for each map of `family`."""
+    return {i: math.dist(scene.box_xy, scene.goal_xy) for i, scene in enumerate(test_maps()[family])}
 
 
-def unit_schema(unit: TestUnit) -> Schema:
-    """What a test unit's cache entry holds: one row per seed, map and round (`run_unit`)."""
-    maps = _family_size(unit.family) if unit.maps is None else len(unit.maps)
-    return {"test": (UNIT_LOG, len(unit.job.seeds) * maps * unit.rounds_per_map)}
+def unit_schema(unit: TestUnit, base: Config | None = None) -> Schema:
+    """What a test unit's cache entry holds: one row per seed, map and round (`run_unit`):
+    the seeds its key names, the maps of its family it plays (each with its start distance),
+    rounds 0 to rounds_per_map - 1, each round's values as its config makes them."""
+    config = unit.test_config(base)
+    starts = _start_distances(unit.family)
+    maps = range(len(starts)) if unit.maps is None else unit.maps
+    keys = ("seed", "map", "round")
+    checks = [inv.among("seed", unit.job.seeds, "the seeds its key names"),
+              inv.among("map", maps, f"the maps of family {unit.family!r} it plays"),
+              inv.in_range("round", 0, unit.rounds_per_map - 1), inv.once(keys),
+              inv.looked_up("start_distance", "map", starts, "that of its map"),
+              *inv.round_checks(config.max_steps, config.goal_tolerance, UNIT_LOG)]
+    return {"test": Frame(UNIT_LOG, len(unit.job.seeds) * len(maps) * unit.rounds_per_map, inv.keyed(keys, checks))}
 
 
 def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.DataFrame:
@@ -314,7 +326,7 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
     owner: dict = {}  # a unit shared by two jobs (the same "before") runs with the first, in plan order
     for u in units:
         owner.setdefault(keys[u], u)
-    todo_units = [u for k, u in owner.items() if not cache.is_valid(k, unit_schema(u))]
+    todo_units = [u for k, u in owner.items() if not cache.is_valid(k, unit_schema(u, base))]
     needed = {u.job for u in todo_units if u.after}  # tables only for tests still to run
     untrained = {j for j in jobs if j in needed and not store.has(tables_key(j, base))}
     work = []
@@ -361,7 +373,7 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
         progress.finish()
     parts = []
     for u in units:
-        got = cache.get(keys[u], unit_schema(u))
+        got = cache.get(keys[u], unit_schema(u, base))
         if got is None:  # removed or changed since it was computed or found valid
             raise FileFormatError(f"results cache {cache.folder}: the {describe_piece(('test', u))} unit is "
                                   "missing or not valid; run again to recompute it (verdict: --compute)")
@@ -380,7 +392,7 @@ def cached_decisions(scale: str = "paper", *, base: Config | None = None, cache:
     base = base or Config()
     cache = cache or ResultCache(default_cache(scale))
     _, units = plan(scale, config=base, **plan_kw)
-    missing = {u.job.label for u in units if not cache.is_valid(u.key(base), unit_schema(u))}
+    missing = {u.job.label for u in units if not cache.is_valid(u.key(base), unit_schema(u, base))}
     return [d for d in available_decisions(base) if d in {u.job.label for u in units} and d not in missing]
 
 

@@ -92,7 +92,7 @@ def _steps_of(cache: ResultCache, key: str, schema, column: str = "steps") -> fl
 
 def _train_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> float:
     """A job's training: from its cached training log, else the cost model's."""
-    world_steps = _steps_of(cache, train_key(job, base), train_schema(job))
+    world_steps = _steps_of(cache, train_key(job, base), train_schema(job, base))
     if world_steps is None:
         return schedule.job_cost(Job(job.algo, job.seeds, job.rounds, job.overrides), base, steps)
     return schedule.world_step_seconds(job.algo, job.config(base).n_robots, world_steps, len(job.seeds))
@@ -103,7 +103,7 @@ def _test_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.Steps
     if not job.test_rounds:
         return 0.0
     config, k = job.config(base), len(job.seeds)
-    world_steps = _steps_of(cache, entry_key(job.to_dict(), config.to_dict()), job_schema(job))
+    world_steps = _steps_of(cache, entry_key(job.to_dict(), config.to_dict()), job_schema(job, base))
     if world_steps is None:
         bare = Job(job.algo, job.seeds, job.rounds, job.overrides)
         return schedule.job_cost(job, base, steps) - schedule.job_cost(bare, base, steps)
@@ -114,7 +114,7 @@ def _test_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.Steps
 def _unit_cost(unit: TestUnit, base: Config, cache: ResultCache) -> float:
     from .multiverse import piece_cost
 
-    world_steps = _steps_of(cache, unit.key(base), unit_schema(unit))
+    world_steps = _steps_of(cache, unit.key(base), unit_schema(unit, base))
     if world_steps is None:
         return piece_cost(("test", unit), base)
     config = unit.test_config(base)

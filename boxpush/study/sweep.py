@@ -25,7 +25,8 @@ import pandas as pd
 
 from ..config import Config
 from ..evaluation import evaluate
-from ..io.cache import DEFAULT_CACHE, ResultCache, Schema, entry_key
+from ..io import invariants as inv
+from ..io.cache import DEFAULT_CACHE, Frame, ResultCache, Schema, entry_key
 from ..io.tablestore import TableStore, tables_key
 from ..training import Tables, train
 from . import schedule
@@ -76,16 +77,30 @@ TEST_LOG = {"after": "bool", "team": "int64", "seed": "int64", "round": "int64",
 """The columns of a job's test log (`run_job`: "after", then `evaluation.evaluate`'s)."""
 
 
-def train_schema(job: Job) -> Schema:
-    """What the cache entry of a job's training holds: its log, one row per seed and round."""
-    return {"train": (TRAIN_LOG, len(job.seeds) * job.rounds)}
+def train_schema(job: Job, base: Config | None = None) -> Schema:
+    """What the cache entry of a job's training holds: its log, one row per seed and round
+    (exactly the job's seeds, rounds 0 to rounds - 1), each round's values as its config
+    makes them (`invariants.round_checks`)."""
+    config = job.config(base)
+    checks = [inv.among("seed", job.seeds, "the seeds its key names"), inv.in_range("round", 0, job.rounds - 1),
+              inv.once(("seed", "round")), *inv.round_checks(config.max_steps, config.goal_tolerance, TRAIN_LOG)]
+    return {"train": Frame(TRAIN_LOG, len(job.seeds) * job.rounds, inv.keyed(("seed", "round"), checks))}
 
 
-def job_schema(job: Job) -> Schema:
-    """What a job's own cache entry holds: its test log (one row per seed, round and phase), or
-    nothing for a job without test rounds."""
-    return {"test": (TEST_LOG, len(job.seeds) * job.test_rounds * (2 if job.test_before else 1))} \
-        if job.test_rounds else {}
+def job_schema(job: Job, base: Config | None = None) -> Schema:
+    """What a job's own cache entry holds: its test log (one row per phase, seed and round, the
+    seed that of its team), or nothing for a job without test rounds."""
+    if not job.test_rounds:
+        return {}
+    config = job.config(base)
+    phases = (False, True) if job.test_before else (True,)
+    keys = ("after", "seed", "round")
+    checks = [inv.among("after", phases, "the phases it tests"),
+              inv.among("seed", job.seeds, "the seeds its key names"),
+              inv.looked_up("seed", "team", dict(enumerate(job.seeds)), "the seed of its team"),
+              inv.in_range("round", 0, job.test_rounds - 1), inv.once(keys),
+              *inv.round_checks(config.max_steps, config.goal_tolerance, TEST_LOG)]
+    return {"test": Frame(TEST_LOG, len(job.seeds) * job.test_rounds * len(phases), inv.keyed(keys, checks))}
 
 
 def train_key(job: Job, base: Config | None = None) -> str:
@@ -99,7 +114,7 @@ def record_training(cache: ResultCache, job: Job, base: Config | None, log: pd.D
     """Cache a training's log under `train_key`, once: a log already cached for the same
     training must be equal to it, bit for bit (else the engine is not deterministic here)."""
     key = train_key(job, base)
-    known = (cache.get(key, train_schema(job)) or {}).get("train")
+    known = (cache.get(key, train_schema(job, base)) or {}).get("train")
     if known is None:
         what = {k: v for k, v in job.to_dict().items() if k in ("algo", "seeds", "rounds", "overrides")}
         cache.put(key, {"train": log}, {"kind": "train", **what}, job.config(base).to_dict())
@@ -168,17 +183,19 @@ def make_jobs(algos: Iterable[str], seeds: Sequence[int], rounds: int,
 _NO_TEST = pd.DataFrame()  # the own entry of a job without test rounds
 
 
-def _parts(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
+def _parts(cache: ResultCache, job: Job, key: str, tkey: str, base: Config | None = None
+           ) -> tuple[pd.DataFrame | None, pd.DataFrame | None]:
     """The cached training log and test log of a job (None where missing): the training log is
     kept once per training (under `train_key`), the job's own entry holds its test log."""
-    own = cache.get(key, job_schema(job))
-    return (cache.get(tkey, train_schema(job)) or {}).get("train"), None if own is None else own.get("test", _NO_TEST)
+    own = cache.get(key, job_schema(job, base))
+    train_log = (cache.get(tkey, train_schema(job, base)) or {}).get("train")
+    return train_log, None if own is None else own.get("test", _NO_TEST)
 
 
-def job_done(cache: ResultCache, job: Job, key: str, tkey: str) -> tuple[bool, bool]:
+def job_done(cache: ResultCache, job: Job, key: str, tkey: str, base: Config | None = None) -> tuple[bool, bool]:
     """(training log cached, job complete: its own entry exists too): what a sweep still has to
     compute for a job under entry key `key` and training key `tkey`."""
-    train_log, test = _parts(cache, job, key, tkey)
+    train_log, test = _parts(cache, job, key, tkey, base)
     return train_log is not None, train_log is not None and test is not None
 
 
@@ -186,7 +203,7 @@ def _cache_state(jobs: Sequence[Job], base: Config, cache: ResultCache) -> tuple
     """Each job's entry key, training key and `job_done` state (equal jobs once, in order)."""
     keys = {j: entry_key(j.to_dict(), j.config(base).to_dict()) for j in jobs}
     tkeys = {j: train_key(j, base) for j in jobs}
-    return keys, tkeys, {j: job_done(cache, j, keys[j], tkeys[j]) for j in dict.fromkeys(jobs)}
+    return keys, tkeys, {j: job_done(cache, j, keys[j], tkeys[j], base) for j in dict.fromkeys(jobs)}
 
 
 def uncached(jobs: Sequence[Job], *, base: Config | None = None,
@@ -276,7 +293,7 @@ def collect(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultCac
     cache = cache or ResultCache()
     out: dict[str, list[pd.DataFrame]] = {}
     for j in jobs:
-        train_log, test = _parts(cache, j, entry_key(j.to_dict(), j.config(base).to_dict()), train_key(j, base))
+        train_log, test = _parts(cache, j, entry_key(j.to_dict(), j.config(base).to_dict()), train_key(j, base), base)
         if train_log is None or test is None:
             raise KeyError(f"no valid cached result for {j.algo} seeds {list(j.seeds)} {dict(j.overrides)}")
         res = {"train": train_log} | ({"test": test} if j.test_rounds else {})

@@ -37,7 +37,8 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
-from ..io.cache import ResultCache, default_cache, entry_key
+from ..io import invariants as inv
+from ..io.cache import Frame, ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TableStore
 from .declaration import Study, scale_of
 from .mechanism import power_label
@@ -123,7 +124,7 @@ def _derived(kind: str, job: Job, compute, store: TableStore, cache: ResultCache
     from .multiverse import tables_key, trained_tables
 
     key, what = _derived_key(kind, job, base)
-    got = cache.get(key)
+    got = cache.get(key, derived_schema(kind, job))
     if got is not None:
         return _labelled(got[kind], job.label)
     tables = store.get(tables_key(job, base), job, base)
@@ -147,6 +148,35 @@ def _derived_key(kind: str, job: Job, base: Config | None) -> tuple[str, dict]:
     return entry_key(what, job.config(base).to_dict()), what
 
 
+SHARES = ("all tried >= 1", "all tried >= 2", "all tried >= 5", "pairs never tried", "steps with eps < 0.01",
+          "... at states with an untried pair")
+"""The columns of `mechanism.coverage` (at its defaults) that are shares, each in [0, 1]."""
+TRIES_EDGES = (0.0, 1.0, 2.0, 10.0, 100.0, 1000.0)
+"""The bins' lower ends of `mechanism.tries_histogram` at its defaults (the last bin open)."""
+
+
+def derived_schema(kind: str, job: Job) -> Schema | None:
+    """What the cache entry of analysis `kind` of `job`'s tables holds, its values' invariants
+    included: ``probe`` and ``coverage`` one row per seed of the job, ``tries`` one row per
+    bin; None for ``stillness``, whose columns depend on the learner."""
+    seeds = [inv.among("seed", job.seeds, "the seeds its key names"), inv.once(("seed",))]
+    if kind == "probe":
+        return {kind: Frame({"seed": "int64", "actions": "int64", "non_greedy": "int64"}, len(job.seeds),
+                            [*seeds, inv.in_range("non_greedy", 0, np.inf), inv.at_most("non_greedy", "actions")])}
+    if kind == "coverage":
+        columns = {"seed": "int64", "visited states": "int64", **dict.fromkeys(SHARES[:3], "float64"),
+                   "tries per pair (median)": "float64", **dict.fromkeys(SHARES[3:], "float64")}
+        checks = [*seeds, inv.in_range("visited states", 1, np.inf), inv.finite("tries per pair (median)", 0.0),
+                  *(inv.in_range(c, 0.0, 1.0) for c in SHARES), inv.at_most(SHARES[-1], SHARES[-2])]
+        return {kind: Frame(columns, len(job.seeds), inv.keyed(("seed",), checks))}
+    if kind == "tries":
+        ends = dict(zip(TRIES_EDGES, (*TRIES_EDGES[1:], np.inf)))
+        checks = [inv.among("from", TRIES_EDGES, "the bins' lower ends"), inv.once(("from",)),
+                  inv.looked_up("to", "from", ends, "the end of its bin"), inv.in_range("share of pairs", 0.0, 1.0)]
+        return {kind: Frame(dict.fromkeys(("from", "to", "share of pairs"), "float64"), len(TRIES_EDGES), checks)}
+    return None
+
+
 def _derived_kinds(job: Job) -> tuple[str, ...]:
     """The analyses `derived` keeps of `job`'s tables."""
     kinds = ("coverage", "tries") if job.algo in ("team_counted", "team_noisy") else ()
@@ -165,7 +195,7 @@ def probe_counts(store: TableStore | None = None, cache: ResultCache | None = No
     cache nor (unless `cached_only`) the table store holds it."""
     cache = cache or ResultCache(default_cache(scale))
     if cached_only:
-        got = cache.get(_derived_key("probe", probe_job(scale), base)[0])
+        got = cache.get(_derived_key("probe", probe_job(scale), base)[0], derived_schema("probe", probe_job(scale)))
         return None if got is None else _labelled(got["probe"], probe_job(scale).label)
     return _derived("probe", probe_job(scale), _probe_frame, store or TableStore(), cache, base, needed=False)
 
@@ -277,11 +307,11 @@ def missing(scale: str = "paper", *, base: Config | None = None, store: TableSto
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     base = base or Config()
     jobs, units = plan(scale, store=store, cache=cache, base=base)
-    gaps = [describe_piece(("test", u)) for u in units if not cache.is_valid(u.key(base), unit_schema(u))]
+    gaps = [describe_piece(("test", u)) for u in units if not cache.is_valid(u.key(base), unit_schema(u, base))]
     gaps += [f"the {kind} of {job.label}" for job in jobs for kind in _derived_kinds(job)
-             if not cache.is_valid(_derived_key(kind, job, base)[0])]
+             if not cache.is_valid(_derived_key(kind, job, base)[0], derived_schema(kind, job))]
     gaps += [f"paper-scale point {describe_piece(('test', u))}" for u in paper_points(scale)[1]
-             if not cache.is_valid(u.key(base), unit_schema(u))]
+             if not cache.is_valid(u.key(base), unit_schema(u, base))]
     return gaps
 
 
@@ -315,12 +345,12 @@ def derived(scale: str = "paper", *, base: Config | None = None, store: TableSto
 
 
 def analysis_keys(scale: str = "paper", *, base: Config | None = None, cache: ResultCache | str | None = None
-                  ) -> list[str]:
+                  ) -> dict[str, Schema | None]:
     """The results-cache keys of the analyses `derived` keeps (probe, coverage, tries,
-    stillness), for every job the study plans at `scale`."""
+    stillness), for every job the study plans at `scale`, each with its `derived_schema`."""
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     jobs = plan(scale, cache=cache, base=base)[0]
-    return [_derived_key(kind, job, base)[0] for job in jobs for kind in _derived_kinds(job)]
+    return {_derived_key(kind, job, base)[0]: derived_schema(kind, job) for job in jobs for kind in _derived_kinds(job)}
 
 
 def _missing(scale: str, cache: ResultCache) -> list[str]:
