@@ -344,7 +344,7 @@ def test_a_cache_entry_that_is_not_what_its_job_makes_is_reported_and_recomputed
     assert re.search(TAMPERS[how], err[0]), err
     for name in ("train", "test"):
         pd.testing.assert_frame_equal(again[name], first[name])
-    assert cache.is_valid(key, train_schema(JOB) if frame == "train" else job_schema(JOB))
+    assert cache.is_valid(key, train_schema(JOB, SWEEP_BASE) if frame == "train" else job_schema(JOB, SWEEP_BASE))
 
 
 def test_a_foreign_entry_in_the_cache_folder_does_not_break_a_sweep(swept, tmp_path):

@@ -328,10 +328,11 @@ VERDICT_FILES_V2 = ("coprimary.csv", "dashboard.csv")
 
 
 def _verdict_decisions(args) -> list[str]:
-    """--decision names checked against the multiverse's; without --compute, only complete ones.
-    The baseline is always among them (first): every decision is judged with the baseline's
-    teams of the learners it does not concern (`multiverse.verdicts`), and the headline world
-    is the baseline's; without it 58 of 144 verdicts differed and the headline was empty."""
+    """--decision names checked against the multiverse's; without --compute, only complete ones
+    (and none while the baseline is not complete). The baseline is always among them (first):
+    every decision is judged with the baseline's teams of the learners it does not concern
+    (`multiverse.verdicts`), and the headline world is the baseline's; without it 58 of 144
+    verdicts differed and the headline was empty."""
     from ..study import multiverse as M
 
     known = M.available_decisions()
@@ -350,6 +351,9 @@ def _verdict_decisions(args) -> list[str]:
     if not cached:
         raise CliError(f"no decision of the multiverse is computed at {args.scale} scale in the results cache; "
                        "add --compute to compute them")
+    if M.BASELINE not in cached:  # a unit of it is missing or not valid (named on stderr): never judge without it
+        raise CliError(f"the decision {M.BASELINE!r}, which every other is compared with, is not (validly) computed at "
+                       f"{args.scale} scale in the results cache; add --compute to compute it")
     return cached
 
 

@@ -30,8 +30,9 @@ class Check:
     name: str
     broken: Callable[[pd.DataFrame], np.ndarray]
     shows: tuple[str, ...] = ()
-    """The columns that name an offending row in a report (before those the check reads, `reads`)."""
+    """The columns that name an offending row in a report (before those the check reads)."""
     reads: tuple[str, ...] = ()
+    """The columns the check reads (shown with their offending values)."""
 
 
 def problem(frame: pd.DataFrame, checks: Sequence[Check]) -> str | None:

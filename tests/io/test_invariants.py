@@ -174,3 +174,37 @@ def test_a_start_distance_must_be_that_of_its_map():
     frame = pd.DataFrame({"map": [0, 1, 1], "start_distance": [300.5, 412.25, 412.25 + 1e-9]})
     assert inv.problem(frame, [check]) == ("invariant 'start_distance that of its map' broken by 1 of 3 rows, "
                                            "e.g. row 2: map = 1, start_distance = 412.250000001")
+
+
+def test_verdict_refuses_when_a_baseline_unit_is_tampered_though_other_decisions_are_complete(
+        tmp_path, monkeypatch, capsys):
+    """A multiverse baseline unit with broken values is named, and the verdict refuses (exit 2) to judge without it."""
+    cache = ResultCache(tmp_path / "c")
+    cache.folder.mkdir()
+    units = M.plan("paper", decisions=["baseline", "3x training"])[1]
+    for u in units:
+        shutil.copy(DEFAULT_CACHE / cache.path(u.key()).name, cache.folder)
+    monkeypatch.setattr(M, "default_cache", lambda scale: cache.folder)
+    tampered = next(u for u in units if u.job.label == "baseline" and u.after)
+    rewrite(cache.path(tampered.key()), "test", "final distance NaN")
+    assert main(["verdict", "--scale", "paper", "--rules", "v1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and cache.path(tampered.key()).name in err[0] and "'final_distance finite" in err[0], err
+    assert "the decision 'baseline', which every other is compared with, is not (validly) computed" in err[1], err
+
+
+def test_a_tampered_probe_entry_is_named_and_its_rate_unknown(tmp_path, capsys):
+    """The mechanism study's probe counts with more non-greedy actions than actions are not read: no noise rate."""
+    from boxpush.study import why
+
+    cache = ResultCache(tmp_path)
+    keys = [k for k, schema in why.analysis_keys("paper").items() if schema is not None and "probe" in schema]
+    assert len(keys) == 1 and why.measured_noise(cache=ResultCache(DEFAULT_CACHE), cached_only=True) is not None
+    shutil.copy(DEFAULT_CACHE / cache.path(keys[0]).name, tmp_path)
+    meta, arrays = read_npz(cache.path(keys[0]), RESULT_FORMAT, "cached result", finite=False)
+    meta.pop("arrays")
+    arrays["probe.non_greedy"] = arrays["probe.actions"] + 1
+    write_npz(cache.path(keys[0]), arrays, meta)
+    assert why.measured_noise(cache=cache, cached_only=True) is None
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "invariant 'non_greedy <= actions'" in err[0], err

@@ -32,7 +32,7 @@ def run(scale: str = "quick", *, cache=None, workers=None, scheduler=None, progr
 
 def missing(scale: str, cache: ResultCache) -> list[str]:
     return [f"the toy study's {describe_piece(('test', u))} unit" for u in plan(scale)[1]
-            if not cache.is_valid(u.key(TINY), unit_schema(u))]
+            if not cache.is_valid(u.key(TINY), unit_schema(u, TINY))]
 
 
 TOY = Study("toy", SCALES, run, missing, lambda scale, base=None, cache=None: {"toy": plan(scale)}, run, what="toy")
