@@ -110,7 +110,7 @@ def at_most(column: str, bound: str) -> Check:
 
 def keyed(keys: Sequence[str], checks: Iterable[Check]) -> list[Check]:
     """`checks` reporting an offending row by its `keys` (its seed, map, round, ...)."""
-    return checks
+    return [Check(c.name, c.broken, tuple(keys), c.reads) for c in checks]
 
 
 def round_checks(max_steps: int, goal_tolerance: float, columns: Iterable[str]) -> list[Check]:

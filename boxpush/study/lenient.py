@@ -8,10 +8,12 @@ whether a probe removes the fall (`FALL_GONE`).
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 
 from ..config import Config
-from ..io.cache import ResultCache, default_cache
+from ..io import invariants as inv
+from ..io.cache import Frame, ResultCache, Schema, default_cache
 from .declaration import Study
 
 LENIENT_PROBES = {
@@ -71,6 +73,36 @@ def lenient_key(setting: dict, scale: str = "paper") -> tuple[str, dict, Config]
     return entry_key(what, config.to_dict()), what, config
 
 
+TRACE = {"rounds": "int64", "success": "float64", "steps": "float64", "rows updated": "int64", "mean T": "float64",
+         "share greedy": "float64", "Q spread": "float64"}
+"""The columns of a cached `lenient_trace` and their dtypes."""
+
+
+def trace_schema(setting: dict, scale: str = "paper") -> Schema:
+    """What the cache entry of a probe's trace at `scale` holds: one row per chunk of training,
+    ``rounds`` the chunk's end; a share of success, mean steps within the step limit; the
+    temperatures, greedy share and spread finite exactly where some row was updated."""
+    s = LENIENT_SCALES[scale]
+    ends = [min(end, s["rounds"]) for end in range(s["chunk"], s["rounds"] + s["chunk"], s["chunk"])]
+    cap = lenient_key(setting, scale)[2].max_steps
+
+    def unmeasured(f):  # no row updated: nothing measured (NaN); else finite
+        seen = f["rows updated"].to_numpy() > 0
+        measured = np.isfinite(f[["mean T", "share greedy", "Q spread"]].to_numpy())
+        return (measured != seen[:, None]).any(axis=1)
+
+    def share(f):
+        x = f["share greedy"].to_numpy()
+        return ~(np.isnan(x) | ((x >= 0) & (x <= 1)))
+
+    checks = [inv.among("rounds", ends, "the chunks' ends"), inv.once(("rounds",)), inv.in_range("success", 0.0, 1.0),
+              inv.in_range("steps", 1, cap), inv.in_range("rows updated", 0, np.inf),
+              inv.Check("mean T, share greedy and Q spread finite exactly where rows were updated", unmeasured,
+                        reads=("rows updated", "mean T", "share greedy", "Q spread")),
+              inv.Check("share greedy in [0, 1]", share, reads=("share greedy",))]
+    return {"trace": Frame(TRACE, len(ends), inv.keyed(("rounds",), checks))}
+
+
 def run_lenient_diagnosis(scale: str = "paper", *, cache: ResultCache | str | None = None,
                           probes: dict | None = None) -> pd.DataFrame:
     """`lenient_trace` of every probe of `LENIENT_PROBES` at `scale`, each read from the results
@@ -80,7 +112,7 @@ def run_lenient_diagnosis(scale: str = "paper", *, cache: ResultCache | str | No
     parts = []
     for label, setting in (probes or LENIENT_PROBES).items():
         key, what, config = lenient_key(setting, scale)
-        got = cache.get(key)
+        got = cache.get(key, trace_schema(setting, scale))
         if got is None:
             frame = lenient_trace(setting, s["seeds"], s["rounds"], s["chunk"]).drop(columns="training")
             cache.put(key, {"trace": frame}, what, config.to_dict())
@@ -111,7 +143,7 @@ def lenient_falls(trace: pd.DataFrame, window: int = 1_000) -> pd.DataFrame:
 
 def _missing(scale: str, cache: ResultCache) -> list[str]:
     return [f"Lenient Q's diagnosis trace {label!r}" for label, setting in LENIENT_PROBES.items()
-            if not cache.is_valid(lenient_key(setting, scale)[0])]
+            if not cache.is_valid(lenient_key(setting, scale)[0], trace_schema(setting, scale))]
 
 
 def _plans(scale: str, base: Config | None = None, cache: ResultCache | None = None) -> dict:

@@ -1,6 +1,7 @@
 """Tests of boxpush.io.invariants: each cached kind's values checked where the cache reads them."""
 
 import concurrent.futures as cf
+import re
 import shutil
 
 import numpy as np
@@ -73,7 +74,7 @@ def test_a_committed_unit_with_values_its_unit_cannot_make_is_named_and_not_used
     assert cache.get(unit.key(), schema) is None
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and f"{cache.path(unit.key()).name} is not used: frame 'test': invariant " in err[0], err
-    assert BREAKS[how] in err[0], err
+    assert BREAKS[how] in err[0] and re.search(r"e\.g\. row \d+: seed = \d+, map = -?\d+, round = \d+", err[0]), err
 
 
 def test_the_studies_list_a_tampered_unit_as_missing(tmp_path):
@@ -165,6 +166,7 @@ def test_each_invariant_names_itself_and_the_first_row_that_breaks_it(column, ro
     bad.loc[row, column] = value
     got = inv.problem(bad, CHECKS)
     assert got is not None and f"invariant '{broken}" in got and f"{column} = " in got, got
+    assert f"e.g. row {row}: seed = {bad['seed'][row]}, round = {bad['round'][row]}" in got, got  # named by its keys
     assert "broken by 1 of 4 rows" in got, got
 
 
@@ -208,3 +210,22 @@ def test_a_tampered_probe_entry_is_named_and_its_rate_unknown(tmp_path, capsys):
     assert why.measured_noise(cache=cache, cached_only=True) is None
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "invariant 'non_greedy <= actions'" in err[0], err
+
+
+def test_a_lenient_trace_whose_temperatures_vanish_where_rows_were_updated_is_named(tmp_path, capsys):
+    """A committed Lenient Q trace with a NaN mean temperature beside updated rows is not read (the probe reruns)."""
+    from boxpush.study import lenient
+
+    setting = lenient.LENIENT_PROBES["defaults"]
+    key = lenient.lenient_key(setting)[0]
+    cache = ResultCache(tmp_path)
+    shutil.copy(DEFAULT_CACHE / cache.path(key).name, tmp_path)
+    assert cache.is_valid(key, lenient.trace_schema(setting))
+    meta, arrays = read_npz(cache.path(key), RESULT_FORMAT, "cached result", finite=False)
+    meta.pop("arrays")
+    arrays["trace.mean T"] = np.where(np.arange(len(arrays["trace.mean T"])) == 5, np.nan, arrays["trace.mean T"])
+    write_npz(cache.path(key), arrays, meta)
+    assert not cache.is_valid(key, lenient.trace_schema(setting))
+    err = capsys.readouterr().err.strip().splitlines()
+    want = "finite exactly where rows were updated' broken by 1 of 30 rows, e.g. row 5: rounds = 600"
+    assert len(err) == 1 and want in err[0], err
