@@ -3,12 +3,13 @@
 A cache entry whose checksums and schema are right can still hold values its job cannot make
 (a hand edit with its checksums recomputed looks the same as a bug in a writer): negated
 steps, a NaN distance, maps of another family, one seed's rows in place of another's. Each
-result kind declares its invariants as a list of `Check` over its frame (`sweep.train_schema`,
-`sweep.job_schema`, `multiverse.unit_schema`, the mechanism study's analyses); the cache reader
-(`cache.ResultCache.get`) runs them once, and an entry that breaks one is named in one line
-(the invariant, how many rows break it, an example) and treated as absent: recomputed, or
-refused by a reader that cannot recompute. The builders below are the invariants the kinds
-share; each gives the mask of the rows that break it.
+result kind declares its invariants as a list of `Check` over its frame, beside its schema
+(`sweep.train_schema`, `sweep.job_schema`, `multiverse.unit_schema`, `why.derived_schema`,
+`lenient.trace_schema`); the cache reader (`cache.ResultCache.get`) runs them once, and an
+entry that breaks one is named in one line (the invariant, how many rows break it, the first
+of them by its keys) and treated as absent: recomputed, or refused by a reader that cannot
+recompute. The builders below are the invariants the kinds share; each gives the mask of the
+rows that break it.
 """
 
 from __future__ import annotations

@@ -124,7 +124,7 @@ def _derived(kind: str, job: Job, compute, store: TableStore, cache: ResultCache
     from .multiverse import tables_key, trained_tables
 
     key, what = _derived_key(kind, job, base)
-    got = cache.get(key, derived_schema(kind, job))
+    got = cache.get(key, derived_schema(kind, job, base))
     if got is not None:
         return _labelled(got[kind], job.label)
     tables = store.get(tables_key(job, base), job, base)
@@ -155,14 +155,23 @@ TRIES_EDGES = (0.0, 1.0, 2.0, 10.0, 100.0, 1000.0)
 """The bins' lower ends of `mechanism.tries_histogram` at its defaults (the last bin open)."""
 
 
-def derived_schema(kind: str, job: Job) -> Schema | None:
+STILL = {"seed": "int64", "map": "int64", "success": "bool", "steps": "int64", "at rest": "int64",
+         "at rest touching": "int64", "longest spell": "int64"}
+"""The columns of `mechanism.stillness` for every learner (Team Q's add its ε: `EPSILONS`)."""
+EPSILONS = {"eps (mean)": "float64", "eps < 0.01 (share)": "float64"}
+STILLNESS_MAPS = 6
+"""The stillness trace plays the first this many maps of `FAMILY`."""
+
+
+def derived_schema(kind: str, job: Job, base: Config | None = None) -> Schema:
     """What the cache entry of analysis `kind` of `job`'s tables holds, its values' invariants
-    included: ``probe`` and ``coverage`` one row per seed of the job, ``tries`` one row per
-    bin; None for ``stillness``, whose columns depend on the learner."""
+    included: ``probe``, ``coverage`` one row per seed of the job, ``tries`` one row per bin,
+    ``stillness`` one row per seed and map (ε's columns for a learner that counts visits)."""
     seeds = [inv.among("seed", job.seeds, "the seeds its key names"), inv.once(("seed",))]
     if kind == "probe":
         return {kind: Frame({"seed": "int64", "actions": "int64", "non_greedy": "int64"}, len(job.seeds),
-                            [*seeds, inv.in_range("non_greedy", 0, np.inf), inv.at_most("non_greedy", "actions")])}
+                            inv.keyed(("seed",), [*seeds, inv.in_range("non_greedy", 0, np.inf),
+                                                  inv.at_most("non_greedy", "actions")]))}
     if kind == "coverage":
         columns = {"seed": "int64", "visited states": "int64", **dict.fromkeys(SHARES[:3], "float64"),
                    "tries per pair (median)": "float64", **dict.fromkeys(SHARES[3:], "float64")}
@@ -174,7 +183,22 @@ def derived_schema(kind: str, job: Job) -> Schema | None:
         checks = [inv.among("from", TRIES_EDGES, "the bins' lower ends"), inv.once(("from",)),
                   inv.looked_up("to", "from", ends, "the end of its bin"), inv.in_range("share of pairs", 0.0, 1.0)]
         return {kind: Frame(dict.fromkeys(("from", "to", "share of pairs"), "float64"), len(TRIES_EDGES), checks)}
-    return None
+    if kind != "stillness":
+        raise ValueError(f"no analysis {kind!r}")
+    from ..learners.registry import get_learner
+
+    config = job.config(base)
+    team = "visits" in get_learner(job.algo).array_specs(config, 1)  # `mechanism.epsilon_recorder`'s test
+    cap = config.max_steps
+    checks = [*seeds[:1], inv.among("map", range(STILLNESS_MAPS), f"the first {STILLNESS_MAPS} maps of {FAMILY}"),
+              inv.once(("seed", "map")), inv.in_range("steps", 1, cap),
+              inv.Check(f"a round that failed ran to the step limit ({cap:,})", reads=("success", "steps"),
+                        broken=lambda f: ~f["success"].to_numpy() & (f["steps"].to_numpy() != cap)),
+              inv.at_most("at rest", "steps"), inv.at_most("at rest touching", "at rest"),
+              inv.at_most("longest spell", "at rest touching"), inv.in_range("longest spell", 0, cap)]
+    checks += [inv.finite("eps (mean)", 0.0), inv.in_range("eps < 0.01 (share)", 0.0, 1.0)] if team else []
+    return {kind: Frame(STILL | (EPSILONS if team else {}), len(job.seeds) * STILLNESS_MAPS,
+                        inv.keyed(("seed", "map"), checks))}
 
 
 def _derived_kinds(job: Job) -> tuple[str, ...]:
@@ -195,7 +219,8 @@ def probe_counts(store: TableStore | None = None, cache: ResultCache | None = No
     cache nor (unless `cached_only`) the table store holds it."""
     cache = cache or ResultCache(default_cache(scale))
     if cached_only:
-        got = cache.get(_derived_key("probe", probe_job(scale), base)[0], derived_schema("probe", probe_job(scale)))
+        job = probe_job(scale)
+        got = cache.get(_derived_key("probe", job, base)[0], derived_schema("probe", job, base))
         return None if got is None else _labelled(got["probe"], probe_job(scale).label)
     return _derived("probe", probe_job(scale), _probe_frame, store or TableStore(), cache, base, needed=False)
 
@@ -309,7 +334,7 @@ def missing(scale: str = "paper", *, base: Config | None = None, store: TableSto
     jobs, units = plan(scale, store=store, cache=cache, base=base)
     gaps = [describe_piece(("test", u)) for u in units if not cache.is_valid(u.key(base), unit_schema(u, base))]
     gaps += [f"the {kind} of {job.label}" for job in jobs for kind in _derived_kinds(job)
-             if not cache.is_valid(_derived_key(kind, job, base)[0], derived_schema(kind, job))]
+             if not cache.is_valid(_derived_key(kind, job, base)[0], derived_schema(kind, job, base))]
     gaps += [f"paper-scale point {describe_piece(('test', u))}" for u in paper_points(scale)[1]
              if not cache.is_valid(u.key(base), unit_schema(u, base))]
     return gaps
@@ -328,7 +353,7 @@ def derived(scale: str = "paper", *, base: Config | None = None, store: TableSto
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     store = store or TableStore()
     jobs = plan(scale, store=store, cache=cache, base=base)[0]
-    scenes = test_maps()[FAMILY][:6]
+    scenes = test_maps()[FAMILY][:STILLNESS_MAPS]
     analyses = {"coverage": mechanism.coverage, "tries": mechanism.tries_histogram,
                 "stillness": lambda tables, label: mechanism.stillness(tables, scenes, label=label)}
     parts: dict[str, list] = {kind: [] for kind in analyses}
@@ -350,7 +375,8 @@ def analysis_keys(scale: str = "paper", *, base: Config | None = None, cache: Re
     stillness), for every job the study plans at `scale`, each with its `derived_schema`."""
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     jobs = plan(scale, cache=cache, base=base)[0]
-    return {_derived_key(kind, job, base)[0]: derived_schema(kind, job) for job in jobs for kind in _derived_kinds(job)}
+    return {_derived_key(kind, job, base)[0]: derived_schema(kind, job, base)
+            for job in jobs for kind in _derived_kinds(job)}
 
 
 def _missing(scale: str, cache: ResultCache) -> list[str]:

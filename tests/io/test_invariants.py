@@ -200,16 +200,42 @@ def test_a_tampered_probe_entry_is_named_and_its_rate_unknown(tmp_path, capsys):
     from boxpush.study import why
 
     cache = ResultCache(tmp_path)
-    keys = [k for k, schema in why.analysis_keys("paper").items() if schema is not None and "probe" in schema]
+    keys = [k for k, schema in why.analysis_keys("paper").items() if "probe" in schema]
     assert len(keys) == 1 and why.measured_noise(cache=ResultCache(DEFAULT_CACHE), cached_only=True) is not None
     shutil.copy(DEFAULT_CACHE / cache.path(keys[0]).name, tmp_path)
-    meta, arrays = read_npz(cache.path(keys[0]), RESULT_FORMAT, "cached result", finite=False)
-    meta.pop("arrays")
-    arrays["probe.non_greedy"] = arrays["probe.actions"] + 1
-    write_npz(cache.path(keys[0]), arrays, meta)
+    change(cache.path(keys[0]), "probe.non_greedy", lambda a, arrays: arrays["probe.actions"] + 1)
     assert why.measured_noise(cache=cache, cached_only=True) is None
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "invariant 'non_greedy <= actions'" in err[0], err
+    assert len(err) == 1 and "invariant 'non_greedy <= actions'" in err[0] and "seed = 0" in err[0], err
+
+
+def change(path, column: str, how) -> None:
+    """Rewrite one column of a cache entry as ``how(column's array, all arrays)``, checksums honest."""
+    meta, arrays = read_npz(path, RESULT_FORMAT, "cached result", finite=False)
+    meta.pop("arrays")
+    arrays[column] = how(arrays[column], arrays)
+    write_npz(path, arrays, meta)
+
+
+@pytest.mark.parametrize("kind, column, how, broken", [
+    ("coverage", "pairs never tried", lambda a, _: a + 1.0, "'pairs never tried in [0.0, 1.0]'"),
+    ("coverage", "seed", lambda a, _: np.zeros_like(a), "'one row per seed'"),
+    ("tries", "to", lambda a, _: a[::-1].copy(), "'to the end of its bin'"),
+    ("stillness", "at rest", lambda a, arrays: arrays["stillness.steps"] + 1, "'at rest <= steps'"),
+    ("stillness", "map", lambda a, _: a + 6, "'map among the first 6 maps of random11"),
+])
+def test_a_tampered_mechanism_analysis_is_named_by_its_invariant(tmp_path, capsys, kind, column, how, broken):
+    """A committed coverage, tries or stillness entry with values its analysis cannot make is not read."""
+    from boxpush.study import why
+
+    key, schema = next((k, s) for k, s in why.analysis_keys("paper").items() if kind in s)
+    cache = ResultCache(tmp_path)
+    shutil.copy(DEFAULT_CACHE / cache.path(key).name, tmp_path)
+    assert cache.is_valid(key, schema)
+    change(cache.path(key), f"{kind}.{column}", how)
+    assert not cache.is_valid(key, schema)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"frame {kind!r}: invariant {broken}" in err[0], err
 
 
 def test_a_lenient_trace_whose_temperatures_vanish_where_rows_were_updated_is_named(tmp_path, capsys):
@@ -221,10 +247,7 @@ def test_a_lenient_trace_whose_temperatures_vanish_where_rows_were_updated_is_na
     cache = ResultCache(tmp_path)
     shutil.copy(DEFAULT_CACHE / cache.path(key).name, tmp_path)
     assert cache.is_valid(key, lenient.trace_schema(setting))
-    meta, arrays = read_npz(cache.path(key), RESULT_FORMAT, "cached result", finite=False)
-    meta.pop("arrays")
-    arrays["trace.mean T"] = np.where(np.arange(len(arrays["trace.mean T"])) == 5, np.nan, arrays["trace.mean T"])
-    write_npz(cache.path(key), arrays, meta)
+    change(cache.path(key), "trace.mean T", lambda a, _: np.where(np.arange(len(a)) == 5, np.nan, a))
     assert not cache.is_valid(key, lenient.trace_schema(setting))
     err = capsys.readouterr().err.strip().splitlines()
     want = "finite exactly where rows were updated' broken by 1 of 30 rows, e.g. row 5: rounds = 600"
