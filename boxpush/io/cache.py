@@ -14,14 +14,14 @@ reported, and recomputed, never used.
 
 An entry whose key and checksums are right is still checked against what its job makes
 (issue 26): each of its columns 1-D and all of one length, and, where the reader gives the
-job's `Schema` (`sweep.train_schema`, `sweep.job_schema`, `multiverse.unit_schema`), the
-frames, the column names in order, their dtypes and the number of rows, and then its values
-by the invariants the schema's kind declares (`invariants`: steps within the step limit,
-success consistent with them and the final distance, seeds and maps those its key names, one
-row per seed x map x round, ...). An entry that fails
-is reported on stderr by name in one line (once per file and version of it) and treated as
-absent: the sweep or multiverse recomputes it, and a reader that cannot recompute (``verdict``
-without ``--compute``) refuses with one line.
+job's `Schema` (`sweep.train_schema`, `sweep.job_schema`, `multiverse.unit_schema`,
+`why.derived_schema`, `lenient.trace_schema`), the frames, the column names in order, their
+dtypes and the number of rows, and then its values by the invariants its `Frame` declares
+(`invariants`: steps within the step limit, success consistent with them and the final
+distance, seeds and maps those its key names, one row per seed x map x round, ...). An entry
+that fails is reported on stderr by name in one line (once per file and version of it) and
+treated as absent: the sweep or multiverse recomputes it, and a reader that cannot recompute
+(``verdict`` without ``--compute``, ``--cached-only``) refuses with one line.
 """
 
 from __future__ import annotations

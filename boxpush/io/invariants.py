@@ -87,6 +87,11 @@ def among(column: str, values: Iterable, what: str) -> Check:
     return Check(f"{column} among {what} ({_span(allowed)})", broken, reads=(column,))
 
 
+def key_seeds(seeds: Iterable[int]) -> Check:
+    """``seed`` among the seeds the entry's key names (its job's)."""
+    return among("seed", seeds, "the seeds its key names")
+
+
 def once(columns: Sequence[str]) -> Check:
     """No two rows with the same `columns` (with the schema's row count and `among` on each
     column: every combination exactly once, nothing missing or duplicated)."""

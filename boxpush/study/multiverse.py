@@ -235,7 +235,7 @@ def unit_schema(unit: TestUnit, base: Config | None = None) -> Schema:
     starts = _start_distances(unit.family)
     maps = range(len(starts)) if unit.maps is None else unit.maps
     keys = ("seed", "map", "round")
-    checks = [inv.among("seed", unit.job.seeds, "the seeds its key names"),
+    checks = [inv.key_seeds(unit.job.seeds),
               inv.among("map", maps, f"the maps of family {unit.family!r} it plays"),
               inv.in_range("round", 0, unit.rounds_per_map - 1), inv.once(keys),
               inv.looked_up("start_distance", "map", starts, "that of its map"),

@@ -82,7 +82,7 @@ def train_schema(job: Job, base: Config | None = None) -> Schema:
     (exactly the job's seeds, rounds 0 to rounds - 1), each round's values as its config
     makes them (`invariants.round_checks`)."""
     config = job.config(base)
-    checks = [inv.among("seed", job.seeds, "the seeds its key names"), inv.in_range("round", 0, job.rounds - 1),
+    checks = [inv.key_seeds(job.seeds), inv.in_range("round", 0, job.rounds - 1),
               inv.once(("seed", "round")), *inv.round_checks(config.max_steps, config.goal_tolerance, TRAIN_LOG)]
     return {"train": Frame(TRAIN_LOG, len(job.seeds) * job.rounds, inv.keyed(("seed", "round"), checks))}
 
@@ -96,7 +96,7 @@ def job_schema(job: Job, base: Config | None = None) -> Schema:
     phases = (False, True) if job.test_before else (True,)
     keys = ("after", "seed", "round")
     checks = [inv.among("after", phases, "the phases it tests"),
-              inv.among("seed", job.seeds, "the seeds its key names"),
+              inv.key_seeds(job.seeds),
               inv.looked_up("seed", "team", dict(enumerate(job.seeds)), "the seed of its team"),
               inv.in_range("round", 0, job.test_rounds - 1), inv.once(keys),
               *inv.round_checks(config.max_steps, config.goal_tolerance, TEST_LOG)]

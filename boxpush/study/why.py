@@ -167,7 +167,7 @@ def derived_schema(kind: str, job: Job, base: Config | None = None) -> Schema:
     """What the cache entry of analysis `kind` of `job`'s tables holds, its values' invariants
     included: ``probe``, ``coverage`` one row per seed of the job, ``tries`` one row per bin,
     ``stillness`` one row per seed and map (ε's columns for a learner that counts visits)."""
-    seeds = [inv.among("seed", job.seeds, "the seeds its key names"), inv.once(("seed",))]
+    seeds = [inv.key_seeds(job.seeds), inv.once(("seed",))]
     if kind == "probe":
         return {kind: Frame({"seed": "int64", "actions": "int64", "non_greedy": "int64"}, len(job.seeds),
                             inv.keyed(("seed",), [*seeds, inv.in_range("non_greedy", 0, np.inf),
