@@ -200,7 +200,8 @@ def merge_into(cache: ResultCache, job: Job, base: Config | None, tables: str | 
     pieces = split_job(job)
     results = []
     for p in pieces:
-        train_log, test = _parts(cache, p, entry_key(p.to_dict(), p.config(base).to_dict()), train_key(p, base))
+        key = entry_key(p.to_dict(), p.config(base).to_dict())
+        train_log, test = _parts(cache, p, key, train_key(p, base), base)
         results.append({"train": train_log, "test": test})
     store = TableStore(tables) if tables is not None else None
     kept = [store.get(train_key(p, base), p, base) for p in pieces] if store is not None else []
@@ -337,7 +338,7 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
         own_part = {k: v for k, v in result.items() if k != "train"}
         cache.put(keys[job], own_part, job.to_dict(), job.config(base).to_dict())
         whole = whole_of.get(job)
-        if whole is not None and all(job_done(cache, p, keys[p], tkeys[p])[1] for p in split_job(whole)):
+        if whole is not None and all(job_done(cache, p, keys[p], tkeys[p], base)[1] for p in split_job(whole)):
             merge_into(cache, whole, base, tables)
             if on_done:
                 on_done(whole, "ran")
