@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import pandas as pd
 
 from ..config import Config, Map
+from ..engine import RESULTS_VERSION
 from ..evaluation import evaluate
 from ..io import invariants as inv
 from ..io.archives import FileFormatError
@@ -55,7 +56,7 @@ from .declaration import Study, scale_of
 from .executors import make_executor
 from .maps import FAMILIES_DIR, FAMILY_NAMES, test_maps
 from .runner import describe_piece, run_pieces
-from .sweep import Job, record_training
+from .sweep import Job, merge_training, record_training, split_job
 
 PROTOCOL = 2
 """Version of what `run_unit` does with a unit; part of every test unit's cache key (2: the
@@ -314,12 +315,15 @@ def run_multiverse(scale: str = "paper", *, base: Config | None = None, seeds: S
 
 def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | None = None,
              store: TableStore | None = None, cache: ResultCache, workers: int | None = None,
-             scheduler: str | None = None, on_done=None, progress: schedule.Progress | None = None) -> pd.DataFrame:
+             scheduler: str | None = None, on_done=None, progress: schedule.Progress | None = None,
+             split: bool | None = None) -> pd.DataFrame:
     """Compute what is missing of training `jobs` and test `units` (as `run_multiverse`
     describes: a free worker takes the first piece that can run, job by job in order) and
     return the units' test logs, one row per round with the unit's decision, algo, family,
     protocol, learn and after. The confirmatory study (`boxpush.study.confirmatory`) runs its
-    own plan through it."""
+    own plan through it. `split`: train each job as one piece per seed, merged into the job's
+    tables and log once all are kept (`sweep.merge_training`); None (the default) splits when
+    there are more worker slots than trainings to run, under results version 2 only."""
     base = base or Config()
     store = store or TableStore()
     keys = {u: u.key(base) for u in units}
@@ -329,16 +333,25 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
     todo_units = [u for k, u in owner.items() if not cache.is_valid(k, unit_schema(u, base))]
     needed = {u.job for u in todo_units if u.after}  # tables only for tests still to run
     untrained = {j for j in jobs if j in needed and not store.has(tables_key(j, base))}
-    work = []
-    for j in jobs:  # in plan order: a job's training, then its test units
-        work += [("train", j)] if j in untrained else []
-        work += [("test", u) for u in todo_units if u.job == j]
     folders = (str(store.folder), str(cache.folder))
     pool = None if workers == 0 and not scheduler else make_executor(scheduler, workers)
     slots = pool.slots if pool is not None else 1
+    if split is None:
+        split = RESULTS_VERSION >= 2 and slots > len(untrained)
+    whole_of = {p: j for j in jobs if split and j in untrained and len(j.seeds) > 1 for p in split_job(j)}
+    work = []
+    for j in jobs:  # in plan order: a job's training (or its pieces), then its test units
+        if j in untrained and j in whole_of.values():
+            work += [("train", p) for p in split_job(j) if not store.has(tables_key(p, base))]
+            if not any(whole_of.get(item) == j for _, item in work):  # every piece kept already
+                merge_training(cache, j, base, store)
+        elif j in untrained:
+            work.append(("train", j))
+        work += [("test", u) for u in todo_units if u.job == j]
     if progress is not None:
         steps = schedule.StepsPerRound.from_cache(cache.folder)
-        pieces = [("train", j) for j in jobs] + [("test", u) for u in owner.values()]
+        pieces = [("train", j) for j in jobs if j not in whole_of.values()] + [("train", p) for p in whole_of]
+        pieces += [("test", u) for u in owner.values()]
         costs = {p: piece_cost(p, base, steps) for p in pieces}
         progress.plan(pieces, work, costs, slots, what="pieces", order="decision by decision")
 
@@ -349,6 +362,8 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
         kind, item = piece
         if kind == "test":
             cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
+        elif item in whole_of and all(store.has(tables_key(p, base)) for p in split_job(whole_of[item])):
+            merge_training(cache, whole_of[item], base, store)  # its last piece: the job's tables and log
 
     def report(piece: tuple, how: str, timing: dict | None) -> None:
         if progress is not None:
@@ -363,7 +378,7 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
     interrupted = True
     try:
         run_pieces(work, run, store_piece, pool=pool, report=report, window=slots, describe=describe_piece,
-                   gives=lambda p: p[1] if p[0] == "train" else None,
+                   gives=lambda p: whole_of.get(p[1], p[1]) if p[0] == "train" else None,
                    waits_for=lambda p: p[1].job if p[0] == "test" and p[1].after and p[1].job in untrained else None)
         interrupted = False
     finally:

@@ -213,6 +213,22 @@ def merge_into(cache: ResultCache, job: Job, base: Config | None, tables: str | 
         store.put(train_key(job, base), merged_tables)
 
 
+def merge_training(cache: ResultCache, job: Job, base: Config | None, store: TableStore) -> Tables:
+    """Keep the training of `job` merged from its `split_job` pieces' (each trained, its tables
+    in `store` and its log in `cache`): its tables in the store and its log in the cache,
+    under the job's own keys, as if it had trained whole (a study's training, `multiverse.run_plan`)."""
+    pieces = split_job(job)
+    kept = [store.get(train_key(p, base), p, base) for p in pieces]
+    logs = [(cache.get(train_key(p, base), train_schema(p, base)) or {}).get("train") for p in pieces]
+    missing = [p.seeds[0] for p, t, log in zip(pieces, kept, logs) if t is None or log is None]
+    if missing:
+        raise KeyError(f"{describe_job(job)}: the pieces of seeds {missing} are not all kept; train them again")
+    merged, tables = merge_pieces(job, [{"train": log} for log in logs], kept)
+    record_training(cache, job, base, merged["train"])
+    store.put(train_key(job, base), tables)
+    return tables
+
+
 def describe_job(job: Job) -> str:
     """One line's name of a job: its algorithm, seeds and overrides."""
     return f"{job.algo} seeds {list(job.seeds)} {dict(job.overrides)}"

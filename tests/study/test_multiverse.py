@@ -164,7 +164,7 @@ def test_trained_tables_leave_their_training_log_for_the_studies(tmp_path):
     cache = ResultCache(tmp_path / "c")
     M.trained_tables(job, TINY, M.TableStore(tmp_path / "t"), cache)
     study = dataclasses.replace(job, test_rounds=0)
-    assert job_done(cache, study, "no own entry", train_key(study, TINY)) == (True, False)
+    assert job_done(cache, study, "no own entry", train_key(study, TINY), TINY) == (True, False)
     assert len(cache.get(train_key(study, TINY))["train"]) == job.rounds
 
 
@@ -206,3 +206,49 @@ def test_a_before_unit_shared_by_two_decisions_runs_with_the_first(tmp_path):
                      decisions=["baseline", "3x training"], on_done=lambda kind, label: done.append(label))
     befores = [d for d in done if d.startswith("team") and d.endswith("before")]
     assert befores == ["team baseline fig6 greedy learn=False before"]
+
+
+SPLIT_PLAN = """
+import concurrent.futures as cf, json, tempfile
+from pathlib import Path
+import numpy as np
+from boxpush import Config
+from boxpush.io.cache import ResultCache
+from boxpush.io.tablestore import TableStore, tables_key
+from boxpush.study import multiverse as M
+
+base = Config(max_steps=300)
+jobs, units = M.plan("quick", config=base, families=("random11",), protocols=("restart",), learn=(True,),
+                     decisions=["baseline"])
+out = {}
+with tempfile.TemporaryDirectory() as tmp:
+    for split in (False, True):
+        folder = Path(tmp) / str(split)
+        store, cache = TableStore(folder / "tables"), ResultCache(folder / "cache")
+        log = M.run_plan(jobs, units, base=base, store=store, cache=cache, workers=2, split=split)
+        tables = [store.get(tables_key(j, base), j, base) for j in jobs]
+        out[split] = {"test": log.to_csv(index=False),
+                      "tables": [[t.arrays[n].tobytes().hex() for n in sorted(t.arrays)] for t in tables],
+                      "files": sorted(p.name for p in (folder / "tables").iterdir())}
+print(json.dumps({"same": out[True]["test"] == out[False]["test"] and out[True]["tables"] == out[False]["tables"],
+                  "jobs": len(jobs), "seeds": [len(j.seeds) for j in jobs],
+                  "kept": [len(out[False]["files"]), len(out[True]["files"])]}))
+"""
+
+
+@pytest.mark.slow
+def test_a_plan_split_by_seed_tests_the_same_tables_as_whole_trainings():
+    """Under results version 2, run_plan(split=True) trains each job as one piece per seed on two
+    workers and merges them: the same tables and the same test rows as whole trainings."""
+    import json
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", SPLIT_PLAN], capture_output=True, text=True, timeout=1800,
+                         cwd=Path(__file__).resolve().parents[2], env=dict(os.environ, BOXPUSH_RESULTS_VERSION="2"))
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout.strip().splitlines()[-1])
+    assert got["same"] and got["seeds"] == [3] * got["jobs"]
+    assert got["kept"][1] == got["kept"][0] * 4  # each job's merged tables beside its three pieces'
