@@ -24,7 +24,7 @@ PLUGIN_LOOP = {("boxpush.learners.registry", "boxpush.learners")}
 on its first look-up, and each learner module registers itself with the registry. These
 edges, and those of `boxpush.learners` to its own learner modules, are the only way back."""
 FLOORS = (
-    ("checks", "safeio", "scene", "config"),
+    ("checks", "safeio", "arguments", "scene", "config"),
     ("engine",),
     ("learners",),
     ("training", "evaluation", "env"),
@@ -38,9 +38,10 @@ FLOORS = (
 import never climbs to a higher floor (function-level and lazy imports included); parts of one
 floor may import each other (no cycle: `test_no_import_cycle_but_the_declared_plugin_loop`).
 
-0. ``checks``, ``safeio``, ``scene``, ``config``: what a valid number, file and JSON are, a map,
-   and `Config`, the paper's parameters; making a config loads nothing above (no learner, no
-   engine, no numba, no pymunk: the learners' parameters are checked when a learner is made).
+0. ``checks``, ``safeio``, ``arguments``, ``scene``, ``config``: what a valid number, file, JSON
+   and command-line argument are, a map, and `Config`, the paper's parameters; making a config
+   loads nothing above (no learner, no engine, no numba, no pymunk: the learners' parameters are
+   checked when a learner is made).
 1. ``engine``: the worlds, pymunk behind one door, the state code, the reward, the fused loop.
 2. ``learners``: the protocol, the registry and one module per learner, each on the engine.
 3. ``training``, ``evaluation``, ``env``: the rounds of Sec. V (training, testing) and the

@@ -33,6 +33,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..arguments import OneLineParser, count_upto, parse_workers
 from ..config import MAX_SEEDS, ConfigError
 from ..io.archives import FileFormatError, package_version
 from ..io.runfolder import FolderError
@@ -41,14 +42,11 @@ from ..safeio import clip
 from .support import (
     CliError,
     InterruptNow,
-    count_upto,
-    one_line,
     parse_rounds,
     parse_seed,
     parse_steps,
     parse_test_count,
     parse_test_rounds,
-    parse_workers,
 )
 from .times import duration, measured, predicted
 
@@ -63,13 +61,6 @@ checkpoint is written after every chunk. Ctrl-C or SIGTERM keeps the last checkp
 exits (status 130 or 143); 'train --out DIR --resume' goes on from it and ends with the
 same tables and log, bit for bit, as a run never stopped. On --resume, flags left out are
 taken from the checkpoint and flags given must agree with it."""
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse, but an error is one line on stderr (and status 2), not usage + message."""
-
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {one_line(message)} (see --help)\n")
 
 
 MAP_HELP = "a map shipped with boxpush, by name (fig5, fig6), or the path of a JSON map file"
@@ -115,7 +106,7 @@ def _command(module: str, name: str):
 
 def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     """The argument parser of every command."""
-    p = _Parser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
+    p = OneLineParser(prog=prog, description="Multi-robot box-pushing (Wang & de Silva, IROS 2006): "
                 "train single-agent Q or Team Q robots, evaluate them on a fixed map, render a round; 'demo' shows "
                 "the shipped trained teams on a held-out map in seconds.")
     p.add_argument("--version", action="version", version=f"boxpush {package_version()}")

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from ..arguments import ascii_int, count_upto, one_line
 from ..config import FIELD_NAMES, INT_RANGES, MAX_SEED, MAX_TEST_ROUNDS, Config, ConfigError, Map, load_map
 from ..io.archives import CHECKPOINT_NAME, package_version
 from ..io.stops import defer_stop
@@ -31,13 +32,6 @@ EVALUATION_FILE = "evaluation.csv"
 RESULT_FILES = (RUN_FILE, CHECKPOINT_NAME, TABLES_FILE, LOG_FILE, EVALUATION_FILE,
                 LOG_FILE + ".json", EVALUATION_FILE + ".json")  # the logs' metadata sidecars
 """Files whose presence marks a folder as holding a run's results."""
-MAX_WORKERS = 256
-"""Largest --workers (local processes)."""
-
-
-def one_line(e) -> str:
-    """An error message on one line (whitespace runs folded)."""
-    return " ".join(str(e).split())
 
 
 class CliError(Exception):
@@ -48,27 +42,6 @@ class CliError(Exception):
         self.status = status
 
 
-def _ascii_int(text: str, default: int) -> int:
-    """`text` as a plain decimal integer (ASCII digits only: int() would also take '1_000' or
-    Arabic-Indic digits), or `default`."""
-    text = text.strip()
-    if not (0 < len(text) <= 30 and text.isascii() and text.lstrip("+-").isdigit()):
-        return default
-    return int(text)
-
-
-def count_upto(top: int):
-    """argparse type: an integer in [1, top]."""
-
-    def parse(text: str) -> int:
-        v = _ascii_int(text, 0)
-        if not 1 <= v <= top:
-            raise argparse.ArgumentTypeError(f"must be an integer in [1, {top:,}], got {short(text)}")
-        return v
-
-    return parse
-
-
 _count = count_upto(10**9)
 """argparse type: an integer >= 1 (at most 10**9; the fields it sets have their own maxima)."""
 parse_rounds = count_upto(INT_RANGES["rounds"])
@@ -77,13 +50,11 @@ parse_steps = count_upto(INT_RANGES["max_steps"])
 """argparse type: steps per round, an integer in [1, `INT_RANGES` max_steps]."""
 parse_test_rounds = count_upto(MAX_TEST_ROUNDS)
 """argparse type: test rounds, an integer in [1, `MAX_TEST_ROUNDS`]."""
-parse_workers = count_upto(MAX_WORKERS)
-"""argparse type: worker processes, an integer in [1, `MAX_WORKERS`]."""
 
 
 def parse_seed(text: str) -> int:
     """argparse type: an integer in [0, 2**63)."""
-    v = _ascii_int(text, -1)
+    v = ascii_int(text, -1)
     if not 0 <= v < MAX_SEED:
         raise argparse.ArgumentTypeError(f"must be an integer in [0, 2**63), got {short(text)}")
     return v
