@@ -28,6 +28,7 @@ from ..io.files import (
 )
 from ..io.logs import save_log
 from ..io.runfolder import Staging, locked, locked_file, output_dir, output_file
+from ..learners.registry import check_config
 from ..safeio import clip, short
 from ..training import Tables
 from .support import (
@@ -152,35 +153,11 @@ def _grid(items: Sequence[str], base: Config, args=None) -> dict[str, list]:
 
 
 def _check_scheduler(address: str) -> None:
-    """Refuse a Dask scheduler address that is malformed, refuses connections, or does not
-    complete distributed's handshake within `executors.scheduler_timeout` (silence or garbage)."""
-    import socket
-    from urllib.parse import urlsplit
+    """Refuse a Dask scheduler that cannot be used (`executors.check_address`), in one line."""
+    from ..study.executors import ClusterError, check_address
 
     try:
-        parts = urlsplit(address)
-        host, port = parts.hostname, parts.port
-    except ValueError:
-        host = port = None
-    if parts.scheme != "tcp" if host else True:
-        raise CliError(f"--scheduler {short(address)}: expected tcp://HOST:PORT")
-    if port is None:
-        raise CliError(f"--scheduler {short(address)}: expected tcp://HOST:PORT (no port)")
-    try:
-        import distributed  # noqa: F401 - optional dependency: boxpush[cluster]
-    except ImportError:
-        raise CliError("--scheduler needs the optional dependency distributed (pip install boxpush[cluster])") \
-            from None
-    from ..study.executors import ClusterError, check_scheduler, scheduler_timeout
-
-    timeout = scheduler_timeout()
-    try:  # a refused connection at once (distributed's connect would retry it until the time limit)
-        socket.create_connection((host, port), timeout=timeout).close()
-    except OSError as e:
-        raise CliError(f"--scheduler {address}: no Dask scheduler answers there within {timeout:g} s "
-                       f"({e.strerror or type(e).__name__})") from None
-    try:
-        check_scheduler(address, timeout)
+        check_address(address)
     except ClusterError as e:
         raise CliError(f"--scheduler {e}") from None
 
@@ -249,6 +226,8 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
         _check_scheduler(args.scheduler)
     jobs = make_jobs(args.algo, args.seed, args.rounds, grid, seeds_per_job=args.seeds_per_job,
                      test_rounds=args.test_rounds, test_before=args.test_before)
+    for job in jobs:  # a parameter its learner does not read, refused before any job runs
+        check_config(job.config(base))
     with _locked_out(out, ("train.csv", "test.csv"), args.force):
         # On a terminal, a bar and the jobs' lines at the end; piped (a log, CI, nohup), a line
         # per job as it ends, with the ETA (`schedule.Progress`), so a long sweep is never silent.
@@ -312,9 +291,7 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
             run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse,
                     phases=args.phases)
     except SweepError as e:
-        piece, err = next(iter(e.failures.items()))
-        raise CliError(f"{len(e.failures)} job(s) failed twice, e.g. {e.describe(piece)}: "
-                       f"{type(err).__name__}: {clip(err)}") from None
+        raise CliError(e.summary()) from None
     except KeyboardInterrupt as e:
         return report_stop(prog, e, f"the finished jobs are kept in {default_cache(args.scale)} (the lines above "
                         "say which); the same command goes on from them")

@@ -9,7 +9,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..config import Config
+from ..config import LATER_FIELDS, Config
 from ..engine.kernels import SimulationError
 from ..io.archives import write_json
 from ..io.files import (
@@ -25,8 +25,8 @@ from ..io.files import (
 )
 from ..io.logs import save_log
 from ..io.runfolder import Staging, locked, output_dir
-from ..learners.registry import check_config, learner_names
-from ..safeio import InputError, check_memory, load_json_file
+from ..learners.registry import check_config, later_defaults, learner_names
+from ..safeio import InputError, check_memory, load_json_file, short
 from ..training import Trainer
 from .support import (
     LOG_FILE,
@@ -93,13 +93,24 @@ def _mismatches(args, t: dict) -> list[str]:
         want = want.replace(algorithm=t["algo"], rounds=args.rounds or t["config"].rounds,
                             max_steps=args.max_steps or t["config"].max_steps,
                             sync_rounds=args.checkpoint_every or t["config"].sync_rounds)
-        a, b = want.to_dict(), t["config"].to_dict()
-        fields = [k for k in a if a[k] != b[k]]
+        a, b = _settings_of(want), _settings_of(t["config"])
+        fields = [k for k in a.keys() | b.keys() if a.get(k) != b.get(k)]
+        fields.sort(key=list(a | b).index)
         if fields:
             given = " and ".join(filter(None, [f"--config {args.config}" if args.config else "",
                                                 "--set" if args.set else ""]))
-            diffs.append(f"{given} differs in {', '.join(fields)}")
+            diffs.append(f"{given} differs in " + ", ".join(f"{k} (the run has {short(b.get(k))})" for k in fields))
     return diffs
+
+
+def _settings_of(config: Config) -> dict:
+    """Every field and learner parameter of `config`, each at its value: `Config.to_dict`
+    leaves out a field added after results version 1 (`LATER_FIELDS`) at its default, and a
+    later learner parameter not given, so a run made before one existed compares as having it
+    at its default, which is what it ran with (``--resume --set reward_offset=0`` agrees with
+    it, ``reward_offset=0.5`` differs)."""
+    full = {**{f: getattr(config, f) for f in LATER_FIELDS}, **later_defaults(), **config.to_dict()}
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in full.items()}
 
 
 def _run_record(trainer: Trainer, status: str, history: list) -> dict:

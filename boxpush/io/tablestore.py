@@ -22,6 +22,7 @@ from pathlib import Path
 from ..training import Tables
 from .cache import entry_key, report_unused
 from .files import FileFormatError, load_tables, save_tables
+from .runfolder import FolderError, output_dir
 
 TABLES_ENV = "BOXPUSH_TABLES"
 
@@ -30,6 +31,16 @@ def tables_dir() -> Path:
     """Where trained tables are kept: ``$BOXPUSH_TABLES`` or ``~/.cache/boxpush/tables``."""
     env = os.environ.get(TABLES_ENV)
     return Path(env) if env else Path.home() / ".cache" / "boxpush" / "tables"
+
+
+def usable_tables_dir() -> Path:
+    """`tables_dir()`, refused (`FolderError`, one line naming ``$BOXPUSH_TABLES``) when it
+    exists but is not a folder, or cannot be made or written: checked once before a study's
+    first job, rather than found by every job that keeps its tables there."""
+    try:
+        return output_dir(str(tables_dir()), TABLES_ENV)
+    except FolderError as e:
+        raise FolderError(f"the table store (${TABLES_ENV}, default ~/.cache/boxpush/tables): {e}") from None
 
 
 class TableStore:

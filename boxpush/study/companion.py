@@ -25,6 +25,8 @@ from __future__ import annotations
 import sys
 
 from ..io.cache import ResultCache, default_cache
+from ..io.tablestore import usable_tables_dir
+from ..safeio import clip
 from . import confirmatory, contest, experiments, lenient, multiverse, why
 from .declaration import Study
 
@@ -79,6 +81,7 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     (`contest`, notebook 09).
     """
     cache = cache or default_cache(scale)
+    usable_tables_dir()  # where every study keeps its trainings: refused now, not by each job
     tail = 0.0
     for study in chosen(phases, multiverse=multiverse):
         progress = study.run(scale, workers=workers, scheduler=scheduler, cache=cache, stream=stream)
@@ -89,15 +92,22 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
 
 def main(argv=None) -> int:
     """``python -m boxpush.study.companion [--scale paper|quick] [--workers N] [--scheduler ADDR]``:
-    compute every experiment of the companion at a scale into the results cache."""
-    import argparse
+    compute every experiment of the companion at a scale into the results cache.
 
-    p = argparse.ArgumentParser(prog="python -m boxpush.study.companion", description=main.__doc__.splitlines()[0])
+    A mistake (a flag, an unusable scheduler or table store, jobs that failed twice) is one
+    line on stderr and exit status 2, as on the command line (`boxpush.cli.app`)."""
+    from ..arguments import OneLineParser, parse_workers
+    from ..io.runfolder import FolderError
+    from .executors import ClusterError, check_address
+    from .runner import SweepError
+
+    p = OneLineParser(prog="python -m boxpush.study.companion", description=main.__doc__.splitlines()[0])
     p.add_argument("--scale", choices=["paper", "quick"], default="paper",
                    help="paper: 10 seeds x 10,000 rounds (3-5 hours on 2 cores when nothing is cached); "
                    "quick: a smoke test of every experiment (default paper)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
-    p.add_argument("--scheduler", default=None, help="a Dask scheduler address, tcp://HOST:PORT")
+    p.add_argument("--workers", type=parse_workers, default=None, metavar="W",
+                   help="local processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="a Dask scheduler instead")
     p.add_argument("--no-multiverse", action="store_true",
                    help="skip the pre-registered multiverse of map families x test protocols x decisions that "
                    "notebooks 05-08 read (boxpush.study.multiverse; the longest part at paper scale)")
@@ -105,16 +115,32 @@ def main(argv=None) -> int:
                    help="compute nothing: exit 0 if every result is in the cache, else 2 naming what is missing "
                    "(make test's check of the committed notebooks)")
     a = p.parse_args(argv)
+
+    def error(text) -> int:
+        print(f"{p.prog}: error: {clip(text, 2000)}", file=sys.stderr)
+        return 2
+
     if a.cached_only:
         gaps = missing(a.scale, multiverse=not a.no_multiverse)
         if gaps:
-            print(f"{p.prog}: error: {len(gaps)} result(s) at {a.scale} scale are not in {default_cache(a.scale)}, "
-                  f"e.g. {gaps[0]}; compute them with `python -m boxpush.study.companion --scale {a.scale}`",
-                  file=sys.stderr)
-            return 2
+            return error(f"{len(gaps)} result(s) at {a.scale} scale are not in {default_cache(a.scale)}, e.g. "
+                         f"{gaps[0]}; compute them with `python -m boxpush.study.companion --scale {a.scale}`")
         print(f"every result at {a.scale} scale is in {default_cache(a.scale)}", file=sys.stderr)
         return 0
-    run_all(a.scale, workers=a.workers, scheduler=a.scheduler, multiverse=not a.no_multiverse)
+    if a.scheduler:
+        try:
+            check_address(a.scheduler)
+        except ClusterError as e:
+            return error(f"--scheduler {e}")
+    try:
+        run_all(a.scale, workers=a.workers, scheduler=a.scheduler, multiverse=not a.no_multiverse)
+    except SweepError as e:
+        return error(f"{e.summary()}; the finished jobs are in {default_cache(a.scale)}")
+    except (ClusterError, FolderError, ValueError) as e:
+        return error(e)
+    except KeyboardInterrupt:
+        print(f"{p.prog}: interrupted; the finished jobs are in {default_cache(a.scale)}", file=sys.stderr)
+        return 130
     return 0
 
 

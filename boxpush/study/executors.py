@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..io.stops import stops_held
+from ..safeio import short
 
 WAIT_SLICE = 1.0
 """Seconds of one wait on running jobs: between two, a stop signal is handled and a cluster
@@ -65,6 +66,37 @@ def check_scheduler(address: str, timeout: float | None = None) -> dict:
         raise ClusterError(f"{address}: answers, but is not a Dask scheduler (identity "
                            f"{str(info.get('type') if isinstance(info, dict) else type(info).__name__)[:80]})")
     return info
+
+
+def check_address(address: str) -> dict:
+    """The identity of the Dask scheduler at `address` (`check_scheduler`), refused first, at
+    once, when the address is not ``tcp://HOST:PORT``, distributed is not installed or nothing
+    accepts a connection there (distributed's connect would retry it until its time limit, 30 s
+    by default). Raises `ClusterError`, whose one line names the address; every entry point
+    that takes ``--scheduler`` checks it here before any work."""
+    import socket
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(address)
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host = port = None
+    if not host or parts.scheme != "tcp":
+        raise ClusterError(f"{short(address)}: expected tcp://HOST:PORT")
+    if port is None:
+        raise ClusterError(f"{short(address)}: expected tcp://HOST:PORT (no port)")
+    try:
+        import distributed  # noqa: F401 - optional dependency: boxpush[cluster]
+    except ImportError:
+        raise ClusterError("needs the optional dependency distributed (pip install boxpush[cluster])") from None
+    timeout = scheduler_timeout()
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as e:
+        raise ClusterError(f"{address}: no Dask scheduler answers there within {timeout:g} s "
+                           f"({e.strerror or type(e).__name__})") from None
+    return check_scheduler(address, timeout)
 
 
 def _worker_signals() -> None:

@@ -23,6 +23,7 @@ import concurrent.futures as cf
 import time
 from collections.abc import Callable, Hashable, Sequence
 
+from ..safeio import clip
 from . import schedule
 from .executors import Pool
 
@@ -39,6 +40,12 @@ class SweepError(RuntimeError):
         """One line's name of a piece (`sweep.describe_job`, `multiverse.describe_piece`)."""
         lines = [f"{describe(p)}: {type(e).__name__}: {e}" for p, e in failures.items()]
         super().__init__(f"{len(failures)} job(s) failed twice:\n  " + "\n  ".join(lines))
+
+    def summary(self) -> str:
+        """The failures in one line: how many, and the first with its error."""
+        piece, err = next(iter(self.failures.items()))
+        return (f"{len(self.failures)} job(s) failed twice, e.g. {self.describe(piece)}: "
+                f"{type(err).__name__}: {clip(err)}")
 
 
 def timed(fn: Callable, *args):

@@ -17,16 +17,13 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, Tables
 from boxpush.cli.support import PROGRESS_LINE
+from tests.scripts import HANG, assert_one_line_error
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
 TINY = ["--algo", "single", "--rounds", "2", "--max-steps", "20"]
 KILL_RUN = ["train", "--algo", "single", "--rounds", "60", "--max-steps", "150", "--checkpoint-every", "5",
             "--seed", "3", "--seed", "8"]
-
-HANG = 1800.0
-"""Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
-machine three times slower under load stays far below it)."""
 
 
 def boxpush(*args, cwd) -> subprocess.CompletedProcess:
@@ -40,15 +37,6 @@ def start(*args, cwd) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "boxpush", *args], cwd=cwd, env=ENV, stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-
-
-def assert_one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> str:
-    """Exit `status`, exactly one line on stderr besides the progress lines of work done before it
-    (`PROGRESS_LINE`), no traceback; returns that line."""
-    assert r.returncode == status, (r.returncode, r.stderr)
-    lines = [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    return lines[0]
 
 
 def wait_for_checkpoint(folder: Path, proc: subprocess.Popen, rounds: int, timeout: float = HANG) -> int:
@@ -185,6 +173,8 @@ def test_train_set_changes_config_fields_and_refuses_clashes(tmp_path):
     for bad, says in ((["--set", "rounds=3"], "clashes with --rounds"), (["--set", "nope=1"], "no field 'nope'"),
                       (["--set", "tau_min=0.1", "--set", "tau_min=0.2"], "given twice"),
                       (["--set", "lenient_theta=2"], "a parameter of learner 'lenient', not of 'single'"),
+                      (["--algo", "team_counted", "--set", "team_noisy_noise=0.47"],
+                       "a parameter of learner 'team_noisy', not of 'team_counted'"),
                       (["--set", "lenient_theta=-1"], "lenient_theta = -1 is invalid")):
         line = assert_one_line_error(boxpush("train", *TINY, *bad, "--out", "other", cwd=tmp_path))
         assert says in line and not (tmp_path / "other").exists()
@@ -310,6 +300,22 @@ def test_resume_refuses_other_arguments(tmp_path):
     assert str(Path("cut") / bf.CHECKPOINT_NAME) in line
 
 
+def test_resume_with_a_field_added_after_the_run_compares_it_at_its_default(tmp_path):
+    """--resume --set of a field the run's record leaves out (added after results version 1, at its
+    default there) is refused in one line naming it and the run's value when it differs, and resumes at
+    that default."""
+    tr = __import__("boxpush").Trainer("single", [3], 4, Config(max_steps=20, sync_rounds=2))
+    (tmp_path / "cut").mkdir()
+    bf.save_checkpoint(tmp_path / "cut", tr)
+    assert "reward_offset" not in bf.load_checkpoint(tmp_path / "cut")["trainer"]["config"].to_dict()
+    args = ["train", "--algo", "single", "--rounds", "4", "--max-steps", "20", "--checkpoint-every", "2",
+            "--seed", "3", "--out", "cut", "--resume"]
+    line = assert_one_line_error(boxpush(*args, "--set", "reward_offset=0.5", cwd=tmp_path))
+    assert "cannot resume: --set differs in reward_offset (the run has 0.0)" in line
+    resumed = boxpush(*args, "--set", "reward_offset=0", cwd=tmp_path)
+    assert resumed.returncode == 0 and (tmp_path / "cut" / "tables.npz").exists(), resumed.stderr
+
+
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_stop_signal_keeps_a_checkpoint_and_exits_cleanly(tmp_path, sig, status):
     """SIGINT (Ctrl-C) or SIGTERM exits 130 / 143 with one line and leaves a loadable checkpoint."""
@@ -347,11 +353,14 @@ def test_sweep_runs_a_grid_prints_a_summary_and_reuses_the_cache(tmp_path):
     assert (tmp_path / "o" / "train.csv").exists()
 
 
-@pytest.mark.parametrize("bad", [["--set", "nope=1"], ["--set", "tau_min=-1"], ["--set", "tau_min"]])
+@pytest.mark.parametrize("bad", [["--set", "nope=1"], ["--set", "tau_min=-1"], ["--set", "tau_min"],
+                                 ["--algo", "team_counted", "--set", "team_noisy_noise=0.47"]])
 def test_sweep_refuses_a_bad_grid_in_one_line(tmp_path, bad):
-    """An unknown field, an invalid value or a malformed --set exits 2 with one stderr line."""
-    r = boxpush("sweep", "--seed", "0", "--rounds", "1", *bad, cwd=tmp_path)
+    """An unknown field, an invalid value, a malformed --set or a parameter its learner does not read (before
+    any job runs) exits 2 with one stderr line."""
+    r = boxpush("sweep", "--seed", "0", "--rounds", "1", "--cache", "c", *bad, cwd=tmp_path)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert not (tmp_path / "c").exists()
 
 
 def test_every_option_of_every_command_has_help():

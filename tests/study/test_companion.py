@@ -136,3 +136,71 @@ def test_the_study_command_takes_the_registrys_names_and_refuses_others(monkeypa
     assert main(["study", "--phases", "tuning", "everything"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'everything' is not a study; the studies are 'sweeps'" in err[0]
+
+
+COMPANION = ("-m", "boxpush.study.companion")
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--scale", "junk"], "argument --scale: invalid choice: 'junk'"),
+    (["--workers", "-1"], "argument --workers: must be an integer in [1, 256], got '-1'"),
+    (["--scheduler", "nonsense"], "--scheduler 'nonsense': expected tcp://HOST:PORT"),
+])
+def test_companion_refuses_a_bad_flag_in_one_line(tmp_path, args, says):
+    """`python -m boxpush.study.companion` with a bad --scale, --workers or --scheduler: one line, exit 2."""
+    from tests.scripts import assert_one_line_error, run_python
+
+    line = assert_one_line_error(run_python(*COMPANION, *args, cwd=tmp_path))
+    assert line.startswith("python -m boxpush.study.companion: error: ") and says in line
+
+
+def test_companion_refuses_an_unreachable_scheduler_before_any_work(tmp_path):
+    """A --scheduler where nothing listens, or where a listener never answers the handshake: one line
+    naming the address, exit 2, and nothing computed (the results cache is not made)."""
+    import socket
+
+    from tests.scripts import assert_one_line_error, run_python
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing accepts there
+        s.bind(("127.0.0.1", 0))
+        free = s.getsockname()[1]
+    line = assert_one_line_error(run_python(*COMPANION, "--scale", "quick", "--scheduler", f"tcp://127.0.0.1:{free}",
+                                            cwd=tmp_path, env={"BOXPUSH_TABLES": str(tmp_path / "t")}))
+    assert f"--scheduler tcp://127.0.0.1:{free}: no Dask scheduler answers there" in line
+    with socket.socket() as silent:  # accepts the connection, never answers: distributed's time limit, set short
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
+        r = run_python(*COMPANION, "--scale", "quick", "--scheduler", address, cwd=tmp_path,
+                       env={"DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s", "BOXPUSH_TABLES": str(tmp_path / "t")})
+    assert f"--scheduler {address}: accepted the connection but no Dask scheduler answered" in assert_one_line_error(r)
+    assert not (tmp_path / "t").exists()
+
+
+def test_companion_and_study_refuse_a_table_store_that_is_a_file_before_any_job(tmp_path):
+    """$BOXPUSH_TABLES naming a file: the companion module and `boxpush study` each exit 2 with one line
+    naming the store, before any job runs (every job used to fail twice on it, then a traceback)."""
+    from tests.scripts import assert_one_line_error, run_python
+
+    (tmp_path / "file").write_text("not a folder\n")
+    for entry in (COMPANION, ("-m", "boxpush", "study")):
+        r = run_python(*entry, "--scale", "quick", "--workers", "1", cwd=tmp_path,
+                       env={"BOXPUSH_TABLES": str(tmp_path / "file")})
+        line = assert_one_line_error(r)
+        assert "the table store ($BOXPUSH_TABLES" in line and f"{tmp_path / 'file'}: exists and is not a folder" in line
+
+
+def test_companion_reports_jobs_that_failed_twice_in_one_line(monkeypatch, capsys):
+    """A study whose pieces failed twice (`SweepError`) ends the companion module with one line and exit 2."""
+    import dataclasses
+
+    from boxpush.study.runner import SweepError
+
+    def fail(scale, **kw):
+        raise SweepError({"piece": ValueError("bad\nthings")}, describe=lambda p: f"the {p}")
+
+    for name, study in companion.STUDIES.items():
+        monkeypatch.setitem(companion.STUDIES, name, dataclasses.replace(study, compute=fail))
+    assert companion.main(["--scale", "quick"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "1 job(s) failed twice, e.g. the piece: ValueError: bad things" in err[0]
