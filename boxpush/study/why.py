@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
-from ..io.cache import ResultCache, default_cache, entry_key
+from ..io.cache import ResultCache, default_cache, entry_key, report_unused
 from ..io.tablestore import TableStore
 from .declaration import Study, scale_of
 from .mechanism import power_label
@@ -123,9 +123,9 @@ def _derived(kind: str, job: Job, compute, store: TableStore, cache: ResultCache
     from .multiverse import tables_key, trained_tables
 
     key, what = _derived_key(kind, job, base)
-    got = cache.get(key)
+    got = _cached(kind, job, cache, base)
     if got is not None:
-        return _labelled(got[kind], job.label)
+        return got
     tables = store.get(tables_key(job, base), job, base)
     if tables is None:
         if not needed:
@@ -134,6 +134,40 @@ def _derived(kind: str, job: Job, compute, store: TableStore, cache: ResultCache
     frame = compute(tables).drop(columns=["training"], errors="ignore")  # (the cache holds numbers only)
     cache.put(key, {kind: frame}, what, job.config(base).to_dict())
     return _labelled(frame, job.label)
+
+
+PROBE = {"seed": "int64", "actions": "int64", "non_greedy": "int64"}
+"""The probe's columns (`_probe_frame`): per seed, the actions its robots took and how many were not greedy."""
+
+
+def probe_problem(frame: pd.DataFrame, job: Job) -> str | None:
+    """What is wrong with a probe entry's values (`PROBE`), or None: one row per seed of `job`,
+    in its order, at least one action each and 0 <= non-greedy <= actions (so the share that
+    `measured_noise` gives the noisy Team Q job is a probability)."""
+    seeds, actions, non_greedy = (frame[c].to_numpy() for c in PROBE)
+    if list(seeds) != list(job.seeds):
+        return f"its seeds {list(seeds)[:6]} are not its training's {list(job.seeds)[:6]}"
+    if not (actions > 0).all():
+        return "a seed took no action (actions <= 0)"
+    if not ((non_greedy >= 0) & (non_greedy <= actions)).all():
+        return "a seed's non-greedy count is outside [0, its actions]"
+    return None
+
+
+def _cached(kind: str, job: Job, cache: ResultCache, base: Config | None) -> pd.DataFrame | None:
+    """The analysis `kind` of `job` from the results cache, or None: absent, or (the probe,
+    whose share sets another training's noise) not of `PROBE`'s schema and values, then named
+    in one line on stderr (`io.cache.report_unused`) and computed again where the tables are."""
+    key = _derived_key(kind, job, base)[0]
+    schema = {kind: (PROBE, len(job.seeds))} if kind == "probe" else None
+    got = cache.get(key, schema)
+    if got is None:
+        return None
+    problem = probe_problem(got[kind], job) if kind == "probe" else None
+    if problem:
+        report_unused(cache.path(key), problem)
+        return None
+    return _labelled(got[kind], job.label)
 
 
 def _labelled(frame: pd.DataFrame, label: str) -> pd.DataFrame:
@@ -165,9 +199,13 @@ def probe_counts(store: TableStore | None = None, cache: ResultCache | None = No
     cache nor (unless `cached_only`) the table store holds it."""
     cache = cache or ResultCache(default_cache(scale))
     if cached_only:
-        got = cache.get(_derived_key("probe", probe_job(scale), base)[0])
-        return None if got is None else _labelled(got["probe"], probe_job(scale).label)
+        return _cached("probe", probe_job(scale), cache, base)
     return _derived("probe", probe_job(scale), _probe_frame, store or TableStore(), cache, base, needed=False)
+
+
+def probe_key(scale: str = "paper", base: Config | None = None) -> str:
+    """The results-cache key of single-agent Q's probe counts (`probe_counts`) at `scale`."""
+    return _derived_key("probe", probe_job(scale), base)[0]
 
 
 def measured_noise(store: TableStore | None = None, cache: ResultCache | None = None, scale: str = "paper",
@@ -279,7 +317,7 @@ def missing(scale: str = "paper", *, base: Config | None = None, store: TableSto
     jobs, units = plan(scale, store=store, cache=cache, base=base)
     gaps = [describe_piece(("test", u)) for u in units if not cache.is_valid(u.key(base), unit_schema(u))]
     gaps += [f"the {kind} of {job.label}" for job in jobs for kind in _derived_kinds(job)
-             if not cache.is_valid(_derived_key(kind, job, base)[0])]
+             if _cached(kind, job, cache, base) is None]
     gaps += [f"paper-scale point {describe_piece(('test', u))}" for u in paper_points(scale)[1]
              if not cache.is_valid(u.key(base), unit_schema(u))]
     return gaps

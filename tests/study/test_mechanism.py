@@ -144,3 +144,27 @@ def test_the_traced_epsilon_is_the_c_library_pow_of_the_visit_about_to_be_counte
     assert learner.act(np.array([1, 0]), np.array([True, True])) == "acted"
     want0 = 1.0 / math.pow(42.0, 1 / 3) + 1.0 / math.pow(8.0, 1 / 3)
     assert sums.tolist() == [want0, 1.0 / math.pow(123457.0, 1 / 3)] and low.tolist() == [0, 0]
+
+
+def test_a_probe_entry_is_read_with_its_schema_and_values_or_not_at_all(tmp_path, capsys):
+    """A cached probe entry without its columns, of other seeds, or with more non-greedy actions than actions
+    (a share of 2) is named in one stderr line and not used: no rate, no noisy Team Q job planned (it used to
+    give KeyError 'actions', or a ConfigError when the noise was set); a sound one gives its share."""
+    from boxpush.io.cache import ResultCache
+
+    job = why.probe_job("quick")
+    seeds = np.asarray(job.seeds, np.int64)
+    good = pd.DataFrame({"seed": seeds, "actions": np.full(len(seeds), 40), "non_greedy": np.full(len(seeds), 10)})
+    bad = {"no actions column": good.drop(columns="actions"), "other seeds": good.assign(seed=seeds + 100),
+           "share of 2": good.assign(non_greedy=good["actions"] * 2), "no action": good.assign(actions=0)}
+    for i, (case, frame) in enumerate([*bad.items(), ("sound", good)]):
+        cache = ResultCache(tmp_path / str(i))
+        path = cache.put(why.probe_key("quick"), {"probe": frame}, {"kind": "why-probe"}, job.config().to_dict())
+        noise = why.measured_noise(None, cache, "quick", cached_only=True)
+        planned = [j.algo for j in why.plan("quick", cache=cache)[0]]
+        err = capsys.readouterr().err.strip().splitlines()
+        if case == "sound":
+            assert noise == 0.25 and "team_noisy" in planned and err == [], err
+        else:
+            assert noise is None and "team_noisy" not in planned, case
+            assert len(err) == 1 and f"{path} is not used" in err[0], (case, err)
