@@ -47,7 +47,6 @@ exist or be empty; nothing outside it and the ledger is written.
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import io
 import json
@@ -160,8 +159,22 @@ def _line(phase: str, scale: str, wall: float, load: float, cpu: float, **measur
             "ended": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
 
+def read_ledger(ledger: Path) -> list[dict]:
+    """The ledger's lines ([] before the first); a ledger that is not a JSON list of lines,
+    each with its phase and scale (a cut or hand-damaged file), is `InputError` naming it."""
+    from boxpush.safeio import InputError, load_json_file
+
+    if not os.path.lexists(ledger):
+        return []
+    lines = load_json_file(ledger, "rebuild ledger")
+    if not (isinstance(lines, list) and all(isinstance(x, dict) and isinstance(x.get("phase"), str)
+                                            and isinstance(x.get("scale"), str) for x in lines)):
+        raise InputError(f"{ledger}: not a rebuild ledger (a JSON list of lines, each with its phase and scale)")
+    return lines
+
+
 def _append(ledger: Path, line: dict) -> None:
-    lines = json.loads(ledger.read_text()) if ledger.exists() else []
+    lines = read_ledger(ledger)
     lines.append(line)
     tmp = ledger.with_suffix(".tmp")
     tmp.write_text(json.dumps(lines, indent=1) + "\n")
@@ -254,7 +267,7 @@ def notebooks(ledger: Path) -> int:
 def report(ledger: Path) -> int:
     from boxpush.study import companion
 
-    lines = json.loads(ledger.read_text()) if ledger.exists() else []
+    lines = read_ledger(ledger)
     latest = {line["phase"]: line for line in lines if line["scale"] == "paper"}
     from boxpush.study import scaleout
 
@@ -283,10 +296,16 @@ def report(ledger: Path) -> int:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """The command line (module docstring); a mistake in it is one line and exit status 2."""
+    from boxpush.arguments import OneLineParser, parse_workers
+    from boxpush.io.runfolder import FolderError, output_dir
+    from boxpush.safeio import InputError
+
+    p = OneLineParser(prog="rebuild", description=__doc__.splitlines()[0])
     p.add_argument("--phases", nargs="+", default=None, help="phase names of companion.STUDIES (default: all)")
     p.add_argument("--scratch", type=Path, help="a new or empty folder for the cache, the store and the log")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores, as make reproduce)")
+    p.add_argument("--workers", type=parse_workers, default=None,
+                   help="local processes (default: all cores, as make reproduce)")
     p.add_argument("--fresh-jit", action="store_true", help="compile every kernel again (numba cache in --scratch)")
     p.add_argument("--tables-from", type=Path, default=None,
                    help="an earlier segment's store (its scratch/tables): trainings to restore are copied from it")
@@ -295,6 +314,15 @@ def main(argv=None) -> int:
     p.add_argument("--notebooks", action="store_true", help="time make reproduce with every result cached")
     p.add_argument("--report", action="store_true", help="print the ledger and exit")
     a = p.parse_args(argv)
+
+    def error(text: str) -> int:
+        print(f"rebuild: error: {text}", file=sys.stderr)
+        return 2
+
+    try:  # the ledger is read before hours of work, not when the first phase appends its line
+        read_ledger(a.ledger)
+    except InputError as e:
+        return error(str(e))
     if a.report:
         return report(a.ledger)
     if a.notebooks:
@@ -304,17 +332,19 @@ def main(argv=None) -> int:
     selected = a.phases or list(STUDIES)
     unknown = [n for n in selected if n not in STUDIES]
     if unknown:
-        print(f"rebuild: unknown phase(s) {unknown}; the phases are {list(STUDIES)}", file=sys.stderr)
-        return 2
-    if a.scratch is None or (a.scratch.exists() and any(a.scratch.iterdir())):
-        print("rebuild: --scratch must name a new or empty folder", file=sys.stderr)
-        return 2
-    if a.workers is not None and a.workers < 1:
-        print("rebuild: --workers must be at least 1", file=sys.stderr)
-        return 2
+        return error(f"unknown phase(s) {unknown}; the phases are {list(STUDIES)}")
+    if a.scratch is None:
+        return error("--scratch: name a new or empty folder")
+    try:
+        output_dir(str(a.scratch), "--scratch")  # a folder, or one that can be made
+    except FolderError as e:
+        return error(f"--scratch {e}")
+    if a.scratch.exists() and any(a.scratch.iterdir()):
+        return error(f"--scratch {a.scratch}: is not empty; name a new or empty folder")
     if a.tables_from is not None and not a.tables_from.is_dir():
-        print(f"rebuild: --tables-from {a.tables_from} is not a folder", file=sys.stderr)
-        return 2
+        return error(f"--tables-from {a.tables_from} is not a folder")
+    if not a.reference.is_dir():
+        return error(f"--reference {a.reference} is not a folder")
     return run(selected, a.scratch, a.ledger, a.reference, a.workers, a.fresh_jit, tables_from=a.tables_from)
 
 

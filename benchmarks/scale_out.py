@@ -22,7 +22,9 @@ pieces' own times (the factor).
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import sys
 import tempfile
 import time
 
@@ -67,16 +69,42 @@ def check(learners: tuple[str, ...], workers: int) -> None:
           f"estimated (factor {ran / sum(phase.costs):.2f})")
 
 
-def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--workers", type=int, nargs="+", default=[1, 2, 4, 16, 64])
-    p.add_argument("--factor", type=float, default=1.0, help="measured / estimated seconds of a piece")
-    p.add_argument("--check", nargs="+", default=None, help="learners whose tuning trials to run and time")
-    p.add_argument("--check-workers", type=int, default=2)
+MAX_MODELLED_WORKERS = 4096
+"""Largest worker count the model is asked about (a prediction, so beyond `MAX_WORKERS`)."""
+
+
+def factor(text: str) -> float:
+    """argparse type of --factor: a finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return v
+
+
+def main(argv=None) -> int:
+    """The command line (module docstring); a mistake in it is one line and exit status 2."""
+    from boxpush.arguments import OneLineParser, count_upto, parse_workers
+    from boxpush.study.contest import SPACES
+
+    p = OneLineParser(prog="scale_out", description=__doc__.splitlines()[0])
+    p.add_argument("--workers", type=count_upto(MAX_MODELLED_WORKERS), nargs="+", default=[1, 2, 4, 16, 64],
+                   help="the worker counts to predict for")
+    p.add_argument("--factor", type=factor, default=1.0, help="measured / estimated seconds of a piece")
+    p.add_argument("--check", nargs="+", default=None,
+                   help=f"learners whose tuning trials to run and time ({', '.join(SPACES)}), or confirmatory")
+    p.add_argument("--check-workers", type=parse_workers, default=2, help="Dask workers of --check (default 2)")
     a = p.parse_args(argv)
     if a.check:
+        unknown = [name for name in a.check if name not in SPACES]
+        if unknown and a.check != ["confirmatory"]:
+            print(f"scale_out: error: --check {' '.join(unknown)}: not a learner of the contest ({', '.join(SPACES)}); "
+                  "or give confirmatory alone", file=sys.stderr)
+            return 2
         check(tuple(a.check), a.check_workers)
-        return
+        return 0
     import pandas as pd
 
     from boxpush.study import scaleout
@@ -85,7 +113,8 @@ def main(argv=None) -> None:
     with pd.option_context("display.width", 200, "display.max_rows", 200):
         print(table.to_string(index=False, float_format=lambda x: f"{x:.1f}"))
         print(scaleout.speedup(table).to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
