@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import reprlib
 import warnings
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -234,9 +235,20 @@ class BoxPushingEnv(ParallelEnv):
         return self.action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None):
-        """Start an episode; returns (observations, infos). See the class docstring."""
+        """Start an episode; returns (observations, infos). See the class docstring.
+
+        `seed` is None or an integer >= 0 and `options` None or a dict (its ``"map"``, a `Map`,
+        read; other keys are ignored, as PettingZoo's API test expects); anything else is
+        refused (TypeError, ValueError) naming the argument."""
         if seed is not None:
-            self._np_random, self.np_random_seed = np.random.default_rng(seed), seed
+            k = as_int(seed)
+            if k is None or k < 0:
+                raise (TypeError if k is None else ValueError)(
+                    f"reset(seed={reprlib.repr(seed)}): seed must be None or an integer >= 0")
+            self._np_random, self.np_random_seed = np.random.default_rng(k), seed
+        if options is not None and not isinstance(options, Mapping):
+            raise TypeError(f"reset(options={reprlib.repr(options)}): options must be None or a dict, "
+                            "e.g. {'map': boxpush.fig6_map()}")
         scene = (options or {}).get("map")
         if scene is not None:
             if not isinstance(scene, Map):
@@ -268,6 +280,9 @@ class BoxPushingEnv(ParallelEnv):
         """Every robot pushes for Δt; returns (observations, rewards, terminations,
         truncations, infos), each keyed by the agents that acted. With no live agent, ``step({})`` returns
         five empty dicts (PettingZoo's convention, which wrappers that keep stepping rely on)."""
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"step({reprlib.repr(actions)}): actions must be a dict of one action per live agent, "
+                            f"e.g. {{{', '.join(f'{a!r}: 0' for a in self.possible_agents)}}}")
         if not self.agents and not actions:
             return {}, {}, {}, {}, {}
         if not self.agents:

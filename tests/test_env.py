@@ -155,6 +155,22 @@ def test_options_map_fixes_the_scene_for_one_episode():
         env.reset(options={"map": "fig6"})
 
 
+@pytest.mark.parametrize("call, error, says", [
+    (lambda env: env.step(None), TypeError, r"step\(None\): actions must be a dict of one action per live agent"),
+    (lambda env: env.step([0, 0, 0]), TypeError, r"step\(\[0, 0, 0\]\): actions must be a dict"),
+    (lambda env: env.reset(options=["map"]), TypeError, r"reset\(options=\['map'\]\): options must be None or a dict"),
+    (lambda env: env.reset(seed=-1), ValueError, r"reset\(seed=-1\): seed must be None or an integer >= 0"),
+    (lambda env: env.reset(seed="0"), TypeError, r"reset\(seed='0'\): seed must be None or an integer >= 0"),
+])
+def test_a_wrong_argument_of_step_or_reset_is_refused_naming_it(call, error, says):
+    """step() of anything but a dict, reset() with options that are not a dict or a seed that is not an
+    integer >= 0: a TypeError or ValueError naming the argument and what it takes."""
+    env = BoxPushingEnv()
+    env.reset(seed=0)
+    with pytest.raises(error, match=says):
+        call(env)
+
+
 def test_bad_actions_are_refused_with_the_agent_named():
     """A missing agent or an action outside 0..5 raises ValueError naming the agent."""
     env = BoxPushingEnv()
