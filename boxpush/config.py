@@ -7,7 +7,7 @@ Invalid values are refused when the config is made, with a message that names th
 the value and the allowed range. A learner's own parameters (`Config.params`) are its own:
 `Config` keeps them and the learner registry checks them when the learner is made, so making
 a config loads no learner, no engine, no numba and no pymunk (this module is on the lowest
-floor of the package, with `checks`, `safeio` and `scene`: CONTRIBUTING.md, "The floors").
+floor of the package, with `checks`, `safeio`, `arguments` and `scene`: CONTRIBUTING.md, "The floors").
 
 Size (~450 lines): most of it is the one `Config` dataclass, whose every field carries its
 docstring (what it means, where its value comes from) and whose checks sit beside the
@@ -22,7 +22,6 @@ checked against a `Config`.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 import re
@@ -117,9 +116,7 @@ def load_map(path: str | Path, config: Config | None = None) -> Map:
         if not resource.is_file():
             raise ConfigError(f"{path!r}: no such map; the shipped maps are {', '.join(map_names())}, "
                               "or give the path of a JSON map file")
-        m = Map.from_dict(json.loads(resource.read_text(encoding="utf-8")))  # shipped, so trusted
-        m.check(config or Config())
-        return m
+        path = str(resource)  # shipped, and read as any other map file: a damaged one is named
     path = Path(path)
     if not os.path.lexists(path):
         raise ConfigError(f"{path}: no such map file")

@@ -156,7 +156,8 @@ def loads(text: str | bytes, what: str = "JSON"):
     except InputError as e:
         raise InputError(f"{what}: {e}") from None
     except json.JSONDecodeError as e:
-        raise InputError(f"{what}: not valid JSON ({e.msg} at line {e.lineno} column {e.colno})") from None
+        where = f"at line {e.lineno} column {e.colno}"  # (some of json's messages end in "at" already)
+        raise InputError(f"{what}: not valid JSON ({e.msg.removesuffix(' at')} {where})") from None
     except (ValueError, RecursionError, OverflowError, MemoryError) as e:
         raise InputError(f"{what}: not valid JSON ({type(e).__name__})") from None
 

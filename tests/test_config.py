@@ -85,6 +85,22 @@ def test_load_map_refuses_missing_and_corrupt_files(tmp_path):
         load_map(p)
 
 
+def test_a_damaged_shipped_map_is_refused_naming_its_file(tmp_path, monkeypatch):
+    """A shipped map (package data) cut in a string, or no map at all, raises ConfigError naming its file
+    and where it breaks (json's "Unterminated string starting at: line 6 column 3" named nothing)."""
+    import boxpush.config as bc
+
+    text = (bc.maps_dir() / "fig6.json").read_text()
+    cut = text[: text.index('"goal_xy"') + 4]  # inside a string
+    (tmp_path / "fig6.json").write_text(cut)
+    (tmp_path / "fig5.json").write_text('{"name": "fig5"}')
+    monkeypatch.setattr(bc, "maps_dir", lambda: tmp_path)
+    with pytest.raises(ConfigError, match=r"fig6.json: not a valid JSON map: not valid JSON \(Unterminated string"):
+        load_map("fig6")
+    with pytest.raises(ConfigError, match=f"{tmp_path / 'fig5.json'}: "):
+        load_map("fig5")
+
+
 def test_shipped_maps_load_by_name_and_by_path():
     """load_map takes a shipped map's name (package data) or a file path; an unknown name is refused."""
     from boxpush import map_names

@@ -33,11 +33,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from ..config import Config, ConfigError, Map, box_circle_gap, fig6_map
+from ..safeio import InputError, load_json_file
 
 FAMILY_SEED = 20260914
 """The seed of every random family (fixed once, before any result; never change it)."""
@@ -235,14 +237,17 @@ def write_families(folder: str | Path = FAMILIES_DIR, config: Config | None = No
 def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
     """The maps of one family file, each checked against `config`."""
     path = Path(path)
+    if not os.path.lexists(path):
+        raise ConfigError(f"{path}: no such map family file")
     try:
-        doc = json.loads(path.read_text())
+        doc = load_json_file(path, "map family file")
+    except InputError as e:
+        raise ConfigError(str(e)) from None
+    try:
         maps = [Map.from_dict(d) for d in doc["maps"]]
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such map family file") from None
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        if isinstance(e, ConfigError):
-            raise
+    except ConfigError as e:
+        raise ConfigError(f"{path}: {e}") from None
+    except (KeyError, TypeError) as e:
         raise ConfigError(f"{path}: not a map family file ({e.__class__.__name__})") from None
     for m in maps:
         m.check(config or Config())

@@ -67,10 +67,14 @@ def test_ladder_moves_the_online_obstacles_off_the_line_and_scales_radii():
 
 
 def test_a_broken_family_file_is_one_clear_error(tmp_path):
-    """A family file that is not JSON, or is missing, raises ConfigError naming the file."""
+    """A family file that is not JSON (and where it breaks), holds a bad map, or is missing, raises
+    ConfigError naming the file."""
     bad = tmp_path / "x.json"
     bad.write_text("{not json")
-    with pytest.raises(ConfigError, match="x.json"):
+    with pytest.raises(ConfigError, match=r"x.json: not a valid map family file: not valid JSON \(.* line 1 column 2"):
+        maps.load_family(bad)
+    bad.write_text('{"maps": [{"name": "no box"}]}')
+    with pytest.raises(ConfigError, match="x.json: "):
         maps.load_family(bad)
     with pytest.raises(ConfigError, match="no such"):
         maps.load_family(tmp_path / "missing.json")
