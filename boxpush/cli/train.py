@@ -65,16 +65,19 @@ def _settings(items: Sequence[str], base: Config) -> dict:
 
 
 def _requested(args) -> tuple[str | None, Config]:
-    """The algo and config the flags ask for (algo None if --algo was not given): the config
-    file, then --set, then the flags."""
+    """The algo and config the flags ask for (algo None if neither --algo nor the config file
+    names one): the config file, then --set, then the flags."""
     base = load_config(args.config) if args.config else Config()
     base = base.replace(**_settings(args.set, base))
+    algo = args.algo
+    if algo is None and args.config and "algorithm" in load_json_file(args.config, "JSON config", 1 << 20):
+        algo = base.algorithm  # the config file names the learner (read above, so valid)
     changes = {"max_steps": args.max_steps, "rounds": args.rounds, "sync_rounds": args.checkpoint_every,
-               "algorithm": args.algo}
+               "algorithm": algo}
     config = base.replace(**{k: v for k, v in changes.items() if v is not None})
-    if args.algo is not None:
+    if algo is not None:
         check_config(config)  # what making the learner would refuse, before anything is written
-    return args.algo, config
+    return algo, config
 
 
 def _mismatches(args, t: dict) -> list[str]:
@@ -89,9 +92,9 @@ def _mismatches(args, t: dict) -> list[str]:
             shown = " ".join(f"{flag} {s}" for s in had) if flag == "--seed" else f"{flag} {had}"
             diffs.append(f"{flag} differs (the run has {shown})")
     if args.config or args.set:
-        _, want = _requested(args)
-        want = want.replace(algorithm=t["algo"], rounds=args.rounds or t["config"].rounds,
-                            max_steps=args.max_steps or t["config"].max_steps,
+        named, want = _requested(args)  # (an algorithm the config file names is compared; --algo is above)
+        want = want.replace(algorithm=named if args.algo is None and named else t["algo"],
+                            rounds=args.rounds or t["config"].rounds, max_steps=args.max_steps or t["config"].max_steps,
                             sync_rounds=args.checkpoint_every or t["config"].sync_rounds)
         a, b = _settings_of(want), _settings_of(t["config"])
         fields = [k for k in a.keys() | b.keys() if a.get(k) != b.get(k)]

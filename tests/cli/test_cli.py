@@ -180,6 +180,19 @@ def test_train_set_changes_config_fields_and_refuses_clashes(tmp_path):
         assert says in line and not (tmp_path / "other").exists()
 
 
+def test_train_takes_the_learner_a_config_file_names_and_checks_its_parameters(tmp_path):
+    """train --config FILE without --algo trains the learner FILE names (as --help says), and refuses in one
+    line a parameter of another learner in FILE, naming the learner whose parameter it is."""
+    (tmp_path / "team.json").write_text('{"algorithm": "team", "max_steps": 20}')
+    (tmp_path / "counted.json").write_text('{"algorithm": "team_counted", "team_noisy_noise": 0.47}')
+    r = boxpush("train", "--config", "team.json", "--rounds", "2", "--out", "run", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["algo"] == "team"
+    line = assert_one_line_error(boxpush("train", "--config", "counted.json", "--rounds", "2", "--out", "other",
+                                         cwd=tmp_path))
+    assert "a parameter of learner 'team_noisy', not of 'team_counted'" in line and not (tmp_path / "other").exists()
+
+
 def test_evaluate_tests_zero_tables_of_a_learner(tmp_path, files):
     """evaluate --zero-tables ALGO tests untrained robots; giving both or neither of --tables/--zero-tables exits 2."""
     r = boxpush("evaluate", "--zero-tables", "team", "--map", str(files / "easy.json"), "--rounds", "2",
