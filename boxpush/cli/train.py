@@ -9,7 +9,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..config import Config
+from ..config import LATER_FIELDS, Config
 from ..engine.kernels import SimulationError
 from ..io.archives import write_json
 from ..io.files import (
@@ -25,8 +25,8 @@ from ..io.files import (
 )
 from ..io.logs import save_log
 from ..io.runfolder import Staging, locked, output_dir
-from ..learners.registry import check_config, learner_names
-from ..safeio import InputError, check_memory, load_json_file
+from ..learners.registry import check_config, later_defaults, learner_names
+from ..safeio import InputError, check_memory, load_json_file, short
 from ..training import Trainer
 from .support import (
     LOG_FILE,
@@ -65,16 +65,19 @@ def _settings(items: Sequence[str], base: Config) -> dict:
 
 
 def _requested(args) -> tuple[str | None, Config]:
-    """The algo and config the flags ask for (algo None if --algo was not given): the config
-    file, then --set, then the flags."""
+    """The algo and config the flags ask for (algo None if neither --algo nor the config file
+    names one): the config file, then --set, then the flags."""
     base = load_config(args.config) if args.config else Config()
     base = base.replace(**_settings(args.set, base))
+    algo = args.algo
+    if algo is None and args.config and "algorithm" in load_json_file(args.config, "JSON config", 1 << 20):
+        algo = base.algorithm  # the config file names the learner (read above, so valid)
     changes = {"max_steps": args.max_steps, "rounds": args.rounds, "sync_rounds": args.checkpoint_every,
-               "algorithm": args.algo}
+               "algorithm": algo}
     config = base.replace(**{k: v for k, v in changes.items() if v is not None})
-    if args.algo is not None:
+    if algo is not None:
         check_config(config)  # what making the learner would refuse, before anything is written
-    return args.algo, config
+    return algo, config
 
 
 def _mismatches(args, t: dict) -> list[str]:
@@ -89,17 +92,28 @@ def _mismatches(args, t: dict) -> list[str]:
             shown = " ".join(f"{flag} {s}" for s in had) if flag == "--seed" else f"{flag} {had}"
             diffs.append(f"{flag} differs (the run has {shown})")
     if args.config or args.set:
-        _, want = _requested(args)
-        want = want.replace(algorithm=t["algo"], rounds=args.rounds or t["config"].rounds,
-                            max_steps=args.max_steps or t["config"].max_steps,
+        named, want = _requested(args)  # (an algorithm the config file names is compared; --algo is above)
+        want = want.replace(algorithm=named if args.algo is None and named else t["algo"],
+                            rounds=args.rounds or t["config"].rounds, max_steps=args.max_steps or t["config"].max_steps,
                             sync_rounds=args.checkpoint_every or t["config"].sync_rounds)
-        a, b = want.to_dict(), t["config"].to_dict()
-        fields = [k for k in a if a[k] != b[k]]
+        a, b = _settings_of(want), _settings_of(t["config"])
+        fields = [k for k in a.keys() | b.keys() if a.get(k) != b.get(k)]
+        fields.sort(key=list(a | b).index)
         if fields:
             given = " and ".join(filter(None, [f"--config {args.config}" if args.config else "",
                                                 "--set" if args.set else ""]))
-            diffs.append(f"{given} differs in {', '.join(fields)}")
+            diffs.append(f"{given} differs in " + ", ".join(f"{k} (the run has {short(b.get(k))})" for k in fields))
     return diffs
+
+
+def _settings_of(config: Config) -> dict:
+    """Every field and learner parameter of `config`, each at its value: `Config.to_dict`
+    leaves out a field added after results version 1 (`LATER_FIELDS`) at its default, and a
+    later learner parameter not given, so a run made before one existed compares as having it
+    at its default, which is what it ran with (``--resume --set reward_offset=0`` agrees with
+    it, ``reward_offset=0.5`` differs)."""
+    full = {**{f: getattr(config, f) for f in LATER_FIELDS}, **later_defaults(), **config.to_dict()}
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in full.items()}
 
 
 def _run_record(trainer: Trainer, status: str, history: list) -> dict:

@@ -148,6 +148,12 @@ def _derived_key(kind: str, job: Job, base: Config | None) -> tuple[str, dict]:
     return entry_key(what, job.config(base).to_dict()), what
 
 
+def probe_key(scale: str = "paper", base: Config | None = None) -> str:
+    """The cache key of the probe of `probe_job(scale)`'s tables (its actions and non-greedy
+    actions per seed, from which `measured_noise` gives Team Q's noise)."""
+    return _derived_key("probe", probe_job(scale), base)[0]
+
+
 SHARES = ("all tried >= 1", "all tried >= 2", "all tried >= 5", "pairs never tried", "steps with eps < 0.01",
           "... at states with an untried pair")
 """The columns of `mechanism.coverage` (at its defaults) that are shares, each in [0, 1]."""
