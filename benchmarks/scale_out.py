@@ -9,7 +9,9 @@ Usage::
 
 The first form prints `boxpush.study.scaleout.predict` for an empty results cache: per
 phase of `companion.run_all` and worker count, the compute, the wall time and the tail, then
-the rebuild's speed-up curve. `--factor` scales every piece's cost (measured / estimated
+the rebuild's speed-up curve; once with every training whole, once split by seed where a
+phase has more workers than trainings (results version 2: each seed's piece priced alone,
+a batch of one). `--factor` scales every piece's cost (measured / estimated
 seconds, e.g. from a `--check`). The second runs a plan on a Dask LocalCluster of
 `--check-workers` processes into an empty temporary cache and table store: the contest's
 tuning trials of the given learners (`contest.tuning_plan`, paper scale), or, given
@@ -109,10 +111,14 @@ def main(argv=None) -> int:
 
     from boxpush.study import scaleout
 
-    table = scaleout.predict(scaleout.rebuild_phases("paper"), a.workers, a.factor)
-    with pd.option_context("display.width", 200, "display.max_rows", 200):
-        print(table.to_string(index=False, float_format=lambda x: f"{x:.1f}"))
-        print(scaleout.speedup(table).to_string(index=False, float_format=lambda x: f"{x:.2f}"))
+    phases = scaleout.rebuild_phases("paper")
+    for split in (False, True):
+        table = scaleout.predict(phases, a.workers, a.factor, split=split)
+        print("\n" + ("split by seed where there are more workers than trainings (results version 2)" if split
+                      else "every training whole (results version 1)"))
+        with pd.option_context("display.width", 200, "display.max_rows", 200):
+            print(table.to_string(index=False, float_format=lambda x: f"{x:.1f}"))
+            print(scaleout.speedup(table).to_string(index=False, float_format=lambda x: f"{x:.2f}"))
     return 0
 
 

@@ -43,14 +43,45 @@ class Phase:
     name: str
     rule: str
     costs: list[float] = field(default_factory=list)
-    needs: list[int | None] = field(default_factory=list)
+    needs: list[int | tuple[int, ...] | None] = field(default_factory=list)
     labels: list[str] = field(default_factory=list)
+    by_seed: list[list[float] | None] = field(default_factory=list)
+    """Per piece: the costs of its pieces of one seed each where it is a training that splits
+    by seed (`sweep.split_job`), else None."""
 
-    def add(self, label: str, cost: float, needs: int | None = None) -> int:
+    def add(self, label: str, cost: float, needs: int | tuple[int, ...] | None = None,
+            by_seed: Sequence[float] | None = None) -> int:
         self.labels.append(label)
         self.costs.append(float(cost))
         self.needs.append(needs)
+        self.by_seed.append(None if by_seed is None else [float(c) for c in by_seed])
         return len(self.costs) - 1
+
+    def seed_costs(self) -> list[list[float] | None]:
+        """`by_seed` for every piece (None where a phase made whole gave none)."""
+        return self.by_seed + [None] * (len(self.costs) - len(self.by_seed))
+
+    @property
+    def trainings(self) -> int:
+        """How many of its pieces are trainings that split by seed."""
+        return sum(b is not None for b in self.by_seed)
+
+    def split(self) -> Phase:
+        """The phase with every training that splits as one piece per seed, in its place; a
+        piece that waited for it waits for all of them (as `sweep.run_sweep` and
+        `multiverse.run_plan` run a split training)."""
+        out, new = Phase(self.name, self.rule), {}
+        for i, (label, cost, needs, seeds) in enumerate(zip(self.labels, self.costs, self.needs, self.seed_costs())):
+            wait = None if needs is None else tuple(k for n in _indices(needs) for k in new[n])
+            if seeds is None:
+                new[i] = (out.add(label, cost, wait or None),)
+            else:
+                new[i] = tuple(out.add(f"{label} seed {s}", c, wait or None) for s, c in enumerate(seeds))
+        return out
+
+
+def _indices(needs: int | tuple[int, ...]) -> tuple[int, ...]:
+    return needs if isinstance(needs, tuple) else (needs,)
 
 
 def simulate(phase: Phase, workers: int) -> tuple[float, float]:
@@ -69,7 +100,8 @@ def simulate(phase: Phase, workers: int) -> tuple[float, float]:
     now, last_end = 0.0, [0.0] * workers
     while waiting or running:
         while free and waiting:
-            pick = next((i for i in waiting if phase.needs[i] is None or phase.needs[i] in done), None)
+            pick = next((i for i in waiting if phase.needs[i] is None or done.issuperset(_indices(phase.needs[i]))),
+                        None)
             if pick is None:  # every piece left waits for a training under way
                 break
             waiting.remove(pick)
@@ -96,6 +128,37 @@ def _train_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.Step
     if world_steps is None:
         return schedule.job_cost(Job(job.algo, job.seeds, job.rounds, job.overrides), base, steps)
     return schedule.world_step_seconds(job.algo, job.config(base).n_robots, world_steps, len(job.seeds))
+
+
+def _per_seed(cache: ResultCache, key: str, schema) -> dict[int, float] | None:
+    """World-steps per seed of a cached log (its test log, else its training log)."""
+    got = cache.get(key, schema)
+    frame = None if got is None else got.get("test") if "test" in got else got.get("train")
+    return None if frame is None or not len(frame) else frame.groupby("seed")["steps"].sum().astype(float).to_dict()
+
+
+def _seed_costs(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> list[float]:
+    """A sweep job's or a training's pieces of one seed each (`sweep.split_job`), each run
+    alone (a batch of one): its training from the cached log's steps of that seed, else the
+    cost model's, plus its test rounds' likewise."""
+    config = job.config(base)
+    train = _per_seed(cache, train_key(job, base), train_schema(job, base)) or {}
+    own = entry_key(job.to_dict(), config.to_dict())
+    test = _per_seed(cache, own, job_schema(job, base)) if job.test_rounds else {}
+    costs = []
+    for s in job.seeds:
+        one = Job(job.algo, (s,), job.rounds, job.overrides, job.test_rounds, job.test_before, job.test_learn,
+                  job.test_obstacles)
+        bare = Job(job.algo, (s,), job.rounds, job.overrides)
+        cost = (schedule.world_step_seconds(job.algo, config.n_robots, train[s], 1) if s in train
+                else schedule.job_cost(bare, base, steps))
+        if job.test_rounds and test and s in test:
+            batch = min(schedule.TEST_BATCH, job.test_rounds)
+            cost += schedule.world_step_seconds(job.algo, config.n_robots, test[s], batch)
+        elif job.test_rounds:
+            cost += schedule.job_cost(one, base, steps) - schedule.job_cost(bare, base, steps)
+        costs.append(cost)
+    return costs
 
 
 def _test_cost(job: Job, base: Config, cache: ResultCache, steps: schedule.StepsPerRound) -> float:
@@ -135,7 +198,9 @@ def plan_phase(name: str, jobs: Sequence[Job], units: Sequence[TestUnit], traine
         mine = [u for u in owner.values() if u.job == j]
         needs = None
         if any(u.after for u in mine) and key not in trained:
-            needs = phase.add(f"train {j.algo} {j.label}", _train_cost(j, base, cache, steps))
+            bare = Job(j.algo, j.seeds, j.rounds, j.overrides)
+            needs = phase.add(f"train {j.algo} {j.label}", _train_cost(j, base, cache, steps),
+                              by_seed=_seed_costs(bare, base, cache, steps) if len(j.seeds) > 1 else None)
             trained.add(key)
         for u in mine:
             phase.add(f"test {j.label} {u.family} learn={u.learn} {'after' if u.after else 'before'}",
@@ -160,9 +225,11 @@ def rebuild_phases(scale: str = "paper", *, base: Config | None = None,
             if study.rule == "longest first":  # jobs that share a training (`train_key`) train once
                 phase, first = Phase(name, study.rule), set()
                 for j in jobs:
-                    cost = (0.0 if train_key(j, base) in first else _train_cost(j, base, cache, steps))
+                    leader = train_key(j, base) not in first
+                    cost = _train_cost(j, base, cache, steps) if leader else 0.0
                     first.add(train_key(j, base))
-                    phase.add(f"{j.algo} {j.label or 'study'}", cost + _test_cost(j, base, cache, steps))
+                    phase.add(f"{j.algo} {j.label or 'study'}", cost + _test_cost(j, base, cache, steps),
+                              by_seed=_seed_costs(j, base, cache, steps) if leader and len(j.seeds) > 1 else None)
                 trained |= {tables_key(j, base) for j in jobs}  # the sweeps keep their tables
             elif study.rule == "in process":
                 phase = Phase(name, study.rule)
@@ -219,16 +286,20 @@ def restored_trainings(selected: Sequence[str], scale: str = "paper", *, base: C
     return list(out.values())
 
 
-def predict(phases: Sequence[Phase], workers: Sequence[int] = (1, 2, 4, 16, 64), factor: float = 1.0) -> pd.DataFrame:
+def predict(phases: Sequence[Phase], workers: Sequence[int] = (1, 2, 4, 16, 64), factor: float = 1.0,
+            split: bool = False) -> pd.DataFrame:
     """Per worker count and phase: the phase's compute (CPU-minutes), its predicted wall time
     and tail (minutes), each cost scaled by `factor` (measured / estimated seconds, from a
-    measured run); a "rebuild" row per worker count sums the phases."""
+    measured run); a "rebuild" row per worker count sums the phases. With `split` (results
+    version 2), a phase with more workers than trainings runs them split by seed
+    (`Phase.split`), as the sweeps and plans do."""
     rows = []
     for w in workers:
         total = {"workers": w, "phase": "rebuild", "pieces": 0, "compute min": 0.0, "wall min": 0.0,
                  "tail min": 0.0}
         for p in phases:
-            scaled = Phase(p.name, p.rule, [c * factor for c in p.costs], p.needs, p.labels)
+            p = p.split() if split and p.rule != "in process" and w > p.trainings > 0 else p
+            scaled = Phase(p.name, p.rule, [c * factor for c in p.costs], p.needs, p.labels, p.by_seed)
             wall, tail = simulate(scaled, w)
             row = {"workers": w, "phase": p.name, "pieces": len(p.costs), "compute min": sum(scaled.costs) / 60,
                    "wall min": wall / 60, "tail min": tail / 60}

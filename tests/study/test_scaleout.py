@@ -85,3 +85,16 @@ def test_a_partial_rebuild_restores_exactly_the_trainings_earlier_phases_keep(sc
     for phase, job, units in conf:
         assert phase == "sweeps" or (units and all(u.job == job and u.after for u in units))
     assert set(keys) <= {tables_key(u.job, base) for u in plans["confirmatory"][1] if u.after}
+
+
+def test_a_split_training_runs_its_seeds_side_by_side_and_its_tests_wait_for_all():
+    """A training of 3 seeds (3 + 3 + 4 split, 6 whole) and its test (1): whole it takes 7 on any
+    number of workers; split on 3 workers 5 (the test waits for the slowest seed)."""
+    phase = scaleout.Phase("toy", "plan order")
+    t = phase.add("train", 6.0, by_seed=[3.0, 3.0, 4.0])
+    phase.add("test", 1.0, t)
+    split = phase.split()
+    assert phase.trainings == 1 and split.trainings == 0 and split.needs[-1] == (0, 1, 2)
+    assert scaleout.simulate(phase, 3)[0] == 7.0 and scaleout.simulate(split, 3)[0] == 5.0
+    wall = scaleout.predict([phase], [1, 3], split=True).query("phase == 'toy'")["wall min"].to_numpy() * 60
+    assert list(wall) == [7.0, 5.0]  # one worker: not more workers than trainings, so whole
