@@ -45,7 +45,7 @@ def _known_durations() -> set[str]:
 
     t = load_times()
     return {duration(v["seconds"]) for v in t["times"].values()} | \
-        {duration(s) for s in t["predicted"]["rebuild"].values()}
+        {duration(s) for kind in ("rebuild", "rebuild split by seed") for s in t["predicted"][kind].values()}
 
 
 def test_the_readme_states_the_measured_times_and_no_others():

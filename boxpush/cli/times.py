@@ -48,6 +48,7 @@ def stated(what: str) -> str:
     return f"{duration(t['seconds'])} at load {t['load']} ({t['date']})"
 
 
-def predicted(workers: int) -> str:
-    """The scale-out model's prediction of the empty-cache rebuild on `workers` Dask workers."""
-    return duration(load_times()["predicted"]["rebuild"][str(workers)])
+def predicted(workers: int, split: bool = False) -> str:
+    """The scale-out model's prediction of the empty-cache rebuild on `workers` Dask workers
+    (`split`: its trainings split by seed where a phase has more workers than trainings)."""
+    return duration(load_times()["predicted"]["rebuild split by seed" if split else "rebuild"][str(workers)])

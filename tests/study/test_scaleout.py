@@ -98,3 +98,18 @@ def test_a_split_training_runs_its_seeds_side_by_side_and_its_tests_wait_for_all
     assert scaleout.simulate(phase, 3)[0] == 7.0 and scaleout.simulate(split, 3)[0] == 5.0
     wall = scaleout.predict([phase], [1, 3], split=True).query("phase == 'toy'")["wall min"].to_numpy() * 60
     assert list(wall) == [7.0, 5.0]  # one worker: not more workers than trainings, so whole
+
+
+@pytest.mark.slow
+def test_the_times_file_states_what_the_model_predicts():
+    """boxpush/data/times.json's predicted rebuilds, whole and split by seed, are the scale-out model's
+    to the minute, on 4, 16 and 64 workers (and 2, split)."""
+    from boxpush.cli.times import load_times
+
+    stated = load_times()["predicted"]
+    phases = scaleout.rebuild_phases("paper")
+    for kind, split in (("rebuild", False), ("rebuild split by seed", True)):
+        workers = [int(w) for w in stated[kind]]
+        got = scaleout.speedup(scaleout.predict(phases, workers, split=split)).set_index("workers")["wall min"]
+        for w in workers:
+            assert abs(got[w] - stated[kind][str(w)] / 60) <= 1.0, (kind, w, got[w])
