@@ -321,6 +321,7 @@ def run_sweep(jobs: Sequence[Job], *, base: Config | None = None, cache: ResultC
     training = [j for j in leaders.values() if not state[j][0] and len(j.seeds) > 1]
     if split is None:
         split = RESULTS_VERSION >= 2 and pool.slots > len(training)
+    training = training if split else []  # the jobs trained as pieces
     whole_of: dict[Job, Job] = {}  # a piece: the job it is part of
     merged_at_once: list[Job] = []
     if split and training:
