@@ -59,6 +59,7 @@ FLOAT_RANGES = {
     "beta": (0.0, 1.0), "epsilon": (0.0, 1.0), "tau_decay": (0.0, 1.0),
     "tau": (1e-6, 1e6), "tau_min": (1e-6, 1e6), "glie_c": (0.0, 1.0),
     "c_d": (0.0, 1e3), "w1": (0.0, 1.0), "w2": (0.0, 1.0), "w3": (0.0, 1.0), "reward_offset": (-10.0, 10.0),
+    "obstacle_turnover": (0.0, 1.0),
     "c_f": (0.0, 10.0), "c_t": (0.0, 10.0), "l": (0.0, 1e3),
     "push_force": (1e-6, 1e6), "box_mass": (1e-3, 1e6), "gravity": (1e-3, 1e3), "dt": (1e-3, 1e3),
     "robot_radius": (1e-3, 100.0), "detection_radius": (1e-3, 1e4), "goal_tolerance": (1e-3, 1e3),
@@ -262,6 +263,13 @@ class Config:
     ε-greedy over joint actions, the most literal reading of a team policy). Added after
     results version 1 (`LATER_FIELDS`)."""
 
+    obstacle_turnover: float = 0.0
+    """The dynamic world's hazard λ per step (docs/decisions.md, "The dynamic world"): after
+    each push each obstacle disappears with probability λ and a new one appears at once where
+    `world.random_map` would draw one (`engine.dynamic`), so its mean lifetime is 1/λ steps.
+    0 (decision, every result of versions 1 and 2): static obstacles. Added after results
+    version 1 (`LATER_FIELDS`)."""
+
     params: tuple[tuple[str, object], ...] = ()
     """The learners' own parameters given to this config, as (name, value) pairs sorted by name:
     ``Config(params={"lenient_alpha": 0.1})``, a learner's ``Params`` instance, or the pairs.
@@ -403,7 +411,7 @@ class Config:
         return cls(**kw, params={k: d[k] for k in learner})
 
 
-LATER_FIELDS = ("team_exploration", "reward_offset")
+LATER_FIELDS = ("team_exploration", "reward_offset", "obstacle_turnover")
 """Fields added after results version 1: `Config.to_dict` (and so every cache key and saved
 config) lists one only when it differs from its default, so each result computed before the
 field existed keeps its key and stays valid (its default reproduces that result)."""

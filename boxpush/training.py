@@ -29,6 +29,7 @@ import pandas as pd
 
 from .config import INT_RANGES, Config, ConfigError, Map, check_seeds, is_int
 from .engine import chipmunk, kernels
+from .engine.dynamic import Turnover, turnover_stream
 from .engine.fused import FusedLoop
 from .engine.step import observe, step
 from .engine.world import Worlds, random_map
@@ -163,6 +164,7 @@ def run_rounds(
     trace_state: int | None = None,
     on_round: Callable[[int], None] | None = None,
     on_step: Callable | None = None,
+    first_round: int = 0,
 ) -> tuple[pd.DataFrame, pd.DataFrame | None]:
     """Run `rounds` rounds in each of the learner's worlds; the engine of train, evaluate and
     the renderer.
@@ -172,13 +174,25 @@ def run_rounds(
     log and, if `trace_state` is given, the per-step trace. `on_step(worlds, actions, steps,
     ended)` is called before the first push (actions None) and after every push, before
     ended rounds restart (the renderer draws its frames there).
+
+    In the dynamic world (`Config.obstacle_turnover` > 0, `engine.dynamic`) obstacles turn
+    over after every push, each world's round from child ``first_round`` + its round of its
+    scene stream (`dynamic.turnover_stream`; a `Trainer` chunk passes the rounds done before
+    it); such runs take the step-by-step loop (`fused_loop`).
     """
     n_worlds = len(keys)
     scene_for = (lambda k: fixed_map) if fixed_map is not None else (lambda k: random_map(scene_rngs[k], config))
     max_obs = len(fixed_map.obstacles) if fixed_map is not None else config.n_obstacles_train[1]
     worlds = Worlds(config, n_worlds, max_obstacles=max_obs)
-    for k in range(n_worlds):
+    turnover = Turnover(config, n_worlds, max_obs) if config.obstacle_turnover > 0 else None
+
+    def place(k: int, round_index: int) -> None:
         worlds.place(k, scene_for(k))
+        if turnover is not None:
+            turnover.start_round(worlds, k, turnover_stream(scene_rngs[k], first_round + round_index))
+
+    for k in range(n_worlds):
+        place(k, 0)
     learner.new_round(np.ones(n_worlds, bool))
     done_rounds = np.zeros(n_worlds, np.int64)
     steps = np.zeros(n_worlds, np.int64)
@@ -190,7 +204,8 @@ def run_rounds(
     n_active = n_worlds
     if on_step is not None:
         on_step(worlds, None, steps, ended)
-    loop = fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step)
+    loop = None if turnover is not None else fused_loop(learner, worlds, learn, steps, ret, ended, trace_state,
+                                                        on_step)
     # what the robots see first: state codes (Figs. 2-3, eq. 1) and the obstacle geometry ψ needs
     if loop is not None:
         loop.observe()
@@ -203,7 +218,7 @@ def run_rounds(
         else:
             s = seen.state
             a = checked_actions(learner, learner.act(s, active), n_worlds, config.n_robots)
-            out = step(worlds, a, active, seen, config)
+            out = step(worlds, a, active, seen, config, turnover)
             r, goal, s2, dist2 = out.reward, out.goal, out.next.state, out.next.distance
             if learn:
                 learner.update(s, a, r, s2, goal, active)
@@ -228,7 +243,7 @@ def run_rounds(
                 steps[k] = 0
                 ret[k] = 0.0
                 if done_rounds[k] < rounds:
-                    worlds.place(k, scene_for(k))
+                    place(k, int(done_rounds[k]))
                 else:
                     active[k] = False
                     n_active -= 1
@@ -249,7 +264,8 @@ def run_rounds(
 def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) -> FusedLoop | None:
     """The fused loop (`fused`) when it computes what the step-by-step one would: the learner
     has a fused form, no trace is asked for, and the only per-step hook is a contact
-    counter that the fused loop can keep (``fused_counts``); never with ``BOXPUSH_FUSED=0``
+    counter that the fused loop can keep (``fused_counts``); never in the dynamic world
+    (`run_rounds` asks only when `Config.obstacle_turnover` is 0) nor with ``BOXPUSH_FUSED=0``
     (`chipmunk.FUSED`: pymunk's public API only). `run_rounds` asks it once per run; it is public
     so that tests can check which runs go fused and benchmarks can switch it off."""
     form = getattr(learner, "fused_step", None) if chipmunk.FUSED else None
@@ -314,7 +330,8 @@ class Trainer:
         n = min(self.config.sync_rounds, self.rounds - self.rounds_done)
         self.streams.restart_block()
         log, trace = run_rounds(self.config, self.learner, self.seeds, self.scene_rngs, n,
-                                fixed_map=self.config.map, trace_state=trace_state, on_round=on_round)
+                                fixed_map=self.config.map, trace_state=trace_state, on_round=on_round,
+                                first_round=self.rounds_done)
         for df in (log, trace):
             if df is not None:
                 df.insert(0, "seed", np.asarray(self.seeds)[df.pop("world").to_numpy()])

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..config import Config
 from . import kernels
+from .dynamic import Turnover
 from .world import Worlds
 
 
@@ -77,14 +78,18 @@ def observe(worlds: Worlds) -> Observation:
 
 
 def step(worlds: Worlds, actions: np.ndarray, active: np.ndarray | None, seen: Observation,
-         config: Config) -> Outcome:
+         config: Config, turnover: Turnover | None = None) -> Outcome:
     """Push every active world once with its robots' actions (B, n); worlds that rest stay put.
 
     `seen` is the observation the robots acted on; its obstacle geometry gives ψ (eq. 4).
     The pymunk worlds advance in place; the returned `Outcome` holds the next observation.
+    In the dynamic world (`turnover`, `engine.dynamic`) obstacles turn over after the push,
+    before the robots observe: they sense what is there now.
     """
     angle_old = worlds.box_angle
     force = worlds.push(actions, active)
+    if turnover is not None:
+        turnover.after_push(worlds, active)
     nxt = observe(worlds)
     n = worlds.n
     reward, psi, terms = np.empty(n), np.empty(n), np.empty((n, 3))

@@ -410,6 +410,15 @@ class Worlds:
         self.box_angle[k] = scene.box_angle
         self.goal_xy[k] = scene.goal_xy
 
+    def move_obstacle(self, k: int, j: int, obstacle: tuple[float, float, float]) -> None:
+        """Put obstacle j of world k at (x, y, r), world-local, without rebuilding the Space:
+        the dynamic world's turnover (`engine.dynamic`). Its slot's circle is moved and
+        reindexed (`chipmunk.SpaceCalls.move_circle`), and the kernels' ``obstacles`` row follows."""
+        space, row = self._home(k)
+        x, y, r = obstacle
+        self._calls[space].move_circle(row, j, (float(self.offsets[k, 0]) + x, float(self.offsets[k, 1]) + y), r)
+        self.obstacles[k, j] = obstacle
+
     def push(self, actions: np.ndarray, active: np.ndarray | None = None) -> np.ndarray:
         """One step: every robot pushes for Δt. actions (B, n) ints; inactive worlds rest.
 

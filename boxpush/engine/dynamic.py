@@ -1,0 +1,111 @@
+"""The dynamic world (Sec. IV: "obstacles may occur and disappear randomly in the path"),
+the process registered in docs/decisions.md, "The dynamic world".
+
+Each obstacle of a world has a lifetime with a per-step hazard λ (`Config.obstacle_turnover`):
+after each push it disappears with probability λ, and in its place a new one appears at
+once where `world.random_map` would draw one (uniform in the arena, its radius uniform in
+`Config.obstacle_radius_train`), never overlapping the box, a robot, the goal's disc or
+another obstacle. A map so keeps its obstacle count, and an obstacle's mean lifetime is 1/λ
+pushes. The hazard is drawn ahead: each obstacle gets a geometric lifetime (pushes until it
+goes, P(L = t) = (1 - λ)^(t-1) λ) when it appears, which is the same process as a Bernoulli
+draw after every push, with one draw per obstacle instead of one per push.
+
+Streams: a world's round draws from a stream of its own, spawned from its round's scene
+stream (child number `round` of that stream's `SeedSequence`, so no scene draw changes and a
+resumed run spawns the same child), so a world's rounds never depend on its batch-mates
+under results version 2. The robots sense what is there now: the physics and the kernels'
+``Worlds.obstacles`` are changed in place (`Worlds.move_obstacle`); the state code is unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..config import Config, box_circle_gap
+
+MAX_TURNOVER_TRIES = 1000
+"""Draws of a new obstacle before a turnover gives up: the old obstacle then stays where it
+is, as if it had not gone, with a new lifetime (the arena of the defaults, 11 obstacles of
+radius at most 45 beside a 120×80 box, leaves most of its area free, so this is rare;
+`Turnover.kept` counts them)."""
+
+BOX_CLEARANCE = 5.0
+"""A new obstacle keeps this far from the box, as `world.random_map` keeps its obstacles (and
+at least a robot's radius, so that it never overlaps a robot at a contact point)."""
+
+
+def turnover_stream(scene_rng: np.random.Generator, round_index: int) -> np.random.Generator:
+    """The turnover stream of a world's round: child `round_index` of its scene stream's
+    `SeedSequence` (what its ``spawn`` would give as that child), made without drawing from or
+    changing the scene stream."""
+    ss = scene_rng.bit_generator.seed_seq
+    child = np.random.SeedSequence(ss.entropy, spawn_key=tuple(ss.spawn_key) + (int(round_index),),
+                                   pool_size=ss.pool_size)
+    return np.random.default_rng(child)
+
+
+def draw_obstacle(rng: np.random.Generator, config: Config, box_xy, box_angle: float, goal_xy,
+                  others) -> tuple[float, float, float] | None:
+    """A new obstacle (x, y, r) drawn as `world.random_map` draws one, clear of the box (and
+    its robots), the goal's disc and the `others` (rows x, y, r); None after
+    `MAX_TURNOVER_TRIES` draws that do not fit."""
+    w, h = config.arena_size
+    rlo, rhi = config.obstacle_radius_train
+    half_w = config.box_size[1] / 2
+    clearance = max(BOX_CLEARANCE, config.robot_radius)
+    box, goal = (float(box_xy[0]), float(box_xy[1])), (float(goal_xy[0]), float(goal_xy[1]))
+    for _try in range(MAX_TURNOVER_TRIES):
+        r = rng.uniform(rlo, rhi)
+        x, y = rng.uniform(r, w - r), rng.uniform(r, h - r)
+        if box_circle_gap(box, float(box_angle), config.box_size, (x, y, r)) < clearance:
+            continue
+        if math.dist((x, y), goal) < r + half_w + config.goal_tolerance:
+            continue
+        if any(math.dist((x, y), (o[0], o[1])) < r + o[2] for o in others):
+            continue
+        return (x, y, r)
+    return None
+
+
+class Turnover:
+    """The turnover of B worlds' obstacles at hazard λ: `start_round` when a world is placed in
+    a scene, `after_push` after every push (before the robots observe)."""
+
+    def __init__(self, config: Config, n_worlds: int, max_obstacles: int):
+        self.config = config
+        self.hazard = float(config.obstacle_turnover)
+        self.life = np.zeros((n_worlds, max_obstacles), np.int64)  # pushes left; 0: no obstacle
+        self.rngs: list[np.random.Generator | None] = [None] * n_worlds
+        self.turnovers = np.zeros(n_worlds, np.int64)
+        """Obstacles replaced so far, per world."""
+        self.kept = np.zeros(n_worlds, np.int64)
+        """Turnovers given up after `MAX_TURNOVER_TRIES` draws, per world."""
+
+    def start_round(self, worlds, k: int, rng: np.random.Generator) -> None:
+        """World k has been placed in a new scene: its obstacles' lifetimes, from its round's stream."""
+        self.rngs[k] = rng
+        present = ~np.isnan(worlds.obstacles[k, :, 0])
+        self.life[k] = 0
+        self.life[k, present] = rng.geometric(self.hazard, int(present.sum()))
+
+    def after_push(self, worlds, active: np.ndarray | None = None) -> None:
+        """One push has happened in the `active` worlds: each obstacle whose lifetime ends goes,
+        and a new one appears in its place (`draw_obstacle`), in slot order."""
+        live = self.life > 0
+        if active is not None:
+            live &= active[:, None]
+        self.life[live] -= 1
+        for k, j in np.argwhere(live & (self.life == 0)):
+            rng = self.rngs[k]
+            others = ~np.isnan(worlds.obstacles[k, :, 0])
+            others[j] = False  # the one that goes
+            others = worlds.obstacles[k][others]
+            new = draw_obstacle(rng, self.config, worlds.box_xy[k], worlds.box_angle[k], worlds.goal_xy[k], others)
+            if new is None:
+                self.kept[k] += 1
+            else:
+                worlds.move_obstacle(int(k), int(j), new)
+                self.turnovers[k] += 1
+            self.life[k, j] = rng.geometric(self.hazard)
