@@ -1,0 +1,205 @@
+"""Tests of boxpush.engine.dynamic and Config.obstacle_turnover: the dynamic world's registered process."""
+
+import functools
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from boxpush.config import Config, ConfigError, box_circle_gap
+from boxpush.engine import dynamic
+from boxpush.engine.dynamic import Turnover, turnover_stream
+from boxpush.engine.fused import FusedLoop
+from boxpush.engine.world import Worlds, random_map
+from boxpush.io.cache import entry_key
+from boxpush.training import make_learner, run_rounds, seed_streams, train
+from tests.scripts import assert_one_line_error
+
+ROOT = Path(__file__).resolve().parents[2]
+HANG = 1800  # a hang guard, not a time limit
+
+
+def _placed(config: Config, n: int, seed: int = 0) -> tuple[Worlds, Turnover]:
+    """n worlds in random 11-obstacle maps, with their turnover started from round 0's streams."""
+    worlds = Worlds(config, n)
+    turnover = Turnover(config, n, worlds.max_obstacles)
+    for k in range(n):
+        rng = np.random.default_rng(np.random.SeedSequence([seed, k]))
+        worlds.place(k, random_map(rng, config))
+        turnover.start_round(worlds, k, turnover_stream(rng, 0))
+    return worlds, turnover
+
+
+def _assert_clear(worlds: Worlds, config: Config) -> None:
+    """Every obstacle of every world is inside the arena, clear of the box (and robots), the goal's disc
+    and the others, and the physics' circle is where the kernels' row says."""
+    w, h = config.arena_size
+    half_w = config.box_size[1] / 2
+    for k in range(worlds.n):
+        obs = worlds.obstacles[k][~np.isnan(worlds.obstacles[k, :, 0])]
+        for i, (x, y, r) in enumerate(obs):
+            assert r <= x <= w - r and r <= y <= h - r
+            gap = box_circle_gap(tuple(worlds.box_xy[k]), float(worlds.box_angle[k]), config.box_size, (x, y, r))
+            assert gap >= max(dynamic.BOX_CLEARANCE, config.robot_radius)
+            assert math.dist((x, y), worlds.goal_xy[k]) >= r + half_w + config.goal_tolerance
+            assert all(math.dist((x, y), o[:2]) >= r + o[2] for o in obs[i + 1:])
+            shape = worlds.obstacle_shapes[k][i]
+            assert tuple(shape.offset) == (worlds.offsets[k, 0] + x, worlds.offsets[k, 1] + y)
+            assert shape.radius == r
+
+
+def test_the_default_is_the_static_world_and_keeps_every_key():
+    """λ = 0 leaves the config's dict and cache key as before the field, and training takes the fused loop."""
+    assert "obstacle_turnover" not in Config().to_dict()
+    assert Config(obstacle_turnover=0.0).to_dict() == Config().to_dict()
+    assert entry_key({"job": 1}, Config(obstacle_turnover=0.0).to_dict(), "f") == entry_key({"job": 1},
+                                                                                            Config().to_dict(), "f")
+    assert Config(obstacle_turnover=0.01).to_dict()["obstacle_turnover"] == 0.01
+    calls = []
+    real = FusedLoop.advance
+    try:
+        FusedLoop.advance = lambda self, active: calls.append(1) or real(self, active)
+        train("single", [1], 1, Config(max_steps=20))
+        static = len(calls)
+        train("single", [1], 1, Config(max_steps=20, obstacle_turnover=0.01))
+    finally:
+        FusedLoop.advance = real
+    assert static > 0 and len(calls) == static  # only the static run went fused
+
+
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), -0.01, 1.5, "0.1"])
+def test_an_invalid_rate_is_refused_by_name(value):
+    """obstacle_turnover must be a finite number in [0, 1]; anything else is a ConfigError naming it."""
+    with pytest.raises(ConfigError, match=r"Config.obstacle_turnover = .* must be a finite number in \[0, 1\]"):
+        Config(obstacle_turnover=value)
+
+
+def _cli_train(tmp_path, *sets: str) -> subprocess.CompletedProcess:
+    args = [a for kv in sets for a in ("--set", kv)]
+    return subprocess.run([sys.executable, "-m", "boxpush", "train", "--algo", "single", "--seed", "0", "--rounds", "1",
+                           "--max-steps", "30", "--out", "run", *args], cwd=tmp_path, capture_output=True, text=True,
+                          stdin=subprocess.DEVNULL, env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=HANG)
+
+
+def test_the_cli_takes_the_rate_and_refuses_a_bad_one_in_one_line(tmp_path):
+    """``train --set obstacle_turnover=0.05`` trains; ``=2`` exits 2 with one line naming the field."""
+    ok = _cli_train(tmp_path, "obstacle_turnover=0.05")
+    assert ok.returncode == 0, ok.stderr
+    assert "obstacle_turnover" in assert_one_line_error(_cli_train(tmp_path, "obstacle_turnover=2"))
+
+
+def test_obstacles_turn_over_at_the_declared_hazard_and_never_overlap():
+    """Over 8 worlds × 1,500 pushes at λ = 0.02 the obstacle-steps per turnover (the mean lifetime) are 1/λ within
+    6 sigma of the binomial count, the count stays 11, and every new obstacle is clear of box, goal and others."""
+    lam, steps = 0.02, 1500
+    config = Config(obstacle_turnover=lam, n_obstacles_train=(11, 11))
+    worlds, turnover = _placed(config, 8)
+    present = int((~np.isnan(worlds.obstacles[:, :, 0])).sum())
+    for t in range(steps):
+        turnover.after_push(worlds)
+        if t % 100 == 0:
+            _assert_clear(worlds, config)
+    _assert_clear(worlds, config)
+    assert int((~np.isnan(worlds.obstacles[:, :, 0])).sum()) == present
+    events = int(turnover.turnovers.sum() + turnover.kept.sum())
+    trials = present * steps  # each obstacle goes after each push with probability λ: a binomial count
+    sigma = math.sqrt(trials * lam * (1 - lam))
+    assert abs(events - trials * lam) < 6 * sigma
+    assert abs(trials / events - 1 / lam) < 0.2 / lam  # the mean lifetime, loosely
+    assert turnover.kept.sum() < 0.01 * events  # giving up is rare at the defaults
+
+
+def test_a_round_sees_its_obstacles_change_and_the_same_seed_repeats():
+    """In a training round at λ = 0.05 the obstacles the physics holds change between pushes; the same seeds and
+    config give bit-identical logs and tables twice, and a static run's differ."""
+    config = Config(obstacle_turnover=0.05, max_steps=150)
+    keys = [4, 8]
+    streams = seed_streams(keys, config.replace(algorithm="single"))
+    learner = make_learner(config, len(keys), streams)
+    seen = []
+    run_rounds(config, learner, keys, streams[0], 1,
+               on_step=lambda worlds, a, steps, ended: seen.append(worlds.obstacles.copy()))
+    changed = [not np.array_equal(a, b, equal_nan=True) for a, b in zip(seen, seen[1:])]
+    assert sum(changed) > 5
+
+    def run(c):
+        res = train("single", [4, 8], 2, c)
+        return res.log, res.tables.q
+
+    (log1, q1), (log2, q2) = run(config), run(config)
+    assert log1.equals(log2) and np.array_equal(q1, q2)
+    assert not log1.equals(run(config.replace(obstacle_turnover=0.0))[0])
+
+
+def test_a_resumed_dynamic_run_is_the_run_never_stopped():
+    """A Trainer stopped after its first chunk and restored gives the dynamic run's log and tables bit for bit
+    (each round's turnover stream is its scene stream's child of the round's index in the whole run)."""
+    from boxpush.training import Trainer
+    config = Config(obstacle_turnover=0.05, max_steps=100, sync_rounds=1)
+    whole = train("single", [2], 3, config)
+    first = Trainer("single", [2], 3, config)
+    first.run_chunk()
+    resumed = Trainer("single", [2], 3, config)
+    resumed.restore(first.state())
+    res = resumed.run()
+    assert res.log.equals(whole.log) and np.array_equal(res.tables.q, whole.tables.q)
+
+
+def test_evaluation_runs_in_the_dynamic_world():
+    """evaluate at λ > 0, on random maps and on Fig. 6a's map, gives the same rows twice, unlike the static world's."""
+    from boxpush.evaluation import evaluate
+    from boxpush.training import Tables
+    tables = Tables.zeros("single", Config(max_steps=200), 2)
+    dyn = Config(max_steps=200, obstacle_turnover=0.05)
+    for scene in ("random", None):
+        kw = {} if scene is None else {"scene": scene}
+        a, b = evaluate(tables, rounds=2, config=dyn, **kw), evaluate(tables, rounds=2, config=dyn, **kw)
+        assert a.equals(b)
+        assert not a.equals(evaluate(tables, rounds=2, config=dyn.replace(obstacle_turnover=0.0), **kw))
+
+
+RUN = """
+import hashlib, json, sys
+import numpy as np
+from boxpush import Config, evaluate, train
+config = Config(max_steps=120, sync_rounds=2, obstacle_turnover=0.02)
+out = {}
+for algo in ("single", "team"):
+    for seeds in ([3], [5, 3, 9]):
+        res = train(algo, seeds, 3, config)
+        k = seeds.index(3)
+        log = res.log[res.log.seed == 3].reset_index(drop=True)
+        h = hashlib.sha256(log.to_csv(index=False).encode())
+        h.update(np.ascontiguousarray(res.tables.arrays["q"][k]).tobytes())
+        ev = evaluate(res.tables.select(k), "random", 2, config.replace(n_obstacles_train=(11, 11), max_steps=200))
+        out[f"{algo} {len(seeds)}"] = [h.hexdigest(), ev.to_csv(index=False)]
+print(json.dumps(out))
+"""
+
+
+@functools.lru_cache
+def _run(switch: str, version: str) -> dict:
+    """RUN's hashes and test rows under the two switches (once per pair)."""
+    env = dict(os.environ, BOXPUSH_FUSED=switch, BOXPUSH_RESULTS_VERSION=version)
+    out = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, cwd=ROOT, timeout=HANG)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("version", ["1", "2"])
+def test_both_loops_give_the_same_dynamic_rounds(version):
+    """At λ > 0, BOXPUSH_FUSED=0 (pymunk's public API) and 1 train and test single-agent Q and Team Q to the same
+    logs, tables and test rows, under both results versions."""
+    assert _run("0", version) == _run("1", version)
+
+
+def test_a_seed_is_batch_free_in_the_dynamic_world():
+    """Under results version 2 at λ > 0, seed 3's training log, table and test rows are alike alone and in a batch."""
+    out = _run("1", "2")
+    for algo in ("single", "team"):
+        assert out[f"{algo} 1"] == out[f"{algo} 3"]
