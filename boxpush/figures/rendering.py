@@ -67,7 +67,8 @@ def render_round(
     ``SeedSequence([seed, id, 0])`` (the team's id of `evaluation.team_stream_ids`), and
     they go on learning unless ``learn=False``. The round runs in the engine itself
     (`training.run_rounds`, one `step.step` per push), and each frame shows the robots'
-    actual pushes.
+    actual pushes and the obstacles as they are then (in the dynamic world,
+    `Config.obstacle_turnover` > 0, they come and go).
 
     Parameters
     ----------
@@ -140,13 +141,14 @@ def render_round(
         """Keep the box path; draw the first frame, every `every`-th and the last."""
         n = int(steps[0])
         if actions is None:  # before the first push: keep the pose, draw it with the first pushes
-            start.update(pose=(tuple(worlds.box_xy[0]), float(worlds.box_angle[0]), tuple(worlds.goal_xy[0])),
+            start.update(pose=(tuple(worlds.box_xy[0]), float(worlds.box_angle[0]), tuple(worlds.goal_xy[0]),
+                               worlds.obstacles[0].copy()),
                          trail=[(float(worlds.box_xy[0, 0]), float(worlds.box_xy[0, 1]))])
             trail.extend(start["trail"])
             return
         if start:  # the first frame: the robots where they make their first pushes, at step 0
             first = " ".join(ACTION_NAMES[k] for k in actions[0])
-            frames.append(draw_frame(config, *start.pop("pose"), scene.obstacles, actions[0].copy(),
+            frames.append(draw_frame(config, *start.pop("pose"), actions[0].copy(),
                                      np.array(start.pop("trail")),
                                      title=f"{label}: {scene.name} - step 0 - first pushes {first}", dpi=dpi))
         trail.append((float(worlds.box_xy[0, 0]), float(worlds.box_xy[0, 1])))
@@ -159,7 +161,8 @@ def render_round(
             reached = worlds.goal_distance()[0] <= config.goal_tolerance
             text += " - goal reached" if reached else " - step limit"
         frames.append(draw_frame(config, tuple(worlds.box_xy[0]), float(worlds.box_angle[0]),
-                                 tuple(worlds.goal_xy[0]), scene.obstacles, actions[0].copy(), np.array(trail),
+                                 tuple(worlds.goal_xy[0]), worlds.obstacles[0].copy(), actions[0].copy(),
+                                 np.array(trail),
                                  title=f"{label}: {text}", dpi=dpi))
 
     log, _ = run_rounds(config, learner, keys, streams[0], 1, fixed_map=scene, learn=learn, on_step=draw)

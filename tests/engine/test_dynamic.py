@@ -203,3 +203,19 @@ def test_a_seed_is_batch_free_in_the_dynamic_world():
     out = _run("1", "2")
     for algo in ("single", "team"):
         assert out[f"{algo} 1"] == out[f"{algo} 3"]
+
+
+def test_the_renderer_draws_the_obstacles_of_each_frame(tmp_path, monkeypatch):
+    """render_round at λ = 0.2 draws frames whose obstacles differ from the scene's and from each other."""
+    from boxpush.config import fig6_map
+    from boxpush.figures import rendering
+    from boxpush.training import Tables
+    drawn = []
+    real = rendering.draw_frame
+    monkeypatch.setattr(rendering, "draw_frame", lambda config, xy, angle, goal, obstacles, *a, **kw:
+                        drawn.append(np.array(obstacles)) or real(config, xy, angle, goal, obstacles, *a, **kw))
+    rendering.render_round(Tables.zeros("single"), config=Config(obstacle_turnover=0.2), path=tmp_path / "d.gif",
+                           every=5, max_steps=20, dpi=20)
+    scene = np.array(fig6_map().obstacles)
+    assert len(drawn) >= 4 and np.array_equal(drawn[0], scene)
+    assert not np.array_equal(drawn[-1], scene) and not np.array_equal(drawn[1], drawn[2])
