@@ -28,6 +28,7 @@ from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 from .checks import as_int
 from .config import Config, ConfigError, Map
 from .engine.drawing import RENDER_FPS, Window, draw_frame
+from .engine.dynamic import Turnover, turnover_stream
 from .engine.state import N_STATES
 from .engine.step import observe, step
 from .engine.world import ACTION_NAMES, N_ACTIONS, Worlds, action_geometry, random_map
@@ -124,7 +125,10 @@ class BoxPushingEnv(ParallelEnv):
     radii uniform in `n_obstacles_train` and `obstacle_radius_train`), unless the config
     fixes one (``map=...``) or ``reset(options={"map": Map(...)})`` fixes it for one episode.
     The box starts at rest. The pymunk world is built anew at every reset, so an episode
-    depends only on its scene and its actions, not on the episodes before it.
+    depends only on its scene and its actions, not on the episodes before it. In the dynamic
+    world (`Config.obstacle_turnover` > 0, `engine.dynamic`) obstacles also turn over after
+    every push, from a stream of the episode's own: child k of the env's generator's
+    `SeedSequence` for the k-th episode since it was seeded (`dynamic.turnover_stream`).
 
     .. rubric:: Episode End
 
@@ -217,6 +221,9 @@ class BoxPushingEnv(ParallelEnv):
         self.played: list[np.ndarray] = []  # the episode's actions, which a copy replays
         self.trail: list[tuple[float, float]] = []
         self._window: Any = None
+        self._episodes = 0  # since the generator was seeded: the dynamic world's stream of the next one
+        self._turnover_start: dict | None = None  # its stream's first state (a copy replays it)
+        self._turnover: Turnover | None = None
 
     @property
     def np_random(self) -> np.random.Generator:
@@ -246,6 +253,7 @@ class BoxPushingEnv(ParallelEnv):
                 raise (TypeError if k is None else ValueError)(
                     f"reset(seed={reprlib.repr(seed)}): seed must be None or an integer >= 0")
             self._np_random, self.np_random_seed = np.random.default_rng(k), seed
+            self._episodes = 0
         if options is not None and not isinstance(options, Mapping):
             raise TypeError(f"reset(options={reprlib.repr(options)}): options must be None or a dict, "
                             "e.g. {'map': boxpush.fig6_map()}")
@@ -259,6 +267,9 @@ class BoxPushingEnv(ParallelEnv):
         else:
             scene = random_map(self.np_random, self.config)
         self.scene = scene
+        if self.config.obstacle_turnover > 0:
+            self._turnover_start = turnover_stream(self.np_random, self._episodes).bit_generator.state
+            self._episodes += 1
         self._build_world()
         self.steps = 0
         self.last_actions = None
@@ -274,6 +285,12 @@ class BoxPushingEnv(ParallelEnv):
         """A new pymunk world of one box in `scene`, and what the robots observe of it."""
         self.worlds = Worlds(self.config, 1, max_obstacles=len(self.scene.obstacles))
         self.worlds.place(0, self.scene)
+        self._turnover = None
+        if self._turnover_start is not None:
+            rng = np.random.Generator(np.random.PCG64())
+            rng.bit_generator.state = self._turnover_start
+            self._turnover = Turnover(self.config, 1, self.worlds.max_obstacles)
+            self._turnover.start_round(self.worlds, 0, rng)
         self._seen = observe(self.worlds)
 
     def step(self, actions: dict[str, int]):
@@ -326,7 +343,7 @@ class BoxPushingEnv(ParallelEnv):
 
     def _push(self, a: np.ndarray):
         """One push of the robots' actions a (1, n) on the world; the next observation becomes `_seen`."""
-        out = step(self.worlds, a, None, self._seen, self.config)
+        out = step(self.worlds, a, None, self._seen, self.config, self._turnover)
         self._seen = out.next
         return out
 
@@ -354,7 +371,7 @@ class BoxPushingEnv(ParallelEnv):
             robots[:, :2] = (points[self.last_actions] @ to_box + xy) / size
             robots[:, 2] = 1.0
         obstacles = np.zeros((self.max_obstacles, OBSTACLE_FEATURES))
-        discs = np.asarray(self.scene.obstacles, dtype=float).reshape(-1, 3)
+        discs = w.obstacles[0]  # what is there now (the scene's, or those of the dynamic world)
         if len(discs):
             gap = np.hypot(*(discs[:, :2] - xy).T) - discs[:, 2]
             near = np.argsort(gap, kind="stable")[: self.max_obstacles]
@@ -373,7 +390,8 @@ class BoxPushingEnv(ParallelEnv):
             raise RuntimeError("nothing to draw yet: call reset() first")
         w = self.worlds
         return {"box_xy": tuple(w.box_xy[0]), "box_angle": float(w.box_angle[0]), "goal_xy": tuple(w.goal_xy[0]),
-                "obstacles": self.scene.obstacles, "actions": self.last_actions, "trail": np.array(self.trail)}
+                "obstacles": self.scene.obstacles if self._turnover is None else w.obstacles[0].copy(),
+                "actions": self.last_actions, "trail": np.array(self.trail)}
 
     def render(self) -> np.ndarray | None:
         """An (H, W, 3) uint8 frame in ``"rgb_array"`` mode; in ``"human"`` mode the frame goes to a window and
@@ -409,7 +427,7 @@ class BoxPushingEnv(ParallelEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         """What a copy needs: everything but the pymunk world (C objects) and the window; see `__setstate__`."""
-        state = {k: v for k, v in self.__dict__.items() if k not in ("worlds", "_seen", "_window")}
+        state = {k: v for k, v in self.__dict__.items() if k not in ("worlds", "_seen", "_window", "_turnover")}
         state["live"] = self.worlds is not None
         if state["live"]:
             w = self.worlds
@@ -420,7 +438,7 @@ class BoxPushingEnv(ParallelEnv):
         """Rebuild the world from the scene and replay the episode's pushes: the copy is where the original was,
         to the bit, with the same contact and joint impulses for the next push (checked against the pose saved)."""
         live, pose = state.pop("live"), state.pop("pose", None)
-        self.__dict__.update(state, worlds=None, _window=None)
+        self.__dict__.update(state, worlds=None, _window=None, _turnover=None)
         if not live:
             return
         self._build_world()

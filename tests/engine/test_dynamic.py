@@ -219,3 +219,31 @@ def test_the_renderer_draws_the_obstacles_of_each_frame(tmp_path, monkeypatch):
     scene = np.array(fig6_map().obstacles)
     assert len(drawn) >= 4 and np.array_equal(drawn[0], scene)
     assert not np.array_equal(drawn[-1], scene) and not np.array_equal(drawn[1], drawn[2])
+
+
+def test_the_env_turns_obstacles_over_and_a_copy_replays_them():
+    """The PettingZoo env at λ = 0.2: obstacles (and state()'s) change during an episode, reset(seed) repeats
+    the episode, and a pickled copy taken mid-episode goes on exactly as the original."""
+    import pickle
+
+    from boxpush.env import BoxPushingEnv
+
+    def episode(env, pushes):
+        out = []
+        for _ in range(pushes):
+            obs, *_ = env.step({a: 0 for a in env.agents})
+            out.append((env.worlds.obstacles.copy(), env.state(), obs))
+        return out
+
+    env = BoxPushingEnv(obstacle_turnover=0.2)
+    env.reset(seed=1)
+    scene = np.array(env.scene.obstacles)
+    first = episode(env, 10)
+    assert not np.array_equal(first[-1][0][0], scene)
+    assert not np.array_equal(first[0][1], first[-1][1])
+    copy = pickle.loads(pickle.dumps(env))
+    later, later_copy = episode(env, 5), episode(copy, 5)
+    assert all(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) for a, b in zip(later, later_copy))
+    env.reset(seed=1)
+    again = episode(env, 10)
+    assert all(np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) for a, b in zip(first, again))
