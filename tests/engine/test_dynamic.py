@@ -36,8 +36,7 @@ def _placed(config: Config, n: int, seed: int = 0) -> tuple[Worlds, Turnover]:
 
 
 def _assert_clear(worlds: Worlds, config: Config) -> None:
-    """Every obstacle of every world is inside the arena, clear of the box (and robots), the goal's disc
-    and the others, and the physics' circle is where the kernels' row says."""
+    """Every obstacle is in the arena, clear of box, robots, goal disc and others, and where the physics has it."""
     w, h = config.arena_size
     half_w = config.box_size[1] / 2
     for k in range(worlds.n):
@@ -80,6 +79,7 @@ def test_an_invalid_rate_is_refused_by_name(value):
 
 
 def _cli_train(tmp_path, *sets: str) -> subprocess.CompletedProcess:
+    """``boxpush train`` of one 30-step round into tmp_path/run with the given ``--set``s."""
     args = [a for kv in sets for a in ("--set", kv)]
     return subprocess.run([sys.executable, "-m", "boxpush", "train", "--algo", "single", "--seed", "0", "--rounds", "1",
                            "--max-steps", "30", "--out", "run", *args], cwd=tmp_path, capture_output=True, text=True,
@@ -94,8 +94,7 @@ def test_the_cli_takes_the_rate_and_refuses_a_bad_one_in_one_line(tmp_path):
 
 
 def test_obstacles_turn_over_at_the_declared_hazard_and_never_overlap():
-    """Over 8 worlds × 1,500 pushes at λ = 0.02 the obstacle-steps per turnover (the mean lifetime) are 1/λ within
-    6 sigma of the binomial count, the count stays 11, and every new obstacle is clear of box, goal and others."""
+    """At λ = 0.02 turnovers are within 6 sigma of their binomial count (lifetime 1/λ) and always clear, 11 kept."""
     lam, steps = 0.02, 1500
     config = Config(obstacle_turnover=lam, n_obstacles_train=(11, 11))
     worlds, turnover = _placed(config, 8)
@@ -115,8 +114,7 @@ def test_obstacles_turn_over_at_the_declared_hazard_and_never_overlap():
 
 
 def test_a_round_sees_its_obstacles_change_and_the_same_seed_repeats():
-    """In a training round at λ = 0.05 the obstacles the physics holds change between pushes; the same seeds and
-    config give bit-identical logs and tables twice, and a static run's differ."""
+    """At λ = 0.05 a round's obstacles change between pushes; a seed repeats bit for bit; the static run differs."""
     config = Config(obstacle_turnover=0.05, max_steps=150)
     keys = [4, 8]
     streams = seed_streams(keys, config.replace(algorithm="single"))
@@ -137,8 +135,7 @@ def test_a_round_sees_its_obstacles_change_and_the_same_seed_repeats():
 
 
 def test_a_resumed_dynamic_run_is_the_run_never_stopped():
-    """A Trainer stopped after its first chunk and restored gives the dynamic run's log and tables bit for bit
-    (each round's turnover stream is its scene stream's child of the round's index in the whole run)."""
+    """A dynamic Trainer stopped after a chunk and restored ends with the unstopped run's log and tables."""
     from boxpush.training import Trainer
     config = Config(obstacle_turnover=0.05, max_steps=100, sync_rounds=1)
     whole = train("single", [2], 3, config)
@@ -193,8 +190,7 @@ def _run(switch: str, version: str) -> dict:
 
 @pytest.mark.parametrize("version", ["1", "2"])
 def test_both_loops_give_the_same_dynamic_rounds(version):
-    """At λ > 0, BOXPUSH_FUSED=0 (pymunk's public API) and 1 train and test single-agent Q and Team Q to the same
-    logs, tables and test rows, under both results versions."""
+    """At λ > 0 BOXPUSH_FUSED=0 and 1 give single-agent Q's and Team Q's logs, tables and test rows alike."""
     assert _run("0", version) == _run("1", version)
 
 
@@ -222,8 +218,7 @@ def test_the_renderer_draws_the_obstacles_of_each_frame(tmp_path, monkeypatch):
 
 
 def test_the_env_turns_obstacles_over_and_a_copy_replays_them():
-    """The PettingZoo env at λ = 0.2: obstacles (and state()'s) change during an episode, reset(seed) repeats
-    the episode, and a pickled copy taken mid-episode goes on exactly as the original."""
+    """The env at λ = 0.2: obstacles and state() change, reset(seed) repeats, a pickled copy goes on alike."""
     import pickle
 
     from boxpush.env import BoxPushingEnv
