@@ -1,0 +1,436 @@
+"""The answer generated from the results: the numbers README.md and docs/findings.md quote,
+computed from the results cache by the studies' own functions and rendered as Markdown
+fragments, so a number in the prose cannot differ from the number computed.
+
+Sources (read from the cache, never computed; `load` refuses when a result is missing):
+
+* the co-primary table of the verdict's version 2 (`judge.tables.coprimary` of the
+  confirmatory study, `confirmatory.run`), with the success levels of its trainings;
+* the mechanism study's registered outcomes (`mechanism.outcomes` of `why.run`) and
+  single-agent Q's measured rate of non-greedy actions (`why.measured_noise`);
+* the contest of the tuned learners (`contest.contest_table`, `contest.best_learner`).
+
+Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
+`mechanism.judge_learning`); each number is written by one of `percent`, `effect`,
+`interval` or `share`, once, from the unrounded value.
+
+A fragment NAME lives in its file between ``<!-- answer:NAME -->`` and
+``<!-- /answer:NAME -->``. ``python -m boxpush.study.answer --write`` (run by ``make
+reproduce``) writes every fragment; ``--check`` (run by ``make check-outputs``) exits 1
+naming the first fragment that differs from the generated one.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from dataclasses import dataclass
+from decimal import ROUND_HALF_UP, Decimal
+from pathlib import Path
+
+import pandas as pd
+
+from ..config import Config
+from ..io.cache import ResultCache, default_cache
+
+# --------------------------------------------------------------------------- formatting, once
+
+
+def _rounded(x: float, places: str) -> Decimal:
+    """`x` rounded half up at `places` from its shortest decimal form (0.6045 -> 0.605, not 0.604)."""
+    return Decimal(repr(float(x))).quantize(Decimal(places), rounding=ROUND_HALF_UP)
+
+
+def percent(x: float) -> str:
+    """A success rate (a fraction) as a percentage with one decimal: 0.6045 -> '60.5%'."""
+    return f"{_rounded(100 * x, '0.1')}%"
+
+
+def effect(x: float) -> str:
+    """An effect (a share of the step cap, or a gain in success) signed, three decimals: '+0.428'."""
+    d = _rounded(x, "0.001")
+    return f"{'+' if d >= 0 and not d.is_signed() else '−'}{abs(d)}"
+
+
+def interval(low: float, high: float, fmt=None) -> str:
+    """A 95% interval in brackets, each end written by `fmt` (default `effect`)."""
+    fmt = fmt or effect
+    return f"[{fmt(low)}, {fmt(high)}]"
+
+
+def share(x: float) -> str:
+    """A level as a share of the step cap, three decimals, unsigned: '1.000'."""
+    return str(_rounded(x, "0.001"))
+
+
+def count(x: float) -> str:
+    """A count or a mean number of steps, whole, with thousands separators: '2,988'."""
+    return f"{int(_rounded(x, '1')):,}"
+
+
+def power(p: float) -> str:
+    """A GLIE power as the fraction it was registered as: 1/6, not 0.166667."""
+    from fractions import Fraction
+
+    f = Fraction(p).limit_denominator(12)
+    return str(f.numerator) if f.denominator == 1 else f"{f.numerator}/{f.denominator}"
+
+
+# --------------------------------------------------------------------------- the results
+
+
+class MissingResults(Exception):
+    """A result the answer quotes is not in the results cache."""
+
+
+@dataclass(frozen=True)
+class Results:
+    """What the answer quotes, read from the cache: the co-primary table (`coprimary`), the
+    success level of every (training, trained or zero tables, learning) of the confirmatory
+    study (`levels`), its test log (`test`), the mechanism's outcomes (`why`), single-agent Q's
+    non-greedy rate (`noise`), the contest's table (`contest`) and its ranking (`ranking`)."""
+
+    coprimary: pd.DataFrame
+    levels: pd.DataFrame
+    test: pd.DataFrame
+    why: pd.DataFrame
+    noise: float
+    contest: pd.DataFrame
+    ranking: pd.DataFrame
+
+    def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
+        """The co-primary row of `claim` ("single improves", "team flat", "single better",
+        "team improves") under `reading` with learning on or off."""
+        t = self.coprimary
+        rows = t[(t["claim"] == claim) & (t["reading"] == reading) & (t["learn"] == learn) & t["co_primary"]
+                 & (t["metric"] != "success")]
+        return rows.iloc[0]
+
+    def success(self, training: str, after: bool = True, learn: bool = True) -> float:
+        """Mean success over the (seed, map) cells of a confirmatory training's test rounds."""
+        t = self.levels
+        return float(t[(t["decision"] == training) & (t["after"] == after) & (t["learn"] == learn)]["success"].iloc[0])
+
+    def mechanism(self, training: str) -> pd.Series:
+        """The mechanism study's outcome row of `training` (`mechanism.outcomes`)."""
+        return self.why.set_index("training").loc[training]
+
+
+def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
+    """The results the answer quotes that are not in the cache, one line each."""
+    from . import confirmatory, contest, why
+
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    gaps = [f"the confirmatory study's {u.key(Config())}" for u in confirmatory.missing(scale, cache=cache)]
+    gaps += [f"the mechanism study's {g}" for g in why.missing(scale, cache=cache)]
+    gaps += [f"the contest's {u.key(Config())}" for u in contest.contest_missing(scale, cache=cache)]
+    return gaps
+
+
+def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Results:
+    """Every result the answer quotes, from the cache; `MissingResults` (naming the first gap)
+    when one is missing. Computes nothing."""
+    from ..judge import tables
+    from ..judge.verdict_v2 import summarise_crossed
+    from . import confirmatory, contest, mechanism, why
+
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    gaps = missing(scale, cache)
+    noise = why.measured_noise(cache=cache, scale=scale, cached_only=True)
+    if noise is None:
+        gaps.append("the mechanism study's probe of single-agent Q's non-greedy actions")
+    if gaps:
+        raise MissingResults(f"{len(gaps)} result(s) the answer quotes are not in {cache.folder}, e.g. {gaps[0]}")
+    max_steps = Config().max_steps
+    test = confirmatory.run(scale, cache=cache, workers=0)
+    levels = summarise_crossed(test.assign(success=test["success"].astype(float)), ("success",),
+                               by=("decision", "after", "learn"))
+    played = contest.run_contest(scale, cache=cache, workers=0)
+    return Results(coprimary=tables.coprimary(test, max_steps), levels=levels, test=test,
+                   why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
+                   contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps))
+
+
+# --------------------------------------------------------------------------- the fragments
+
+LEARNER_NAMES = {"single": "single-agent Q", "team": "Team Q", "distributed": "Distributed Q",
+                 "hysteretic": "Hysteretic Q", "lenient": "Lenient Q", "sqkf": "SQKF"}
+"""How the prose names each learner of the contest (`contest.LEARNERS`)."""
+
+C4_CONJECTURE = "a conjecture of the paper, not a result it shows: Sec. V's \"two possible ways to improve\""
+"""What C4 is, said beside its verdict."""
+
+
+def _said(r: pd.Series) -> str:
+    """A co-primary row as its registered label and its effect with the interval."""
+    return f"{r['verdict']}, {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
+
+
+def _failed_rounds(res: Results, reading: str) -> tuple[int, int]:
+    """(successes, test rounds) of `reading`'s trained Team Q, learning on and off together."""
+    t = res.test[(res.test["decision"] == reading) & res.test["after"]]
+    return int(t["success"].sum()), len(t)
+
+
+def readme_plain(res: Results) -> str:
+    """The README's answer in plain words."""
+    c1, c1_off = res.claim("single improves"), res.claim("single improves", learn=False)
+    wins, rounds = _failed_rounds(res, "R1")
+    c3 = {r: res.claim("single better", r) for r in ("R1", "R2")}
+    c3_off, c4 = res.claim("single better", "R2", False), res.claim("team improves", "R1")
+    c4_off = res.claim("team improves", "R2", False)
+    return (
+        f"**In plain words.** Single-agent Q learns, as the paper says: on 40 held-out 11-obstacle maps its "
+        f"trained teams reach the goal in {percent(res.success('single'))} of test rounds "
+        f"({percent(res.success('single', after=False))} untrained; C1 *{c1['verdict']}*: its gain, "
+        f"{effect(c1['estimate'])} of the step cap {interval(c1['ci_low'], c1['ci_high'])}, falls short of "
+        "the paper's claimed 5,000 → 1,000 steps (0.8 of the cap), which its interval excludes, and straddles the "
+        "project's registered margin of 0.4). Whether "
+        "Team Q fails depends on a detail the paper leaves out, how fast its robots' ε decays. With ε = c/n(s) "
+        f"per robot (R1), trained Team Q reaches the goal in {count(wins)} of {count(rounds)} test rounds (learning on "
+        "and off) and single-agent "
+        f"Q does better (C3 *{c3['R1']['verdict']}*); the paper's conjectured remedy, more exploration, lifts it "
+        f"to {percent(res.success('R1 remedy'))} (C4 *{c4['verdict']}*). With ε = c/n(s)^(1/3) per robot (R2), "
+        f"Team Q learns ({percent(res.success('R2'))}) and ends ahead (C3 *{c3['R2']['verdict']}*, "
+        f"{effect(c3['R2']['estimate'])}). With frozen tables in the test rounds single-agent Q's gain shrinks "
+        f"to {effect(c1_off['estimate'])} (*{c1_off['verdict']}*; trained success "
+        f"{percent(res.success('single', learn=False))}), but Team Q's lead under R2 grows "
+        f"({effect(c3['R2']['estimate'])} → {effect(c3_off['estimate'])} "
+        f"{interval(c3_off['ci_low'], c3_off['ci_high'])}) and R2's remedy goes from "
+        f"*{res.claim('team improves', 'R2')['verdict']}* to *{c4_off['verdict']}* "
+        f"({effect(c4_off['estimate'])} {interval(c4_off['ci_low'], c4_off['ci_high'])}).")
+
+
+def readme_coprimary(res: Results) -> str:
+    """The README's table of registered labels, learning on in the test rounds."""
+    c1 = res.claim("single improves")
+    rows = ["| claim | R1 | R2 | R3 |", "|---|---|---|---|",
+            f"| C1 single-agent Q improves | {_said(c1)} (all readings) | | |"]
+    cells = []
+    for r in ("R1", "R2", "R3"):
+        f = res.claim("team flat", r)
+        cells.append(f"{f['verdict']}: {percent(f['success_after'])} success, {share(f['steps_after'])} of the cap")
+    rows.append("| C2 Team Q never learns (Fig. 7) | " + " | ".join(cells) + " |")
+    rows.append("| C3 single-agent Q does better | "
+                + " | ".join(_said(res.claim("single better", r)) for r in ("R1", "R2", "R3")) + " |")
+    rows.append(f"| C4 more exploration helps Team Q ({C4_CONJECTURE}) | "
+                + " | ".join(_said(res.claim("team improves", r)) for r in ("R1", "R2", "R3")) + " |")
+    return "\n".join(rows)
+
+
+def readme_why(res: Results) -> str:
+    """The README's why: the mechanism study's registered outcomes for the at-rest reward and peer noise."""
+    from .why import AT_REST_SHIFT
+
+    base, shifted, noisy = (res.mechanism(t) for t in ("n=3 p=1", "n=3 p=1 R'", "n=3 p=1 + peer noise"))
+    return (
+        f"**Why (notebook 10).** Under ε = c/n(s) Team Q *{base['judged']}* at the study's reduced scale "
+        f"({percent(base['success after'])} trained): ε falls below 0.01 after a state's hundredth visit, so it "
+        f"turns greedy where most joint actions are untried, and leaving the box at rest earns "
+        f"{effect(-AT_REST_SHIFT)} a step, more than the 0 an untried action promises. "
+        f"Shifting the reward so that a resting box earns at most 0 (R′ = R − {share(-AT_REST_SHIFT)}) "
+        "turns that around: "
+        f"against zero tables under R′, trained Team Q under R′ goes from {percent(shifted['success before'])} "
+        f"to {percent(shifted['success after'])}, gain {effect(shifted['gain'])} "
+        f"{interval(shifted['gain low'], shifted['gain high'])}: *{shifted['judged']}* by the registered rule "
+        "(R′ also makes the zero start optimistic). Giving each robot single-agent Q's rate of non-greedy "
+        f"actions ({percent(res.noise)}) gives {percent(noisy['success before'])} → "
+        f"{percent(noisy['success after'])}, gain {effect(noisy['gain'])} "
+        f"{interval(noisy['gain low'], noisy['gain high'])}: *{noisy['judged']}* by the registered rule "
+        "(it no longer fails, but the gain does not reach the rule's 0.1).")
+
+
+def _tuned(res: Results, learner: str, learn: bool = True) -> pd.Series:
+    t = res.contest
+    return t[(t["family"] == "heldout") & (t["learner"] == learner) & (t["learn"] == learn)].iloc[0]
+
+
+def readme_contest(res: Results) -> str:
+    """The README's contest sentence."""
+    best = res.ranking["best"].iloc[0]
+    ahead = "ahead of every other learner" if res.ranking["ahead"].all() else "tied with some"
+    held = res.contest[(res.contest["family"] == "heldout") & res.contest["learn"]]
+    last = held.sort_values("success").iloc[0]
+    return (f"In a contest of six tuned learners on the held-out maps (learning on), {LEARNER_NAMES[best]} is "
+            f"best by the registered rule ({percent(_tuned(res, best)['success'])} success, {ahead}); "
+            f"{LEARNER_NAMES[last['learner']]} is last ({percent(last['success'])}).")
+
+
+def _c2_cell(r: pd.Series) -> str:
+    level = f"trained success {percent(r['success_after'])} {interval(r['success_low'], r['success_high'], percent)}"
+    moved = "distance" if r["metric"] == "distance" else "steps improve"
+    return (f"**{r['verdict']}**: {level}, steps {share(r['steps_after'])} of the cap; {moved} "
+            f"{effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}")
+
+
+def _findings_cell(res: Results, claim: str, reading: str, learn: bool) -> str:
+    r = res.claim(claim, reading, learn)
+    if claim == "team flat":
+        return _c2_cell(r)
+    cell = f"**{r['verdict']}**: {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
+    if claim == "single improves":
+        return cell + (f"; success {percent(res.success('single', False, learn))} → "
+                       f"{percent(res.success('single', True, learn))}")
+    if claim == "team improves":
+        return cell + (f"; success {percent(res.success(reading, True, learn))} → "
+                       f"{percent(res.success(f'{reading} remedy', True, learn))}")
+    return cell + (" (Team Q ahead)" if r["ci_high"] < 0 else "")
+
+
+def findings_coprimary(res: Results) -> str:
+    """docs/findings.md's co-primary table, learning on and off in the test rounds."""
+    from .confirmatory import REMEDY_POWER
+
+    rows = ["| claim | reading | learning on in test rounds | learning off (frozen tables) |", "|---|---|---|---|"]
+    heads = {"single improves": "C1 single-agent Q improves (Fig. 6: 5,000 → 1,000 steps, 0.8 of the cap; margin 0.4)",
+             "team flat": "C2 Team Q does not improve, always fails (Fig. 7; level rule)",
+             "single better": "C3 single-agent Q does better than Team Q after training (margin 0.2)",
+             "team improves": "C4 the remedy \"more exploration\" (GLIE power halved) against the reading's own "
+                              f"training (margin 0.1; {C4_CONJECTURE})"}
+    for claim, head in heads.items():
+        for i, reading in enumerate(("",) if claim == "single improves" else ("R1", "R2", "R3")):
+            label = reading or "-"
+            if claim == "team improves":
+                label += f" (p = {power(REMEDY_POWER[reading])})"
+            cells = [_findings_cell(res, claim, reading, learn) for learn in (True, False)]
+            rows.append(f"| {head if i == 0 else ''} | {label} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def findings_answer(res: Results) -> str:
+    """docs/findings.md's answer paragraph."""
+    c1 = res.claim("single improves")
+    r1, r3 = _failed_rounds(res, "R1"), _failed_rounds(res, "R3")
+    c3_on, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", False)
+    c4_on, c4_off = res.claim("team improves", "R2"), res.claim("team improves", "R2", False)
+    return (
+        f"**The answer.** Single-agent Q learns: with learning on, {percent(res.success('single', False))} → "
+        f"{percent(res.success('single'))} of held-out rounds reach the goal, a gain of {effect(c1['estimate'])} "
+        f"of the step cap {interval(c1['ci_low'], c1['ci_high'])} (C1 *{c1['verdict']}*). The paper's Figs. 6-7 "
+        "claim 5,000 → 1,000 steps, 0.8 of the cap, which the interval excludes; it straddles only the project's "
+        "registered margin of 0.4. Whether Team Q fails, the paper's central contrast, is decided by how fast its "
+        "ε decays. R1 (ε = c/n(s) per robot, the textbook schedule) is not GLIE over the 216 joint actions "
+        "(decision 4: a joint deviation is tried with probability of order ε³, whose sum converges); R3 (one "
+        "ε = c/n(s) draw per step for the team, ε-greedy over joint actions, the literal reading) is GLIE; both "
+        f"decay as 1/n(s), and under both trained Team Q never reaches the goal ({count(r1[0])} of {count(r1[1])} "
+        f"and {count(r3[0])} of {count(r3[1])} test rounds, learning on and off): C2 and C3 are "
+        f"*{res.claim('team flat', 'R1')['verdict']}*, and the paper's conjectured remedy, more exploration, "
+        f"lifts Team Q to {percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))} (C4 "
+        f"*{res.claim('team improves', 'R1')['verdict']}* under both). Under R2 (ε = c/n(s)^(1/3) per robot, "
+        f"which decays far more slowly), Team Q learns ({percent(res.success('R2'))}) and ends ahead of "
+        f"single-agent Q (C3 *{c3_on['verdict']}*, {effect(c3_on['estimate'])}). With frozen tables in the test "
+        f"rounds the effects do not all shrink: trained single-agent Q succeeds in "
+        f"{percent(res.success('single', learn=False))} and Team Q under R2 in "
+        f"{percent(res.success('R2', learn=False))}, so much of what single-agent Q shows in a test round is "
+        f"learning within it; but Team Q's lead under R2 grows ({effect(c3_on['estimate'])} → "
+        f"{effect(c3_off['estimate'])} {interval(c3_off['ci_low'], c3_off['ci_high'])}), and R2's remedy goes from "
+        f"*{c4_on['verdict']}* ({effect(c4_on['estimate'])}) to *{c4_off['verdict']}* "
+        f"({effect(c4_off['estimate'])} {interval(c4_off['ci_low'], c4_off['ci_high'])}).")
+
+
+def findings_mechanism(res: Results) -> str:
+    """docs/findings.md's table of the mechanism study's registered outcomes, one row per training."""
+    rows = ["| training | zero tables | trained success [95%] | gain over zero tables [95%] | judged |",
+            "|---|---|---|---|---|"]
+    for _, r in res.why.iterrows():
+        rows.append(f"| {r['training']} | {percent(r['success before'])} | {percent(r['success after'])} "
+                    f"{interval(r['after low'], r['after high'], percent)} | {effect(r['gain'])} "
+                    f"{interval(r['gain low'], r['gain high'])} | {r['judged']} |")
+    return "\n".join(rows)
+
+
+def findings_contest(res: Results) -> str:
+    """docs/findings.md's contest table on the held-out family and the registered rule's ranking."""
+    rows = ["| learner | success, learning on | steps, learning on | success, learning off | MB per team |",
+            "|---|---|---|---|---|"]
+    for learner in LEARNER_NAMES:
+        on, off = _tuned(res, learner), _tuned(res, learner, False)
+        rows.append(f"| {LEARNER_NAMES[learner]} | {percent(on['success'])} "
+                    f"{interval(on['success_low'], on['success_high'], percent)} | {count(on['steps'])} | "
+                    f"{percent(off['success'])} {interval(off['success_low'], off['success_high'], percent)} | "
+                    f"{on['MB per team']:.2f} |")
+    best = LEARNER_NAMES[res.ranking["best"].iloc[0]]
+    against = "; ".join(f"against {LEARNER_NAMES[r['against']]} {effect(r['estimate'])} "
+                        f"{interval(r['ci_low'], r['ci_high'])} ({'ahead' if r['ahead'] else 'tied'})"
+                        for _, r in res.ranking.iterrows())
+    return "\n".join(rows) + (f"\n\nBy the rule registered with the contest's code (`contest.best_learner`), "
+                              f"tuned {best} is the best learner; its success gain (learning on): {against}.")
+
+
+FRAGMENTS = {
+    "README.md": {"plain": readme_plain, "coprimary": readme_coprimary, "why": readme_why,
+                  "contest": readme_contest},
+    "docs/findings.md": {"coprimary": findings_coprimary, "answer": findings_answer,
+                         "mechanism": findings_mechanism, "contest": findings_contest},
+}
+"""Per file (relative to the checkout), the fragments it holds and the function that renders each."""
+
+
+# --------------------------------------------------------------------------- writing and checking
+
+def marked(name: str) -> re.Pattern:
+    """The span of fragment `name` in a file: its opening and closing markers and what lies between."""
+    return re.compile(rf"(<!-- answer:{re.escape(name)} -->\n)(.*?)(\n<!-- /answer:{re.escape(name)} -->)", re.S)
+
+
+def render(res: Results) -> dict[str, dict[str, str]]:
+    """Every fragment's Markdown, per file (`FRAGMENTS`)."""
+    return {path: {name: fn(res) for name, fn in names.items()} for path, names in FRAGMENTS.items()}
+
+
+def splice(text: str, fragments: dict[str, str], path: str) -> str:
+    """`text` with each fragment's span replaced by its generated Markdown; ValueError naming a
+    fragment whose markers are missing."""
+    for name, body in fragments.items():
+        if len(marked(name).findall(text)) != 1:
+            raise ValueError(f"{path} has no single <!-- answer:{name} --> ... <!-- /answer:{name} --> span")
+        text = marked(name).sub(lambda m, body=body: m[1] + body + m[3], text)
+    return text
+
+
+def differing(root: Path, generated: dict[str, dict[str, str]]) -> list[str]:
+    """The fragments (``path:name``) whose text in the files under `root` is not the generated one."""
+    out = []
+    for path, fragments in generated.items():
+        text = (root / path).read_text(encoding="utf-8")
+        for name, body in fragments.items():
+            found = marked(name).findall(text)
+            if len(found) != 1 or found[0][1] != body:
+                out.append(f"{path}:{name}")
+    return out
+
+
+def main(argv=None) -> int:
+    """``python -m boxpush.study.answer --write | --check [--root DIR] [--cache DIR]``: write the
+    answer's fragments into README.md and docs/findings.md from the results cache, or check
+    that they are what the cache gives (exit 1 naming the first that differs). Computes
+    nothing: a missing result is one line and exit status 2."""
+    from ..arguments import OneLineParser
+
+    p = OneLineParser(prog="python -m boxpush.study.answer", description=main.__doc__.splitlines()[0])
+    mode = p.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--write", action="store_true", help="write every fragment into its file")
+    mode.add_argument("--check", action="store_true", help="exit 1 if a fragment differs from the generated one")
+    p.add_argument("--root", type=Path, default=Path("."), help="the checkout holding the files (default .)")
+    p.add_argument("--cache", default=None, help="the results cache (default data/cache)")
+    a = p.parse_args(argv)
+    try:
+        generated = render(load("paper", a.cache))
+        if a.write:
+            for path, fragments in generated.items():
+                file = a.root / path
+                file.write_text(splice(file.read_text(encoding="utf-8"), fragments, path), encoding="utf-8")
+            return 0
+        bad = differing(a.root, generated)
+    except (MissingResults, ValueError, OSError) as e:
+        print(f"{p.prog}: error: {e}", file=sys.stderr)
+        return 2
+    if bad:
+        print(f"{p.prog}: {bad[0]} differs from what data/cache gives ({len(bad)} fragment(s) in all); "
+              "`python -m boxpush.study.answer --write` writes them", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
