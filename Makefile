@@ -115,15 +115,22 @@ NB_READS := docs/decisions.md
 # from the committed data/cache into build/check (computing nothing: the companion runs with
 # --cached-only and fails if a result is missing), then compared with the committed
 # notebooks/*.ipynb (cells and outputs, not metadata) and figures/ (bytes); it fails naming
-# each notebook cell or figure that `make reproduce` would change.
+# each notebook cell or figure that `make reproduce` would change, and each fragment of the
+# answer in README.md and docs/findings.md that differs from what data/cache gives.
 CHECK := build/check
 check-outputs: $(STAMP)
 	rm -rf $(CHECK)
 	$(MAKE) --no-print-directory -j2 SCALE=paper NB_OUT=$(CHECK)/notebooks FIG_DIR=$(CHECK)/figures \
-	    NB_TMP=$(CHECK)/tmp EXPERIMENTS=$(CHECK)/experiments.done COMPANION_FLAGS=--cached-only reproduce
+	    NB_TMP=$(CHECK)/tmp EXPERIMENTS=$(CHECK)/experiments.done COMPANION_FLAGS=--cached-only ANSWER= reproduce
 	$(BIN)/python notebooks/nbtools.py compare notebooks $(CHECK)/notebooks figures $(CHECK)/figures
+	$(BIN)/python -m boxpush.study.answer --check
 
+# At paper scale `make reproduce` ends by writing the answer's numbers into README.md and
+# docs/findings.md from data/cache (boxpush.study.answer: the fragments between the
+# <!-- answer:NAME --> markers); check-outputs runs it with --check instead (ANSWER empty).
+ANSWER ?= --write
 reproduce: $(NB_RUN)
+	$(if $(and $(filter paper,$(SCALE)),$(ANSWER)),$(BIN)/python -m boxpush.study.answer $(ANSWER))
 
 $(EXPERIMENTS): $(STAMP) $(wildcard boxpush/*.py boxpush/*/*.py) $(wildcard boxpush/data/maps/*.json boxpush/data/maps/families/*.json)
 	$(BIN)/python -m boxpush.study.companion --scale $(SCALE) $(if $(SCHEDULER),--scheduler $(SCHEDULER)) $(COMPANION_FLAGS)

@@ -190,7 +190,9 @@ def readme_plain(res: Results) -> str:
         f"per robot (R1), trained Team Q reaches the goal in {count(wins)} of {count(rounds)} test rounds (learning on "
         "and off) and single-agent "
         f"Q does better (C3 *{c3['R1']['verdict']}*); the paper's conjectured remedy, more exploration, lifts it "
-        f"to {percent(res.success('R1 remedy'))} (C4 *{c4['verdict']}*). With ε = c/n(s)^(1/3) per robot (R2), "
+        f"to {percent(res.success('R1 remedy'))} (C4 *{c4['verdict']}*). R1 is not GLIE over joint actions "
+        "(decision 4); one ε = c/n(s) draw for the whole team (R3, the literal reading) is, and fails the same "
+        f"way (C2 *{res.claim('team flat', 'R3')['verdict']}*). With ε = c/n(s)^(1/3) per robot (R2), "
         f"Team Q learns ({percent(res.success('R2'))}) and ends ahead (C3 *{c3['R2']['verdict']}*, "
         f"{effect(c3['R2']['estimate'])}). With frozen tables in the test rounds single-agent Q's gain shrinks "
         f"to {effect(c1_off['estimate'])} (*{c1_off['verdict']}*; trained success "
@@ -209,7 +211,8 @@ def readme_coprimary(res: Results) -> str:
     cells = []
     for r in ("R1", "R2", "R3"):
         f = res.claim("team flat", r)
-        cells.append(f"{f['verdict']}: {percent(f['success_after'])} success, {share(f['steps_after'])} of the cap")
+        cells.append(f"{f['verdict']}: {percent(f['success_after'])} success, "
+                     f"steps {share(f['steps_after'])} of the cap")
     rows.append("| C2 Team Q never learns (Fig. 7) | " + " | ".join(cells) + " |")
     rows.append("| C3 single-agent Q does better | "
                 + " | ".join(_said(res.claim("single better", r)) for r in ("R1", "R2", "R3")) + " |")
@@ -373,9 +376,22 @@ def marked(name: str) -> re.Pattern:
     return re.compile(rf"(<!-- answer:{re.escape(name)} -->\n)(.*?)(\n<!-- /answer:{re.escape(name)} -->)", re.S)
 
 
+WIDTH = 92
+"""The column at which a generated paragraph wraps (tables stay one row a line)."""
+
+
+def wrapped(markdown: str) -> str:
+    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with ``|``, is kept)."""
+    import textwrap
+
+    return "\n\n".join(block if block.startswith("|") else
+                        textwrap.fill(block, WIDTH, break_long_words=False, break_on_hyphens=False)
+                        for block in markdown.split("\n\n"))
+
+
 def render(res: Results) -> dict[str, dict[str, str]]:
-    """Every fragment's Markdown, per file (`FRAGMENTS`)."""
-    return {path: {name: fn(res) for name, fn in names.items()} for path, names in FRAGMENTS.items()}
+    """Every fragment's Markdown, per file (`FRAGMENTS`), paragraphs wrapped (`wrapped`)."""
+    return {path: {name: wrapped(fn(res)) for name, fn in names.items()} for path, names in FRAGMENTS.items()}
 
 
 def splice(text: str, fragments: dict[str, str], path: str) -> str:
