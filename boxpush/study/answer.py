@@ -49,7 +49,7 @@ def percent(x: float) -> str:
 def effect(x: float) -> str:
     """An effect (a share of the step cap, or a gain in success) signed, three decimals: '+0.428'."""
     d = _rounded(x, "0.001")
-    return f"{'+' if d >= 0 and not d.is_signed() else '−'}{abs(d)}"
+    return f"{'−' if d.is_signed() and x != 0 else '+'}{abs(d)}"  # −0.000: negative below the last place
 
 
 def interval(low: float, high: float, fmt=None) -> str:
@@ -119,11 +119,12 @@ class Results:
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
     from . import confirmatory, contest, why
+    from .multiverse import describe_piece
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    gaps = [f"the confirmatory study's {u.key(Config())}" for u in confirmatory.missing(scale, cache=cache)]
+    gaps = [f"the confirmatory {describe_piece(('test', u))} unit" for u in confirmatory.missing(scale, cache=cache)]
     gaps += [f"the mechanism study's {g}" for g in why.missing(scale, cache=cache)]
-    gaps += [f"the contest's {u.key(Config())}" for u in contest.contest_missing(scale, cache=cache)]
+    gaps += [f"the contest's {describe_piece(('test', u))} unit" for u in contest.contest_missing(scale, cache=cache)]
     return gaps
 
 

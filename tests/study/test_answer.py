@@ -1,0 +1,59 @@
+"""Tests of boxpush.study.answer: the README's and findings' numbers are the committed results cache's."""
+
+from pathlib import Path
+
+import pytest
+
+from boxpush.study import answer as A
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def results() -> A.Results:
+    """The answer's results, read once from the committed data/cache (about 25 s: no computation)."""
+    return A.load("paper")
+
+
+def test_the_generator_reproduces_the_committed_fragments(results):
+    """Every fragment in README.md and docs/findings.md is what data/cache gives, to the character."""
+    assert A.differing(ROOT, A.render(results)) == []
+
+
+def test_check_names_the_fragment_edited_in_a_copy_of_the_readme(results, tmp_path, monkeypatch, capsys):
+    """--check exits 1 with one line naming the one fragment whose number was edited in a copy of the README."""
+    for path in A.FRAGMENTS:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text((ROOT / path).read_text(encoding="utf-8"), encoding="utf-8")
+    readme = tmp_path / "README.md"
+    text = readme.read_text(encoding="utf-8")
+    start = text.index("<!-- answer:contest -->")
+    readme.write_text(text[:start] + text[start:].replace("60.5%", "61%", 1), encoding="utf-8")
+    monkeypatch.setattr(A, "load", lambda scale, cache: results)
+    assert A.main(["--check", "--root", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "README.md:contest differs" in err[0]
+
+
+def test_a_missing_result_is_one_line_and_exit_2(tmp_path, capsys):
+    """With an empty results cache --check computes nothing: one line saying what is missing, exit status 2."""
+    assert A.main(["--check", "--cache", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not in" in err[0] and "confirmatory" in err[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_each_number_is_rounded_once_from_its_decimal_form():
+    """Distributed Q's 0.6045 is 60.5% (not 60.4% from the binary value, nor 61% rounded twice); signs and powers."""
+    assert A.percent(0.6045) == "60.5%" and A.percent(0.0) == "0.0%" and A.percent(1.0) == "100.0%"
+    assert A.effect(-0.006364) == "−0.006" and A.effect(0.0) == "+0.000" and A.effect(-0.0) == "+0.000"
+    assert A.interval(0.01563, 0.33854) == "[+0.016, +0.339]" and A.share(0.33817) == "0.338"
+    assert A.count(2987.6525) == "2,988" and A.power(1 / 6) == "1/6" and A.power(1.0) == "1"
+
+
+def test_splice_replaces_only_the_marked_span_and_refuses_a_missing_marker():
+    """A fragment's markers stay and only what lies between them changes; a file without them is one clear error."""
+    text = "a\n<!-- answer:x -->\nold\n<!-- /answer:x -->\nb\n"
+    assert A.splice(text, {"x": "new"}, "f.md") == "a\n<!-- answer:x -->\nnew\n<!-- /answer:x -->\nb\n"
+    with pytest.raises(ValueError, match="answer:y"):
+        A.splice(text, {"y": "new"}, "f.md")
