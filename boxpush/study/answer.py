@@ -301,6 +301,12 @@ def findings_coprimary(res: Results) -> str:
     return "\n".join(rows)
 
 
+def _both(res: Results, claim: str) -> str:
+    """The labels of `claim` under R1 and R3 (learning on): one when they agree."""
+    r1, r3 = (res.claim(claim, r)["verdict"] for r in ("R1", "R3"))
+    return f"*{r1}* under both" if r1 == r3 else f"*{r1}* under R1 and *{r3}* under R3"
+
+
 def findings_answer(res: Results) -> str:
     """docs/findings.md's answer paragraph."""
     c1 = res.claim("single improves")
@@ -317,10 +323,10 @@ def findings_answer(res: Results) -> str:
         "(decision 4: a joint deviation is tried with probability of order ε³, whose sum converges); R3 (one "
         "ε = c/n(s) draw per step for the team, ε-greedy over joint actions, the literal reading) is GLIE; both "
         f"decay as 1/n(s), and under both trained Team Q never reaches the goal ({count(r1[0])} of {count(r1[1])} "
-        f"and {count(r3[0])} of {count(r3[1])} test rounds, learning on and off): C2 and C3 are "
-        f"*{res.claim('team flat', 'R1')['verdict']}*, and the paper's conjectured remedy, more exploration, "
-        f"lifts Team Q to {percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))} (C4 "
-        f"*{res.claim('team improves', 'R1')['verdict']}* under both). Under R2 (ε = c/n(s)^(1/3) per robot, "
+        f"and {count(r3[0])} of {count(r3[1])} test rounds, learning on and off): C2 {_both(res, 'team flat')}, C3 "
+        f"{_both(res, 'single better')}, and the paper's conjectured remedy, more exploration, lifts Team Q to "
+        f"{percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))} (C4 "
+        f"{_both(res, 'team improves')}). Under R2 (ε = c/n(s)^(1/3) per robot, "
         f"which decays far more slowly), Team Q learns ({percent(res.success('R2'))}) and ends ahead of "
         f"single-agent Q (C3 *{c3_on['verdict']}*, {effect(c3_on['estimate'])}). With frozen tables in the test "
         f"rounds the effects do not all shrink: trained single-agent Q succeeds in "
