@@ -127,7 +127,7 @@ check-outputs: $(STAMP)
 
 # At paper scale `make reproduce` ends by writing the answer's numbers into README.md and
 # docs/findings.md from data/cache (boxpush.study.answer: the fragments between the
-# <!-- answer:NAME --> markers); check-outputs runs it with --check instead (ANSWER empty).
+# <!--answer:NAME--> markers); check-outputs runs it with --check instead (ANSWER empty).
 ANSWER ?= --write
 reproduce: $(NB_RUN)
 	$(if $(and $(filter paper,$(SCALE)),$(ANSWER)),$(BIN)/python -m boxpush.study.answer $(ANSWER))

@@ -14,10 +14,11 @@ Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
 `mechanism.judge_learning`); each number is written by one of `percent`, `effect`,
 `interval` or `share`, once, from the unrounded value.
 
-A fragment NAME lives in its file between ``<!-- answer:NAME -->`` and
-``<!-- /answer:NAME -->``. ``python -m boxpush.study.answer --write`` (run by ``make
-reproduce``) writes every fragment; ``--check`` (run by ``make check-outputs``) exits 1
-naming the first fragment that differs from the generated one.
+A fragment NAME lives in its file between ``<!--answer:NAME-->`` and
+``<!--/answer:NAME-->`` (one word each: the README counts its words). ``python -m
+boxpush.study.answer --write`` (run by ``make reproduce``) writes every fragment;
+``--check`` (run by ``make check-outputs``) exits 1 naming the first fragment that
+differs from the generated one.
 """
 
 from __future__ import annotations
@@ -176,49 +177,33 @@ def _failed_rounds(res: Results, reading: str) -> tuple[int, int]:
 def readme_plain(res: Results) -> str:
     """The README's answer in plain words."""
     c1, c1_off = res.claim("single improves"), res.claim("single improves", learn=False)
-    wins, rounds = _failed_rounds(res, "R1")
-    c3 = {r: res.claim("single better", r) for r in ("R1", "R2")}
-    c3_off, c4 = res.claim("single better", "R2", False), res.claim("team improves", "R1")
-    c4_off = res.claim("team improves", "R2", False)
+    r1, r3 = _failed_rounds(res, "R1"), _failed_rounds(res, "R3")
+    c3, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", False)
     return (
-        f"**In plain words.** Single-agent Q learns, as the paper says: on 40 held-out 11-obstacle maps its "
-        f"trained teams reach the goal in {percent(res.success('single'))} of test rounds "
-        f"({percent(res.success('single', after=False))} untrained; C1 *{c1['verdict']}*: its gain, "
-        f"{effect(c1['estimate'])} of the step cap {interval(c1['ci_low'], c1['ci_high'])}, falls short of "
-        "the paper's claimed 5,000 → 1,000 steps (0.8 of the cap), which its interval excludes, and straddles the "
-        "project's registered margin of 0.4). Whether "
-        "Team Q fails depends on a detail the paper leaves out, how fast its robots' ε decays. With ε = c/n(s) "
-        f"per robot (R1), trained Team Q reaches the goal in {count(wins)} of {count(rounds)} test rounds (learning on "
-        "and off) and single-agent "
-        f"Q does better (C3 *{c3['R1']['verdict']}*); the paper's conjectured remedy, more exploration, lifts it "
-        f"to {percent(res.success('R1 remedy'))} (C4 *{c4['verdict']}*). R1 is not GLIE over joint actions "
-        "(decision 4); one ε = c/n(s) draw for the whole team (R3, the literal reading) is, and fails the same "
-        f"way (C2 *{res.claim('team flat', 'R3')['verdict']}*). With ε = c/n(s)^(1/3) per robot (R2), "
-        f"Team Q learns ({percent(res.success('R2'))}) and ends ahead (C3 *{c3['R2']['verdict']}*, "
-        f"{effect(c3['R2']['estimate'])}). With frozen tables in the test rounds single-agent Q's gain shrinks "
-        f"to {effect(c1_off['estimate'])} (*{c1_off['verdict']}*; trained success "
-        f"{percent(res.success('single', learn=False))}), but Team Q's lead under R2 grows "
-        f"({effect(c3['R2']['estimate'])} → {effect(c3_off['estimate'])} "
-        f"{interval(c3_off['ci_low'], c3_off['ci_high'])}) and R2's remedy goes from "
-        f"*{res.claim('team improves', 'R2')['verdict']}* to *{c4_off['verdict']}* "
-        f"({effect(c4_off['estimate'])} {interval(c4_off['ci_low'], c4_off['ci_high'])}).")
+        f"**In plain words.** Single-agent Q learns: on 40 held-out maps "
+        f"{percent(res.success('single', after=False))} → {percent(res.success('single'))} of test rounds reach "
+        f"the goal (C1 *{c1['verdict']}*: {effect(c1['estimate'])} {interval(c1['ci_low'], c1['ci_high'])} of "
+        "the step cap, short of the paper's 0.8, straddling the margin 0.4). Whether Team Q fails depends on how "
+        "fast its ε decays. With ε = c/n(s) per robot (R1, not GLIE over joint actions) or per team (R3, GLIE) it "
+        f"succeeds in {count(r1[0] + r3[0])} of {count(r1[1] + r3[1])} test rounds (C3 "
+        f"{_both(res, 'single better')}); more exploration, the paper's conjectured remedy, lifts it to "
+        f"{percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))}. With c/n(s)^(1/3) per "
+        f"robot (R2) it learns ({percent(res.success('R2'))}) and leads (C3 *{c3['verdict']}*). Frozen tables "
+        f"shrink single-agent Q's gain ({effect(c1_off['estimate'])}, *{c1_off['verdict']}*) and widen Team Q's "
+        f"lead under R2 ({effect(c3['estimate'])} → {effect(c3_off['estimate'])}).")
 
 
 def readme_coprimary(res: Results) -> str:
     """The README's table of registered labels, learning on in the test rounds."""
-    c1 = res.claim("single improves")
     rows = ["| claim | R1 | R2 | R3 |", "|---|---|---|---|",
-            f"| C1 single-agent Q improves | {_said(c1)} (all readings) | | |"]
-    cells = []
-    for r in ("R1", "R2", "R3"):
-        f = res.claim("team flat", r)
-        cells.append(f"{f['verdict']}: {percent(f['success_after'])} success, "
-                     f"steps {share(f['steps_after'])} of the cap")
-    rows.append("| C2 Team Q never learns (Fig. 7) | " + " | ".join(cells) + " |")
-    rows.append("| C3 single-agent Q does better | "
-                + " | ".join(_said(res.claim("single better", r)) for r in ("R1", "R2", "R3")) + " |")
-    rows.append(f"| C4 more exploration helps Team Q ({C4_CONJECTURE}) | "
-                + " | ".join(_said(res.claim("team improves", r)) for r in ("R1", "R2", "R3")) + " |")
+            f"| C1 single-agent Q improves | {_said(res.claim('single improves'))} (all readings) | | |",
+            "| C2 Team Q never learns (Fig. 7) | " + " | ".join(
+                f"{f['verdict']}, {percent(f['success_after'])} success"
+                for f in (res.claim("team flat", r) for r in ("R1", "R2", "R3"))) + " |",
+            "| C3 single-agent Q does better | "
+            + " | ".join(_said(res.claim("single better", r)) for r in ("R1", "R2", "R3")) + " |",
+            "| C4 more exploration helps Team Q (the paper's conjecture) | "
+            + " | ".join(_said(res.claim("team improves", r)) for r in ("R1", "R2", "R3")) + " |"]
     return "\n".join(rows)
 
 
@@ -226,22 +211,16 @@ def readme_why(res: Results) -> str:
     """The README's why: the mechanism study's registered outcomes for the at-rest reward and peer noise."""
     from .why import AT_REST_SHIFT
 
-    base, shifted, noisy = (res.mechanism(t) for t in ("n=3 p=1", "n=3 p=1 R'", "n=3 p=1 + peer noise"))
+    shifted, noisy = res.mechanism("n=3 p=1 R'"), res.mechanism("n=3 p=1 + peer noise")
     return (
-        f"**Why (notebook 10).** Under ε = c/n(s) Team Q *{base['judged']}* at the study's reduced scale "
-        f"({percent(base['success after'])} trained): ε falls below 0.01 after a state's hundredth visit, so it "
-        f"turns greedy where most joint actions are untried, and leaving the box at rest earns "
-        f"{effect(-AT_REST_SHIFT)} a step, more than the 0 an untried action promises. "
-        f"Shifting the reward so that a resting box earns at most 0 (R′ = R − {share(-AT_REST_SHIFT)}) "
-        "turns that around: "
-        f"against zero tables under R′, trained Team Q under R′ goes from {percent(shifted['success before'])} "
-        f"to {percent(shifted['success after'])}, gain {effect(shifted['gain'])} "
-        f"{interval(shifted['gain low'], shifted['gain high'])}: *{shifted['judged']}* by the registered rule "
-        "(R′ also makes the zero start optimistic). Giving each robot single-agent Q's rate of non-greedy "
-        f"actions ({percent(res.noise)}) gives {percent(noisy['success before'])} → "
-        f"{percent(noisy['success after'])}, gain {effect(noisy['gain'])} "
-        f"{interval(noisy['gain low'], noisy['gain high'])}: *{noisy['judged']}* by the registered rule "
-        "(it no longer fails, but the gain does not reach the rule's 0.1).")
+        "**Why (notebook 10).** Greedy by a state's 100th visit (ε < 0.01), Team Q under c/n(s) keeps the box "
+        f"at rest, which pays {effect(-AT_REST_SHIFT)} a step, above an untried action's 0. Under "
+        f"R′ = R − {share(-AT_REST_SHIFT)}: {percent(shifted['success before'])} (zero tables) → "
+        f"{percent(shifted['success after'])}, {effect(shifted['gain'])} "
+        f"{interval(shifted['gain low'], shifted['gain high'])}, *{shifted['judged']}* (R′ also makes zero "
+        f"tables optimistic). With single-agent Q's {percent(res.noise)} random actions per robot: "
+        f"{percent(noisy['success before'])} → {percent(noisy['success after'])}, {effect(noisy['gain'])} "
+        f"{interval(noisy['gain low'], noisy['gain high'])}, *{noisy['judged']}* (below the rule's 0.1).")
 
 
 def _tuned(res: Results, learner: str, learn: bool = True) -> pd.Series:
@@ -252,12 +231,12 @@ def _tuned(res: Results, learner: str, learn: bool = True) -> pd.Series:
 def readme_contest(res: Results) -> str:
     """The README's contest sentence."""
     best = res.ranking["best"].iloc[0]
-    ahead = "ahead of every other learner" if res.ranking["ahead"].all() else "tied with some"
+    ahead = "ahead of all" if res.ranking["ahead"].all() else "tied with some"
     held = res.contest[(res.contest["family"] == "heldout") & res.contest["learn"]]
     last = held.sort_values("success").iloc[0]
-    return (f"In a contest of six tuned learners on the held-out maps (learning on), {LEARNER_NAMES[best]} is "
-            f"best by the registered rule ({percent(_tuned(res, best)['success'])} success, {ahead}); "
-            f"{LEARNER_NAMES[last['learner']]} is last ({percent(last['success'])}).")
+    return (f"Six tuned learners (held-out maps, learning on): {LEARNER_NAMES[best]} best by the registered "
+            f"rule ({percent(_tuned(res, best)['success'])}), {ahead}; {LEARNER_NAMES[last['learner']]} last "
+            f"({percent(last['success'])}).")
 
 
 def _c2_cell(r: pd.Series) -> str:
@@ -380,7 +359,7 @@ FRAGMENTS = {
 
 def marked(name: str) -> re.Pattern:
     """The span of fragment `name` in a file: its opening and closing markers and what lies between."""
-    return re.compile(rf"(<!-- answer:{re.escape(name)} -->\n)(.*?)(\n<!-- /answer:{re.escape(name)} -->)", re.S)
+    return re.compile(rf"(<!--answer:{re.escape(name)}-->\n)(.*?)(\n<!--/answer:{re.escape(name)}-->)", re.S)
 
 
 WIDTH = 92
@@ -406,7 +385,7 @@ def splice(text: str, fragments: dict[str, str], path: str) -> str:
     fragment whose markers are missing."""
     for name, body in fragments.items():
         if len(marked(name).findall(text)) != 1:
-            raise ValueError(f"{path} has no single <!-- answer:{name} --> ... <!-- /answer:{name} --> span")
+            raise ValueError(f"{path} has no single <!--answer:{name}--> ... <!--/answer:{name}--> span")
         text = marked(name).sub(lambda m, body=body: m[1] + body + m[3], text)
     return text
 

@@ -27,7 +27,7 @@ def test_check_names_the_fragment_edited_in_a_copy_of_the_readme(results, tmp_pa
         (tmp_path / path).write_text((ROOT / path).read_text(encoding="utf-8"), encoding="utf-8")
     readme = tmp_path / "README.md"
     text = readme.read_text(encoding="utf-8")
-    start = text.index("<!-- answer:contest -->")
+    start = text.index("<!--answer:contest-->")
     readme.write_text(text[:start] + text[start:].replace("60.5%", "61%", 1), encoding="utf-8")
     monkeypatch.setattr(A, "load", lambda scale, cache: results)
     assert A.main(["--check", "--root", str(tmp_path)]) == 1
@@ -53,7 +53,7 @@ def test_each_number_is_rounded_once_from_its_decimal_form():
 
 def test_splice_replaces_only_the_marked_span_and_refuses_a_missing_marker():
     """A fragment's markers stay and only what lies between them changes; a file without them is one clear error."""
-    text = "a\n<!-- answer:x -->\nold\n<!-- /answer:x -->\nb\n"
-    assert A.splice(text, {"x": "new"}, "f.md") == "a\n<!-- answer:x -->\nnew\n<!-- /answer:x -->\nb\n"
+    text = "a\n<!--answer:x-->\nold\n<!--/answer:x-->\nb\n"
+    assert A.splice(text, {"x": "new"}, "f.md") == "a\n<!--answer:x-->\nnew\n<!--/answer:x-->\nb\n"
     with pytest.raises(ValueError, match="answer:y"):
         A.splice(text, {"y": "new"}, "f.md")
