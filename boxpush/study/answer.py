@@ -2,7 +2,7 @@
 computed from the results cache by the studies' own functions and rendered as Markdown
 fragments, so a number in the prose cannot differ from the number computed.
 
-Sources (read from the cache, never computed; `load` refuses when a result is missing):
+Sources (read from the cache by `numbers.load`, never computed; it refuses when a result is missing):
 
 * the co-primary table of the verdict's version 2 (`judge.tables.coprimary` of the
   confirmatory study, `confirmatory.run`), with the success levels of its trainings;
@@ -25,133 +25,14 @@ from __future__ import annotations
 
 import re
 import sys
-from dataclasses import dataclass
-from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 
 import pandas as pd
 
-from ..config import Config
-from ..io.cache import ResultCache, default_cache
+from .numbers import MissingResults, Results, count, effect, interval, load, percent, power, share
 
-# --------------------------------------------------------------------------- formatting, once
-
-
-def _rounded(x: float, places: str) -> Decimal:
-    """`x` rounded half up at `places` from its shortest decimal form (0.6045 -> 0.605, not 0.604)."""
-    return Decimal(repr(float(x))).quantize(Decimal(places), rounding=ROUND_HALF_UP)
-
-
-def percent(x: float) -> str:
-    """A success rate (a fraction) as a percentage with one decimal: 0.6045 -> '60.5%'."""
-    return f"{_rounded(100 * x, '0.1')}%"
-
-
-def effect(x: float) -> str:
-    """An effect (a share of the step cap, or a gain in success) signed, three decimals: '+0.428'."""
-    d = _rounded(x, "0.001")
-    return f"{'−' if d.is_signed() and x != 0 else '+'}{abs(d)}"  # −0.000: negative below the last place
-
-
-def interval(low: float, high: float, fmt=None) -> str:
-    """A 95% interval in brackets, each end written by `fmt` (default `effect`)."""
-    fmt = fmt or effect
-    return f"[{fmt(low)}, {fmt(high)}]"
-
-
-def share(x: float) -> str:
-    """A level as a share of the step cap, three decimals, unsigned: '1.000'."""
-    return str(_rounded(x, "0.001"))
-
-
-def count(x: float) -> str:
-    """A count or a mean number of steps, whole, with thousands separators: '2,988'."""
-    return f"{int(_rounded(x, '1')):,}"
-
-
-def power(p: float) -> str:
-    """A GLIE power as the fraction it was registered as: 1/6, not 0.166667."""
-    from fractions import Fraction
-
-    f = Fraction(p).limit_denominator(12)
-    return str(f.numerator) if f.denominator == 1 else f"{f.numerator}/{f.denominator}"
-
-
-# --------------------------------------------------------------------------- the results
-
-
-class MissingResults(Exception):
-    """A result the answer quotes is not in the results cache."""
-
-
-@dataclass(frozen=True)
-class Results:
-    """What the answer quotes, read from the cache: the co-primary table (`coprimary`), the
-    success level of every (training, trained or zero tables, learning) of the confirmatory
-    study (`levels`), its test log (`test`), the mechanism's outcomes (`why`), single-agent Q's
-    non-greedy rate (`noise`), the contest's table (`contest`) and its ranking (`ranking`)."""
-
-    coprimary: pd.DataFrame
-    levels: pd.DataFrame
-    test: pd.DataFrame
-    why: pd.DataFrame
-    noise: float
-    contest: pd.DataFrame
-    ranking: pd.DataFrame
-
-    def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
-        """The co-primary row of `claim` ("single improves", "team flat", "single better",
-        "team improves") under `reading` with learning on or off."""
-        t = self.coprimary
-        rows = t[(t["claim"] == claim) & (t["reading"] == reading) & (t["learn"] == learn) & t["co_primary"]
-                 & (t["metric"] != "success")]
-        return rows.iloc[0]
-
-    def success(self, training: str, after: bool = True, learn: bool = True) -> float:
-        """Mean success over the (seed, map) cells of a confirmatory training's test rounds."""
-        t = self.levels
-        return float(t[(t["decision"] == training) & (t["after"] == after) & (t["learn"] == learn)]["success"].iloc[0])
-
-    def mechanism(self, training: str) -> pd.Series:
-        """The mechanism study's outcome row of `training` (`mechanism.outcomes`)."""
-        return self.why.set_index("training").loc[training]
-
-
-def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
-    """The results the answer quotes that are not in the cache, one line each."""
-    from . import confirmatory, contest, why
-    from .multiverse import describe_piece
-
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    gaps = [f"the confirmatory {describe_piece(('test', u))} unit" for u in confirmatory.missing(scale, cache=cache)]
-    gaps += [f"the mechanism study's {g}" for g in why.missing(scale, cache=cache)]
-    gaps += [f"the contest's {describe_piece(('test', u))} unit" for u in contest.contest_missing(scale, cache=cache)]
-    return gaps
-
-
-def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Results:
-    """Every result the answer quotes, from the cache; `MissingResults` (naming the first gap)
-    when one is missing. Computes nothing."""
-    from ..judge import tables
-    from ..judge.verdict_v2 import summarise_crossed
-    from . import confirmatory, contest, mechanism, why
-
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    gaps = missing(scale, cache)
-    noise = why.measured_noise(cache=cache, scale=scale, cached_only=True)
-    if noise is None:
-        gaps.append("the mechanism study's probe of single-agent Q's non-greedy actions")
-    if gaps:
-        raise MissingResults(f"{len(gaps)} result(s) the answer quotes are not in {cache.folder}, e.g. {gaps[0]}")
-    max_steps = Config().max_steps
-    test = confirmatory.run(scale, cache=cache, workers=0)
-    levels = summarise_crossed(test.assign(success=test["success"].astype(float)), ("success",),
-                               by=("decision", "after", "learn"))
-    played = contest.run_contest(scale, cache=cache, workers=0)
-    return Results(coprimary=tables.coprimary(test, max_steps), levels=levels, test=test,
-                   why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
-                   contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps))
-
+__all__ = ["FRAGMENTS", "MissingResults", "Results", "count", "differing", "effect", "interval", "load", "main",
+           "percent", "power", "render", "share", "splice", "wrapped"]
 
 # --------------------------------------------------------------------------- the fragments
 
@@ -428,7 +309,7 @@ def main(argv=None) -> int:
         print(f"{p.prog}: error: {e}", file=sys.stderr)
         return 2
     if bad:
-        print(f"{p.prog}: {bad[0]} differs from what data/cache gives ({len(bad)} fragment(s) in all); "
+        print(f"{p.prog}: {bad[0]} differs from what the results cache gives ({len(bad)} fragment(s) in all); "
               "`python -m boxpush.study.answer --write` writes them", file=sys.stderr)
         return 1
     return 0
