@@ -94,7 +94,7 @@ def readme_why(res: Results) -> str:
 
     shifted, noisy = res.mechanism("n=3 p=1 R'"), res.mechanism("n=3 p=1 + peer noise")
     return (
-        "**Why (notebook 10).** Greedy by a state's 100th visit (ε < 0.01), Team Q under c/n(s) keeps the box "
+        "**Why (notebook 10).** Greedy by a state's 100th visit (ε ≤ 0.01), Team Q under c/n(s) keeps the box "
         f"at rest, which pays {effect(-AT_REST_SHIFT)} a step, above an untried action's 0. Under "
         f"R′ = R − {share(-AT_REST_SHIFT)}: {percent(shifted['success before'])} (zero tables) → "
         f"{percent(shifted['success after'])}, {effect(shifted['gain'])} "
