@@ -153,7 +153,7 @@ for line in T.answer(table):
 # each reading ever tried, per visited state (mean over the 10 trained teams; the tables
 # are the shipped ones, `boxpush.pretrained`). Under R1 and R3 a visited state has tried a
 # handful of its joint actions, and the greedy choice is then among untried zeros most of
-# the time; R2 keeps exploring and tries several dozen. This is what the exploration
+# the time; R2, whose ε decays as n(s)^(−1/3) instead of 1/n(s), tries several dozen. This is what the exploration
 # argument of `docs/decisions.md` predicts; the registered tests of the mechanism
 # ("Predictions for the mechanism") go further.
 

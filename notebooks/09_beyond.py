@@ -210,8 +210,8 @@ F.table(wide.rename_axis("learner").reset_index(),
 # learner's, share of the cap, positive = SQKF better, margin 0.2, 95% interval over seeds x
 # maps) on the held-out family, success beside it. *Primary*: SQKF at its documented
 # defaults, trained as the confirmatory study trains, against that study's single-agent Q and
-# Team Q under R1 (ε = c/n(s) per robot, the textbook reading of "the GLIE policy") and R2
-# (c/n(s)^(1/3)). *Secondary*: every learner at its tuned setting, SQKF against tuned
+# Team Q under R1 (ε = c/n(s) per robot: the textbook GLIE example, which per robot is not
+# GLIE over joint actions, decision 4) and R2 (c/n(s)^(1/3)). *Secondary*: every learner at its tuned setting, SQKF against tuned
 # single-agent Q and tuned Team Q (whose tuning chose its exploration reading among the
 # registered ranges). The claim is reproduced against a learner only if that comparison is.
 
@@ -264,8 +264,9 @@ if len(ranking):
 # held-out maps, the learner the paper rejects wins. Team Q is ahead of every other learner,
 # and its tuning chose a per-robot GLIE power of about 1/5, close to the schedule under
 # which the confirmatory study's Team Q learns (notebook 07): the paper's finding that Team
-# Q fails among many obstacles belongs to one reading of its unstated exploration schedule,
-# not to Team Q. The paper's authors wanted small, separate tables and no communication;
+# Q fails among many obstacles belongs to two of the three readings of its unstated
+# exploration schedule (R1 and R3, whose ε decays as 1/n(s); R3, the literal reading, is
+# GLIE), not to Team Q. The paper's authors wanted small, separate tables and no communication;
 # Team Q gives neither (13.6 MB per team, and every robot must see the others' actions). Of
 # the learners that do, single-agent Q, Hysteretic Q and SQKF are within a few points of
 # each other and of Team Q; of the three, Hysteretic Q alone keeps about half its success

@@ -232,7 +232,7 @@ if {"single", "single shared stream"} <= set(t.index):
 if "n=3 p=1 + peer noise" in t.index:
     r = t.loc["n=3 p=1 + peer noise"]
     print(f"prediction 4b: Team Q under p = 1 with peer noise {r['judged']}: "
-          + {"learns": "supported", "fails": "refuted"}.get(r["judged"], "inconclusive")
+          + {"learns": "supported", "fails": "refuted"}.get(r["judged"], "neither supported nor refuted")
           + f" (trained success {F.percent(r['success after'])}, zero tables {F.percent(r['success before'])}: "
           f"gain {r['gain']:+.3f} [{r['gain low']:+.3f}, {r['gain high']:+.3f}])")
 
@@ -279,12 +279,16 @@ for line in mechanism.answers(table, boundary, by, results["probe"]):
 #   +0.255 a step, more than the 0 an untried action promises. With R' standing still no
 #   longer beats the untried actions (and the zero start becomes optimistic), and Team Q
 #   under c/n(s) learns (prediction 3 supported).
-# * *Peer noise helps by its amount, not its independence*: Team Q with single-agent Q's
-#   measured rate of non-greedy actions per robot no longer fails (prediction 4b not
-#   refuted; the noise alone lifts even zero tables, so the gain from learning is small),
-#   while correlating single-agent Q's robots' draws does not hurt it (prediction 4a
-#   refuted). The paper's explanation is right that random actions rescue the team, not
-#   that single-agent Q needs its peers' choices to be independent noise.
+# * *Peer noise, by the registered rule*: Team Q with single-agent Q's measured rate of
+#   non-greedy actions per robot no longer fails, but its gain from learning stays below
+#   the 0.1 margin: the rule's *neither*, so prediction 4b is neither supported nor refuted
+#   (the noise alone lifts even zero tables). Correlating single-agent Q's robots' draws
+#   does not hurt it (prediction 4a refuted), but the shared stream also makes the robots
+#   push the same way, so it does not isolate the independence of the noise (a control
+#   that correlates the draws without aligning the pushes is registered in
+#   `docs/decisions.md`, "The second referee round"). That single-agent Q needs its peers'
+#   choices to be independent noise is not supported; that random actions help the team is
+#   not refuted.
 # * *The Fig. 6-7 pattern is rare map by map*: on the held-out family only a few percent of
 #   (seed, map) cells show the whole pattern (R1, R3, learning on), none under R2 or with
 #   learning off; a single map showing it, as Fig. 6a did, was the exception on random
