@@ -6,6 +6,7 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -28,10 +29,14 @@ def quick_tables(label):
 
 @pytest.fixture
 def quick_cache(tmp_path):
-    """A results cache holding a (synthetic) training log of the quick-scale single-agent Q training."""
+    """A results cache holding a (synthetic, valid) training log of the quick-scale single-agent Q training:
+    every round failed at the step cap, the box 100 units from the goal."""
     job = confirmatory.training_job("single", "quick")
-    rows = len(job.seeds) * job.rounds
-    log = pd.DataFrame({c: pd.Series(range(rows)).astype(dt) for c, dt in TRAIN_LOG.items()})
+    seeds = np.repeat(np.asarray(job.seeds, np.int64), job.rounds)
+    log = pd.DataFrame({"seed": seeds, "round": np.tile(np.arange(job.rounds, dtype=np.int64), len(job.seeds)),
+                        "steps": np.full(len(seeds), job.config().max_steps, np.int64),
+                        "success": np.zeros(len(seeds), bool), "return": np.zeros(len(seeds)),
+                        "final_distance": np.full(len(seeds), 100.0)}).astype(TRAIN_LOG)
     cache = ResultCache(tmp_path / "cache")
     record_training(cache, job, None, log)
     return cache
