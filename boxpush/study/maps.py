@@ -22,6 +22,9 @@ Families (`test_maps()` returns them by name, each a list of `Map`):
   maps from `HELDOUT_SEED`.
 * ``validation``: the contest's tuning family, 10 blocked and 10 open from
   `VALIDATION_SEED` (docs/decisions.md, "The contest and the SQKF verdict").
+* ``dynamic``: the dynamic world's test family, 10 blocked and 10 open random 11-obstacle
+  maps from `DYNAMIC_SEED`, drawn like the held-out family (docs/decisions.md, "The dynamic
+  world"): the maps a round starts from, before its obstacles turn over.
 
 Random maps follow `world.random_map`'s rules (obstacles apart, 5 units clear of the box,
 the goal reachable, radii uniform in `Config.obstacle_radius_train`, box angle uniform),
@@ -59,6 +62,12 @@ VALIDATION = "validation"
 (pre-registered)"): where tuning trials are scored, apart from every test family."""
 VALIDATION_SEED = 20261218
 VALIDATION_PER_KIND = 10
+DYNAMIC = "dynamic"
+"""The dynamic world's test family (`boxpush.study.dynamic`): held-out-like maps from a seed of
+its own, committed before any round of the dynamic world ran on them."""
+DYNAMIC_SEED = 20261224
+"""The seed of the dynamic family (fixed with the family; never change it)."""
+DYNAMIC_PER_KIND = 10
 
 LADDER_SHIFTS = (0.0, 20.0, 40.0, 60.0)
 LADDER_RADIUS_SCALES = (1.0, 0.8, 0.6)
@@ -192,22 +201,28 @@ def generate_families(config: Config | None = None, seed: int = FAMILY_SEED) -> 
     return {"fig6": [fig6], "ladder": ladder(fig6, config), "random11": r11, "obstacles": clutter}
 
 
-def generate_heldout(config: Config | None = None, seed: int = HELDOUT_SEED) -> list[Map]:
-    """The held-out family: `HELDOUT_PER_KIND` blocked and as many open random 11-obstacle
-    maps (start–goal in `START_GOAL`), drawn like ``random11`` but from `seed`."""
+def random11_family(name: str, per_kind: int, seed: int, config: Config | None = None) -> list[Map]:
+    """`per_kind` blocked and as many open random 11-obstacle maps (start–goal in `START_GOAL`),
+    drawn like ``random11`` but from `seed`, named ``<name>-<kind>-<k>``."""
     config = config or Config()
     rng = np.random.default_rng(seed)
-    return [random_scene(rng, config, 11, kind, name=f"{HELDOUT}-{kind}-{k:02d}")
-            for k in range(HELDOUT_PER_KIND) for kind in ("blocked", "open")]
+    return [random_scene(rng, config, 11, kind, name=f"{name}-{kind}-{k:02d}")
+            for k in range(per_kind) for kind in ("blocked", "open")]
+
+
+def generate_heldout(config: Config | None = None, seed: int = HELDOUT_SEED) -> list[Map]:
+    """The held-out family: `HELDOUT_PER_KIND` blocked and as many open maps from `seed`."""
+    return random11_family(HELDOUT, HELDOUT_PER_KIND, seed, config)
 
 
 def generate_validation(config: Config | None = None, seed: int = VALIDATION_SEED) -> list[Map]:
-    """The validation family: `VALIDATION_PER_KIND` blocked and as many open random
-    11-obstacle maps, drawn like the held-out family but from `seed`."""
-    config = config or Config()
-    rng = np.random.default_rng(seed)
-    return [random_scene(rng, config, 11, kind, name=f"{VALIDATION}-{kind}-{k:02d}")
-            for k in range(VALIDATION_PER_KIND) for kind in ("blocked", "open")]
+    """The validation family: `VALIDATION_PER_KIND` blocked and as many open maps from `seed`."""
+    return random11_family(VALIDATION, VALIDATION_PER_KIND, seed, config)
+
+
+def generate_dynamic(config: Config | None = None, seed: int = DYNAMIC_SEED) -> list[Map]:
+    """The dynamic family: `DYNAMIC_PER_KIND` blocked and as many open maps from `seed`."""
+    return random11_family(DYNAMIC, DYNAMIC_PER_KIND, seed, config)
 
 
 def family_json(name: str, maps: list[Map], seed: int = FAMILY_SEED) -> str:
@@ -231,7 +246,9 @@ def write_families(folder: str | Path = FAMILIES_DIR, config: Config | None = No
     path.write_text(family_json(HELDOUT, generate_heldout(config), HELDOUT_SEED))
     valid = folder / f"{VALIDATION}.json"
     valid.write_text(family_json(VALIDATION, generate_validation(config), VALIDATION_SEED))
-    return paths + [path, valid]
+    dynamic = folder / f"{DYNAMIC}.json"
+    dynamic.write_text(family_json(DYNAMIC, generate_dynamic(config), DYNAMIC_SEED))
+    return paths + [path, valid, dynamic]
 
 
 def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
@@ -256,8 +273,10 @@ def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
 
 def test_maps(folder: str | Path = FAMILIES_DIR) -> dict[str, list[Map]]:
     """The pre-registered test map families by name, read from the committed files: the
-    exploratory `FAMILY_NAMES`, the confirmatory `HELDOUT`, then the contest's `VALIDATION`."""
-    return {name: load_family(Path(folder) / f"{name}.json") for name in (*FAMILY_NAMES, HELDOUT, VALIDATION)}
+    exploratory `FAMILY_NAMES`, the confirmatory `HELDOUT`, the contest's `VALIDATION`, then the
+    dynamic world's `DYNAMIC`."""
+    return {name: load_family(Path(folder) / f"{name}.json")
+            for name in (*FAMILY_NAMES, HELDOUT, VALIDATION, DYNAMIC)}
 
 
 test_maps.__test__ = False  # not a pytest test, despite its name

@@ -159,6 +159,7 @@ class TestUnit:
     __test__ = False  # not a pytest class
 
     def test_config(self, base: Config | None = None) -> Config:
+        """The config its test rounds run with: its training's."""
         return self.job.config(base)
 
     def key(self, base: Config | None = None) -> str:
@@ -245,8 +246,9 @@ def unit_schema(unit: TestUnit, base: Config | None = None) -> Schema:
 
 
 def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.DataFrame:
-    """The test rounds of one unit: one row per (seed, map, round)."""
-    config = unit.job.config(base)
+    """The test rounds of one unit: one row per (seed, map, round), played under its test config
+    (`TestUnit.test_config`: the training's, unless a unit of another kind says otherwise)."""
+    config = unit.test_config(base)
     if not unit.after:
         tables = dataclasses.replace(Tables.zeros(unit.job.algo, config, len(unit.job.seeds)), seeds=unit.job.seeds)
     parts = []

@@ -12,14 +12,14 @@ from boxpush.study import maps
 def test_committed_families_are_exactly_what_the_generator_draws(tmp_path):
     """Regenerating every family from the fixed seed gives byte-identical files (no drift)."""
     maps.write_families(tmp_path)
-    for name in (*maps.FAMILY_NAMES, maps.HELDOUT, maps.VALIDATION):
+    for name in (*maps.FAMILY_NAMES, maps.HELDOUT, maps.VALIDATION, maps.DYNAMIC):
         assert (tmp_path / f"{name}.json").read_bytes() == (maps.FAMILIES_DIR / f"{name}.json").read_bytes(), name
 
 
 def test_families_have_the_preregistered_sizes_and_contents():
     """fig6 alone, a 4 x 3 ladder, 24 random 11-obstacle maps, 10 maps per obstacle count."""
     fam = boxpush.test_maps()
-    assert list(fam) == [*maps.FAMILY_NAMES, "heldout", "validation"]
+    assert list(fam) == [*maps.FAMILY_NAMES, "heldout", "validation", "dynamic"]
     assert fam["fig6"] == [boxpush.fig6_map()]
     assert len(fam["ladder"]) == 12 and fam["ladder"][0].obstacles == boxpush.fig6_map().obstacles
     assert len(fam["random11"]) >= 20 and all(len(m.obstacles) == 11 for m in fam["random11"])
@@ -88,3 +88,13 @@ def test_the_validation_family_is_20_maps_apart_from_every_test_family():
     assert all(maps.on_line(m) for m in valid if "blocked" in m.name)
     seen = {(m.box_xy, m.goal_xy) for f in ("random11", "heldout") for m in fam[f]}
     assert not any((m.box_xy, m.goal_xy) in seen for m in valid)
+
+
+def test_the_dynamic_family_is_20_maps_apart_from_every_other_family():
+    """dynamic: 10 blocked and 10 open 11-obstacle maps from DYNAMIC_SEED, none a map of another family."""
+    fam = boxpush.test_maps()
+    dyn = fam["dynamic"]
+    assert len(dyn) == 20 and sum("blocked" in m.name for m in dyn) == 10 and maps.DYNAMIC_SEED == 20261224
+    assert all(maps.on_line(m) for m in dyn if "blocked" in m.name)
+    seen = {(m.box_xy, m.goal_xy) for f in ("random11", "heldout", "validation") for m in fam[f]}
+    assert not any((m.box_xy, m.goal_xy) in seen for m in dyn)
