@@ -159,9 +159,9 @@ def rates(log: pd.DataFrame) -> list[float]:
 
 def c1_table(log: pd.DataFrame, single: str = "single") -> pd.DataFrame:
     """C1 (single-agent Q improves with training) at each rate, by `judge_claim` on steps."""
-    return pd.DataFrame([{"rate": r, **judge_claim("single improves", {"single before": pick(log, single, r, after=False),
-                                                                      "single after": pick(log, single, r)})}
-                         for r in rates(log)])
+    return pd.DataFrame([{"rate": r, **judge_claim("single improves", {
+        "single before": pick(log, single, r, after=False), "single after": pick(log, single, r)})}
+        for r in rates(log)])
 
 
 def c3_table(log: pd.DataFrame, readings=("R1", "R2", "R3"), single: str = "single") -> pd.DataFrame:
@@ -170,7 +170,8 @@ def c3_table(log: pd.DataFrame, readings=("R1", "R2", "R3"), single: str = "sing
     rows = []
     for r in rates(log):
         for reading in readings:
-            j = judge_claim("single better", {"single after": pick(log, single, r), "team after": pick(log, reading, r)})
+            j = judge_claim("single better", {"single after": pick(log, single, r),
+                                              "team after": pick(log, reading, r)})
             rows.append({"reading": reading, "rate": r, **j, "abstract": judge_abstract(j["verdict"])})
     return pd.DataFrame(rows)
 
@@ -216,8 +217,8 @@ def transfer_table(log: pd.DataFrame, names) -> pd.DataFrame:
 
 def order_table(log: pd.DataFrame, first: str, second: str) -> pd.DataFrame:
     """Per rate, `first`'s trained success minus `second`'s."""
-    return pd.DataFrame([{"rate": r, "first": first, "second": second, **_diff(pick(log, first, r), pick(log, second, r))}
-                         for r in rates(log)])
+    return pd.DataFrame([{"rate": r, "first": first, "second": second,
+                          **_diff(pick(log, first, r), pick(log, second, r))} for r in rates(log)])
 
 
 def gains_table(log: pd.DataFrame, names) -> pd.DataFrame:
