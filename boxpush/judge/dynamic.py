@@ -22,7 +22,7 @@ from __future__ import annotations
 import pandas as pd
 
 from .effects import normalise, paired_effect, unpaired_effect
-from .verdict_v2 import LEVEL_SUCCESS, OUTCOMES, judge_claim, level
+from .verdict_v2 import LEVEL_SUCCESS, OUTCOMES, judge_claim, level, summarise_crossed
 
 WORDS = ("supported", "refuted", "neither")
 """The outcome words of a prediction."""
@@ -174,6 +174,13 @@ def c3_table(log: pd.DataFrame, readings=("R1", "R2", "R3"), single: str = "sing
                                               "team after": pick(log, reading, r)})
             rows.append({"reading": reading, "rate": r, **j, "abstract": judge_abstract(j["verdict"])})
     return pd.DataFrame(rows)
+
+
+def levels_table(log: pd.DataFrame) -> pd.DataFrame:
+    """Success per (learner, trained, tested, after) of a study log: the mean over (seed, map)
+    cells with its seeds × maps interval (`verdict_v2.summarise_crossed`), and the mean steps."""
+    log = log.assign(success=log["success"].astype(float), steps=log["steps"].astype(float))
+    return summarise_crossed(log, ("success", "steps"), by=("learner", "trained", "tested", "after"))
 
 
 def success_levels(log: pd.DataFrame, names) -> pd.DataFrame:
