@@ -24,9 +24,9 @@ def cells(nb, kind):
             if c.cell_type == kind and "injected-parameters" not in c.metadata.get("tags", [])]
 
 
-def test_there_are_eleven_notebooks_each_with_its_ipynb():
-    """notebooks/ holds the eleven NN_*.py sources, and every source has an .ipynb twin and vice versa."""
-    assert len(SOURCES) == 11
+def test_there_are_ten_notebooks_each_with_its_ipynb():
+    """notebooks/ holds the ten NN_*.py sources, and every source has an .ipynb twin and vice versa."""
+    assert len(SOURCES) == 10
     assert {p.stem for p in SOURCES} == {p.stem for p in NOTEBOOKS.glob("[0-9][0-9]_*.ipynb")}
 
 
