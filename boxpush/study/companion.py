@@ -27,7 +27,7 @@ import sys
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import usable_tables_dir
 from ..safeio import clip
-from . import confirmatory, contest, dynamic, experiments, lenient, multiverse, why
+from . import confirmatory, contest, experiments, lenient, multiverse, why
 from .declaration import Study
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
@@ -39,8 +39,6 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
     contest.TUNING,
     lenient.DIAGNOSIS,
     contest.CONTEST,
-    dynamic.STUDY,  # after the contest: its best two learners are the contest's
-    dynamic.SWEEP,
 )}
 """Every study of the companion by name, in the order `run_all` runs them. Each starts when the
 one before has ended, so a rebuild's wall time is the sum of its studies' (benchmarks/rebuild.py
@@ -79,9 +77,12 @@ def run_all(scale: str = "paper", *, workers: int | None = None, scheduler: str 
     pre-registered multiverse (`boxpush.study.multiverse`, notebooks 05-08), the
     confirmatory study of the verdict's version 2 (`confirmatory`, notebook 07), the
     mechanism study (`why`, notebook 10), SQKF's training for its verdict, the contest's
-    tuning trials, Lenient Q's diagnosis (`lenient`), the contest of the tuned learners
-    (`contest`, notebook 09) and the dynamic world's study and its reduced sweep (`dynamic`,
-    notebook 11).
+    tuning trials, Lenient Q's diagnosis (`lenient`) and the contest of the tuned learners
+    (`contest`, notebook 09). The dynamic world's study and its reduced sweep
+    (`boxpush.study.dynamic.STUDY` and ``SWEEP``, after the contest, since its best two
+    learners are the contest's) join this list with their results and notebook 11: until
+    then `missing("paper")` stays empty for the committed cache and ``make reproduce`` does
+    not start hours of training a reader did not ask for.
     """
     cache = cache or default_cache(scale)
     usable_tables_dir()  # where every study keeps its trainings: refused now, not by each job

@@ -26,10 +26,11 @@ def test_the_registered_rates_and_the_declared_scales():
     assert [D.rate_text(r) for r in D.RATES] == ["0", "1/2000", "1/500", "1/100"]
 
 
-def test_the_study_runs_after_the_contest_as_two_phases():
-    """The companion runs the dynamic study and its sweep, in that order, after the contest."""
-    names = list(companion.STUDIES)
-    assert names.index("contest") < names.index("dynamic") < names.index("dynamic sweep")
+def test_the_study_is_two_phases_not_yet_in_the_companion():
+    """The dynamic study and its sweep are two declared phases, not yet among the companion's (whose
+    committed cache stays complete until their results exist)."""
+    assert (D.STUDY.name, D.SWEEP.name) == ("dynamic", "dynamic sweep")
+    assert not {"dynamic", "dynamic sweep"} & set(companion.STUDIES)
 
 
 def test_static_trainings_are_the_confirmatory_and_contest_jobs():
