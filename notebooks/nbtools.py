@@ -37,6 +37,7 @@ import nbformat
 from nbconvert.preprocessors import CoalesceStreamsPreprocessor
 
 from boxpush.cli.times import duration, measured
+from boxpush.study.schedule import fit_width
 
 TIMING = ("start_time", "end_time", "duration", "input_path", "output_path")
 START_TIMEOUT = 1800
@@ -94,7 +95,7 @@ def announce(name: str, cwd: str, scale: str, record: Path) -> None:
                f"{duration(t['seconds'])} at load {t['load']}")
     else:
         eta = "its first run here"
-    print(f"notebook {name}{place}: executing at {scale} scale ({eta})", file=sys.stderr, flush=True)
+    print(fit_width(f"notebook {name}{place}: executing at {scale} scale ({eta})"), file=sys.stderr, flush=True)
 
 
 def _records(record: Path) -> dict:

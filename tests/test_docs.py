@@ -194,6 +194,36 @@ def test_piped_progress_prints_a_line_per_tenth_that_a_reader_can_tell_from_erro
     assert not PROGRESS_LINE.match("python -m boxpush train: error: out of memory")
 
 
+def test_every_line_of_progress_fits_100_columns():
+    """The progress of `study`, `sweep`, `verdict` and `train` (piped lines, stages, jobs) and of `make
+    reproduce`'s notebooks wraps at 100 columns, its words whole and its first line still a progress line."""
+    import contextlib
+    import io
+
+    from boxpush.cli.support import PROGRESS_LINE, WIDTH, PipedProgress, Stages
+    from boxpush.study.schedule import Progress
+
+    long = "a description " * 12
+    out = io.StringIO()
+    bar = PipedProgress(2, "round", "train single (1 team)", file=out)
+    bar.set_postfix({"success (last chunk)": "0.50", "steps (last chunk)": "1,234", "more": long})
+    bar.update(2)
+    Stages("python -m boxpush verdict", 1, file=out).begin(long)
+    jobs = Progress(out, describe=lambda job: long)
+    jobs.plan(["j"], ["j"], {"j": 60.0}, 2, what=long)
+    jobs.done("j", "ran", {"start": 0.0, "end": 70.0, "worker": "w"})
+    spec = importlib.util.spec_from_file_location("nbtools", ROOT / "notebooks" / "nbtools.py")
+    nbtools = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(nbtools)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        nbtools.announce("07_verdict", str(ROOT / "notebooks"), "paper", ROOT / "build" / "no-such-record.json")
+    lines = (out.getvalue() + err.getvalue()).splitlines()
+    assert PROGRESS_LINE.match(lines[0]) and len(lines) > 6
+    assert max(map(len, lines)) <= WIDTH, [line for line in lines if len(line) > WIDTH]
+    assert " ".join(out.getvalue().split()).count(long.strip()) == 4  # wrapped, nothing cut
+
+
 def test_verdict_announces_each_stage():
     """`Stages` prints a numbered line per stage on stderr, in a log as on a terminal."""
     import io

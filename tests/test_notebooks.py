@@ -201,10 +201,10 @@ def test_each_notebook_run_announces_its_place_and_eta(tmp_path, capsys):
     nbtools = _nbtools()
     record = tmp_path / nbtools.RECORD
     nbtools.announce("07_verdict", str(NOTEBOOKS), "paper", record)
-    first = capsys.readouterr().err
+    first = " ".join(capsys.readouterr().err.split())  # wrapped at 100 columns
     sources = sorted(NOTEBOOKS.glob("[0-9][0-9]_*.py"))
     assert f"notebook 07_verdict ({[p.stem for p in sources].index('07_verdict') + 1} of {len(sources)})" in first
     assert "share of make reproduce's" in first
     nbtools.remember(record, "paper/07_verdict", 83.4)
     nbtools.announce("07_verdict", str(NOTEBOOKS), "paper", record)
-    assert "about 1 min 23 s, as its last run here" in capsys.readouterr().err
+    assert "about 1 min 23 s, as its last run here" in " ".join(capsys.readouterr().err.split())

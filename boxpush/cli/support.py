@@ -24,6 +24,7 @@ from ..io.archives import CHECKPOINT_NAME, package_version
 from ..io.stops import defer_stop
 from ..learners.registry import learner_parameters
 from ..safeio import InputError, loads, short
+from ..study import schedule
 
 RUN_FILE = "run.json"
 TABLES_FILE = "tables.npz"
@@ -73,8 +74,9 @@ def one_seed(args, command: str) -> int:
     return seeds[0]
 
 
-WIDTH = 100
-"""Columns the commands' output fits in: longer lines are wrapped (`say`, `framed`)."""
+WIDTH = schedule.WIDTH
+"""Columns the commands' output fits in: longer lines are wrapped (`say`, `framed`, the lines of
+progress: `PipedProgress`, `Stages`, `boxpush.study.schedule.Progress`)."""
 
 
 def say(text: str, file=None) -> None:
@@ -119,8 +121,9 @@ class PipedProgress:
         spent, done = now - self.start, self.n - self.start_n
         left = f", about {duration(round(spent * (self.total - self.n) / done))} left" \
             if 0 < done and self.n < self.total else ""
-        print(f"{self.desc}: {self.n:,} of {self.total:,} {self.unit}s ({100 * self.n // self.total}%), "
-              f"{duration(round(spent))}{left}{self.postfix}", file=self.file, flush=True)
+        print(schedule.fit_width(f"{self.desc}: {self.n:,} of {self.total:,} {self.unit}s "
+                                 f"({100 * self.n // self.total}%), {duration(round(spent))}{left}{self.postfix}"),
+              file=self.file, flush=True)
 
     def set_postfix(self, values: dict) -> None:
         self.postfix = "; " + ", ".join(f"{k} {v}" for k, v in values.items())
@@ -159,7 +162,8 @@ class Stages:
         self.done += 1
         spent = round(time.monotonic() - self.start)
         so_far = f" ({duration(spent)} so far)" if spent else ""
-        print(f"{self.where}: [{self.done}/{self.total}] {what}{so_far}", file=self.file, flush=True)
+        line = f"{self.where}: [{self.done}/{self.total}] {what}{so_far}"
+        print(schedule.fit_width(line), file=self.file, flush=True)
 
 
 # --------------------------------------------------------------------------- helpers

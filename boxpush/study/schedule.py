@@ -33,6 +33,7 @@ from __future__ import annotations
 import os
 import socket
 import sys
+import textwrap
 import threading
 import time
 from collections.abc import Iterable, Sequence
@@ -40,6 +41,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+WIDTH = 100
+"""Columns a line of progress fits in (every command's output: `boxpush.cli.support.WIDTH`)."""
+
+
+def fit_width(line: str, indent: str = "    ") -> str:
+    """`line` wrapped at `WIDTH` columns, its continuation lines indented (a log reader tells
+    them from the next line of progress); words (paths, job names) are never cut."""
+    return textwrap.fill(line, WIDTH, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)
+
 
 TRAIN_STEP_FRACTION = 0.4
 """Expected steps per training round / max_steps, without a cached log (the paper-scale study
@@ -191,7 +202,7 @@ class Progress:
         self.first = 0  # index in `timings` of the current plan's first job
 
     def _print(self, line: str) -> None:
-        print(line, file=self.stream, flush=True)
+        print(fit_width(line), file=self.stream, flush=True)
 
     def plan(self, jobs: Sequence, todo: Sequence, costs: dict, workers: int, *, what: str = "jobs",
              order: str = "longest first") -> None:
