@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo lock test check check-outputs lint bench reproduce html docs-check clean
+.PHONY: venv demo lock test test-suite test-beside test-outputs check check-outputs lint bench reproduce html docs-check clean
 
 # `make venv` installs requirements.lock (every package pinned, with its hashes: the versions
 # that computed the committed results) and then the project itself, editable, without
@@ -55,17 +55,43 @@ lock: $(STAMP)
 # any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
 # text does not depend on the scale) with the stored notebooks; then check-outputs (below:
 # the committed notebooks and figures are what `make reproduce` writes) and the book.
-# The tests keep every cache in the clone (trained tables in build/tables: never the user's
-# ~/.cache/boxpush; numba's compiled kernels beside the package, boxpush.engine.jitcache).
-test check check-outputs: export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
+# Two stages at once (`-j2`): the unit tests (`test-suite`, their progress on the terminal)
+# beside the bounds-checked tests, check-outputs and the book (`test-outputs`, its output in
+# build/test-outputs.log, shown if it fails), which share nothing with them (their own numba
+# cache; data/cache read only; build/check; build/docs-check); at load 4 on two cores a second
+# process gets the machine's idle moments and a larger share of it. nbval comes last: it reads
+# the quick-scale results the unit tests compute into build/quick/cache (computing them twice
+# at once would waste the CPU).
+# The tests leave the user's home alone: trained tables in build/tables (never
+# ~/.cache/boxpush), numba's compiled kernels beside the package (boxpush.engine.jitcache),
+# matplotlib's font list, IPython's and Jupyter's kernel files in build/home-caches
+# (tests/conftest.py sets the same for a bare `pytest`; tests/io/test_tablestore.py checks).
+HOME_CACHES := build/home-caches
+TESTING := test test-suite test-beside test-outputs check check-outputs docs-check
+$(TESTING): export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
+$(TESTING): export MPLCONFIGDIR ?= $(CURDIR)/$(HOME_CACHES)/matplotlib
+$(TESTING): export IPYTHONDIR ?= $(CURDIR)/$(HOME_CACHES)/ipython
+$(TESTING): export JUPYTER_RUNTIME_DIR ?= $(CURDIR)/$(HOME_CACHES)/jupyter-runtime
 test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
+	$(MAKE) --no-print-directory -j2 test-suite test-beside
+	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
+
+test-suite: $(STAMP)
 	$(BIN)/python -m pytest
+
+TEST_LOG := build/test-outputs.log
+test-beside: $(STAMP)
+	@mkdir -p build && echo "make test: beside the unit tests, the bounds-checked tests, check-outputs and the book (in $(TEST_LOG))"
+	@$(MAKE) --no-print-directory test-outputs > $(TEST_LOG) 2>&1 \
+	    && echo "make test: the bounds-checked tests, check-outputs and the book passed ($(TEST_LOG))" \
+	    || { cat $(TEST_LOG); echo "make test: the bounds-checked tests, check-outputs or the book failed (above)"; exit 1; }
+
+test-outputs: $(STAMP)
 	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=build/numba-boundscheck $(BIN)/python -m pytest -q -p no:cacheprovider \
 	    tests/engine/test_kernels.py tests/learners/test_learner_kernels.py tests/engine/test_fused.py \
 	    tests/test_training.py tests/engine/test_world.py tests/test_evaluation.py \
 	    tests/test_hostile.py -k "not flip and not sigint and not second_process and not full_disk"
-	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 	$(MAKE) --no-print-directory check-outputs
 	$(DOCS_CHECK)
 

@@ -6,6 +6,7 @@ import os
 import platform
 import shutil
 import tempfile
+from pathlib import Path
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
@@ -37,6 +38,13 @@ def this_platform() -> dict:
     return {"machine": platform.machine(), **{name: installed(name) for name in RECORDED_ON if name != "machine"}}
 
 
+HOME_CACHES = {"MPLCONFIGDIR": "matplotlib", "IPYTHONDIR": "ipython", "JUPYTER_RUNTIME_DIR": "jupyter-runtime"}
+"""The caches that matplotlib (its font list), IPython (a notebook kernel's history and profile) and
+Jupyter (a kernel's connection files) keep in $HOME unless told otherwise, and their folder under
+build/home-caches; the Makefile's `test` sets the same (tests/io/test_tablestore.py checks that a run
+with them set writes nothing into HOME)."""
+
+
 def pytest_configure(config):
     # The tests leave the user's home alone: trained tables go to $BOXPUSH_TABLES, which
     # `make test` points under build/; run without it, to a folder of this session's own.
@@ -44,6 +52,9 @@ def pytest_configure(config):
     if not os.environ.get(TABLES_ENV):
         os.environ[TABLES_ENV] = tempfile.mkdtemp(prefix="boxpush-test-tables-")
         OWN_TABLES.append(os.environ[TABLES_ENV])
+    build = Path(__file__).resolve().parent.parent / "build" / "home-caches"
+    for name, folder in HOME_CACHES.items():
+        os.environ.setdefault(name, str(build / folder))
     config.addinivalue_line("markers", "digest: a bit-for-bit digest recorded on RECORDED_ON; skipped elsewhere")
     config.addinivalue_line("markers", "slow: computes quick-scale results, starts a cluster or runs the README's "
                             "examples; `make check` leaves it to `make test`")

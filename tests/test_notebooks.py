@@ -169,8 +169,11 @@ def test_compare_reads_a_cells_printing_whole_however_the_kernel_cut_it(tmp_path
 def test_make_test_checks_the_committed_outputs():
     """`make test` runs check-outputs, which executes the notebooks from the committed cache without computing."""
     makefile = (ROOT / "Makefile").read_text()
-    test_recipe = makefile.split("\ntest: ", 1)[1].split("\n\n", 1)[0]
-    assert "check-outputs" in test_recipe
+    def recipe(target):
+        return makefile.split(f"\n{target}: ", 1)[1].split("\n\n", 1)[0]
+
+    assert "test-beside" in recipe("test") and "test-outputs" in recipe("test-beside")
+    assert "check-outputs" in recipe("test-outputs")
     assert "COMPANION_FLAGS=--cached-only" in makefile.split("\ncheck-outputs:", 1)[1].split("\n\n", 1)[0]
 
 
