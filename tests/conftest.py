@@ -6,8 +6,8 @@ import os
 import platform
 import shutil
 import tempfile
-from pathlib import Path
 from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
