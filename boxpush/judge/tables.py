@@ -10,6 +10,7 @@ from collections.abc import Mapping
 import pandas as pd
 
 from .effects import normalise
+from .stats import CONFIDENCE
 from .verdict_v2 import CLAIMS, OUTCOMES, judge_claim
 from .worlds import BASELINE, WORLD
 
@@ -19,43 +20,58 @@ READINGS = ("R1", "R2", "R3")
 """Team Q's readings of "the GLIE policy" (`boxpush.study.confirmatory.READINGS`)."""
 
 
-def _pick(log: pd.DataFrame, decision: str, algo: str, after: bool, learn: bool) -> pd.DataFrame:
-    return log[(log["decision"] == decision) & (log["algo"] == algo) & (log["after"] == after)
-               & (log["learn"] == learn)]
+TEST_MODES = {"learning on": ("restart", True), "learning off": ("restart", False),
+              "frozen-greedy": ("frozen-greedy", False)}
+"""The co-primary table's protocols, its columns (docs/decisions.md, "The second referee
+round"): name -> (the test unit's protocol, learning in the test rounds). Learning on and off
+explore as in training (`restart`); frozen-greedy is learning off entirely, a column only
+where the log holds its rows."""
 
 
-def _confirmatory_parts(log: pd.DataFrame, learn: bool, reading: str, remedy: str | None) -> dict:
-    """The parts (`judge_claim`) of a confirmatory log for a reading (and a remedy's training)."""
-    return {"single before": _pick(log, "single", "single", False, learn),
-            "single after": _pick(log, "single", "single", True, learn),
-            "team before": _pick(log, reading, "team", False, learn),
-            "team after": _pick(log, remedy or reading, "team", True, learn),
-            "team baseline after": _pick(log, reading, "team", True, learn)}
+def _pick(log: pd.DataFrame, decision: str, algo: str, after: bool, mode: str) -> pd.DataFrame:
+    protocol, learn = TEST_MODES[mode]
+    keep = (log["decision"] == decision) & (log["algo"] == algo) & (log["after"] == after) & (log["learn"] == learn)
+    if "protocol" in log.columns:
+        keep &= log["protocol"] == protocol
+    return log[keep]
 
 
-def coprimary(log: pd.DataFrame, max_steps: int, metrics: tuple[str, ...] = ("steps",)) -> pd.DataFrame:
+def _confirmatory_parts(log: pd.DataFrame, mode: str, reading: str, remedy: str | None) -> dict:
+    """The parts (`judge_claim`) of a confirmatory log for a reading (and a remedy's training)
+    under the test mode `mode` (`TEST_MODES`)."""
+    return {"single before": _pick(log, "single", "single", False, mode),
+            "single after": _pick(log, "single", "single", True, mode),
+            "team before": _pick(log, reading, "team", False, mode),
+            "team after": _pick(log, remedy or reading, "team", True, mode),
+            "team baseline after": _pick(log, reading, "team", True, mode)}
+
+
+def coprimary(log: pd.DataFrame, max_steps: int, metrics: tuple[str, ...] = ("steps",), *,
+              confidence: float = CONFIDENCE) -> pd.DataFrame:
     """The co-primary comparisons of version 2 on a confirmatory test log
-    (`boxpush.study.confirmatory.run`), with learning on and off: C1; per reading C2 (level rule),
-    C3 and C4 (the remedy against the reading's own training); and, not co-primary, "3x
-    training" against R2 where the log holds an "R2 3x" training. One row per comparison
-    (and per metric of `metrics` for C1, C3, C4)."""
+    (`boxpush.study.confirmatory.run`), under each test mode of `TEST_MODES` the log holds
+    (column ``test``; ``learn`` as before): C1; per reading C2 (level rule), C3 and C4 (the
+    remedy against the reading's own training); and, not co-primary, "3x training" against
+    R2 where the log holds an "R2 3x" training. One row per comparison (and per metric of
+    `metrics` for C1, C3, C4), intervals of coverage `confidence`."""
 
     log = normalise(log, max_steps)
     rows = []
-    for learn in (True, False):
+    for mode, (_, learn) in TEST_MODES.items():
         todo = [("single improves", "", None, True)]
         for r in READINGS:
             todo += [("team flat", r, None, True), ("single better", r, None, True),
                      ("team improves", r, f"{r} remedy", True)]
         todo.append(("team improves", "R2", "R2 3x", False))
         for claim, reading, remedy, co in todo:
-            p = _confirmatory_parts(log, learn, reading or "R2", remedy)
+            p = _confirmatory_parts(log, mode, reading or "R2", remedy)
             if any(len(v) == 0 for k, v in p.items() if _needs(claim, k)):
                 continue
             for metric in (("steps",) if claim == "team flat" else metrics):
                 rows.append({"label": CLAIMS[claim][0], "claim": claim, "reading": reading,
                              "remedy": {None: "", f"{reading} remedy": "more exploration"}.get(remedy, "3x training"),
-                             "learn": learn, "co_primary": co, **judge_claim(claim, p, metric)})
+                             "test": mode, "learn": learn, "co_primary": co,
+                             **judge_claim(claim, p, metric, confidence=confidence)})
     return pd.DataFrame(rows)
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 from .effects import BOUND_SHARE, column, judge_improvement, paired_effect, unpaired_effect
-from .stats import cell_means, crossed_ci
+from .stats import CONFIDENCE, cell_means, crossed_ci
 
 OUTCOMES = ("reproduced", "smaller than claimed", "size unresolved", "not reproduced", "inconclusive")
 """The outcomes of a version-2 verdict, from the claim's full support to none."""
@@ -75,9 +75,9 @@ CLAIMS = {
 """The claims of version 2: name -> (co-primary label, the paper's claim)."""
 
 
-def level(after: pd.DataFrame, metric: str) -> tuple[float, float, float]:
+def level(after: pd.DataFrame, metric: str, confidence: float = CONFIDENCE) -> tuple[float, float, float]:
     """The mean of `metric` after training and its seeds × maps interval."""
-    return crossed_ci(cell_means(after, column(metric)))
+    return crossed_ci(cell_means(after, column(metric)), confidence=confidence)
 
 
 def at_floor(before: pd.DataFrame, after: pd.DataFrame) -> bool:
@@ -85,7 +85,8 @@ def at_floor(before: pd.DataFrame, after: pd.DataFrame) -> bool:
     return all(1 - p["success"].astype(float).mean() > BOUND_SHARE for p in (before, after))
 
 
-def judge_claim(claim: str, parts: dict[str, pd.DataFrame], metric: str = "steps") -> dict:
+def judge_claim(claim: str, parts: dict[str, pd.DataFrame], metric: str = "steps", *,
+                confidence: float = CONFIDENCE) -> dict:
     """One claim judged by the version-2 rules on normalised test logs: `parts` holds "single
     before", "single after", "team before", "team after" and, for "team improves", "team
     baseline after" (Team Q trained with the reading's own schedule), as the claim needs.
@@ -93,27 +94,28 @@ def judge_claim(claim: str, parts: dict[str, pd.DataFrame], metric: str = "steps
     C1 and C4 are paired improvements (margins `IMPROVE_MARGIN`, `REMEDY_MARGIN`), C3 an
     unpaired one (`BETTER_MARGIN`), all judged by `judge_improvement` on `metric`; C2 is the
     level rule (`judge_level`), whose judged metric is final distance when both conditions
-    sit at the floor and steps otherwise (`metric` does not apply to it). Returns the
+    sit at the floor and steps otherwise (`metric` does not apply to it). Every interval has
+    coverage `confidence` (the multiplicity column's is `secondary.BONFERRONI`). Returns the
     effect's columns (`paired_effect`), the margin, the judged metric and the verdict, and for
     C2 the levels of trained success and steps."""
     if claim == "single improves":
-        e = paired_effect(parts["single before"], parts["single after"], metric)
+        e = paired_effect(parts["single before"], parts["single after"], metric, confidence=confidence)
         return {**e, "metric": metric, "margin": IMPROVE_MARGIN,
                 "verdict": judge_improvement(e["ci_low"], e["ci_high"], IMPROVE_MARGIN)}
     if claim == "single better":
-        e = unpaired_effect(parts["single after"], parts["team after"], metric)
+        e = unpaired_effect(parts["single after"], parts["team after"], metric, confidence=confidence)
         return {**e, "metric": metric, "margin": BETTER_MARGIN,
                 "verdict": judge_improvement(e["ci_low"], e["ci_high"], BETTER_MARGIN)}
     if claim == "team improves":
-        e = paired_effect(parts["team baseline after"], parts["team after"], metric)
+        e = paired_effect(parts["team baseline after"], parts["team after"], metric, confidence=confidence)
         return {**e, "metric": metric, "margin": REMEDY_MARGIN,
                 "verdict": judge_improvement(e["ci_low"], e["ci_high"], REMEDY_MARGIN)}
     if claim != "team flat":
         raise ValueError(f"claim {claim!r} is unknown: choose one of {list(CLAIMS)}")
     before, after = parts["team before"], parts["team after"]
     judged = "distance" if at_floor(before, after) else "steps"
-    e = paired_effect(before, after, judged)
-    success, steps = level(after, "success"), level(after, "steps")
+    e = paired_effect(before, after, judged, confidence=confidence)
+    success, steps = level(after, "success", confidence), level(after, "steps", confidence)
     verdict = judge_level(success[1:], steps[1:], (e["ci_low"], e["ci_high"]))
     return {**e, "metric": judged, "margin": FLAT_MARGIN, "verdict": verdict,
             "success_after": success[0], "success_low": success[1], "success_high": success[2],

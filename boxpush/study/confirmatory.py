@@ -103,6 +103,21 @@ def plan(scale: str = "paper", family: str = HELDOUT, *, trainings: Sequence[str
     return jobs, units
 
 
+THREE_TIMES = "R2 3x"
+"""The label of R2's "3x training" (`multiverse.DECISIONS`' "3x training": the same job, so the
+same stored tables), tested on the held-out family as registered in version 2."""
+
+
+def three_times_plan(scale: str = "paper", family: str = HELDOUT) -> tuple[list[Job], list[TestUnit]]:
+    """R2's "3x training" (Team Q, 3x the rounds) and its test units on `family`, learning on
+    and off: the paper's other remedy, judged against R2 by `judge.tables.coprimary` (not
+    co-primary) once its units are in the cache. Not part of `plan`, so the study's cached
+    results stay complete without it."""
+    s = scale_of(SCALES, scale)
+    job = Job("team", s["seeds"], s["rounds"] * 3, (), label=THREE_TIMES)
+    return [job], [TestUnit(job, True, family, PROTOCOL, learn, s["rounds_per_map"], s["maps"]) for learn in (True, False)]
+
+
 def run(scale: str = "paper", family: str = HELDOUT, *, base: Config | None = None,
         store: TableStore | None = None, cache: ResultCache | str | None = None, workers: int | None = None,
         scheduler: str | None = None, on_done=None, progress: Progress | None = None,

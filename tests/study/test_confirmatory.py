@@ -175,3 +175,12 @@ def test_the_forest_plot_and_the_specification_curve_draw_every_comparison_insid
     points = sum(len(line.get_xdata()) for line in top.lines if line.get_marker() == "o")
     assert points == (board["claim"] == "single improves").sum()
     assert len(bottom.get_yticklabels()) == 2 + 2 + 1 + 1 and not texts_outside(fig)
+
+
+def test_r2s_3x_training_is_the_multiverses_and_is_tested_on_the_heldout_family():
+    """R2's "3x training" is the multiverse's own job (the same stored tables), 3x the rounds,
+    tested on the held-out family with learning on and off, and outside the study's plan."""
+    [job], units = C.three_times_plan("paper")
+    assert job == M.training_job("team", "3x training", "paper") and job.rounds == 30_000
+    assert {(u.family, u.learn, u.after) for u in units} == {("heldout", True, True), ("heldout", False, True)}
+    assert C.THREE_TIMES not in {j.label for j in C.plan("paper")[0]}
