@@ -115,7 +115,8 @@ def three_times_plan(scale: str = "paper", family: str = HELDOUT) -> tuple[list[
     results stay complete without it."""
     s = scale_of(SCALES, scale)
     job = Job("team", s["seeds"], s["rounds"] * 3, (), label=THREE_TIMES)
-    return [job], [TestUnit(job, True, family, PROTOCOL, learn, s["rounds_per_map"], s["maps"]) for learn in (True, False)]
+    units = [TestUnit(job, True, family, PROTOCOL, learn, s["rounds_per_map"], s["maps"]) for learn in (True, False)]
+    return [job], units
 
 
 def run(scale: str = "paper", family: str = HELDOUT, *, base: Config | None = None,
