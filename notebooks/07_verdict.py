@@ -66,6 +66,7 @@ from boxpush import Config, load_map, train
 from boxpush import figures as F
 from boxpush.figures import multiverse as MF
 from boxpush.figures import verdict as VF
+from boxpush.judge import secondary as S
 from boxpush.judge import tables as T
 from boxpush.judge import verdict_v2 as V
 from boxpush.judge import worlds as W
@@ -89,6 +90,12 @@ F.table(pd.DataFrame({"rule": [f.name for f in dataclasses.fields(rules)],
 # learning on and off. The exploratory multiverse (`multiverse.run_multiverse`) is version
 # 1's: every world's test rounds on the four exploratory families. Both are read from
 # `data/cache`, computing only what is missing.
+#
+# The paper's other remedy, R2's "3x training" (3x the rounds), was registered for the
+# held-out family with version 2's rules and dropped from it the same evening, before the
+# first held-out test round was committed (git history, 2026-12-17), for compute alone; it is
+# judged on the exploratory families only (below), and the second referee round restores it
+# on the held-out family.
 
 # %% tags=["hide-input"]
 max_steps = Config().max_steps
@@ -134,6 +141,37 @@ F.publish(VF.coprimary_figure(table), "verdict_coprimary", figures_dir)
 # %% tags=["hide-input"]
 F.table(verdict_first(VF.coprimary_table(table[table["metric"] == "success"])), colours=VF.OUTCOME_COLOURS,
         columns=["verdict"])
+
+# %% [markdown]
+# ### Multiplicity and the secondary analyses (registered in the second referee round)
+#
+# Beside each co-primary verdict, the verdict its Bonferroni-adjusted intervals give (two-sided
+# level 1 − 0.05/30, the bootstrap's 0.083% and 99.917% percentiles); the per-comparison
+# verdict stays the headline, and a verdict that differs is marked "changes under
+# multiplicity". Then the pre-stated secondary analyses: every comparison on success, and on
+# steps with the cap cut to 3,000 (a round over 3,000 steps fails; effect as a share of the
+# 3,000-step cap).
+
+# %% tags=["hide-input"]
+def bracket(low, high):
+    """Each row's interval as one cell."""
+    return [f"[{lo:+.3f}, {hi:+.3f}]" for lo, hi in zip(low, high)]
+
+
+adjusted = S.with_multiplicity(held, max_steps)
+adjusted = adjusted[adjusted["co_primary"]]
+F.table(adjusted.assign(interval=bracket(adjusted["ci_low"], adjusted["ci_high"]),
+                        adjusted_interval=bracket(adjusted["adjusted_low"], adjusted["adjusted_high"]))[
+    ["label", "reading", "test", "metric", "estimate", "interval", "verdict", "adjusted_interval", "adjusted_verdict",
+     "multiplicity"]], caption="the co-primary verdicts and the Bonferroni column (1 − 0.05/30)",
+    colours=VF.OUTCOME_COLOURS, columns=["verdict", "adjusted_verdict"])
+
+# %% tags=["hide-input"]
+second = S.secondary(held, max_steps)
+F.table(second.assign(interval=bracket(second["ci_low"], second["ci_high"]))[
+    ["analysis", "label", "reading", "test", "metric", "estimate", "interval", "verdict"]],
+    caption="secondary analyses: on success, and on steps with a 3,000-step cap", colours=VF.OUTCOME_COLOURS,
+    columns=["verdict"])
 
 # %% [markdown]
 # ### The answer, conditional on the reading

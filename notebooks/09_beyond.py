@@ -52,7 +52,7 @@ from boxpush import Config
 from boxpush import figures as F
 from boxpush.figures import contest as CF
 from boxpush.figures import verdict as VF
-from boxpush.study import beyond, confirmatory, contest, experiments, lenient
+from boxpush.study import beyond, confirmatory, contest, experiments, lenient, rerank
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 max_steps = Config().max_steps
@@ -235,12 +235,17 @@ F.table(sqkf_verdict.assign(**{
 # ## Which learner would the paper's authors have wanted?
 #
 # The paper asks for a learner whose robots keep their own small tables, need no
-# communication and still coordinate. The rule (written with the contest's code, before its
-# results): on the held-out family with learning on, the learner with the highest mean
+# communication and still coordinate. The rule (written with the contest's code, before the
+# contest's own results, but on 2026-12-18 after the tuning results, in which Team Q led on
+# exactly this metric): on the held-out family with learning on, the learner with the highest mean
 # success; it is *ahead of* another learner when the 95% interval (seeds x maps) of its
 # success effect against it lies above 0, *tied with* it otherwise; its memory per team and
 # what its robots must know of each other are printed beside. At the quick scale (a few seeds
 # and rounds) the intervals are wide and the ranking is not a finding.
+#
+# **Disclosed beside the contest** (registered in docs/decisions.md, "The second referee
+# round"): Team Q's default GLIE power p = 1/3 was chosen on version-1 multiverse results
+# (decision 4), before the contest.
 
 # %% tags=["hide-input"]
 ranking = contest.best_learner(contest_log, max_steps)
@@ -258,6 +263,22 @@ if len(ranking):
     print(f"highest success on the held-out family: {F.ALGO_LABELS[winner]}; ahead of "
           f"{', '.join(ahead) or 'none'}; tied with {', '.join(tied) or 'none'}; {mb:.2f} MB per team; "
           f"{needs.get(winner, 'each robot sees only its own action and the shared reward')}")
+
+# %% [markdown]
+# **The same rule under the other test modes** (registered in the second referee round): with
+# learning off in the test rounds (exploring as in training, no updates), and with learning
+# off entirely (frozen-greedy) once its test rounds exist; the rule is unchanged. On the
+# exploratory families the rule's best learner per mode is listed beside.
+
+# %% tags=["hide-input"]
+modes = rerank.rankings(contest_log, max_steps)
+F.table(modes.assign(against=modes["against"].map(F.ALGO_LABELS), best=modes["best"].map(F.ALGO_LABELS))[
+    ["test", "best", "against", "estimate", "ci_low", "ci_high", "ahead"]],
+    caption="the registered ranking rule on the held-out family, per test mode")
+per_family = pd.concat([rerank.rankings(contest_log, max_steps, f).assign(family=f)
+                        for f in contest.CONTEST_FAMILIES[scale][1:]], ignore_index=True)
+F.table(per_family.groupby(["family", "test"], sort=False)["best"].first().map(F.ALGO_LABELS).reset_index(),
+        caption="the rule's best learner per exploratory family and test mode")
 
 # %% [markdown]
 # **Reading the contest** (written after its results): tuned alike and tested on the same

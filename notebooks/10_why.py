@@ -23,8 +23,10 @@
 #
 # **What was known when the predictions were written.** The predictions below were
 # registered in `docs/decisions.md` ("Predictions for the mechanism") on 2026-12-17, before
-# any of these experiments ran; the definition of the Fig. 6-7 pattern (question 5) and the
-# study's scale were registered after the first four predictions and before their results.
+# any of these experiments ran; the study's scale was registered after them and before its
+# results. The definition of the Fig. 6-7 pattern (question 5) was committed at 23:47 UTC
+# that day, after the held-out test rows it reads were in the repository (21:31 and 22:04):
+# a description written with those rows available, not a blind prediction.
 # Known then: at n = 3, Team Q under p = 1 fails on random11 and learns under p = 1/3 and
 # 1/6; single-agent Q learns only when τ restarts each round; a box at rest earns about
 # +0.255 a step. Nothing had been run at p = 2/3, 1/2 or 1/4, with 2 or 4 robots, with the
@@ -35,8 +37,11 @@
 # restarting, learning on, trained tables against zero tables; intervals are 95% over
 # seeds x maps (`judge.stats.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds,
 # 5 test rounds per map) are version 1's n = 3 trainings of p = 1 and p = 1/3 and, for
-# n = 2 and 4, one training each at the predicted boundary p = 1/n (chosen after the first
-# sweep results had been seen: a check of the reduced scale, not a prediction). The
+# n = 2 and 4, one training each at the predicted boundary p = 1/n, chosen after the first
+# sweep results had been seen: the git history shows them added at 23:59 UTC on 2026-12-17,
+# after the reduced-scale results for n = 3 and n = 2 (every p) were in the repository and
+# with the first n = 4 results, so they are a check of the reduced scale, not a prediction
+# (docs/decisions.md notes it beside the rule). The
 # learners `team_counted` and `single_probed` play Team Q and single-agent Q to the bit and
 # also count what they did (`boxpush.learners.ablations`).
 
@@ -244,7 +249,8 @@ if "n=3 p=1 + peer noise" in t.index:
 # the paper's whole pattern: single-agent Q from at least 4,000 steps untrained to at most
 # 1,500 trained, and Team Q at least 4,750 both untrained and trained (the registered
 # definition). That share is the chance that one run on one map, as the lost Fig. 6a shows,
-# displays the whole pattern.
+# displays the whole pattern. The definition was committed after the held-out rows it reads
+# were in the repository (2026-12-17, above), so it is descriptive, not blind to them.
 
 # %% tags=["hide-input"]
 held = confirmatory.run(scale)
