@@ -176,6 +176,7 @@ F.table(mechanism.epsilon_by_visit(1.0).merge(mechanism.epsilon_by_visit(1 / 3),
 pick = ["single", "single R'", "n=3 p=1", "n=3 p=1 R'", "n=3 p=1/3", "n=3 p=1/3 R'"]
 display(show(table.set_index("training").loc[[p for p in pick if p in set(table["training"])]].reset_index(),
              "the reward ablation: R against R' (random11, 95% over seeds x maps)"))
+F.publish(MF.ablation_figure(table, pick, "The reward ablation: R against R' (random11)"), "why_reward", figures_dir)
 judged = table.set_index("training")["judged"]
 if "n=3 p=1 R'" in judged:
     shifted = judged["n=3 p=1 R'"]
@@ -207,6 +208,7 @@ summary = still.groupby("training", sort=False).apply(lambda g: pd.Series({
     "GLIE ε (mean over steps)": per_step(g, "eps (mean)"), "steps with ε < 0.01": per_step(g, "eps < 0.01 (share)")}),
     include_groups=False).reset_index()
 F.table(summary, caption="the box at rest in traced test rounds of the trained teams")
+F.publish(MF.stillness_figure(summary), "why_stillness", figures_dir)
 
 # %% [markdown]
 # ## 4. Is peer noise what saves single-agent Q?
@@ -229,6 +231,7 @@ if len(probe):
 pick = ["single", "single shared stream", "n=3 p=1", "n=3 p=1 + peer noise"]
 part = table.set_index("training").loc[[p for p in pick if p in set(table["training"])]].reset_index()
 display(show(part, "peer-noise ablations (random11, 95% over seeds x maps)"))
+F.publish(MF.ablation_figure(table, pick, "The peer-noise ablations (random11)"), "why_noise", figures_dir)
 t = table.set_index("training")
 if {"single", "single shared stream"} <= set(t.index):
     gap = t.loc["single shared stream", "success after"] - t.loc["single", "success after"]
@@ -254,7 +257,9 @@ if "n=3 p=1 + peer noise" in t.index:
 
 # %% tags=["hide-input"]
 held = confirmatory.run(scale)
-F.table(mechanism.pattern_share(held), caption="cells of the held-out family showing the Fig. 6-7 pattern")
+shares = mechanism.pattern_share(held)
+F.table(shares, caption="cells of the held-out family showing the Fig. 6-7 pattern")
+F.publish(MF.pattern_figure(shares), "why_pattern", figures_dir)
 
 # %% [markdown]
 # ## What the evidence supports

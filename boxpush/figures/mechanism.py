@@ -1,9 +1,12 @@
-"""Figures of the mechanism study (notebook 10): where Team Q stops learning as the GLIE power
-p and the team size n vary, and how often its joint actions were tried.
+"""Figures of the mechanism study (notebook 10), one per question: where Team Q stops learning
+as the GLIE power p and the team size n vary (1), how often its joint actions were tried
+(2), the reward and peer-noise ablations and how often the box stands still (3, 4), and how
+often one held-out map shows the paper's Fig. 6-7 pattern (5).
 
-Pure functions of `study.mechanism.outcomes` and `study.mechanism.tries_histogram` outputs,
-returning a `matplotlib.figure.Figure` built with the object API. Every interval is the 95%
-percentile bootstrap over seeds x maps (`judge.stats.crossed_ci`).
+Pure functions of `study.mechanism.outcomes`, `tries_histogram` and `pattern_share` outputs
+(and notebook 10's stillness summary), returning a `matplotlib.figure.Figure` built with the
+object API. Every interval is the 95% percentile bootstrap over seeds x maps
+(`judge.stats.crossed_ci`).
 """
 
 from __future__ import annotations
@@ -85,4 +88,76 @@ def tries_figure(hist: pd.DataFrame, trainings=None):
     ax.set_ylabel("share of (visited state, joint action) pairs")
     ax.legend(fontsize="small")
     ax.set_title("How often Team Q tried each joint action of the states it visited", fontsize="medium")
+    return fig
+
+
+JUDGED_COLOURS = {"learns": "#1b9e77", "fails": "#d95f02", "neither": "#7f7f7f"}
+"""A colour per registered judgement (`study.mechanism.judge_learning`)."""
+
+
+def ablation_figure(table: pd.DataFrame, trainings, title: str):
+    """Zero-table against trained success of each of `trainings` (rows of `study.mechanism.outcomes`,
+    in order, those present): an arrow from the zero tables' success to the trained success with
+    its 95% interval, coloured by the registered judgement, the gain [interval] written beside."""
+    t = table.set_index("training")
+    names = [n for n in trainings if n in t.index]
+    fig, axes = figure_grid(1, 1, figsize=(8.0, 0.55 * len(names) + 1.4))
+    ax = axes[0][0]
+    for y, name in enumerate(names):
+        r = t.loc[name]
+        colour = JUDGED_COLOURS.get(r["judged"], "black")
+        ax.annotate("", xy=(r["success after"], y), xytext=(r["success before"], y),
+                    arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5})
+        ax.plot([r["success before"]], [y], "o", mfc="white", color=colour, ms=7)
+        ax.errorbar([r["success after"]], [y], xerr=[[r["success after"] - r["after low"]],
+                                                     [r["after high"] - r["success after"]]],
+                    fmt="o", color=colour, capsize=3, ms=7)
+        ax.text(1.02, y, f"{r['gain']:+.3f} [{r['gain low']:+.3f}, {r['gain high']:+.3f}]: {r['judged']}",
+                va="center", fontsize="small", transform=ax.get_yaxis_transform())
+    ax.set_yticks(range(len(names)), names)
+    ax.invert_yaxis()
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("success on random11 (open circle: zero tables; filled: trained, 95% over seeds x maps)")
+    ax.set_title(title, fontsize="medium")
+    return fig
+
+
+def stillness_figure(summary: pd.DataFrame):
+    """Per traced training (the stillness summary of notebook 10: ``training``, ``share of steps
+    at rest``, ``share at rest touching``), the share of test-round steps with the box at rest,
+    split into touching an obstacle and not."""
+    fig, axes = figure_grid(1, 1, figsize=(8.0, 0.5 * len(summary) + 1.4))
+    ax = axes[0][0]
+    y = np.arange(len(summary))
+    touching = summary["share at rest touching"].to_numpy(dtype=float)
+    free = summary["share of steps at rest"].to_numpy(dtype=float) - touching
+    ax.barh(y, touching, color="#d95f02", label="at rest, touching an obstacle")
+    ax.barh(y, free, left=touching, color="#fdb863", label="at rest, free")
+    ax.set_yticks(y, summary["training"])
+    ax.invert_yaxis()
+    ax.set_xlim(0, 1)
+    ax.set_xlabel("share of the traced test rounds' steps")
+    ax.legend(fontsize="small", loc="lower right")
+    ax.set_title("How often the trained team leaves the box at rest (traced rounds, random11)", fontsize="medium")
+    return fig
+
+
+def pattern_figure(shares: pd.DataFrame):
+    """The share of held-out (seed, map) cells showing the whole Fig. 6-7 pattern
+    (`study.mechanism.pattern_share`) per reading, learning on and off, with its 95% interval
+    over seeds x maps; beside it the share showing single-agent Q's half and Team Q's half."""
+    fig, axes = figure_grid(1, 1, figsize=(8.0, 3.8))
+    ax = axes[0][0]
+    rows = shares.reset_index(drop=True)
+    x = np.arange(len(rows))
+    est = rows["share with the pattern"].to_numpy(dtype=float)
+    err = [est - rows["low"].to_numpy(dtype=float), rows["high"].to_numpy(dtype=float) - est]
+    ax.bar(x, est, 0.5, yerr=err, capsize=3, color="#7570b3", label="the whole pattern [95%]")
+    ax.plot(x - 0.1, rows["share, single only"], "v", color="#1b9e77", label="single-agent Q's half")
+    ax.plot(x + 0.1, rows["share, team only"], "^", color="#d95f02", label="Team Q's half")
+    ax.set_xticks(x, [f"{r['reading']}\nlearning {r['learning in tests']}" for _, r in rows.iterrows()])
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("share of (seed, map) cells")
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title("How often one run on one held-out map shows the paper's Fig. 6-7 pattern", fontsize="medium")
     return fig

@@ -168,3 +168,38 @@ def test_a_probe_entry_is_read_with_its_schema_and_values_or_not_at_all(tmp_path
         else:
             assert noise is None and "team_noisy" not in planned, case
             assert len(err) == 1 and f"{path} is not used" in err[0], (case, err)
+
+
+def _outcome_rows():
+    """Three trainings' `mechanism.outcomes` rows, one per registered judgement."""
+    return pd.DataFrame([{"training": t, "success before": b, "success after": a, "after low": a - 0.1,
+                          "after high": a + 0.1, "gain": a - b, "gain low": a - b - 0.1, "gain high": a - b + 0.1,
+                          "judged": j}
+                         for t, b, a, j in (("single", 0.1, 0.6, "learns"), ("n=3 p=1", 0.01, 0.0, "fails"),
+                                            ("n=3 p=1 R'", 0.3, 0.35, "neither"))])
+
+
+def test_the_ablation_figure_draws_one_row_per_training_present():
+    """Questions 3 and 4: a row per training asked for and present (a missing one is skipped), its gain written."""
+    from boxpush.figures.mechanism import ablation_figure
+
+    fig = ablation_figure(_outcome_rows(), ["single", "not run", "n=3 p=1 R'"], "t")
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["single", "n=3 p=1 R'"]
+    assert any("+0.500" in t.get_text() and "learns" in t.get_text() for t in ax.texts)
+
+
+def test_the_stillness_and_pattern_figures_draw_their_rows():
+    """Question 3's stillness bars (touching + free = at rest) and question 5's bar per reading and protocol."""
+    from boxpush.figures.mechanism import pattern_figure, stillness_figure
+
+    summary = pd.DataFrame({"training": ["n=3 p=1", "single"], "share of steps at rest": [0.95, 0.2],
+                            "share at rest touching": [0.08, 0.1]})
+    bars = stillness_figure(summary).axes[0].patches
+    assert [round(b.get_width(), 6) for b in bars] == [0.08, 0.1, 0.87, 0.1]
+    shares = pd.DataFrame({"reading": ["R1", "R2"], "learning in tests": ["on", "on"],
+                           "share with the pattern": [0.03, 0.0], "low": [0.005, 0.0], "high": [0.07, 0.0],
+                           "share, single only": [0.04, 0.03], "share, team only": [0.9, 0.08]})
+    ax = pattern_figure(shares).axes[0]
+    assert [round(b.get_height(), 6) for b in ax.patches] == [0.03, 0.0]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["R1\nlearning on", "R2\nlearning on"]
