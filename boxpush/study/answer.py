@@ -8,7 +8,11 @@ Sources (read from the cache by `numbers.load`, never computed; it refuses when 
   confirmatory study, `confirmatory.run`), with the success levels of its trainings;
 * the mechanism study's registered outcomes (`mechanism.outcomes` of `why.run`) and
   single-agent Q's measured rate of non-greedy actions (`why.measured_noise`);
-* the contest of the tuned learners (`contest.contest_table`, `contest.best_learner`).
+* the contest of the tuned learners (`contest.contest_table`, `contest.best_learner`);
+* for docs/findings.md's other numbers (`boxpush.study.findings`): the Bonferroni column and
+  the secondary analyses (`judge.secondary`), the mechanism's paper-scale points, answers and
+  analyses, the SQKF verdict, the tuning budget, and the contest under every test mode
+  (`rerank.rankings`).
 
 Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
 `mechanism.judge_learning`); each number is written by one of `percent`, `effect`,
@@ -29,6 +33,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from . import findings
+from .findings import LEARNER_NAMES
 from .numbers import MissingResults, Results, count, effect, interval, load, percent, power, share
 
 __all__ = ["FRAGMENTS", "MissingResults", "Results", "count", "differing", "effect", "interval", "load", "main",
@@ -36,17 +42,18 @@ __all__ = ["FRAGMENTS", "MissingResults", "Results", "count", "differing", "effe
 
 # --------------------------------------------------------------------------- the fragments
 
-LEARNER_NAMES = {"single": "single-agent Q", "team": "Team Q", "distributed": "Distributed Q",
-                 "hysteretic": "Hysteretic Q", "lenient": "Lenient Q", "sqkf": "SQKF"}
-"""How the prose names each learner of the contest (`contest.LEARNERS`)."""
-
 C4_CONJECTURE = "a conjecture of the paper, not a result it shows: Sec. V's \"two possible ways to improve\""
 """What C4 is, said beside its verdict."""
 
 
+def _marked(r: pd.Series) -> str:
+    """" (changes under multiplicity)" where the row's Bonferroni verdict differs, else ""."""
+    return f" ({r['multiplicity']})" if r.get("multiplicity") else ""
+
+
 def _said(r: pd.Series) -> str:
     """A co-primary row as its registered label and its effect with the interval."""
-    return f"{r['verdict']}, {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
+    return f"{r['verdict']}, {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}{_marked(r)}"
 
 
 def _failed_rounds(res: Results, reading: str) -> tuple[int, int]:
@@ -83,7 +90,7 @@ def readme_coprimary(res: Results) -> str:
                 for f in (res.claim("team flat", r) for r in ("R1", "R2", "R3"))) + " |",
             "| C3 single-agent Q does better | "
             + " | ".join(_said(res.claim("single better", r)) for r in ("R1", "R2", "R3")) + " |",
-            "| C4 more exploration helps Team Q (the paper's conjecture) | "
+            "| C4 more exploration helps Team Q (the paper's conjecture; its 3× training dropped for compute) | "
             + " | ".join(_said(res.claim("team improves", r)) for r in ("R1", "R2", "R3")) + " |"]
     return "\n".join(rows)
 
@@ -130,8 +137,8 @@ def _c2_cell(r: pd.Series) -> str:
 def _findings_cell(res: Results, claim: str, reading: str, learn: bool) -> str:
     r = res.claim(claim, reading, learn)
     if claim == "team flat":
-        return _c2_cell(r)
-    cell = f"**{r['verdict']}**: {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
+        return _c2_cell(r) + _marked(r)
+    cell = f"**{r['verdict']}**{_marked(r)}: {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
     if claim == "single improves":
         return cell + (f"; success {percent(res.success('single', False, learn))} → "
                        f"{percent(res.success('single', True, learn))}")
@@ -231,7 +238,7 @@ FRAGMENTS = {
     "README.md": {"plain": readme_plain, "coprimary": readme_coprimary, "why": readme_why,
                   "contest": readme_contest},
     "docs/findings.md": {"coprimary": findings_coprimary, "answer": findings_answer,
-                         "mechanism": findings_mechanism, "contest": findings_contest},
+                         "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS},
 }
 """Per file (relative to the checkout), the fragments it holds and the function that renders each."""
 

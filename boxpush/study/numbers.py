@@ -4,7 +4,7 @@ one function per kind of number that writes them (`percent`, `effect`, `interval
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from decimal import ROUND_HALF_UP, Decimal
 
 import pandas as pd
@@ -64,10 +64,15 @@ class MissingResults(Exception):
 
 @dataclass(frozen=True)
 class Results:
-    """What the answer quotes, read from the cache: the co-primary table (`coprimary`), the
-    success level of every (training, trained or zero tables, learning) of the confirmatory
-    study (`levels`), its test log (`test`), the mechanism's outcomes (`why`), single-agent Q's
-    non-greedy rate (`noise`), the contest's table (`contest`) and its ranking (`ranking`)."""
+    """What the answer quotes, read from the cache: the co-primary table with its Bonferroni
+    column (`coprimary`, `judge.secondary.with_multiplicity`), the success level of every
+    (training, trained or zero tables, learning) of the confirmatory study and of SQKF at its
+    defaults (`levels`), the confirmatory test
+    log (`test`), the mechanism's outcomes (`why`), single-agent Q's non-greedy rate (`noise`),
+    the contest's table (`contest`) and its ranking (`ranking`); and for docs/findings.md the
+    secondary analyses (`secondary`), the ranking per test mode (`rankings`), the SQKF verdict
+    (`sqkf`), the tuning table (`tuning`), the mechanism's paper-scale points (`points`), the
+    Fig. 6-7 pattern's shares (`pattern`) and the analyses of its tables (`derived`)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -76,6 +81,13 @@ class Results:
     noise: float
     contest: pd.DataFrame
     ranking: pd.DataFrame
+    secondary: pd.DataFrame = field(default_factory=pd.DataFrame)
+    rankings: pd.DataFrame = field(default_factory=pd.DataFrame)
+    sqkf: pd.DataFrame = field(default_factory=pd.DataFrame)
+    tuning: pd.DataFrame = field(default_factory=pd.DataFrame)
+    points: pd.DataFrame = field(default_factory=pd.DataFrame)
+    pattern: pd.DataFrame = field(default_factory=pd.DataFrame)
+    derived: dict = field(default_factory=dict)
 
     def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
@@ -104,15 +116,18 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps = [f"the confirmatory {describe_piece(('test', u))} unit" for u in confirmatory.missing(scale, cache=cache)]
     gaps += [f"the mechanism study's {g}" for g in why.missing(scale, cache=cache)]
     gaps += [f"the contest's {describe_piece(('test', u))} unit" for u in contest.contest_missing(scale, cache=cache)]
+    gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit" for u in contest.missing(scale, cache=cache)]
+    gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
     return gaps
 
 
 def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Results:
     """Every result the answer quotes, from the cache; `MissingResults` (naming the first gap)
     when one is missing. Computes nothing."""
-    from ..judge import tables
+    from ..judge import secondary
     from ..judge.verdict_v2 import summarise_crossed
-    from . import confirmatory, contest, mechanism, why
+    from . import confirmatory, contest, mechanism, rerank, why
+    from .maps import HELDOUT
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     gaps = missing(scale, cache)
@@ -123,9 +138,20 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
         raise MissingResults(f"{len(gaps)} result(s) the answer quotes are not in {cache.folder}, e.g. {gaps[0]}")
     max_steps = Config().max_steps
     test = confirmatory.run(scale, cache=cache, workers=0)
-    levels = summarise_crossed(test.assign(success=test["success"].astype(float)), ("success",),
+    sqkf_log = contest.run_sqkf(scale, cache=cache, workers=0)
+    both = pd.concat([test, sqkf_log], ignore_index=True)
+    levels = summarise_crossed(both.assign(success=both["success"].astype(float)), ("success",),
                                by=("decision", "after", "learn"))
     played = contest.run_contest(scale, cache=cache, workers=0)
-    return Results(coprimary=tables.coprimary(test, max_steps), levels=levels, test=test,
+    held = played[played["family"] == HELDOUT]
+    sqkf = pd.concat([contest.sqkf_verdict(test, sqkf_log, max_steps).assign(setting="defaults"),
+                      contest.sqkf_verdict(held, held[held["decision"] == "tuned sqkf"], max_steps,
+                                           against=("tuned single", "tuned team")).assign(setting="tuned")],
+                     ignore_index=True)
+    return Results(coprimary=secondary.with_multiplicity(test, max_steps), levels=levels, test=test,
                    why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
-                   contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps))
+                   contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps),
+                   secondary=secondary.secondary(test, max_steps), rankings=rerank.rankings(played, max_steps),
+                   sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
+                   points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
+                   pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False))

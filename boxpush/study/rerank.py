@@ -29,7 +29,7 @@ from .multiverse import PROTOCOLS, TestUnit, run_plan
 from .sweep import Job
 
 DISCLOSURE = ("Team Q's default GLIE power p = 1/3 was chosen on version-1 multiverse results (docs/decisions.md, "
-              "decision 4), before the contest; its tuning searched around it.")
+              "decision 4), before the contest.")
 """The disclosure registered to stand beside the contest."""
 
 TOP_FOUR = ("team", "single", "sqkf", "hysteretic")

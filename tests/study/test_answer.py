@@ -57,3 +57,23 @@ def test_splice_replaces_only_the_marked_span_and_refuses_a_missing_marker():
     assert A.splice(text, {"x": "new"}, "f.md") == "a\n<!--answer:x-->\nnew\n<!--/answer:x-->\nb\n"
     with pytest.raises(ValueError, match="answer:y"):
         A.splice(text, {"y": "new"}, "f.md")
+
+
+def test_a_verdict_that_changes_under_multiplicity_is_marked_in_the_tables_and_named(results):
+    """The committed cache's co-primary rows whose Bonferroni verdict differs carry the mark in findings'
+    table, and the multiplicity sentence names each with both verdicts."""
+    from boxpush.judge.secondary import CHANGES
+    from boxpush.study import findings
+
+    moved = results.coprimary[results.coprimary["multiplicity"] == CHANGES]
+    table, said = A.findings_coprimary(results), findings.findings_multiplicity(results)
+    assert table.count(CHANGES) == len(moved) and f"{len(moved)} of the 20" in said
+    for _, r in moved.iterrows():
+        assert f"*{r['verdict']}* → *{r['adjusted_verdict']}*" in said
+
+
+def test_fine_percent_keeps_two_decimals_for_small_shares():
+    """Shares near zero stay visible: 0.0001 is 0.01%, not 0.0%."""
+    from boxpush.study.findings import fine_percent
+
+    assert fine_percent(0.0001) == "0.01%" and fine_percent(0.0) == "0.00%"

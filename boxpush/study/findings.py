@@ -1,0 +1,204 @@
+"""docs/findings.md's generated fragments beyond the co-primary table and the answer
+(`boxpush.study.answer` holds those and writes and checks them all): the Bonferroni column
+and the secondary analyses, the mechanism's paper-scale points and answers, the SQKF
+verdict, the tuning budget and the contest under every test mode. Each number is written by
+one of `numbers`' formatters, from the results `numbers.load` reads from the cache."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from .numbers import Results, count, effect, interval, percent
+
+LEARNER_NAMES = {"single": "single-agent Q", "team": "Team Q", "distributed": "Distributed Q",
+                 "hysteretic": "Hysteretic Q", "lenient": "Lenient Q", "sqkf": "SQKF"}
+"""How the prose names each learner of the contest (`contest.LEARNERS`)."""
+
+def fine_percent(x: float) -> str:
+    """A small share as a percentage with two decimals: 0.0001 -> '0.01%'."""
+    return f"{float(100 * x):.2f}%"
+
+
+def _named(r: pd.Series) -> str:
+    """A co-primary row's name: 'C4 under R2 with learning off'."""
+    under = f" under {r['reading']}" if r["reading"] else ""
+    return f"{r['label']}{under} with {r['test']}"
+
+
+def findings_multiplicity(res: Results) -> str:
+    """The Bonferroni column's verdicts that differ from the per-comparison ones."""
+    from ..judge.secondary import BONFERRONI, CHANGES
+
+    t = res.coprimary[res.coprimary["co_primary"]]
+    moved = t[t["multiplicity"] == CHANGES]
+    said = "; ".join(f"{_named(r)} (*{r['verdict']}* → *{r['adjusted_verdict']}*, {r['metric']} "
+                     f"{interval(r['adjusted_low'], r['adjusted_high'])})" for _, r in moved.iterrows())
+    return (f"**Multiplicity** (registered in docs/decisions.md, \"The second referee round\"). With "
+            f"Bonferroni-adjusted intervals (two-sided level {100 * BONFERRONI:.3f}%, 1 − 0.05/30), "
+            f"{count(len(moved))} of the {count(len(t))} co-primary verdicts above change: "
+            f"{said or 'none'}; each is marked *{CHANGES}* in the table. The per-comparison verdict stays "
+            "the headline.")
+
+
+def findings_secondary(res: Results) -> str:
+    """The pre-stated secondary analyses: each comparison on success and on steps cut at 3,000."""
+    from ..judge.secondary import SECONDARY_CAP
+
+    t = res.secondary[res.secondary["claim"] != "team flat"]
+    cap = f"steps, {SECONDARY_CAP:,}-step cap"
+    modes = list(dict.fromkeys(t["test"]))
+    rows = ["| claim | reading | " + " | ".join(f"{what}, {m}" for m in modes for what in ("success", "3,000-step cap"))
+            + " |", "|---|---|" + "---|" * (2 * len(modes))]
+    for (label, reading), g in t.groupby(["label", "reading"], sort=False):
+        cells = []
+        for m in modes:
+            for analysis in ("success", cap):
+                r = g[(g["test"] == m) & (g["analysis"] == analysis)].iloc[0]
+                cells.append(f"{r['verdict']}, {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}")
+        rows.append(f"| {label} | {reading or '-'} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def findings_points(res: Results) -> str:
+    """The mechanism's paper-scale points beside the reduced scale's trainings of the same n and p."""
+    reduced = res.why.set_index("training")
+    names = {"n=3 p=1": "n = 3, p = 1", "n=3 p=1/3": "p = 1/3", "n=2 p=1/2": "n = 2, p = 1/2",
+             "n=4 p=1/4": "n = 4, p = 1/4"}
+    bits = [f"{names.get(r['training'], r['training'])} {percent(r['success after'])} (reduced "
+            f"{percent(reduced.loc[r['training'], 'success after'])})" for _, r in res.points.iterrows()]
+    return ("Paper-scale points (10 seeds × 10,000 rounds, 5 rounds per map; the n = 2 and 4 points chosen after "
+            "the sweep's first results, docs/decisions.md) beside the reduced scale, trained success: "
+            + "; ".join(bits) + ".")
+
+
+def findings_answers(res: Results) -> str:
+    """The mechanism's answers, numbered as its predictions."""
+    cov = res.derived["coverage"].groupby("training", sort=False).mean(numeric_only=True)
+    still = res.derived["stillness"]
+    p1 = still[still["training"] == "n=3 p=1"]
+    a, b = cov.loc["n=3 p=1"], cov.loc["n=3 p=1/3"]
+    greedy, shifted = "... at states with an untried pair", res.mechanism("n=3 p=1 R'")
+    held = res.pattern.set_index(["reading", "learning in tests"])
+    on = held.loc[("R1", "on")]
+    return (
+        "**Answers.** (1) Prediction 1 (p* = 1/n) is *refuted*: the boundary rises with team size (n = 4 learns at "
+        "p = 2/3, n = 2 at no p tried), and team size also changes the task (two robots move the box less; "
+        f"single-agent Q with two robots learns little, {percent(res.mechanism('single n=2')['success after'])}, "
+        f"*{res.mechanism('single n=2')['judged']}*). (2) Under p = 1 the team tried "
+        f"{percent(1 - a['pairs never tried'])} of its (visited state, joint action) pairs and took "
+        f"{percent(a[greedy])} of its training steps with ε < 0.01 at states with an untried pair; under p = 1/3, "
+        f"{percent(1 - b['pairs never tried'])} and {percent(b[greedy])}. Every joint action of a state was tried "
+        f"in {fine_percent(a['all tried >= 1'])} and {fine_percent(b['all tried >= 1'])} of visited states: "
+        "prediction 2 holds by its letter, but the schedules differ in how much of the space they try and how "
+        "greedily, not in complete states. (3) The trained p = 1 team leaves the box at rest on "
+        f"{percent(p1['at rest'].sum() / p1['steps'].sum())} of the traced steps "
+        f"({percent(p1['at rest touching'].sum() / p1['steps'].sum())} touching an obstacle); with R' it "
+        f"*{shifted['judged']}*: prediction 3 *supported*, the local maximum is the "
+        "at-rest reward beating untried actions' 0 (R' also makes the zero start optimistic). (4) With "
+        f"single-agent Q's measured rate of non-greedy actions ({percent(res.noise)}) as noise per robot Team Q "
+        "under p = 1 no longer fails, but by the registered rule it is "
+        f"*{res.mechanism('n=3 p=1 + peer noise')['judged']}* (its gain over zero tables, which the noise alone "
+        "lifts, stays below 0.1): prediction 4b is neither supported nor refuted. Correlating single-agent Q's "
+        "draws does not hurt it (prediction 4a *refuted*), but the shared stream also makes the robots push the "
+        "same way: its zero tables already succeed far more often than independent single-agent Q's "
+        f"({percent(res.mechanism('single shared stream')['success before'])} against "
+        f"{percent(res.mechanism('single')['success before'])}), so it does not isolate the independence of the "
+        "noise. (5) On the held-out family the paper's whole Fig. 6-7 pattern shows on "
+        f"{percent(on['share with the pattern'])} {interval(on['low'], on['high'], percent)} of (seed, map) cells "
+        f"under R1 (R3: {percent(held.loc[('R3', 'on'), 'share with the pattern'])}) with learning on, "
+        f"{percent(held.loc[('R2', 'on'), 'share with the pattern'])} under R2, and "
+        f"{percent(held.xs('off', level=1)['share with the pattern'].max())} at most with learning off; its "
+        "definition was committed after the held-out rows it reads were in the repository (docs/decisions.md).")
+
+
+def findings_sqkf(res: Results) -> str:
+    """The SQKF verdict at its defaults (the primary), learning on and off, and at its tuned setting."""
+    t = res.sqkf[(res.sqkf["metric"] == "steps")]
+    level = res.levels[(res.levels["decision"] == "sqkf") & res.levels["after"]].set_index("learn")["success"]
+    names = {"single": "single-agent Q", "R1": "Team Q R1 (ε = c/n(s))", "R2": "Team Q R2 (c/n(s)^(1/3))"}
+    rows = ["| SQKF better than | learning on | learning off |", "|---|---|---|"]
+    for other, name in names.items():
+        cells = [t[(t["setting"] == "defaults") & (t["against"] == other) & (t["learn"] == learn)].iloc[0]
+                 for learn in (True, False)]
+        rows.append(f"| {name} | " + " | ".join(f"{r['verdict']}, {effect(r['estimate'])} "
+                                                f"{interval(r['ci_low'], r['ci_high'])}" for r in cells) + " |")
+    tuned = res.sqkf[(res.sqkf["setting"] == "tuned") & res.sqkf["learn"]].set_index(["against", "metric"])
+    said = "; ".join(
+        f"better than tuned {LEARNER_NAMES[o]} *{tuned.loc[(f'tuned {o}', 'steps'), 'verdict']}* (steps "
+        f"{effect(tuned.loc[(f'tuned {o}', 'steps'), 'estimate'])} "
+        f"{interval(tuned.loc[(f'tuned {o}', 'steps'), 'ci_low'], tuned.loc[(f'tuned {o}', 'steps'), 'ci_high'])}"
+        f" of the cap; success {effect(tuned.loc[(f'tuned {o}', 'success'), 'estimate'])} "
+        f"{interval(tuned.loc[(f'tuned {o}', 'success'), 'ci_low'], tuned.loc[(f'tuned {o}', 'success'), 'ci_high'])})"
+        for o in ("single", "team"))
+    return (f"SQKF at its defaults: {percent(level[True])} success with learning on in the test rounds "
+            f"({percent(level[False])} with learning off).\n\n" + "\n".join(rows)
+            + f"\n\n**Secondary** (tuned against tuned, the same rule, learning on): SQKF {said}.")
+
+
+def findings_tuning(res: Results) -> str:
+    """The tuning budget's validation success per learner, defaults -> tuned, best tuned first."""
+    from .contest import TUNED
+
+    last = res.tuning.groupby("learner", sort=False).agg(defaults=("success", "first"), tuned=("best so far", "last"))
+    rows = ["| learner | defaults → tuned |", "|---|---|"]
+    for learner, r in last.sort_values("tuned", ascending=False, kind="stable").iterrows():
+        note = (" (its best trial observes no earlier robot: Kalman only)"
+                if learner == "sqkf" and TUNED["sqkf"].get("sqkf_observe") == "none" else "")
+        rows.append(f"| {LEARNER_NAMES[learner]} | {percent(r['defaults'])} → {percent(r['tuned'])}{note} |")
+    return "\n".join(rows)
+
+
+def findings_modes(res: Results) -> str:
+    """The registered ranking rule under every test mode the contest holds, and the disclosure."""
+    from .rerank import DISCLOSURE
+
+    bits = []
+    for mode, g in res.rankings.groupby("test", sort=False):
+        best = LEARNER_NAMES[g["best"].iloc[0]]
+        tied = [f"{LEARNER_NAMES[r['against']]} ({effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])})"
+                for _, r in g.iterrows() if not r["ahead"]]
+        bits.append(f"with {mode}, tuned {best} is best, " + (f"tied with {', '.join(tied)}" if tied
+                                                             else "ahead of every other learner"))
+    off = res.contest[~res.contest["learn"]]
+    leaders = off.loc[off.groupby("family", sort=False)["success"].idxmax()]
+    per_family = ", ".join(f"{r['family']} {LEARNER_NAMES[r['learner']]} ({percent(r['success'])})"
+                           for _, r in leaders.iterrows() if r["family"] != "heldout")
+    return ("**The ranking under every test mode** (the same rule, registered for the second referee round): "
+            + "; ".join(bits) + f". With learning off, the highest success per exploratory family: {per_family}. "
+            + DISCLOSURE)
+
+
+def findings_exploratory(res: Results) -> str:
+    """The contest on the exploratory families and beside the confirmatory study's trainings."""
+    from .contest import TUNED
+
+    on = res.contest[res.contest["learn"]]
+    r11 = on[on["family"] == "random11"].sort_values("success", ascending=False, kind="stable")
+    fig6 = on[on["family"] == "fig6"].set_index("learner")["success"]
+    best_everywhere = all(g.loc[g["success"].idxmax(), "learner"] == "team" for _, g in on.groupby("family"))
+    held = on[on["family"] == "heldout"].set_index("learner")
+    off = res.contest[~res.contest["learn"] & (res.contest["family"] == "heldout")].set_index("learner")["success"]
+    keep = [a for a in ("team", "distributed", "hysteretic") if a in off.index]
+    return (
+        ("Team Q has the highest success on every exploratory family too" if best_everywhere
+         else "On the exploratory families") + " (random11: "
+        + ", ".join(f"{LEARNER_NAMES[r['learner']]} {percent(r['success'])}" for _, r in r11.iterrows())
+        + f"; fig6's one map defeats every learner, Team Q {percent(fig6['team'])}). Tuned Team Q "
+        f"({percent(held.loc['team', 'success'])}) is close to the confirmatory study's Team Q under R2 "
+        f"({percent(res.success('R2'))}) and its remedy p = 1/6 ({percent(res.success('R2 remedy'))}); its tuning "
+        f"chose per-robot GLIE power {TUNED['team']['glie_exponent']:.2f}, between the two, and learning rate "
+        f"{TUNED['team']['epsilon']:.2f}. Tuning moved single-agent Q from {percent(res.success('single'))} "
+        f"(confirmatory) to {percent(held.loc['single', 'success'])} and SQKF from "
+        f"{percent(res.success('sqkf'))} to "
+        f"{percent(held.loc['sqkf', 'success'])}. With learning off, only the learners whose greedy policy is the "
+        "learned one keep their success (" + ", ".join(f"{LEARNER_NAMES[a]} {percent(off[a])}" for a in keep)
+        + f"; single-agent Q {percent(off['single'])}, SQKF {percent(off['sqkf'])}): single-agent Q and SQKF "
+        "succeed only while their Boltzmann exploration and their updates go on. Tuned SQKF takes "
+        f"{float(held.loc['sqkf', 'steps'] / held.loc['single', 'steps']):.1f} times single-agent Q's steps "
+        f"({count(held.loc['sqkf', 'steps'])} against {count(held.loc['single', 'steps'])}).")
+
+
+FRAGMENTS = {"multiplicity": findings_multiplicity, "secondary": findings_secondary, "points": findings_points,
+             "answers": findings_answers, "sqkf": findings_sqkf, "tuning": findings_tuning,
+             "modes": findings_modes, "exploratory": findings_exploratory}
+"""docs/findings.md's fragments rendered here, by name (`answer.FRAGMENTS` adds them)."""
