@@ -198,7 +198,25 @@ def findings_exploratory(res: Results) -> str:
         f"({count(held.loc['sqkf', 'steps'])} against {count(held.loc['single', 'steps'])}).")
 
 
-FRAGMENTS = {"multiplicity": findings_multiplicity, "secondary": findings_secondary, "points": findings_points,
+def findings_coverage(res: Results) -> str:
+    """How much of the joint space the shipped Team Q tables tried (mean over seeds of each
+    seed's median per visited state), and whether any visited state tried every joint action."""
+    by = res.coverage.groupby("training", sort=False)
+    med = by["joint actions tried (median)"].mean()
+    complete = by["states with all tried"].max()
+    none = [t for t in ("R1", "R3") if complete[t] == 0]
+    return ("In the trained tables (notebook 07, \"Where the readings part\"; `boxpush.study.mechanism`), under R1 "
+            f"a visited state has tried a median of {count(med['R1'])} of its 216 joint actions (R3: "
+            f"{count(med['R3'])}; R2: {count(med['R2'])}; the remedies {count(med['R1 remedy'])} and "
+            f"{count(med['R3 remedy'])}), and under {' and '.join(none) or 'neither R1 nor R3'} no visited state has "
+            "tried them all. Coverage alone does not separate learning from failing (in the mechanism study some "
+            "teams that learn have as few pairs tried as some that fail); the share of training steps taken with "
+            "ε < 0.01 does (below), and it is the measure the answer rests on (docs/decisions.md, \"The second "
+            "referee round\").")
+
+
+FRAGMENTS = {"coverage": findings_coverage, "multiplicity": findings_multiplicity, "secondary": findings_secondary,
+             "points": findings_points,
              "answers": findings_answers, "sqkf": findings_sqkf, "tuning": findings_tuning,
              "modes": findings_modes, "exploratory": findings_exploratory}
 """docs/findings.md's fragments rendered here, by name (`answer.FRAGMENTS` adds them)."""

@@ -58,6 +58,10 @@ def power(p: float) -> str:
 # --------------------------------------------------------------------------- the results
 
 
+SHIPPED_TEAM = ("R1", "R3", "R2", "R1 remedy", "R3 remedy")
+"""The confirmatory Team Q trainings whose tables `data/pretrained` ships (R2's remedy is not)."""
+
+
 class MissingResults(Exception):
     """A result the answer quotes is not in the results cache."""
 
@@ -72,7 +76,8 @@ class Results:
     the contest's table (`contest`) and its ranking (`ranking`); and for docs/findings.md the
     secondary analyses (`secondary`), the ranking per test mode (`rankings`), the SQKF verdict
     (`sqkf`), the tuning table (`tuning`), the mechanism's paper-scale points (`points`), the
-    Fig. 6-7 pattern's shares (`pattern`) and the analyses of its tables (`derived`)."""
+    Fig. 6-7 pattern's shares (`pattern`), the analyses of its tables (`derived`) and the
+    joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -88,6 +93,7 @@ class Results:
     points: pd.DataFrame = field(default_factory=pd.DataFrame)
     pattern: pd.DataFrame = field(default_factory=pd.DataFrame)
     derived: dict = field(default_factory=dict)
+    coverage: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
@@ -128,6 +134,7 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
     from ..judge.verdict_v2 import summarise_crossed
     from . import confirmatory, contest, mechanism, rerank, why
     from .maps import HELDOUT
+    from .pretrained import pretrained
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     gaps = missing(scale, cache)
@@ -154,4 +161,6 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                    secondary=secondary.secondary(test, max_steps), rankings=rerank.rankings(played, max_steps),
                    sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
                    points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
-                   pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False))
+                   pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False),
+                   coverage=pd.concat([mechanism.joint_coverage(pretrained("team", d, scale=scale, cache=cache), d)
+                                       for d in SHIPPED_TEAM], ignore_index=True))
