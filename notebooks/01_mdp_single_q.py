@@ -19,7 +19,7 @@
 # The paper numbers only eqs. (1)-(5) (Sec. IV, the next notebooks); the formulas of Sec. II
 # are unnumbered, so they are named here by what they do.
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; nothing here depends on it
@@ -33,7 +33,6 @@ from boxpush import Config, boltzmann_probabilities, q_update
 from boxpush import figures as F
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 
 # %% [markdown]
 # ## The MDP

@@ -19,7 +19,7 @@
 # paper names but does not give (GLIE), and what Team Q buys on a game built to defeat
 # independent learners.
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick": only the n-robot section uses it
@@ -34,7 +34,6 @@ from boxpush import figures as F
 from boxpush.learners import joint_actions, joint_index, table_bytes
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 
 # %% [markdown]
 # ## Team Q-learning

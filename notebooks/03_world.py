@@ -18,7 +18,7 @@
 # (`boxpush.engine.state`, `boxpush.engine.world`, `boxpush.engine.reward`), with every choice recorded in
 # `docs/decisions.md`.
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; nothing here depends on it
@@ -34,7 +34,6 @@ from boxpush import figures as F
 from boxpush.engine.world import action_wrenches
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 config = Config()
 
 # %% [markdown]

@@ -27,7 +27,7 @@
 # Panel labels follow the caption, (a1)/(a2) the pushing process, (b1)/(b2) the Q history
 # and (c1)/(c2) the rewards; the paper's text cites them by column instead (decision 3 of `docs/decisions.md`).
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper" or "quick"; Fig. 5 is the same at both
@@ -44,11 +44,8 @@ from boxpush import Config, load_map, train
 from boxpush import figures as F
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 scene = load_map(map_path)
 config = Config(map=scene)
-
-# %% tags=["hide-input"]
 F.publish(F.scene_map(scene, config, "the Fig. 5 scene (data/maps/fig5.json)"), "fig5_map", figures_dir)
 
 # %% [markdown]
@@ -56,11 +53,9 @@ F.publish(F.scene_map(scene, config, "the Fig. 5 scene (data/maps/fig5.json)"), 
 # (`train(algo, seeds, 1, Config(map=scene), trace_state=5)`):
 
 # %% tags=["hide-input"]
+# NBVAL_CHECK_OUTPUT
 runs = {algo: train(algo, seeds, 1, config, trace_state=state) for algo in F.ALGOS}
 summary = F.fig5_summary(runs, state)
-
-# %% tags=["hide-input"]
-# NBVAL_CHECK_OUTPUT
 view = summary.assign(settle_ratio=summary["settle_ratio"].round(3))
 print(view.to_string(index=False))
 

@@ -24,7 +24,7 @@
 # always do (decision 12 of `docs/decisions.md`). At quick scale the same code runs 3 seeds,
 # 20 training rounds and 3 test rounds, which only checks that everything runs.
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": Figs. 6-7 as in the paper; "quick": a smoke test
@@ -37,7 +37,6 @@ from boxpush import figures as F
 from boxpush.study import experiments
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 study = experiments.run("study", scale)  # read from data/cache; computed only if missing
 train, test = study["train"], study["test"]
 print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training rounds; "

@@ -21,7 +21,7 @@
 # the same seeds, training rounds and test protocol, with Team Q learners (GLIE exploration
 # ε = 1/n(s)^(1/3), a decision: notebooks 02 and 08).
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": Figs. 6-7 as in the paper; "quick": a smoke test
@@ -33,7 +33,6 @@ from boxpush import figures as F
 from boxpush.study import experiments
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 study = experiments.run("study", scale)  # read from data/cache; computed only if missing
 train, test = study["train"], study["test"]
 print(f"{train['seed'].nunique()} seeds x {train['round'].max() + 1:,} training rounds; "

@@ -47,7 +47,7 @@
 # test round had been run on the held-out family; git history shows the rules, the held-out
 # seed and the code committed before the first result on it.
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": the verdict; "quick": a smoke test of the code
@@ -75,7 +75,6 @@ from boxpush.study import confirmatory, multiverse
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 rules = Rules()
-print(f"scale: {scale}; figures: {figures_dir}")
 F.table(pd.DataFrame({"rule": [f.name for f in dataclasses.fields(rules)],
                       "value": [repr(getattr(rules, f.name)) for f in dataclasses.fields(rules)]}),
         caption="the pre-registered rules (boxpush.judge.verdict.Rules)")

@@ -17,7 +17,7 @@
 # them changes the verdict: does single-agent Q still beat Team Q after training, does
 # single-agent Q still improve with training, does Team Q still not?
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 rounds; "quick": a smoke test
@@ -37,7 +37,6 @@ from boxpush import figures as F
 from boxpush.study import experiments
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 
 # %% [markdown]
 # ## The gaps of the paper

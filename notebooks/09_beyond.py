@@ -39,7 +39,7 @@
 # the SQKF verdict) was registered in docs/decisions.md ("The contest and the SQKF verdict")
 # before any tuning trial or held-out test round ran; what was known then is listed there.
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": 10 seeds x 10,000 rounds; "quick": a smoke test
@@ -56,7 +56,6 @@ from boxpush.study import beyond, confirmatory, contest, experiments, lenient, r
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 max_steps = Config().max_steps
-print(f"scale: {scale}; figures: {figures_dir}")
 
 # %% [markdown]
 # ## At their defaults

@@ -45,7 +45,7 @@
 # learners `team_counted` and `single_probed` play Team Q and single-agent Q to the bit and
 # also count what they did (`boxpush.learners.ablations`).
 
-# %% tags=["parameters", "hide-input"]
+# %% tags=["parameters", "hide-input", "remove-cell"]
 import os
 
 scale = os.environ.get("BOXPUSH_SCALE", "paper")  # "paper": the study's declared scale; "quick": a smoke test
@@ -64,7 +64,6 @@ from boxpush.figures import mechanism as MF
 from boxpush.study import confirmatory, mechanism, why
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
-print(f"scale: {scale}; figures: {figures_dir}")
 text = Path(decisions_path).read_text(encoding="utf-8")
 registered = re.search(r"## Predictions for the mechanism.*?(?=\n## )", text, re.S).group(0)
 display(Markdown(registered.replace("## Predictions", "### Predictions", 1)))

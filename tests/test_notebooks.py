@@ -187,6 +187,22 @@ def test_the_book_collapses_every_code_cell(source):
 
 
 @pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
+def test_the_book_shows_no_two_collapsed_cells_with_nothing_between(source):
+    """In the book (cells tagged remove-cell left out), a code cell without output is followed by prose, not by
+    another collapsed code cell; the parameters cell, which only papermill needs, is left out of the book."""
+    nb = nbformat.read(source.with_suffix(".ipynb"), as_version=4)
+    first = nb.cells[[c.cell_type for c in nb.cells].index("code")]
+    assert "remove-cell" in first.metadata.get("tags", []), f"{source.name}: the parameters cell is in the book"
+    shown = [c for c in nb.cells if "remove-cell" not in c.metadata.get("tags", [])
+             and "injected-parameters" not in c.metadata.get("tags", [])]
+    bare = [a.source[:60] for a, b in zip(shown, shown[1:])
+            if a.cell_type == b.cell_type == "code" and not a.get("outputs")]
+    assert not bare, f"{source.name}: collapsed cells with nothing between them (merge them, or add prose): {bare}"
+    assert not any("scale: paper; figures:" in "".join(o.get("text", "")) for c in shown
+                   for o in c.get("outputs", [])), f"{source.name}: opens with the scale and figures folder"
+
+
+@pytest.mark.parametrize("source", SOURCES, ids=lambda p: p.stem)
 def test_stored_tables_are_formatted_not_raw_dataframes(source):
     """No stored output is a raw pandas DataFrame (its index shown, numbers unrounded): tables go through
     figures.table, whose HTML carries the boxpush-table class."""
