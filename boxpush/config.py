@@ -59,7 +59,7 @@ FLOAT_RANGES = {
     "beta": (0.0, 1.0), "epsilon": (0.0, 1.0), "tau_decay": (0.0, 1.0),
     "tau": (1e-6, 1e6), "tau_min": (1e-6, 1e6), "glie_c": (0.0, 1.0),
     "c_d": (0.0, 1e3), "w1": (0.0, 1.0), "w2": (0.0, 1.0), "w3": (0.0, 1.0), "reward_offset": (-10.0, 10.0),
-    "obstacle_turnover": (0.0, 1.0),
+    "obstacle_turnover": (0.0, 1.0), "q_init": (-1e3, 1e3),
     "c_f": (0.0, 10.0), "c_t": (0.0, 10.0), "l": (0.0, 1e3),
     "push_force": (1e-6, 1e6), "box_mass": (1e-3, 1e6), "gravity": (1e-3, 1e3), "dt": (1e-3, 1e3),
     "robot_radius": (1e-3, 100.0), "detection_radius": (1e-3, 1e4), "goal_tolerance": (1e-3, 1e3),
@@ -270,6 +270,16 @@ class Config:
     0 (decision, every result of versions 1 and 2): static obstacles. Added after results
     version 1 (`LATER_FIELDS`)."""
 
+    q_init: float = 0.0
+    """The start value of every Q-table entry of single-agent Q and Team Q (and the learners
+    built on them), 0 (decision, every result of versions 1 and 2) or, for the mechanism
+    study's optimism-matched control, Q₀ = 0.255/(1 - β) (`boxpush.study.why.optimistic_start`):
+    the paper's R started where R' from zero tables starts, shifted by 0.255/(1 - β). A
+    `Config` field, not a learner parameter, since it is one setting of two learners' shared
+    Q-learning (a learner parameter belongs to one learner); a learner that keeps no such
+    table refuses a value other than 0 (`learners.base.TabularLearner`). Added after results
+    version 1 (`LATER_FIELDS`)."""
+
     params: tuple[tuple[str, object], ...] = ()
     """The learners' own parameters given to this config, as (name, value) pairs sorted by name:
     ``Config(params={"lenient_alpha": 0.1})``, a learner's ``Params`` instance, or the pairs.
@@ -411,7 +421,7 @@ class Config:
         return cls(**kw, params={k: d[k] for k in learner})
 
 
-LATER_FIELDS = ("team_exploration", "reward_offset", "obstacle_turnover")
+LATER_FIELDS = ("team_exploration", "reward_offset", "obstacle_turnover", "q_init")
 """Fields added after results version 1: `Config.to_dict` (and so every cache key and saved
 config) lists one only when it differs from its default, so each result computed before the
 field existed keeps its key and stays valid (its default reproduces that result)."""

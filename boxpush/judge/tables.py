@@ -33,16 +33,21 @@ def _confirmatory_parts(log: pd.DataFrame, learn: bool, reading: str, remedy: st
             "team baseline after": _pick(log, reading, "team", True, learn)}
 
 
-def coprimary(log: pd.DataFrame, max_steps: int, metrics: tuple[str, ...] = ("steps",)) -> pd.DataFrame:
+def coprimary(log: pd.DataFrame, max_steps: int, metrics: tuple[str, ...] = ("steps",), *,
+              protocol: str = "restart") -> pd.DataFrame:
     """The co-primary comparisons of version 2 on a confirmatory test log
     (`boxpush.study.confirmatory.run`), with learning on and off: C1; per reading C2 (level rule),
     C3 and C4 (the remedy against the reading's own training); and, not co-primary, "3x
     training" against R2 where the log holds an "R2 3x" training. One row per comparison
-    (and per metric of `metrics` for C1, C3, C4)."""
+    (and per metric of `metrics` for C1, C3, C4). Only the rows of test `protocol` are read
+    (where the log has a ``protocol`` column): "restart" (learning on and off), or
+    "frozen-greedy" (learning off only: `boxpush.study.confirmatory.coprimary_by_protocol`)."""
 
+    if "protocol" in log.columns:
+        log = log[log["protocol"] == protocol]
     log = normalise(log, max_steps)
     rows = []
-    for learn in (True, False):
+    for learn in (True, False) if protocol == "restart" else (False,):
         todo = [("single improves", "", None, True)]
         for r in READINGS:
             todo += [("team flat", r, None, True), ("single better", r, None, True),

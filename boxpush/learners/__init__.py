@@ -15,9 +15,9 @@ import importlib
 import pkgutil
 
 _EXPORTS = {
-    "protocol": ("EXPLORATION_MODES", "Learner", "LearnerError", "LearnerTypeError", "checked_actions"),
+    "protocol": ("EXPLORATION_MODES", "GREEDY_MODES", "Learner", "LearnerError", "LearnerTypeError", "checked_actions"),
     "equations": ("boltzmann_probabilities", "glie_epsilon", "joint_actions", "joint_index", "q_update",
-                  "random_tie_argmax", "sample_categorical"),
+                  "random_tie_argmax", "tied_argmax", "sample_categorical"),
     "streams": ("RobotStreams",),
     "base": ("TabularLearner", "table_bytes"),
     "registry": ("get_learner", "learner_names", "register_learner"),

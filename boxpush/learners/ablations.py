@@ -15,6 +15,8 @@ noise" that "can help the robot team to escape from a local maximum").
 * ``single_shared``: ``single_probed`` whose robots draw their Boltzmann actions from one
   shared uniform per world and step (robot 0's stream): their random choices are correlated,
   so the peers' exploration is no longer independent noise.
+* ``single_shifted``: ``single_shared`` whose robot i uses (u + i/n) mod 1 of the shared
+  uniform u: draws as dependent, pushes not aligned (the correlated-noise control).
 """
 
 from __future__ import annotations
@@ -73,20 +75,20 @@ def probe_greedy(rows, base, s, actions, active, probe):
 
 @kernel
 def team_fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
-                   team_draw, cols, epsilon, beta, tries, noise, first):
+                   team_draw, cols, epsilon, beta, tied, tries, noise, first):
     """Team Q's act (`team_q.fused_act`), then the per-robot noise when `noise` > 0."""
     team_q.fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
-                     team_draw, cols, epsilon, beta)
+                     team_draw, cols, epsilon, beta, tied)
     if noise > 0.0:
         add_noise(u, first, noise, n_actions, active, out)
 
 
 @kernel
 def team_fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
-                     random_ties, no_tie, team_draw, cols, epsilon, beta, tries, noise, first):
+                     random_ties, no_tie, team_draw, cols, epsilon, beta, tied, tries, noise, first):
     """Team Q's update (`team_q.fused_learn`, which leaves the executed joint action in `cols`), and its count."""
     team_q.fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
-                       random_ties, no_tie, team_draw, cols, epsilon, beta)
+                       random_ties, no_tie, team_draw, cols, epsilon, beta, tied)
     count_tries(tries, vbase, s, cols, active)
 
 
@@ -118,15 +120,17 @@ class CountedTeamQ(TeamQ):
         self._first_noise = self.config.n_robots + TeamQ.extra_streams(self.config)
 
     def fused_step(self):
-        """Team Q's fused step (`TeamQ.fused_arrays`) with the count and the noise."""
-        return TEAM_KERNELS, {**self.fused_arrays(), "tries": self._tries, "noise": float(self.noise),
+        """Team Q's fused step (`TeamQ.fused_arrays`) with the count and the noise (none in the
+        greedy modes, as `act`)."""
+        noise = 0.0 if self.is_greedy else float(self.noise)
+        return TEAM_KERNELS, {**self.fused_arrays(), "tries": self._tries, "noise": noise,
                               "first": self._first_noise}
 
     def act(self, s, active):
-        """Team Q's move (`TeamQ.move`), then each robot's noise (none in "greedy" mode)."""
+        """Team Q's move (`TeamQ.move`), then each robot's noise (none in the greedy modes)."""
         u = self.streams.next()
         out = self.move(u, s, active)
-        if self.noise > 0.0 and self.exploration != "greedy":
+        if self.noise > 0.0 and not self.is_greedy:
             add_noise(u, self._first_noise, float(self.noise), self.n_actions, active, out)
         return out
 
@@ -168,24 +172,35 @@ class NoisyTeamQ(CountedTeamQ):
         return float(self.params.noise)
 
 
+@njit
+def shared_uniforms(u, offsets, out):
+    """out[b, i] = (u[b, 0] + offsets[i]) mod 1: robot 0's uniform of the step for every robot
+    of the world, robot i's shifted by offsets[i] (0 for ``single_shared``, where this is
+    u[b, 0] to the bit; i/n for ``single_shifted``)."""
+    for b in range(u.shape[0]):
+        for i in range(out.shape[1]):
+            out[b, i] = (u[b, 0] + offsets[i]) % 1.0
+
+
 @kernel
-def single_fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor, probe, shared, u_one):
-    """Single-agent Q's Boltzmann draws (from one uniform per world when `shared`), probed."""
-    if shared:
-        for b in range(u.shape[0]):
-            for i in range(out.shape[1]):
-                u_one[b, i] = u[b, 0]
+def single_fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor, tied, probe, shared, offsets,
+                     u_one):
+    """Single-agent Q's Boltzmann draws (from one uniform per world when `shared`, robot i's
+    shifted by offsets[i]: `shared_uniforms`), probed; where `tied` ("greedy_random") each
+    robot's greedy action, ties from its own uniform."""
+    if shared and not tied:
+        shared_uniforms(u, offsets, u_one)
         single_q.single_act(rows, base, s, tau, u_one, active, out)
     else:
-        single_q.fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor)
+        single_q.fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor, tied)
     probe_greedy(rows, base, s, out, active, probe)
 
 
 @kernel
-def single_fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor, probe, shared,
-                       u_one):
+def single_fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor, tied, probe,
+                       shared, offsets, u_one):
     """Single-agent Q's update, then τ decays (`single_q.fused_learn`)."""
-    single_q.fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor)
+    single_q.fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor, tied)
 
 
 SINGLE_KERNELS = Kernels(single_fused_act, single_fused_learn)
@@ -197,6 +212,8 @@ class ProbedSingleQ(SingleQ):
 
     label = "single-agent Q (probed)"
     shared = False
+    shifted = False
+    """Whether robot i's shared uniform is shifted by i/n (``single_shifted``)."""
 
     @classmethod
     def array_specs(cls, config, n_worlds, *, share_tables=True, n_states=N_STATES, n_actions=N_ACTIONS):
@@ -209,17 +226,24 @@ class ProbedSingleQ(SingleQ):
         if self.exploration == "greedy":
             return None
         return SINGLE_KERNELS, {**self.fused_arrays(), "probe": self.arrays["probe"], "shared": self.shared,
-                                "u_one": np.empty(self._base.shape)}
+                                "offsets": self.offsets(), "u_one": np.empty(self._base.shape)}
+
+    def offsets(self) -> np.ndarray:
+        """Robot i's shift of the shared uniform: i/n when `shifted`, else 0."""
+        n = self.config.n_robots
+        return np.arange(n) / n if self.shifted else np.zeros(n)
 
     def act(self, s, active):
-        """Single-agent Q's draws (`SingleQ.act`; one uniform per world when `shared`), probed."""
-        if self.exploration == "greedy" or not self.shared:
+        """Single-agent Q's draws (`SingleQ.act`; one uniform per world when `shared`), probed;
+        in the greedy modes each robot's own stream breaks its ties, as `SingleQ.act`."""
+        if self.is_greedy or not self.shared:
             out = SingleQ.act(self, s, active)
         else:
             u = self.streams.next()
             out = np.empty(self._base.shape, np.int64)
-            single_q.single_act(self._rows, self._base, s, self.tau, np.repeat(u[:, :1], out.shape[1], axis=1),
-                               active, out)
+            u_one = np.empty(out.shape)
+            shared_uniforms(u, self.offsets(), u_one)
+            single_q.single_act(self._rows, self._base, s, self.tau, u_one, active, out)
         probe_greedy(self._rows, self._base, s, out, active, self.arrays["probe"])
         return out
 
@@ -230,3 +254,14 @@ class SharedSingleQ(ProbedSingleQ):
 
     label = "single-agent Q (shared stream)"
     shared = True
+
+
+@register_learner("single_shifted")
+class ShiftedSingleQ(SharedSingleQ):
+    """Single-agent Q whose robots draw from one uniform u per world and step, robot i using
+    (u + i/n) mod 1 (docs/decisions.md, "The second referee round": the correlated-noise
+    control). Its draws are as dependent as ``single_shared``'s, but where the robots' rows
+    are equal they pick different actions, so their pushes are not aligned."""
+
+    label = "single-agent Q (shifted shared stream)"
+    shifted = True

@@ -24,10 +24,11 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from ..checks import ConfigError
 from ..engine.memory import cow_take, lazy_zeros
 from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
-from .protocol import EXPLORATION_MODES
+from .protocol import EXPLORATION_MODES, GREEDY_MODES
 from .registry import get_learner, learner_params
 from .streams import RobotStreams
 
@@ -47,6 +48,9 @@ class TabularLearner:
     algorithm: ClassVar[str] = ""
     label: ClassVar[str] = ""
     """A name for titles and legends (default: the algorithm name)."""
+    READS_Q_INIT: ClassVar[bool] = False
+    """Whether the learner starts its "q" table at `Config.q_init` (single-agent Q, Team Q and
+    the learners built on them); one that does not refuses a `q_init` other than 0."""
     Params: ClassVar[type | None] = None
     """The learner's own parameters (a `learners.params.LearnerParams` subclass), or None;
     ``self.params`` holds the config's values, checked when the learner is made."""
@@ -57,6 +61,9 @@ class TabularLearner:
                  teams: np.ndarray | None = None):
         if exploration not in EXPLORATION_MODES:
             raise ValueError(f"exploration = {exploration!r} is invalid: must be one of {EXPLORATION_MODES}")
+        if config.q_init != 0.0 and not self.READS_Q_INIT:
+            raise ConfigError(f"Config.q_init = {config.q_init!r} is invalid for learner {self.algorithm!r}: "
+                              "it starts no table at q_init (single-agent Q and Team Q do); leave it 0")
         self.config = config
         self.params = learner_params(type(self), config)  # its own, checked; another learner's refused
         self.n_worlds = n_worlds
@@ -90,6 +97,16 @@ class TabularLearner:
         if arrays is not None and name in arrays:
             return arrays[name]
         raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r}")
+
+    @property
+    def is_greedy(self) -> bool:
+        """Whether the test-time mode takes no random action beyond ties ("greedy", "greedy_random")."""
+        return self.exploration in GREEDY_MODES
+
+    @property
+    def random_ties(self) -> bool:
+        """Whether each robot breaks its ties at random from its own stream ("greedy_random")."""
+        return self.exploration == "greedy_random"
 
     def keeps(self, owner: type, *methods: str) -> bool:
         """Whether this learner's class uses `owner`'s own `methods` (a subclass that changes one

@@ -64,6 +64,23 @@ def _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
 
 
 @njit
+def _act_random_ties(rows, policy, visits, base, s, active, u, q0, out):
+    """"greedy_random" mode: each robot counts the visit, then plays π_i(s), which is always one
+    of its row's maximal actions, or, where its row was never improved (its maximum still
+    q0: π_i(s) unset, every action tied), a tied action drawn with its uniform
+    (`equations.tied_argmax`)."""
+    for b in range(base.shape[0]):
+        for i in range(base.shape[1]):
+            row = base[b, i] + s[b]
+            if active[b]:
+                visits[row] += 1
+            if equations.row_max(rows, row) == q0:
+                out[b, i] = equations.tied_argmax(rows, row, u[b, i])
+            else:
+                out[b, i] = policy[row]
+
+
+@njit
 def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
     """The optimistic update and the strict-improvement policy rule, every robot of every active world."""
     for b in range(base.shape[0]):
@@ -80,14 +97,24 @@ def _learn(rows, policy, base, s, a, r, s2, terminal, active, beta):
                     policy[row] = k
 
 
+@njit
+def _move(rows, policy, visits, base, s, active, u, glie_c, glie_power, n_actions, tied, q0, out):
+    """`_act`, or where `tied` ("greedy_random" mode) `_act_random_ties`."""
+    if tied:
+        _act_random_ties(rows, policy, visits, base, s, active, u, q0, out)
+    else:
+        _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
+
+
 @kernel
-def fused_act(s, active, u, out, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
+def fused_act(s, active, u, out, rows, policy, visits, base, glie_c, glie_power, n_actions, beta, tied, q0):
     """`DistributedQ.act` in the fused loop (`fused.Kernels`)."""
-    _act(policy, visits, base, s, active, u, glie_c, glie_power, n_actions, out)
+    _move(rows, policy, visits, base, s, active, u, glie_c, glie_power, n_actions, tied, q0, out)
 
 
 @kernel
-def fused_learn(s, a, r, s2, terminal, active, u, rows, policy, visits, base, glie_c, glie_power, n_actions, beta):
+def fused_learn(s, a, r, s2, terminal, active, u, rows, policy, visits, base, glie_c, glie_power, n_actions, beta,
+                tied, q0):
     """`DistributedQ.update` in the fused loop."""
     _learn(rows, policy, base, s, a, r, s2, terminal, active, beta)
 
@@ -121,13 +148,14 @@ class DistributedQ(TabularLearner):
         self._rows, self._base = self.rows("q")
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
-        """π_i(s), or a random action with the GLIE probability (never in "greedy" mode)."""
+        """π_i(s), or a random action with the GLIE probability (never in the greedy modes;
+        "greedy_random" draws where π_i(s) is unset: `_act_random_ties`)."""
         c = self.config
         u = self.streams.next()
         out = np.empty(self._base.shape, np.int64)
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
-        _act(self.policy.reshape(-1), self.visits.reshape(-1), self._base, s, active, u, glie_c,
-             float(c.glie_power), self.n_actions, out)
+        glie_c = 0.0 if self.is_greedy else float(c.glie_c)
+        _move(self._rows, self.policy.reshape(-1), self.visits.reshape(-1), self._base, s, active, u, glie_c,
+              float(c.glie_power), self.n_actions, self.random_ties, float(self.params.q0), out)
         return out
 
     def fused_step(self):
@@ -135,10 +163,10 @@ class DistributedQ(TabularLearner):
         if not self.keeps(DistributedQ, "act", "update"):
             return None
         c = self.config
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        glie_c = 0.0 if self.is_greedy else float(c.glie_c)
         return KERNELS, dict(rows=self._rows, policy=self.policy.reshape(-1), visits=self.visits.reshape(-1),
                              base=self._base, glie_c=glie_c, glie_power=float(c.glie_power), n_actions=self.n_actions,
-                             beta=float(c.beta))
+                             beta=float(c.beta), tied=self.random_ties, q0=float(self.params.q0))
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """q_i(s, a_i) ← max(q_i(s, a_i), r + β·max q_i(s', ·)); π_i(s) ← a_i on strict improvement."""

@@ -186,3 +186,33 @@ def random_tie_argmax(q: np.ndarray, u: np.ndarray) -> np.ndarray:
     count = tie.sum(axis=-1)
     k = np.minimum((u * count).astype(np.int64), count - 1)
     return (np.cumsum(tie, axis=-1) > k[..., None]).argmax(axis=-1)
+
+
+@njit
+def tied_argmax(rows, row, u):
+    """The column `random_tie_argmax` picks in row `row` of rows (R, m) with the uniform u:
+    the k-th of the c entries equal to the row's maximum (`row_max`), k = INT(u·c)."""
+    best = row_max(rows, row)
+    count = 0
+    for j in range(rows.shape[1]):
+        count += rows[row, j] == best
+    pick = min(int(u * count), count - 1)
+    for j in range(rows.shape[1]):
+        if rows[row, j] == best:
+            if pick == 0:
+                return j
+            pick -= 1
+    return 0
+
+
+@njit
+def greedy_random_act(rows, base, s, u, active, out):
+    """Every robot's greedy action with ties at random from its own uniform u[b, i]
+    (`tied_argmax` of its row base[b, i] + s[b]): the "greedy_random" mode of the learners
+    with one row of their own actions per robot. A resting world plays action 0."""
+    for b in range(base.shape[0]):
+        if not active[b]:
+            out[b, :] = 0
+            continue
+        for i in range(base.shape[1]):
+            out[b, i] = tied_argmax(rows, base[b, i] + s[b], u[b, i])

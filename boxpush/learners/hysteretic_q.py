@@ -63,13 +63,14 @@ def _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta):
 
 
 @kernel
-def fused_act(s, active, u, out, rows, base, tau, alpha, decrease, beta, decay, floor):
-    """`HystereticQ.act` in the fused loop (`fused.Kernels`): single-agent Q's Boltzmann draw."""
-    single_q.single_act(rows, base, s, tau, u, active, out)
+def fused_act(s, active, u, out, rows, base, tau, alpha, decrease, beta, decay, floor, tied):
+    """`HystereticQ.act` in the fused loop (`fused.Kernels`): single-agent Q's Boltzmann draw
+    (`single_q.single_move`)."""
+    single_q.single_move(rows, base, s, tau, u, active, tied, out)
 
 
 @kernel
-def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, alpha, decrease, beta, decay, floor):
+def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, alpha, decrease, beta, decay, floor, tied):
     """`HystereticQ.update` in the fused loop (`fused.Kernels`): the hysteretic update, then τ decays."""
     _learn(rows, base, s, a, r, s2, terminal, active, alpha, decrease, beta)
     equations.decay_tau(tau, active, decay, floor)
@@ -97,7 +98,7 @@ class HystereticQ(SingleQ):
         c = self.config
         return KERNELS, dict(rows=self._rows, base=self._base, tau=self.tau, alpha=self.alpha,
                              decrease=float(self.params.decrease), beta=float(c.beta), decay=float(c.tau_decay),
-                             floor=float(c.tau_min))
+                             floor=float(c.tau_min), tied=self.random_ties)
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Q ← Q + α·δ (δ ≥ 0) or Q + β_h·δ (δ < 0) with the shared reward; then τ decays as in Sec. II."""

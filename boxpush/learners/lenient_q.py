@@ -240,7 +240,7 @@ class LenientQ(TabularLearner):
         u = self.streams.next()
         out = np.empty(self._base.shape, np.int64)
         _act(self._rows, self._temps, self._base, s, u, float(p.min_temp), float(p.selection),
-             self.exploration == "greedy", out)
+             self.is_greedy, out)
         return out
 
     def fused_step(self):
@@ -249,7 +249,7 @@ class LenientQ(TabularLearner):
             return None
         p = self.params
         return KERNELS, dict(rows=self._rows, temps=self._temps, base=self._base, min_temp=float(p.min_temp),
-                             omega=float(p.selection), greedy_only=self.exploration == "greedy", alpha=self.alpha,
+                             omega=float(p.selection), greedy_only=self.is_greedy, alpha=self.alpha,
                              beta=float(self.config.beta), theta=float(p.theta), decay=float(p.temp_decay),
                              tau=float(p.diffusion))
 

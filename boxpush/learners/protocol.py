@@ -17,11 +17,22 @@ if TYPE_CHECKING:
     from ..config import Config
 
 
-EXPLORATION_MODES = ("train", "floor", "greedy")
+EXPLORATION_MODES = ("train", "floor", "greedy", "greedy_random")
 """Test-time exploration: "train" explores as in training; "floor" holds the exploration at
 its training floor from the start of a round (Boltzmann: τ = τ_min; GLIE: as "train", its
 ε already decays with the visits); "greedy" takes no random action (argmax with the
-learner's own tie rule; Boltzmann learners break ties at random from the robot's stream)."""
+learner's own tie rule; Boltzmann learners break ties at random from the robot's stream,
+Team Q to the lowest joint index); "greedy_random" takes no random action either, and each
+robot breaks the ties among its row's maximal actions uniformly at random from its own
+stream, the k-th of c maximal entries for k = INT(u·c) (`equations.random_tie_argmax`): the
+frozen-greedy protocol's mode (docs/decisions.md, "The second referee round"), under which
+zero tables are a team pushing uniformly at random. Team Q's robots then each pick one of
+the row's maximal joint actions with their own uniform and play their digit of it;
+Distributed Q plays its policy π_i(s), which is always one of its row's maximal actions,
+and draws only where its row was never improved (all entries equal, π_i(s) unset)."""
+
+GREEDY_MODES = ("greedy", "greedy_random")
+"""The modes that take no random action beyond breaking ties."""
 
 
 class LearnerError(ValueError):

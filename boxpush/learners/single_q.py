@@ -52,14 +52,25 @@ def single_act(rows, base, s, tau, u, active, out):
             out[b, i] = equations.draw_from_weights(p, total, cdf, u[b, i])
 
 
-@kernel
-def fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor):
-    """`SingleQ.act` in the fused loop (`fused.Kernels`): every robot's Boltzmann draw."""
-    single_act(rows, base, s, tau, u, active, out)
+@njit
+def single_move(rows, base, s, tau, u, active, tied, out):
+    """Every robot's Boltzmann draw (`single_act`), or where `tied` ("greedy_random" mode) its
+    greedy action with ties at random from its own uniform (`equations.greedy_random_act`)."""
+    if tied:
+        equations.greedy_random_act(rows, base, s, u, active, out)
+    else:
+        single_act(rows, base, s, tau, u, active, out)
 
 
 @kernel
-def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor):
+def fused_act(s, active, u, out, rows, base, tau, epsilon, beta, decay, floor, tied):
+    """`SingleQ.act` in the fused loop (`fused.Kernels`): every robot's Boltzmann draw
+    (`single_move`)."""
+    single_move(rows, base, s, tau, u, active, tied, out)
+
+
+@kernel
+def fused_learn(s, a, r, s2, terminal, active, u, rows, base, tau, epsilon, beta, decay, floor, tied):
     """`SingleQ.update` in the fused loop: the Q update (`equations.q_learn`), then τ decays."""
     equations.q_learn(rows, base, s, a, r, s2, terminal, active, epsilon, beta)
     equations.decay_tau(tau, active, decay, floor)
@@ -73,6 +84,7 @@ class SingleQ(TabularLearner):
     """Single-agent Q-learning for every robot (Sec. II): tables (B, n, 8192, 6)."""
 
     label = "single-agent Q"
+    READS_Q_INIT = True
 
     @classmethod
     def array_specs(cls, config, n_worlds, *, share_tables=True, n_states=N_STATES, n_actions=N_ACTIONS):
@@ -83,7 +95,8 @@ class SingleQ(TabularLearner):
         return per_robot_table_bytes(n_robots, n_states=n_states, n_actions=n_actions, itemsize=itemsize)
 
     def initial_values(self):
-        return {"tau": self.config.tau}
+        """τ starts at `Config.tau`, every Q entry at `Config.q_init` (0 but for the optimism-matched control)."""
+        return {"tau": self.config.tau, "q": self.config.q_init}
 
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
@@ -91,17 +104,19 @@ class SingleQ(TabularLearner):
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot draws its action from its Boltzmann policy at state s (B,) -> (B, n);
-        in "greedy" mode it plays its argmax, ties at random from its stream."""
+        in "greedy" and "greedy_random" mode it plays its argmax, ties at random from its stream
+        (the same actions in an active world: `equations.random_tie_argmax`)."""
         u = self.streams.next()
         if self.exploration == "greedy":
             q = self._rows[self._base + s[:, None]]
             return equations.random_tie_argmax(q, u[:, : self._base.shape[1]])
         out = np.empty(self._base.shape, np.int64)
-        single_act(self._rows, self._base, s, self.tau, u, active, out)
+        single_move(self._rows, self._base, s, self.tau, u, active, self.random_ties, out)
         return out
 
     def fused_step(self):
-        """The fused form of `act` then `update` (`KERNELS`): not in "greedy" mode, nor for a
+        """The fused form of `act` then `update` (`KERNELS`): not in "greedy" mode (its ties
+        are numpy's, step by step; "greedy_random" plays the same actions fused), nor for a
         subclass that changes either (it gives its own)."""
         if self.exploration == "greedy" or not self.keeps(SingleQ, "act", "update", "decay_tau"):
             return None
@@ -111,7 +126,7 @@ class SingleQ(TabularLearner):
         """The arrays and numbers `KERNELS` take after the step's own, by name (`fused.Kernels`)."""
         c = self.config
         return dict(rows=self._rows, base=self._base, tau=self.tau, epsilon=float(c.epsilon), beta=float(c.beta),
-                    decay=float(c.tau_decay), floor=float(c.tau_min))
+                    decay=float(c.tau_decay), floor=float(c.tau_min), tied=self.random_ties)
 
     def update(self, s, a, r, s2, terminal, active) -> None:
         """Each robot updates Q(s, a_i) with the shared reward; then τ ← max(0.999·τ, τ_min)."""

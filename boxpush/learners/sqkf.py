@@ -351,7 +351,7 @@ class SQKF(TabularLearner):
     def _arrays(self) -> tuple:
         """The arrays of both kernels, in `fused_act`'s order after `out` (numbers packed in two arrays)."""
         c, p = self.config, self.params
-        flags = np.array([self._observe, self._exclusive, self.exploration == "greedy", p.kalman], np.int64)
+        flags = np.array([self._observe, self._exclusive, self.is_greedy, p.kalman], np.int64)
         params = np.array([c.epsilon, c.beta, c.tau_decay, c.tau_min, p.process_var, p.obs_var, p.drift_rate],
                           np.float64)
         return (self._rows, self._base, self._off, self._ctx, self._order, self.tau, flags, params, *self._filter,
@@ -363,7 +363,7 @@ class SQKF(TabularLearner):
         u = self.streams.next()
         out = np.zeros((len(s), self.config.n_robots), np.int64)
         _act(self._rows, self._base, self._off, self._ctx, self._order, s, self.tau, u, active, self._observe,
-             self._exclusive, self.exploration == "greedy", out)
+             self._exclusive, self.is_greedy, out)
         return out
 
     def fused_step(self):

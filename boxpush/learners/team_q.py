@@ -85,18 +85,48 @@ def team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_acti
                 out[b, i] = digit
 
 
+@njit
+def team_greedy_random(rows, base, visits, vbase, s, active, u, n_actions, out):
+    """Team Q's move in "greedy_random" mode: count the visit (as `team_act`), then each robot
+    picks one of its row's maximal joint actions with its own uniform u[b, i]
+    (`equations.tied_argmax`) and plays its digit of it. The robots do not agree on a joint
+    action where the row ties (with zero tables each plays a uniform action of its own)."""
+    n = out.shape[1]
+    shared = base.shape[1] == 1
+    for b in range(base.shape[0]):
+        if not active[b]:
+            out[b, :] = 0
+            continue
+        visits[vbase[b] + s[b]] += 1
+        for i in range(n):
+            digit = equations.tied_argmax(rows, base[b, 0 if shared else i] + s[b], u[b, i])
+            for _ in range(n - 1 - i):
+                digit //= n_actions
+            out[b, i] = digit % n_actions
+
+
+@njit
+def team_move(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, tied, out):
+    """`team_act`, or where `tied` ("greedy_random" mode) `team_greedy_random`."""
+    if tied:
+        team_greedy_random(rows, base, visits, vbase, s, active, u, n_actions, out)
+    else:
+        team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out)
+
+
 @kernel
 def fused_act(s, active, u, out, rows, base, visits, vbase, glie_c, glie_power, n_actions, random_ties, no_tie,
-              team_draw, cols, epsilon, beta):
-    """`TeamQ.act` in the fused loop (`fused.Kernels`): the greedy joint action or GLIE's random one."""
+              team_draw, cols, epsilon, beta, tied):
+    """`TeamQ.act` in the fused loop (`fused.Kernels`): the greedy joint action or GLIE's random one
+    (`team_move`)."""
     tie_u = u[:, out.shape[1]] if random_ties else no_tie
     team_u = u[:, out.shape[1] + int(random_ties)] if team_draw else no_tie
-    team_act(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, out)
+    team_move(rows, base, visits, vbase, s, active, u, glie_c, glie_power, n_actions, tie_u, team_u, tied, out)
 
 
 @kernel
 def fused_learn(s, a, r, s2, terminal, active, u, rows, base, visits, vbase, glie_c, glie_power, n_actions,
-                random_ties, no_tie, team_draw, cols, epsilon, beta):
+                random_ties, no_tie, team_draw, cols, epsilon, beta, tied):
     """`TeamQ.update` in the fused loop: the update of the executed joint action."""
     equations.joint_columns(a, n_actions, base.shape[1], cols)
     equations.q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta)
@@ -110,6 +140,11 @@ class TeamQ(TabularLearner):
     """Team Q-learning (Sec. III) with GLIE exploration: tables (B, copies, 8192, 6^n)."""
 
     label = "Team Q"
+    READS_Q_INIT = True
+
+    def initial_values(self):
+        """Every Q entry starts at `Config.q_init` (0 but for the optimism-matched control)."""
+        return {"q": self.config.q_init}
 
     @classmethod
     def array_specs(cls, config, n_worlds, *, share_tables=True, n_states=N_STATES, n_actions=N_ACTIONS):
@@ -137,7 +172,8 @@ class TeamQ(TabularLearner):
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot plays its part of argmax_a Q(s, a), or explores with prob. c / n(s)^p,
-        alone or with the team (`Config.team_exploration`; never in "greedy" mode)."""
+        alone or with the team (`Config.team_exploration`; never in the greedy modes, and in
+        "greedy_random" each robot breaks the row's ties with its own uniform)."""
         return self.move(self.streams.next(), s, active)
 
     def move(self, u: np.ndarray, s: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -148,21 +184,21 @@ class TeamQ(TabularLearner):
         ties = c.team_tie_break == "random"
         tie_u = u[:, n] if ties else self._no_tie
         team_u = u[:, n + ties] if c.team_exploration == "team" else self._no_tie
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        glie_c = 0.0 if self.is_greedy else float(c.glie_c)
         out = np.empty((len(s), n), np.int64)
-        team_act(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
-                         glie_c, float(c.glie_power), self.n_actions, tie_u, team_u, out)
+        team_move(self._rows, self._base, self.visits.reshape(-1), self._vbase, s, active, u,
+                  glie_c, float(c.glie_power), self.n_actions, tie_u, team_u, self.random_ties, out)
         return out
 
     def fused_arrays(self) -> dict:
         """The arrays and numbers `KERNELS` take after the step's own, by name (`fused.Kernels`)."""
         c = self.config
-        glie_c = 0.0 if self.exploration == "greedy" else float(c.glie_c)
+        glie_c = 0.0 if self.is_greedy else float(c.glie_c)
         return dict(rows=self._rows, base=self._base, visits=self.visits.reshape(-1), vbase=self._vbase,
                     glie_c=glie_c, glie_power=float(c.glie_power), n_actions=self.n_actions,
                     random_ties=c.team_tie_break == "random", no_tie=self._no_tie,
                     team_draw=c.team_exploration == "team", cols=np.empty(self._base.shape, np.int64),
-                    epsilon=float(c.epsilon), beta=float(c.beta))
+                    epsilon=float(c.epsilon), beta=float(c.beta), tied=self.random_ties)
 
     def fused_step(self):
         """The fused form of `act` then `update` (`KERNELS`), unless a subclass changes either."""

@@ -24,8 +24,16 @@ tested on the exploratory ones before any round ran on ``heldout``). Training jo
 overrides equal a version-1 decision's (R1, R2 and its remedy) are that decision's jobs,
 so they share its stored tables and cached units.
 
+A third protocol, learning switched off entirely (`FROZEN_GREEDY`: frozen tables, greedy
+actions, each robot's ties broken at random from its own test stream; docs/decisions.md,
+"The second referee round"), is planned under results version 2 (the version it is
+registered for), for the same trainings and zero tables: `test_conditions` lists what a
+version plans, and `coprimary_by_protocol` judges every co-primary comparison under each,
+the third column beside learning on and off, never pooled.
+
 `run(scale, family)` computes what is missing through `multiverse.run_plan` and returns one
-test log whose ``decision`` column is the training's label.
+test log whose ``decision`` column is the training's label (``protocol`` and ``learn`` say
+under which condition a row was tested).
 """
 
 from __future__ import annotations
@@ -35,11 +43,12 @@ from collections.abc import Sequence
 import pandas as pd
 
 from ..config import Config
+from ..engine import RESULTS_VERSION
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import TableStore
 from .declaration import Study, scale_of
 from .maps import HELDOUT
-from .multiverse import TestUnit, run_plan
+from .multiverse import FROZEN_GREEDY, TestUnit, run_plan
 from .schedule import Progress
 from .sweep import Job
 
@@ -70,6 +79,22 @@ BASELINES = (SINGLE, *READINGS)
 PROTOCOL = "restart"
 """The test protocol of every unit: the algorithm run as in training (`multiverse.PROTOCOLS`)."""
 
+CONDITIONS = {"learning on": (PROTOCOL, True), "learning off": (PROTOCOL, False),
+              "frozen-greedy": (FROZEN_GREEDY, False)}
+"""The test conditions of the co-primary table, by the name of their column: (protocol, learn)."""
+
+SECOND_ROUND = 2
+"""The results version from which the frozen-greedy condition is planned (registered for
+version 2 only: version 1's plan, and so its cache, stay as they were)."""
+
+
+def test_conditions(version: int = RESULTS_VERSION, learn: Sequence[bool] = (True, False)) -> list[tuple[str, bool]]:
+    """The (protocol, learn) conditions the study plans under results `version`: the restart
+    protocol with each of `learn`, and from `SECOND_ROUND` on the frozen-greedy one."""
+    conditions = [(PROTOCOL, lrn) for lrn in learn]
+    return conditions + ([CONDITIONS["frozen-greedy"]] if version >= SECOND_ROUND else [])
+
+
 ROUNDS_PER_MAP = 5
 """Test rounds per map and seed at paper scale: 200 rounds per seed on the 40 held-out maps
 (random11's 5 of version 1)."""
@@ -92,15 +117,41 @@ def training_job(label: str, scale: str = "paper") -> Job:
 
 
 def plan(scale: str = "paper", family: str = HELDOUT, *, trainings: Sequence[str] | None = None,
-         learn: Sequence[bool] = (True, False)) -> tuple[list[Job], list[TestUnit]]:
+         learn: Sequence[bool] = (True, False), version: int = RESULTS_VERSION) -> tuple[list[Job], list[TestUnit]]:
     """The training jobs and test units of the study on `family` at `scale`: per training,
-    its tables (and, for `BASELINES`, zero tables) tested with learning on and off."""
+    its tables (and, for `BASELINES`, zero tables) tested with learning on and off, and
+    under results `version` 2 with the frozen-greedy protocol (`test_conditions`)."""
     s = scale_of(SCALES, scale)
     jobs = [training_job(label, scale) for label in (trainings or TRAININGS)]
-    units = [TestUnit(job, after, family, PROTOCOL, lrn, s["rounds_per_map"], s["maps"])
-             for job in jobs for lrn in learn
+    units = [TestUnit(job, after, family, protocol, lrn, s["rounds_per_map"], s["maps"])
+             for job in jobs for protocol, lrn in test_conditions(version, learn)
              for after in ((False, True) if job.label in BASELINES else (True,))]
     return jobs, units
+
+
+def coprimary_by_protocol(log: pd.DataFrame, max_steps: int, metrics: tuple[str, ...] = ("steps",)) -> pd.DataFrame:
+    """Every co-primary comparison (`judge.tables.coprimary`) under each test condition the
+    log holds (`CONDITIONS`: learning on, learning off, frozen-greedy), with the same margins
+    and outcome words; column ``condition`` names it. Never pooled across conditions."""
+    from ..judge import tables as T
+
+    parts = []
+    for protocol in dict.fromkeys(p for p, _ in CONDITIONS.values()):
+        if "protocol" in log.columns and not (log["protocol"] == protocol).any():
+            continue
+        table = T.coprimary(log, max_steps, metrics, protocol=protocol)
+        names = {lrn: name for name, (p, lrn) in CONDITIONS.items() if p == protocol}
+        parts.append(table.assign(condition=table["learn"].map(names)))
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+
+
+def outcome_columns(table: pd.DataFrame, metric: str = "steps") -> pd.DataFrame:
+    """The verdicts of a `coprimary_by_protocol` table for `metric` (C2 on its level rule's
+    own metric), one row per co-primary comparison (label, reading), one column per
+    condition in `CONDITIONS` order."""
+    co = table[table["co_primary"] & ((table["metric"] == metric) | (table["claim"] == "team flat"))]
+    wide = co.pivot_table(index=["label", "reading"], columns="condition", values="verdict", aggfunc="first")
+    return wide[[c for c in CONDITIONS if c in wide.columns]].reset_index()
 
 
 def run(scale: str = "paper", family: str = HELDOUT, *, base: Config | None = None,

@@ -59,12 +59,16 @@ def judge_learning(gain: tuple[float, float, float], after: tuple[float, float, 
     return "neither"
 
 
-def outcomes(log: pd.DataFrame) -> pd.DataFrame:
+def outcomes(log: pd.DataFrame, protocol: str = "restart") -> pd.DataFrame:
     """Per training (``decision``) of a test log with zero-table ("before") and trained
     ("after") rounds: success before and after, the gain, steps after, each with its 95%
-    seeds × maps interval (`judge.stats.crossed_ci`), and the registered judgement."""
+    seeds × maps interval (`judge.stats.crossed_ci`), and the registered judgement. Only the
+    rounds of test `protocol` are read where the log says ("restart", the headline; or
+    "frozen-greedy", learning switched off entirely), so protocols are never pooled."""
     from ..judge.stats import cell_means, crossed_ci
 
+    if "protocol" in log.columns:
+        log = log[log["protocol"] == protocol]
     rows = []
     for decision, g in log.groupby("decision", sort=False):
         before, after = g[~g["after"]], g[g["after"]]
@@ -128,7 +132,110 @@ def power_label(p: float) -> str:
     return f"{p:g}"
 
 
+# --------------------------------------------------------------------------- the second round's controls
+
+SEPARATION = 0.1
+"""Registered (docs/decisions.md, "The second referee round"): a control is *within 0.1* of a
+reference when the interval of their difference in success lies inside [-0.1, 0.1]."""
+
+OPTIMISM_WORDS = ("an optimistic start", "the at-rest reward")
+"""The optimism-matched control's explanations: its trained success within 0.1 of R''s, or of R's."""
+NOISE_WORDS = ("coordination", "dependence")
+"""The correlated-noise control's explanations: its zero-table success within 0.1 of the
+independent learner's (the shared stream's effect is coordination of the pushes), or of the
+shared stream's (it is dependence of the noise)."""
+INCONCLUSIVE = "inconclusive"
+
+
+def within(diff: tuple[float, float, float], margin: float = SEPARATION) -> bool:
+    """Whether the interval (estimate, low, high) of a difference lies inside [-margin, margin]."""
+    return -margin <= diff[1] and diff[2] <= margin
+
+
+def separate(to_first: tuple[float, float, float], to_second: tuple[float, float, float],
+             words: tuple[str, str]) -> str:
+    """The registered separating outcome: words[0] when the control is within 0.1 of the first
+    reference only, words[1] when within 0.1 of the second only, else "inconclusive" (neither,
+    or an interval spanning both)."""
+    near = within(to_first), within(to_second)
+    return words[0] if near == (True, False) else words[1] if near == (False, True) else INCONCLUSIVE
+
+
+def judge_optimism(to_shifted: tuple[float, float, float], to_paper: tuple[float, float, float]) -> str:
+    """The optimism-matched control's outcome from the intervals of its trained success minus
+    R''s (`to_shifted`) and minus R's (`to_paper`): "an optimistic start", "the at-rest
+    reward" or "inconclusive"."""
+    return separate(to_shifted, to_paper, OPTIMISM_WORDS)
+
+
+def judge_correlated_noise(to_independent: tuple[float, float, float], to_shared: tuple[float, float, float]) -> str:
+    """The correlated-noise control's outcome from the intervals of its zero-table success
+    minus independent single-agent Q's and minus the shared stream's: "coordination",
+    "dependence" or "inconclusive"."""
+    return separate(to_independent, to_shared, NOISE_WORDS)
+
+
+CONTROLS = {
+    "optimism, single-agent Q": ("single Q0", "single R'", "single", True, judge_optimism),
+    "optimism, Team Q (p = 1)": ("n=3 p=1 Q0", "n=3 p=1 R'", "n=3 p=1", True, judge_optimism),
+    "correlated noise": ("single shifted stream", "single", "single shared stream", False, judge_correlated_noise),
+}
+"""Each control of the second round: (its training, the first and second references, whether
+trained (True) or zero-table (False) success is compared, the judging function)."""
+
+
+def control_outcomes(log: pd.DataFrame, protocol: str = "restart") -> pd.DataFrame:
+    """Per control of `CONTROLS` whose trainings the test log holds (rounds of `protocol`):
+    the compared success of the control and its references, the differences with their
+    seeds × maps intervals (unpaired: independent trainings on the same maps) and the
+    registered outcome."""
+    from ..judge.stats import cell_means, crossed_ci
+
+    if "protocol" in log.columns:
+        log = log[log["protocol"] == protocol]
+    rows = []
+    for name, (control, first, second, trained, judge) in CONTROLS.items():
+        parts = [log[(log["decision"] == d) & (log["after"] == trained)] for d in (control, first, second)]
+        if any(len(p) == 0 for p in parts):
+            continue
+        maps = sorted(set.intersection(*(set(p["map"]) for p in parts)))
+        cells = [cell_means(p.assign(success=p["success"].astype(float)), "success", maps=maps) for p in parts]
+        d1, d2 = crossed_ci(cells[0], cells[1], paired=False), crossed_ci(cells[0], cells[2], paired=False)
+        rows.append({"control": name, "compared": "trained" if trained else "zero tables",
+                     "success": crossed_ci(cells[0])[0], "first reference": first,
+                     "first's success": crossed_ci(cells[1])[0], "second reference": second,
+                     "second's success": crossed_ci(cells[2])[0],
+                     "minus first": d1[0], "first low": d1[1], "first high": d1[2],
+                     "minus second": d2[0], "second low": d2[1], "second high": d2[2],
+                     "outcome": judge(d1, d2)})
+    return pd.DataFrame(rows)
+
+
+def judge_team_size(paper: pd.DataFrame) -> dict[str, str]:
+    """The registered reading of the paper-scale points (`outcomes` of the mechanism study's
+    paper points): "The boundary rises with team size" is said ("supported") only if at
+    n = 4 some p ≥ 1/2 learns while at n = 3 p = 1 fails, and single-agent Q at n = 2
+    learns; otherwise "not supported", and where single-agent Q does not learn at n = 2 the
+    n = 2 comparison is "confounded" (a team of two cannot learn the task either way)."""
+    t = sweep_points(paper)
+    judged = {(int(n), float(p)): j for n, p, j in zip(t["n"], t["p"], t["judged"])}
+    n4 = any(j == "learns" for (n, p), j in judged.items() if n == 4 and p >= 0.5 - 1e-12)
+    n3 = judged.get((3, 1.0)) == "fails"
+    single2 = paper.loc[paper["training"] == "single n=2", "judged"]
+    two = len(single2) > 0 and single2.iloc[0] == "learns"
+    return {"rises with team size": "supported" if n4 and n3 and two else "not supported",
+            "n = 2": "unconfounded" if two else "confounded"}
+
+
 # --------------------------------------------------------------------------- joint-space coverage
+
+
+ANSWER_MEASURE = "steps with eps < 0.01"
+"""The measure the answer rests on (docs/decisions.md, "The second referee round"): the share
+of training steps taken at ε < 0.01 separates learning from failing (`coverage`)."""
+SECONDARY_MEASURES = ("pairs never tried", "all tried >= 1")
+"""Coverage of the joint space, reported as secondary: it does not separate learning from
+failing (n = 4, p = 1/2 learns with as many pairs never tried as the failing n = 3, p = 1)."""
 
 
 def coverage(tables, label: str = "", ks=(1, 2, 5), eps_below: float = 0.01) -> pd.DataFrame:
@@ -340,11 +447,13 @@ def answers(table: pd.DataFrame, boundary: pd.DataFrame, coverage_by: pd.DataFra
     if {"n=3 p=1", "n=3 p=1/3"} <= set(cov.index):
         a, b = cov.loc["n=3 p=1"], cov.loc["n=3 p=1/3"]
         key = "... at states with an untried pair"
-        lines.append(f"joint space (n = 3): under p = 1 the team ever tried {1 - a['pairs never tried']:.1%} of "
-                     f"the (visited state, joint action) pairs and took {a[key]:.1%} of its training steps with "
-                     f"ε < 0.01 at states with an untried joint action; under p = 1/3, "
-                     f"{1 - b['pairs never tried']:.1%} and {b[key]:.1%}; every joint action of a state was tried "
-                     f"in {a['all tried >= 1']:.2%} and {b['all tried >= 1']:.2%} of visited states")
+        lines.append(f"exploration (n = 3, the measure the answer rests on): under p = 1 the team took "
+                     f"{a[ANSWER_MEASURE]:.1%} of its training steps with ε < 0.01, under p = 1/3 "
+                     f"{b[ANSWER_MEASURE]:.1%}; at states with an untried joint action {a[key]:.1%} and {b[key]:.1%}")
+        lines.append(f"joint space (n = 3, secondary: coverage does not separate learning from failing): under "
+                     f"p = 1 the team ever tried {1 - a['pairs never tried']:.1%} of the (visited state, joint "
+                     f"action) pairs, under p = 1/3 {1 - b['pairs never tried']:.1%}; every joint action of a "
+                     f"state was tried in {a['all tried >= 1']:.2%} and {b['all tried >= 1']:.2%} of visited states")
 
     def judged(name):
         return t.loc[name, "judged"] if name in t.index else "not run"

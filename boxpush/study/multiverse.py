@@ -70,6 +70,15 @@ saved visits); floor: τ held at τ_min (Team Q as restart: its GLIE state alrea
 over); greedy: no random action (argmax, ties at random from the robot's stream for
 single-agent Q; Team Q's greedy joint action)."""
 
+FROZEN_GREEDY = "frozen-greedy"
+"""The test protocol of learning switched off entirely (docs/decisions.md, "The second referee
+round"): greedy actions, each robot's ties broken at random from its own test stream
+(exploration "greedy_random"); its units run with frozen tables (``learn=False``)."""
+
+TEST_PROTOCOLS = {**PROTOCOLS, FROZEN_GREEDY: "greedy_random"}
+"""Every test protocol a `TestUnit` may name -> its exploration mode: `PROTOCOLS` (the
+multiverse's grid, which this one does not widen) and those added after it."""
+
 DECISIONS = {
     # label: (algorithms it concerns, Config overrides, training rounds factor, remedy?)
     BASELINE: (("single", "team"), {}, 1, False),
@@ -167,7 +176,7 @@ class TestUnit:
         fam = hashlib.sha256((FAMILIES_DIR / f"{self.family}.json").read_bytes()).hexdigest()
         what = {"kind": "multiverse-test", "protocol_version": PROTOCOL, "after": self.after, "family": fam,
                 "learn": self.learn, "rounds_per_map": self.rounds_per_map, "maps": self.maps,
-                "exploration": PROTOCOLS[self.protocol],
+                "exploration": TEST_PROTOCOLS[self.protocol],
                 "seeds": list(self.job.seeds)}
         if self.after:
             what["tables"] = tables_key(self.job, base)
@@ -252,7 +261,7 @@ def run_unit(unit: TestUnit, tables: Tables, base: Config | None = None) -> pd.D
     parts = []
     for i, scene in unit_maps(unit):
         ev = evaluate(tables, scene, unit.rounds_per_map, config, learn=unit.learn,
-                      exploration=PROTOCOLS[unit.protocol], batch_size=UNIT_BATCH)
+                      exploration=TEST_PROTOCOLS[unit.protocol], batch_size=UNIT_BATCH)
         ev = ev.drop(columns=["team", "return"])  # the seed names the team; no verdict reads the return
         ev.insert(0, "map", i)
         ev["start_distance"] = math.dist(scene.box_xy, scene.goal_xy)

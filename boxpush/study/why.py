@@ -21,6 +21,18 @@ other result:
   ``single_probed`` training, so this training is planned only once that rate is in the
   results cache, where `run` puts it after that training).
 
+Under results version 2 (`SECOND_ROUND`; docs/decisions.md, "The second referee round",
+registered for that version only, so version 1's plan and cache stay as they were):
+
+* ``controls`` also holds the optimism-matched control (`optimism_jobs`: the paper's R with
+  every Q entry at `optimistic_start` = 0.255/(1 - β), `Config.q_init`) and the
+  correlated-noise control (`shifted_job`, ``single_shifted``); `mechanism.control_outcomes`
+  judges them;
+* the ablations, the new controls and their references (`FROZEN_TESTED`) are tested under
+  the frozen-greedy protocol too (learning off, greedy actions, ties at random);
+* the paper-scale points add Team Q at n = 4 with p = 1/2 and 2/3 and single-agent Q at
+  n = 2 (`SECOND_ROUND_POINTS`), for `mechanism.judge_team_size`.
+
 Scale (declared): `SCALES` "paper" is the study's reduced scale, 8 seeds x 2,000 rounds, with
 2 test rounds per map and seed on the 24 maps of random11; its results go to ``data/cache``
 as every committed result does. Paper-scale points (10 seeds x 10,000 rounds, 5 test rounds
@@ -37,12 +49,14 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
+from ..engine import RESULTS_VERSION
+from ..engine.reward import r_obstacle, r_rotation
 from ..io import invariants as inv
 from ..io.cache import Frame, ResultCache, Schema, default_cache, entry_key
 from ..io.tablestore import TableStore
 from .declaration import Study, scale_of
 from .mechanism import power_label
-from .multiverse import TestUnit, run_plan, training_job, unit_schema
+from .multiverse import FROZEN_GREEDY, TestUnit, run_plan, training_job, unit_schema
 from .sweep import Job
 
 FAMILY = "random11"
@@ -113,6 +127,47 @@ def noisy_job(noise: float, scale: str = "paper") -> Job:
     """Team Q under p = 1 with per-robot action noise at rate `noise` (prediction 4b)."""
     return _job("team_noisy", "n=3 p=1 + peer noise", scale, glie_exponent=1.0,
                 params=(("team_noisy_noise", float(noise)),))
+
+
+SECOND_ROUND = 2
+"""The results version from which the second referee round's controls, frozen-greedy tests
+and paper-scale points are planned."""
+
+
+def at_rest_reward(config: Config | None = None) -> float:
+    """R of a step that leaves the box at rest with nothing detected (eqs. 3-5):
+    w2·R_rotation(Δα = 0) + w3·R_obstacle(no obstacle), 0.255 with the paper's weights
+    (minus `AT_REST_SHIFT`)."""
+    c = config or Config()
+    return float(c.w2 * r_rotation(0.0, 0.0) + c.w3 * r_obstacle(np.nan))
+
+
+def optimistic_start(config: Config | None = None) -> float:
+    """Q₀ = at-rest reward / (1 - β) (2.55 with the paper's weights and β = 0.9): shifting every
+    reward by -c shifts every Q-value by -c/(1 - β), so R from Q₀ and R' from zero tables make
+    the same updates and choices up to the goal, whose target has no bootstrap term."""
+    c = config or Config()
+    return at_rest_reward(c) / (1.0 - c.beta)
+
+
+def optimism_jobs(scale: str = "paper", base: Config | None = None) -> list[Job]:
+    """The optimism-matched control: single-agent Q and Team Q (p = 1) under the paper's R with
+    every Q entry starting at `optimistic_start` (`Config.q_init`)."""
+    q0 = optimistic_start(base)
+    return [_job("single_probed", "single Q0", scale, q_init=q0),
+            _job("team_counted", "n=3 p=1 Q0", scale, glie_exponent=1.0, q_init=q0)]
+
+
+def shifted_job(scale: str = "paper") -> Job:
+    """The correlated-noise control: single-agent Q whose robot i draws from (u + i/n) mod 1 of
+    one shared uniform u per world and step (``single_shifted``)."""
+    return _job("single_shifted", "single shifted stream", scale)
+
+
+FROZEN_TESTED = ("single", "n=3 p=1", "n=3 p=1/3", "single R'", "n=3 p=1 R'", "n=3 p=1/3 R'",
+                 "single shared stream", "n=3 p=1 + peer noise", "single shifted stream", "single Q0", "n=3 p=1 Q0")
+"""The trainings also tested under the frozen-greedy protocol (results version 2): the
+ablations, the new controls and the references they are compared with."""
 
 
 def _derived(kind: str, job: Job, compute, store: TableStore, cache: ResultCache, base: Config | None,
@@ -240,12 +295,13 @@ def measured_noise(store: TableStore | None = None, cache: ResultCache | None = 
 
 
 def plan(scale: str = "paper", *, store: TableStore | None = None, cache: ResultCache | None = None,
-         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise", "controls")
-         ) -> tuple[list[Job], list[TestUnit]]:
+         base: Config | None = None, parts: Sequence[str] = ("sweep", "reward", "noise", "controls"),
+         version: int = RESULTS_VERSION) -> tuple[list[Job], list[TestUnit]]:
     """The trainings and test units of the study's `parts` at `scale`: every job tested after
-    training and with zero tables. The noisy Team Q job is included once single-agent Q's rate
-    (`measured_noise`) is in the results cache; planning reads nothing else and writes
-    nothing."""
+    training and with zero tables (and, under results `version` 2, the second round's
+    controls and the frozen-greedy tests of `FROZEN_TESTED`). The noisy Team Q job is
+    included once single-agent Q's rate (`measured_noise`) is in the results cache; planning
+    reads nothing else and writes nothing."""
     s = scale_of(SCALES, scale)
     jobs: list[Job] = []
     if "sweep" in parts:
@@ -256,6 +312,8 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
         jobs += reward_jobs(scale)
     if "controls" in parts:
         jobs += control_jobs(scale)
+        if version >= SECOND_ROUND:
+            jobs += [*optimism_jobs(scale, base), shifted_job(scale)]
     if "noise" in parts:
         jobs.append(shared_job(scale))
         noise = measured_noise(None, cache, scale, base, cached_only=True)
@@ -263,23 +321,31 @@ def plan(scale: str = "paper", *, store: TableStore | None = None, cache: Result
             jobs.append(noisy_job(noise, scale))
     units = [TestUnit(j, after, FAMILY, PROTOCOL, True, s["rounds_per_map"], s["maps"])
              for j in jobs for after in (False, True)]
+    if version >= SECOND_ROUND:
+        units += [TestUnit(j, after, FAMILY, FROZEN_GREEDY, False, s["rounds_per_map"], s["maps"])
+                  for j in jobs if j.label in FROZEN_TESTED for after in (False, True)]
     return jobs, units
 
 
 PAPER_ROBOTS = (2, 4)
 """The team sizes whose paper-scale point is trained here, each at its predicted boundary
 p = 1/n (n = 3's points are version 1's trainings)."""
+SECOND_ROUND_POINTS = (("team_counted", 4, 1 / 2), ("team_counted", 4, 2 / 3), ("single_probed", 2, None))
+"""The paper-scale points added under results version 2 (the team-size boundary,
+unconfounded): Team Q at n = 4 with p = 1/2 and 2/3, single-agent Q at n = 2 (algorithm,
+n, GLIE power or None)."""
 PAPER_SCALE = {"paper": {"seeds": tuple(range(10)), "rounds": 10_000, "rounds_per_map": 5},
                "quick": {"seeds": tuple(range(2)), "rounds": 8, "rounds_per_map": 1}}
 """Seeds, rounds and test rounds per map of those points (paper: as version 1's)."""
 
 
-def paper_points(scale: str = "paper") -> tuple[list[Job], list[TestUnit]]:
+def paper_points(scale: str = "paper", version: int = RESULTS_VERSION) -> tuple[list[Job], list[TestUnit]]:
     """The paper-scale points on the sweep's curves (10 seeds x 10,000 rounds, tested on
     random11 with 5 rounds per map, restart, learning on, before and after): version 1's
     multiverse trainings of Team Q at n = 3 under p = 1 and p = 1/3, and Team Q
-    (``team_counted``) at n = 2 and 4 under p = 1/n (`PAPER_ROBOTS`); at another scale,
-    that scale's version-1 jobs and the same points at `PAPER_SCALE`'s."""
+    (``team_counted``) at n = 2 and 4 under p = 1/n (`PAPER_ROBOTS`), and under results
+    `version` 2 `SECOND_ROUND_POINTS` ("n=4 p=1/2", "n=4 p=2/3", "single n=2"); at another
+    scale, that scale's version-1 jobs and the same points at `PAPER_SCALE`'s."""
     from .multiverse import SCALES as V1
 
     v1 = V1[scale]
@@ -291,6 +357,12 @@ def paper_points(scale: str = "paper") -> tuple[list[Job], list[TestUnit]]:
     for n in PAPER_ROBOTS:
         job = Job("team_counted", s["seeds"], s["rounds"], (("glie_exponent", 1 / n), ("n_robots", n)),
                   label=f"n={n} p=1/{n}")
+        jobs.append(job)
+        units += [TestUnit(job, after, FAMILY, PROTOCOL, True, s["rounds_per_map"], maps) for after in (False, True)]
+    for algo, n, p in SECOND_ROUND_POINTS if version >= SECOND_ROUND else ():
+        over = (("n_robots", n),) if p is None else (("glie_exponent", p), ("n_robots", n))
+        job = Job(algo, s["seeds"], s["rounds"], over,
+                  label=f"single n={n}" if p is None else f"n={n} p={power_label(p)}")
         jobs.append(job)
         units += [TestUnit(job, after, FAMILY, PROTOCOL, True, s["rounds_per_map"], maps) for after in (False, True)]
     return jobs, units
