@@ -98,7 +98,10 @@ def evaluate(
     ``SeedSequence([seed, r])`` for test round r: every team meets the same scenes.
 
     `exploration` is the learner's test-time mode (`learners.EXPLORATION_MODES`): "train"
-    (as in training), "floor" (exploration held at its training floor) or "greedy".
+    (as in training), "floor" (exploration held at its training floor), "greedy" (the
+    learner's own tie rule) or "greedy_random" (each robot's ties at random from its own test
+    stream; with ``learn=False`` the frozen-greedy protocol of docs/decisions.md, "The second
+    referee round", under which zero tables push uniformly at random).
 
     `on_round(n)` is called whenever n test rounds have just ended (a progress bar's hook;
     it sees len(tables) * rounds in all).

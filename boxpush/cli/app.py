@@ -69,7 +69,7 @@ EVALUATE_ROUNDS = 100
 """evaluate's default --rounds: `boxpush.evaluate`'s (tests/cli/test_cli.py checks they agree)."""
 ALGO_HELP = ("the learner: the paper's 'single' (Sec. II) or 'team' (Sec. III), the built-in 'distributed', "
              "'hysteretic', 'lenient' or 'sqkf', the mechanism study's 'single_probed', 'single_shared', "
-             "'team_counted' or 'team_noisy' (notebook 10), or a registered plugin's")
+             "'single_shifted', 'team_counted' or 'team_noisy' (notebook 10), or a registered plugin's")
 
 
 def _add_seed(parser: argparse.ArgumentParser, help: str, several: bool = True, required: bool = False) -> None:

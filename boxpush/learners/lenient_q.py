@@ -235,7 +235,8 @@ class LenientQ(TabularLearner):
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Boltzmann at the state's temperature, greedy once it has cooled below MinTemp (always
-        greedy in "greedy" mode; "floor" plays as "train", the temperatures being per pair)."""
+        greedy in the greedy modes, ties at random from the robot's stream; "floor" plays as
+        "train", the temperatures being per pair)."""
         p = self.params
         u = self.streams.next()
         out = np.empty(self._base.shape, np.int64)

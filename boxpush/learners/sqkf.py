@@ -359,7 +359,8 @@ class SQKF(TabularLearner):
 
     def act(self, s: np.ndarray, active: np.ndarray) -> np.ndarray:
         """Each robot in the order draws its action from its row's Boltzmann policy, seeing the
-        earlier robots' choices; in "greedy" mode it plays its argmax, ties at random."""
+        earlier robots' choices; in the greedy modes it plays its argmax, ties at random from
+        its stream."""
         u = self.streams.next()
         out = np.zeros((len(s), self.config.n_robots), np.int64)
         _act(self._rows, self._base, self._off, self._ctx, self._order, s, self.tau, u, active, self._observe,

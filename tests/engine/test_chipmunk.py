@@ -59,7 +59,7 @@ def test_the_public_api_gives_the_rows_of_the_fused_loop(version):
     assert fused["fused"] and fused["private"] and fused["calls"] > 0
     assert not public["fused"] and not public["private"] and public["calls"] == 0
     assert sorted(fused["rows"]) == ["distributed", "hysteretic", "lenient", "single", "single_probed", "single_shared",
-                                     "sqkf", "team", "team_counted", "team_noisy"]
+                                     "single_shifted", "sqkf", "team", "team_counted", "team_noisy"]
     assert public["rows"] == fused["rows"]
 
 
