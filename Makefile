@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+EXAMPLES := build/examples
+EXAMPLES_STAMP := $(EXAMPLES)/.installed
 
 .PHONY: venv demo lock test check check-outputs lint bench reproduce html docs-check clean
 
@@ -58,9 +60,10 @@ lock: $(STAMP)
 # The tests keep every cache in the clone (trained tables in build/tables: never the user's
 # ~/.cache/boxpush; numba's compiled kernels beside the package, boxpush.engine.jitcache).
 test check check-outputs: export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
-test: $(STAMP)
+test: $(STAMP) $(EXAMPLES_STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(BIN)/python -m pytest
+	$(EXAMPLES)/bin/python -m pytest -q -p no:cacheprovider tests/test_env_examples.py
 	NUMBA_BOUNDSCHECK=1 NUMBA_CACHE_DIR=build/numba-boundscheck $(BIN)/python -m pytest -q -p no:cacheprovider \
 	    tests/engine/test_kernels.py tests/learners/test_learner_kernels.py tests/engine/test_fused.py \
 	    tests/test_training.py tests/engine/test_world.py tests/test_evaluation.py \
@@ -68,6 +71,22 @@ test: $(STAMP)
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 	$(MAKE) --no-print-directory check-outputs
 	$(DOCS_CHECK)
+
+# The worked examples of docs/extending.md (tests/test_env_examples.py: Stable-Baselines3 PPO, skrl's IPPO and the
+# comparison with the companion's learners) need torch, SB3 and skrl, which boxpush does not. They get their own
+# venv, $(EXAMPLES), layered on .venv: a .pth file there adds .venv's site-packages (boxpush and the pinned
+# packages are the very ones of .venv, and requirements.lock stays free of torch, whose CPU and CUDA builds differ
+# by platform), and requirements-examples.txt is installed under the constraint of .venv's versions (pip freeze),
+# so it replaces none of them. It adds about 0.9 GB (torch's CPU build 750 MB) and a minute or two the first time.
+$(EXAMPLES_STAMP): $(STAMP) requirements-examples.txt
+	@echo "make test: the examples' environment in $(EXAMPLES) (torch's CPU build, SB3, skrl: about 0.9 GB the first time)"
+	@test -x $(EXAMPLES)/bin/python || $(BIN)/python -m venv $(EXAMPLES)
+	@$(BIN)/python -c "import sysconfig; print(f'import site; site.addsitedir({sysconfig.get_path(\"purelib\")!r})')" \
+	    > "$$($(EXAMPLES)/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/boxpush-venv.pth"
+	@$(BIN)/python -m pip freeze --exclude-editable --disable-pip-version-check > $(EXAMPLES)/constraints.txt
+	$(EXAMPLES)/bin/python -m pip install --no-warn-script-location --disable-pip-version-check --quiet \
+	    -c $(EXAMPLES)/constraints.txt -r requirements-examples.txt
+	@touch $@
 
 # `make check`: the fast inner loop while you work (lint and the unit tests not marked slow,
 # tests/conftest.py); `make test` runs everything, as CI does.
