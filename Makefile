@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+EXAMPLES := build/examples
+EXAMPLES_STAMP := $(EXAMPLES)/.installed
 
 .PHONY: venv demo lock test test-suite test-beside test-outputs check check-outputs lint bench reproduce html docs-check clean
 
@@ -72,10 +74,11 @@ $(TESTING): export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
 $(TESTING): export MPLCONFIGDIR ?= $(CURDIR)/$(HOME_CACHES)/matplotlib
 $(TESTING): export IPYTHONDIR ?= $(CURDIR)/$(HOME_CACHES)/ipython
 $(TESTING): export JUPYTER_RUNTIME_DIR ?= $(CURDIR)/$(HOME_CACHES)/jupyter-runtime
-test: $(STAMP)
+test: $(STAMP) $(EXAMPLES_STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(MAKE) --no-print-directory -j2 test-suite test-beside
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
+	$(EXAMPLES)/bin/python -m pytest -q -p no:cacheprovider tests/test_env_examples.py
 
 test-suite: $(STAMP)
 	$(BIN)/python -m pytest
@@ -94,6 +97,22 @@ test-outputs: $(STAMP)
 	    tests/test_hostile.py -k "not flip and not sigint and not second_process and not full_disk"
 	$(MAKE) --no-print-directory check-outputs
 	$(DOCS_CHECK)
+
+# The worked examples of docs/extending.md (tests/test_env_examples.py: Stable-Baselines3 PPO, skrl's IPPO and the
+# comparison with the companion's learners) need torch, SB3 and skrl, which boxpush does not. They get their own
+# venv, $(EXAMPLES), layered on .venv: a .pth file there adds .venv's site-packages (boxpush and the pinned
+# packages are the very ones of .venv, and requirements.lock stays free of torch, whose CPU and CUDA builds differ
+# by platform), and requirements-examples.txt is installed under the constraint of .venv's versions (pip freeze),
+# so it replaces none of them. It adds about 0.9 GB (torch's CPU build 750 MB) and a minute or two the first time.
+$(EXAMPLES_STAMP): $(STAMP) requirements-examples.txt
+	@echo "make test: the examples' environment in $(EXAMPLES) (torch's CPU build, SB3, skrl: about 0.9 GB the first time)"
+	@test -x $(EXAMPLES)/bin/python || $(BIN)/python -m venv $(EXAMPLES)
+	@$(BIN)/python -c "import sysconfig; print(f'import site; site.addsitedir({sysconfig.get_path(\"purelib\")!r})')" \
+	    > "$$($(EXAMPLES)/bin/python -c 'import sysconfig; print(sysconfig.get_path("purelib"))')/boxpush-venv.pth"
+	@$(BIN)/python -m pip freeze --exclude-editable --disable-pip-version-check > $(EXAMPLES)/constraints.txt
+	$(EXAMPLES)/bin/python -m pip install --no-warn-script-location --disable-pip-version-check --quiet \
+	    -c $(EXAMPLES)/constraints.txt -r requirements-examples.txt
+	@touch $@
 
 # `make check`: the fast inner loop while you work (lint and the unit tests not marked slow,
 # tests/conftest.py); `make test` runs everything, as CI does.
