@@ -178,7 +178,7 @@ def run_rounds(
     In the dynamic world (`Config.obstacle_turnover` > 0, `engine.dynamic`) obstacles turn
     over after every push, each world's round from child ``first_round`` + its round of its
     scene stream (`dynamic.turnover_stream`; a `Trainer` chunk passes the rounds done before
-    it); such runs take the step-by-step loop (`fused_loop`).
+    it); the fused loop (`fused_loop`) then replaces an obstacle as the step-by-step loop does.
     """
     n_worlds = len(keys)
     scene_for = (lambda k: fixed_map) if fixed_map is not None else (lambda k: random_map(scene_rngs[k], config))
@@ -204,8 +204,7 @@ def run_rounds(
     n_active = n_worlds
     if on_step is not None:
         on_step(worlds, None, steps, ended)
-    loop = None if turnover is not None else fused_loop(learner, worlds, learn, steps, ret, ended, trace_state,
-                                                        on_step)
+    loop = fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step, turnover)
     # what the robots see first: state codes (Figs. 2-3, eq. 1) and the obstacle geometry ψ needs
     if loop is not None:
         loop.observe()
@@ -261,13 +260,14 @@ def run_rounds(
     return log, trace
 
 
-def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) -> FusedLoop | None:
+def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step,
+               turnover: Turnover | None = None) -> FusedLoop | None:
     """The fused loop (`fused`) when it computes what the step-by-step one would: the learner
     has a fused form, no trace is asked for, and the only per-step hook is a contact
-    counter that the fused loop can keep (``fused_counts``); never in the dynamic world
-    (`run_rounds` asks only when `Config.obstacle_turnover` is 0) nor with ``BOXPUSH_FUSED=0``
-    (`chipmunk.FUSED`: pymunk's public API only). `run_rounds` asks it once per run; it is public
-    so that tests can check which runs go fused and benchmarks can switch it off."""
+    counter that the fused loop can keep (``fused_counts``); never with ``BOXPUSH_FUSED=0``
+    (`chipmunk.FUSED`: pymunk's public API only). In the dynamic world it gets the run's
+    `turnover`. `run_rounds` asks it once per run; it is public so that tests can check which
+    runs go fused and benchmarks can switch it off."""
     form = getattr(learner, "fused_step", None) if chipmunk.FUSED else None
     form = form() if form is not None else None
     if form is None or trace_state is not None:
@@ -281,7 +281,8 @@ def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step) 
     if not all(_own_loop(getattr(kernels_, part, None)) for part in ("act", "learn")):
         return None
     return FusedLoop(worlds, learner, kernels_, arrays, learn=learn, steps=steps, ret=ret, ended=ended,
-                     contacts=contacts, check=lambda a: checked_actions(learner, a, worlds.n, worlds.config.n_robots))
+                     contacts=contacts, check=lambda a: checked_actions(learner, a, worlds.n, worlds.config.n_robots),
+                     turnover=turnover)
 
 
 def _own_loop(kernel) -> bool:

@@ -15,6 +15,11 @@ stream (child number `round` of that stream's `SeedSequence`, so no scene draw c
 resumed run spawns the same child), so a world's rounds never depend on its batch-mates
 under results version 2. The robots sense what is there now: the physics and the kernels'
 ``Worlds.obstacles`` are changed in place (`Worlds.move_obstacle`); the state code is unchanged.
+
+A push ages the obstacles (`age`, compiled: the fused loop of `fused` calls it after each
+push) and the ones whose lifetime ended are replaced (`Turnover.replace`, in Python, for
+the step-by-step loop and the fused one alike: the one code that draws from the turnover
+streams and moves the physics' circles).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import math
 import numpy as np
 
 from ..config import Config, box_circle_gap
+from .jitcache import njit
 
 MAX_TURNOVER_TRIES = 1000
 """Draws of a new obstacle before a turnover gives up: the old obstacle then stays where it
@@ -69,9 +75,28 @@ def draw_obstacle(rng: np.random.Generator, config: Config, box_xy, box_angle: f
     return None
 
 
+@njit
+def age(life, active, expired) -> int:
+    """One push in the `active` worlds (B,): each obstacle's pushes left (`Turnover.life`,
+    (B, M), 0 where there is none) less one; expired (B, M) says whose lifetime ended now.
+    Returns how many ended."""
+    n = 0
+    for k in range(life.shape[0]):
+        for j in range(life.shape[1]):
+            ends = False
+            if active[k] and life[k, j] > 0:
+                life[k, j] -= 1
+                ends = life[k, j] == 0
+                if ends:
+                    n += 1
+            expired[k, j] = ends
+    return n
+
+
 class Turnover:
     """The turnover of B worlds' obstacles at hazard λ: `start_round` when a world is placed in
-    a scene, `after_push` after every push (before the robots observe)."""
+    a scene, `after_push` after every push (before the robots observe); the fused loop ages
+    `life` into `expired` itself (`age`) and calls `replace`."""
 
     def __init__(self, config: Config, n_worlds: int, max_obstacles: int):
         self.config = config
@@ -82,6 +107,9 @@ class Turnover:
         """Obstacles replaced so far, per world."""
         self.kept = np.zeros(n_worlds, np.int64)
         """Turnovers given up after `MAX_TURNOVER_TRIES` draws, per world."""
+        self.expired = np.zeros((n_worlds, max_obstacles), bool)
+        """Whose lifetime ended at the last push (`age`)."""
+        self._all = np.ones(n_worlds, bool)
 
     def start_round(self, worlds, k: int, rng: np.random.Generator) -> None:
         """World k has been placed in a new scene: its obstacles' lifetimes, from its round's stream."""
@@ -91,13 +119,15 @@ class Turnover:
         self.life[k, present] = rng.geometric(self.hazard, int(present.sum()))
 
     def after_push(self, worlds, active: np.ndarray | None = None) -> None:
-        """One push has happened in the `active` worlds: each obstacle whose lifetime ends goes,
-        and a new one appears in its place (`draw_obstacle`), in slot order."""
-        live = self.life > 0
-        if active is not None:
-            live &= active[:, None]
-        self.life[live] -= 1
-        for k, j in np.argwhere(live & (self.life == 0)):
+        """One push has happened in the `active` worlds (all where None): each obstacle whose
+        lifetime ends goes, and a new one appears in its place (`replace`)."""
+        if age(self.life, self._all if active is None else active, self.expired):
+            self.replace(worlds)
+
+    def replace(self, worlds) -> None:
+        """Replace the `expired` obstacles, world by world and in slot order: each by one drawn
+        from its world's stream (`draw_obstacle`), then a new lifetime."""
+        for k, j in np.argwhere(self.expired):
             rng = self.rngs[k]
             others = ~np.isnan(worlds.obstacles[k, :, 0])
             others[j] = False  # the one that goes

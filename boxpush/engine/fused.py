@@ -5,8 +5,8 @@ calls took ~9: the rest was ten compiled calls and their Python glue, every step
 (benchmarks/bench.py; the README's Speed section). Here `advance` runs act → push →
 observe → reward → learn → tally for every world, step after step, inside one compiled
 call, and returns to Python only when a round ends somewhere (its log row, its next scene),
-when the robots' buffered uniforms run out (`learners.RobotStreams` refills them) or when a
-pose leaves the finite numbers.
+when the robots' buffered uniforms run out (`learners.RobotStreams` refills them), when a
+pose leaves the finite numbers or, in the dynamic world, when an obstacle's lifetime ends.
 
 It computes exactly what the step-by-step loop of `training.run_rounds` computes: the same
 kernels of `kernels` in the same order on the same arrays, and the same C calls of pymunk
@@ -39,6 +39,21 @@ learner's own `act` and `update`, which refill the buffer mid-step as they alway
 learner without a fused form, a trace, or an `on_step` hook other than a contact counter
 (``fused_counts``) runs the step-by-step loop; so does a learner whose fused loop is not one
 of the package's own (`training._own_loop`: its actions would reach the kernels unchecked).
+
+The dynamic world (`Config.obstacle_turnover` > 0, `engine.dynamic`) has a loop of its own,
+`DYNAMIC_TEMPLATE`: after every push it ages the obstacles in compiled code (`dynamic.age`:
+lifetimes are drawn when an obstacle appears, so a push that ends none needs no draw), and
+it returns to Python, before the robots observe, only after a push that ended a lifetime;
+`Turnover.replace` then draws and moves the new obstacles (`Worlds.move_obstacle`) as the
+step-by-step loop does, and the loop finishes that step and goes on. Why the replacement
+stays in Python: its draws come from a numpy Generator (uniforms by rejection against the
+box's pose of that moment, then a geometric lifetime through numpy's ziggurat exponential,
+which numba's Generator support does not promise to match bit for bit) and its tests use
+`math.dist`, whose rounding a compiled distance need not share. One code path for both loops
+makes them bit-identical by construction (the same draws in the same order, the same circles
+reindexed in the same order), and a turnover (11λ per world-step at 11 obstacles) is rare
+beside the pushes between them. Worlds are stepped in lock-step, so a return for one world
+stops the batch; under results version 2 that changes no world's arithmetic.
 """
 
 from __future__ import annotations
@@ -57,6 +72,7 @@ import numpy as np
 
 from . import jitcache, kernels
 from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c
+from .dynamic import Turnover, age
 from .jitcache import njit
 from .world import CONTACT_TOLERANCE, to_slots, unpack
 
@@ -105,10 +121,17 @@ def _push(env, p, actions, active):
 
 @njit
 def env_step(env, p, actions, active):
-    """`step.step` on the fused arrays: push, observe into the …2 arrays, eq. (5) with ψ from
+    """`step.step` on the fused arrays: push, then `observe_step`. Returns the number of
+    non-finite worlds."""
+    _push(env, p, actions, active)
+    return observe_step(env, p)
+
+
+@njit
+def observe_step(env, p):
+    """The rest of `step.step` after the push: observe into the …2 arrays, eq. (5) with ψ from
     the observation acted on, goal flags. Returns the number of non-finite worlds (then the
     caller stops at once, as `kernels.observe_worlds` does)."""
-    _push(env, p, actions, active)
     bad = kernels.observe(env.box_xy, env.box_angle, env.goal_xy, env.obstacles, p.radius, env.slot,
                           env.code2, env.hit2, env.directions2)
     if bad:
@@ -225,8 +248,47 @@ def advance(env, p, active, actions, u, pos, learn_on, {arrays}):
             return pos, n_ended, 0
     return pos, 0, 0
 '''
-"""The one fused loop; `loop` fills in the kernels' names, the source digest and what the
-learn kernel reads."""
+"""The fused loop of the static world; `loop` fills in the kernels' names, the source digest
+and what the learn kernel reads."""
+
+DYNAMIC_TEMPLATE = '''\
+"""The fused loop of {act} and {learn} in the dynamic world.
+
+Written by boxpush.engine.fused from its DYNAMIC_TEMPLATE (do not edit): act, learn, push,
+observe_step, age, after_learning and jit are put into this module's namespace before it runs.
+Kernel sources: {digest}
+"""
+
+
+@jit
+def advance(env, p, active, actions, u, pos, learn_on, resume, life, expired, {arrays}):
+    """The fused loop, which also returns after a push that ended an obstacle's lifetime,
+    before the robots observe (turned 1): the caller replaces the obstacle and calls again
+    with resume, which finishes that step and goes on. Returns (next column, rounds ended,
+    non-finite worlds, turned)."""
+    while resume or pos + {reads} <= u.shape[2]:
+        if not resume:
+            act(env.code, active, u[:, :, pos], actions, {arrays})
+            pos += 1
+            push(env, p, actions, active)
+            if age(life, active, expired):
+                return pos, 0, 0, 1
+        resume = False
+        bad = observe_step(env, p)
+        if bad:
+            return pos, 0, bad, 0
+        if learn_on:
+            learn(env.code, actions, env.reward, env.code2, env.goal, active, {learn_u},
+                  {arrays}){learn_advance}
+        n_ended = after_learning(env, p, active)
+        if n_ended:
+            return pos, n_ended, 0, 0
+    return pos, 0, 0, 0
+'''
+"""The fused loop of the dynamic world (`Config.obstacle_turnover` > 0): `TEMPLATE`'s step
+cut after the push, where the obstacles age (`dynamic.age`), so that Python can replace
+those whose lifetime ended. A template of its own, so that the static world's loop stays
+the text (and the compiled code) it was."""
 
 _LOOPS: dict = {}
 _MAKING = threading.Lock()  # threads of a sweep may ask for the same loop at once
@@ -244,8 +306,9 @@ def _module_level(f) -> bool:
     return found is f
 
 
-def _source(k: Kernels, n_arrays: int) -> tuple[str, str]:
-    """The loop's module text and a file name that changes with it and with the kernels' sources."""
+def _source(k: Kernels, n_arrays: int, dynamic: bool = False) -> tuple[str, str]:
+    """The loop's module text (`TEMPLATE`, or `DYNAMIC_TEMPLATE` for the dynamic world) and a
+    file name that changes with it and with the kernels' sources."""
     h = hashlib.sha256()
     for f in (k.act, k.learn):
         h.update(_name(f).encode() + b"\0")
@@ -254,11 +317,12 @@ def _source(k: Kernels, n_arrays: int) -> tuple[str, str]:
         except (OSError, TypeError):
             h.update(f.py_func.__code__.co_code)
     digest = h.hexdigest()[:16]
-    text = TEMPLATE.format(act=_name(k.act), learn=_name(k.learn), digest=digest,
-                           arrays=", ".join(f"a{i}" for i in range(n_arrays)),
-                           reads="1" if k.learn_draws == 0 else "(2 if learn_on else 1)",
-                           learn_u="ui" if k.learn_draws == 0 else "u[:, :, pos]",
-                           learn_advance="" if k.learn_draws == 0 else "\n            pos += 1")
+    one_column = "u[:, :, pos - 1]" if dynamic else "ui"  # the act's column (pos has moved past it)
+    text = (DYNAMIC_TEMPLATE if dynamic else TEMPLATE).format(
+        act=_name(k.act), learn=_name(k.learn), digest=digest, arrays=", ".join(f"a{i}" for i in range(n_arrays)),
+        reads="1" if k.learn_draws == 0 else "(2 if learn_on else 1)",
+        learn_u=one_column if k.learn_draws == 0 else "u[:, :, pos]",
+        learn_advance="" if k.learn_draws == 0 else "\n            pos += 1")
     return text, "loop_" + hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -292,20 +356,22 @@ def generated_module(name: str, text: str):
     return path
 
 
-def loop(k: Kernels, n_arrays: int) -> Callable:
-    """The compiled fused loop (`TEMPLATE`) of the kernels k passing them `n_arrays` arrays,
-    one per pair of kernels, from numba's cache where the kernels are module-level names."""
-    key = (k.act, k.learn, k.learn_draws, n_arrays)
+def loop(k: Kernels, n_arrays: int, dynamic: bool = False) -> Callable:
+    """The compiled fused loop (`TEMPLATE`; `DYNAMIC_TEMPLATE` with `dynamic`) of the kernels
+    k passing them `n_arrays` arrays, one per pair of kernels, from numba's cache where the
+    kernels are module-level names."""
+    key = (k.act, k.learn, k.learn_draws, n_arrays, dynamic)
     with _MAKING:
         if key not in _LOOPS:
-            _LOOPS[key] = _make(k, n_arrays)
+            _LOOPS[key] = _make(k, n_arrays, dynamic)
     return _LOOPS[key]
 
 
-def _make(k: Kernels, n_arrays: int) -> Callable:
+def _make(k: Kernels, n_arrays: int, dynamic: bool) -> Callable:
     """Write (or find) the loop's module file and load it; compile in memory where it cannot be cached."""
-    text, name = _source(k, n_arrays)
-    given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning)
+    text, name = _source(k, n_arrays, dynamic)
+    given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning, push=_push,
+                 observe_step=observe_step, age=age)
     path = generated_module(name, text) if _module_level(k.act) and _module_level(k.learn) else None
     if path is None:
         import numba
@@ -328,18 +394,21 @@ class FusedLoop:
     the outcome of the last step (`reward`, `goal`, `distance2`); `advance` moves every
     world on until a round ends somewhere. `check` vets the actions of a step the learner's
     own `act` makes (`training` gives `learners.checked_actions`: the engine, below the
-    learners, imports none of them).
+    learners, imports none of them). With a `turnover` (the dynamic world) the loop is
+    `DYNAMIC_TEMPLATE`'s, and `advance` replaces the obstacles whose lifetime ends.
     """
 
     def __init__(self, worlds, learner, kernels: Kernels, arrays, *, learn: bool, steps, ret, ended,
-                 contacts: np.ndarray | None, check: Callable[[np.ndarray], np.ndarray]):
+                 contacts: np.ndarray | None, check: Callable[[np.ndarray], np.ndarray],
+                 turnover: Turnover | None = None):
         if not isinstance(kernels, Kernels):
             raise TypeError(f"{type(learner).__name__}.fused_step() must give (fused.Kernels, arrays), "
                             f"not ({type(kernels).__name__}, ...)")
         self.worlds, self.learner, self.learn = worlds, learner, learn
         self.arrays = kernels.ordered(arrays)
         self.check = check
-        self._advance = loop(kernels, len(self.arrays))
+        self.turnover = turnover
+        self._advance = loop(kernels, len(self.arrays), dynamic=turnover is not None)
         c = worlds.config
         n, m = worlds.n, worlds.max_obstacles
         self.n_robots = c.n_robots
@@ -383,7 +452,10 @@ class FusedLoop:
         u = streams.fill()
         start = streams.position
         env, params = self._env_and_params()
-        pos, n_ended, bad = self._advance(env, params, active, self.actions, u, start, self.learn, *self.arrays)
+        if self.turnover is None:
+            pos, n_ended, bad = self._advance(env, params, active, self.actions, u, start, self.learn, *self.arrays)
+        else:
+            pos, n_ended, bad = self._advance_dynamic(env, params, active, u, start)
         streams.position = pos
         if pos == start and not bad:  # a step reads more draws than are left: one step as the slow loop does it
             n_ended, bad = self.plain_step(env, params, active)
@@ -392,12 +464,28 @@ class FusedLoop:
             kernels.raise_not_finite(w.box_xy, w.box_angle, w.goal_xy)
         return n_ended
 
+    def _advance_dynamic(self, env, params, active, u, pos) -> tuple[int, int, int]:
+        """`DYNAMIC_TEMPLATE`'s loop, from column `pos` of the draws u: each time it stops after
+        a push that ended lifetimes, those obstacles are replaced (`Turnover.replace`) and it
+        goes on with the step it stopped in (the same draws: u is not refilled meanwhile)."""
+        t, resume = self.turnover, False
+        while True:
+            pos, n_ended, bad, turned = self._advance(env, params, active, self.actions, u, pos, self.learn, resume,
+                                                      t.life, t.expired, *self.arrays)
+            if not turned:
+                return pos, n_ended, bad
+            t.replace(self.worlds)
+            resume = True
+
     def plain_step(self, env, params, active) -> tuple[int, int]:
         """One step with the learner's own `act` (its actions checked by `check`) and `update`,
         which refill the draws when they run out mid-step (Lenient Q reads two columns a step).
         Public so that tests can count the steps taken this way."""
         self.actions[:] = self.check(self.learner.act(self.code, active))
-        bad = env_step(env, params, self.actions, active)
+        _push(env, params, self.actions, active)
+        if self.turnover is not None:
+            self.turnover.after_push(self.worlds, active)
+        bad = observe_step(env, params)
         if bad:
             return 0, bad
         if self.learn:
