@@ -53,7 +53,8 @@ def _assert_clear(worlds: Worlds, config: Config) -> None:
 
 
 def test_the_default_is_the_static_world_and_keeps_every_key():
-    """λ = 0 leaves the config's dict and cache key as before the field, and training takes the fused loop."""
+    """λ = 0 leaves the config's dict and cache key as before the field; both worlds train fused, the static one
+    in the static world's loop (no turnover)."""
     assert "obstacle_turnover" not in Config().to_dict()
     assert Config(obstacle_turnover=0.0).to_dict() == Config().to_dict()
     assert entry_key({"job": 1}, Config(obstacle_turnover=0.0).to_dict(), "f") == entry_key({"job": 1},
@@ -62,13 +63,15 @@ def test_the_default_is_the_static_world_and_keeps_every_key():
     calls = []
     real = FusedLoop.advance
     try:
-        FusedLoop.advance = lambda self, active: calls.append(1) or real(self, active)
+        FusedLoop.advance = lambda self, active: calls.append(self.turnover) or real(self, active)
         train("single", [1], 1, Config(max_steps=20))
-        static = len(calls)
+        static = list(calls)
         train("single", [1], 1, Config(max_steps=20, obstacle_turnover=0.01))
     finally:
         FusedLoop.advance = real
-    assert static > 0 and len(calls) == static  # only the static run went fused
+    dynamic = calls[len(static):]
+    assert static and all(t is None for t in static)
+    assert dynamic and all(isinstance(t, Turnover) for t in dynamic)
 
 
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), -0.01, 1.5, "0.1"])
@@ -164,6 +167,10 @@ RUN = """
 import hashlib, json, sys
 import numpy as np
 from boxpush import Config, evaluate, train
+from boxpush.engine.fused import FusedLoop
+fused = []
+real = FusedLoop.advance
+FusedLoop.advance = lambda self, active: fused.append(1) or real(self, active)
 config = Config(max_steps=120, sync_rounds=2, obstacle_turnover=0.02)
 out = {}
 for algo in ("single", "team"):
@@ -175,7 +182,7 @@ for algo in ("single", "team"):
         h.update(np.ascontiguousarray(res.tables.arrays["q"][k]).tobytes())
         ev = evaluate(res.tables.select(k), "random", 2, config.replace(n_obstacles_train=(11, 11), max_steps=200))
         out[f"{algo} {len(seeds)}"] = [h.hexdigest(), ev.to_csv(index=False)]
-print(json.dumps(out))
+print(json.dumps({"runs": out, "fused calls": len(fused)}))
 """
 
 
@@ -190,13 +197,17 @@ def _run(switch: str, version: str) -> dict:
 
 @pytest.mark.parametrize("version", ["1", "2"])
 def test_both_loops_give_the_same_dynamic_rounds(version):
-    """At λ > 0 BOXPUSH_FUSED=0 and 1 give single-agent Q's and Team Q's logs, tables and test rows alike."""
-    assert _run("0", version) == _run("1", version)
+    """At λ > 0 BOXPUSH_FUSED=0 (step by step, pymunk's public API) and 1 (fused) give single-agent Q's and Team
+    Q's logs, tables and test rows alike."""
+    plain, fused = _run("0", version), _run("1", version)
+    assert plain["fused calls"] == 0 and fused["fused calls"] > 0
+    assert plain["runs"] == fused["runs"]
 
 
 def test_a_seed_is_batch_free_in_the_dynamic_world():
-    """Under results version 2 at λ > 0, seed 3's training log, table and test rows are alike alone and in a batch."""
-    out = _run("1", "2")
+    """Under results version 2 at λ > 0, seed 3's fused training log, table and test rows are alike alone and in a
+    batch."""
+    out = _run("1", "2")["runs"]
     for algo in ("single", "team"):
         assert out[f"{algo} 1"] == out[f"{algo} 3"]
 

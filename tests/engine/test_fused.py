@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 from boxpush import Config, Map, evaluate, train, training
+from boxpush.engine.dynamic import Turnover
 from boxpush.engine.fused import FusedLoop
 from boxpush.engine.kernels import SimulationError
 from boxpush.engine.world import Worlds, random_map
@@ -38,8 +39,10 @@ def test_training_is_bit_identical_to_the_step_by_step_loop(algo, config, both_l
     assert len(fused.log) == 21 and fused.log.steps.max() == config.max_steps  # rounds end both ways
 
 
-def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(monkeypatch, both_loops):
-    """Lenient Q reads two draws a step: with an odd buffer a step straddles a refill, and equals the slow loop."""
+@pytest.mark.parametrize("turnover", [0.0, 0.05])
+def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(monkeypatch, both_loops, turnover):
+    """Lenient Q reads two draws a step: with an odd buffer a step straddles a refill, and equals the slow loop
+    (in the dynamic world too, where such a step replaces obstacles between its push and its observation)."""
     from boxpush.learners import RobotStreams
 
     class Odd(RobotStreams):
@@ -50,10 +53,46 @@ def test_a_step_that_needs_more_draws_than_are_left_refills_mid_step_as_before(m
     straddling = []
     real = FusedLoop.plain_step
     monkeypatch.setattr(FusedLoop, "plain_step", lambda self, *a: straddling.append(1) or real(self, *a))
-    fused, plain = both_loops(lambda: train("lenient", [3, 8], 4, SMALL))
+    fused, plain = both_loops(lambda: train("lenient", [3, 8], 4, SMALL.replace(obstacle_turnover=turnover)))
     _same_tables(fused.tables.arrays, plain.tables.arrays)
     pd.testing.assert_frame_equal(fused.log, plain.log)
     assert len(straddling) > 10
+
+
+DYNAMIC = Config(max_steps=300, sync_rounds=2, obstacle_turnover=0.05, n_obstacles_train=(11, 11))
+"""A dynamic world where a round of 300 pushes sees ~165 turnovers (11 obstacles, λ = 0.05)."""
+
+
+@pytest.mark.parametrize("algo, contacts", [("single", True), ("team", True), ("lenient", False)])
+def test_the_dynamic_world_is_bit_identical_to_the_step_by_step_loop(algo, contacts, monkeypatch, both_loops):
+    """At λ > 0 training (tables, log), every obstacle's replacement (where, when: the box's pose then) and test
+    rounds with their contact counts equal the step-by-step loop's, bit for bit, with turnovers many times a round."""
+    moves = []
+    real = Worlds.move_obstacle
+
+    def spy(self, k, j, obstacle):
+        moves.append((k, j, obstacle, tuple(self.box_xy[k]), float(self.box_angle[k])))
+        return real(self, k, j, obstacle)
+
+    monkeypatch.setattr(Worlds, "move_obstacle", spy)
+
+    def run():
+        moves.clear()
+        res = train(algo, [4, 0, 9], 5, DYNAMIC)
+        trained = list(moves)
+        tested = evaluate(res.tables, "random", 4, DYNAMIC.replace(max_steps=800, obstacle_radius_train=(10, 45)),
+                          batch_size=2)
+        return res, trained, tested, list(moves)
+
+    (fused, f_moves, f_test, f_all), (plain, p_moves, p_test, p_all) = both_loops(run)
+    _same_tables(fused.tables.arrays, plain.tables.arrays)
+    pd.testing.assert_frame_equal(fused.log, plain.log)
+    pd.testing.assert_frame_equal(f_test, p_test)
+    assert f_moves == p_moves and f_all == p_all
+    assert len(f_moves) > 100 * len(fused.log)  # many turnovers a round
+    # rounds reach obstacles, and the counts are compared (Lenient Q's test rounds after so short a training reach
+    # none: it is here for the second column of draws its step reads, which a step resumed after a turnover reads)
+    assert f_test.contact_steps.sum() > 0 or not contacts
 
 
 @pytest.mark.parametrize("algo", ["single", "team", "hysteretic", "distributed", "lenient"])
@@ -71,8 +110,8 @@ def test_evaluation_is_bit_identical_to_the_step_by_step_loop(algo, exploration,
 
 
 def test_the_fused_loop_is_used_where_it_can_be_and_not_elsewhere():
-    """Learners with a fused form train fused; a trace, a per-step hook, a greedy single-agent Q and a subclass
-    that changes `update` do not."""
+    """Learners with a fused form train fused, in the dynamic world too; a trace, a per-step hook, a greedy
+    single-agent Q and a subclass that changes `update` do not."""
     config = SMALL.replace(algorithm="single")
     streams = seed_streams([0, 1], config)
     worlds = Worlds(config, 2)
@@ -94,6 +133,9 @@ def test_the_fused_loop_is_used_where_it_can_be_and_not_elsewhere():
     team = config.replace(algorithm="team")
     learner = make_learner(team, 2, seed_streams([0, 1], team), exploration="greedy")
     assert isinstance(training.fused_loop(learner, *args, None, None), FusedLoop)
+    turnover = Turnover(config, 2, worlds.max_obstacles)  # the dynamic world goes fused, with its turnover
+    assert training.fused_loop(make_learner(config, 2, streams), *args, None, None, turnover).turnover is turnover
+    assert training.fused_loop(make_learner(config, 2, streams), *args, None, None).turnover is None
 
 
 def test_a_round_end_stops_the_fused_call_with_the_worlds_outcome():
