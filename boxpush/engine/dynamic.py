@@ -78,25 +78,25 @@ def draw_obstacle(rng: np.random.Generator, config: Config, box_xy, box_angle: f
 @njit
 def age(life, active, expired) -> int:
     """One push in the `active` worlds (B,): each obstacle's pushes left (`Turnover.life`,
-    (B, M), 0 where there is none) less one; expired (B, M) says whose lifetime ended now.
-    Returns how many ended."""
+    (B, M), 0 where there is none) less one. The (world, slot) of each obstacle whose
+    lifetime ended now go into the first rows of expired (B·M, 2), world by world and in
+    slot order; returns how many."""
     n = 0
     for k in range(life.shape[0]):
         for j in range(life.shape[1]):
-            ends = False
             if active[k] and life[k, j] > 0:
                 life[k, j] -= 1
-                ends = life[k, j] == 0
-                if ends:
+                if life[k, j] == 0:
+                    expired[n, 0] = k
+                    expired[n, 1] = j
                     n += 1
-            expired[k, j] = ends
     return n
 
 
 class Turnover:
     """The turnover of B worlds' obstacles at hazard λ: `start_round` when a world is placed in
     a scene, `after_push` after every push (before the robots observe); the fused loop ages
-    `life` into `expired` itself (`age`) and calls `replace`."""
+    `life` into `expired` itself (`age`) and calls `replace` with their number."""
 
     def __init__(self, config: Config, n_worlds: int, max_obstacles: int):
         self.config = config
@@ -107,8 +107,8 @@ class Turnover:
         """Obstacles replaced so far, per world."""
         self.kept = np.zeros(n_worlds, np.int64)
         """Turnovers given up after `MAX_TURNOVER_TRIES` draws, per world."""
-        self.expired = np.zeros((n_worlds, max_obstacles), bool)
-        """Whose lifetime ended at the last push (`age`)."""
+        self.expired = np.zeros((n_worlds * max_obstacles, 2), np.int64)
+        """(world, slot) of the obstacles whose lifetime ended at the last push, in its first rows (`age`)."""
         self._all = np.ones(n_worlds, bool)
 
     def start_round(self, worlds, k: int, rng: np.random.Generator) -> None:
@@ -121,21 +121,21 @@ class Turnover:
     def after_push(self, worlds, active: np.ndarray | None = None) -> None:
         """One push has happened in the `active` worlds (all where None): each obstacle whose
         lifetime ends goes, and a new one appears in its place (`replace`)."""
-        if age(self.life, self._all if active is None else active, self.expired):
-            self.replace(worlds)
+        n = age(self.life, self._all if active is None else active, self.expired)
+        if n:
+            self.replace(worlds, n)
 
-    def replace(self, worlds) -> None:
-        """Replace the `expired` obstacles, world by world and in slot order: each by one drawn
-        from its world's stream (`draw_obstacle`), then a new lifetime."""
-        for k, j in np.argwhere(self.expired):
+    def replace(self, worlds, n: int) -> None:
+        """Replace the first n `expired` obstacles, world by world and in slot order: each by one
+        drawn from its world's stream (`draw_obstacle`), then a new lifetime. (Python lists, not
+        numpy rows: this runs at every turnover, and the values are the same doubles.)"""
+        for k, j in self.expired[:n].tolist():
             rng = self.rngs[k]
-            others = ~np.isnan(worlds.obstacles[k, :, 0])
-            others[j] = False  # the one that goes
-            others = worlds.obstacles[k][others]
+            others = [o for i, o in enumerate(worlds.obstacles[k].tolist()) if i != j and not math.isnan(o[0])]
             new = draw_obstacle(rng, self.config, worlds.box_xy[k], worlds.box_angle[k], worlds.goal_xy[k], others)
             if new is None:
                 self.kept[k] += 1
             else:
-                worlds.move_obstacle(int(k), int(j), new)
+                worlds.move_obstacle(k, j, new)
                 self.turnovers[k] += 1
             self.life[k, j] = rng.geometric(self.hazard)

@@ -262,17 +262,18 @@ Kernel sources: {digest}
 
 @jit
 def advance(env, p, active, actions, u, pos, learn_on, resume, life, expired, {arrays}):
-    """The fused loop, which also returns after a push that ended an obstacle's lifetime,
-    before the robots observe (turned 1): the caller replaces the obstacle and calls again
-    with resume, which finishes that step and goes on. Returns (next column, rounds ended,
-    non-finite worlds, turned)."""
+    """The fused loop, which also returns after a push that ended obstacles' lifetimes, before
+    the robots observe (turned: how many, listed in expired): the caller replaces them and
+    calls again with resume, which finishes that step and goes on. Returns (next column,
+    rounds ended, non-finite worlds, turned)."""
     while resume or pos + {reads} <= u.shape[2]:
         if not resume:
             act(env.code, active, u[:, :, pos], actions, {arrays})
             pos += 1
             push(env, p, actions, active)
-            if age(life, active, expired):
-                return pos, 0, 0, 1
+            turned = age(life, active, expired)
+            if turned:
+                return pos, 0, 0, turned
         resume = False
         bad = observe_step(env, p)
         if bad:
@@ -474,7 +475,7 @@ class FusedLoop:
                                                       t.life, t.expired, *self.arrays)
             if not turned:
                 return pos, n_ended, bad
-            t.replace(self.worlds)
+            t.replace(self.worlds, turned)
             resume = True
 
     def plain_step(self, env, params, active) -> tuple[int, int]:
