@@ -57,13 +57,14 @@ lock: $(STAMP)
 # any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
 # text does not depend on the scale) with the stored notebooks; then check-outputs (below:
 # the committed notebooks and figures are what `make reproduce` writes) and the book.
-# Two stages at once (`-j2`): the unit tests (`test-suite`, their progress on the terminal)
+# Two stages at once: the unit tests (`test-suite`, their progress on the terminal)
 # beside the bounds-checked tests, check-outputs and the book (`test-outputs`, its output in
 # build/test-outputs.log, shown if it fails), which share nothing with them (their own numba
 # cache; data/cache read only; build/check; build/docs-check); at load 4 on two cores a second
 # process gets the machine's idle moments and a larger share of it. nbval comes last: it reads
 # the quick-scale results the unit tests compute into build/quick/cache (computing them twice
-# at once would waste the CPU).
+# at once would waste the CPU). The worked examples' venv (below) installs beside them too
+# (`-j3`: mostly downloading and unpacking, little CPU), and their test runs last.
 # The tests leave the user's home alone: trained tables in build/tables (never
 # ~/.cache/boxpush), numba's compiled kernels beside the package (boxpush.engine.jitcache),
 # matplotlib's font list, IPython's and Jupyter's kernel files in build/home-caches
@@ -74,9 +75,9 @@ $(TESTING): export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
 $(TESTING): export MPLCONFIGDIR ?= $(CURDIR)/$(HOME_CACHES)/matplotlib
 $(TESTING): export IPYTHONDIR ?= $(CURDIR)/$(HOME_CACHES)/ipython
 $(TESTING): export JUPYTER_RUNTIME_DIR ?= $(CURDIR)/$(HOME_CACHES)/jupyter-runtime
-test: $(STAMP) $(EXAMPLES_STAMP)
+test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
-	$(MAKE) --no-print-directory -j2 test-suite test-beside
+	$(MAKE) --no-print-directory -j3 test-suite test-beside $(EXAMPLES_STAMP)
 	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
 	$(EXAMPLES)/bin/python -m pytest -q -p no:cacheprovider tests/test_env_examples.py
 

@@ -16,6 +16,12 @@ def examples(monkeypatch):
     """docs/examples on sys.path (compare.py imports its neighbours as a script run from there would)."""
     for name in ("torch", "stable_baselines3", "skrl"):
         pytest.importorskip(name, reason=f"{name} is not installed: `make test` runs this in build/examples")
+    import skrl
+
+    for handler in skrl.logger.handlers:  # made at import on pytest's captured stdout, closed before skrl's
+        if hasattr(handler, "setStream"):  # trainers log "Closing environment" at exit: the real stderr
+            handler.setStream(sys.__stderr__)
+    skrl.logger.setLevel("WARNING")
     monkeypatch.syspath_prepend(str(EXAMPLES))
     yield
     for name in ("compare", "sb3_ppo", "skrl_ippo"):
