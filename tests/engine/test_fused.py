@@ -213,7 +213,7 @@ def test_arrays_given_by_name_go_in_the_order_the_kernels_name_them():
     from boxpush.learners import hysteretic_q, single_q
 
     k = single_q.KERNELS
-    assert k.array_names == ("rows", "base", "tau", "epsilon", "beta", "decay", "floor")
+    assert k.array_names == ("rows", "base", "tau", "epsilon", "beta", "decay", "floor", "tied")
     given = {name: i for i, name in enumerate(reversed(k.array_names))}
     assert k.ordered(given) == tuple(given[n] for n in k.array_names)
     assert k.ordered((1, 2)) == (1, 2)  # a tuple goes by position, as it is
