@@ -53,10 +53,22 @@ def quick(tmp_path_factory):
     return {"log": log, "store": store, "cache": cache, "done": done, "progress": out.getvalue()}
 
 
+def logical_lines(text: str) -> list[str]:
+    """The lines of progress `text`, each joined again with its continuation lines (indented:
+    `schedule.fit_width` wraps a line at 100 columns)."""
+    lines: list[str] = []
+    for line in text.splitlines():
+        if line.startswith(" ") and lines:
+            lines[-1] += " " + line.strip()
+        else:
+            lines.append(line)
+    return lines
+
+
 @pytest.mark.slow
 def test_progress_prints_the_plan_each_piece_with_an_eta_and_the_tail(quick):
     """With a Progress, the multiverse prints its plan, one line per piece run (ETA while some are left), the tail."""
-    lines = quick["progress"].splitlines()
+    lines = logical_lines(quick["progress"])
     jobs, units = M.plan("quick", seeds=(0, 1), config=TINY)
     n_units = len({u.key(TINY) for u in units})
     n = len(jobs) + n_units
