@@ -75,6 +75,13 @@ def _runs(version: str, *algos: str) -> dict:
     return found["learners"]
 
 
+PUSH_APART = {"single_shifted"}
+"""Learners whose robots push apart by design where their rows are equal (the correlated-noise
+control, robot i drawing from (u + i/n) mod 1), so in three rounds their box meets nothing
+(0 contact steps in 64 x 4 test rounds); they run single-agent Q's physics and loop, whose
+rounds reach contacts here."""
+
+
 @pytest.mark.slow
 def test_a_seed_trains_and_tests_the_same_in_any_batch():
     """Under results version 2, every registered learner's seed 2 has the same training log rows,
@@ -88,7 +95,9 @@ def test_a_seed_trains_and_tests_the_same_in_any_batch():
         test = got["test"]
         assert len(set(test.values())) == 1, f"{algo}: test rows depend on the teams beside them: {sorted(test)}"
         assert len(test["alone"].splitlines()) == 5  # a header and seed 2's four rounds
-        assert max(got["steps"]) >= 200 and got["contacts"] > 0, f"{algo}: no round reached contacts"
+        assert max(got["steps"]) >= 200, f"{algo}: no long round"
+        assert got["contacts"] > 0 or algo in PUSH_APART, f"{algo}: no round reached contacts"
+    assert "single" in learners and learners["single"]["contacts"] > 0
 
 
 @pytest.mark.slow

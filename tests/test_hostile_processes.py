@@ -105,8 +105,9 @@ def stopped_at_the_end(proc: subprocess.Popen):
 
 
 def stop_lines(err: str) -> list[str]:
-    """The lines of stderr that are not progress (piped, `sweep` prints its plan and a line per job)."""
-    return [line for line in err.splitlines() if not re.match(r"(\[\d+/\d+\] |\d+ jobs: |done in )", line)]
+    """The lines of stderr that are not progress (piped, `sweep` prints its plan and a line per job, each
+    wrapped at 100 columns with indented continuation lines: `schedule.fit_width`)."""
+    return [line for line in err.splitlines() if not re.match(r"(\[\d+/\d+\] |\d+ jobs: |done in | )", line)]
 
 
 def stop(proc: subprocess.Popen, signum: int, workers) -> str:
