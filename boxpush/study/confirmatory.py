@@ -49,7 +49,7 @@ from ..io.tablestore import TableStore
 from ..judge.tables import TEST_MODES
 from .declaration import Study, scale_of
 from .maps import HELDOUT
-from .multiverse import FROZEN_GREEDY, TestUnit, run_plan
+from .multiverse import TestUnit, run_plan
 from .schedule import Progress
 from .sweep import Job
 
@@ -83,8 +83,7 @@ PROTOCOL = "restart"
 CONDITIONS = TEST_MODES
 """The test conditions of the co-primary table, by the name of their column: (protocol, learn),
 the judge's own `judge.tables.TEST_MODES` (one definition: the judge reads the rows the study
-plans)."""
-assert CONDITIONS["frozen-greedy"] == (FROZEN_GREEDY, False) and CONDITIONS["learning on"] == (PROTOCOL, True)
+plans; tests/study/test_confirmatory.py pins that they name the study's protocols)."""
 
 SECOND_ROUND = 2
 """The results version from which the frozen-greedy condition is planned (registered for

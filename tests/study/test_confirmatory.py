@@ -184,3 +184,10 @@ def test_r2s_3x_training_is_the_multiverses_and_is_tested_on_the_heldout_family(
     assert job == M.training_job("team", "3x training", "paper") and job.rounds == 30_000
     assert {(u.family, u.learn, u.after) for u in units} == {("heldout", True, True), ("heldout", False, True)}
     assert C.THREE_TIMES not in {j.label for j in C.plan("paper")[0]}
+
+
+def test_the_conditions_are_the_judges_test_modes_named_by_the_studys_protocols():
+    """The confirmatory study's test conditions are `judge.tables.TEST_MODES`, whose protocols are the study's own."""
+    assert C.CONDITIONS is T.TEST_MODES
+    assert T.TEST_MODES == {"learning on": (C.PROTOCOL, True), "learning off": (C.PROTOCOL, False),
+                            "frozen-greedy": (M.FROZEN_GREEDY, False)}

@@ -5,6 +5,7 @@ and paper-scale points, planned under results version 2 only, and their register
 import pandas as pd
 import pytest
 
+from boxpush.io.cache import ResultCache
 from boxpush.io.tablestore import TableStore
 from boxpush.judge import verdict_v2 as V
 from boxpush.study import confirmatory as C
@@ -99,10 +100,11 @@ def test_the_boundary_rises_with_team_size_only_as_registered():
     assert ceiling["rises with team size"] == "not supported"
 
 
-def test_the_mechanism_plan_adds_the_controls_frozen_greedy_tests_and_points_under_version_2_only():
+def test_the_mechanism_plan_adds_the_controls_frozen_greedy_tests_and_points_under_version_2_only(tmp_path):
     """Version 2 adds the Q0 and shifted-stream controls (Q0 from the config), frozen-greedy units of the ablations and
     their references, and the n = 4 (p = 1/2, 2/3) and single n = 2 paper-scale points; version 1's are unchanged."""
-    (j1, u1), (j2, u2) = why.plan("quick", version=1), why.plan("quick", version=2)
+    empty = ResultCache(tmp_path / "empty")  # no measured noise rate: the peer-noise job is not planned
+    (j1, u1), (j2, u2) = why.plan("quick", cache=empty, version=1), why.plan("quick", cache=empty, version=2)
     assert set(j1) <= set(j2) and set(u1) <= set(u2)
     added = {j.label: j for j in j2 if j not in j1}
     assert set(added) == {"single Q0", "n=3 p=1 Q0", "single shifted stream"}
