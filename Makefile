@@ -57,7 +57,9 @@ lock: $(STAMP)
 # any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
 # text does not depend on the scale) with the stored notebooks; then check-outputs (below:
 # the committed notebooks and figures are what `make reproduce` writes) and the book.
-# Two stages at once: the unit tests (`test-suite`, their progress on the terminal)
+# Two stages at once: the unit tests (`test-suite`, their progress on the terminal, spread by
+# pytest-xdist over TEST_WORKERS processes, a test file each at a time, so a file's fixtures are
+# made once)
 # beside the bounds-checked tests, check-outputs and the book (`test-outputs`, its output in
 # build/test-outputs.log, shown if it fails), which share nothing with them (their own numba
 # cache; data/cache read only; build/check; build/docs-check); at load 4 on two cores a second
@@ -70,6 +72,7 @@ lock: $(STAMP)
 # matplotlib's font list, IPython's and Jupyter's kernel files in build/home-caches
 # (tests/conftest.py sets the same for a bare `pytest`; tests/io/test_tablestore.py checks).
 HOME_CACHES := build/home-caches
+TEST_WORKERS ?= 2
 TESTING := test test-suite test-beside test-outputs check check-outputs docs-check
 $(TESTING): export BOXPUSH_TABLES ?= $(CURDIR)/build/tables
 $(TESTING): export MPLCONFIGDIR ?= $(CURDIR)/$(HOME_CACHES)/matplotlib
@@ -82,7 +85,7 @@ test: $(STAMP)
 	$(EXAMPLES)/bin/python -m pytest -q -p no:cacheprovider tests/test_env_examples.py
 
 test-suite: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 TEST_LOG := build/test-outputs.log
 test-beside: $(STAMP)

@@ -34,6 +34,7 @@ maps that were checked.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -252,10 +253,27 @@ def write_families(folder: str | Path = FAMILIES_DIR, config: Config | None = No
 
 
 def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
-    """The maps of one family file, each checked against `config`."""
+    """The maps of one family file, each checked against `config`. A file read and checked
+    against the default config is kept for the process, keyed by its path, size and
+    modification time (the studies' planners read every committed family once per test unit)."""
     path = Path(path)
     if not os.path.lexists(path):
         raise ConfigError(f"{path}: no such map family file")
+    if config is None:
+        st = path.stat()
+        return list(_checked_family(str(path), str(path.resolve()), st.st_size, st.st_mtime_ns))
+    return _read_family(path, config)
+
+
+@functools.lru_cache(maxsize=32)
+def _checked_family(path: str, resolved: str, size: int, mtime_ns: int) -> tuple[Map, ...]:
+    """`_read_family` against the default config, once per file (`resolved`) and version (`size`,
+    `mtime_ns`); `path` as given, for its messages."""
+    return tuple(_read_family(Path(path), Config()))
+
+
+def _read_family(path: Path, config: Config) -> list[Map]:
+    """The maps of the family file at `path`, each checked against `config`."""
     try:
         doc = load_json_file(path, "map family file")
     except InputError as e:
@@ -267,7 +285,7 @@ def load_family(path: str | Path, config: Config | None = None) -> list[Map]:
     except (KeyError, TypeError) as e:
         raise ConfigError(f"{path}: not a map family file ({e.__class__.__name__})") from None
     for m in maps:
-        m.check(config or Config())
+        m.check(config)
     return maps
 
 

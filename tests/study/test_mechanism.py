@@ -112,16 +112,18 @@ def test_stillness_traces_rounds_and_counts_resting_steps_touching_an_obstacle()
 
 
 def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_path):
-    """The quick study runs through the results cache; the noisy job appears once the probe's rate is cached."""
-    from boxpush.io.cache import ResultCache
+    """Planned against an empty cache the study has no noisy job; run through the quick results cache
+    (build/quick/cache, which notebook 10 then reads), the noisy job appears once the probe's rate is cached."""
+    from boxpush.io.cache import ResultCache, default_cache
     from boxpush.io.tablestore import TableStore
 
-    store, cache = TableStore(tmp_path / "tables"), ResultCache(tmp_path / "cache")
-    jobs, units = why.plan("quick", store=store, cache=cache)
+    empty = TableStore(tmp_path / "tables"), ResultCache(tmp_path / "cache")
+    jobs, units = why.plan("quick", store=empty[0], cache=empty[1])
     assert len(jobs) == 15 + 1 + 3 + 2 + 1 and len(units) == 2 * len(jobs)
-    assert not any(j.algo == "team_noisy" for j in jobs) and why.measured_noise(store, cache, "quick") is None
-    log = why.run("quick", store=store, cache=cache, workers=0)
-    noise = why.measured_noise(store, cache, "quick")
+    assert not any(j.algo == "team_noisy" for j in jobs) and why.measured_noise(*empty, "quick") is None
+    cache = ResultCache(default_cache("quick"))
+    log = why.run("quick", cache=cache, workers=0)
+    noise = why.measured_noise(TableStore(tmp_path / "empty"), cache, "quick")
     assert 0 < noise < 1 and "n=3 p=1 + peer noise" in set(log["decision"])
     assert why.missing("quick", store=TableStore(tmp_path / "empty"), cache=cache) == []  # (the rate is cached)
     assert set(mechanism.outcomes(log)["judged"]) <= {"learns", "fails", "neither"}
