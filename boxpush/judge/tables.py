@@ -1,7 +1,7 @@
 """The tables of the verdict's version 2: the co-primary comparisons of the confirmatory study
 (`coprimary`, `answer`) and the exploratory dashboard of distinct worlds over version 1's
-grid (`judge_grid`, `dashboard`, `outcome_counts`, `versions_side_by_side`), all judged by
-`verdict_v2.judge_claim`."""
+grid (`judge_grid`, `dashboard`, `distinct_worlds`, `outcome_counts`, `versions_side_by_side`),
+all judged by `verdict_v2.judge_claim`."""
 
 from __future__ import annotations
 
@@ -102,7 +102,12 @@ def dashboard(log: pd.DataFrame, max_steps: int, metric: str = "steps", *, decis
     multiverse log (`multiverse.run_multiverse`): `judge_grid`, then worlds whose test rounds
     for the claim are identical merged (column ``worlds``: how many grid worlds it stands for,
     ``same as`` the others)."""
-    grid = judge_grid(log, max_steps, metric, decisions=decisions)
+    return distinct_worlds(judge_grid(log, max_steps, metric, decisions=decisions))
+
+
+def distinct_worlds(grid: pd.DataFrame) -> pd.DataFrame:
+    """A `judge_grid` table with the worlds whose test rounds for a claim are identical merged
+    into the first of them (`dashboard`, for a grid already judged)."""
     out = []
     for _, g in grid.groupby(["claim", "key"], sort=False):
         first = g.iloc[0].to_dict()
@@ -144,13 +149,16 @@ def judge_grid(log: pd.DataFrame, max_steps: int, metric: str = "steps", *, deci
     return pd.DataFrame(rows)
 
 
-def versions_side_by_side(judged_v1: pd.DataFrame, grid: pd.DataFrame, metric: str = "steps") -> pd.DataFrame:
+def versions_side_by_side(judged_v1: pd.DataFrame, grid: pd.DataFrame, metric: str = "steps",
+                          by: tuple[str, ...] = ()) -> pd.DataFrame:
     """Per claim, how the verdicts of the grid's worlds move from version 1
     (`multiverse.verdicts`) to version 2 (`judge_grid`) on `metric`: one row per (claim,
-    v1 verdict, v2 verdict) with its number of worlds."""
+    v1 verdict, v2 verdict) with its number of worlds; `by` (columns of `WORLD`, e.g.
+    ``("decision",)``) splits each row by them too."""
     v1 = judged_v1[judged_v1["metric"] == metric][["claim", *WORLD, "verdict"]]
     both = v1.merge(grid[["claim", *WORLD, "verdict"]], on=["claim", *WORLD], suffixes=(" v1", " v2"))
-    return both.groupby(["claim", "verdict v1", "verdict v2"], sort=False).size().rename("worlds").reset_index()
+    keys = ["claim", *by, "verdict v1", "verdict v2"]
+    return both.groupby(keys, sort=False).size().rename("worlds").reset_index()
 
 
 def outcome_counts(board: pd.DataFrame) -> pd.DataFrame:

@@ -11,8 +11,10 @@ Sources (read from the cache by `numbers.load`, never computed; it refuses when 
 * the contest of the tuned learners (`contest.contest_table`, `contest.best_learner`);
 * for docs/findings.md's other numbers (`boxpush.study.findings`): the Bonferroni column and
   the secondary analyses (`judge.secondary`), the mechanism's paper-scale points, answers and
-  analyses, the SQKF verdict, the tuning budget, and the contest under every test mode
-  (`rerank.rankings`).
+  analyses, the SQKF verdict, the tuning budget, the contest under every test mode
+  (`rerank.rankings`) and Lenient Q's diagnosis (`lenient.lenient_falls`); and
+  (`boxpush.study.findings_v1`) the version-1 multiverse's worlds judged by both versions'
+  rules (`multiverse.verdicts`, `judge.tables.judge_grid`).
 
 Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
 `mechanism.judge_learning`); each number is written by one of `percent`, `effect`,
@@ -33,7 +35,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import findings
+from . import findings, findings_v1
 from .findings import LEARNER_NAMES
 from .numbers import MissingResults, Results, count, effect, interval, load, percent, power, share
 
@@ -238,7 +240,8 @@ FRAGMENTS = {
     "README.md": {"plain": readme_plain, "coprimary": readme_coprimary, "why": readme_why,
                   "contest": readme_contest},
     "docs/findings.md": {"coprimary": findings_coprimary, "answer": findings_answer,
-                         "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS},
+                         "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS,
+                         **findings_v1.FRAGMENTS},
 }
 """Per file (relative to the checkout), the fragments it holds and the function that renders each."""
 

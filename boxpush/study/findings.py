@@ -220,3 +220,40 @@ FRAGMENTS = {"coverage": findings_coverage, "multiplicity": findings_multiplicit
              "answers": findings_answers, "sqkf": findings_sqkf, "tuning": findings_tuning,
              "modes": findings_modes, "exploratory": findings_exploratory}
 """docs/findings.md's fragments rendered here, by name (`answer.FRAGMENTS` adds them)."""
+
+
+def findings_lenient(res: Results) -> str:
+    """Lenient Q's diagnosis: each probe's success over the first and last traced rounds, and
+    what the registered causes' tests (docs/decisions.md, "Lenient Q's unlearning") give."""
+    from .lenient import LENIENT_PROBES, LENIENT_SCALES
+
+    f = res.lenient.set_index("probe")
+    base, cool, lenient, scale = (f.loc[p] for p in LENIENT_PROBES)
+    s = LENIENT_SCALES["paper"]
+
+    def span(r: pd.Series) -> str:
+        return f"{percent(r['success, first rounds'])} → {percent(r['success, last rounds'])}"
+
+    def removes(r: pd.Series) -> str:
+        return "removes the fall" if r["fall gone"] else "does not remove the fall"
+
+    early = ("It is not evidence for the registered cause (c), which predicted lower early success."
+             if scale["success, first rounds"] >= base["success, first rounds"] else
+             "Its early success is below the defaults', as the registered cause (c) predicted.")
+    return (
+        f"**Lenient Q's unlearning** (the diagnosis's design registered before its runs; {count(len(s['seeds']))} "
+        f"seeds × {count(s['rounds'])} rounds, traced every {count(s['chunk'])} rounds). "
+        f"Defaults: {percent(base['success, first rounds'])} success over the first 1,000 "
+        f"rounds, {percent(base['success, last rounds'])} over the last (fall {effect(base['fall'])}). Keeping "
+        f"every state Boltzmann (MinTemp 10⁻⁶) {removes(cool)} ({span(cool)})"
+        + (", so by the registered test the cause is (a) *cooling into greediness*." if cool["fall gone"] else ".")
+        + f" At the end of training {percent(base['share greedy at the end'])} of the rows the defaults updated "
+        "are below MinTemp (notebook 09 reads them as the states the team visits most, which the trace does not "
+        "record). "
+        f"Applying every negative update (θ = 10⁻⁶, no leniency) {removes(lenient)} ({span(lenient)}). With "
+        f"ω = 0.02 (the Boltzmann scale at the rewards') success is {span(scale)} (fall {effect(scale['fall'])}): "
+        f"it {removes(scale)}, a documented fix (`lenient_selection = 0.02`). {early} Figure: "
+        "`figures/lenient_diagnosis.png`.")
+
+
+FRAGMENTS["lenient"] = findings_lenient

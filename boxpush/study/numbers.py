@@ -76,8 +76,12 @@ class Results:
     the contest's table (`contest`) and its ranking (`ranking`); and for docs/findings.md the
     secondary analyses (`secondary`), the ranking per test mode (`rankings`), the SQKF verdict
     (`sqkf`), the tuning table (`tuning`), the mechanism's paper-scale points (`points`), the
-    Fig. 6-7 pattern's shares (`pattern`), the analyses of its tables (`derived`) and the
-    joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`)."""
+    Fig. 6-7 pattern's shares (`pattern`), the analyses of its tables (`derived`), the
+    joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`), the
+    version-1 multiverse's test log (`multiverse`) with its worlds judged by version 1's rules
+    (`judged_v1`, `multiverse.verdicts`) and by version 2's (`grid`, `judge.tables.judge_grid`;
+    identical worlds merged: `board`), and Lenient Q's diagnosis (`lenient`,
+    `lenient.lenient_falls`)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -94,6 +98,11 @@ class Results:
     pattern: pd.DataFrame = field(default_factory=pd.DataFrame)
     derived: dict = field(default_factory=dict)
     coverage: pd.DataFrame = field(default_factory=pd.DataFrame)
+    multiverse: pd.DataFrame = field(default_factory=pd.DataFrame)
+    judged_v1: pd.DataFrame = field(default_factory=pd.DataFrame)
+    grid: pd.DataFrame = field(default_factory=pd.DataFrame)
+    board: pd.DataFrame = field(default_factory=pd.DataFrame)
+    lenient: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
@@ -115,7 +124,7 @@ class Results:
 
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
-    from . import confirmatory, contest, why
+    from . import confirmatory, contest, lenient, multiverse, why
     from .multiverse import describe_piece
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
@@ -124,6 +133,7 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps += [f"the contest's {describe_piece(('test', u))} unit" for u in contest.contest_missing(scale, cache=cache)]
     gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit" for u in contest.missing(scale, cache=cache)]
     gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
+    gaps += multiverse.STUDY.missing(scale, cache) + lenient.DIAGNOSIS.missing(scale, cache)
     return gaps
 
 
@@ -131,8 +141,9 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
     """Every result the answer quotes, from the cache; `MissingResults` (naming the first gap)
     when one is missing. Computes nothing."""
     from ..judge import secondary
+    from ..judge import tables as T
     from ..judge.verdict_v2 import summarise_crossed
-    from . import confirmatory, contest, mechanism, rerank, why
+    from . import confirmatory, contest, lenient, mechanism, multiverse, rerank, why
     from .maps import HELDOUT
     from .pretrained import pretrained
 
@@ -155,10 +166,15 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                       contest.sqkf_verdict(held, held[held["decision"] == "tuned sqkf"], max_steps,
                                            against=("tuned single", "tuned team")).assign(setting="tuned")],
                      ignore_index=True)
+    exploratory = multiverse.run_multiverse(scale, cache=cache, workers=0)
+    grid = T.judge_grid(exploratory, max_steps, decisions=multiverse.DECISIONS)
     return Results(coprimary=secondary.with_multiplicity(test, max_steps), levels=levels, test=test,
                    why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
                    contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps),
                    secondary=secondary.secondary(test, max_steps), rankings=rerank.rankings(played, max_steps),
+                   multiverse=exploratory, judged_v1=multiverse.verdicts(exploratory), grid=grid,
+                   board=T.distinct_worlds(grid), lenient=lenient.lenient_falls(lenient.run_lenient_diagnosis(
+                       scale, cache=cache)),
                    sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
                    points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
                    pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False),

@@ -9,12 +9,6 @@ from boxpush.study import answer as A
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture(scope="module")
-def results() -> A.Results:
-    """The answer's results, read once from the committed data/cache (about 25 s: no computation)."""
-    return A.load("paper")
-
-
 def test_the_generator_reproduces_the_committed_fragments(results):
     """Every fragment in README.md and docs/findings.md is what data/cache gives, to the character."""
     assert A.differing(ROOT, A.render(results)) == []

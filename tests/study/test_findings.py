@@ -1,0 +1,63 @@
+"""Tests of docs/findings.md's fragments on version 1's multiverse and Lenient Q's diagnosis
+(boxpush.study.findings_v1, boxpush.study.findings): each number is the results' and moves with them."""
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from boxpush.study import answer as A
+from boxpush.study import findings, findings_v1
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_the_dashboard_counts_the_distinct_worlds_of_each_outcome(results):
+    """One reproduced C2 world judged otherwise in a copy of the results moves the table's count and the sentence."""
+    before = findings_v1.findings_dashboard(results)
+    assert "| C2 Team Q does not improve | 19 | 0 | 0 | 34 | 11 | 64 (96) |" in before
+    board = results.board.copy()
+    hit = board.index[(board["claim"] == "team flat") & (board["verdict"] == "reproduced")
+                      & (board["decision"] == "baseline")][0]
+    board.loc[hit, "verdict"] = "not reproduced"
+    after = findings_v1.findings_dashboard(dataclasses.replace(results, board=board))
+    assert "| C2 Team Q does not improve | 18 | 0 | 0 | 35 | 11 | 64 (96) |" in after
+    assert "16 of 19 (l = 30 in 2, the baseline in 1)" in before and "16 of 18 (l = 30 in 2)" in after
+
+
+def test_what_moved_quotes_both_versions_headline_intervals_and_the_moves(results):
+    """The headline interval of version 1 comes from its judged worlds: tampered there, the paragraph changes."""
+    before = findings_v1.findings_moved(results)
+    assert "from [+0.365, +0.403] to [+0.299, +0.462]" in before and "lose all 27" in before
+    judged = results.judged_v1.copy()
+    head = judged.index[(judged["claim"] == "single improves") & (judged["family"] == "random11")
+                        & (judged["protocol"] == "restart") & judged["learn"] & (judged["decision"] == "baseline")
+                        & (judged["metric"] == "steps")]
+    judged.loc[head, ["ci_low", "ci_high"]] = [0.2, 0.6]
+    after = findings_v1.findings_moved(dataclasses.replace(results, judged_v1=judged))
+    assert "narrows from [+0.200, +0.600] to [+0.299, +0.462]" in after
+
+
+def test_lenient_words_follow_the_registered_fall_test(results):
+    """A probe whose fall is not gone in a copy of the diagnosis is said not to remove it, with its numbers."""
+    before = findings.findings_lenient(results)
+    assert "removes the fall (29.7% → 37.7%), so by the registered test the cause is (a)" in before
+    falls = results.lenient.copy()
+    cool = falls.index[falls["probe"] == "never greedy (MinTemp 1e-6)"]
+    falls.loc[cool, ["success, last rounds", "fall", "fall gone"]] = [0.1, 0.19675, False]
+    after = findings.findings_lenient(dataclasses.replace(results, lenient=falls))
+    assert "does not remove the fall (29.7% → 10.0%)." in after and "(a)" not in after
+
+
+@pytest.mark.parametrize("name, old, new", [("dashboard", "64 (96)", "64 (95)"),
+                                            ("moved", "lose all 27", "lose all 26"), ("lenient", "30.8%", "31%")])
+def test_check_names_a_findings_fragment_edited_in_a_copy(results, tmp_path, name, old, new):
+    """A number edited inside one new fragment of a copy of docs/findings.md is named by `differing`, alone."""
+    for path in A.FRAGMENTS:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text((ROOT / path).read_text(encoding="utf-8"), encoding="utf-8")
+    doc = tmp_path / "docs/findings.md"
+    text = doc.read_text(encoding="utf-8")
+    start = text.index(f"<!--answer:{name}-->")
+    doc.write_text(text[:start] + text[start:].replace(old, new, 1), encoding="utf-8")
+    assert A.differing(tmp_path, A.render(results)) == [f"docs/findings.md:{name}"]
