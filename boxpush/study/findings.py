@@ -257,3 +257,31 @@ def findings_lenient(res: Results) -> str:
 
 
 FRAGMENTS["lenient"] = findings_lenient
+
+
+def findings_compute(res: Results) -> str:
+    """What the confirmatory trainings' records hold: each training's simulated steps and share
+    of rounds at the cap (its log in the cache), and the shipped tables' size (``data/pretrained``)."""
+    t = res.trainings.set_index("training")
+
+    def steps(label: str) -> str:
+        return f"{count(t.loc[label, 'steps'] / 1e6)} million"
+
+    def at_cap(label: str) -> str:
+        return percent(t.loc[label, "at cap"])
+
+    shipped = t[t["shipped bytes"] > 0]
+    left = [label for label in t.index if label not in shipped.index]
+    first = t.iloc[0]
+    return (
+        f"**Compute.** The {count(len(t))} trainings ({count(first['seeds'])} seeds × {count(first['rounds'])} "
+        f"rounds each) simulate {count(t['steps'].sum() / 1e6)} million steps in all, by their training logs: "
+        f"Team Q R1 and R3 {steps('R1')} and {steps('R3')} ({at_cap('R1')} and {at_cap('R3')} of their training "
+        f"rounds end at the step cap), their remedies {steps('R1 remedy')} and {steps('R3 remedy')}, R2 "
+        f"{steps('R2')} ({at_cap('R2')} at the cap) and its remedy {steps('R2 remedy')}, single-agent Q "
+        f"{steps('single')}. The shipped tables (`boxpush.pretrained`, `data/pretrained`, "
+        f"{count(shipped['shipped bytes'].sum() / 1e6)} MB) hold {count(len(shipped))} of the trainings"
+        + (f"; not shipped: {', '.join(left)} (the 100 MB budget of `data/`)." if left else "."))
+
+
+FRAGMENTS["compute"] = findings_compute

@@ -80,8 +80,9 @@ class Results:
     joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`), the
     version-1 multiverse's test log (`multiverse`) with its worlds judged by version 1's rules
     (`judged_v1`, `multiverse.verdicts`) and by version 2's (`grid`, `judge.tables.judge_grid`;
-    identical worlds merged: `board`), and Lenient Q's diagnosis (`lenient`,
-    `lenient.lenient_falls`)."""
+    identical worlds merged: `board`), Lenient Q's diagnosis (`lenient`,
+    `lenient.lenient_falls`) and what the confirmatory trainings' records hold (`trainings`,
+    from the function of that name)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -103,6 +104,7 @@ class Results:
     grid: pd.DataFrame = field(default_factory=pd.DataFrame)
     board: pd.DataFrame = field(default_factory=pd.DataFrame)
     lenient: pd.DataFrame = field(default_factory=pd.DataFrame)
+    trainings: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
@@ -122,6 +124,30 @@ class Results:
         return self.why.set_index("training").loc[training]
 
 
+def trainings(scale: str = "paper", cache: ResultCache | None = None) -> pd.DataFrame:
+    """Per confirmatory training (`confirmatory.TRAININGS`) what its records hold: seeds and
+    rounds, the simulated steps of its training log in the results cache and the share of its
+    training rounds that end at the step cap, and the bytes of its shipped tables
+    (``data/pretrained``; 0 where it is not shipped). A training whose log the cache lacks
+    is left out (`missing` names it)."""
+    from ..io.shipped import PRETRAINED_DIR, file_name
+    from .confirmatory import TRAININGS, training_job
+    from .sweep import train_key, train_schema
+
+    cache = cache or ResultCache(default_cache(scale))
+    rows = []
+    for label in TRAININGS:
+        job = training_job(label, scale)
+        got = cache.get(train_key(job), train_schema(job))
+        if got is None:
+            continue
+        log, shipped = got["train"], PRETRAINED_DIR / file_name(label)
+        rows.append({"training": label, "seeds": len(job.seeds), "rounds": job.rounds,
+                     "steps": int(log["steps"].sum()), "at cap": float((log["steps"] >= job.config().max_steps).mean()),
+                     "shipped bytes": shipped.stat().st_size if scale == "paper" and shipped.exists() else 0})
+    return pd.DataFrame(rows)
+
+
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
     from . import confirmatory, contest, lenient, multiverse, why
@@ -134,6 +160,8 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit" for u in contest.missing(scale, cache=cache)]
     gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
     gaps += multiverse.STUDY.missing(scale, cache) + lenient.DIAGNOSIS.missing(scale, cache)
+    recorded = set(trainings(scale, cache).get("training", ()))
+    gaps += [f"the confirmatory training log {t!r}" for t in confirmatory.TRAININGS if t not in recorded]
     return gaps
 
 
@@ -174,7 +202,7 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                    secondary=secondary.secondary(test, max_steps), rankings=rerank.rankings(played, max_steps),
                    multiverse=exploratory, judged_v1=multiverse.verdicts(exploratory), grid=grid,
                    board=T.distinct_worlds(grid), lenient=lenient.lenient_falls(lenient.run_lenient_diagnosis(
-                       scale, cache=cache)),
+                       scale, cache=cache)), trainings=trainings(scale, cache),
                    sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
                    points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
                    pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False),

@@ -50,7 +50,8 @@ def test_lenient_words_follow_the_registered_fall_test(results):
 
 
 @pytest.mark.parametrize("name, old, new", [("dashboard", "64 (96)", "64 (95)"),
-                                            ("moved", "lose all 27", "lose all 26"), ("lenient", "30.8%", "31%")])
+                                            ("moved", "lose all 27", "lose all 26"), ("lenient", "30.8%", "31%"),
+                                            ("compute", "1,800 million", "1,801 million")])
 def test_check_names_a_findings_fragment_edited_in_a_copy(results, tmp_path, name, old, new):
     """A number edited inside one new fragment of a copy of docs/findings.md is named by `differing`, alone."""
     for path in A.FRAGMENTS:
@@ -61,3 +62,15 @@ def test_check_names_a_findings_fragment_edited_in_a_copy(results, tmp_path, nam
     start = text.index(f"<!--answer:{name}-->")
     doc.write_text(text[:start] + text[start:].replace(old, new, 1), encoding="utf-8")
     assert A.differing(tmp_path, A.render(results)) == [f"docs/findings.md:{name}"]
+
+
+def test_compute_quotes_the_training_logs_and_the_shipped_tables(results):
+    """A training's simulated steps come from its cached log: doubled in a copy, the total and its number move."""
+    before = findings.findings_compute(results)
+    assert "Team Q R1 and R3 497 million and 499 million" in before and "hold 6 of the trainings" in before
+    t = results.trainings.copy()
+    t.loc[t["training"] == "R1", "steps"] *= 2
+    t.loc[t["training"] == "R3", "shipped bytes"] = 0
+    after = findings.findings_compute(dataclasses.replace(results, trainings=t))
+    assert "Team Q R1 and R3 995 million and 499 million" in after and "2,297 million steps" in after
+    assert "hold 5 of the trainings; not shipped: R3, R2 remedy" in after
