@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .numbers import Results, count, interval
+from .numbers import Results, count, effect, interval, percent
 
 GLIE = "GLIE c/n(s) (p = 1)"
 """The multiverse's decision that is R1's schedule (`multiverse.DECISIONS`)."""
@@ -20,7 +20,7 @@ CLAIM_NAMES = {"single improves": "C1 single-agent Q improves", "team flat": "C2
                "single better": "C3 single-agent Q better",
                "team improves": "C4 a remedy, against baseline-trained Team Q"}
 """How the dashboard's rows name each claim (`verdict_v2.CLAIMS`)."""
-DECISION_NAMES = {"baseline": "the baseline", GLIE: "GLIE c/n(s)"}
+DECISION_NAMES = {"baseline": "the baseline", GLIE: "GLIE c/n(s)", "tau never restarts": "τ never restarts"}
 """How the prose names a training decision of the multiverse (others by their label)."""
 
 
@@ -112,3 +112,95 @@ def findings_moved(res: Results) -> str:
 
 FRAGMENTS = {"dashboard": findings_dashboard, "moved": findings_moved}
 """docs/findings.md's fragments on version 1's multiverse, by name (`answer.FRAGMENTS` adds them)."""
+
+
+# --------------------------------------------------------------------------- version 1's verdict
+
+HEADLINE_ROWS = {"single improves": ("single-agent Q improves with training (Fig. 6, ~5,000 → ~1,000 steps)",
+                                     "improve_margin", "single-agent Q improves"),
+                 "team flat": ("Team Q does not improve (Fig. 7)", "flat_margin", "Team Q improves"),
+                 "single better": ("single-agent Q does better than Team Q after training (Figs. 6d vs 7c)",
+                                   "better_margin", "single-agent Q is better")}
+"""Version 1's headline table, per claim: the paper's claim, the `verdict.Rules` margin it is
+judged against, and what a positive effect means."""
+REVERSED = {"single better": "Team Q is better"}
+"""What an effect below 0 means, where it is not just "worse"."""
+
+
+def _where(claim: str, r: pd.Series, margin: float) -> str:
+    """Where a version-1 interval lies: against 0 and the claim's margin, and what that means."""
+    from .numbers import share
+
+    lo, hi, m = r["ci_low"], r["ci_high"], share(margin).rstrip("0")
+    meaning = HEADLINE_ROWS[claim][2]
+    if hi < 0:
+        return f"the interval is below 0: {REVERSED.get(claim, 'the reverse holds')}"
+    if lo <= 0:
+        return "the interval covers 0"
+    if hi < margin:
+        return f"{meaning}, by less than the pre-registered {m} (the interval is above 0, below {m})"
+    if lo < margin:
+        return f"{meaning}, but not shown to reach the pre-registered {m} (the interval straddles it)"
+    return f"{meaning} (the interval is above the pre-registered {m})"
+
+
+def _levels(res: Results, algo: str, decision: str = "baseline") -> pd.DataFrame:
+    """Mean steps and success of `algo` under `decision` in version 1's headline world, before
+    and after training (index ``after``), over its test rounds."""
+    from ..judge.verdict import Rules
+
+    rules, log = Rules(), res.multiverse
+    w = log[(log["family"] == rules.headline_family) & (log["protocol"] == rules.headline_protocol)
+            & (log["learn"] == rules.headline_learn) & (log["decision"] == decision) & (log["algo"] == algo)]
+    return w.groupby("after")[["steps", "success"]].mean()
+
+
+def _outcomes(g: pd.DataFrame) -> str:
+    """'partly in 11, inconclusive in 13' over version 1's outcomes, in their order."""
+    from ..judge.verdict import OUTCOMES
+
+    counts = g["verdict"].value_counts()
+    return ", ".join(f"{o} in {count(counts[o])}" for o in OUTCOMES if counts.get(o, 0))
+
+
+def findings_v1_headline(res: Results) -> str:
+    """Version 1's headline table: each claim's effect and verdict in its pre-registered
+    headline world, and its outcomes over the baseline worlds and over every world."""
+    from ..judge.verdict import Rules
+    from ..judge.worlds import headline
+
+    rules = Rules()
+    judged = res.judged_v1[res.judged_v1["metric"] == "steps"]
+    head = headline(judged, rules).set_index("claim")
+    single, team = _levels(res, "single"), _levels(res, "team")
+    levels = {
+        "single improves": f"{count(single.loc[False, 'steps'])} → {count(single.loc[True, 'steps'])} steps; "
+                           f"success {percent(single.loc[False, 'success'])} → {percent(single.loc[True, 'success'])}",
+        "team flat": f"{count(team.loc[False, 'steps'])} → {count(team.loc[True, 'steps'])} steps; success "
+                     f"{percent(team.loc[False, 'success'])} → {percent(team.loc[True, 'success'])}",
+        "single better": f"after training single-agent Q {count(single.loc[True, 'steps'])} steps, Team Q "
+                         f"{count(team.loc[True, 'steps'])}"}
+    base = judged[judged["decision"] == "baseline"]
+    per_world = base.groupby(["family", "protocol", "learn"]).ngroups
+    rows = ["| claim (paper) | headline world: effect on steps, share of the 5,000-step cap | verdict | in the "
+            f"{count(per_world)} baseline worlds ({count(base['family'].nunique())} families × "
+            f"{count(base['protocol'].nunique())} protocols × learning on/off) | in all worlds (× the decisions that "
+            "concern the claim) |",
+            "|---|---|---|---|---|"]
+    for claim, (paper, margin, _) in HEADLINE_ROWS.items():
+        r, every = head.loc[claim], judged[judged["claim"] == claim]
+        hits = every[every["verdict"] == "reproduced"]["decision"].value_counts()
+        where = ", ".join(f"{DECISION_NAMES.get(d, d)} in {count(n)}" for d, n in hits.items())
+        decisions = ", ".join(DECISION_NAMES.get(d, d) for d in dict.fromkeys(every["decision"]))
+        rows.append(f"| {paper} | {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])} ({levels[claim]}) | "
+                    f"**{r['verdict']}**: {_where(claim, r, getattr(rules, margin))} | "
+                    f"{_outcomes(base[base['claim'] == claim])} | {count(len(every))} worlds ({decisions}): "
+                    f"{_outcomes(every)}" + (f" (reproduced under {where})" if len(hits) else "") + " |")
+    decisions = res.multiverse["decision"].nunique()
+    return (f"At the paper's scale (10 seeds × 10,000 training rounds of at most 5,000 steps; "
+            f"{count(len(res.multiverse))} test rounds over all {count(decisions)} training decisions), the "
+            "headline world with the **baseline decisions**, and the counts over every world (`python -m boxpush "
+            "verdict` prints them):\n\n" + "\n".join(rows))
+
+
+FRAGMENTS["v1headline"] = findings_v1_headline

@@ -51,7 +51,8 @@ def test_lenient_words_follow_the_registered_fall_test(results):
 
 @pytest.mark.parametrize("name, old, new", [("dashboard", "64 (96)", "64 (95)"),
                                             ("moved", "lose all 27", "lose all 26"), ("lenient", "30.8%", "31%"),
-                                            ("compute", "1,800 million", "1,801 million")])
+                                            ("compute", "1,800 million", "1,801 million"),
+                                            ("v1headline", "partly in 11", "partly in 12")])
 def test_check_names_a_findings_fragment_edited_in_a_copy(results, tmp_path, name, old, new):
     """A number edited inside one new fragment of a copy of docs/findings.md is named by `differing`, alone."""
     for path in A.FRAGMENTS:
@@ -74,3 +75,17 @@ def test_compute_quotes_the_training_logs_and_the_shipped_tables(results):
     after = findings.findings_compute(dataclasses.replace(results, trainings=t))
     assert "Team Q R1 and R3 995 million and 499 million" in after and "2,297 million steps" in after
     assert "hold 5 of the trainings; not shipped: R3, R2 remedy" in after
+
+
+def test_version_1s_headline_row_follows_its_judged_world(results):
+    """Version 1's headline verdict and interval come from its judged worlds: tampered, the row's words change."""
+    before = findings_v1.findings_v1_headline(results)
+    assert "| +0.385 [+0.365, +0.403] (4,744 → 2,821 steps; success 7.7% → 71.6%) | **partly**" in before
+    judged = results.judged_v1.copy()
+    head = judged.index[(judged["claim"] == "single improves") & (judged["family"] == "random11")
+                        & (judged["protocol"] == "restart") & judged["learn"] & (judged["decision"] == "baseline")
+                        & (judged["metric"] == "steps")]
+    judged.loc[head, ["ci_low", "ci_high", "verdict"]] = [0.41, 0.45, "reproduced"]
+    after = findings_v1.findings_v1_headline(dataclasses.replace(results, judged_v1=judged))
+    assert "[+0.410, +0.450]" in after and "**reproduced**: single-agent Q improves (the interval is above" in after
+    assert "reproduced in 4, partly in 20" in after
