@@ -35,7 +35,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import findings, findings_v1
+from . import findings, findings_v1, findings_worlds
 from .findings import LEARNER_NAMES
 from .numbers import MissingResults, Results, count, effect, interval, load, percent, power, share
 
@@ -241,7 +241,7 @@ FRAGMENTS = {
                   "contest": readme_contest},
     "docs/findings.md": {"coprimary": findings_coprimary, "answer": findings_answer,
                          "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS,
-                         **findings_v1.FRAGMENTS},
+                         **findings_v1.FRAGMENTS, **findings_worlds.FRAGMENTS},
 }
 """Per file (relative to the checkout), the fragments it holds and the function that renders each."""
 
@@ -258,12 +258,21 @@ WIDTH = 92
 
 
 def wrapped(markdown: str) -> str:
-    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with ``|``, is kept)."""
+    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with ``|``, is kept; a
+    list, a block of ``- `` items one a line, has each item wrapped with its lines indented)."""
     import textwrap
 
-    return "\n\n".join(block if block.startswith("|") else
-                        textwrap.fill(block, WIDTH, break_long_words=False, break_on_hyphens=False)
-                        for block in markdown.split("\n\n"))
+    def fill(text: str, indent: str = "") -> str:
+        return textwrap.fill(text, WIDTH, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)
+
+    def block(b: str) -> str:
+        if b.startswith("|"):
+            return b
+        if b.startswith("- "):  # a list, one item a line: each item wrapped, its lines indented under it
+            return "\n".join(fill(item, "  ") for item in b.split("\n"))
+        return fill(b)
+
+    return "\n\n".join(block(b) for b in markdown.split("\n\n"))
 
 
 def render(res: Results) -> dict[str, dict[str, str]]:

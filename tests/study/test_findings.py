@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from boxpush.study import answer as A
-from boxpush.study import findings, findings_v1
+from boxpush.study import findings, findings_v1, findings_worlds
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -52,7 +52,8 @@ def test_lenient_words_follow_the_registered_fall_test(results):
 @pytest.mark.parametrize("name, old, new", [("dashboard", "64 (96)", "64 (95)"),
                                             ("moved", "lose all 27", "lose all 26"), ("lenient", "30.8%", "31%"),
                                             ("compute", "1,800 million", "1,801 million"),
-                                            ("v1headline", "partly in 11", "partly in 12")])
+                                            ("v1headline", "partly in 11", "partly in 12"),
+                                            ("v1worlds", "1.6% of random11", "2% of random11")])
 def test_check_names_a_findings_fragment_edited_in_a_copy(results, tmp_path, name, old, new):
     """A number edited inside one new fragment of a copy of docs/findings.md is named by `differing`, alone."""
     for path in A.FRAGMENTS:
@@ -89,3 +90,19 @@ def test_version_1s_headline_row_follows_its_judged_world(results):
     after = findings_v1.findings_v1_headline(dataclasses.replace(results, judged_v1=judged))
     assert "[+0.410, +0.450]" in after and "**reproduced**: single-agent Q improves (the interval is above" in after
     assert "reproduced in 4, partly in 20" in after
+
+
+def test_version_1s_bullets_follow_the_multiverse_log_and_its_verdicts(results):
+    """The tie-break's untrained level comes from the test log, GLIE's headline word from its judged world."""
+    before = findings_worlds.findings_v1_worlds(results)
+    assert "gives 61.4% [58.8%, 64.0%] before training" in before
+    assert '"Single-agent Q better than Team Q" is reproduced in the headline world' in before
+    log = results.multiverse.copy()
+    log.loc[(log["decision"] == "tie-break random") & ~log["after"], "success"] = False
+    judged = results.judged_v1.copy()
+    judged.loc[(judged["claim"] == "single better") & (judged["decision"] == "GLIE c/n(s) (p = 1)")
+               & (judged["family"] == "random11") & (judged["protocol"] == "restart") & judged["learn"]
+               & (judged["metric"] == "steps"), "verdict"] = "partly"
+    after = findings_worlds.findings_v1_worlds(dataclasses.replace(results, multiverse=log, judged_v1=judged))
+    assert "gives 0.0% [0.0%, 0.0%] before training" in after
+    assert '"Single-agent Q better than Team Q" is partly in the headline world' in after
