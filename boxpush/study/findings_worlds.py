@@ -215,11 +215,69 @@ def _fig6(w: Worlds) -> str:
         + (" for every claim" if len(words) == 1 else "") + ", which is why it is one world among many.")
 
 
+LAST_ROUNDS = 2_000
+"""The training rounds at the end of a training whose success the sensitivity bullet quotes."""
+
+
+def _drop(train: pd.DataFrame, label: str, algo: str) -> dict:
+    """The relative drop in mean steps from the first to the last 10% of a sensitivity
+    training's rounds, per seed, with its interval over seeds (version 1's measure)."""
+    from ..judge.stats import training_drop
+    from ..judge.verdict import claim_single_improves
+
+    return claim_single_improves(training_drop(train[(train["label"] == label) & (train["algo"] == algo)]))
+
+
+def findings_v1_sensitivity(res: Results) -> str:
+    """The sensitivity study's two decisions that decide whether a learner learns: τ never
+    restarting and the textbook GLIE schedule, on training-round measures (a list item)."""
+    train = res.sensitivity["train"]
+    base, tau, glie = _drop(train, "baseline", "single"), _drop(train, TAU, "single"), _drop(train, GLIE, "team")
+    team = train[(train["label"] == GLIE) & (train["algo"] == "team")]
+    late = team[team["round"] >= team["round"].max() + 1 - LAST_ROUNDS]["success"].mean()
+
+    def said(d: dict) -> str:
+        return f"{effect(d['estimate'])} {interval(d['ci_low'], d['ci_high'])}"
+
+    def learns(d: dict) -> str:
+        return "does not improve with training" if d["ci_high"] <= 0 else "still improves"
+
+    return (
+        "- **The sensitivity study** (notebook 08, training-round measures and fig6 tests; the relative drop in mean "
+        "steps from the first to the last 10% of training, per seed, 95% over seeds): without τ restarting each "
+        f"round single-agent Q {learns(tau)} ({said(tau)}, against {said(base)} with it), and with the textbook "
+        f"GLIE ε = c/n(s) Team Q {learns(glie)} ({said(glie)}) and succeeds in {percent(late)} of its last "
+        f"{count(LAST_ROUNDS)} training rounds, the paper's Team Q finding produced by an exploration schedule. The "
+        "multiverse's test maps agree (above).")
+
+
+def findings_v1_beyond(res: Results) -> str:
+    """Notebook 09's learners at their defaults after training, on random 11-obstacle scenes (a list item)."""
+    from ..learners.registry import get_learner
+    from .numbers import megabytes
+
+    t = res.beyond.sort_values("success", ascending=False, kind="stable")
+    first = [f"{label} {percent(r['success'])} {interval(r['success_low'], r['success_high'], percent)}"
+             for label, r in t.iloc[:2].iterrows()]
+    rest = [f"{label} {percent(r['success'])}" for label, r in t.iloc[2:].iterrows()]
+    fewest, single = t["steps"].idxmin(), get_learner("single").label
+    team = get_learner("team").label
+    others = t.drop(index=team)["table_mb"]
+    return (
+        "- **Beyond the paper, at the learners' defaults** (notebook 09's first table; tested on random 11-obstacle "
+        f"scenes, 95% over seeds): after training, {', '.join(first)} of rounds, then {', '.join(rest)}; {fewest} "
+        f"takes the fewest steps ({count(t.loc[fewest, 'steps'])}"
+        + (f" against {single}'s {count(t.loc[single, 'steps'])})" if fewest != single else ")")
+        + f"; {team}'s table is {megabytes(t.loc[team, 'table_mb'])} MB per team, the others' "
+        f"{megabytes(others.min())}-{megabytes(others.max())} MB. The contest of the tuned learners on the "
+        "held-out family (above) replaces this comparison.")
+
+
 def findings_v1_worlds(res: Results) -> str:
     """Version 1's findings per training decision, one bullet each."""
     w = Worlds(res)
     return "\n".join("- " + bullet(w) for bullet in (_team_ahead, _untrained, _glie, _tau, _offset, _remedies, _fig6))
 
 
-FRAGMENTS = {"v1worlds": findings_v1_worlds}
+FRAGMENTS = {"v1worlds": findings_v1_worlds, "v1sensitivity": findings_v1_sensitivity, "v1beyond": findings_v1_beyond}
 """docs/findings.md's bullets on version 1's worlds, by name (`answer.FRAGMENTS` adds them)."""

@@ -1,6 +1,6 @@
 """The results the answer quotes (`boxpush.study.answer`), read from the results cache, and the
 one function per kind of number that writes them (`percent`, `effect`, `interval`, `share`,
-`count`, `power`): each number is rounded once, half up, from its shortest decimal form."""
+`count`, `power`, `megabytes`): each number is rounded once, half up, from its shortest decimal form."""
 
 from __future__ import annotations
 
@@ -47,6 +47,11 @@ def count(x: float) -> str:
     return f"{int(_rounded(x, '1')):,}"
 
 
+def megabytes(x: float) -> str:
+    """A size in MB, one decimal: 2.25 -> '2.3'."""
+    return str(_rounded(x, "0.1"))
+
+
 def power(p: float) -> str:
     """A GLIE power as the fraction it was registered as: 1/6, not 0.166667."""
     from fractions import Fraction
@@ -81,8 +86,10 @@ class Results:
     version-1 multiverse's test log (`multiverse`) with its worlds judged by version 1's rules
     (`judged_v1`, `multiverse.verdicts`) and by version 2's (`grid`, `judge.tables.judge_grid`;
     identical worlds merged: `board`), Lenient Q's diagnosis (`lenient`,
-    `lenient.lenient_falls`) and what the confirmatory trainings' records hold (`trainings`,
-    from the function of that name)."""
+    `lenient.lenient_falls`), what the confirmatory trainings' records hold (`trainings`,
+    from the function of that name), the sensitivity study's logs (`sensitivity`,
+    ``experiments.run("sensitivity")``) and notebook 09's learners at their defaults after
+    training (`beyond`, `beyond.after_training`)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -105,6 +112,8 @@ class Results:
     board: pd.DataFrame = field(default_factory=pd.DataFrame)
     lenient: pd.DataFrame = field(default_factory=pd.DataFrame)
     trainings: pd.DataFrame = field(default_factory=pd.DataFrame)
+    sensitivity: dict = field(default_factory=dict)
+    beyond: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
@@ -150,8 +159,9 @@ def trainings(scale: str = "paper", cache: ResultCache | None = None) -> pd.Data
 
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
-    from . import confirmatory, contest, lenient, multiverse, why
+    from . import confirmatory, contest, experiments, lenient, multiverse, why
     from .multiverse import describe_piece
+    from .sweep import uncached
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     gaps = [f"the confirmatory {describe_piece(('test', u))} unit" for u in confirmatory.missing(scale, cache=cache)]
@@ -160,6 +170,8 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit" for u in contest.missing(scale, cache=cache)]
     gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
     gaps += multiverse.STUDY.missing(scale, cache) + lenient.DIAGNOSIS.missing(scale, cache)
+    gaps += [f"the sweep job {j.algo} {j.label or 'study'}" for j in uncached(
+        experiments.sensitivity_jobs(scale) + experiments.beyond_jobs(scale), cache=cache)]
     recorded = set(trainings(scale, cache).get("training", ()))
     gaps += [f"the confirmatory training log {t!r}" for t in confirmatory.TRAININGS if t not in recorded]
     return gaps
@@ -171,7 +183,7 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
     from ..judge import secondary
     from ..judge import tables as T
     from ..judge.verdict_v2 import summarise_crossed
-    from . import confirmatory, contest, lenient, mechanism, multiverse, rerank, why
+    from . import beyond, confirmatory, contest, experiments, lenient, mechanism, multiverse, rerank, why
     from .maps import HELDOUT
     from .pretrained import pretrained
 
@@ -203,6 +215,8 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                    multiverse=exploratory, judged_v1=multiverse.verdicts(exploratory), grid=grid,
                    board=T.distinct_worlds(grid), lenient=lenient.lenient_falls(lenient.run_lenient_diagnosis(
                        scale, cache=cache)), trainings=trainings(scale, cache),
+                   sensitivity=experiments.run("sensitivity", scale, cache=cache, workers=0),
+                   beyond=beyond.after_training(experiments.run("beyond", scale, cache=cache, workers=0)["test"]),
                    sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
                    points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
                    pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False),

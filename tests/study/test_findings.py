@@ -53,7 +53,9 @@ def test_lenient_words_follow_the_registered_fall_test(results):
                                             ("moved", "lose all 27", "lose all 26"), ("lenient", "30.8%", "31%"),
                                             ("compute", "1,800 million", "1,801 million"),
                                             ("v1headline", "partly in 11", "partly in 12"),
-                                            ("v1worlds", "1.6% of random11", "2% of random11")])
+                                            ("v1worlds", "1.6% of random11", "2% of random11"),
+                                            ("v1sensitivity", "0.3% of its last", "0.4% of its last"),
+                                            ("v1beyond", "13.5 MB", "13.6 MB")])
 def test_check_names_a_findings_fragment_edited_in_a_copy(results, tmp_path, name, old, new):
     """A number edited inside one new fragment of a copy of docs/findings.md is named by `differing`, alone."""
     for path in A.FRAGMENTS:
@@ -106,3 +108,19 @@ def test_version_1s_bullets_follow_the_multiverse_log_and_its_verdicts(results):
     after = findings_worlds.findings_v1_worlds(dataclasses.replace(results, multiverse=log, judged_v1=judged))
     assert "gives 0.0% [0.0%, 0.0%] before training" in after
     assert '"Single-agent Q better than Team Q" is partly in the headline world' in after
+
+
+def test_the_sensitivity_and_defaults_bullets_follow_their_sweeps(results):
+    """The GLIE team's late success comes from its training log, the learners' order from the defaults' table."""
+    before_sens, before_beyond = findings_worlds.findings_v1_sensitivity(results), findings_worlds.findings_v1_beyond(
+        results)
+    assert "succeeds in 0.3% of its last 2,000 training rounds" in before_sens
+    assert "after training, single-agent Q 88.4% [86.2%, 90.4%], Team Q 87.8%" in before_beyond
+    train = results.sensitivity["train"].copy()
+    train.loc[(train["label"] == "GLIE c/n(s) (p = 1)") & (train["round"] >= 8_000), "success"] = True
+    table = results.beyond.copy()
+    table.loc["Lenient Q", "success"] = 0.95
+    after = dataclasses.replace(results, sensitivity={**results.sensitivity, "train": train}, beyond=table)
+    assert "succeeds in 100.0% of its last 2,000 training rounds" in findings_worlds.findings_v1_sensitivity(after)
+    assert "after training, Lenient Q 95.0% [3.4%, 5.6%], single-agent Q 88.4%" in findings_worlds.findings_v1_beyond(
+        after)
