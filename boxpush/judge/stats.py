@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 import numpy as np
 import pandas as pd
@@ -207,6 +208,18 @@ def _weights(rng: np.random.Generator, n: int, draws: int) -> np.ndarray:
     return rng.multinomial(n, np.full(n, 1.0 / n), size=draws).astype(float)
 
 
+@lru_cache(maxsize=16)
+def _crossed_weights(counts: tuple[int, ...], n_resamples: int, seed: int) -> tuple[np.ndarray, ...]:
+    """The resample weights `crossed_ci` draws, in its order, for `counts` items each (maps,
+    seeds, and the seeds of an unpaired second sample), from a generator seeded with `seed`:
+    the same draws every call, so they are drawn once per process (read-only)."""
+    rng = np.random.default_rng(seed)
+    out = tuple(_weights(rng, n, n_resamples) for n in counts)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
 def _weighted_means(x: np.ndarray, w: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Per resample, the mean of the present cells of x (S, M) with seed weights w (B, S) and
     map weights v (B, M)."""
@@ -252,10 +265,9 @@ def crossed_ci(x, y=None, *, paired: bool = True, confidence: float = CONFIDENCE
         x, y = x - y, None
     if x.ndim != 2 or x.shape[0] < 2 or x.shape[1] < 1 or np.isnan(x).all():
         return (math.nan, math.nan, math.nan)
-    rng = np.random.default_rng(seed)
     s, m = x.shape
-    v = _weights(rng, m, n_resamples)
-    w = _weights(rng, s, n_resamples)
+    paired_only = y is None or np.ndim(y) != 2
+    v, w, *y_weights = _crossed_weights((m, s) if paired_only else (m, s, np.shape(y)[0]), n_resamples, seed)
     ones_s, ones_m = np.ones((1, s)), np.ones((1, m))
     estimate = float(_weighted_means(x, ones_s, ones_m)[0])
     stats = _weighted_means(x, w, v)
@@ -264,7 +276,7 @@ def crossed_ci(x, y=None, *, paired: bool = True, confidence: float = CONFIDENCE
         if y.ndim != 2 or y.shape[1] != m or y.shape[0] < 2 or np.isnan(y).all():
             return (math.nan, math.nan, math.nan)
         estimate -= float(_weighted_means(y, np.ones((1, y.shape[0])), ones_m)[0])
-        stats = stats - _weighted_means(y, _weights(rng, y.shape[0], n_resamples), v)
+        stats = stats - _weighted_means(y, y_weights[0], v)
     stats = stats[np.isfinite(stats)]
     alpha = (1 - confidence) / 2
     low, high = np.quantile(stats, [alpha, 1 - alpha])

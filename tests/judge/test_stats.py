@@ -39,3 +39,16 @@ def test_summarise_gives_mean_over_seeds_and_a_deterministic_interval():
     per = stats.seed_means(df, ["x"])["x"]
     assert np.isclose(a["x"][0], per.mean()) and a["x_low"][0] < a["x"][0] < a["x_high"][0]
     assert a["seeds"][0] == 10
+
+
+def test_crossed_ci_draws_maps_then_seeds_from_its_seeded_generator_once_per_process():
+    """The interval is the one fresh draws give (maps' weights, then each sample's seeds'), on every call."""
+    rng = np.random.default_rng(7)
+    x, y = rng.normal(size=(4, 6)), rng.normal(size=(3, 6))
+    fresh = np.random.default_rng(0)
+    v, w, u = (fresh.multinomial(n, np.full(n, 1 / n), size=500).astype(float) for n in (6, 4, 3))
+    diffs = (w @ x * v).sum(1) / (w.sum(1) * v.sum(1)) - (u @ y * v).sum(1) / (u.sum(1) * v.sum(1))
+    expected = (x.mean() - y.mean(), *np.quantile(diffs, [0.025, 0.975]))
+    for _ in range(2):
+        assert np.allclose(stats.crossed_ci(x, y, paired=False, n_resamples=500), expected, rtol=0, atol=1e-12)
+    assert stats.crossed_ci(x, x + 1.0, n_resamples=500)[0] == -1.0
