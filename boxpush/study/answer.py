@@ -12,13 +12,17 @@ Sources (read from the cache by `numbers.load`, never computed; it refuses when 
 * for docs/findings.md's other numbers (`boxpush.study.findings`): the Bonferroni column and
   the secondary analyses (`judge.secondary`), the mechanism's paper-scale points, answers and
   analyses, the SQKF verdict, the tuning budget, the contest under every test mode
-  (`rerank.rankings`) and Lenient Q's diagnosis (`lenient.lenient_falls`); and
-  (`boxpush.study.findings_v1`) the version-1 multiverse's worlds judged by both versions'
-  rules (`multiverse.verdicts`, `judge.tables.judge_grid`).
+  (`rerank.rankings`), Lenient Q's diagnosis (`lenient.lenient_falls`) and the confirmatory
+  trainings' records (`numbers.trainings`: simulated steps, shipped bytes);
+* for version 1's part of docs/findings.md (`boxpush.study.findings_v1`,
+  `boxpush.study.findings_worlds`): the version-1 multiverse's test log, its worlds judged by
+  both versions' rules (`multiverse.verdicts`, `judge.tables.judge_grid`), the sensitivity
+  study's logs and the learners at their defaults (`experiments.run`, `beyond.after_training`).
 
 Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
-`mechanism.judge_learning`); each number is written by one of `percent`, `effect`,
-`interval` or `share`, once, from the unrounded value.
+`mechanism.judge_learning`, version 1's `verdict.judge_world`); each number is written by
+one of `numbers`' formatters (`percent`, `effect`, `interval`, `share`, `count`, ...), once,
+from the unrounded value.
 
 A fragment NAME lives in its file between ``<!--answer:NAME-->`` and
 ``<!--/answer:NAME-->`` (one word each: the README counts its words). ``python -m
