@@ -71,6 +71,11 @@ def _in(counts: pd.Series, outcome: str) -> int:
     return int(counts.get(outcome, 0))
 
 
+def _n(counts: pd.Series, outcome: str) -> str:
+    """How many worlds have `outcome`, in words: '7', or 'none'."""
+    return count(_in(counts, outcome)) if _in(counts, outcome) else "none"
+
+
 def _team_ahead(w: Worlds) -> str:
     """The bullet on the baseline's learners: who succeeds more, per family and per obstacle count."""
     from .maps import test_maps
@@ -135,13 +140,14 @@ def _glie(w: Worlds) -> str:
         f"training (box left at {percent(w.level(GLIE, 'team', True, what='distance_frac')['mean'])} of its start "
         f"distance). \"Single-agent Q better than Team Q\" is {head['verdict']} in the headline world "
         f"({_said(head)} of the step cap; success {effect(success['estimate'])}) and in "
-        f"{count(_in(better, 'reproduced'))} of the {count(better.sum())} GLIE worlds (partly in "
-        f"{count(_in(better, 'partly'))}, inconclusive in {count(_in(better, 'inconclusive'))}, not reproduced in "
-        f"{count(_in(better, 'not reproduced'))}); \"Team Q does not improve\" is reproduced in "
-        f"{count(_in(flat, 'reproduced'))} and inconclusive in {count(_in(flat, 'inconclusive'))} ({count(floors)} "
+        f"{_n(better, 'reproduced')} of the {count(better.sum())} GLIE worlds (partly in "
+        f"{_n(better, 'partly')}, inconclusive in {_n(better, 'inconclusive')}, not reproduced in "
+        f"{_n(better, 'not reproduced')}); \"Team Q does not improve\" is reproduced in "
+        f"{_n(flat, 'reproduced')} and inconclusive in {_n(flat, 'inconclusive')} ({count(floors)} "
         f"of them at the floor: more than {percent(w.rules.bound_share)} of rounds failing before and after). "
-        f"Under the other decisions the two claims are reproduced in {count(elsewhere)} worlds. So the claim hinges "
-        "on the exploration schedule, which the paper does not state (`docs/decisions.md`).")
+        f"Under the other decisions the two claims are reproduced in {count(elsewhere) if elsewhere else 'none'} "
+        "of their worlds. So the claim hinges on the exploration schedule, which the paper does not state "
+        "(`docs/decisions.md`).")
 
 
 def _tau(w: Worlds) -> str:
@@ -158,7 +164,7 @@ def _tau(w: Worlds) -> str:
         "its floor within the first round and the greedy policy stalls. \"Single-agent Q improves\" is "
         f"inconclusive at the floor in {count(len(floors))} of {count(improves.sum())} worlds and "
         f"{distance['verdict']} on distance in the headline world ({_said(distance)}); \"single-agent Q better\" "
-        f"is not reproduced in {count(_in(w.verdicts('single better', TAU), 'not reproduced'))}.")
+        f"is not reproduced in {_n(w.verdicts('single better', TAU), 'not reproduced')}.")
 
 
 def _offset(w: Worlds) -> str:
@@ -179,9 +185,9 @@ def _offset(w: Worlds) -> str:
         f"{w.success(OFFSET, 'single')}), makes \"single-agent Q improves\" {head['verdict']} there"
         + (f" and in {count(len(other))} other worlds: {where}" if len(other) else "")
         + ("; these are its only reproductions in any world" if only else "")
-        + f". \"Team Q does not improve\" is not reproduced in {count(_in(flat, 'not reproduced'))} of its "
+        + f". \"Team Q does not improve\" is not reproduced in {_n(flat, 'not reproduced')} of its "
         f"{count(flat.sum())} l = 30 worlds, \"single-agent Q better\" not reproduced in "
-        f"{count(_in(better, 'not reproduced'))}, inconclusive in {count(_in(better, 'inconclusive'))}.")
+        f"{_n(better, 'not reproduced')}, inconclusive in {_n(better, 'inconclusive')}.")
 
 
 def _remedies(w: Worlds) -> str:
@@ -195,9 +201,9 @@ def _remedies(w: Worlds) -> str:
         f"({w.success(MORE, 'team', False)} untrained: the zero tables explore more too), with 3× the training "
         f"rounds in {percent(three['mean'])} {interval(three['low'], three['high'], percent)} "
         f"({w.success('baseline', 'team')} with 1×). The remedy claim (\"a remedy makes Team Q improve\", margin "
-        f"{w.rules.flat_margin} of the scale, against zero tables) is reproduced in {count(_in(counts, 'reproduced'))} "
-        f"of their {count(counts.sum())} worlds, partly in {count(_in(counts, 'partly'))}, inconclusive in "
-        f"{count(_in(counts, 'inconclusive'))}, not reproduced in {count(_in(counts, 'not reproduced'))}.")
+        f"{w.rules.flat_margin} of the scale, against zero tables) is reproduced in {_n(counts, 'reproduced')} "
+        f"of their {count(counts.sum())} worlds, partly in {_n(counts, 'partly')}, inconclusive in "
+        f"{_n(counts, 'inconclusive')}, not reproduced in {_n(counts, 'not reproduced')}.")
 
 
 def _fig6(w: Worlds) -> str:
