@@ -125,7 +125,8 @@ def judge_grid(log: pd.DataFrame, max_steps: int, metric: str = "steps", *, deci
     same family, protocol and learning. An algorithm a decision does not concern comes from
     the baseline. `decisions`: the grid's training decisions (`multiverse.DECISIONS`)."""
     log = normalise(log, max_steps)
-    present = {d: v for d, v in decisions.items() if d in set(log["decision"])}
+    logged = set(log["decision"].unique())  # once: a set of the column per decision walks the whole log each time
+    present = {d: v for d, v in decisions.items() if d in logged}
     rows = []
     for (fam, protocol, learn), world in log.groupby(["family", "protocol", "learn"], sort=True):
         for d, (algos, _, _, remedy) in present.items():

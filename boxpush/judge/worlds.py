@@ -43,7 +43,8 @@ def verdicts(log: pd.DataFrame, decisions: Mapping[str, tuple], rules: Rules | N
     rules = rules or Rules()
     log = normalise(log, max_steps or Config().max_steps)
     known = decisions
-    decisions = {d: v for d, v in known.items() if d in set(log["decision"])}
+    logged = set(log["decision"].unique())  # once: a set of the column per decision walks the whole log each time
+    decisions = {d: v for d, v in known.items() if d in logged}
     if decisions and BASELINE not in decisions:
         raise ValueError(f"the multiverse log holds decisions {sorted(decisions)} but not {BASELINE!r}, which "
                          "each of them is compared with: run it with the baseline too")
