@@ -87,9 +87,9 @@ class Results:
     (`judged_v1`, `multiverse.verdicts`) and by version 2's (`grid`, `judge.tables.judge_grid`;
     identical worlds merged: `board`), Lenient Q's diagnosis (`lenient`,
     `lenient.lenient_falls`), what the confirmatory trainings' records hold (`trainings`,
-    from the function of that name), the sensitivity study's logs (`sensitivity`,
-    ``experiments.run("sensitivity")``) and notebook 09's learners at their defaults after
-    training (`beyond`, `beyond.after_training`)."""
+    from the function of that name), the logs of the sensitivity study's trainings it quotes
+    (`sensitivity`: `quoted_sweeps`, `sweep.collect`) and notebook 09's learners at their
+    defaults after training (`beyond`, `beyond.after_training`)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -133,6 +133,19 @@ class Results:
         return self.why.set_index("training").loc[training]
 
 
+SENSITIVITY_QUOTED = (("baseline", "single"), ("tau never restarts", "single"), ("GLIE c/n(s) (p = 1)", "team"))
+"""The sensitivity study's (decision, learner) trainings docs/findings.md quotes."""
+
+
+def quoted_sweeps(scale: str = "paper") -> dict:
+    """The sweep jobs whose logs the answer reads: the sensitivity study's trainings of
+    `SENSITIVITY_QUOTED` and every job of notebook 09's learners at their defaults."""
+    from .experiments import beyond_jobs, sensitivity_jobs
+
+    return {"sensitivity": [j for j in sensitivity_jobs(scale) if (j.label, j.algo) in SENSITIVITY_QUOTED],
+            "beyond": beyond_jobs(scale)}
+
+
 def trainings(scale: str = "paper", cache: ResultCache | None = None) -> pd.DataFrame:
     """Per confirmatory training (`confirmatory.TRAININGS`) what its records hold: seeds and
     rounds, the simulated steps of its training log in the results cache and the share of its
@@ -159,7 +172,7 @@ def trainings(scale: str = "paper", cache: ResultCache | None = None) -> pd.Data
 
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
-    from . import confirmatory, contest, experiments, lenient, multiverse, why
+    from . import confirmatory, contest, lenient, multiverse, why
     from .multiverse import describe_piece
     from .sweep import uncached
 
@@ -171,7 +184,7 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
     gaps += multiverse.STUDY.missing(scale, cache) + lenient.DIAGNOSIS.missing(scale, cache)
     gaps += [f"the sweep job {j.algo} {j.label or 'study'}" for j in uncached(
-        experiments.sensitivity_jobs(scale) + experiments.beyond_jobs(scale), cache=cache)]
+        [j for jobs in quoted_sweeps(scale).values() for j in jobs], cache=cache)]
     recorded = set(trainings(scale, cache).get("training", ()))
     gaps += [f"the confirmatory training log {t!r}" for t in confirmatory.TRAININGS if t not in recorded]
     return gaps
@@ -183,9 +196,10 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
     from ..judge import secondary
     from ..judge import tables as T
     from ..judge.verdict_v2 import summarise_crossed
-    from . import beyond, confirmatory, contest, experiments, lenient, mechanism, multiverse, rerank, why
+    from . import beyond, confirmatory, contest, lenient, mechanism, multiverse, rerank, why
     from .maps import HELDOUT
     from .pretrained import pretrained
+    from .sweep import collect
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     gaps = missing(scale, cache)
@@ -206,7 +220,7 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                       contest.sqkf_verdict(held, held[held["decision"] == "tuned sqkf"], max_steps,
                                            against=("tuned single", "tuned team")).assign(setting="tuned")],
                      ignore_index=True)
-    exploratory = multiverse.run_multiverse(scale, cache=cache, workers=0)
+    exploratory, sweeps = multiverse.run_multiverse(scale, cache=cache, workers=0), quoted_sweeps(scale)
     grid = T.judge_grid(exploratory, max_steps, decisions=multiverse.DECISIONS)
     return Results(coprimary=secondary.with_multiplicity(test, max_steps), levels=levels, test=test,
                    why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
@@ -215,8 +229,8 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                    multiverse=exploratory, judged_v1=multiverse.verdicts(exploratory), grid=grid,
                    board=T.distinct_worlds(grid), lenient=lenient.lenient_falls(lenient.run_lenient_diagnosis(
                        scale, cache=cache)), trainings=trainings(scale, cache),
-                   sensitivity=experiments.run("sensitivity", scale, cache=cache, workers=0),
-                   beyond=beyond.after_training(experiments.run("beyond", scale, cache=cache, workers=0)["test"]),
+                   sensitivity=collect(sweeps["sensitivity"], cache=cache),
+                   beyond=beyond.after_training(collect(sweeps["beyond"], cache=cache)["test"]),
                    sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
                    points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
                    pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False),
