@@ -103,8 +103,9 @@ def _team_ahead(w: Worlds) -> str:
         + f"with {count(most)} obstacles {percent(per.loc[most, 'team'])} against "
         f"{percent(per.loc[most, 'single'])} (`figures/verdict_obstacles.png`). Under the baseline decisions "
         f"\"single-agent Q does better\" is reproduced in {count(better) if better else 'none'} of the "
-        f"{count(w.verdicts('single better', 'baseline').sum())} worlds (it is under one exploration schedule, "
-        "below).")
+        f"{count(w.verdicts('single better', 'baseline').sum())} worlds"
+        + (" (it is under the textbook exploration schedule, below)." if _in(w.verdicts("single better", GLIE),
+                                                                           "reproduced") else "."))
 
 
 def _untrained(w: Worlds) -> str:
@@ -133,8 +134,11 @@ def _glie(w: Worlds) -> str:
                      & (w.steps["verdict"] == "inconclusive")]["bound"].eq("floor").sum()
     others = w.steps[w.steps["claim"].isin(["single better", "team flat"]) & (w.steps["decision"] != GLIE)]
     elsewhere = _in(others["verdict"].value_counts(), "reproduced")
+    only_glie = elsewhere == 0 and _in(better, "reproduced") > 0
     return (
-        "**The paper's finding appears under one decision: the textbook GLIE schedule.** With ε = c/n(s) (GLIE "
+        ("**The paper's finding appears under one decision: the textbook GLIE schedule.**" if only_glie
+           else "**The textbook GLIE schedule.**")
+        + " With ε = c/n(s) (GLIE "
         f"power p = 1 instead of our 1/3; trained and tested so) Team Q reaches the goal in "
         f"{w.success(GLIE, 'team', False)} of random11 rounds untrained and {w.success(GLIE, 'team')} after "
         f"training (box left at {percent(w.level(GLIE, 'team', True, what='distance_frac')['mean'])} of its start "
@@ -157,7 +161,10 @@ def _tau(w: Worlds) -> str:
                      & (w.steps["bound"] == "floor")]
     distance = w.headline("single improves", TAU, "distance")
     return (
-        "**τ must restart each round, or single-agent Q unlearns.** With \"τ never restarts\" (trained and tested "
+        ("**τ must restart each round, or single-agent Q unlearns.**"
+           if w.level(TAU, "single", True)["mean"] < w.level(TAU, "single", False)["mean"]
+           else "**τ restarting each round.**")
+        + " With \"τ never restarts\" (trained and tested "
         f"so), trained single-agent Q reaches the goal in {w.success(TAU, 'single')} of random11 rounds "
         f"({w.success(TAU, 'single', False)} untrained) and leaves the box at "
         f"{percent(w.level(TAU, 'single', True, what='distance_frac')['mean'])} of its start distance: τ decays to "

@@ -124,3 +124,13 @@ def test_the_sensitivity_and_defaults_bullets_follow_their_sweeps(results):
     assert "succeeds in 100.0% of its last 2,000 training rounds" in findings_worlds.findings_v1_sensitivity(after)
     assert "after training, Lenient Q 95.0% [3.4%, 5.6%], single-agent Q 88.4%" in findings_worlds.findings_v1_beyond(
         after)
+
+
+def test_the_glie_headings_claim_only_what_the_verdicts_show(results):
+    """Without a reproduction under GLIE c/n(s) in a copy of version 1's verdicts, neither bullet says there is one."""
+    assert "**The paper's finding appears under one decision" in findings_worlds.findings_v1_worlds(results)
+    judged = results.judged_v1.copy()
+    judged.loc[(judged["decision"] == "GLIE c/n(s) (p = 1)") & (judged["verdict"] == "reproduced"),
+               "verdict"] = "not reproduced"
+    after = findings_worlds.findings_v1_worlds(dataclasses.replace(results, judged_v1=judged))
+    assert "- **The textbook GLIE schedule.** With" in after and "it is under the textbook" not in after
