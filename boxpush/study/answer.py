@@ -11,12 +11,18 @@ Sources (read from the cache by `numbers.load`, never computed; it refuses when 
 * the contest of the tuned learners (`contest.contest_table`, `contest.best_learner`);
 * for docs/findings.md's other numbers (`boxpush.study.findings`): the Bonferroni column and
   the secondary analyses (`judge.secondary`), the mechanism's paper-scale points, answers and
-  analyses, the SQKF verdict, the tuning budget, and the contest under every test mode
-  (`rerank.rankings`).
+  analyses, the SQKF verdict, the tuning budget, the contest under every test mode
+  (`rerank.rankings`), Lenient Q's diagnosis (`lenient.lenient_falls`) and the confirmatory
+  trainings' records (`numbers.trainings`: simulated steps, shipped bytes);
+* for version 1's part of docs/findings.md (`boxpush.study.findings_v1`,
+  `boxpush.study.findings_worlds`): the version-1 multiverse's test log, its worlds judged by
+  both versions' rules (`multiverse.verdicts`, `judge.tables.judge_grid`), the sensitivity
+  study's logs and the learners at their defaults (`experiments.run`, `beyond.after_training`).
 
 Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
-`mechanism.judge_learning`); each number is written by one of `percent`, `effect`,
-`interval` or `share`, once, from the unrounded value.
+`mechanism.judge_learning`, version 1's `verdict.judge_world`); each number is written by
+one of `numbers`' formatters (`percent`, `effect`, `interval`, `share`, `count`, ...), once,
+from the unrounded value.
 
 A fragment NAME lives in its file between ``<!--answer:NAME-->`` and
 ``<!--/answer:NAME-->`` (one word each: the README counts its words). ``python -m
@@ -33,7 +39,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import findings
+from . import findings, findings_v1, findings_worlds
 from .findings import LEARNER_NAMES
 from .numbers import MissingResults, Results, count, effect, interval, load, percent, power, share
 
@@ -238,7 +244,8 @@ FRAGMENTS = {
     "README.md": {"plain": readme_plain, "coprimary": readme_coprimary, "why": readme_why,
                   "contest": readme_contest},
     "docs/findings.md": {"coprimary": findings_coprimary, "answer": findings_answer,
-                         "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS},
+                         "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS,
+                         **findings_v1.FRAGMENTS, **findings_worlds.FRAGMENTS},
 }
 """Per file (relative to the checkout), the fragments it holds and the function that renders each."""
 
@@ -255,12 +262,21 @@ WIDTH = 92
 
 
 def wrapped(markdown: str) -> str:
-    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with ``|``, is kept)."""
+    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with ``|``, is kept; a
+    list, a block of ``- `` items one a line, has each item wrapped with its lines indented)."""
     import textwrap
 
-    return "\n\n".join(block if block.startswith("|") else
-                        textwrap.fill(block, WIDTH, break_long_words=False, break_on_hyphens=False)
-                        for block in markdown.split("\n\n"))
+    def fill(text: str, indent: str = "") -> str:
+        return textwrap.fill(text, WIDTH, subsequent_indent=indent, break_long_words=False, break_on_hyphens=False)
+
+    def block(b: str) -> str:
+        if b.startswith("|"):
+            return b
+        if b.startswith("- "):  # a list, one item a line: each item wrapped, its lines indented under it
+            return "\n".join(fill(item, "  ") for item in b.split("\n"))
+        return fill(b)
+
+    return "\n\n".join(block(b) for b in markdown.split("\n\n"))
 
 
 def render(res: Results) -> dict[str, dict[str, str]]:

@@ -220,3 +220,68 @@ FRAGMENTS = {"coverage": findings_coverage, "multiplicity": findings_multiplicit
              "answers": findings_answers, "sqkf": findings_sqkf, "tuning": findings_tuning,
              "modes": findings_modes, "exploratory": findings_exploratory}
 """docs/findings.md's fragments rendered here, by name (`answer.FRAGMENTS` adds them)."""
+
+
+def findings_lenient(res: Results) -> str:
+    """Lenient Q's diagnosis: each probe's success over the first and last traced rounds, and
+    what the registered causes' tests (docs/decisions.md, "Lenient Q's unlearning") give."""
+    from .lenient import LENIENT_PROBES, LENIENT_SCALES
+
+    f = res.lenient.set_index("probe")
+    base, cool, lenient, scale = (f.loc[p] for p in LENIENT_PROBES)
+    s = LENIENT_SCALES["paper"]
+
+    def span(r: pd.Series) -> str:
+        return f"{percent(r['success, first rounds'])} → {percent(r['success, last rounds'])}"
+
+    def removes(r: pd.Series) -> str:
+        return "removes the fall" if r["fall gone"] else "does not remove the fall"
+
+    early = ("It is not evidence for the registered cause (c), which predicted lower early success."
+             if scale["success, first rounds"] >= base["success, first rounds"] else
+             "Its early success is below the defaults', as the registered cause (c) predicted.")
+    return (
+        f"**Lenient Q's unlearning** (the diagnosis's design registered before its runs; {count(len(s['seeds']))} "
+        f"seeds × {count(s['rounds'])} rounds, traced every {count(s['chunk'])} rounds). "
+        f"Defaults: {percent(base['success, first rounds'])} success over the first 1,000 "
+        f"rounds, {percent(base['success, last rounds'])} over the last (fall {effect(base['fall'])}). Keeping "
+        f"every state Boltzmann (MinTemp 10⁻⁶) {removes(cool)} ({span(cool)})"
+        + (", so by the registered test the cause is (a) *cooling into greediness*." if cool["fall gone"] else ".")
+        + f" At the end of training {percent(base['share greedy at the end'])} of the rows the defaults updated "
+        "are below MinTemp (notebook 09 reads them as the states the team visits most, which the trace does not "
+        "record). "
+        f"Applying every negative update (θ = 10⁻⁶, no leniency) {removes(lenient)} ({span(lenient)}). With "
+        f"ω = 0.02 (the Boltzmann scale at the rewards') success is {span(scale)} (fall {effect(scale['fall'])}): "
+        f"it {removes(scale)}, a documented fix (`lenient_selection = 0.02`). {early} Figure: "
+        "`figures/lenient_diagnosis.png`.")
+
+
+FRAGMENTS["lenient"] = findings_lenient
+
+
+def findings_compute(res: Results) -> str:
+    """What the confirmatory trainings' records hold: each training's simulated steps and share
+    of rounds at the cap (its log in the cache), and the shipped tables' size (``data/pretrained``)."""
+    t = res.trainings.set_index("training")
+
+    def steps(label: str) -> str:
+        return f"{count(t.loc[label, 'steps'] / 1e6)} million"
+
+    def at_cap(label: str) -> str:
+        return percent(t.loc[label, "at cap"])
+
+    shipped = t[t["shipped bytes"] > 0]
+    left = [label for label in t.index if label not in shipped.index]
+    first = t.iloc[0]
+    return (
+        f"**Compute.** The {count(len(t))} trainings ({count(first['seeds'])} seeds × {count(first['rounds'])} "
+        f"rounds each) simulate {count(t['steps'].sum() / 1e6)} million steps in all, by their training logs: "
+        f"Team Q R1 and R3 {steps('R1')} and {steps('R3')} ({at_cap('R1')} and {at_cap('R3')} of their training "
+        f"rounds end at the step cap), their remedies {steps('R1 remedy')} and {steps('R3 remedy')}, R2 "
+        f"{steps('R2')} ({at_cap('R2')} at the cap) and its remedy {steps('R2 remedy')}, single-agent Q "
+        f"{steps('single')}. The shipped tables (`boxpush.pretrained`, `data/pretrained`, "
+        f"{count(shipped['shipped bytes'].sum() / 1e6)} MB) hold {count(len(shipped))} of the trainings"
+        + (f"; not shipped: {', '.join(left)} (the 100 MB budget of `data/`)." if left else "."))
+
+
+FRAGMENTS["compute"] = findings_compute

@@ -1,6 +1,6 @@
 """The results the answer quotes (`boxpush.study.answer`), read from the results cache, and the
 one function per kind of number that writes them (`percent`, `effect`, `interval`, `share`,
-`count`, `power`): each number is rounded once, half up, from its shortest decimal form."""
+`count`, `power`, `megabytes`): each number is rounded once, half up, from its shortest decimal form."""
 
 from __future__ import annotations
 
@@ -47,6 +47,11 @@ def count(x: float) -> str:
     return f"{int(_rounded(x, '1')):,}"
 
 
+def megabytes(x: float) -> str:
+    """A size in MB, one decimal: 2.25 -> '2.3'."""
+    return str(_rounded(x, "0.1"))
+
+
 def power(p: float) -> str:
     """A GLIE power as the fraction it was registered as: 1/6, not 0.166667."""
     from fractions import Fraction
@@ -76,8 +81,15 @@ class Results:
     the contest's table (`contest`) and its ranking (`ranking`); and for docs/findings.md the
     secondary analyses (`secondary`), the ranking per test mode (`rankings`), the SQKF verdict
     (`sqkf`), the tuning table (`tuning`), the mechanism's paper-scale points (`points`), the
-    Fig. 6-7 pattern's shares (`pattern`), the analyses of its tables (`derived`) and the
-    joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`)."""
+    Fig. 6-7 pattern's shares (`pattern`), the analyses of its tables (`derived`), the
+    joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`), the
+    version-1 multiverse's test log (`multiverse`) with its worlds judged by version 1's rules
+    (`judged_v1`, `multiverse.verdicts`) and by version 2's (`grid`, `judge.tables.judge_grid`;
+    identical worlds merged: `board`), Lenient Q's diagnosis (`lenient`,
+    `lenient.lenient_falls`), what the confirmatory trainings' records hold (`trainings`,
+    from the function of that name), the logs of the sensitivity study's trainings it quotes
+    (`sensitivity`: `quoted_sweeps`, `sweep.collect`) and notebook 09's learners at their
+    defaults after training (`beyond`, `beyond.after_training`)."""
 
     coprimary: pd.DataFrame
     levels: pd.DataFrame
@@ -94,6 +106,14 @@ class Results:
     pattern: pd.DataFrame = field(default_factory=pd.DataFrame)
     derived: dict = field(default_factory=dict)
     coverage: pd.DataFrame = field(default_factory=pd.DataFrame)
+    multiverse: pd.DataFrame = field(default_factory=pd.DataFrame)
+    judged_v1: pd.DataFrame = field(default_factory=pd.DataFrame)
+    grid: pd.DataFrame = field(default_factory=pd.DataFrame)
+    board: pd.DataFrame = field(default_factory=pd.DataFrame)
+    lenient: pd.DataFrame = field(default_factory=pd.DataFrame)
+    trainings: pd.DataFrame = field(default_factory=pd.DataFrame)
+    sensitivity: dict = field(default_factory=dict)
+    beyond: pd.DataFrame = field(default_factory=pd.DataFrame)
 
     def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
@@ -113,10 +133,48 @@ class Results:
         return self.why.set_index("training").loc[training]
 
 
+SENSITIVITY_QUOTED = (("baseline", "single"), ("tau never restarts", "single"), ("GLIE c/n(s) (p = 1)", "team"))
+"""The sensitivity study's (decision, learner) trainings docs/findings.md quotes."""
+
+
+def quoted_sweeps(scale: str = "paper") -> dict:
+    """The sweep jobs whose logs the answer reads: the sensitivity study's trainings of
+    `SENSITIVITY_QUOTED` and every job of notebook 09's learners at their defaults."""
+    from .experiments import beyond_jobs, sensitivity_jobs
+
+    return {"sensitivity": [j for j in sensitivity_jobs(scale) if (j.label, j.algo) in SENSITIVITY_QUOTED],
+            "beyond": beyond_jobs(scale)}
+
+
+def trainings(scale: str = "paper", cache: ResultCache | None = None) -> pd.DataFrame:
+    """Per confirmatory training (`confirmatory.TRAININGS`) what its records hold: seeds and
+    rounds, the simulated steps of its training log in the results cache and the share of its
+    training rounds that end at the step cap, and the bytes of its shipped tables
+    (``data/pretrained``; 0 where it is not shipped). A training whose log the cache lacks
+    is left out (`missing` names it)."""
+    from ..io.shipped import PRETRAINED_DIR, file_name
+    from .confirmatory import TRAININGS, training_job
+    from .sweep import train_key, train_schema
+
+    cache = cache or ResultCache(default_cache(scale))
+    rows = []
+    for label in TRAININGS:
+        job = training_job(label, scale)
+        got = cache.get(train_key(job), train_schema(job))
+        if got is None:
+            continue
+        log, shipped = got["train"], PRETRAINED_DIR / file_name(label)
+        rows.append({"training": label, "seeds": len(job.seeds), "rounds": job.rounds,
+                     "steps": int(log["steps"].sum()), "at cap": float((log["steps"] >= job.config().max_steps).mean()),
+                     "shipped bytes": shipped.stat().st_size if scale == "paper" and shipped.exists() else 0})
+    return pd.DataFrame(rows)
+
+
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
-    from . import confirmatory, contest, why
+    from . import confirmatory, contest, lenient, multiverse, why
     from .multiverse import describe_piece
+    from .sweep import uncached
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     gaps = [f"the confirmatory {describe_piece(('test', u))} unit" for u in confirmatory.missing(scale, cache=cache)]
@@ -124,6 +182,11 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps += [f"the contest's {describe_piece(('test', u))} unit" for u in contest.contest_missing(scale, cache=cache)]
     gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit" for u in contest.missing(scale, cache=cache)]
     gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
+    gaps += multiverse.STUDY.missing(scale, cache) + lenient.DIAGNOSIS.missing(scale, cache)
+    gaps += [f"the sweep job {j.algo} {j.label or 'study'}" for j in uncached(
+        [j for jobs in quoted_sweeps(scale).values() for j in jobs], cache=cache)]
+    recorded = set(trainings(scale, cache).get("training", ()))
+    gaps += [f"the confirmatory training log {t!r}" for t in confirmatory.TRAININGS if t not in recorded]
     return gaps
 
 
@@ -131,10 +194,12 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
     """Every result the answer quotes, from the cache; `MissingResults` (naming the first gap)
     when one is missing. Computes nothing."""
     from ..judge import secondary
+    from ..judge import tables as T
     from ..judge.verdict_v2 import summarise_crossed
-    from . import confirmatory, contest, mechanism, rerank, why
+    from . import beyond, confirmatory, contest, lenient, mechanism, multiverse, rerank, why
     from .maps import HELDOUT
     from .pretrained import pretrained
+    from .sweep import collect
 
     cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
     gaps = missing(scale, cache)
@@ -155,10 +220,17 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                       contest.sqkf_verdict(held, held[held["decision"] == "tuned sqkf"], max_steps,
                                            against=("tuned single", "tuned team")).assign(setting="tuned")],
                      ignore_index=True)
+    exploratory, sweeps = multiverse.run_multiverse(scale, cache=cache, workers=0), quoted_sweeps(scale)
+    grid = T.judge_grid(exploratory, max_steps, decisions=multiverse.DECISIONS)
     return Results(coprimary=secondary.with_multiplicity(test, max_steps), levels=levels, test=test,
                    why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
                    contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps),
                    secondary=secondary.secondary(test, max_steps), rankings=rerank.rankings(played, max_steps),
+                   multiverse=exploratory, judged_v1=multiverse.verdicts(exploratory), grid=grid,
+                   board=T.distinct_worlds(grid), lenient=lenient.lenient_falls(lenient.run_lenient_diagnosis(
+                       scale, cache=cache)), trainings=trainings(scale, cache),
+                   sensitivity=collect(sweeps["sensitivity"], cache=cache),
+                   beyond=beyond.after_training(collect(sweeps["beyond"], cache=cache)["test"]),
                    sqkf=sqkf, tuning=contest.tuning_table(contest.run_tuning(scale, cache=cache, workers=0)),
                    points=mechanism.outcomes(why.run_paper_points(scale, cache=cache, workers=0)),
                    pattern=mechanism.pattern_share(test), derived=why.derived(scale, cache=cache, needed=False),
