@@ -27,6 +27,7 @@ treated as absent: the sweep or multiverse recomputes it, and a reader that cann
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import inspect
 import json
@@ -208,6 +209,17 @@ def _frame(prefix: str, arrays: dict, order: list[str]) -> pd.DataFrame:
     return pd.DataFrame({c: arrays[f"{prefix}.{c}"] for c in order})
 
 
+@functools.lru_cache(maxsize=4096)
+def _read_entry(path: str, size: int, mtime_ns: int, inode: int) -> tuple[dict, dict[str, np.ndarray]]:
+    """`read_npz` of a cached result, once per file version (`size`, `mtime_ns`, `inode`) and
+    process: the studies' planners and the answer read the same entries many times (the whole
+    committed cache decodes to about 130 MB). Its arrays are read-only."""
+    meta, arrays = read_npz(path, RESULT_FORMAT, "cached result", finite=False)
+    for a in arrays.values():
+        a.setflags(write=False)
+    return meta, arrays
+
+
 class ResultCache:
     """Results of jobs in a folder, one ``<key>.npz`` each."""
 
@@ -223,10 +235,12 @@ class ResultCache:
         (`schema_problem`), or values that break an invariant its schema declares
         (`invariants.problem`): then reported on stderr in one line)."""
         path = self.path(key)
-        if not path.exists():
+        try:
+            st = path.stat()
+        except OSError:
             return None
         try:
-            meta, arrays = read_npz(path, RESULT_FORMAT, "cached result", finite=False)
+            meta, arrays = _read_entry(str(path), st.st_size, st.st_mtime_ns, st.st_ino)
         except FileFormatError as e:
             report_unused(path, str(e).removeprefix(f"{path}: "))
             return None
