@@ -53,20 +53,20 @@ lock: $(STAMP)
 
 # Unit tests (tests/test_hostile.py attacks every input), then the kernel and engine tests
 # again with numba's bounds checks on (its own cache folder, so the bounds-checked
-# compilations never mix with the normal ones), then every notebook executed at quick scale under nbval: --nbval-lax fails on
-# any error and compares the outputs of the cells marked `# NBVAL_CHECK_OUTPUT` (those whose
-# text does not depend on the scale) with the stored notebooks; then check-outputs (below:
-# the committed notebooks and figures are what `make reproduce` writes) and the book.
+# compilations never mix with the normal ones), then every notebook executed at quick scale
+# under nbval: --nbval-lax fails on any error and compares the outputs of the cells marked
+# `# NBVAL_CHECK_OUTPUT` (those whose text does not depend on the scale) with the stored
+# notebooks; then check-outputs (below: the committed notebooks and figures are what
+# `make reproduce` writes) and the book.
 # Two stages at once: the unit tests (`test-suite`, their progress on the terminal, spread by
-# pytest-xdist over TEST_WORKERS processes, a test file each at a time, so a file's fixtures are
-# made once)
-# beside the bounds-checked tests, check-outputs and the book (`test-outputs`, its output in
-# build/test-outputs.log, shown if it fails), which share nothing with them (their own numba
-# cache; data/cache read only; build/check; build/docs-check); at load 4 on two cores a second
-# process gets the machine's idle moments and a larger share of it. nbval comes last: it reads
-# the quick-scale results the unit tests compute into build/quick/cache (computing them twice
-# at once would waste the CPU). The worked examples' venv (below) installs beside them too
-# (`-j3`: mostly downloading and unpacking, little CPU), and their test runs last.
+# pytest-xdist over TEST_WORKERS processes, a test file each at a time, so a file's fixtures
+# are made once) beside the bounds-checked tests, check-outputs and the book (`test-outputs`,
+# its output in build/test-outputs.log, shown if it fails), which share nothing with them
+# (their own numba cache; data/cache read only; build/check; build/docs-check). nbval comes
+# last: it reads the quick-scale results the unit tests compute into build/quick/cache
+# (computing them twice at once would waste the CPU); its notebooks run TEST_WORKERS at a
+# time, each whole in one process. The worked examples' venv (below) installs beside the
+# first stage (`-j3`: mostly downloading and unpacking, little CPU), and their test runs last.
 # The tests leave the user's home alone: trained tables in build/tables (never
 # ~/.cache/boxpush), numba's compiled kernels beside the package (boxpush.engine.jitcache),
 # matplotlib's font list, IPython's and Jupyter's kernel files in build/home-caches
@@ -81,7 +81,7 @@ $(TESTING): export JUPYTER_RUNTIME_DIR ?= $(CURDIR)/$(HOME_CACHES)/jupyter-runti
 test: $(STAMP)
 	$(BIN)/ruff check boxpush tests
 	$(MAKE) --no-print-directory -j3 test-suite test-beside $(EXAMPLES_STAMP)
-	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider --nbval-lax --nbval-current-env notebooks
+	BOXPUSH_SCALE=quick $(BIN)/python -m pytest -p no:cacheprovider -n $(TEST_WORKERS) --dist loadfile --nbval-lax --nbval-current-env notebooks
 	$(EXAMPLES)/bin/python -m pytest -q -p no:cacheprovider tests/test_env_examples.py
 
 test-suite: $(STAMP)

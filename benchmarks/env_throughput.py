@@ -28,6 +28,7 @@ Usage: ``build/examples/bin/python benchmarks/env_throughput.py [--repeats 3] [-
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import statistics
 import time
@@ -140,6 +141,11 @@ def main(argv=None) -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=3.0, help="length of one timed run of a row")
     args = parser.parse_args(argv)
+    needed = ("torch", "stable_baselines3", "supersuit", "mpe2", "vmas")
+    missing = [m for m in needed if importlib.util.find_spec(m) is None]
+    if missing:
+        parser.exit(2, f"{parser.prog}: error: {', '.join(missing)} not installed: run it with the examples' venv, "
+                       "after build/examples/bin/python -m pip install mpe2==1.2.0 vmas==1.5.2\n")
     import torch
 
     torch.set_num_threads(1)

@@ -8,7 +8,8 @@ robot (as many as the companion's learners make at most: their rounds end early 
 Every learner is then tested greedily on the same two maps, the Fig. 6 map and an open one
 whose goal lies 320 units ahead (160 pushes of three robots straight on), in `--test-rounds`
 rounds of each map: the success rate and the mean steps of a round (the step limit when the box
-never arrives), as `boxpush.evaluate` counts them.
+never arrives), as `boxpush.evaluate` counts them, and each learner's training in CPU-seconds
+(torch held to one thread).
 
 Needs ``pip install torch==2.13.0 stable-baselines3 skrl==1.4.3``.
 Usage: ``python docs/examples/compare.py [--rounds 50] [--max-steps 200] [--test-rounds 3]``.
@@ -70,6 +71,11 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--learners", nargs="+", choices=LEARNERS, default=list(LEARNERS))
     args = parser.parse_args(argv)
+    import torch
+
+    # one thread: CPU-seconds are then one core's work, as the companion's learners' are (torch's
+    # idle threads spin, so on a shared machine a multi-threaded run's CPU-seconds swell)
+    torch.set_num_threads(1)
     rows = []
     for learner in args.learners:
         start = time.process_time()
@@ -81,7 +87,7 @@ def main(argv=None) -> list[dict]:
           f"{args.test_rounds} greedy test rounds per map")
     for row in sorted(rows, key=lambda r: r["map"]):
         print(f"{row['map']:5}  {row['learner']:24}  success {row['success']:.2f}  mean steps {row['steps']:5.0f}"
-              f"  training {row['train_cpu_s']:5.0f} CPU-s")
+              f"  training {row['train_cpu_s']:6.1f} CPU-s")
     return rows
 
 
