@@ -262,8 +262,9 @@ WIDTH = 92
 
 
 def wrapped(markdown: str) -> str:
-    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with ``|``, is kept; a
-    list, a block of ``- `` items one a line, has each item wrapped with its lines indented)."""
+    """`markdown` with each paragraph wrapped at `WIDTH` (a table, a block starting with a bar, is kept;
+    a list, a block of items one a line, each starting with a dash and a space, has each item
+    wrapped with its lines indented)."""
     import textwrap
 
     def fill(text: str, indent: str = "") -> str:
