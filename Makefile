@@ -12,7 +12,8 @@ EXAMPLES_STAMP := $(EXAMPLES)/.installed
 # that computed the committed results) and then the project itself, editable, without
 # touching those pins. `make venv LOCKED=0` installs from pyproject.toml's ranges instead.
 # `make lock` re-resolves the lock with uv (the newest versions within the ranges, for every
-# platform, CPython 3.11+) and regenerates environment.yml from it (tools/lock.py).
+# platform, CPython 3.11+) and regenerates environment.yml and requirements-run.lock from it
+# (tools/lock.py).
 # Each step says what it does; pip shows its own progress (a bar per download on a terminal,
 # a line per package in a log). The project is installed in setuptools' "compat" editable mode
 # (a path in a .pth file, not an import hook): a script saved beside the clone, which Python
@@ -41,9 +42,22 @@ endif
 	@echo "make venv: done; activate it with 'source $(VENV)/bin/activate' or call $(BIN)/python"
 
 # `make demo`: the shipped paper-scale tables of single-agent Q tested on a held-out map (a
-# success rate, and one round as an animated GIF whose path it prints); installs .venv first.
-demo: $(STAMP)
+# success rate, and one round as an animated GIF whose path it prints). Where .venv is not
+# installed yet it installs only what boxpush itself needs (requirements-run.lock: the part
+# of requirements.lock that pyproject.toml's [project] dependencies need, the same pins and
+# hashes; tools/lock.py writes it); `make venv` adds the rest.
+RUN_STAMP := $(VENV)/.installed-run
+demo: $(if $(wildcard $(STAMP)),$(STAMP),$(RUN_STAMP))
 	$(BIN)/python -m boxpush demo --force
+
+$(RUN_STAMP): pyproject.toml requirements-run.lock
+	@echo "make demo: [1/3] a virtual environment in $(VENV) ($(PYTHON))"
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@echo "make demo: [2/3] the pinned packages boxpush itself needs (requirements-run.lock) from PyPI"
+	$(PIP) --require-hashes -r requirements-run.lock
+	@echo "make demo: [3/3] boxpush itself, editable"
+	PYTHONWARNINGS=ignore $(QUIET_PIP) --no-deps --no-build-isolation $(EDITABLE) .
+	@touch $(RUN_STAMP)
 
 lock: $(STAMP)
 	$(QUIET_PIP) "uv>=0.5"

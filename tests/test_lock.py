@@ -43,6 +43,30 @@ def test_environment_yml_is_generated_from_the_lock():
     assert (ROOT / "environment.yml").read_text() == lock_tool.environment_yml(LOCK)
 
 
+def test_the_run_lock_is_generated_from_the_lock():
+    """requirements-run.lock (what `make demo` installs) is exactly what tools/lock.py derives from
+    requirements.lock and pyproject.toml, and each of its entries is requirements.lock's, hashes and all."""
+    run = (ROOT / "requirements-run.lock").read_text()
+    deps = lock_tool.project_dependencies((ROOT / "pyproject.toml").read_text())
+    assert run == lock_tool.runtime_lock(LOCK, deps)
+    full = {text for _, text, _ in lock_tool.blocks(LOCK)}
+    entries = lock_tool.blocks(run)
+    assert entries and all(text in full for _, text, _ in entries)
+    names = {name for name, _, _ in entries}
+    assert {"numpy", "numba", "llvmlite", "pymunk", "pandas", "matplotlib", "setuptools"} <= names
+    assert not names & {"jupyter", "pytest", "sphinx", "dask", "papermill"}
+
+
+def test_the_run_lock_follows_what_the_dependencies_need_in_turn():
+    """runtime_lock keeps a dependency, what it is "via" for, transitively, and nothing else."""
+    text = ("# header\na==1 \\\n    --hash=sha256:aa\n    # via boxpush (pyproject.toml)\n"
+            "b==2 \\\n    --hash=sha256:bb\n    # via\n    #   a\n    #   z\n"
+            "c_d==3 \\\n    --hash=sha256:cc\n    # via b\n"
+            "z==4 \\\n    --hash=sha256:zz\n    # via boxpush (pyproject.toml)\n")
+    got = lock_tool.runtime_lock(text, ["A>=1"])
+    assert [name for name, _, _ in lock_tool.blocks(got)] == ["a", "b", "c-d"]
+
+
 def test_pins_parse_requirement_lines_with_and_without_markers():
     """lock.pins keeps `name==version` and its marker, and drops hashes and comments."""
     text = ("# header\nnumpy==2.4.6 ; python_full_version < '3.12' \\\n    --hash=sha256:ab \\\n"
