@@ -54,7 +54,7 @@ def test_the_readme_states_the_measured_times_and_no_others():
 
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     assert set(DURATION.findall(readme)) <= _known_durations()
-    for what in ("make venv", "make test", "make reproduce", "rebuild"):
+    for what in ("make demo, fresh clone", "make venv, after make demo", "make test", "make reproduce", "rebuild"):
         t = measured(what)
         assert f"{duration(t['seconds'])}" in readme and f"load {t['load'].split(' ')[0]}" in readme, what
 

@@ -97,9 +97,9 @@ def test_the_readme_stays_short():
 
 
 def test_the_readme_starts_with_the_robots_and_the_three_minute_road():
-    """The README's order: what the robots do, a picture, make venv and make demo, the quick start, then the answer."""
+    """The README's order: what the robots do, a picture, make demo and make venv, the quick start, then the answer."""
     text = README.read_text(encoding="utf-8")
-    marks = ("robots", "![", "\nmake venv", "\nmake demo", "## Quick start", "## The answer", "## The two commands")
+    marks = ("robots", "![", "\nmake demo", "\nmake venv", "## Quick start", "## The answer", "## The two commands")
     order = [text.find(mark) for mark in marks]
     assert -1 not in order and order == sorted(order), order
 

@@ -1,7 +1,7 @@
 """``python -m boxpush demo``: trained teams on a map they never saw, in seconds, from the
 shipped tables (`boxpush.pretrained`, the paper-scale trainings of the verdict): the success
 rate of every team over a few test rounds on one map of the held-out family, and one of
-those rounds as an animated GIF (`make demo` runs it after `make venv`)."""
+those rounds as an animated GIF (`make demo` runs it, installing first what boxpush needs)."""
 
 from __future__ import annotations
 
