@@ -23,10 +23,16 @@ def run_python(*args, cwd, env: dict | None = None) -> subprocess.CompletedProce
                           text=True, stdin=subprocess.DEVNULL, timeout=HANG)
 
 
+def message_lines(stderr: str) -> list[str]:
+    """The lines of `stderr` besides the progress lines (`PROGRESS_LINE`) of work done before
+    them: how many appear depends on the machine's speed, so a count of lines never counts them."""
+    return [line for line in stderr.splitlines() if not PROGRESS_LINE.match(line)]
+
+
 def assert_one_line_error(r: subprocess.CompletedProcess, status: int = 2) -> str:
     """Exit `status`, exactly one line on stderr besides the progress lines of work done before it
-    (`PROGRESS_LINE`), no traceback; returns that line."""
+    (`message_lines`), no traceback; returns that line."""
     assert r.returncode == status, (r.returncode, r.stderr)
-    lines = [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
+    lines = message_lines(r.stderr)
     assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
     return lines[0]

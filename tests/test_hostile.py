@@ -26,21 +26,16 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, ConfigError, Map, Tables, Trainer, evaluate, fig6_map, train
 from boxpush.cli.app import main
-from boxpush.cli.support import PROGRESS_LINE
 from boxpush.engine.kernels import SimulationError
 from boxpush.engine.world import random_map
 from boxpush.io.cache import RESULT_FORMAT, ResultCache
 from boxpush.safeio import InputError, loads
+from tests.scripts import ENV, HANG, message_lines
 
-HANG = 1800.0
-"""Seconds after which a subprocess counts as hung: a guard against a hang, not a time limit (a
-machine three times slower under load stays far below it)."""
 REFUSED_WITHIN = 120.0
 """Seconds within which bad input must be refused: it catches work started before the check
 (minutes at the least), far above any machine's load."""
 
-ROOT = Path(__file__).resolve().parents[1]
-ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
 SMALL = Config(max_steps=30)
 EASY = {"name": "easy", "box_xy": [300, 350], "box_angle": 0.0, "goal_xy": [360, 350], "obstacles": []}
 PIN = "a555af8cef7211a88d199a43206105ac0b7f17bd2449088059276845aa0886bb"
@@ -195,8 +190,7 @@ def run_cli(capsys, *args, cwd):
         status = e.code
     finally:
         os.chdir(old)
-    err = capsys.readouterr().err
-    return status, err.splitlines()
+    return status, message_lines(capsys.readouterr().err)
 
 
 EV = ["evaluate", "--rounds", "1", "--out", "o", "--max-steps", "20"]
@@ -576,8 +570,8 @@ def boxpush(*args, cwd, timeout=HANG, **kw) -> subprocess.CompletedProcess:
 
 
 def errors(r: subprocess.CompletedProcess) -> list[str]:
-    """The lines of `r`'s stderr that are not progress lines (`PROGRESS_LINE`) of work done before them."""
-    return [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
+    """The lines of `r`'s stderr that are not progress lines of work done before them."""
+    return message_lines(r.stderr)
 
 
 def start(*args, cwd) -> subprocess.Popen:
@@ -614,7 +608,7 @@ def test_sigint_at_any_moment_is_one_line_and_exit_130(tmp_path, delay):
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=HANG)
     assert proc.returncode == 130, err
-    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert len(message_lines(err)) == 1 and "Traceback" not in err, err
 
 
 def test_a_second_process_is_refused_while_a_run_holds_the_folder(tmp_path):

@@ -29,10 +29,8 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, Tables
 from boxpush.cli.app import main
-from boxpush.cli.support import PROGRESS_LINE
+from tests.scripts import ENV, message_lines
 
-ROOT = Path(__file__).resolve().parents[1]
-ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
 HANG_GUARD = 900
 """Seconds after which a subprocess is taken to hang (a guard, not a deadline: the cases end in seconds)."""
 SMALL = Config(max_steps=30)
@@ -64,7 +62,7 @@ def one_line(r, status: int = 2) -> str:
     """Exit `status`, exactly one line on stderr besides the progress lines of work done before it
     (`PROGRESS_LINE`), no traceback; returns that line."""
     assert r.returncode == status, (r.returncode, r.stderr)
-    lines = [line for line in r.stderr.splitlines() if not PROGRESS_LINE.match(line)]
+    lines = message_lines(r.stderr)
     assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
     return lines[0]
 

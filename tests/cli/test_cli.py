@@ -17,7 +17,7 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, Tables
 from boxpush.cli.support import PROGRESS_LINE
-from tests.scripts import HANG, assert_one_line_error
+from tests.scripts import HANG, assert_one_line_error, message_lines
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = os.environ | {"PYTHONPATH": os.pathsep.join([str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
@@ -342,7 +342,7 @@ def test_stop_signal_keeps_a_checkpoint_and_exits_cleanly(tmp_path, sig, status)
     finally:
         proc.kill()
     assert proc.returncode == status, err
-    assert len(err.splitlines()) == 1 and "Traceback" not in err and "--resume" in err, err
+    assert len(message_lines(err)) == 1 and "Traceback" not in err and "--resume" in err, err
     state = bf.load_checkpoint(tmp_path / "run")
     assert 2 <= state["rounds_done"] < 500 and f"round {state['rounds_done']} " in err
     assert not (tmp_path / "run" / "tables.npz").exists()
