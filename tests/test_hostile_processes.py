@@ -108,13 +108,37 @@ def stop_lines(err: str) -> list[str]:
     return [line for line in err.splitlines() if not re.match(r"(\[\d+/\d+\] |\d+ jobs: |done in | )", line)]
 
 
-def stop(proc: subprocess.Popen, signum: int, workers) -> str:
+class StderrLines:
+    """`proc`'s stderr, read line by line as it comes (a thread), so that a test can wait for a
+    line the command prints before it acts."""
+
+    def __init__(self, proc: subprocess.Popen):
+        self.lines: list[str] = []
+        self.thread = threading.Thread(target=self._read, args=(proc.stderr,), daemon=True)
+        self.thread.start()
+
+    def _read(self, stream) -> None:
+        with contextlib.suppress(ValueError, OSError):  # closed under it by the end's clean-up
+            for line in stream:
+                self.lines.append(line)
+
+    def has(self, start: str) -> bool:
+        return any(line.startswith(start) for line in list(self.lines))
+
+    def text(self) -> str:
+        """All of stderr, once the process has closed it (hang-guarded)."""
+        self.thread.join(HANG_GUARD)
+        assert not self.thread.is_alive(), "hang guard"
+        return "".join(self.lines)
+
+
+def stop(proc: subprocess.Popen, signum: int, workers, stderr: StderrLines | None = None) -> str:
     """Send `signum` to `proc`, wait for it to end (hang-guarded); check that none of its `workers`
-    runs on; return its stderr."""
+    runs on; return its stderr (read by `stderr` when one reads it)."""
     proc.send_signal(signum)
     proc.wait(timeout=HANG_GUARD)  # (its stderr is a few lines: no pipe fills up meanwhile)
     assert alive(workers) == [], "workers left running"
-    return proc.communicate()[1]
+    return stderr.text() if stderr else proc.communicate()[1]
 
 
 # --------------------------------------------------------------------------- schedulers that are not
@@ -196,20 +220,24 @@ def test_a_wait_on_a_cluster_that_went_away_ends_in_a_cluster_error():
 
 @contextlib.contextmanager
 def long_sweep(tmp_path: Path, *extra: str):
-    """The two-job `LONG_SWEEP` started, once its short job is in the cache: yields (proc, its workers)."""
+    """The two-job `LONG_SWEEP` started, once the command has counted its short job finished (its
+    line ``[1/2] ...``, printed after the job is cached and counted; on a busy machine the files
+    appear well before): yields (proc, its workers, its `StderrLines`)."""
     cache = tmp_path / "cache"
     proc = start(*LONG_SWEEP, "--cache", str(cache), *extra, cwd=tmp_path)
+    stderr = StderrLines(proc)
     with stopped_at_the_end(proc) as workers:
-        until(lambda: len(list(cache.glob("*.npz"))) >= 2, proc)  # the short job: its training log and entry
+        until(lambda: stderr.has("[1/2] "), proc)
+        assert len(list(cache.glob("*.npz"))) >= 2  # the short job: its training log and entry
         workers += psutil.Process(proc.pid).children(recursive=True)
         assert len(alive(workers)) == 2
-        yield proc, workers
+        yield proc, workers, stderr
 
 
 def test_sigterm_during_sweep_ends_every_worker_and_says_what_was_kept(tmp_path):
     """SIGTERM during `sweep`: exit 143, one line saying which jobs are kept in the cache, no worker left running."""
-    with long_sweep(tmp_path) as (proc, workers):
-        err = stop(proc, signal.SIGTERM, workers)
+    with long_sweep(tmp_path) as (proc, workers, stderr):
+        err = stop(proc, signal.SIGTERM, workers, stderr)
         assert proc.returncode == 143, err
         assert stop_lines(err) == [err.splitlines()[-1]] and "Traceback" not in err, err  # after a line per job
         assert f"stopped by SIGTERM: 1 finished job(s) kept in {tmp_path / 'cache'}, 1 not run" in err, err
@@ -219,7 +247,7 @@ def test_sigterm_during_sweep_ends_every_worker_and_says_what_was_kept(tmp_path)
 def test_sigkill_of_the_sweeps_main_process_ends_its_workers(tmp_path):
     """SIGKILL of `sweep`'s main process (an OOM kill, a CI timeout: no handler runs) ends its workers too, the
     busy one and the idle one (polled with a hang guard only)."""
-    with long_sweep(tmp_path) as (proc, workers):
+    with long_sweep(tmp_path) as (proc, workers, _):
         proc.kill()
         proc.wait(timeout=HANG_GUARD)
         guard = time.monotonic() + HANG_GUARD
@@ -232,13 +260,13 @@ def test_a_second_command_on_a_running_sweeps_out_is_refused_and_sigint_ends_the
     """While `sweep --out o` runs, a second one (even with --force) is refused; Ctrl-C: 130, the kept jobs said."""
     (tmp_path / "o").mkdir()
     (tmp_path / "o" / "notes.txt").write_text("mine")
-    with long_sweep(tmp_path, "--out", "o") as (proc, workers):
+    with long_sweep(tmp_path, "--out", "o") as (proc, workers, stderr):
         for extra in ([], ["--force"]):
             r = run(*LONG_SWEEP, "--cache", "cache2", "--out", "o", *extra, cwd=tmp_path)
             assert "another boxpush process is using this folder" in one_line(r)
         assert not (tmp_path / "cache2").exists()  # refused before any work
         assert proc.poll() is None
-        err = stop(proc, signal.SIGINT, workers)
+        err = stop(proc, signal.SIGINT, workers, stderr)
         assert proc.returncode == 130, err
         assert stop_lines(err) == [err.splitlines()[-1]] and "Traceback" not in err, err
         assert "1 finished job(s) kept in" in err and "nothing was written" not in err
