@@ -27,6 +27,28 @@ requirements.lock. Elsewhere the same code may differ in the last bits, so a dig
 be compared there; tests/test_golden.py's tolerance test still checks the numbers."""
 
 
+ONE_WORKER = {"tests/study/test_answer.py": "tests/study/conftest.py::results",
+              "tests/study/test_findings.py": "tests/study/conftest.py::results"}
+"""Test files that `make test`'s pytest-xdist (``--dist loadfile``) sends to one worker as one
+unit, so that their session fixture, named here, is made once: reading the answer's results
+(`tests/study/conftest.py`) costs about a CPU-minute."""
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """Under ``--dist loadfile``: a file per worker at a time, except that the files of
+    `ONE_WORKER` sharing a fixture go together."""
+    if config.getoption("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class SharedFixtureScheduling(LoadFileScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            path = super()._split_scope(nodeid)
+            return ONE_WORKER.get(path, path)
+
+    return SharedFixtureScheduling(config, log)
+
+
 def this_platform() -> dict:
     """This machine's architecture and installed versions of the `RECORDED_ON` packages."""
     def installed(name):

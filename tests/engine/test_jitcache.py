@@ -119,6 +119,9 @@ def test_boxpush_changes_no_process_wide_numba_setting(tmp_path):
     (user / "script.py").write_text(NO_SIDE_EFFECTS)
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
     env.pop("BOXPUSH_JIT_CACHE", None)
+    ours = jitcache.folder()
+    if ours is not None and ours.is_dir():  # this version's kernels, so the training loads them, not compiles them
+        shutil.copytree(ours, tmp_path / "numba" / ours.name)
     out = subprocess.run([sys.executable, str(user / "script.py")], env=env, capture_output=True, text=True,
                          check=True)
     same_env, same_dir, folder, theirs = out.stdout.split()

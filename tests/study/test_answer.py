@@ -1,5 +1,6 @@
 """Tests of boxpush.study.answer: the README's and findings' numbers are the committed results cache's."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -27,6 +28,16 @@ def test_check_names_the_fragment_edited_in_a_copy_of_the_readme(results, tmp_pa
     assert A.main(["--check", "--root", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "README.md:contest differs" in err[0]
+
+
+def test_every_file_using_the_results_fixture_goes_to_one_worker():
+    """The test files whose tests take the `results` fixture are exactly those `make test`'s pytest-xdist
+    sends to one worker together (tests/conftest.py, `ONE_WORKER`), so the results are read once."""
+    from tests.conftest import ONE_WORKER
+
+    users = {p.relative_to(ROOT).as_posix() for p in (ROOT / "tests").rglob("test_*.py")
+             if re.search(r"^def test_\w+\([^)]*\bresults\b", p.read_text(encoding="utf-8"), re.M)}
+    assert users == {path for path, fixture in ONE_WORKER.items() if fixture == "tests/study/conftest.py::results"}
 
 
 def test_a_missing_result_is_one_line_and_exit_2(tmp_path, capsys):
