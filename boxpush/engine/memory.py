@@ -42,6 +42,10 @@ def lazy_zeros(shape, dtype) -> np.ndarray:
     return np.frombuffer(buf, dtype=dtype).reshape(shape)
 
 
+COW_FROM = 4
+"""`cow_take` maps copy-on-write only where the copies would be at least this many times the
+tables they copy (4 worlds a team on average); below, a plain copy costs less CPU."""
+
 _MAP_FIXED = 0x10  # Linux's value; Python's mmap module does not export it
 
 
@@ -66,13 +70,20 @@ def cow_take(given: np.ndarray, teams) -> np.ndarray:
     touches few of their rows. 50 Team Q test worlds copied 675 MB per map (about 4 s of a
     22 s multiverse unit); now the teams' tables are written once to an in-memory file and
     each world maps its team's part privately. Where that cannot be done (not Linux, rows
-    not a whole number of pages, under `LAZY_BYTES`) this is ``np.take``.
+    not a whole number of pages, under `LAZY_BYTES`) this is ``np.take``; so it is where
+    the copies would hold less than `COW_FROM` times `given`'s bytes, where memory is no
+    concern and the in-memory file's cost (the OS allocates each shared page) dominates:
+    2 Team Q teams of a world each took 42 ms of CPU through the file, 4 ms by ``np.take``;
+    10 teams of 5 worlds, 274 ms against 130 ms, but 708 MB of copies against the file's
+    142 MB (benchmarks/table_copies.py, medians of 7 at load 4, 2026-12-24). The values are
+    the same either way.
     """
     given = np.ascontiguousarray(given)
     teams = np.asarray(teams, dtype=np.int64)
     row = given[0].nbytes if len(given) else 0
     total = row * len(teams)
-    libc_mmap = _libc_mmap() if total >= LAZY_BYTES and row % mmap.PAGESIZE == 0 else None
+    shared = total >= LAZY_BYTES and total >= COW_FROM * given.nbytes and row % mmap.PAGESIZE == 0
+    libc_mmap = _libc_mmap() if shared else None
     if libc_mmap is None or (teams < 0).any() or (teams >= len(given)).any():
         return np.take(given, teams, axis=0)
     fd = os.memfd_create("boxpush-tables", os.MFD_CLOEXEC)

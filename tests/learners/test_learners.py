@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from boxpush import Config, ConfigError, SingleQ, TeamQ, boltzmann_probabilities, glie_epsilon, q_update
-from boxpush.engine.memory import cow_take, lazy_zeros
+from boxpush.engine.memory import COW_FROM, cow_take, lazy_zeros
 from boxpush.learners import RobotStreams, joint_actions, joint_index
 
 
@@ -269,14 +269,16 @@ def test_lazy_zeros_are_zero_writable_and_cost_memory_only_where_written():
 
 
 def test_cow_take_is_np_take_whose_rows_copy_only_the_pages_written():
-    """cow_take equals np.take; each row is its own (writes stay in it, the source untouched); writes cost memory."""
+    """cow_take equals np.take; each row is its own (writes stay in it, the source untouched); writes cost memory;
+    under COW_FROM copies of the source it is a plain copy."""
     rng = np.random.default_rng(5)
     given = rng.normal(size=(4, 2048, 216))  # 3.4 MiB a team: whole pages
-    teams = np.array([2, 0, 2, 3, 1, 2, 0, 3])
+    teams = np.array([2, 0, 2, 3, 1, 2, 0, 3] * 2)  # 16 worlds of 4 teams: COW_FROM (4) copies of the source
     keep = given.copy()
+    assert len(teams) == COW_FROM * len(given)
     before = _resident_bytes()
     rows = cow_take(given, teams)
-    assert _resident_bytes() - before < 8 << 20  # 8 rows of 3.4 MiB mapped, barely any resident
+    assert _resident_bytes() - before < 8 << 20  # 16 rows of 3.4 MiB mapped, barely any resident
     assert np.array_equal(rows, np.take(given, teams, axis=0)) and rows.flags.writeable and rows.flags.c_contiguous
     rows[0, 7, 3] = 1e9  # world 0 of team 2 learns ...
     assert rows[2, 7, 3] == rows[5, 7, 3] == given[2, 7, 3] != 1e9 and np.array_equal(given, keep)
@@ -286,3 +288,6 @@ def test_cow_take_is_np_take_whose_rows_copy_only_the_pages_written():
     assert np.array_equal(rows, want)
     odd = cow_take(keep[:, :100], teams)  # rows not a whole number of pages: a plain np.take
     assert np.array_equal(odd, np.take(keep[:, :100], teams, axis=0))
+    before = _resident_bytes()
+    few = cow_take(keep, teams[:12])  # 3 copies of the source: a plain copy, resident at once
+    assert _resident_bytes() - before > 9 * keep[0].nbytes and np.array_equal(few, np.take(keep, teams[:12], axis=0))
