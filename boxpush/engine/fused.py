@@ -16,29 +16,30 @@ pymunk's internals; ``BOXPUSH_FUSED=0`` turns the fused loop off). tests/engine/
 both loops side by side for every learner that has a fused form, and the golden battery
 pins the results.
 
-The loop is written once, here (`TEMPLATE`): act → `env_step` (the world's part) → learn →
-`after_learning`, step after step. A learner opts in with ``fused_step(self) ->
-(Kernels, arrays) | None``: its act and learn kernels (numba njit functions, `Kernels` says
-their signatures) and the arrays they read after the step's own (its tables and
-exploration state, numbers too, by the names the kernels give them; every built-in learner
-has one). The engine imports no learner: `training` hands it the learner's form and the
-check of the actions of the steps the learner's own `act` makes. `loop` makes the compiled
-loop of a pair of kernels: numba's cache (``cache=True``) cannot keep a function that
-closes over other compiled functions, nor one that takes them as arguments (a dispatcher
-pickles with a per-process id, so the cache key would change every run), so the
-template's text is written, per pair of kernels and number of arrays, to a module file in
-this version's cache folder (`jitcache.folder`), whose name hashes its text (the template
-filled in with the kernels' names and the digest of their source files); numba caches it
-like any other file, and a changed kernel or template is a new file. The file is read
-only when it holds that text (`generated_module`), so an edited or cut one is written
-again. The built-in kernels are inlined into it (`kernel`). Kernels that are not
-module-level names (a class made in a function) get the same loop, compiled without the
-cache. A loop whose learn reads a column of draws too (Lenient Q, ``learn_draws=1``) stops
-when fewer are left than a step reads; `FusedLoop` then makes that one step with the
-learner's own `act` and `update`, which refill the buffer mid-step as they always do. A
-learner without a fused form, a trace, or an `on_step` hook other than a contact counter
-(``fused_counts``) runs the step-by-step loop; so does a learner whose fused loop is not one
-of the package's own (`training._own_loop`: its actions would reach the kernels unchecked).
+The loop is written once, here (`TEMPLATE`): act → `env_step` (the world's part, in
+`envstep`, compiled without reference counting) → learn → `after_learning`, step after step.
+A learner opts in with ``fused_step(self) -> (Kernels, arrays) | None``: its act and learn
+kernels (numba njit functions, `Kernels` says their signatures) and the arrays they read
+after the step's own (its tables and exploration state, numbers too, by the names the
+kernels give them; every built-in learner has one). The engine imports no learner:
+`training` hands it the learner's form and the check of the actions of the steps the
+learner's own `act` makes. `loop` makes the compiled loop of a pair of kernels: numba's
+cache (``cache=True``) cannot keep a function that closes over other compiled functions, nor
+one that takes them as arguments (a dispatcher pickles with a per-process id, so the cache
+key would change every run), so the template's text is written, per pair of kernels and
+number of arrays, to a module file in this version's cache folder (`jitcache.folder`), whose
+name hashes its text (the template filled in with the kernels' names and the digest of their
+source files); numba caches it like any other file, and a changed kernel or template is a
+new file. The file is read only when it holds that text (`generated_module`), so an edited
+or cut one is written again. The built-in kernels are inlined into it (`kernel`). Kernels
+that are not module-level names (a class made in a function) get the same loop, compiled
+without the cache. A loop whose learn reads a column of draws too (Lenient Q,
+``learn_draws=1``) stops when fewer are left than a step reads; `FusedLoop` then makes that
+one step with the learner's own `act` and `update`, which refill the buffer mid-step as they
+always do. A learner without a fused form, a trace, or an `on_step` hook other than a
+contact counter (``fused_counts``) runs the step-by-step loop; so does a learner whose fused
+loop is not one of the package's own (`training._own_loop`: its actions would reach the
+kernels unchecked).
 
 The dynamic world (`Config.obstacle_turnover` > 0, `engine.dynamic`) has a loop of its own,
 `DYNAMIC_TEMPLATE`: after every push it ages the obstacles in compiled code (`dynamic.age`:
@@ -64,100 +65,22 @@ import inspect
 import os
 import sys
 import threading
-from collections import namedtuple
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from . import jitcache, kernels
-from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c
 from .dynamic import Turnover, age
+from .envstep import Env, Params, after_learning, env_step, observe_step, push
 from .jitcache import njit
-from .world import CONTACT_TOLERANCE, to_slots, unpack
+from .world import CONTACT_TOLERANCE
 
 kernel = njit(inline="always")
 """The decorator of a learner's act and learn kernels (`Kernels`): compiled into the loop at
 numba's level (``inline="always"``), so a step pays no call into them (a call each cost
 ~2% of single-agent Q's fused loop at batch 10). An inlined kernel takes every one of the
 arrays by name (numba's inliner takes no ``*rest``); a plain njit function works too."""
-
-Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses slot_poses offsets slot "
-                        "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "
-                        "code hit directions distance code2 hit2 directions2 distance2 "
-                        "reward psi terms goal steps ret ended contacts")
-"""The arrays one fused step reads and writes: the Worlds' own (poses, records, scene),
-the observation the robots act on (code, hit, directions, distance) and the next one
-(…2), the outcome (reward, psi, terms, goal) and the round tallies."""
-
-Params = namedtuple("Params", "n_in per_world dt radius c_d w1 w2 w3 offset goal_tolerance max_steps half_l half_w "
-                              "contact_tolerance off_a off_p count_contacts")
-
-
-@njit
-def _push(env, p, actions, active):
-    """`world.Worlds.push`: the robots' net push into the batch records, the records into
-    pymunk, two ``cpSpaceStep`` of Δt (of each world's Space, one Space per world), the poses
-    back (world-local); the world-frame force
-    into env.push and the pose before the push into env.angle_old."""
-    kernels.push_forces(actions, active, env.box_angle, env.wrench_force, env.wrench_torque, env.force, env.torque)
-    n = env.box_xy.shape[0]
-    poses = env.poses
-    if p.per_world:  # one Space per world: each world still in the physics, on its own
-        for b in range(n):
-            if env.slot[b] >= 0:
-                push_in_c(env.ptrs, b, IO_MAIN, p.dt)
-    else:
-        io = IO_MAIN
-        if p.n_in < n:  # some worlds retired: the records go in the Space's body order
-            io, poses = IO_SLOTS, env.slot_poses
-            to_slots(env.records, env.world_at, p.n_in, env.slot_records)
-        push_in_c(env.ptrs, 0, io, p.dt)
-    env.angle_old[:] = env.box_angle
-    # in place: a retired world's pose is its own old pose
-    unpack(poses, p.off_a, p.off_p, env.offsets, env.slot, env.force, env.box_xy, env.box_angle, env.box_xy,
-            env.box_angle, env.push)
-
-
-@njit
-def env_step(env, p, actions, active):
-    """`step.step` on the fused arrays: push, then `observe_step`. Returns the number of
-    non-finite worlds."""
-    _push(env, p, actions, active)
-    return observe_step(env, p)
-
-
-@njit
-def observe_step(env, p):
-    """The rest of `step.step` after the push: observe into the …2 arrays, eq. (5) with ψ from
-    the observation acted on, goal flags. Returns the number of non-finite worlds (then the
-    caller stops at once, as `kernels.observe_worlds` does)."""
-    bad = kernels.observe(env.box_xy, env.box_angle, env.goal_xy, env.obstacles, p.radius, env.slot,
-                          env.code2, env.hit2, env.directions2)
-    if bad:
-        return bad
-    kernels.goal_distance(env.box_xy, env.goal_xy, env.distance2)
-    kernels.psi_and_reward(env.push, env.directions, env.hit, env.distance, env.distance2, env.angle_old,
-                           env.box_angle, p.c_d, p.w1, p.w2, p.w3, p.offset, env.reward, env.psi, env.terms)
-    for b in range(env.goal.shape[0]):
-        env.goal[b] = env.distance2[b] <= p.goal_tolerance
-    return 0
-
-
-@njit
-def after_learning(env, p, active):
-    """The step's tally (`kernels.tally`), the contact count of an evaluation, and the next
-    observation becomes the one acted on. Returns how many rounds ended."""
-    n_ended = kernels.tally(active, env.goal, env.reward, env.steps, env.ret, p.max_steps, env.ended)
-    if p.count_contacts:
-        kernels.count_contacts(env.box_xy, env.box_angle, env.obstacles, p.half_l, p.half_w, p.contact_tolerance,
-                               env.steps, env.contacts)
-    env.code[:] = env.code2
-    env.hit[:, :] = env.hit2
-    env.directions[:, :] = env.directions2
-    env.distance[:] = env.distance2
-    return n_ended
-
 
 @dataclass(frozen=True)
 class Kernels:
@@ -371,7 +294,7 @@ def loop(k: Kernels, n_arrays: int, dynamic: bool = False) -> Callable:
 def _make(k: Kernels, n_arrays: int, dynamic: bool) -> Callable:
     """Write (or find) the loop's module file and load it; compile in memory where it cannot be cached."""
     text, name = _source(k, n_arrays, dynamic)
-    given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning, push=_push,
+    given = dict(act=k.act, learn=k.learn, env_step=env_step, after_learning=after_learning, push=push,
                  observe_step=observe_step, age=age)
     path = generated_module(name, text) if _module_level(k.act) and _module_level(k.learn) else None
     if path is None:
@@ -483,7 +406,7 @@ class FusedLoop:
         which refill the draws when they run out mid-step (Lenient Q reads two columns a step).
         Public so that tests can count the steps taken this way."""
         self.actions[:] = self.check(self.learner.act(self.code, active))
-        _push(env, params, self.actions, active)
+        push(env, params, self.actions, active)
         if self.turnover is not None:
             self.turnover.after_push(self.worlds, active)
         bad = observe_step(env, params)

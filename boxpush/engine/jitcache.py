@@ -3,13 +3,13 @@ for boxpush's own functions only.
 
 Why a folder per version: numba's cache (``cache=True``) checks only the file of the function
 it loads, not the files of the functions compiled into it nor of the globals it froze. A
-learner's fused loop (`fused.loop`) inlines `kernels.observe`, `fused.env_step` and
+learner's fused loop (`fused.loop`) inlines `kernels.observe`, `envstep.env_step` and
 `world.unpack`; after a change to kernels.py numba still loaded the loop compiled against the
 old kernels (seen on 2026-12-17: a speed-up of `kernels.observe` reached the direct calls but
 not the fused loops, until the cache was cleared). So the folder is keyed by a hash of every
 file a compiled function can see (`compiled_sources`, found by construction: every module of
-the package that imports `njit` from here, and every package module those import at module
-level, transitively): a changed kernel or constant can never be loaded in its old form.
+the package that imports `njit` (or `unrefcounted`) from here, and every package module those
+import at module level, transitively): a changed kernel or constant can never be loaded in its old form.
 
 Why only boxpush's functions: the folder is given to numba through a cache locator
 (`locator_class`) that serves the files of this package and the generated fused loops
@@ -72,9 +72,13 @@ def _module_name(path: Path, package: Path) -> str:
     return ".".join(parts)
 
 
+COMPILERS = ("njit", "unrefcounted")
+"""The decorators of this module a compiling module imports."""
+
+
 def _module_level_imports(path: Path, package: Path) -> tuple[set[str], bool]:
     """The package modules `path` imports at module level (absolute names), and whether it
-    imports `njit` from this module (it compiles)."""
+    imports `njit` or `unrefcounted` from this module (it compiles)."""
     me = _module_name(path, package)
     here = me if path.name == "__init__.py" else me.rpartition(".")[0]
     root = package.name
@@ -92,7 +96,7 @@ def _module_level_imports(path: Path, package: Path) -> tuple[set[str], bool]:
                 continue
             found.add(module)
             found |= {f"{module}.{a.name}" for a in node.names}  # `from . import kernels`: a module
-            compiles |= module == f"{root}.engine.jitcache" and any(a.name == "njit" for a in node.names)
+            compiles |= module == f"{root}.engine.jitcache" and any(a.name in COMPILERS for a in node.names)
     return found, compiles
 
 
@@ -322,3 +326,18 @@ def njit(function=None, **options):
         return _guard(decorate(f))
 
     return compiled if function is None else compiled(function)
+
+
+def unrefcounted(function):
+    """`njit` without numba's reference counting (``_nrt=False``), for the functions of a
+    step that only read and write arrays their caller holds.
+
+    Why: numba counts the references of every array a compiled function is given, a field of
+    a tuple it reads and a view it makes, with an atomic add and subtract each. A function
+    given the fused step's record of 34 arrays (`envstep.Env`) counted all of them on entry
+    and exit, and once more at each use, a few hundred atomic operations a step that change
+    no number (tests/engine/test_envstep.py counts them). Such a function may not allocate
+    (numba refuses to compile one that does: a slice copy allocates a temporary, so copies
+    go element by element), and the functions it calls are compiled the same way unless
+    they are compiled already; callers that do count references call it as any other."""
+    return njit(_nrt=False)(function)
