@@ -317,10 +317,13 @@ def njit(function=None, **options):
     nogil=True, **options)`` (``@njit``, or ``njit(inline="always")`` for a decorator with
     options), cached in this version's folder (`folder`) when one can be written, its cache
     read through `guarded_index_class`; numba is imported by the first module that compiles,
-    not by ``import boxpush``."""
+    not by ``import boxpush``. It counts references (``_nrt=True``) unless told otherwise
+    (`unrefcounted`): said, not inherited, so that a function first compiled for a caller that
+    does not count them is still compiled as for any other (numba passes that choice on to the
+    functions a function calls, unless they say their own)."""
     import numba
 
-    decorate = numba.njit(cache=cache_enabled(), nogil=True, **options)
+    decorate = numba.njit(cache=cache_enabled(), nogil=True, **{"_nrt": True, **options})
 
     def compiled(f):
         return _guard(decorate(f))
@@ -338,6 +341,6 @@ def unrefcounted(function):
     and exit, and once more at each use, a few hundred atomic operations a step that change
     no number (tests/engine/test_envstep.py counts them). Such a function may not allocate
     (numba refuses to compile one that does: a slice copy allocates a temporary, so copies
-    go element by element), and the functions it calls are compiled the same way unless
-    they are compiled already; callers that do count references call it as any other."""
+    go element by element); the `njit` functions it calls count their own, and callers that
+    count references call it as any other."""
     return njit(_nrt=False)(function)

@@ -180,8 +180,7 @@ def unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old_
 def to_slots(records, world_at, n_in, out):
     """out[i] = records[world_at[i]] for the first n_in rows: the pushes in the Space's body order."""
     for i in range(n_in):
-        for c in range(records.shape[1]):  # element by element: a slice copy allocates (`jitcache.unrefcounted`)
-            out[i, c] = records[world_at[i], c]
+        out[i, :] = records[world_at[i], :]
 
 
 class Worlds:

@@ -4,9 +4,11 @@ computes it, as the compiled kernel beside it: Boltzmann selection (Sec. II), th
 joint actions and a tie-breaking argmax.
 
 The array functions state the equations and are the reference: tests/learners/test_learner_kernels.py
-checks every kernel against them. The kernels (numba, `engine.jitcache.njit`) compute the
-same per step on a batch of worlds, writing into arrays the caller owns and drawing nothing
-at random (the uniforms come from `streams.RobotStreams`). A rule only one learner uses
+checks every kernel against them. The kernels (numba, `engine.jitcache.unrefcounted`) compute
+the same per step on a batch of worlds, writing into arrays the caller owns and drawing nothing
+at random (the uniforms come from `streams.RobotStreams`); they allocate nothing, so they are
+compiled without reference counting (counted, each call of them counted its arrays in and out,
+a few per robot and step). A rule only one learner uses
 lives in that learner's module (single-agent Q's draw in `single_q`, Team Q's move in
 `team_q`).
 """
@@ -17,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..engine.jitcache import njit
+from ..engine.jitcache import unrefcounted
 from ..engine.world import N_ACTIONS
 
 
@@ -40,7 +42,7 @@ def sample_categorical(p, u) -> np.ndarray:
     return np.minimum(k, p.shape[-1] - 1)
 
 
-@njit
+@unrefcounted
 def draw_from_weights(p, total, cdf, u):
     """The index drawn by the uniform u from weights p (m,) summing to `total`, as
     `sample_categorical`: the count of cumulative shares u·cdf[-1] reaches, capped at m - 1;
@@ -67,7 +69,7 @@ WIDE = 16
 """Rows at least this wide (Team Q's 6^n joint actions) are scanned by `_wide_max`."""
 
 
-@njit
+@unrefcounted
 def _wide_max(rows, row):
     """max_a rows[row, a] of a wide row in four interleaved chains of selects, which the CPU
     runs side by side (one chain of comparisons waits on each: ~2.7 ns a column at 216
@@ -101,7 +103,7 @@ def _wide_max(rows, row):
     return best
 
 
-@njit
+@unrefcounted
 def row_max(rows, row):
     """max_a rows[row, a], as a scan in column order returns it (-inf for no column)."""
     if rows.shape[1] >= WIDE:
@@ -112,7 +114,7 @@ def row_max(rows, row):
     return best
 
 
-@njit
+@unrefcounted
 def td_target(rows, nxt, r, terminal, beta):
     """The bootstrapped target of every Q update of the learners, r + β·max_a Q(s', a)
     (Secs. II-III), with no bootstrap at a terminal step (the goal): the one place they
@@ -120,7 +122,7 @@ def td_target(rows, nxt, r, terminal, beta):
     return r + (0.0 if terminal else beta * row_max(rows, nxt))
 
 
-@njit
+@unrefcounted
 def q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta):
     """The Q update of Secs. II-III (`q_update`) on every table row (b, k) of state s and
     column cols[b, k]: rows (R, m) flat table view, base (B, k) row offsets. No bootstrap at
@@ -136,7 +138,7 @@ def q_learn(rows, base, s, cols, r, s2, terminal, active, epsilon, beta):
             rows[row, col] = (1.0 - epsilon) * rows[row, col] + epsilon * target
 
 
-@njit
+@unrefcounted
 def decay_tau(tau, active, decay, floor):
     """τ ← max(decay·τ, τ_min) in every active world (Sec. II: τ ← 0.999·τ each step), in
     place: the schedule of single-agent Q and of the learners that draw as it does."""
@@ -158,7 +160,7 @@ def joint_index(actions, n_actions: int = N_ACTIONS) -> np.ndarray:
     return idx
 
 
-@njit
+@unrefcounted
 def joint_columns(actions, n_actions, copies, out):
     """Joint action index of each world (robot 0 the most significant digit), repeated for
     every table copy: out (B, copies), as `joint_index`."""
@@ -188,7 +190,7 @@ def random_tie_argmax(q: np.ndarray, u: np.ndarray) -> np.ndarray:
     return (np.cumsum(tie, axis=-1) > k[..., None]).argmax(axis=-1)
 
 
-@njit
+@unrefcounted
 def tied_argmax(rows, row, u):
     """The column `random_tie_argmax` picks in row `row` of rows (R, m) with the uniform u:
     the k-th of the c entries equal to the row's maximum (`row_max`), k = INT(u·c)."""
@@ -205,7 +207,7 @@ def tied_argmax(rows, row, u):
     return 0
 
 
-@njit
+@unrefcounted
 def greedy_random_act(rows, base, s, u, active, out):
     """Every robot's greedy action with ties at random from its own uniform u[b, i]
     (`tied_argmax` of its row base[b, i] + s[b]): the "greedy_random" mode of the learners
