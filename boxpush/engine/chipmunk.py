@@ -6,7 +6,10 @@ pymunk.batch's own C iterators with call records made once (``Buffer._float_arr`
 ``pmBatchedData``), `SpaceCalls` calls ``cpSpaceStep`` and the circle setters on the Space's
 C pointer (``Space._space``, ``Shape._shape``), and `push_in_c` makes the same calls from
 compiled code through their addresses (numba cannot call a cffi function that takes an
-opaque struct pointer, so `_call_p_d` and `_call_ppp` call an address directly). Nothing of
+opaque struct pointer, so `_call_p_d` and `_call_ppp` call an address directly); `rotations`
+reads each box's rotation from Chipmunk (``cpBodyGetRotation`` on ``Body._body``), the cos
+and sin of its angle that Chipmunk computed when it last moved it, so that the fused step
+does not compute them again. Nothing of
 this is pymunk's documented API: it was written against pymunk 7.4 (the pin in
 pyproject.toml), and `check_layout` refuses, with a clear error, a pymunk whose C layout
 differs from what the compiled loop writes.
@@ -64,7 +67,7 @@ def check_layout(ffi, lib) -> None:
     advice = f"boxpush is tested with pymunk 7.4; install it, or set {SWITCH}=0 to use pymunk's public API only"
     try:
         for name in ("pmSpaceBodySetIteratorFuncBatched", "pmSpaceBodyGetIteratorFuncBatched", "cpSpaceStep",
-                     "cpSpaceEachBody"):
+                     "cpSpaceEachBody", "cpBodyGetRotation"):
             ffi.addressof(lib, name)
         fields = dict(ffi.typeof("pmFloatArray").fields)
         call = {name for name, _ in ffi.typeof("pmBatchedData").fields}
@@ -253,13 +256,18 @@ def space_calls(*args) -> SpaceCalls | PublicSpaceCalls:
 
 
 def c_calls(calls: SpaceCalls, io: BodyIO, slot_io: BodyIO | None) -> np.ndarray:
-    """The pointer table `push_in_c` reads (uint64): `SpaceCalls.addresses`, then
+    """The pointer table `push_in_c` and `rotations` read (uint64): `SpaceCalls.addresses`,
     `BodyIO.addresses` of the world-order I/O and of the body-order one (zeros while there
-    is none). Valid while the objects behind them live."""
+    is none), then ``cpBodyGetRotation``. Valid while the objects behind them live."""
     if not FUSED:
         raise RuntimeError(f"{SWITCH}=0: the compiled loop, which calls Chipmunk directly, is off")
     ptrs = calls.addresses() + io.addresses() + (slot_io.addresses() if slot_io is not None else [0] * 5)
-    return np.array(ptrs, np.uint64)
+    return np.array(ptrs + [_address(ffi.addressof(lib, "cpBodyGetRotation"))], np.uint64)
+
+
+def body_addresses(bodies: list[pymunk.Body]) -> np.ndarray:
+    """The C pointers of `bodies` (uint64), for `rotations`; valid while the bodies live."""
+    return np.array([_address(_borrow(b._body)) for b in bodies], np.uint64)
 
 
 # Rows of the pointer table `c_calls` gives.
@@ -267,6 +275,8 @@ SPACE, STEP, EACH_BODY, SET_ITER, GET_ITER = 0, 1, 2, 3, 4
 IO_MAIN, IO_SLOTS = 5, 10  # then set data, set num, set length, get data, get num
 """Two sets of batch I/O records: in world order, and in the Space's body order once a world
 has retired (`world.Worlds.retire`)."""
+ROTATION = 15
+"""cpBodyGetRotation (`rotations`)."""
 
 
 @intrinsic
@@ -310,6 +320,23 @@ def _store_int(typingctx, address, value):
     return sig, codegen
 
 
+@intrinsic
+def _call_vect(typingctx, fn, p):
+    """Call the C function at address fn as ``cpVect fn(void *p)`` (cpBodyGetRotation): the
+    vector's two doubles, as the C ABI returns a struct of two doubles."""
+    sig = types.UniTuple(types.float64, 2)(types.uint64, types.uint64)
+
+    def codegen(context, builder, signature, args):
+        ptr = ir.IntType(8).as_pointer()
+        vect = ir.LiteralStructType([ir.DoubleType(), ir.DoubleType()])
+        f = builder.inttoptr(args[0], ir.FunctionType(vect, [ptr]).as_pointer())
+        v = builder.call(f, [builder.inttoptr(args[1], ptr)])
+        return context.make_tuple(builder, signature.return_type,
+                                  [builder.extract_value(v, 0), builder.extract_value(v, 1)])
+
+    return sig, codegen
+
+
 store_int = _store_int
 """`_store_int` by a public name, for the test that it writes 4 bytes and no more."""
 
@@ -317,7 +344,7 @@ store_int = _store_int
 @njit
 def push_in_c(ptrs, row, io, dt):
     """`BodyIO.write`, two `SpaceCalls.step` of dt and `BodyIO.read`, from compiled code, on the
-    Space of row `row` of the pointer tables (S, 15): the records of I/O set `io` (`IO_MAIN` or
+    Space of row `row` of the pointer tables (S, 16): the records of I/O set `io` (`IO_MAIN` or
     `IO_SLOTS`) into the Space, the poses out. A row index, not a row: a view would cost an
     atomic reference count up and down per world and step."""
     _store_int(ptrs[row, io + 1], 0)  # the set iterator reads from slot 0 on
@@ -327,3 +354,13 @@ def push_in_c(ptrs, row, io, dt):
     _call_p_d(ptrs[row, STEP], ptrs[row, SPACE], dt)
     _store_int(ptrs[row, io + 4], 0)
     _call_ppp(ptrs[row, EACH_BODY], ptrs[row, SPACE], ptrs[row, GET_ITER], ptrs[row, io + 3])
+
+
+@njit
+def rotations(ptrs, bodies, out):
+    """Each body's rotation (cos, sin of its angle) as Chipmunk holds it (``cpBodyGetRotation``,
+    the transform it computed when it last moved the body, with libm's sincos), into out (B, 2):
+    the values the kernels would compute from the angle they read back, without computing them
+    again (tests/engine/test_chipmunk.py checks they are the same bits)."""
+    for b in range(bodies.shape[0]):
+        out[b, 0], out[b, 1] = _call_vect(ptrs[0, ROTATION], bodies[b])

@@ -19,11 +19,11 @@ from __future__ import annotations
 from collections import namedtuple
 
 from . import kernels
-from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c
+from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c, rotations
 from .jitcache import unrefcounted
 from .world import to_slots, unpack
 
-Env = namedtuple("Env", "ptrs records force torque slot_records world_at poses slot_poses offsets slot "
+Env = namedtuple("Env", "ptrs bodies rotation records force torque slot_records world_at poses slot_poses offsets slot "
                         "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "
                         "code hit directions distance code2 hit2 directions2 distance2 "
                         "reward psi terms goal steps ret ended contacts")
@@ -43,7 +43,9 @@ def push(env, p, actions, active):
     pymunk, two ``cpSpaceStep`` of Δt (of each world's Space, one Space per world), the poses
     back (world-local); the world-frame force into env.push and the pose before the push
     into env.angle_old."""
-    kernels.push_forces(actions, active, env.box_angle, env.wrench_force, env.wrench_torque, env.force, env.torque)
+    rotations(env.ptrs, env.bodies, env.rotation)  # cos and sin of env.box_angle, as Chipmunk has them
+    kernels.rotated_push_forces(actions, active, env.rotation, env.wrench_force, env.wrench_torque, env.force,
+                                env.torque)
     n = env.box_xy.shape[0]
     poses = env.poses
     if p.per_world:  # one Space per world: each world still in the physics, on its own

@@ -124,6 +124,21 @@ def goal_distance(box_xy, goal_xy, out):
 
 
 @_jit
+def _push_force(actions, active, b, c, s, wrench_force, wrench_torque, force, torque):
+    """World b's row of `push_forces`, its box's cos and sin given (c, s)."""
+    fx = fy = t = 0.0
+    if active[b]:
+        for i in range(actions.shape[1]):
+            k = actions[b, i]
+            fx += wrench_force[k, 0]
+            fy += wrench_force[k, 1]
+            t += wrench_torque[k]
+    force[b, 0] = c * fx - s * fy
+    force[b, 1] = s * fx + c * fy
+    torque[b] = t
+
+
+@_jit
 def push_forces(actions, active, box_angle, wrench_force, wrench_torque, force, torque):
     """Net push of each world's robots, as `world.push_wrench` then `world.rotate`.
 
@@ -131,17 +146,16 @@ def push_forces(actions, active, box_angle, wrench_force, wrench_torque, force, 
     Writes the world-frame force (B, 2) and the torque (B,); zero where a world rests.
     """
     for b in range(actions.shape[0]):
-        fx = fy = t = 0.0
-        if active[b]:
-            for i in range(actions.shape[1]):
-                k = actions[b, i]
-                fx += wrench_force[k, 0]
-                fy += wrench_force[k, 1]
-                t += wrench_torque[k]
-        c, s = math.cos(box_angle[b]), math.sin(box_angle[b])
-        force[b, 0] = c * fx - s * fy
-        force[b, 1] = s * fx + c * fy
-        torque[b] = t
+        _push_force(actions, active, b, math.cos(box_angle[b]), math.sin(box_angle[b]), wrench_force,
+                    wrench_torque, force, torque)
+
+
+@_jit
+def rotated_push_forces(actions, active, rotation, wrench_force, wrench_torque, force, torque):
+    """`push_forces` with each box's cos and sin of its angle given, rotation (B, 2): those
+    Chipmunk holds (`chipmunk.rotations`), the same bits, not computed a second time."""
+    for b in range(actions.shape[0]):
+        _push_force(actions, active, b, rotation[b, 0], rotation[b, 1], wrench_force, wrench_torque, force, torque)
 
 
 @_jit

@@ -335,7 +335,7 @@ class Worlds:
 
     def c_calls(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What `fused` needs to make `push`'s C calls from compiled code (`chipmunk.push_in_c`):
-        the pointer tables `chipmunk.c_calls`, one row per Space (S, 15), and the pose buffers
+        the pointer tables `chipmunk.c_calls`, one row per Space (S, 16), and the pose buffers
         of the world-order and body-order reads. Valid while these Worlds live; only with the
         compiled loop on (`chipmunk.FUSED`)."""
         if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][0, chipmunk.IO_SLOTS]):
@@ -343,17 +343,20 @@ class Worlds:
             ptrs = np.stack([chipmunk.c_calls(calls, io, slot_io) for calls, io in zip(self._calls, self._ios)])
             poses = self._poses if self.per_world else self._ios[0].buffer
             self._c_calls = (ptrs, poses, slot_io.buffer if slot_io is not None else poses)
+            self._bodies, self._rotation = chipmunk.body_addresses(self.boxes), np.zeros((self.n, 2))
         return self._c_calls
 
     def fused_arrays(self) -> tuple[dict, dict]:
-        """The Worlds' own arrays a fused step reads and writes (`fused.Env`'s first fields),
-        with `c_calls`' addresses and pose buffers, and the numbers it needs (`fused.Params`:
+        """The Worlds' own arrays a fused step reads and writes (`envstep.Env`'s first fields),
+        with `c_calls`' addresses and pose buffers, the boxes' C pointers and a row per box for
+        their rotations (`chipmunk.rotations`), and the numbers it needs (`envstep.Params`:
         worlds still in the Space, one Space per world or not, the pose fields' offsets in a
         batch read)."""
         ptrs, poses, slot_poses = self.c_calls()
         slot_records = self._slot_records if self._slot_records is not None else self._records
-        return dict(ptrs=ptrs, records=self._records, force=self._force, torque=self._torque,
-                    slot_records=slot_records, world_at=self._world_at, poses=poses, slot_poses=slot_poses,
+        return dict(ptrs=ptrs, bodies=self._bodies, rotation=self._rotation, records=self._records,
+                    force=self._force, torque=self._torque, slot_records=slot_records, world_at=self._world_at,
+                    poses=poses, slot_poses=slot_poses,
                     offsets=self.offsets, slot=self._slot, box_xy=self.box_xy, box_angle=self.box_angle,
                     goal_xy=self.goal_xy, obstacles=self.obstacles, wrench_force=self._wrenches[0],
                     wrench_torque=self._wrenches[1]), dict(n_in=self._n_in, per_world=self.per_world,

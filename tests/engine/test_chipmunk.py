@@ -148,3 +148,41 @@ def test_store_int_writes_a_c_int_at_an_address():
     put(np.uint64(buf.ctypes.data + 4), 123456)
     assert buf.tolist() == [-1, 123456, -1, -1]
 
+
+
+@pytest.mark.skipif(not chipmunk.FUSED, reason="the direct C calls are off (BOXPUSH_FUSED=0)")
+def test_chipmunks_rotation_gives_the_push_forces_the_angle_gives():
+    """The rotation Chipmunk holds for each box (`chipmunk.rotations`) gives the push forces, bit for bit, that the
+    kernels compute from the angle read back (`kernels.push_forces`): over steps that turn the boxes and press
+    them against walls and obstacles, after scenes are placed anew, and for a retired world."""
+    from boxpush import Config
+    from boxpush.engine import kernels
+    from boxpush.engine.world import Worlds, random_map
+
+    config = Config(n_obstacles_train=(11, 11))
+    rng = np.random.default_rng(7)
+    worlds = Worlds(config, 6)
+    active = np.ones(6, bool)
+    wrench_force, wrench_torque = worlds.fused_arrays()[0]["wrench_force"], worlds.fused_arrays()[0]["wrench_torque"]
+    turned = touching = 0
+    for step in range(600):
+        if step % 200 == 0:
+            for k in range(6):
+                if not worlds.retired[k]:
+                    worlds.place(k, random_map(rng, config))
+        if step == 300:
+            worlds.retire(2)
+        arrays = worlds.fused_arrays()[0]
+        if step % 50 == 0:  # a push held for 50 steps drives a box into walls and obstacles
+            actions = rng.integers(0, 6, (6, config.n_robots))
+        chipmunk.rotations(arrays["ptrs"], arrays["bodies"], arrays["rotation"])
+        by_angle, by_rotation = (np.zeros((6, 2)), np.zeros(6)), (np.zeros((6, 2)), np.zeros(6))
+        kernels.push_forces(actions, active, worlds.box_angle, wrench_force, wrench_torque, *by_angle)
+        kernels.rotated_push_forces(actions, active, arrays["rotation"], wrench_force, wrench_torque, *by_rotation)
+        for a, b in zip(by_angle, by_rotation):
+            assert a.tobytes() == b.tobytes(), step  # the same bits, signs of zeros included
+        before = worlds.box_angle.copy()
+        worlds.push(actions)
+        turned += int((worlds.box_angle != before).sum())
+        touching += int(worlds.in_contact().sum())
+    assert turned > 500 and touching > 0, (turned, touching)
