@@ -5,9 +5,10 @@ of one record.
 robots act on and the next one, the outcome and the round tallies), `Params` its numbers;
 the fused loop (`fused.TEMPLATE`) passes both to these functions every step. They are
 compiled without numba's reference counting (`jitcache.unrefcounted`): they only read and
-write arrays the loop holds, and counted, the record cost 34 atomic increments and as many
-decrements at every call and more at every use of a field (tests/engine/test_envstep.py pins
-how few are left). So they allocate nothing: copies go element by element.
+write arrays the loop holds, and counted, the record (then 34 arrays) cost an atomic
+increment and decrement of each at every call and more at every use of a field
+(tests/engine/test_envstep.py pins how few are left). So they allocate nothing: copies go
+element by element.
 
 They compute exactly what the step-by-step loop of `training.run_rounds` computes (the same
 kernels of `kernels`, in the same order, on the same arrays: `world.Worlds.push`, then
@@ -27,9 +28,10 @@ Env = namedtuple("Env", "ptrs bodies rotation records force torque slot_records 
                         "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "
                         "code hit directions distance code2 hit2 directions2 distance2 "
                         "reward psi terms goal steps ret ended contacts")
-"""The arrays one fused step reads and writes: the Worlds' own (poses, records, scene),
-the observation the robots act on (code, hit, directions, distance) and the next one
-(…2), the outcome (reward, psi, terms, goal) and the round tallies."""
+"""The arrays one fused step reads and writes: the Worlds' own (the C pointers of its calls
+and boxes, the boxes' rotations, poses, records, scene), the observation the robots act on
+(code, hit, directions, distance) and the next one (…2), the outcome (reward, psi, terms,
+goal) and the round tallies."""
 
 Params = namedtuple("Params", "n_in per_world dt radius c_d w1 w2 w3 offset goal_tolerance max_steps half_l half_w "
                               "contact_tolerance off_a off_p count_contacts")
