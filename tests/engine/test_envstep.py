@@ -48,7 +48,9 @@ def _counts() -> tuple[int, dict[int, float]]:
     """The reference counts of 50 direct calls of env_step and after_learning, and those of a batched fused
     step of single-agent Q at batch 1 and 8: the difference of a 4- and a 2-round training, which cancels what
     a training counts outside its steps, per world-step, times the batch."""
-    out = run_python("-c", COUNT, cwd=ROOT, env={"NUMBA_DEBUG_NRT": "1", "BOXPUSH_JIT_CACHE": "off"})
+    # (bounds checks off, as a run compiles: NUMBA_BOUNDSCHECK=1 adds counts of its own)
+    out = run_python("-c", COUNT, cwd=ROOT, env={"NUMBA_DEBUG_NRT": "1", "BOXPUSH_JIT_CACHE": "off",
+                                                 "NUMBA_BOUNDSCHECK": "0"})
     assert out.returncode == 0, out.stderr[-2000:]
     counts, part, per_step = {}, None, {}
     for line in out.stdout.splitlines():
