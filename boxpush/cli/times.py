@@ -1,7 +1,7 @@
 """The measured times that the README, the book and the help texts quote, from one data file
 (``boxpush/data/times.json``: seconds, the load while measured, the date and how).
 
-`stated(what)` gives the text every page uses, e.g. ``20 min 53 s at load 1-4.5 (2026-12-24)``,
+`stated(what)` gives the text every page uses, e.g. ``18 min 42 s at load 0.5-4.6 (2026-12-24)``,
 so that a help text never says one time and the README another; tests/test_docs.py checks
 that each page quotes the file's durations and no others.
 """
