@@ -569,11 +569,6 @@ def boxpush(*args, cwd, timeout=HANG, **kw) -> subprocess.CompletedProcess:
                           text=True, stdin=subprocess.DEVNULL, timeout=timeout, **kw)
 
 
-def errors(r: subprocess.CompletedProcess) -> list[str]:
-    """The lines of `r`'s stderr that are not progress lines of work done before them."""
-    return message_lines(r.stderr)
-
-
 def start(*args, cwd) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "boxpush", *map(str, args)], cwd=cwd, env=ENV,
                             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -722,9 +717,9 @@ def test_force_on_a_full_disk_keeps_the_old_results(tmp_path):
         finally:
             os.close(fd)
         r = boxpush(*ev, "--rounds", "50", "--force", cwd=tmp_path)
-        assert r.returncode == 2 and len(errors(r)) == 1, r.stderr
+        assert r.returncode == 2 and len(message_lines(r.stderr)) == 1, r.stderr
         r = boxpush(*train_args, "--force", cwd=tmp_path)
-        assert r.returncode == 2 and len(errors(r)) == 1, r.stderr
+        assert r.returncode == 2 and len(message_lines(r.stderr)) == 1, r.stderr
         assert {p: p.read_bytes() for p in old} == old
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)

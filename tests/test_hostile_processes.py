@@ -29,7 +29,7 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, Tables
 from boxpush.cli.app import main
-from tests.scripts import ENV, message_lines
+from tests.scripts import ENV, assert_one_line_error
 
 HANG_GUARD = 900
 """Seconds after which a subprocess is taken to hang (a guard, not a deadline: the cases end in seconds)."""
@@ -56,15 +56,6 @@ def start(*args, cwd, env=None, code: str | None = None) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, *head, *args], cwd=cwd, env=env or ENV, stdin=subprocess.DEVNULL,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-
-
-def one_line(r, status: int = 2) -> str:
-    """Exit `status`, exactly one line on stderr besides the progress lines of work done before it
-    (`PROGRESS_LINE`), no traceback; returns that line."""
-    assert r.returncode == status, (r.returncode, r.stderr)
-    lines = message_lines(r.stderr)
-    assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
-    return lines[0]
 
 
 def until(condition, proc: subprocess.Popen) -> None:
@@ -198,7 +189,7 @@ def test_a_scheduler_that_accepts_and_is_silent_or_answers_garbage_is_one_line(t
     env = ENV | {"DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": limit}
     with listener(reply) as address:
         r = run(*SCHEDULER_COMMANDS[command], "--scheduler", address, cwd=tmp_path, env=env)
-    line = one_line(r)
+    line = assert_one_line_error(r)
     assert f"--scheduler {address}: " in line and expected in line, line
     assert not (tmp_path / "c").exists()
 
@@ -263,7 +254,7 @@ def test_a_second_command_on_a_running_sweeps_out_is_refused_and_sigint_ends_the
     with long_sweep(tmp_path, "--out", "o") as (proc, workers, stderr):
         for extra in ([], ["--force"]):
             r = run(*LONG_SWEEP, "--cache", "cache2", "--out", "o", *extra, cwd=tmp_path)
-            assert "another boxpush process is using this folder" in one_line(r)
+            assert "another boxpush process is using this folder" in assert_one_line_error(r)
         assert not (tmp_path / "cache2").exists()  # refused before any work
         assert proc.poll() is None
         err = stop(proc, signal.SIGINT, workers, stderr)
