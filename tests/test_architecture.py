@@ -24,7 +24,7 @@ PLUGIN_LOOP = {("boxpush.learners.registry", "boxpush.learners")}
 on its first look-up, and each learner module registers itself with the registry. These
 edges, and those of `boxpush.learners` to its own learner modules, are the only way back."""
 FLOORS = (
-    ("checks", "safeio", "arguments", "scene", "config"),
+    ("checks", "safeio", "arguments", "scene", "config", "config_checks"),
     ("engine",),
     ("learners",),
     ("training", "evaluation", "env"),
@@ -38,7 +38,7 @@ FLOORS = (
 import never climbs to a higher floor (function-level and lazy imports included); parts of one
 floor may import each other (no cycle: `test_no_import_cycle_but_the_declared_plugin_loop`).
 
-0. ``checks``, ``safeio``, ``arguments``, ``scene``, ``config``: what a valid number, file, JSON
+0. ``checks``, ``safeio``, ``arguments``, ``scene``, ``config``, ``config_checks``: what a valid number, file, JSON
    and command-line argument are, a map, and `Config`, the paper's parameters; making a config
    loads nothing above (no learner, no engine, no numba, no pymunk: the learners' parameters are
    checked when a learner is made).
