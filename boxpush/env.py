@@ -3,7 +3,10 @@
 The step is `step.step`, the one `training.run_rounds` calls (push → ψ → reward → goal
 test → observe), on a `world.Worlds` of a single world, so an agent that drives this env
 with the learners' random streams follows the same trajectory as the batched engine does
-on a fixed map (a test checks it). Frames are drawn by `boxpush.engine.drawing`; the env loads
+on a fixed map (a test checks it). Frames are drawn by `boxpush.engine.drawing` (the env's
+`render`, `frame_data` and `caption` are `boxpush.env_render.Rendering`'s), and the spaces,
+the checks of actions and the observations and global state are `boxpush.env_spaces`'
+(`STATE_BITS`, `OBSERVATIONS`, `OBSTACLE_FEATURES` are importable from here too); the env loads
 no figure, study or file module (no pandas, no scipy).
 
 PettingZoo's module conventions: `parallel_env` (this class), `raw_env` (its AEC form) and
@@ -15,7 +18,6 @@ from __future__ import annotations
 
 import math
 import reprlib
-import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -25,23 +27,28 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
-from .checks import as_int
-from .config import Config, ConfigError, Map
-from .engine.drawing import RENDER_FPS, Window, draw_frame
+from .config import Config, Map
+from .engine.drawing import RENDER_FPS
 from .engine.dynamic import Turnover, turnover_stream
-from .engine.state import N_STATES
 from .engine.step import observe, step
-from .engine.world import ACTION_NAMES, N_ACTIONS, Worlds, action_geometry, random_map
+from .engine.world import N_ACTIONS, Worlds, random_map
+from .env_render import Rendering
+from .env_spaces import (  # noqa: F401 - STATE_BITS, OBSTACLE_FEATURES: importable from here too
+    OBSERVATIONS,
+    OBSTACLE_FEATURES,
+    STATE_BITS,
+    env_config,
+    global_state,
+    joint_action,
+    map_option,
+    observation_space,
+    observations,
+    reset_seed,
+    state_space,
+)
 
-STATE_BITS = 13
-"""Bits of the state code (5 goal bits, 8 sector bits): the length of the ``"bits"`` observation."""
-OBSERVATIONS = ("code", "bits")
-"""The observation options: the state code as ``Discrete(8192)`` (default) or its bits as a float32 Box."""
-OBSTACLE_FEATURES = 5
-"""Numbers per obstacle slot of `state`: offset x, y in the box frame, radius, detected, present."""
 
-
-class BoxPushingEnv(ParallelEnv):
+class BoxPushingEnv(Rendering, ParallelEnv):
     """Multi-robot box-pushing (Wang & de Silva 2006) as a PettingZoo parallel environment.
 
     .. rubric:: Description
@@ -187,15 +194,7 @@ class BoxPushingEnv(ParallelEnv):
 
     def __init__(self, config: Config | None = None, *, max_cycles: int | None = None,
                  render_mode: str | None = None, observation: str = "code", **config_kwargs):
-        base = config if config is not None else Config()
-        if not isinstance(base, Config):
-            raise ConfigError(f"config = {config!r} is invalid: must be a boxpush.Config or None")
-        if max_cycles is not None:
-            if config_kwargs.get("max_steps", max_cycles) != max_cycles:
-                raise ConfigError(f"max_cycles = {max_cycles!r} and max_steps = {config_kwargs['max_steps']!r} "
-                                  "disagree: give one of them (max_cycles is PettingZoo's name for max_steps)")
-            config_kwargs["max_steps"] = max_cycles
-        self.config = base.replace(**config_kwargs) if config_kwargs else base
+        self.config = env_config(config, max_cycles, config_kwargs)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode = {render_mode!r} is invalid: must be None or one of "
                              f"{self.metadata['render_modes']}")
@@ -206,12 +205,10 @@ class BoxPushingEnv(ParallelEnv):
         self.possible_agents = [f"robot_{i}" for i in range(self.config.n_robots)]
         self.agents: list[str] = []
         self.action_spaces = {a: spaces.Discrete(N_ACTIONS) for a in self.possible_agents}
-        self.observation_spaces = {a: spaces.Discrete(N_STATES) if observation == "code"
-                                   else spaces.Box(0.0, 1.0, (STATE_BITS,), np.float32) for a in self.possible_agents}
+        self.observation_spaces = {a: observation_space(observation) for a in self.possible_agents}
         c = self.config
         self.max_obstacles = max(c.n_obstacles_train[1], len(c.map.obstacles) if c.map is not None else 0)
-        self.state_space = spaces.Box(-1.0, 1.0, (8 + 3 * c.n_robots + OBSTACLE_FEATURES * self.max_obstacles,),
-                                      np.float32)
+        self.state_space = state_space(c, self.max_obstacles)
         self.np_random_seed: int | None = None
         self._np_random: np.random.Generator | None = None
         self.scene: Map | None = None
@@ -248,24 +245,11 @@ class BoxPushingEnv(ParallelEnv):
         read; other keys are ignored, as PettingZoo's API test expects); anything else is
         refused (TypeError, ValueError) naming the argument."""
         if seed is not None:
-            k = as_int(seed)
-            if k is None or k < 0:
-                raise (TypeError if k is None else ValueError)(
-                    f"reset(seed={reprlib.repr(seed)}): seed must be None or an integer >= 0")
-            self._np_random, self.np_random_seed = np.random.default_rng(k), seed
+            self._np_random, self.np_random_seed = np.random.default_rng(reset_seed(seed)), seed
             self._episodes = 0
-        if options is not None and not isinstance(options, Mapping):
-            raise TypeError(f"reset(options={reprlib.repr(options)}): options must be None or a dict, "
-                            "e.g. {'map': boxpush.fig6_map()}")
-        scene = (options or {}).get("map")
-        if scene is not None:
-            if not isinstance(scene, Map):
-                raise ConfigError(f"options['map'] = {scene!r} is invalid: must be a boxpush.Map")
-            scene.check(self.config)
-        elif self.config.map is not None:
-            scene = self.config.map
-        else:
-            scene = random_map(self.np_random, self.config)
+        scene = map_option(options, self.config)
+        if scene is None:  # the config's map, or a random scene drawn from the env's generator
+            scene = self.config.map if self.config.map is not None else random_map(self.np_random, self.config)
         self.scene = scene
         if self.config.obstacle_turnover > 0:
             self._turnover_start = turnover_stream(self.np_random, self._episodes).bit_generator.state
@@ -304,18 +288,7 @@ class BoxPushingEnv(ParallelEnv):
             return {}, {}, {}, {}, {}
         if not self.agents:
             raise RuntimeError("the episode has ended (or never started): call reset() before step()")
-        missing = [a for a in self.agents if a not in actions]
-        if missing:
-            raise ValueError(f"step() needs an action for every live agent; missing {missing}")
-        # an action is an integer 0..5 (a Python or NumPy integer), never rounded: 2.7 or "3" is
-        # refused, not played as 2 or 3, and True is not action 1
-        picked = {ag: as_int(actions[ag]) for ag in self.possible_agents}
-        bad = [ag for ag, k in picked.items() if k is None or not 0 <= k < N_ACTIONS]
-        if bad:
-            given = ", ".join(f"{ag}: {reprlib.repr(actions[ag])}" for ag in bad)
-            raise ValueError(f"actions {{{given}}} are not in Discrete({N_ACTIONS}): each must be an integer "
-                             f"0..{N_ACTIONS - 1} (a1..a6), not a bool, float or string")
-        a = np.array([[picked[ag] for ag in self.possible_agents]], dtype=np.int64)
+        a = joint_action(actions, self.agents, self.possible_agents)
         out = self._push(a)
         c, w = self.config, self.worlds
         r = float(out.reward[0])
@@ -348,74 +321,14 @@ class BoxPushingEnv(ParallelEnv):
         return out
 
     def _observations(self, code) -> dict[str, Any]:
-        """Each live agent's observation of state code `code`: a numpy scalar of Discrete's dtype (what
-        PettingZoo's API test and SuperSuit's vector envs expect), or its 13 bits as float32 (one array each)."""
-        if self.observation == "code":
-            return {a: self.observation_spaces[a].dtype.type(code) for a in self.agents}
-        bits = ((int(code) >> np.arange(STATE_BITS)) & 1).astype(np.float32)
-        return {a: bits.copy() for a in self.agents}
+        """Each live agent's observation of state code `code` (`env_spaces.observations`)."""
+        return observations(code, self.agents, self.observation_spaces, self.observation)
 
     def state(self) -> np.ndarray:
         """The global state, float32 in `state_space` (see the class docstring): box, goal, robots, obstacles."""
         if self.worlds is None:
             raise RuntimeError("no world yet: call reset() before state()")
-        c, w = self.config, self.worlds
-        size = np.asarray(c.arena_size, dtype=float)
-        diagonal = math.hypot(*c.arena_size)
-        xy, angle = w.box_xy[0], float(w.box_angle[0])
-        cos, sin = math.cos(angle), math.sin(angle)
-        to_box = np.array([[cos, sin], [-sin, cos]])  # world frame -> box frame
-        robots = np.zeros((c.n_robots, 3))
-        if self.last_actions is not None:
-            points, _ = action_geometry(c)
-            robots[:, :2] = (points[self.last_actions] @ to_box + xy) / size
-            robots[:, 2] = 1.0
-        obstacles = np.zeros((self.max_obstacles, OBSTACLE_FEATURES))
-        discs = w.obstacles[0]  # what is there now (the scene's, or those of the dynamic world)
-        if len(discs):
-            gap = np.hypot(*(discs[:, :2] - xy).T) - discs[:, 2]
-            near = np.argsort(gap, kind="stable")[: self.max_obstacles]
-            obstacles[: len(near), :2] = (discs[near, :2] - xy) @ to_box.T / diagonal
-            obstacles[: len(near), 2] = discs[near, 2] / diagonal
-            obstacles[: len(near), 3] = self._seen.hit[0, near]  # the state code's own flags
-            obstacles[: len(near), 4] = 1.0
-        goal = np.asarray(w.goal_xy[0])
-        out = np.concatenate([xy / size, [cos, sin], goal / size, to_box @ (goal - xy) / diagonal,
-                              robots.ravel(), obstacles.ravel()])
-        return np.clip(out, -1.0, 1.0).astype(np.float32)
-
-    def frame_data(self) -> dict[str, Any]:
-        """The scene as `drawing.draw_frame` takes it: pose, goal, obstacles, last actions, trail."""
-        if self.worlds is None:
-            raise RuntimeError("nothing to draw yet: call reset() first")
-        w = self.worlds
-        return {"box_xy": tuple(w.box_xy[0]), "box_angle": float(w.box_angle[0]), "goal_xy": tuple(w.goal_xy[0]),
-                "obstacles": self.scene.obstacles if self._turnover is None else w.obstacles[0].copy(),
-                "actions": self.last_actions, "trail": np.array(self.trail)}
-
-    def render(self) -> np.ndarray | None:
-        """An (H, W, 3) uint8 frame in ``"rgb_array"`` mode; in ``"human"`` mode the frame goes to a window and
-        None is returned; without a render_mode, None with a warning."""
-        if self.render_mode is None:
-            warnings.warn("render() called without a render_mode; make the env with render_mode='rgb_array' "
-                          "or 'human'", stacklevel=2)
-            return None
-        if self.render_mode == "human":
-            if self._window is None:
-                self._window = Window.open()
-            if self._window:
-                self._window.show(draw_frame(self.config, **self.frame_data(), title=self.caption()))
-            return None
-        return draw_frame(self.config, **self.frame_data(), title=self.caption())
-
-    def caption(self) -> str:
-        """A one-line description of the current moment: scene, step, last actions, outcome."""
-        text = f"{self.scene.name if self.scene else 'no scene'} - step {self.steps}"
-        if self.last_actions is not None:
-            text += " - actions " + " ".join(ACTION_NAMES[k] for k in self.last_actions)
-        if self.worlds is not None and not self.agents and self.steps:
-            text += " - goal reached" if self._seen.distance[0] <= self.config.goal_tolerance else " - step limit"
-        return text
+        return global_state(self.config, self.worlds, self.last_actions, self._seen.hit[0], self.max_obstacles)
 
     def close(self) -> None:
         """Release the pymunk world and close the window, if any."""

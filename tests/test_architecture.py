@@ -27,7 +27,7 @@ FLOORS = (
     ("checks", "safeio", "arguments", "scene", "config", "config_checks"),
     ("engine",),
     ("learners",),
-    ("training", "evaluation", "env"),
+    ("training", "evaluation", "env", "env_spaces", "env_render"),
     ("io",),
     ("judge", "study"),
     ("figures",),
@@ -44,8 +44,9 @@ floor may import each other (no cycle: `test_no_import_cycle_but_the_declared_pl
    checked when a learner is made).
 1. ``engine``: the worlds, pymunk behind one door, the state code, the reward, the fused loop.
 2. ``learners``: the protocol, the registry and one module per learner, each on the engine.
-3. ``training``, ``evaluation``, ``env``: the rounds of Sec. V (training, testing) and the
-   PettingZoo environment, each a user of the engine and the learners; none writes files.
+3. ``training``, ``evaluation``, ``env`` (with ``env_spaces`` and ``env_render``): the rounds of Sec. V
+   (training, testing) and the PettingZoo environment, each a user of the engine and the learners; none
+   writes files.
 4. ``io``: file formats, run folders, the results cache and the table store; they read and
    write what training makes (a checkpoint is a `Trainer`'s state), so they sit above it.
 5. ``judge``, ``study``: the experiments and the verdict rules over their results.
