@@ -4,7 +4,7 @@
 bootstrap intervals over seeds and over seeds x maps), `verdict` (version 1's rules, kept
 unchanged so that its verdicts stay reproducible), `worlds` (version 1 over the multiverse's
 grid: every world, robustness, the headline), `verdict_v2` (version 2's rules), `tables`
-(version 2's co-primary table and dashboard) and `secondary` (its pre-stated secondary
-analyses and Bonferroni column). Nothing here runs a study; the studies
-(`boxpush.study`) read their results through it.
+(version 2's co-primary table and dashboard), `secondary` (its pre-stated secondary
+analyses and Bonferroni column) and `mechanism` (the mechanism study's registered rules).
+Nothing here runs a study; the studies (`boxpush.study`) read their results through it.
 """
