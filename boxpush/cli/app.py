@@ -254,7 +254,7 @@ def build_parser(prog: str = "python -m boxpush") -> argparse.ArgumentParser:
     v.add_argument("--out", metavar="DIR", help="also write the tables here: v2 coprimary.csv and dashboard.csv; "
                    "v1 verdicts.csv (every world) and robustness.csv")
     v.add_argument("--force", action="store_true", help="replace the CSV files already in --out DIR")
-    v.set_defaults(func=_command("cli.runs", "cmd_verdict"))
+    v.set_defaults(func=_command("cli.verdict", "cmd_verdict"))
     return p
 
 

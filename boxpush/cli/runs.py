@@ -1,24 +1,24 @@
-"""``python -m boxpush evaluate | render | sweep | study | verdict`` (see `boxpush.cli.app`).
+"""``python -m boxpush evaluate | render | sweep | study`` (see `boxpush.cli.app`).
 
-Size (~430 lines): the five commands that run work share one set of guards, the output
-folder's lock and its refusal to overwrite, the Dask scheduler's check and its error lines, and
-the stop signals; kept with them, each command is a short function over those guards.
+Each command is a short function over the guards the commands that run work share (the output
+folder's lock and its refusal to overwrite, the Dask scheduler's check and its error lines:
+`boxpush.cli.outputs`) and the stop signals (`boxpush.cli.support`). ``verdict`` is
+`boxpush.cli.verdict`'s; it and `write_csvs` are importable from here too.
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shlex
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from tqdm import tqdm
 
 from ..config import MAX_SEEDS, Config
 from ..evaluation import evaluate
-from ..io.archives import write_json, write_together
+from ..io.archives import write_json
 from ..io.files import (
     CHECKPOINT_NAME,
     FORMAT_VERSION,
@@ -31,6 +31,7 @@ from ..io.runfolder import Staging, locked, locked_file, output_dir, output_file
 from ..learners.registry import check_config
 from ..safeio import clip, short
 from ..training import Tables
+from .outputs import check_scheduler, cluster_errors, locked_out, results_folder, write_csvs  # noqa: F401
 from .support import (
     EVALUATION_FILE,
     LOG_FILE,
@@ -38,10 +39,8 @@ from .support import (
     TABLES_FILE,
     WIDTH,
     CliError,
-    Stages,
     StopSignals,
     config_values,
-    framed,
     load_map_named,
     one_line,
     one_seed,
@@ -51,6 +50,7 @@ from .support import (
     say,
     versions,
 )
+from .verdict import VERDICT_FILES, VERDICT_FILES_V2, cmd_verdict, verdict_v2  # noqa: F401 - importable from here
 
 # --------------------------------------------------------------------------- evaluate, render
 
@@ -152,61 +152,9 @@ def _grid(items: Sequence[str], base: Config, args=None) -> dict[str, list]:
     return grid
 
 
-def _check_scheduler(address: str) -> None:
-    """Refuse a Dask scheduler that cannot be used (`executors.check_address`), in one line."""
-    from ..study.executors import ClusterError, check_address
-
-    try:
-        check_address(address)
-    except ClusterError as e:
-        raise CliError(f"--scheduler {e}") from None
-
-
-@contextlib.contextmanager
-def _cluster_errors() -> Iterator[None]:
-    """A Dask scheduler that goes away or stops answering during the run: one line, exit 2."""
-    from ..study.executors import ClusterError
-
-    try:
-        yield
-    except ClusterError as e:
-        raise CliError(f"--scheduler {e}; what finished is kept in the results cache") from None
-
-
-def _results_folder(args) -> Path | None:
-    """--out as a folder (or creatable); what it holds is checked once it is locked (`_refuse_held`)."""
-    return None if args.out is None else output_dir(args.out)
-
-
-def _refuse_held(out: Path | None, names: Sequence[str], force: bool) -> None:
-    """Refuse an --out that already holds any of `names`, unless `force`."""
-    held = [n for n in names if out is not None and (out / n).exists()]
-    if held and not force:
-        raise CliError(f"{out}: already holds {', '.join(held)}; use --force to replace them")
-
-
-@contextlib.contextmanager
-def _locked_out(out: Path | None, names: Sequence[str], force: bool) -> Iterator[None]:
-    """Lock --out for the command's life (a second command on it is refused at once), then refuse
-    what it holds without --force; nothing to lock without --out."""
-    if out is None:
-        yield
-        return
-    with locked(out):
-        _refuse_held(out, names, force)
-        yield
-
-
-def write_csvs(out: Path, frames: dict) -> None:
-    """Write each data frame as ``out/NAME`` (CSV, no index) as one change (`write_together`):
-    a failure (a full disk, a NAME that is a folder) leaves the old files or the new ones,
-    never some of each."""
-    write_together([(out / name, df.to_csv(index=False)) for name, df in frames.items()])
-
-
 def _sweep_targets(args) -> tuple[Path | None, Path]:
     """--out and --cache checked before any work: folders (or creatable), the cache writable."""
-    out = _results_folder(args)
+    out = results_folder(args)
     from ..io.cache import DEFAULT_CACHE
 
     cache = output_dir(args.cache, "--cache") if args.cache is not None else DEFAULT_CACHE
@@ -230,12 +178,12 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
     grid = _grid(args.set, base, args)
     out, cache = _sweep_targets(args)
     if args.scheduler:
-        _check_scheduler(args.scheduler)
+        check_scheduler(args.scheduler)
     jobs = make_jobs(args.algo, args.seed, args.rounds, grid, seeds_per_job=args.seeds_per_job,
                      test_rounds=args.test_rounds, test_before=args.test_before)
     for job in jobs:  # a parameter its learner does not read, refused before any job runs
         check_config(job.config(base))
-    with _locked_out(out, ("train.csv", "test.csv"), args.force):
+    with locked_out(out, ("train.csv", "test.csv"), args.force):
         # On a terminal, a bar and the jobs' lines at the end; piped (a log, CI, nohup), a line
         # per job as it ends, with the ETA (`schedule.Progress`), so a long sweep is never silent.
         progress = None if sys.stderr.isatty() else Progress(sys.stderr)
@@ -248,7 +196,7 @@ def cmd_sweep(args, argv: Sequence[str], prog: str) -> int:
             lines.append(f"{how}: {job.algo} seeds {list(job.seeds)} {dict(job.overrides)}")
 
         try:
-            with StopSignals(), _cluster_errors():
+            with StopSignals(), cluster_errors():
                 res = run_sweep(jobs, base=base, cache=cache, workers=args.workers, scheduler=args.scheduler,
                                 on_done=done, progress=progress)
         except SweepError as e:
@@ -288,11 +236,11 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
         raise CliError(f"--phases: {', '.join(map(repr, unknown))} {verb}; the studies are "
                        f"{', '.join(map(repr, STUDIES))}")
     if args.scheduler:
-        _check_scheduler(args.scheduler)
+        check_scheduler(args.scheduler)
     from ..io.cache import default_cache
 
     try:
-        with StopSignals(), _cluster_errors():
+        with StopSignals(), cluster_errors():
             run_all(args.scale, workers=args.workers, scheduler=args.scheduler, multiverse=not args.no_multiverse,
                     phases=args.phases)
     except SweepError as e:
@@ -300,141 +248,4 @@ def cmd_study(args, argv: Sequence[str], prog: str) -> int:
     except KeyboardInterrupt as e:
         return report_stop(prog, e, f"the finished jobs are kept in {default_cache(args.scale)} (the lines above "
                         "say which); the same command goes on from them")
-    return 0
-
-
-# --------------------------------------------------------------------------- verdict
-
-VERDICT_FILES = ("verdicts.csv", "robustness.csv")
-VERDICT_FILES_V2 = ("coprimary.csv", "dashboard.csv")
-
-
-def _verdict_decisions(args) -> list[str]:
-    """--decision names checked against the multiverse's; without --compute, only complete ones
-    (and none while the baseline is not complete). The baseline is always among them (first):
-    every decision is judged with the baseline's teams of the learners it does not concern
-    (`multiverse.verdicts`), and the headline world is the baseline's; without it 58 of 144
-    verdicts differed and the headline was empty."""
-    from ..study import multiverse as M
-
-    known = M.available_decisions()
-    for d in args.decision or ():
-        if d not in known:
-            raise CliError(f"--decision {d!r} is not a decision of the multiverse: choose among "
-                           + ", ".join(repr(k) for k in known))
-    chosen = list(dict.fromkeys([M.BASELINE, *(args.decision or known)]))
-    if args.compute:
-        return chosen
-    cached = M.cached_decisions(args.scale, decisions=chosen)
-    missing = [d for d in chosen if d not in cached]
-    if args.decision and missing:
-        raise CliError(f"decision(s) {', '.join(map(repr, missing))} not computed at {args.scale} scale in "
-                       "the results cache; add --compute to compute them")
-    if not cached:
-        raise CliError(f"no decision of the multiverse is computed at {args.scale} scale in the results cache; "
-                       "add --compute to compute them")
-    if M.BASELINE not in cached:  # a unit of it is missing or not valid (named on stderr): never judge without it
-        raise CliError(f"the decision {M.BASELINE!r}, which every other is compared with, is not (validly) computed at "
-                       f"{args.scale} scale in the results cache; add --compute to compute it")
-    return cached
-
-
-def cmd_verdict(args, argv: Sequence[str], prog: str) -> int:
-    """``verdict``: the pre-registered verdict of the multiverse (`boxpush.study.multiverse`) from the
-    results cache (computing what is missing with --compute): the headline world, the
-    robustness table and the verdict counts per decision."""
-    out = _results_folder(args)
-    if args.scheduler:
-        _check_scheduler(args.scheduler)
-    files = VERDICT_FILES_V2 if args.rules == "v2" else VERDICT_FILES
-    with _locked_out(out, files, args.force):
-        return _verdict_locked(args, prog, out)
-
-
-def _verdict_locked(args, prog: str, out: Path | None) -> int:
-    import pandas as pd
-
-    from ..figures.multiverse import verdict_counts
-    from ..io.cache import default_cache
-    from ..io.tablestore import tables_dir
-    from ..judge import worlds as W
-    from ..judge.verdict import OUTCOMES
-    from ..study import multiverse as M
-    from ..study.schedule import Progress
-
-    decisions = _verdict_decisions(args)
-    progress = Progress(sys.stderr, describe=M.describe_piece) if args.compute else None
-    stages = Stages(prog, 3 if args.rules == "v2" else 2)
-    stages.begin(f"the multiverse's test rounds, {len(decisions)} decision(s), "
-                 + ("computing what is missing" if args.compute else "from the results cache"))
-    try:
-        with StopSignals(), _cluster_errors():
-            log = M.run_multiverse(args.scale, decisions=decisions, workers=args.workers if args.compute else 0,
-                                   scheduler=args.scheduler if args.compute else None, progress=progress)
-    except KeyboardInterrupt as e:
-        if progress is None or not progress.total:
-            return report_stop(prog, e, "stopped before any piece ran")
-        kept = progress.total - len(progress.left)
-        return report_stop(prog, e, f"{kept} finished piece(s) of {progress.total} kept in {default_cache(args.scale)} "
-                        f"(tables in {tables_dir()}), {len(progress.left)} not run; the same command goes on from them")
-    if args.rules == "v2":
-        return verdict_v2(args, log, decisions, out, progress, stages)
-    stages.begin("judging every world by the version-1 rules")
-    judged = M.verdicts(log)
-    table = W.robustness_table(judged, args.metric)
-    head = W.headline(judged)
-    added = args.decision and M.BASELINE not in args.decision
-    say(f"{len(log):,} test rounds at {args.scale} scale; {log['seed'].nunique()} seeds; decisions: "
-        + ", ".join(decisions) + (f" ({M.BASELINE!r} added: every decision is compared with it)" if added else ""))
-    with pd.option_context("display.max_colwidth", 40):
-        say("\nheadline world (random11, tau restarting, learning on, baseline decisions):")
-        print(framed(head[["claim", "metric", "estimate", "ci_low", "ci_high", "verdict"]]))
-        say(f"\nin how many worlds each claim is reproduced, on {args.metric}:")
-        print(framed(table[["claim", *OUTCOMES, "worlds"]]))
-        print(framed(verdict_counts(judged, args.metric, by=("decision",))))
-    for _, r in table.iterrows():
-        say(f"{r['claim']}: hinges on {r['hinges on']}; verdict moves with {r['verdict moves with']}")
-    if out is not None:
-        write_csvs(out, dict(zip(VERDICT_FILES, (judged, table))))
-    return 0
-
-
-def verdict_v2(args, log, decisions: list[str], out: Path | None, progress, stages: Stages) -> int:
-    """The version-2 verdict: the co-primary table of the confirmatory study on the held-out
-    family (computed with --compute, else from the cache) and the exploratory dashboard of the
-    multiverse's distinct worlds, with seeds x maps intervals."""
-    import pandas as pd
-
-    from ..config import Config
-    from ..figures.verdict import coprimary_table
-    from ..judge import tables as T
-    from ..study import confirmatory
-    from ..study.multiverse import DECISIONS
-
-    max_steps = Config().max_steps
-    if not args.compute and confirmatory.missing(args.scale):
-        n = len(confirmatory.missing(args.scale))
-        raise CliError(f"the confirmatory study (held-out family) at {args.scale} scale has {n} test unit(s) not in "
-                       "the results cache; add --compute to compute them, or --rules v1 for version 1's verdict")
-    stages.begin("the confirmatory study's test rounds on the held-out family")
-    with StopSignals(), _cluster_errors():
-        test = confirmatory.run(args.scale, workers=args.workers if args.compute else 0,
-                                scheduler=args.scheduler if args.compute else None, progress=progress)
-    stages.begin("judging the co-primary comparisons and the dashboard's worlds")
-    table = T.coprimary(test, max_steps)
-    board = T.dashboard(log, max_steps, args.metric, decisions=DECISIONS)
-    say(f"version-2 rules; confirmatory: {len(test):,} test rounds on the held-out family at {args.scale} scale, "
-        f"{test['seed'].nunique()} seeds x {test['map'].nunique()} maps; exploratory: {len(log):,} test rounds, "
-        "decisions: " + ", ".join(decisions))
-    with pd.option_context("display.max_colwidth", 40, "display.max_columns", 20):
-        for learn in (True, False):
-            shown = coprimary_table(table, learn=learn).drop(columns=["test rounds"])
-            say(f"\nco-primary comparisons, test rounds with learning {'on' if learn else 'off'} "
-                "(effect: positive = as the paper claims; 95% interval over seeds x maps):")
-            print(framed(shown[["verdict", *shown.columns.drop("verdict")]] if "verdict" in shown else shown))
-        say(f"\nexploratory dashboard, on {args.metric} (distinct worlds per outcome; not a frequency: worlds share "
-            "tables, maps and zero-table units):")
-        print(framed(T.outcome_counts(board)))
-    if out is not None:
-        write_csvs(out, dict(zip(VERDICT_FILES_V2, (table, board))))
     return 0
