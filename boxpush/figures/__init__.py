@@ -1,9 +1,9 @@
 """The companion's figures, in one namespace for the notebooks (``from boxpush import figures as F``).
 
 The functions live by concern in `plotting` (saving, colours, helpers), `learning`
-(Secs. II-III), `world` (Sec. IV), `results` (Figs. 5-7, sensitivity, n robots), `multiverse`
-and `verdict` (the verdict's two versions), `mechanism` (notebook 10), `contest` (notebook 09)
-and `rendering` (frames and GIFs); this module re-exports the first four's, and the statistics
+(Secs. II-III), `world` (Sec. IV), `fig5` (Fig. 5), `results` (Figs. 6-7, sensitivity, n robots),
+`multiverse` and `verdict` (the verdict's two versions), `mechanism` (notebook 10), `contest`
+(notebook 09) and `rendering` (frames and GIFs); this module re-exports the first five's, and the statistics
 (`boxpush.judge.stats`) and version 1's first tables (`boxpush.judge.verdict`) for the notebooks.
 The figures sit on the floor above the studies and the judging (CONTRIBUTING.md, "The
 floors"): they import the studies' results and rules, and no study imports them.
