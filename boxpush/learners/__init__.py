@@ -27,7 +27,7 @@ _EXPORTS = {
 _HOME = {name: module for module, names in _EXPORTS.items() for name in names}
 FIRST = ("single_q", "team_q")
 """The paper's learners, registered first (`registry.learner_names` lists them first)."""
-SUPPORT = frozenset({"base", "equations", "params", "protocol", "registry", "streams"})
+SUPPORT = frozenset({"base", "equations", "kalman", "params", "protocol", "registry", "streams"})
 """Modules of this package that hold no learner."""
 
 

@@ -30,8 +30,9 @@ reward; no bootstrap at the goal. With both switches off SQKF is single-agent Q 
 S·ctx_k of them, row = offset_k + s·ctx_k + context), tau (B,); with (b): rhat and rvar like
 q, noise, noise_var and drift (B, n). One uniform per robot per step, as single-agent Q.
 
-Size (~430 lines): like every learner, its file holds its parameters, its compiled kernels
-and its class, so a learner is one file; the two parts' kernels are short functions.
+Like every learner, its file holds its parameters, its compiled kernels and its class, so a
+learner is one file; the filter of (b), pure maths of Chang et al.'s, is `learners.kalman`'s
+(`kalman_step`, `kalman_filter`, importable from here too).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from ..engine.state import N_STATES
 from ..engine.world import N_ACTIONS
 from . import equations
 from .base import TabularLearner
+from .kalman import kalman_filter, kalman_step  # noqa: F401 - kalman_step: importable from here too
 from .params import LearnerParams
 from .registry import register_learner
 
@@ -134,37 +136,6 @@ def contexts(config, params: SqkfParams, n_actions: int = N_ACTIONS) -> np.ndarr
     if params.observe == "previous":
         return np.array([1] + [n_actions] * (n - 1), np.int64)
     return np.array([n_actions**k for k in range(n)], np.int64)
-
-
-def kalman_step(rhat, rvar, noise, noise_var, drift, g, process_var, obs_var, drift_rate):
-    """One decoupled Kalman step of `learners.sqkf` (b): predict b, then split the innovation
-    g - r̂ - b̂ between the played entry's r̂ and b̂. Scalars in, the new (rhat, rvar, noise,
-    noise_var, drift) out; the reference the compiled `_filter` is tested against."""
-    b_prior = noise + drift
-    p_b = noise_var + process_var
-    s = rvar + p_b + obs_var
-    e = g - rhat - b_prior
-    k_r, k_b = rvar / s, p_b / s
-    b_post = b_prior + k_b * e
-    drift = drift + drift_rate * ((b_post - noise) - drift)
-    return rhat + k_r * e, rvar * (1.0 - k_r), b_post, p_b * (1.0 - k_b), drift
-
-
-@njit
-def _filter(rhat, rvar, noise, noise_var, drift, b, i, row, k, g, process_var, obs_var, drift_rate):
-    """`kalman_step` in place for robot i of world b at entry (row, k); returns the local reward r̂."""
-    b_prior = noise[b, i] + drift[b, i]
-    p_b = noise_var[b, i] + process_var
-    s = rvar[row, k] + p_b + obs_var
-    e = g - rhat[row, k] - b_prior
-    k_r, k_b = rvar[row, k] / s, p_b / s
-    b_post = b_prior + k_b * e
-    drift[b, i] = drift[b, i] + drift_rate * ((b_post - noise[b, i]) - drift[b, i])
-    rhat[row, k] = rhat[row, k] + k_r * e
-    rvar[row, k] = rvar[row, k] * (1.0 - k_r)
-    noise[b, i] = b_post
-    noise_var[b, i] = p_b * (1.0 - k_b)
-    return rhat[row, k]
 
 
 @njit
@@ -274,8 +245,8 @@ def _learn(rows, base, off, ctx, order, s, a, r, s2, terminal, active, observe, 
             act = a[b, i]
             reward = r[b]
             if kalman:
-                reward = _filter(rhat, rvar, noise, noise_var, drift, b, i, row, act, r[b], process_var, obs_var,
-                                 drift_rate)
+                reward = kalman_filter(rhat, rvar, noise, noise_var, drift, b, i, row, act, r[b], process_var,
+                                       obs_var, drift_rate)
             target = reward + (0.0 if terminal[b] else beta * values[k])
             rows[row, act] = (1.0 - epsilon) * rows[row, act] + epsilon * target
             c = _context(c, observe, act, m)
