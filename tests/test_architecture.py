@@ -335,3 +335,27 @@ def test_each_folder_is_a_documented_package(folder):
     """Each concern's folder is a package whose docstring says what it holds."""
     init = ROOT / folder / "__init__.py"
     assert ast.get_docstring(ast.parse(init.read_text(encoding="utf-8")))
+
+
+MAX_LINES = 400
+"""The house's limit on a module's length (CONTRIBUTING.md), in lines as ``wc -l`` counts them."""
+LONG_MODULES = {
+    "training.py": "being reworked for per-round cost; split after",
+    "engine/world.py": "being reworked for per-round cost; split after",
+    "engine/fused.py": "being reworked for per-round cost; split after",
+}
+"""Modules of boxpush kept over `MAX_LINES` on purpose (path under boxpush/ -> the reason); an entry
+leaves once its module is split."""
+
+
+def test_no_module_is_longer_than_400_lines_but_those_allowed_with_a_reason():
+    """No module of boxpush exceeds `MAX_LINES` lines unless `LONG_MODULES` names it, and every entry there is long."""
+    lengths = {path.relative_to(ROOT).as_posix(): path.read_text(encoding="utf-8").count("\n")
+               for path in MODULES.values()}
+    long = {path: n for path, n in lengths.items() if n > MAX_LINES}
+    unexplained = sorted(f"boxpush/{path}: {n} lines" for path, n in long.items() if path not in LONG_MODULES)
+    assert not unexplained, ("over the house's 400 lines: split these along a seam of their concern, or give "
+                             "the reason in LONG_MODULES:\n" + "\n".join(unexplained))
+    stale = sorted(f"boxpush/{path}: {lengths.get(path, 0)} lines" for path in LONG_MODULES if path not in long)
+    assert not stale, "no longer over 400 lines (or gone): remove from LONG_MODULES:\n" + "\n".join(stale)
+    assert all(reason.strip() for reason in LONG_MODULES.values())
