@@ -21,7 +21,8 @@ __all__ = ["Rendering"]
 
 class Rendering:
     """`BoxPushingEnv`'s `render`, `frame_data` and `caption`, on the attributes the env keeps of its episode
-    (``config``, ``worlds``, ``scene``, ``steps``, ``agents``, ``last_actions``, ``trail``, ``render_mode``)."""
+    (``config``, ``worlds``, ``scene``, ``steps``, ``agents``, ``last_actions``, ``trail``, ``render_mode``, and
+    its own ``_seen``, ``_turnover`` and ``_window``: this class is a part of the env's, not a user of it)."""
 
     def frame_data(self) -> dict[str, Any]:
         """The scene as `drawing.draw_frame` takes it: pose, goal, obstacles, last actions, trail."""
