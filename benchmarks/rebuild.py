@@ -190,6 +190,14 @@ def _append(ledger: Path, line: dict) -> None:
     os.replace(tmp, ledger)
 
 
+def ended_phases(selected: list[str], progress: str, lacks) -> set[str]:
+    """The phases of `selected` an earlier segment finished (its line in the `progress` log)
+    whose study lacks nothing (`lacks(name)`, the study's missing results, is empty): a resumed
+    rebuild runs the others, so a phase whose plan grew since it ended computes what it lacks,
+    as a ledger line of its own."""
+    return {n for n in selected if f"rebuild: phase {n!r}: " in progress and not lacks(n)}
+
+
 def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, workers: int | None,
         fresh_jit: bool, scale: str = "paper", tables_from: Path | None = None, resume: bool = False) -> int:
     # the scratch store and (with --fresh-jit) numba's cache, before boxpush is imported
@@ -231,8 +239,9 @@ def run(selected: list[str], scratch: Path, ledger: Path, reference: Path, worke
         took = restore(pieces, scale, base, TableStore(scratch / "tables"), workers)
         print(f"rebuild: restored in {took / 60:.1f} min (not timed)", file=stream)
     ended = set()
-    if resume:  # the phases an earlier segment finished (and recorded in the ledger) are not run again
-        ended = {n for n in selected if f"rebuild: phase {n!r}: " in (scratch / "progress.log").read_text()}
+    if resume:
+        ended = ended_phases(selected, (scratch / "progress.log").read_text(),
+                             lambda n: companion.STUDIES[n].missing(scale, ResultCache(cache_dir)))
     for name in [n for n in companion.STUDIES if n in selected and n not in ended]:
         before = set(cache_dir.iterdir())
         load = os.getloadavg()[0]

@@ -116,6 +116,10 @@ print("not in this run: " + (", ".join(missing) if missing else "none"))
 # the seeds-only interval beside it, the claim's margin and the outcome. C2 is judged by
 # the level rule: trained Team Q's success and steps (share of the cap) with their
 # intervals, and its improvement on final distance where both conditions sit at the cap.
+# One table per test mode: learning on (as the paper tests), learning off (tables frozen,
+# actions still drawn by the training's exploration) and, registered in the second referee
+# round, frozen-greedy (tables frozen and every action greedy, each robot's ties broken at
+# random from its own test stream): learning switched off entirely.
 
 # %% tags=["hide-input"]
 def verdict_first(shown):
@@ -126,10 +130,9 @@ def verdict_first(shown):
 
 
 table = T.coprimary(held, max_steps, metrics=("steps", "success"))
-for learn in (True, False):
-    display(F.table(verdict_first(VF.coprimary_table(table[table["metric"] != "success"], learn=learn)),
-                    caption=f"test rounds with {VF.LEARN_WORDS[learn]}", colours=VF.OUTCOME_COLOURS,
-                    columns=["verdict"]))
+for mode in T.modes_held(table):
+    display(F.table(verdict_first(VF.coprimary_table(table[table["metric"] != "success"], test=mode)),
+                    caption=f"test rounds: {mode}", colours=VF.OUTCOME_COLOURS, columns=["verdict"]))
 
 # %% tags=["hide-input"]
 F.publish(VF.coprimary_figure(table), "verdict_coprimary", figures_dir)

@@ -171,7 +171,7 @@ for cause, probe in names.items():
 contest_log = contest.run_contest(scale)
 table = contest.contest_table(contest_log)
 held_table = table[table["family"] == "heldout"].assign(
-    learner=lambda t: t["learner"].map(F.ALGO_LABELS), **{"test rounds": lambda t: t["learn"].map(VF.LEARN_WORDS)})
+    learner=lambda t: t["learner"].map(F.ALGO_LABELS), **{"test rounds": lambda t: t["test"]})
 F.table(held_table[["learner", "test rounds", "success", "success_low", "success_high", "steps", "steps_low",
                     "steps_high", "MB per team"]],
         3, digits={"steps": 0, "MB per team": 2},
@@ -190,7 +190,7 @@ F.publish(CF.contest_figure(table, "heldout", max_steps, n_maps), "contest_heldo
 # over seeds x maps (fig6 is one map, so its interval is over seeds only).
 
 # %% tags=["hide-input"]
-on = table[table["learn"]]
+on = table[table["test"] == "learning on"]
 wide = on.assign(cell=[f"{s:.2f} [{lo:.2f}, {hi:.2f}]" for s, lo, hi in
                        zip(on["success"], on["success_low"], on["success_high"])])
 wide = wide.pivot(index="learner", columns="family", values="cell")
@@ -222,7 +222,7 @@ secondary = contest.sqkf_verdict(held_contest, held_contest[held_contest["decisi
                                  against=("tuned single", "tuned team")).assign(setting="tuned (secondary)")
 sqkf_verdict = pd.concat([primary, secondary], ignore_index=True)
 F.table(sqkf_verdict.assign(**{
-    "test rounds": sqkf_verdict["learn"].map(VF.LEARN_WORDS),
+    "test rounds": sqkf_verdict["test"],
     "verdict": sqkf_verdict["verdict"].where(sqkf_verdict["metric"] == "steps", "(reported beside)"),
     "effect [seeds x maps]": [f"{e:+.3f} [{lo:+.3f}, {hi:+.3f}]" for e, lo, hi in
                               zip(sqkf_verdict["estimate"], sqkf_verdict["ci_low"], sqkf_verdict["ci_high"])]})[

@@ -55,7 +55,8 @@ def tuning_figure(table: pd.DataFrame):
 def contest_figure(table: pd.DataFrame, family: str = "heldout", max_steps: int = 5000, n_maps: int | None = None):
     """The contest on one family (`study.contest.contest_table`): per learner, success and steps
     per test round with their 95% intervals over seeds x maps, learning on in the test rounds
-    (filled) and off (open), and the memory one team keeps (log scale)."""
+    (filled), off (open) and frozen-greedy (open squares, where the table has it), and the
+    memory one team keeps (log scale)."""
     import numpy as np
 
     from .plotting import ALGO_COLOURS, ALGO_LABELS, mark_cap
@@ -63,18 +64,23 @@ def contest_figure(table: pd.DataFrame, family: str = "heldout", max_steps: int 
     t = table[table["family"] == family]
     learners = list(dict.fromkeys(t["learner"]))
     fig, axes = figure_grid(1, 3, figsize=(13.0, 3.6))
+    marks = [("learning on", -0.12, None, "o"), ("learning off", 0.12, "white", "o")]
+    if (t["test"] == "frozen-greedy").any():  # a third row per learner: frozen tables, greedy actions
+        marks = [("learning on", -0.2, None, "o"), ("learning off", 0.0, "white", "o"),
+                 ("frozen-greedy", 0.2, "white", "s")]
     for i, learner in enumerate(learners):
         colour = ALGO_COLOURS[learner]
-        for learn, dy, face in ((True, -0.12, colour), (False, 0.12, "white")):
-            row = t[(t["learner"] == learner) & (t["learn"] == learn)]
+        for mode, dy, face, marker in marks:
+            face = face or colour  # None: filled in the learner's colour
+            row = t[(t["learner"] == learner) & (t["test"] == mode)]
             if not len(row):
                 continue
             r = row.iloc[0]
             for ax, value in ((axes[0][0], "success"), (axes[0][1], "steps")):
                 err = np.nan_to_num([[r[value] - r[f"{value}_low"]], [r[f"{value}_high"] - r[value]]])
                 named = i == 0 and value == "success"  # one legend entry per test mode
-                ax.errorbar([r[value]], [i + dy], xerr=err, fmt="o", color=colour, mfc=face, capsize=3, ms=6,
-                            label=("learning on" if learn else "learning off") if named else None)
+                ax.errorbar([r[value]], [i + dy], xerr=err, fmt=marker, color=colour, mfc=face, capsize=3, ms=6,
+                            label=mode if named else None)
         axes[0][2].barh(i, t.loc[t["learner"] == learner, "MB per team"].iloc[0], color=colour)
     for ax in axes[0]:
         ax.set_yticks(range(len(learners)), [ALGO_LABELS[a] for a in learners])

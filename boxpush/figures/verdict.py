@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..judge.tables import modes_held
 from ..judge.verdict_v2 import CLAIMS, OUTCOMES
 from ..study.multiverse import DECISIONS
 from .plotting import figure_grid
@@ -29,13 +30,14 @@ def _interval(est: float, low: float, high: float) -> str:
     return f"{est:+.3f} [{low:+.3f}, {high:+.3f}]"
 
 
-def coprimary_table(table: pd.DataFrame, learn: bool | None = None, co_primary: bool | None = None) -> pd.DataFrame:
+def coprimary_table(table: pd.DataFrame, test: str | None = None, co_primary: bool | None = None) -> pd.DataFrame:
     """The co-primary table as the book and the README show it: one row per comparison, the
     effect with its seeds x maps interval, the seeds-only interval beside it (labelled), the
-    margin, the metric judged, C2's trained levels, and the outcome."""
+    margin, the metric judged, C2's trained levels, the test mode (`test`: one of
+    `judge.tables.TEST_MODES`, all by default), and the outcome."""
     t = table
-    if learn is not None:
-        t = t[t["learn"] == learn]
+    if test is not None:
+        t = t[t["test"] == test]
     if co_primary is not None:
         t = t[t["co_primary"] == co_primary]
     rows = []
@@ -47,7 +49,7 @@ def coprimary_table(table: pd.DataFrame, learn: bool | None = None, co_primary: 
         rows.append({"claim": f"{r['label']} {r['claim']}", "reading": r["reading"] or "-",
                      "against": {"team improves": "the reading's own training"}.get(r["claim"], "zero tables")
                      if r["claim"] != "single better" else "Team Q trained",
-                     "remedy": r["remedy"] or "-", "test rounds": LEARN_WORDS[bool(r["learn"])],
+                     "remedy": r["remedy"] or "-", "test rounds": r["test"],
                      "metric": r["metric"],
                      "effect [seeds x maps]": _interval(r["estimate"], r["ci_low"], r["ci_high"]),
                      "seeds only": _interval(r["estimate"], r["seeds_low"], r["seeds_high"]),
@@ -61,15 +63,17 @@ def _row_name(r) -> str:
 
 
 def coprimary_figure(table: pd.DataFrame, metric: str = "steps"):
-    """The co-primary comparisons as a forest plot: one row per comparison (learning on and
-    off side by side), the effect and its seeds x maps interval, coloured by outcome, with the
-    claim's margin marked; C2's effect is its improvement on the judged metric (the paper
+    """The co-primary comparisons as a forest plot: one row per comparison, a panel per test
+    mode the table holds (`judge.tables.modes_held`: learning on, off, frozen-greedy, never
+    pooled), the effect and its seeds x maps interval, coloured by outcome, with the claim's
+    margin marked; C2's effect is its improvement on the judged metric (the paper
     claims it stays below the margin; the other claims, that it reaches theirs)."""
     t = table[(table["metric"] == metric) | (table["claim"] == "team flat")].reset_index(drop=True)
     names = list(dict.fromkeys(_row_name(r) for r in t.itertuples()))
-    fig, axes = figure_grid(1, 2, figsize=(11.5, 0.42 * len(names) + 2.2), sharey=True)
-    for ax, learn in zip(axes[0], (True, False)):
-        part = t[t["learn"] == learn]
+    modes = modes_held(t)
+    fig, axes = figure_grid(1, len(modes), figsize=(5.75 * len(modes), 0.42 * len(names) + 2.2), sharey=True)
+    for ax, mode in zip(axes[0], modes):
+        part = t[t["test"] == mode]
         for r in part.itertuples():
             y = names.index(_row_name(r))
             colour = OUTCOME_COLOURS.get(r.verdict, "black")
@@ -80,7 +84,7 @@ def coprimary_figure(table: pd.DataFrame, metric: str = "steps"):
                 ax.annotate(r.metric, (r.ci_high, y), xytext=(4, 0), textcoords="offset points", va="center",
                             fontsize="x-small")
         ax.axvline(0, color="grey", lw=0.8)
-        ax.set_title(f"test rounds with {LEARN_WORDS[learn]}", fontsize="medium")
+        ax.set_title(f"test rounds: {mode}", fontsize="medium")
     fig.supxlabel(f"effect: positive = better (trained than zero tables; single-agent Q than Team Q; remedy than "
                   f"the reading's training), {metric} / cap unless marked; C2 claims an effect below its margin",
                   fontsize="small")
@@ -90,7 +94,7 @@ def coprimary_figure(table: pd.DataFrame, metric: str = "steps"):
 
     handles = [Line2D([], [], color=OUTCOME_COLOURS[o], marker="o", lw=2, label=o) for o in OUTCOMES]
     handles.append(Line2D([], [], color="black", marker="|", ms=12, lw=0, label="the claim's margin"))
-    axes[0][1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
+    axes[0][-1].legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     fig.suptitle("Co-primary comparisons on the held-out family (95% interval over seeds x maps)",
                  fontsize="medium")
     return fig

@@ -28,12 +28,42 @@ explore as in training (`restart`); frozen-greedy is learning off entirely, a co
 where the log holds its rows."""
 
 
-def _pick(log: pd.DataFrame, decision: str, algo: str, after: bool, mode: str) -> pd.DataFrame:
+MODE_WORDS = {"learning on": "with learning on", "learning off": "with learning off",
+              "frozen-greedy": "frozen and greedy"}
+"""How a sentence says a test mode: "reproduced with learning on", "... frozen and greedy"."""
+
+
+def in_mode(log: pd.DataFrame, mode: str) -> pd.DataFrame:
+    """The rows of a test log under the test mode `mode` (`TEST_MODES`). Selecting on ``learn``
+    alone would pool learning off with frozen-greedy (both have ``learn`` False); a log
+    without a ``protocol`` column is the restart protocol's."""
     protocol, learn = TEST_MODES[mode]
-    keep = (log["decision"] == decision) & (log["algo"] == algo) & (log["after"] == after) & (log["learn"] == learn)
+    keep = log["learn"] == learn
     if "protocol" in log.columns:
         keep &= log["protocol"] == protocol
+    elif protocol != "restart":
+        keep &= False
     return log[keep]
+
+
+def with_mode(log: pd.DataFrame) -> pd.DataFrame:
+    """A test log with column ``test``: each row's test mode (`TEST_MODES`), None for a row
+    of another protocol."""
+    protocol = log["protocol"] if "protocol" in log.columns else pd.Series("restart", index=log.index)
+    names = {v: k for k, v in TEST_MODES.items()}
+    return log.assign(test=[names.get((p, bool(lrn))) for p, lrn in zip(protocol, log["learn"])])
+
+
+def modes_held(log: pd.DataFrame) -> list[str]:
+    """The test modes (`TEST_MODES`, in its order) a log or table holds rows of."""
+    if "test" in log.columns:
+        return [m for m in TEST_MODES if (log["test"] == m).any()]
+    return [m for m in TEST_MODES if len(in_mode(log, m))]
+
+
+def _pick(log: pd.DataFrame, decision: str, algo: str, after: bool, mode: str) -> pd.DataFrame:
+    mine = in_mode(log, mode)
+    return mine[(mine["decision"] == decision) & (mine["algo"] == algo) & (mine["after"] == after)]
 
 
 def _confirmatory_parts(log: pd.DataFrame, mode: str, reading: str, remedy: str | None) -> dict:
@@ -175,16 +205,16 @@ def outcome_counts(board: pd.DataFrame) -> pd.DataFrame:
 def answer(table: pd.DataFrame) -> list[str]:
     """The verdict in words, from a `coprimary` table (steps rows; C2 by its level rule): one
     line for C1, then one per reading of Team Q's exploration, each claim with its outcome
-    and effect [seeds x maps interval] with learning on and off in the test rounds."""
+    and effect [seeds x maps interval] under each test mode the table holds (`TEST_MODES`)."""
     t = table[(table["metric"] != "success") & table["co_primary"]]
 
     def said(claim: str, reading: str) -> str:
         bits = []
-        for learn, word in ((True, "learning on"), (False, "learning off")):
-            r = t[(t["claim"] == claim) & (t["reading"] == reading) & (t["learn"] == learn)]
+        for mode in TEST_MODES:
+            r = t[(t["claim"] == claim) & (t["reading"] == reading) & (t["test"] == mode)]
             if len(r):
                 r = r.iloc[0]
-                bits.append(f"{r['verdict']} with {word} ({r['metric']} {r['estimate']:+.3f} "
+                bits.append(f"{r['verdict']} {MODE_WORDS[mode]} ({r['metric']} {r['estimate']:+.3f} "
                             f"[{r['ci_low']:+.3f}, {r['ci_high']:+.3f}])")
         return "; ".join(bits) if bits else "not computed"
 

@@ -64,15 +64,18 @@ def _said(r: pd.Series) -> str:
 
 def _failed_rounds(res: Results, reading: str) -> tuple[int, int]:
     """(successes, test rounds) of `reading`'s trained Team Q, learning on and off together."""
-    t = res.test[(res.test["decision"] == reading) & res.test["after"]]
+    from ..judge.tables import in_mode
+
+    t = pd.concat([in_mode(res.test, mode) for mode in ("learning on", "learning off")])
+    t = t[(t["decision"] == reading) & t["after"]]
     return int(t["success"].sum()), len(t)
 
 
 def readme_plain(res: Results) -> str:
     """The README's answer in plain words."""
-    c1, c1_off = res.claim("single improves"), res.claim("single improves", learn=False)
+    c1, c1_off = res.claim("single improves"), res.claim("single improves", test="learning off")
     r1, r3 = _failed_rounds(res, "R1"), _failed_rounds(res, "R3")
-    c3, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", False)
+    c3, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", "learning off")
     return (
         f"**In plain words.** Single-agent Q learns: on 40 held-out maps "
         f"{percent(res.success('single', after=False))} → {percent(res.success('single'))} of test rounds reach "
@@ -117,16 +120,16 @@ def readme_why(res: Results) -> str:
         f"{interval(noisy['gain low'], noisy['gain high'])}, *{noisy['judged']}* (below the rule's 0.1).")
 
 
-def _tuned(res: Results, learner: str, learn: bool = True) -> pd.Series:
+def _tuned(res: Results, learner: str, test: str = "learning on") -> pd.Series:
     t = res.contest
-    return t[(t["family"] == "heldout") & (t["learner"] == learner) & (t["learn"] == learn)].iloc[0]
+    return t[(t["family"] == "heldout") & (t["learner"] == learner) & (t["test"] == test)].iloc[0]
 
 
 def readme_contest(res: Results) -> str:
     """The README's contest sentence."""
     best = res.ranking["best"].iloc[0]
     ahead = "ahead of all" if res.ranking["ahead"].all() else "tied with some"
-    held = res.contest[(res.contest["family"] == "heldout") & res.contest["learn"]]
+    held = res.contest[(res.contest["family"] == "heldout") & (res.contest["test"] == "learning on")]
     last = held.sort_values("success").iloc[0]
     return (f"Six tuned learners (held-out maps, learning on): {LEARNER_NAMES[best]} best by the registered "
             f"rule ({percent(_tuned(res, best)['success'])}), {ahead}; {LEARNER_NAMES[last['learner']]} last "
@@ -140,25 +143,31 @@ def _c2_cell(r: pd.Series) -> str:
             f"{effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}")
 
 
-def _findings_cell(res: Results, claim: str, reading: str, learn: bool) -> str:
-    r = res.claim(claim, reading, learn)
+def _findings_cell(res: Results, claim: str, reading: str, test: str) -> str:
+    r = res.claim(claim, reading, test)
     if claim == "team flat":
         return _c2_cell(r) + _marked(r)
     cell = f"**{r['verdict']}**{_marked(r)}: {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
     if claim == "single improves":
-        return cell + (f"; success {percent(res.success('single', False, learn))} → "
-                       f"{percent(res.success('single', True, learn))}")
+        return cell + (f"; success {percent(res.success('single', False, test))} → "
+                       f"{percent(res.success('single', True, test))}")
     if claim == "team improves":
-        return cell + (f"; success {percent(res.success(reading, True, learn))} → "
-                       f"{percent(res.success(f'{reading} remedy', True, learn))}")
+        return cell + (f"; success {percent(res.success(reading, True, test))} → "
+                       f"{percent(res.success(f'{reading} remedy', True, test))}")
     return cell + (" (Team Q ahead)" if r["ci_high"] < 0 else "")
 
 
+MODE_HEADS = {"learning on": "learning on in test rounds", "learning off": "learning off (frozen tables)",
+              "frozen-greedy": "frozen-greedy (frozen tables, greedy actions)"}
+"""docs/findings.md's column head of each test mode (`judge.tables.TEST_MODES`)."""
+
+
 def findings_coprimary(res: Results) -> str:
-    """docs/findings.md's co-primary table, learning on and off in the test rounds."""
+    """docs/findings.md's co-primary table, a column per test mode the results hold."""
     from .confirmatory import REMEDY_POWER
 
-    rows = ["| claim | reading | learning on in test rounds | learning off (frozen tables) |", "|---|---|---|---|"]
+    modes = res.modes()
+    rows = ["| claim | reading | " + " | ".join(MODE_HEADS[m] for m in modes) + " |", "|---|---|" + "---|" * len(modes)]
     heads = {"single improves": "C1 single-agent Q improves (Fig. 6: 5,000 → 1,000 steps, 0.8 of the cap; margin 0.4)",
              "team flat": "C2 Team Q does not improve, always fails (Fig. 7; level rule)",
              "single better": "C3 single-agent Q does better than Team Q after training (margin 0.2)",
@@ -169,7 +178,7 @@ def findings_coprimary(res: Results) -> str:
             label = reading or "-"
             if claim == "team improves":
                 label += f" (p = {power(REMEDY_POWER[reading])})"
-            cells = [_findings_cell(res, claim, reading, learn) for learn in (True, False)]
+            cells = [_findings_cell(res, claim, reading, mode) for mode in modes]
             rows.append(f"| {head if i == 0 else ''} | {label} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
 
@@ -184,8 +193,8 @@ def findings_answer(res: Results) -> str:
     """docs/findings.md's answer paragraph."""
     c1 = res.claim("single improves")
     r1, r3 = _failed_rounds(res, "R1"), _failed_rounds(res, "R3")
-    c3_on, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", False)
-    c4_on, c4_off = res.claim("team improves", "R2"), res.claim("team improves", "R2", False)
+    c3_on, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", "learning off")
+    c4_on, c4_off = res.claim("team improves", "R2"), res.claim("team improves", "R2", "learning off")
     return (
         f"**The answer.** Single-agent Q learns: with learning on, {percent(res.success('single', False))} → "
         f"{percent(res.success('single'))} of held-out rounds reach the goal, a gain of {effect(c1['estimate'])} "
@@ -203,8 +212,8 @@ def findings_answer(res: Results) -> str:
         f"which decays far more slowly), Team Q learns ({percent(res.success('R2'))}) and ends ahead of "
         f"single-agent Q (C3 *{c3_on['verdict']}*, {effect(c3_on['estimate'])}). With frozen tables in the test "
         f"rounds the effects do not all shrink: trained single-agent Q succeeds in "
-        f"{percent(res.success('single', learn=False))} and Team Q under R2 in "
-        f"{percent(res.success('R2', learn=False))}, so much of what single-agent Q shows in a test round is "
+        f"{percent(res.success('single', test='learning off'))} and Team Q under R2 in "
+        f"{percent(res.success('R2', test='learning off'))}, so much of what single-agent Q shows in a test round is "
         f"learning within it; but Team Q's lead under R2 grows ({effect(c3_on['estimate'])} → "
         f"{effect(c3_off['estimate'])} {interval(c3_off['ci_low'], c3_off['ci_high'])}), and R2's remedy goes from "
         f"*{c4_on['verdict']}* ({effect(c4_on['estimate'])}) to *{c4_off['verdict']}* "
@@ -227,7 +236,7 @@ def findings_contest(res: Results) -> str:
     rows = ["| learner | success, learning on | steps, learning on | success, learning off | MB per team |",
             "|---|---|---|---|---|"]
     for learner in LEARNER_NAMES:
-        on, off = _tuned(res, learner), _tuned(res, learner, False)
+        on, off = _tuned(res, learner), _tuned(res, learner, "learning off")
         rows.append(f"| {LEARNER_NAMES[learner]} | {percent(on['success'])} "
                     f"{interval(on['success_low'], on['success_high'], percent)} | {count(on['steps'])} | "
                     f"{percent(off['success'])} {interval(off['success_low'], off['success_high'], percent)} | "

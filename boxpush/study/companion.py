@@ -27,7 +27,7 @@ import sys
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import usable_tables_dir
 from ..safeio import clip
-from . import confirmatory, contest, experiments, lenient, multiverse, why
+from . import confirmatory, contest, experiments, lenient, multiverse, rerank, why
 from .declaration import Study
 
 STUDIES: dict[str, Study] = {s.name: s for s in (
@@ -39,6 +39,7 @@ STUDIES: dict[str, Study] = {s.name: s for s in (
     contest.TUNING,
     lenient.DIAGNOSIS,
     contest.CONTEST,
+    rerank.STUDY,  # the contest's second round: frozen-greedy, 20 seeds (version 2 on)
 )}
 """Every study of the companion by name, in the order `run_all` runs them. Each starts when the
 one before has ended, so a rebuild's wall time is the sum of its studies' (benchmarks/rebuild.py

@@ -122,12 +122,16 @@ def plan(scale: str = "paper", family: str = HELDOUT, *, trainings: Sequence[str
          learn: Sequence[bool] = (True, False), version: int = RESULTS_VERSION) -> tuple[list[Job], list[TestUnit]]:
     """The training jobs and test units of the study on `family` at `scale`: per training,
     its tables (and, for `BASELINES`, zero tables) tested with learning on and off, and
-    under results `version` 2 with the frozen-greedy protocol (`test_conditions`)."""
+    under results `version` 2 with the frozen-greedy protocol (`test_conditions`) and, when
+    every training is planned, R2's "3x training" (`three_times_plan`)."""
     s = scale_of(SCALES, scale)
     jobs = [training_job(label, scale) for label in (trainings or TRAININGS)]
     units = [TestUnit(job, after, family, protocol, lrn, s["rounds_per_map"], s["maps"])
              for job in jobs for protocol, lrn in test_conditions(version, learn)
              for after in ((False, True) if job.label in BASELINES else (True,))]
+    if trainings is None and version >= SECOND_ROUND:
+        more_jobs, more_units = three_times_plan(scale, family, learn)
+        jobs, units = jobs + more_jobs, units + more_units
     return jobs, units
 
 
@@ -136,14 +140,15 @@ THREE_TIMES = "R2 3x"
 same stored tables), tested on the held-out family as registered in version 2."""
 
 
-def three_times_plan(scale: str = "paper", family: str = HELDOUT) -> tuple[list[Job], list[TestUnit]]:
-    """R2's "3x training" (Team Q, 3x the rounds) and its test units on `family`, learning on
-    and off: the paper's other remedy, judged against R2 by `judge.tables.coprimary` (not
-    co-primary) once its units are in the cache. Not part of `plan`, so the study's cached
-    results stay complete without it."""
+def three_times_plan(scale: str = "paper", family: str = HELDOUT,
+                     learn: Sequence[bool] = (True, False)) -> tuple[list[Job], list[TestUnit]]:
+    """R2's "3x training" (Team Q, 3x the rounds) and its test units on `family`, with each of
+    `learn`: the paper's other remedy, judged against R2 by `judge.tables.coprimary` (not
+    co-primary). Part of `plan` from results version `SECOND_ROUND` on (registered there);
+    version 1's plan, and so its cache, stay without it."""
     s = scale_of(SCALES, scale)
     job = Job("team", s["seeds"], s["rounds"] * 3, (), label=THREE_TIMES)
-    units = [TestUnit(job, True, family, PROTOCOL, learn, s["rounds_per_map"], s["maps"]) for learn in (True, False)]
+    units = [TestUnit(job, True, family, PROTOCOL, lrn, s["rounds_per_map"], s["maps"]) for lrn in learn]
     return [job], units
 
 

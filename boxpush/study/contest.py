@@ -74,23 +74,26 @@ def missing(scale: str = "paper", family: str = HELDOUT, *, base: Config | None 
 def sqkf_verdict(held: pd.DataFrame, sqkf: pd.DataFrame, max_steps: int, metrics=("steps", "success"),
                  against=AGAINST) -> pd.DataFrame:
     """The SQKF claim against each of `against` (trainings of the confirmatory log `held`),
-    with learning on and off: one row per (against, learn, metric) with the effect (SQKF
-    minus the other, positive = SQKF better), its seeds x maps interval, the margin and the
-    version-2 outcome (`verdict_v2.judge_claim("single better")`)."""
+    under each test mode both logs hold (`judge.tables.TEST_MODES`): one row per (against,
+    test, metric) with the effect (SQKF minus the other, positive = SQKF better), its seeds x
+    maps interval, the margin and the version-2 outcome (`verdict_v2.judge_claim("single better")`)."""
     from ..judge.effects import normalise
+    from ..judge.tables import TEST_MODES, in_mode
     from ..judge.verdict_v2 import judge_claim
 
     held, sqkf = normalise(held, max_steps), normalise(sqkf, max_steps)
     rows = []
-    for learn in (True, False):
-        mine = sqkf[(sqkf["learn"] == learn) & sqkf["after"]]
+    for mode, (_, learn) in TEST_MODES.items():
+        mine = in_mode(sqkf, mode)
+        mine = mine[mine["after"]]
+        theirs_all = in_mode(held, mode)
         for other in against:
-            theirs = held[(held["decision"] == other) & (held["learn"] == learn) & held["after"]]
+            theirs = theirs_all[(theirs_all["decision"] == other) & theirs_all["after"]]
             if not len(mine) or not len(theirs):
                 continue
             for metric in metrics:
                 r = judge_claim("single better", {"single after": mine, "team after": theirs}, metric)
-                rows.append({"claim": "SQKF better", "against": other, "learn": learn, **r})
+                rows.append({"claim": "SQKF better", "against": other, "learn": learn, "test": mode, **r})
     return pd.DataFrame(rows)
 
 
@@ -300,37 +303,41 @@ def learner_memory(learner: str, setting: dict | None = None, n_robots: int = 3)
 
 
 def contest_table(log: pd.DataFrame) -> pd.DataFrame:
-    """Per learner, family and test mode (learning on/off) of a `run_contest` log: success and
+    """Per learner, family and test mode (``test``, `judge.tables.TEST_MODES`; ``learn`` beside it) of a
+    `run_contest` log: success and
     steps per test round, each the mean over the (seed, map) cells with its 95% interval over
     seeds x maps (`verdict_v2.summarise_crossed`), and the learner's memory per team
     (`learner_memory` at its tuned setting). Learners in `LEARNERS` order, the held-out family
     first."""
+    from ..judge.tables import TEST_MODES, with_mode
     from ..judge.verdict_v2 import summarise_crossed
 
-    log = log.assign(learner=log["decision"].str.removeprefix("tuned "),
-                     steps=log["steps"].astype(float), success=log["success"].astype(float))
-    out = summarise_crossed(log, ("success", "steps"), by=("learner", "family", "learn"))
+    log = with_mode(log).assign(learner=log["decision"].str.removeprefix("tuned "),
+                                steps=log["steps"].astype(float), success=log["success"].astype(float))
+    out = summarise_crossed(log, ("success", "steps"), by=("learner", "family", "test"))
+    learns = {mode: learn for mode, (_, learn) in TEST_MODES.items()}
+    out.insert(out.columns.get_loc("test") + 1, "learn", out["test"].map(learns))
     memory = {a: learner_memory(a, TUNED.get(a)) for a in out["learner"].unique()}
     families = [f for f in CONTEST_FAMILIES["paper"] if f in set(out["family"])]
     families += sorted(set(out["family"]) - set(families))
     order = {a: i for i, a in enumerate(LEARNERS)}
     out = out.assign(**{"MB per team": out["learner"].map(memory),
                         "_l": out["learner"].map(lambda a: order.get(a, len(order))),
-                        "_f": out["family"].map(families.index)})
-    return out.sort_values(["_f", "_l", "learn"], ascending=[True, True, False], kind="stable").drop(
-        columns=["_l", "_f"]).reset_index(drop=True)
+                        "_f": out["family"].map(families.index), "_t": out["test"].map(list(TEST_MODES).index)})
+    return out.sort_values(["_f", "_l", "_t"], kind="stable").drop(columns=["_l", "_f", "_t"]).reset_index(drop=True)
 
 
-def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, learn: bool = True) -> pd.DataFrame:
+def best_learner(log: pd.DataFrame, max_steps: int, family: str = HELDOUT, test: str = "learning on") -> pd.DataFrame:
     """The contest's answer on `family` (rule written before the contest's results): the learner
     with the highest mean success over its (seed, map) cells, and its unpaired success effect
     against every other learner (best minus other, 95% interval over seeds x maps,
     `judge.effects.unpaired_effect`); it is *ahead of* a learner when the interval lies above 0,
-    *tied with* it otherwise."""
+    *tied with* it otherwise. On the test rounds of one test mode, `test` (`judge.tables.TEST_MODES`)."""
     from ..judge.effects import normalise, unpaired_effect
     from ..judge.stats import cell_means
+    from ..judge.tables import in_mode
 
-    d = normalise(log[(log["family"] == family) & (log["learn"] == learn)], max_steps)
+    d = normalise(in_mode(log[log["family"] == family], test), max_steps)
     parts = {a.removeprefix("tuned "): g for a, g in d.groupby("decision", sort=False)}
     means = {a: float(np.nanmean(cell_means(g, "success_frac"))) for a, g in parts.items()}
     best = max(means, key=lambda a: (means[a], -LEARNERS.index(a) if a in LEARNERS else 0))

@@ -114,15 +114,16 @@ def findings_answers(res: Results) -> str:
 def findings_sqkf(res: Results) -> str:
     """The SQKF verdict at its defaults (the primary), learning on and off, and at its tuned setting."""
     t = res.sqkf[(res.sqkf["metric"] == "steps")]
-    level = res.levels[(res.levels["decision"] == "sqkf") & res.levels["after"]].set_index("learn")["success"]
+    level = res.levels[(res.levels["decision"] == "sqkf") & res.levels["after"]].set_index("test")["success"]
     names = {"single": "single-agent Q", "R1": "Team Q R1 (ε = c/n(s))", "R2": "Team Q R2 (c/n(s)^(1/3))"}
     rows = ["| SQKF better than | learning on | learning off |", "|---|---|---|"]
     for other, name in names.items():
-        cells = [t[(t["setting"] == "defaults") & (t["against"] == other) & (t["learn"] == learn)].iloc[0]
-                 for learn in (True, False)]
+        cells = [t[(t["setting"] == "defaults") & (t["against"] == other) & (t["test"] == mode)].iloc[0]
+                 for mode in ("learning on", "learning off")]
         rows.append(f"| {name} | " + " | ".join(f"{r['verdict']}, {effect(r['estimate'])} "
                                                 f"{interval(r['ci_low'], r['ci_high'])}" for r in cells) + " |")
-    tuned = res.sqkf[(res.sqkf["setting"] == "tuned") & res.sqkf["learn"]].set_index(["against", "metric"])
+    tuned = res.sqkf[(res.sqkf["setting"] == "tuned") & (res.sqkf["test"] == "learning on")].set_index(
+        ["against", "metric"])
     said = "; ".join(
         f"better than tuned {LEARNER_NAMES[o]} *{tuned.loc[(f'tuned {o}', 'steps'), 'verdict']}* (steps "
         f"{effect(tuned.loc[(f'tuned {o}', 'steps'), 'estimate'])} "
@@ -130,8 +131,8 @@ def findings_sqkf(res: Results) -> str:
         f" of the cap; success {effect(tuned.loc[(f'tuned {o}', 'success'), 'estimate'])} "
         f"{interval(tuned.loc[(f'tuned {o}', 'success'), 'ci_low'], tuned.loc[(f'tuned {o}', 'success'), 'ci_high'])})"
         for o in ("single", "team"))
-    return (f"SQKF at its defaults: {percent(level[True])} success with learning on in the test rounds "
-            f"({percent(level[False])} with learning off).\n\n" + "\n".join(rows)
+    return (f"SQKF at its defaults: {percent(level['learning on'])} success with learning on in the test rounds "
+            f"({percent(level['learning off'])} with learning off).\n\n" + "\n".join(rows)
             + f"\n\n**Secondary** (tuned against tuned, the same rule, learning on): SQKF {said}.")
 
 
@@ -159,7 +160,7 @@ def findings_modes(res: Results) -> str:
                 for _, r in g.iterrows() if not r["ahead"]]
         bits.append(f"with {mode}, tuned {best} is best, " + (f"tied with {', '.join(tied)}" if tied
                                                              else "ahead of every other learner"))
-    off = res.contest[~res.contest["learn"]]
+    off = res.contest[res.contest["test"] == "learning off"]
     leaders = off.loc[off.groupby("family", sort=False)["success"].idxmax()]
     per_family = ", ".join(f"{r['family']} {LEARNER_NAMES[r['learner']]} ({percent(r['success'])})"
                            for _, r in leaders.iterrows() if r["family"] != "heldout")
@@ -172,12 +173,13 @@ def findings_exploratory(res: Results) -> str:
     """The contest on the exploratory families and beside the confirmatory study's trainings."""
     from .contest import TUNED
 
-    on = res.contest[res.contest["learn"]]
+    on = res.contest[res.contest["test"] == "learning on"]
     r11 = on[on["family"] == "random11"].sort_values("success", ascending=False, kind="stable")
     fig6 = on[on["family"] == "fig6"].set_index("learner")["success"]
     best_everywhere = all(g.loc[g["success"].idxmax(), "learner"] == "team" for _, g in on.groupby("family"))
     held = on[on["family"] == "heldout"].set_index("learner")
-    off = res.contest[~res.contest["learn"] & (res.contest["family"] == "heldout")].set_index("learner")["success"]
+    off = res.contest[(res.contest["test"] == "learning off") & (res.contest["family"] == "heldout")].set_index(
+        "learner")["success"]
     keep = [a for a in ("team", "distributed", "hysteretic") if a in off.index]
     return (
         ("Team Q has the highest success on every exploratory family too" if best_everywhere

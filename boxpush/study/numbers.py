@@ -79,7 +79,8 @@ class Results:
     defaults (`levels`), the confirmatory test
     log (`test`), the mechanism's outcomes (`why`), single-agent Q's non-greedy rate (`noise`),
     the contest's table (`contest`) and its ranking (`ranking`); and for docs/findings.md the
-    secondary analyses (`secondary`), the ranking per test mode (`rankings`), the SQKF verdict
+    secondary analyses (`secondary`), the ranking per test mode (`rankings`) and with 20 seeds
+    for the four best (`twenty`, `rerank.twenty_seeds`; empty under results version 1), the SQKF verdict
     (`sqkf`), the tuning table (`tuning`), the mechanism's paper-scale points (`points`), the
     Fig. 6-7 pattern's shares (`pattern`), the analyses of its tables (`derived`), the
     joint coverage of the shipped Team Q tables (`coverage`, `mechanism.joint_coverage`), the
@@ -100,6 +101,7 @@ class Results:
     ranking: pd.DataFrame
     secondary: pd.DataFrame = field(default_factory=pd.DataFrame)
     rankings: pd.DataFrame = field(default_factory=pd.DataFrame)
+    twenty: pd.DataFrame = field(default_factory=pd.DataFrame)
     sqkf: pd.DataFrame = field(default_factory=pd.DataFrame)
     tuning: pd.DataFrame = field(default_factory=pd.DataFrame)
     points: pd.DataFrame = field(default_factory=pd.DataFrame)
@@ -115,18 +117,25 @@ class Results:
     sensitivity: dict = field(default_factory=dict)
     beyond: pd.DataFrame = field(default_factory=pd.DataFrame)
 
-    def claim(self, claim: str, reading: str = "", learn: bool = True) -> pd.Series:
+    def claim(self, claim: str, reading: str = "", test: str = "learning on") -> pd.Series:
         """The co-primary row of `claim` ("single improves", "team flat", "single better",
-        "team improves") under `reading` with learning on or off."""
+        "team improves") under `reading` in the test mode `test` (`judge.tables.TEST_MODES`)."""
         t = self.coprimary
-        rows = t[(t["claim"] == claim) & (t["reading"] == reading) & (t["learn"] == learn) & t["co_primary"]
+        rows = t[(t["claim"] == claim) & (t["reading"] == reading) & (t["test"] == test) & t["co_primary"]
                  & (t["metric"] != "success")]
         return rows.iloc[0]
 
-    def success(self, training: str, after: bool = True, learn: bool = True) -> float:
-        """Mean success over the (seed, map) cells of a confirmatory training's test rounds."""
+    def success(self, training: str, after: bool = True, test: str = "learning on") -> float:
+        """Mean success over the (seed, map) cells of a confirmatory training's test rounds in
+        the test mode `test`."""
         t = self.levels
-        return float(t[(t["decision"] == training) & (t["after"] == after) & (t["learn"] == learn)]["success"].iloc[0])
+        return float(t[(t["decision"] == training) & (t["after"] == after) & (t["test"] == test)]["success"].iloc[0])
+
+    def modes(self) -> list[str]:
+        """The test modes the co-primary table holds (`judge.tables.TEST_MODES` order)."""
+        from ..judge.tables import modes_held
+
+        return modes_held(self.coprimary)
 
     def mechanism(self, training: str) -> pd.Series:
         """The mechanism study's outcome row of `training` (`mechanism.outcomes`)."""
@@ -172,7 +181,7 @@ def trainings(scale: str = "paper", cache: ResultCache | None = None) -> pd.Data
 
 def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> list[str]:
     """The results the answer quotes that are not in the cache, one line each."""
-    from . import confirmatory, contest, lenient, multiverse, why
+    from . import confirmatory, contest, lenient, multiverse, rerank, why
     from .multiverse import describe_piece
     from .sweep import uncached
 
@@ -182,6 +191,7 @@ def missing(scale: str = "paper", cache: ResultCache | str | None = None) -> lis
     gaps += [f"the contest's {describe_piece(('test', u))} unit" for u in contest.contest_missing(scale, cache=cache)]
     gaps += [f"the SQKF verdict's {describe_piece(('test', u))} unit" for u in contest.missing(scale, cache=cache)]
     gaps += [f"the contest's tuning trial {u.job.label!r}" for u in contest.tuning_missing(scale, cache=cache)]
+    gaps += rerank.missing(scale, cache)
     gaps += multiverse.STUDY.missing(scale, cache) + lenient.DIAGNOSIS.missing(scale, cache)
     gaps += [f"the sweep job {j.algo} {j.label or 'study'}" for j in uncached(
         [j for jobs in quoted_sweeps(scale).values() for j in jobs], cache=cache)]
@@ -211,10 +221,12 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
     max_steps = Config().max_steps
     test = confirmatory.run(scale, cache=cache, workers=0)
     sqkf_log = contest.run_sqkf(scale, cache=cache, workers=0)
-    both = pd.concat([test, sqkf_log], ignore_index=True)
+    both = T.with_mode(pd.concat([test, sqkf_log], ignore_index=True))
     levels = summarise_crossed(both.assign(success=both["success"].astype(float)), ("success",),
-                               by=("decision", "after", "learn"))
-    played = contest.run_contest(scale, cache=cache, workers=0)
+                               by=("decision", "after", "test"))
+    contest_log = contest.run_contest(scale, cache=cache, workers=0)
+    again = rerank.run(scale, cache=cache, workers=0)  # nothing under results version 1
+    played = rerank.full_contest(contest_log, again)
     held = played[played["family"] == HELDOUT]
     sqkf = pd.concat([contest.sqkf_verdict(test, sqkf_log, max_steps).assign(setting="defaults"),
                       contest.sqkf_verdict(held, held[held["decision"] == "tuned sqkf"], max_steps,
@@ -226,6 +238,7 @@ def load(scale: str = "paper", cache: ResultCache | str | None = None) -> Result
                    why=mechanism.outcomes(why.run(scale, cache=cache, workers=0)), noise=noise,
                    contest=contest.contest_table(played), ranking=contest.best_learner(played, max_steps),
                    secondary=secondary.secondary(test, max_steps), rankings=rerank.rankings(played, max_steps),
+                   twenty=rerank.twenty_seeds(contest_log, again, max_steps),
                    multiverse=exploratory, judged_v1=multiverse.verdicts(exploratory), grid=grid,
                    board=T.distinct_worlds(grid), lenient=lenient.lenient_falls(lenient.run_lenient_diagnosis(
                        scale, cache=cache)), trainings=trainings(scale, cache),

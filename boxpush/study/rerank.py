@@ -19,13 +19,16 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
+from ..engine import RESULTS_VERSION
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import TableStore
 from ..judge.stats import cell_means
-from ..judge.tables import TEST_MODES
+from ..judge.tables import TEST_MODES, in_mode
 from . import confirmatory, contest
+from .declaration import Study
 from .maps import HELDOUT
-from .multiverse import PROTOCOLS, TestUnit, run_plan
+from .multiverse import FROZEN_GREEDY, TestUnit, run_plan, unit_schema
+from .runner import describe_piece
 from .sweep import Job
 
 DISCLOSURE = ("Team Q's default GLIE power p = 1/3 was chosen on version-1 multiverse results (docs/decisions.md, "
@@ -40,23 +43,12 @@ two agree); written down so the 20-seed plan does not depend on what the cache h
 MORE_SEEDS = {"paper": tuple(range(10, 20)), "quick": (3, 4)}
 """Per scale, the seeds added to the contest's (paper: 0–9 and these, 20 in all)."""
 
-FROZEN_GREEDY = "frozen-greedy"
-"""The protocol of test rounds with learning off entirely (`TEST_MODES`)."""
-
-
-def _mode(log: pd.DataFrame, mode: str) -> pd.DataFrame:
-    """The rows of `log` under the test mode `mode` (`TEST_MODES`)."""
-    protocol, learn = TEST_MODES[mode]
-    keep = log["learn"] == learn
-    if "protocol" in log.columns:
-        keep &= log["protocol"] == protocol
-    return log[keep]
 
 
 def means(log: pd.DataFrame, mode: str = "learning on", family: str = HELDOUT) -> pd.Series:
     """Each learner's mean success over its (seed, map) cells on `family` under `mode` (the
     quantity `contest.best_learner` ranks by), highest first."""
-    d = _mode(log[log["family"] == family], mode)
+    d = in_mode(log[log["family"] == family], mode)
     out = {a.removeprefix("tuned "): float(np.nanmean(cell_means(g.assign(s=g["success"].astype(float)), "s")))
            for a, g in d.groupby("decision", sort=False)}
     return pd.Series(out, name="success").sort_values(ascending=False, kind="stable")
@@ -72,9 +64,8 @@ def rankings(log: pd.DataFrame, max_steps: int, family: str = HELDOUT) -> pd.Dat
     the best learner by mean success and its success gain against each other learner."""
     parts = []
     for mode in TEST_MODES:
-        d = _mode(log, mode)
-        if len(d[d["family"] == family]):
-            parts.append(contest.best_learner(d, max_steps, family, TEST_MODES[mode][1]).assign(test=mode))
+        if len(in_mode(log[log["family"] == family], mode)):
+            parts.append(contest.best_learner(log, max_steps, family, mode).assign(test=mode))
     return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
 
 
@@ -92,12 +83,33 @@ def more_seeds_plan(scale: str = "paper", learners=TOP_FOUR) -> tuple[list[Job],
 
 def frozen_greedy_plan(scale: str = "paper", learners=contest.LEARNERS) -> tuple[list[Job], list[TestUnit]]:
     """Every tuned learner's contest tables tested on the held-out family with the frozen-greedy
-    protocol; ValueError while the protocol is not in `multiverse.PROTOCOLS`."""
-    if FROZEN_GREEDY not in PROTOCOLS:
-        raise ValueError(f"the {FROZEN_GREEDY!r} protocol does not exist yet: choose one of {list(PROTOCOLS)}")
+    protocol (`multiverse.FROZEN_GREEDY`)."""
     s = confirmatory.SCALES[scale]
     jobs = [contest.contest_job(a, scale) for a in learners]
     return jobs, [TestUnit(j, True, HELDOUT, FROZEN_GREEDY, False, s["rounds_per_map"], s["maps"]) for j in jobs]
+
+
+def plan(scale: str = "paper", version: int = RESULTS_VERSION) -> tuple[list[Job], list[TestUnit]]:
+    """The contest's second-round pieces, registered for results version 2 on (nothing under
+    version 1, whose cache stays as it was): every tuned learner frozen-greedy
+    (`frozen_greedy_plan`, the contest's own tables), then the four best at seeds 10-19
+    (`more_seeds_plan`)."""
+    if version < confirmatory.SECOND_ROUND:
+        return [], []
+    (greedy_jobs, greedy_units), (more_jobs, more_units) = frozen_greedy_plan(scale), more_seeds_plan(scale)
+    return greedy_jobs + more_jobs, greedy_units + more_units
+
+
+def run(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
+        cache: ResultCache | str | None = None, workers: int | None = None, **run_kw) -> pd.DataFrame:
+    """The test log of `plan` (frozen-greedy rounds of the contest's tables, and the added
+    seeds' rounds), computing what is missing (`multiverse.run_plan`); empty under results
+    version 1, which plans none."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    jobs, units = plan(scale)
+    if not units:
+        return pd.DataFrame()
+    return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, **run_kw)
 
 
 def run_more_seeds(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
@@ -107,9 +119,37 @@ def run_more_seeds(scale: str = "paper", *, base: Config | None = None, store: T
     return run_plan(*more_seeds_plan(scale), base=base, store=store, cache=cache, workers=workers, **run_kw)
 
 
+def missing(scale: str = "paper", cache: ResultCache | str | None = None, base: Config | None = None) -> list[str]:
+    """`plan`'s test units not (validly) in the results cache, one line each."""
+    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
+    base = base or Config()
+    return [f"the contest's second-round {describe_piece(('test', u))} unit" for u in plan(scale)[1]
+            if not cache.is_valid(u.key(base), unit_schema(u, base))]
+
+
+def full_contest(contest_log: pd.DataFrame, again: pd.DataFrame) -> pd.DataFrame:
+    """The contest's log with the frozen-greedy rounds of its own tables (`run`'s log, the
+    added seeds left out): what `rankings` and `contest.contest_table` read under every mode."""
+    if not len(again):
+        return contest_log
+    seeds = set(contest_log["seed"])
+    return pd.concat([contest_log, again[(again["protocol"] == FROZEN_GREEDY) & again["seed"].isin(seeds)]],
+                     ignore_index=True)
+
+
+STUDY = Study("contest again", confirmatory.SCALES, run, lambda scale, cache: missing(scale, cache),
+              lambda scale, base=None, cache=None: {"contest again": plan(scale)}, run, what="contest again")
+"""The contest's second round (docs/decisions.md, "The contest, again"): frozen-greedy rounds
+and 20 seeds for the four best; results version 2 only."""
+
+
 def twenty_seeds(contest_log: pd.DataFrame, more: pd.DataFrame, max_steps: int, learners=TOP_FOUR) -> pd.DataFrame:
     """The registered ranking rule on the held-out family over the contest's seeds and the added
-    ones together, for `learners`, under each test mode (`rankings`)."""
+    ones together, for `learners`, under each test mode (`rankings`): the restart protocol's
+    modes, which the added seeds are tested under (`more` may hold `run`'s whole log)."""
     labels = {contest.tuned_label(a) for a in learners}
+    if not len(more):
+        return pd.DataFrame()
+    more = more[~more["seed"].isin(set(contest_log["seed"])) & (more["protocol"] != FROZEN_GREEDY)]
     both = pd.concat([contest_log[contest_log["family"] == HELDOUT], more], ignore_index=True)
     return rankings(both[both["decision"].isin(labels)], max_steps)

@@ -24,8 +24,11 @@ from ..safeio import InputError
 SNAPSHOT_FILES = ("coprimary.csv", "contest.csv")
 """The snapshot: the co-primary table (`judge.tables.coprimary`) and the contest's rankings
 (`contest.best_learner`, learning on and off, held-out family)."""
-KEYS = ["label", "claim", "reading", "remedy", "learn"]
-"""What names one co-primary comparison."""
+KEYS = ["label", "claim", "reading", "remedy", "test"]
+"""What names one co-primary comparison (``test``: its test mode, `judge.tables.TEST_MODES`)."""
+COMPARED_MODES = ("learning on", "learning off")
+"""The test modes both versions have: frozen-greedy exists from version 2 on, so it has no
+version-1 side and nothing of it can move."""
 
 
 def snapshot_dir() -> Path:
@@ -47,7 +50,8 @@ def snapshot(scale: str = "paper", cache: ResultCache | None = None) -> dict[str
     max_steps = Config().max_steps
     coprimary = T.coprimary(confirmatory.run(scale, cache=cache, workers=0), max_steps)
     log = contest.run_contest(scale, cache=cache, workers=0)
-    rankings = [contest.best_learner(log, max_steps, learn=learn).assign(learn=learn) for learn in (True, False)]
+    rankings = [contest.best_learner(log, max_steps, test=mode).assign(learn=mode == "learning on")
+                for mode in COMPARED_MODES]
     return {"coprimary": coprimary, "contest": pd.concat(rankings, ignore_index=True)}
 
 
@@ -78,13 +82,16 @@ def read_snapshot(folder: Path | None = None) -> dict[str, pd.DataFrame]:
 
 
 def _key_frame(table: pd.DataFrame) -> pd.DataFrame:
+    """The co-primary rows of a `judge.tables.coprimary` table under `COMPARED_MODES`, keyed by `KEYS`."""
+    table = table[table["co_primary"].astype(bool) & table["test"].isin(COMPARED_MODES)]
     return table.assign(**{k: table[k].fillna("").astype(str) for k in KEYS})
 
 
 def side_by_side(v1: pd.DataFrame, v2: pd.DataFrame) -> pd.DataFrame:
     """Every co-primary comparison's estimate, interval and verdict under version 1 and version
-    2, one row each, and whether its verdict moved (``fragile``). Comparisons only one version
-    has are kept, their other side empty (and counted as moved)."""
+    2 (the test modes both have, `COMPARED_MODES`), one row each, and whether its verdict moved
+    (``fragile``). A comparison only one version has is kept, its other side empty (and
+    counted as moved)."""
     cols = ["estimate", "ci_low", "ci_high", "verdict"]
     both = _key_frame(v1)[KEYS + cols].merge(_key_frame(v2)[KEYS + cols], on=KEYS, how="outer",
                                               suffixes=(" v1", " v2"), sort=False)

@@ -32,3 +32,16 @@ def test_a_mistake_is_one_line_and_exit_2_before_any_work(inputs, args, says):
     line = assert_one_line_error(run_python(REBUILD, *[a.format(d=inputs) for a in args], cwd=inputs))
     assert line.startswith("rebuild: error: ") and says.format(d=inputs) in line
     assert not (inputs / "new").exists() and (inputs / "cut.json").read_bytes() == ledger
+
+
+def test_a_resumed_rebuild_runs_a_phase_again_only_when_its_plan_grew():
+    """A phase an earlier segment ended is skipped on resume unless its study lacks a result (its plan grew)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("rebuild", REBUILD)
+    rebuild = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(rebuild)
+    log = "rebuild: phase 'sweeps': 30.4 min, 1 pieces\nrebuild: phase 'confirmatory': 56.2 min, 36 pieces\n"
+    lacks = {"sweeps": [], "confirmatory": ["the confirmatory test R2 3x heldout unit"], "contest": []}
+    assert rebuild.ended_phases(["sweeps", "confirmatory", "contest"], log, lacks.get) == {"sweeps"}
+    assert rebuild.ended_phases(["sweeps", "contest"], log, lambda n: []) == {"sweeps"}

@@ -179,11 +179,15 @@ def test_the_forest_plot_and_the_specification_curve_draw_every_comparison_insid
 
 def test_r2s_3x_training_is_the_multiverses_and_is_tested_on_the_heldout_family():
     """R2's "3x training" is the multiverse's own job (the same stored tables), 3x the rounds,
-    tested on the held-out family with learning on and off, and outside the study's plan."""
+    tested on the held-out family with learning on and off, in the study's plan from version 2 on only."""
     [job], units = C.three_times_plan("paper")
     assert job == M.training_job("team", "3x training", "paper") and job.rounds == 30_000
     assert {(u.family, u.learn, u.after) for u in units} == {("heldout", True, True), ("heldout", False, True)}
-    assert C.THREE_TIMES not in {j.label for j in C.plan("paper")[0]}
+    assert C.THREE_TIMES not in {j.label for j in C.plan("paper", version=1)[0]}
+    jobs, planned = C.plan("paper", version=2)
+    assert C.THREE_TIMES in {j.label for j in jobs}
+    assert set(units) <= set(planned) and C.THREE_TIMES not in {j.label for j in C.plan("paper", trainings=["R2"],
+                                                                                           version=2)[0]}
 
 
 def test_the_conditions_are_the_judges_test_modes_named_by_the_studys_protocols():

@@ -3,9 +3,9 @@ the four best learners at 20 seeds."""
 
 import numpy as np
 import pandas as pd
-import pytest
 
 from boxpush.study import contest, rerank
+from boxpush.study.multiverse import FROZEN_GREEDY
 
 
 def _log(rng, learners=("single", "team", "sqkf"), modes=(("restart", True), ("restart", False)), seeds=6, maps=8,
@@ -64,11 +64,16 @@ def test_twenty_seeds_ranks_the_contests_seeds_and_the_added_ones_together():
     assert len(out) == 2 * 3
 
 
-def test_the_frozen_greedy_plan_is_refused_while_its_protocol_does_not_exist(monkeypatch):
-    """Without a frozen-greedy protocol the plan is one clear error naming it."""
-    monkeypatch.setattr(rerank, "PROTOCOLS", {"restart": "train"})
-    with pytest.raises(ValueError, match="'frozen-greedy' protocol does not exist"):
-        rerank.frozen_greedy_plan("paper")
+def test_the_second_round_plans_nothing_under_version_1_and_both_parts_under_version_2():
+    """Version 2 plans every contest learner frozen-greedy on its own tables and the top four at seeds 10-19."""
+    assert rerank.plan("paper", version=1) == ([], [])
+    jobs, units = rerank.plan("paper", version=2)
+    greedy = [u for u in units if u.protocol == FROZEN_GREEDY]
+    assert [u.job for u in greedy] == [contest.contest_job(a, "paper") for a in contest.LEARNERS]
+    assert {u.learn for u in greedy} == {False} and {u.family for u in units} == {"heldout"}
+    added = [j for j in jobs if j.seeds == rerank.MORE_SEEDS["paper"]]
+    assert [j.label for j in added] == [contest.tuned_label(a) for a in rerank.TOP_FOUR]
+    assert len(units) == len(greedy) + 2 * len(added)
 
 
 def test_the_registered_top_four_are_the_cached_contests_best():

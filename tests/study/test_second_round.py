@@ -9,7 +9,7 @@ from boxpush.io.cache import ResultCache
 from boxpush.io.tablestore import TableStore
 from boxpush.judge import verdict_v2 as V
 from boxpush.study import confirmatory as C
-from boxpush.study import mechanism, why
+from boxpush.study import contest, mechanism, why
 from boxpush.study.multiverse import FROZEN_GREEDY, run_plan
 
 from .test_confirmatory import CAP, _synthetic_study
@@ -17,9 +17,9 @@ from .test_confirmatory import CAP, _synthetic_study
 
 def test_the_confirmatory_plan_adds_the_frozen_greedy_condition_under_version_2_only():
     """Version 2 tests every training (and the baselines' zero tables) frozen-greedy with learning off;
-    version 1's plan is version 2's restart units, unchanged."""
+    version 1's plan is version 2's restart units but R2's "3x training", unchanged."""
     v1, v2 = C.plan("quick", version=1)[1], C.plan("quick", version=2)[1]
-    assert v1 == [u for u in v2 if u.protocol == C.PROTOCOL]
+    assert v1 == [u for u in v2 if u.protocol == C.PROTOCOL and u.job.label != C.THREE_TIMES]
     frozen = [u for u in v2 if u.protocol == FROZEN_GREEDY]
     assert {u.learn for u in frozen} == {False} and {u.job.label for u in frozen} == set(C.TRAININGS)
     assert {u.job.label for u in frozen if not u.after} == set(C.BASELINES)
@@ -131,3 +131,62 @@ def test_the_new_controls_run_at_quick_scale_under_both_protocols(tmp_path):
     for protocol in ("restart", FROZEN_GREEDY):
         table = mechanism.outcomes(log, protocol)
         assert set(table["training"]) == keep and set(table["judged"]) <= {"learns", "fails", "neither"}
+
+
+def _with_frozen_greedy(log: pd.DataFrame, steps: int) -> pd.DataFrame:
+    """`log` and a frozen-greedy copy of its learning-off rows, every round at `steps` and failing."""
+    frozen = log[~log["learn"]].assign(protocol=FROZEN_GREEDY, steps=steps, success=False)
+    return pd.concat([log.assign(protocol="restart"), frozen], ignore_index=True)
+
+
+def test_test_modes_select_their_own_rows_and_never_pool_learning_off_with_frozen_greedy():
+    """in_mode and with_mode tell learning off from frozen-greedy (both learn=False); no protocol column: restart."""
+    from boxpush.judge import tables as T
+
+    log = _synthetic_study()
+    both = _with_frozen_greedy(log, CAP)
+    assert len(T.in_mode(both, "learning off")) == len(T.in_mode(log, "learning off")) == (~log["learn"]).sum()
+    assert (T.in_mode(both, "frozen-greedy")["steps"] == CAP).all() and not len(T.in_mode(log.drop(
+        columns="protocol", errors="ignore"), "frozen-greedy"))
+    on, off = log["learn"].sum(), (~log["learn"]).sum()
+    assert T.with_mode(both)["test"].value_counts().to_dict() == {"learning on": on, "learning off": off,
+                                                                  "frozen-greedy": off}
+    assert T.modes_held(both) == list(T.TEST_MODES) and T.modes_held(log) == ["learning on", "learning off"]
+
+
+def test_the_contest_and_sqkf_tables_keep_a_row_per_test_mode():
+    """With frozen-greedy rounds, the contest table and the SQKF verdict get their own rows for them; learning off's
+    rows are those of the log without them."""
+    import numpy as np
+
+    from boxpush.figures.contest import contest_figure
+    from tests.study.test_contest import _contest_log
+
+    log = _contest_log(np.random.default_rng(3))
+    table, alone = contest.contest_table(_with_frozen_greedy(log, 5000)), contest.contest_table(log)
+    assert table["test"].value_counts().to_dict() == {m: len(alone) // 2 for m in
+                                                     ("learning on", "learning off", "frozen-greedy")}
+    off = table[table["test"] == "learning off"].reset_index(drop=True)
+    pd.testing.assert_frame_equal(off, alone[alone["test"] == "learning off"].reset_index(drop=True))
+    assert (table.loc[table["test"] == "frozen-greedy", "success"] == 0).all()
+    success = contest_figure(table).axes[0]
+    assert len(success.containers) == 2 * 3  # two learners x three modes
+    held = _with_frozen_greedy(log[log["decision"] == "tuned single"].assign(decision="single"), 5000)
+    sqkf = _with_frozen_greedy(log[log["decision"] == "tuned sqkf"].assign(decision="sqkf"), 100)
+    verdict = contest.sqkf_verdict(held, sqkf, 5000, metrics=("steps",), against=("single",))
+    assert verdict["test"].tolist() == ["learning on", "learning off", "frozen-greedy"]
+    assert verdict.set_index("test").loc["frozen-greedy", "estimate"] == pytest.approx((5000 - 100) / 5000)
+
+
+def test_the_verdict_tables_and_figure_show_each_test_mode_apart():
+    """The co-primary table per mode and the forest plot's panels follow the modes the table holds."""
+    from boxpush.figures import verdict as VF
+    from boxpush.judge import tables as T
+
+    table = T.coprimary(_with_frozen_greedy(_synthetic_study(), CAP), CAP)
+    shown = {m: VF.coprimary_table(table, test=m) for m in T.modes_held(table)}
+    assert list(shown) == list(T.TEST_MODES) and all(set(t["test rounds"]) == {m} for m, t in shown.items())
+    assert [ax.get_title() for ax in VF.coprimary_figure(table).axes[:3]] == [
+        f"test rounds: {m}" for m in T.TEST_MODES]
+    assert [ax.get_title() for ax in VF.coprimary_figure(T.coprimary(_synthetic_study(), CAP)).axes[:2]] == [
+        "test rounds: learning on", "test rounds: learning off"]
