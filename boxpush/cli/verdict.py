@@ -137,9 +137,9 @@ def verdict_v2(args, log, decisions: list[str], out: Path | None, progress, stag
         f"{test['seed'].nunique()} seeds x {test['map'].nunique()} maps; exploratory: {len(log):,} test rounds, "
         "decisions: " + ", ".join(decisions))
     with pd.option_context("display.max_colwidth", 40, "display.max_columns", 20):
-        for learn in (True, False):
-            shown = coprimary_table(table, learn=learn).drop(columns=["test rounds"])
-            say(f"\nco-primary comparisons, test rounds with learning {'on' if learn else 'off'} "
+        for mode in T.modes_held(table):  # learning on, off and frozen-greedy apart, never pooled
+            shown = coprimary_table(table, test=mode).drop(columns=["test rounds"])
+            say(f"\nco-primary comparisons, test rounds: {mode} "
                 "(effect: positive = as the paper claims; 95% interval over seeds x maps):")
             print(framed(shown[["verdict", *shown.columns.drop("verdict")]] if "verdict" in shown else shown))
         say(f"\nexploratory dashboard, on {args.metric} (distinct worlds per outcome; not a frequency: worlds share "

@@ -144,7 +144,7 @@ def stillness_figure(summary: pd.DataFrame):
 
 def pattern_figure(shares: pd.DataFrame):
     """The share of held-out (seed, map) cells showing the whole Fig. 6-7 pattern
-    (`study.mechanism.pattern_share`) per reading, learning on and off, with its 95% interval
+    (`study.mechanism.pattern_share`) per reading and test mode, with its 95% interval
     over seeds x maps; beside it the share showing single-agent Q's half and Team Q's half."""
     fig, axes = figure_grid(1, 1, figsize=(8.0, 3.8))
     ax = axes[0][0]
@@ -155,7 +155,9 @@ def pattern_figure(shares: pd.DataFrame):
     ax.bar(x, est, 0.5, yerr=err, capsize=3, color="#7570b3", label="the whole pattern [95%]")
     ax.plot(x - 0.1, rows["share, single only"], "v", color="#1b9e77", label="single-agent Q's half")
     ax.plot(x + 0.1, rows["share, team only"], "^", color="#d95f02", label="Team Q's half")
-    ax.set_xticks(x, [f"{r['reading']}\nlearning {r['learning in tests']}" for _, r in rows.iterrows()])
+    modes = {"on": "learning on", "off": "learning off"}  # and "frozen-greedy" as it is
+    ax.set_xticks(x, [f"{r['reading']}\n{modes.get(r['learning in tests'], r['learning in tests'])}"
+                      for _, r in rows.iterrows()])
     ax.set_ylim(0, 1)
     ax.set_ylabel("share of (seed, map) cells")
     ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0))

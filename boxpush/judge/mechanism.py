@@ -212,17 +212,22 @@ PATTERN = {"single before": 4_000, "single after": 1_500, "team": 4_750}
 
 
 def pattern_share(log: pd.DataFrame, single: str = "single", readings=("R1", "R2", "R3")) -> pd.DataFrame:
-    """Per Team Q reading and protocol (``learn``) of the confirmatory study's test log: the
-    share of (seed, map) cells showing the whole Fig. 6-7 pattern (`PATTERN`), single-agent Q's
-    seed i beside Team Q's seed i, with its seeds × maps interval."""
+    """Per Team Q reading and test mode (``learning in tests``: "off", "on", and "frozen-greedy"
+    where the log has it; `tables.in_mode`, never pooled) of the confirmatory study's test log:
+    the share of (seed, map) cells showing the whole Fig. 6-7 pattern (`PATTERN`), single-agent
+    Q's seed i beside Team Q's seed i, with its seeds × maps interval."""
     from .stats import cell_means, crossed_ci
+    from .tables import in_mode
 
     rows = []
     def steps(g, decision, after):
         part = g[(g["decision"] == decision) & (g["after"] == after)]
         return part, cell_means(part, "steps")
 
-    for learn, g in log.groupby("learn"):
+    for mode, said in (("learning off", "off"), ("learning on", "on"), ("frozen-greedy", "frozen-greedy")):
+        g = in_mode(log, mode)
+        if not len(g):
+            continue
         (s0, sb), (_, sa) = steps(g, single, False), steps(g, single, True)
         for reading in readings:
             (t0, tb), (_, ta) = steps(g, reading, False), steps(g, reading, True)
@@ -233,7 +238,7 @@ def pattern_share(log: pd.DataFrame, single: str = "single", readings=("R1", "R2
             parts = {"single only": (sb >= PATTERN["single before"]) & (sa <= PATTERN["single after"]),
                      "team only": (tb >= PATTERN["team"]) & (ta >= PATTERN["team"])}
             est, lo, hi = crossed_ci(full)
-            rows.append({"reading": reading, "learning in tests": "on" if learn else "off",
+            rows.append({"reading": reading, "learning in tests": said,
                          "cells": int(full.size), "share with the pattern": est, "low": lo, "high": hi,
                          **{f"share, {k}": float(v.mean()) for k, v in parts.items()}})
     return pd.DataFrame(rows)

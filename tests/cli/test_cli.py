@@ -479,7 +479,7 @@ def test_verdict_v2_prints_the_coprimary_table_and_the_dashboard(tmp_path):
     r = boxpush(*args, "--compute", "--out", "v", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "version-2 rules; confirmatory" in r.stdout and "held-out family" in r.stdout
-    assert "test rounds with learning on" in r.stdout and "test rounds with learning off" in r.stdout
+    assert "test rounds: learning on" in r.stdout and "test rounds: learning off" in r.stdout
     assert "exploratory dashboard" in r.stdout and "distinct worlds" in r.stdout
     import pandas as pd
 

@@ -190,3 +190,14 @@ def test_the_verdict_tables_and_figure_show_each_test_mode_apart():
         f"test rounds: {m}" for m in T.TEST_MODES]
     assert [ax.get_title() for ax in VF.coprimary_figure(T.coprimary(_synthetic_study(), CAP)).axes[:2]] == [
         "test rounds: learning on", "test rounds: learning off"]
+
+
+def test_the_pattern_share_reads_each_test_mode_apart():
+    """Frozen-greedy rounds get rows of their own; the learning-off shares are those of the log without them."""
+    log = _synthetic_study()
+    alone = mechanism.pattern_share(log)
+    both = mechanism.pattern_share(_with_frozen_greedy(log, CAP))
+    assert list(dict.fromkeys(both["learning in tests"])) == ["off", "on", "frozen-greedy"]
+    pd.testing.assert_frame_equal(both[both["learning in tests"] != "frozen-greedy"].reset_index(drop=True), alone)
+    greedy = both[both["learning in tests"] == "frozen-greedy"]
+    assert (greedy["share with the pattern"] == 0).all()  # frozen-greedy single-agent Q stays at the cap here
