@@ -53,16 +53,13 @@ def study_batch() -> int:
     return max(len(j.seeds) for j in study_jobs("paper"))
 
 
-def run_chunk(trainer):
-    """Run one chunk; return its log. The chunk's own log, not `Trainer.log`, which concatenates
-    and sorts every chunk's log so far: timed, that would grow with the run."""
-    chunks = getattr(trainer, "_logs", None)
-    if chunks is None:
-        before = len(trainer.log)
-        trainer.run_chunk()
-        return trainer.log.iloc[before:]
+def run_chunk(trainer) -> tuple[int, int]:
+    """Run one chunk; return its rounds and world-steps, from the chunk's own log
+    (`Trainer.chunk_logs`), not `Trainer.log`, which joins and sorts every chunk's log so far:
+    timed, that would grow with the run."""
     trainer.run_chunk()
-    return chunks[-1]
+    steps = trainer.chunk_logs[-1]["steps"]
+    return len(steps), int(steps.sum())
 
 
 def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, sync_rounds: int = 1, *,
@@ -111,9 +108,9 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, 
         steps = rounds = 0
         t0 = CLOCK()
         while CLOCK() - t0 < seconds:
-            log = run_chunk(trainer)
-            steps += int(log.steps.sum())
-            rounds += len(log)
+            chunk_rounds, chunk_steps = run_chunk(trainer)
+            steps += chunk_steps
+            rounds += chunk_rounds
         dt = CLOCK() - t0
         rates.append(steps / dt)
         round_rates.append(rounds / dt)

@@ -36,6 +36,9 @@ from .engine.world import Worlds, random_map
 from .learners import RobotStreams, TabularLearner, checked_actions
 from .learners.registry import get_learner, is_learner, learner_names, learner_params
 
+LOG_COLUMNS = ("seed", "round", "steps", "success", "return", "final_distance")
+"""A training log's columns: one row per round, by seed (in the order given) and round."""
+
 
 @dataclass
 class Tables:
@@ -165,15 +168,18 @@ def run_rounds(
     on_round: Callable[[int], None] | None = None,
     on_step: Callable | None = None,
     first_round: int = 0,
-) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    frame: bool = True,
+) -> tuple[pd.DataFrame | dict[str, np.ndarray], pd.DataFrame | None]:
     """Run `rounds` rounds in each of the learner's worlds; the engine of train, evaluate and
     the renderer.
 
     Worlds run in lock-step; a world whose round ends starts its next one at once, and a
     world that has done all its rounds rests until the others finish. Returns the per-round
-    log and, if `trace_state` is given, the per-step trace. `on_step(worlds, actions, steps,
-    ended)` is called before the first push (actions None) and after every push, before
-    ended rounds restart (the renderer draws its frames there).
+    log (world, round, steps, success, return, final_distance; with ``frame=False`` those
+    columns as numpy arrays, what a `Trainer` keeps) and, if `trace_state` is given, the
+    per-step trace. `on_step(worlds, actions, steps, ended)` is called before the first push
+    (actions None) and after every push, before ended rounds restart (the renderer draws its
+    frames there).
 
     In the dynamic world (`Config.obstacle_turnover` > 0, `engine.dynamic`) obstacles turn
     over after every push, each world's round from child ``first_round`` + its round of its
@@ -199,7 +205,10 @@ def run_rounds(
     ret = np.zeros(n_worlds)
     active = np.ones(n_worlds, bool)
     ended = np.zeros(n_worlds, bool)
-    log_rows: list[tuple] = []
+    # every world runs exactly `rounds` rounds: round r of world k is row k·rounds + r, so the
+    # log is filled in place, already in (world, round) order (a DataFrame of tuples, sorted,
+    # cost ~0.9 ms a chunk: at batch 1 and one round a chunk, a quarter of the round)
+    log = empty_log(n_worlds, rounds)
     trace_rows: list[dict] = []
     n_active = n_worlds
     if on_step is not None:
@@ -235,12 +244,14 @@ def run_rounds(
         if n_ended:
             if loop is not None and on_step is not None:
                 on_step.rounds_ended(ended)
-            for k in np.flatnonzero(ended):
-                log_rows.append((k, int(done_rounds[k]), int(steps[k]), bool(goal[k]), float(ret[k]),
-                                 float(dist2[k])))
-                done_rounds[k] += 1
-                steps[k] = 0
-                ret[k] = 0.0
+            ks = np.flatnonzero(ended)
+            rows = ks * rounds + done_rounds[ks]
+            log["steps"][rows], log["success"][rows] = steps[ks], goal[ks]
+            log["return"][rows], log["final_distance"][rows] = ret[ks], dist2[ks]
+            done_rounds[ks] += 1
+            steps[ks] = 0
+            ret[ks] = 0.0
+            for k in ks:  # in world order: in one Space (version 1) the order of placing counts
                 if done_rounds[k] < rounds:
                     place(k, int(done_rounds[k]))
                 else:
@@ -254,10 +265,18 @@ def run_rounds(
                 seen = observe(worlds)  # worlds that did not restart observe what they did
             if on_round is not None:
                 on_round(n_ended)
-    log = pd.DataFrame(log_rows, columns=["world", "round", "steps", "success", "return", "final_distance"])
-    log = log.sort_values(["world", "round"], kind="stable").reset_index(drop=True)
     trace = pd.DataFrame(trace_rows) if trace_state is not None else None
-    return log, trace
+    return (pd.DataFrame(log) if frame else log), trace
+
+
+def empty_log(n_worlds: int, rounds: int) -> dict[str, np.ndarray]:
+    """The log of `rounds` rounds in each of n_worlds worlds as numpy columns (`run_rounds`'
+    columns), round r of world k in row k·rounds + r: world and round filled in, the outcomes
+    zero until the rounds end."""
+    n = n_worlds * rounds
+    return {"world": np.repeat(np.arange(n_worlds), rounds), "round": np.tile(np.arange(rounds), n_worlds),
+            "steps": np.zeros(n, np.int64), "success": np.zeros(n, bool), "return": np.zeros(n),
+            "final_distance": np.zeros(n)}
 
 
 def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step,
@@ -319,7 +338,10 @@ class Trainer:
         self.learner = make_learner(config, len(self.seeds), (self.scene_rngs, self.streams),
                                     share_tables=share_tables)
         self.rounds_done = 0
-        self._logs: list[pd.DataFrame] = []
+        self.chunk_logs: list[dict[str, np.ndarray]] = []
+        """Each chunk's log as numpy columns (`LOG_COLUMNS`), what `log` joins: a DataFrame a
+        chunk cost more than the rest of a one-round chunk's bookkeeping."""
+        self._seed_of = np.asarray(self.seeds)
         self._traces: list[pd.DataFrame] = []
 
     @property
@@ -332,13 +354,13 @@ class Trainer:
         self.streams.restart_block()
         log, trace = run_rounds(self.config, self.learner, self.seeds, self.scene_rngs, n,
                                 fixed_map=self.config.map, trace_state=trace_state, on_round=on_round,
-                                first_round=self.rounds_done)
-        for df in (log, trace):
-            if df is not None:
-                df.insert(0, "seed", np.asarray(self.seeds)[df.pop("world").to_numpy()])
-                df["round"] += self.rounds_done
-        self._logs.append(log)
+                                first_round=self.rounds_done, frame=False)
+        log = {"seed": self._seed_of[log.pop("world")], **log}
+        log["round"] += self.rounds_done
+        self.chunk_logs.append(log)
         if trace is not None:
+            trace.insert(0, "seed", self._seed_of[trace.pop("world").to_numpy()])
+            trace["round"] += self.rounds_done
             self._traces.append(trace)
         self.rounds_done += n
 
@@ -355,13 +377,14 @@ class Trainer:
     @property
     def log(self) -> pd.DataFrame:
         """One row per finished round, ordered by seed (in the order given) and round."""
-        cols = ["seed", "round", "steps", "success", "return", "final_distance"]
-        if not self._logs:
-            return pd.DataFrame({c: [] for c in cols})
-        log = pd.concat(self._logs, ignore_index=True)
-        order = {s: i for i, s in enumerate(self.seeds)}
-        return log.sort_values(["seed", "round"], key=lambda c: c.map(order) if c.name == "seed" else c,
-                               kind="stable").reset_index(drop=True)
+        if not self.chunk_logs:
+            return pd.DataFrame({c: [] for c in LOG_COLUMNS})
+        log = {c: np.concatenate([chunk[c] for chunk in self.chunk_logs]) for c in LOG_COLUMNS}
+        order = {s: i for i, s in enumerate(self.seeds)}  # a seed given twice sorts as its last place
+        seeds, at = np.unique(log["seed"], return_inverse=True)
+        rank = np.array([order.get(s, len(order)) for s in seeds.tolist()])[at]
+        rows = np.lexsort((log["round"], rank))  # stable, as a stable sort by seed's place, then round
+        return pd.DataFrame({c: a[rows] for c, a in log.items()})
 
     def result(self, *, handover: bool = False) -> TrainResult:
         """The tables, log and trace so far; with `handover` the tables are the learner's own
@@ -389,7 +412,8 @@ class Trainer:
         for gens, sts in zip(self.streams.generators, state["robot_rngs"]):
             for g, st in zip(gens, sts):
                 g.bit_generator.state = st
-        self._logs = [state["log"]]
+        log = state["log"]
+        self.chunk_logs = [{c: log[c].to_numpy() for c in LOG_COLUMNS}] if len(log) else []
         self._traces = []
 
 

@@ -59,6 +59,7 @@ stops the batch; under results version 2 that changes no world's arithmetic.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.util
 import inspect
@@ -134,6 +135,7 @@ class Kernels:
         return tuple(arrays[n] for n in names)
 
 
+@functools.cache  # a FusedLoop is made every chunk; inspecting the kernels cost ~0.15 ms each time
 def _array_names(f, fixed: int) -> tuple[str, ...] | None:
     """The parameters of kernel f after its `fixed` step arguments; None where it takes ``*rest``."""
     params = list(inspect.signature(f.py_func).parameters.values())
