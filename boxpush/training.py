@@ -169,6 +169,7 @@ def run_rounds(
     on_step: Callable | None = None,
     first_round: int = 0,
     frame: bool = True,
+    worlds: Worlds | None = None,
 ) -> tuple[pd.DataFrame | dict[str, np.ndarray], pd.DataFrame | None]:
     """Run `rounds` rounds in each of the learner's worlds; the engine of train, evaluate and
     the renderer.
@@ -185,11 +186,14 @@ def run_rounds(
     over after every push, each world's round from child ``first_round`` + its round of its
     scene stream (`dynamic.turnover_stream`; a `Trainer` chunk passes the rounds done before
     it); the fused loop (`fused_loop`) then replaces an obstacle as the step-by-step loop does.
+
+    `worlds`, when given, are the Worlds to run in, new or just reset (`worlds_for`): a
+    `Trainer` keeps its own from chunk to chunk.
     """
     n_worlds = len(keys)
     scene_for = (lambda k: fixed_map) if fixed_map is not None else (lambda k: random_map(scene_rngs[k], config))
-    max_obs = len(fixed_map.obstacles) if fixed_map is not None else config.n_obstacles_train[1]
-    worlds = Worlds(config, n_worlds, max_obstacles=max_obs)
+    worlds = worlds_for(config, n_worlds, fixed_map) if worlds is None else worlds
+    max_obs = worlds.max_obstacles
     turnover = Turnover(config, n_worlds, max_obs) if config.obstacle_turnover > 0 else None
 
     def place(k: int, round_index: int) -> None:
@@ -269,6 +273,17 @@ def run_rounds(
     return (pd.DataFrame(log) if frame else log), trace
 
 
+def worlds_for(config: Config, n_worlds: int, fixed_map: Map | None, reuse: Worlds | None = None) -> Worlds:
+    """Worlds for `run_rounds`: with as many obstacle slots as `fixed_map` has obstacles (else
+    the most a training scene has); `reuse` reset (`Worlds.reset`, the same to the bit as new
+    ones, at half the cost) when it has that shape, else new ones."""
+    max_obs = len(fixed_map.obstacles) if fixed_map is not None else config.n_obstacles_train[1]
+    if reuse is not None and reuse.config is config and (reuse.n, reuse.max_obstacles) == (n_worlds, max_obs):
+        reuse.reset()
+        return reuse
+    return Worlds(config, n_worlds, max_obstacles=max_obs)
+
+
 def empty_log(n_worlds: int, rounds: int) -> dict[str, np.ndarray]:
     """The log of `rounds` rounds in each of n_worlds worlds as numpy columns (`run_rounds`'
     columns), round r of world k in row k·rounds + r: world and round filled in, the outcomes
@@ -316,9 +331,10 @@ class Trainer:
     """A training run that can stop and go on: one team per seed, trained in chunks.
 
     Every `Config.sync_rounds` rounds the worlds wait for each other and the pymunk Space is
-    built anew, so a run is a sequence of chunks whose boundaries are the same whether or
-    not it was stopped there. Between chunks the whole state of the run is `state()`:
-    the tables, the exploration state, every generator's state, and the log so far.
+    built anew (or reset to what a new one would be: `Worlds.reset`), so a run is a sequence
+    of chunks whose boundaries are the same whether or not it was stopped there. Between
+    chunks the whole state of the run is `state()`: the tables, the exploration state, every
+    generator's state, and the log so far.
     """
 
     def __init__(self, algo: str, seeds: Sequence[int], rounds: int | None = None,
@@ -342,6 +358,8 @@ class Trainer:
         """Each chunk's log as numpy columns (`LOG_COLUMNS`), what `log` joins: a DataFrame a
         chunk cost more than the rest of a one-round chunk's bookkeeping."""
         self._seed_of = np.asarray(self.seeds)
+        self.worlds: Worlds | None = None
+        """The Worlds its chunks run in: built for the first, reset for each next one (`worlds_for`)."""
         self._traces: list[pd.DataFrame] = []
 
     @property
@@ -352,9 +370,10 @@ class Trainer:
         """Train the next `sync_rounds` rounds (fewer at the end) in every world."""
         n = min(self.config.sync_rounds, self.rounds - self.rounds_done)
         self.streams.restart_block()
+        self.worlds = worlds_for(self.config, len(self.seeds), self.config.map, self.worlds)
         log, trace = run_rounds(self.config, self.learner, self.seeds, self.scene_rngs, n,
                                 fixed_map=self.config.map, trace_state=trace_state, on_round=on_round,
-                                first_round=self.rounds_done, frame=False)
+                                first_round=self.rounds_done, frame=False, worlds=self.worlds)
         log = {"seed": self._seed_of[log.pop("world")], **log}
         log["round"] += self.rounds_done
         self.chunk_logs.append(log)

@@ -245,6 +245,14 @@ class PublicSpaceCalls:
         self._space.reindex_shape(c)
 
 
+def forget_removed(space: pymunk.Space) -> None:
+    """Let go of the shapes removed from `space` (``Space._removed_shapes``). pymunk keeps them
+    alive until its next `Space.step`, for that step's collision callbacks; the engine steps
+    with ``cpSpaceStep`` (`SpaceCalls`) and has no callbacks, so without this a Space that
+    `world.Worlds.reset` empties would keep every box it ever had."""
+    space._removed_shapes.clear()
+
+
 def body_io(*args) -> BodyIO | PublicBodyIO:
     """The batch I/O of the switch's side (`FUSED`)."""
     return (BodyIO if FUSED else PublicBodyIO)(*args)

@@ -204,22 +204,21 @@ class Worlds:
         self.offsets = np.zeros((n_worlds, 2))
         if not self.per_world:
             self.offsets[:, 0] = np.arange(n_worlds) * WORLD_SPACING
-        self.boxes: list[pymunk.Body] = []
-        self._parts: list[tuple] = []
-        self.obstacle_shapes: list[list[pymunk.Circle]] = []
-        # One `space.add` per Space for everything: it adds the bodies first (the boxes, in
-        # world order), then shapes and joints in list order, so the shapes' ids and their
-        # order in the spatial indexes are those of adding them one by one.
+        # One Space, or one per world; each world's static shapes (walls, then its obstacle
+        # slots) are made once, its box (body, shape, friction joints) anew by `_fill`
         self.spaces: list[pymunk.Space] = []
-        objects: list = []
+        self._walls: list[list[pymunk.Segment]] = []
+        self.obstacle_shapes: list[list[pymunk.Circle]] = []
+        w, h = config.arena_size
         for k in range(n_worlds):
             if self.per_world or k == 0:
                 self.spaces.append(pymunk.Space())
                 self.spaces[-1].iterations = 10
-            objects += self._world_objects(self.spaces[-1].static_body, float(self.offsets[k, 0]))
-            if self.per_world or k == n_worlds - 1:
-                self.spaces[-1].add(*objects)
-                objects = []
+            static, ox = self.spaces[-1].static_body, float(self.offsets[k, 0])
+            corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
+            self._walls.append([pymunk.Segment(static, a, b, 1.0) for a, b in zip(corners, corners[1:] + corners[:1])])
+            self.obstacle_shapes.append([pymunk.Circle(static, 1.0, self._parked(k, j)) for j in range(max_obstacles)])
+        self._fill()
         self.space = None if self.per_world else self.spaces[0]
         rows = [[row] for row in self.obstacle_shapes] if self.per_world else [self.obstacle_shapes]
         self._calls = [chipmunk.space_calls(space, r) for space, r in zip(self.spaces, rows)]
@@ -238,31 +237,73 @@ class Worlds:
         self._slot_records = self._slot_io = None
         self._c_calls = None
 
-    def _world_objects(self, static: pymunk.Body, ox: float) -> list:
-        """World k's walls, box (body, shape, friction joints) and obstacle slots, its arena's
-        corner at x = ox, in the order they are added to its Space."""
+    def _parked(self, k: int, j: int) -> tuple[float, float]:
+        """Where obstacle slot j of world k waits while unused: far below its arena."""
+        return float(self.offsets[k, 0]) + self.config.arena_size[0] / 2 + 4 * j, _PARK_Y
+
+    def _fill(self) -> None:
+        """Add every world's walls, a new box and its obstacle slots to its Space.
+
+        One `space.add` per Space for everything: it adds the bodies first (the boxes, in
+        world order), then shapes and joints in list order, so the shapes' ids and their
+        order in the spatial indexes are those of adding them one by one."""
         config = self.config
         w, h = config.arena_size
         bw, bh = config.box_size
-        corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
-        objects: list = [pymunk.Segment(static, a, b, 1.0) for a, b in zip(corners, corners[1:] + corners[:1])]
-        body = pymunk.Body(config.box_mass, pymunk.moment_for_box(config.box_mass, (bw, bh)))
-        body.position = (ox + w / 2, h / 2)
-        shape = pymunk.Poly.create_box(body, (bw, bh))
-        pivot = pymunk.PivotJoint(static, body, (0, 0), (0, 0))
-        pivot.max_bias = 0  # friction only, no positional correction
-        pivot.max_force = config.friction_force
-        gear = pymunk.GearJoint(static, body, 0.0, 1.0)
-        gear.max_bias = 0
-        gear.max_force = config.friction_torque
-        # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
-        # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
-        pivot.error_bias = gear.error_bias = 0.0
-        self.boxes.append(body)
-        self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
-        slots = [pymunk.Circle(static, 1.0, (ox + w / 2 + 4 * j, _PARK_Y)) for j in range(self.max_obstacles)]
-        self.obstacle_shapes.append(slots)
-        return objects + [body, shape, pivot, gear] + slots
+        self.boxes: list[pymunk.Body] = []
+        self._parts: list[tuple] = []
+        objects: list = []
+        for k in range(self.n):
+            space = self.spaces[self._home(k)[0]]
+            body = pymunk.Body(config.box_mass, pymunk.moment_for_box(config.box_mass, (bw, bh)))
+            body.position = (float(self.offsets[k, 0]) + w / 2, h / 2)
+            shape = pymunk.Poly.create_box(body, (bw, bh))
+            pivot = pymunk.PivotJoint(space.static_body, body, (0, 0), (0, 0))
+            pivot.max_bias = 0  # friction only, no positional correction
+            pivot.max_force = config.friction_force
+            gear = pymunk.GearJoint(space.static_body, body, 0.0, 1.0)
+            gear.max_bias = 0
+            gear.max_force = config.friction_torque
+            # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
+            # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
+            pivot.error_bias = gear.error_bias = 0.0
+            self.boxes.append(body)
+            self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
+            objects += self._walls[k] + [body, shape, pivot, gear] + self.obstacle_shapes[k]
+            if self.per_world or k == self.n - 1:
+                space.add(*objects)
+                objects = []
+
+    def reset(self) -> None:
+        """Make these Worlds what new ones would be, to the bit, keeping their Spaces and static
+        shapes (building them was most of a one-round chunk's cost at batch 1).
+
+        Chipmunk keeps state from step to step: cached contacts (arbiters) and their
+        impulses, the joints' accumulated impulses, each body's bias velocity, and the
+        spatial indexes, whose trees and pair caches depend on the order shapes were added
+        and moved in. So everything leaves the Space, which drops the arbiters and empties
+        the indexes; the obstacle slots are parked again; and every world gets a new box
+        and new joints, added with its walls and slots in the order of a Space built anew
+        (`_fill`), which rebuilds the indexes as they were. What is left differs from a new
+        Space only in numbers no step reads as a value: the step and shape-id counters (which
+        stamps and hash keys are compared or looked up with, never computed with) and the
+        previous time step (which scales cached impulses, here all zero).
+        tests/engine/test_world.py compares a reset Worlds with new ones step by step."""
+        for k in range(self.n):
+            for j, circle in enumerate(self.obstacle_shapes[k]):
+                circle.unsafe_set_offset(self._parked(k, j))
+                circle.unsafe_set_radius(1.0)
+        for space in self.spaces:
+            space.remove(*space.shapes, *space.constraints, *space.bodies)
+            chipmunk.forget_removed(space)
+        self._fill()
+        for a in (self.box_xy, self.box_angle, self.goal_xy, self._records, self._poses):
+            a.fill(0.0)
+        self.obstacles.fill(np.nan)
+        self._slot[:] = self._world_at[:] = np.arange(self.n)
+        self._n_in = self.n
+        self._slot_records = self._slot_io = None
+        self._c_calls = None
 
     def _batch_io(self) -> None:
         """The pymunk.batch buffers: the pushes we write (`_records`) and the poses we read.
@@ -401,14 +442,13 @@ class Worlds:
         # Circle.unsafe_set_offset / unsafe_set_radius / Space.reindex_shape (their C calls:
         # `chipmunk`); every slot is reindexed, in order, as always (the static index's stamps
         # count reindexes, and the next step reads them)
-        half_w = self.config.arena_size[0] / 2
         move = self._calls[space].move_circle
         for j in range(self.max_obstacles):
             if j < n_obs:
                 x, y, r = scene.obstacles[j]
                 move(row, j, (ox + x, oy + y), r)
             else:
-                move(row, j, (ox + half_w + 4 * j, _PARK_Y), 1.0)
+                move(row, j, self._parked(k, j), 1.0)
         self.box_xy[k] = scene.box_xy
         self.box_angle[k] = scene.box_angle
         self.goal_xy[k] = scene.goal_xy

@@ -289,3 +289,42 @@ def test_the_friction_joints_error_bias_changes_no_number(error_bias):
         assert twins[0].box_angle.tobytes() == twins[1].box_angle.tobytes()
         touched += int(twins[0].in_contact().sum())
     assert touched > 0
+
+
+def touches_a_wall(w, config, tolerance=1.5):
+    """(B,) whether a box corner is within `tolerance` of a wall of its arena."""
+    corners, (width, height) = w.box_corners(), config.arena_size
+    near = (corners[..., 0] < tolerance) | (corners[..., 0] > width - tolerance)
+    return (near | (corners[..., 1] < tolerance) | (corners[..., 1] > height - tolerance)).any(axis=1)
+
+
+@pytest.mark.parametrize("per_world", [True, False])
+def test_a_reset_worlds_moves_bit_for_bit_as_new_ones(per_world):
+    """`Worlds.reset` leaves no trace of the rounds before it (cached contacts, joint impulses, bias
+    velocities, spatial indexes, retired boxes): after rounds that ended against walls and obstacles,
+    a reset Worlds pushed through new scenes gives every pose of new Worlds to the bit, in either layout."""
+    rng = np.random.default_rng(3)
+    config = Config(n_obstacles_train=(15, 15))
+    reused = Worlds(config, 5, one_space_per_world=per_world)
+    walls = obstacles = 0
+    for chunk in range(3):
+        if chunk:
+            reused.reset()
+        fresh = Worlds(config, 5, one_space_per_world=per_world)
+        for k in range(5):
+            scene = random_map(rng, config)
+            reused.place(k, scene)
+            fresh.place(k, scene)
+        active = np.ones(5, bool)
+        for t in range(300):
+            if t == 150:
+                active[3] = False
+                reused.retire(3)
+                fresh.retire(3)
+            actions = np.where(rng.random((5, 1)) < 0.8, 0, rng.integers(0, 6, (5, 3)))
+            assert reused.push(actions, active).tobytes() == fresh.push(actions, active).tobytes()
+            assert reused.box_xy.tobytes() == fresh.box_xy.tobytes()
+            assert reused.box_angle.tobytes() == fresh.box_angle.tobytes()
+            walls += int(touches_a_wall(fresh, config)[active].sum())
+            obstacles += int(fresh.in_contact()[active].sum())
+    assert walls > 0 and obstacles > 0  # both kinds of contact were solved, and carried over the resets
