@@ -188,3 +188,20 @@ def test_worlds_that_finish_early_leave_the_physics_without_changing_a_number(al
     pd.testing.assert_frame_equal(ta, tb)
     for name in a.tables.arrays:
         assert np.array_equal(a.tables.arrays[name], b.tables.arrays[name])
+
+
+@pytest.mark.parametrize("algo", ["single", "team"])
+def test_a_trainer_that_resets_its_worlds_trains_as_one_that_builds_them_anew(algo):
+    """A Trainer resets its Worlds between chunks (`Worlds.reset`): over one-round chunks of
+    400-step rounds, whose boxes end against walls and obstacles, its log and tables are those of
+    a Trainer given new Worlds every chunk, to the bit; and each chunk's log is its rounds' rows."""
+    config = Config(max_steps=400, sync_rounds=1)
+    kept, fresh = Trainer(algo, [2, 7], 5, config), Trainer(algo, [2, 7], 5, config)
+    while not kept.finished:
+        kept.run_chunk()
+        fresh.worlds = None  # new Worlds for the next chunk
+        fresh.run_chunk()
+        assert fresh.worlds is not kept.worlds
+    assert_same(kept.run(), fresh.run())
+    assert [list(c["round"]) for c in kept.chunk_logs] == [[r, r] for r in range(5)]
+    assert list(kept.chunk_logs[0]["seed"]) == [2, 7]
