@@ -14,8 +14,9 @@ another batch follows the same scenes and random draws but need not give bit-ide
 tables. `run_seeds_separately=True` runs each seed as a batch of one, which makes every
 seed's result independent of the others at the cost of speed.
 
-Size (~400 lines): `Tables`, `Trainer` and `run_rounds` are the training loop's state, its
-stop-and-resume and its rounds; each needs the others' internals, so they stay together.
+Size (~480 lines): `Tables`, `Trainer` and `run_rounds` are the training loop's state, its
+stop-and-resume and its rounds; each needs the others' internals (and tests and benchmarks
+patch `fused_loop` and `checked_actions` here), so they stay together.
 """
 
 from __future__ import annotations

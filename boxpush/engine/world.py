@@ -7,10 +7,9 @@ Physics (decisions, see ``DECISIONS.md``):
   ``max_bias = 0``; their ``max_force`` is the sliding friction c_f·m·g and the spin
   friction c_t·m·g·r (`Config.friction_force`, `Config.friction_torque`).
 * Robots are contact points (drawn as circles of radius 2). Action a_k of a robot is a push
-  of `push_force` along the inward normal of a face at a fixed contact point
-  (`ACTION_LAYOUT`); the sum of the pushes is applied to the box as a force at its centre
-  and a torque, which is what ``apply_force_at_local_point`` would do (`push_wrench` and
-  `rotate` are the formulas; `kernels.push_forces` computes them in the step).
+  of `push_force` along the inward normal of a face at a fixed contact point; the sum of
+  the pushes is applied to the box as a force at its centre and a torque (`actions`, whose
+  names this module re-exports, as it does `randommap.random_map`).
 * One paper step is one push of duration Δt (`Config.dt`). Pushes are quasi-static: the
   box starts each push at rest. A push is two pymunk steps of Δt: in the first the robots'
   force, less what friction holds, becomes velocity; in the second the box moves with it
@@ -35,126 +34,37 @@ neither changes what the physics computes. Training and test rounds make these s
 from compiled code (`boxpush.engine.fused`, `Worlds.c_calls`); `push` is the step-by-step form,
 which the renderer, traces and the env use.
 
-Size (~470 lines): the batched world, its scenes and its observation share the layout of
-the pymunk Space(s) (slots, offsets, bodies, batch records) under both results versions;
-the private pymunk calls stay in `engine.chipmunk`.
+Size (~440 lines): the batched world, its scenes, its reset and its observation share the
+layout of the pymunk Space(s) (slots, offsets, bodies, batch records) under both results
+versions; the actions' geometry (`actions`), the random scenes (`randommap`) and the private
+pymunk calls (`engine.chipmunk`) are modules of their own.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..config import Config, ConfigError, Map, box_circle_gap
+from ..config import Config, Map
 from . import chipmunk, kernels
+from .actions import ACTION_LAYOUT as ACTION_LAYOUT  # re-exported: imported from here across the package
+from .actions import ACTION_NAMES as ACTION_NAMES
+from .actions import N_ACTIONS as N_ACTIONS
+from .actions import action_geometry as action_geometry
+from .actions import action_wrenches
+from .actions import push_wrench as push_wrench
+from .actions import rotate as rotate
 from .jitcache import njit
+from .randommap import MAX_START_GOAL_TRIES as MAX_START_GOAL_TRIES
+from .randommap import random_map as random_map
 from .version import ONE_SPACE_PER_WORLD
-
-N_ACTIONS = 6
-
-# One row per action a1..a6. Contact point in the box frame = (kL·L + kl·l, kW·W) with L, W
-# half the box length and width and l the paper's l; push direction (dx, dy), box frame.
-# With these six, two robots translate the box both ways along both axes (a1+a1, a2+a2,
-# a3+a4, a5+a6) and turn it both ways (a3+a6 counter-clockwise, a4+a5 clockwise).
-ACTION_LAYOUT = np.array(
-    [
-        # kL  kl  kW   dx  dy
-        [-1, 0, 0, +1, 0],  # a1: centre of the rear short face, pushes forward (+x)
-        [+1, 0, 0, -1, 0],  # a2: centre of the front short face, pushes back (-x)
-        [0, +1, -1, 0, +1],  # a3: lower long face, l right of centre, pushes +y (turns CCW)
-        [0, -1, -1, 0, +1],  # a4: lower long face, l left of centre, pushes +y (turns CW)
-        [0, +1, +1, 0, -1],  # a5: upper long face, l right of centre, pushes -y (turns CW)
-        [0, -1, +1, 0, -1],  # a6: upper long face, l left of centre, pushes -y (turns CCW)
-    ],
-    dtype=float,
-)
-ACTION_NAMES = tuple(f"a{k + 1}" for k in range(N_ACTIONS))
 
 WORLD_SPACING = 2048.0  # arena units between the origins of neighbouring worlds
 CONTACT_TOLERANCE = 0.5
 """A box closer than this to an obstacle disc is in contact with it (arena units): pymunk
 leaves a resting contact at a gap of a fraction of a unit (measured in tests/engine/test_world.py)."""
 _PARK_Y = -4096.0  # unused obstacle slots are parked here, far outside every arena
-MAX_START_GOAL_TRIES = 10_000
-"""Draws of a box start and goal before `random_map` gives up (the defaults need ~1.3)."""
-
-
-def action_geometry(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    """Contact points (6, 2) and unit push directions (6, 2) of the actions, box frame."""
-    half_l, half_w = config.box_size[0] / 2, config.box_size[1] / 2
-    k = ACTION_LAYOUT
-    points = np.stack([k[:, 0] * half_l + k[:, 1] * config.l, k[:, 2] * half_w], axis=1)
-    return points, k[:, 3:5].copy()
-
-
-def action_wrenches(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    """Force (6, 2) and torque (6,) about the box centre of each action's push, box frame."""
-    points, dirs = action_geometry(config)
-    f = dirs * config.push_force
-    return f, points[:, 0] * f[:, 1] - points[:, 1] * f[:, 0]
-
-
-def push_wrench(actions, config: Config, wrenches=None) -> tuple[np.ndarray, np.ndarray]:
-    """Net force (B, 2) and torque (B,) in the box frame of the robots' actions (B, n)."""
-    f, t = action_wrenches(config) if wrenches is None else wrenches
-    return f[actions].sum(axis=1), t[actions].sum(axis=1)
-
-
-def rotate(v, angle) -> np.ndarray:
-    """Rotate 2-vectors v (B, 2) by angles (B,)."""
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.empty_like(v, dtype=float)
-    out[:, 0] = c * v[:, 0] - s * v[:, 1]
-    out[:, 1] = s * v[:, 0] + c * v[:, 1]
-    return out
-
-
-def random_map(rng: np.random.Generator, config: Config) -> Map:
-    """Draw a training scene (Sec. V: box, obstacles and goal chosen at random each round).
-
-    The box pose is uniform over the arena (whole box inside) and all angles; the goal is
-    uniform, at least `min_start_goal_distance` from the box; the obstacle count is uniform
-    in `n_obstacles_train`, each radius uniform in `obstacle_radius_train`. Obstacles do not
-    overlap each other, keep 5 units clear of the box, and leave the goal reachable (the
-    box centre can get within the goal tolerance). Rejection sampling, at most 100 tries
-    per obstacle; an obstacle that does not fit is dropped. A start and goal far enough
-    apart get at most `MAX_START_GOAL_TRIES` draws, then `ConfigError` (never a hang).
-    """
-    w, h = config.arena_size
-    rb = config.box_radius
-    margin = config.goal_tolerance
-    for _try in range(MAX_START_GOAL_TRIES):
-        box = (rng.uniform(rb, w - rb), rng.uniform(rb, h - rb))
-        goal = (rng.uniform(margin, w - margin), rng.uniform(margin, h - margin))
-        if math.dist(box, goal) >= config.min_start_goal_distance:
-            break
-    else:
-        raise ConfigError(
-            f"Config.min_start_goal_distance = {config.min_start_goal_distance:g}: no box start and goal that far "
-            f"apart in {MAX_START_GOAL_TRIES:,} draws (the arena allows at most {config.farthest_start_goal:.1f}, "
-            "but so far is rare); lower it")
-    angle = rng.uniform(0.0, 2 * math.pi)
-    lo, hi = config.n_obstacles_train
-    count = int(rng.integers(lo, hi + 1))
-    rlo, rhi = config.obstacle_radius_train
-    half_w = config.box_size[1] / 2
-    obstacles: list[tuple[float, float, float]] = []
-    for _ in range(count):
-        for _try in range(100):
-            r = rng.uniform(rlo, rhi)
-            x, y = rng.uniform(r, w - r), rng.uniform(r, h - r)
-            if box_circle_gap(box, angle, config.box_size, (x, y, r)) < 5.0:
-                continue
-            if math.dist((x, y), goal) < r + half_w + config.goal_tolerance:
-                continue
-            if any(math.dist((x, y), o[:2]) < r + o[2] for o in obstacles):
-                continue
-            obstacles.append((x, y, r))
-            break
-    return Map(box_xy=box, box_angle=angle, goal_xy=goal, obstacles=tuple(obstacles), name="random")
 
 
 @njit
