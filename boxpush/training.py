@@ -14,8 +14,9 @@ another batch follows the same scenes and random draws but need not give bit-ide
 tables. `run_seeds_separately=True` runs each seed as a batch of one, which makes every
 seed's result independent of the others at the cost of speed.
 
-Size (~400 lines): `Tables`, `Trainer` and `run_rounds` are the training loop's state, its
-stop-and-resume and its rounds; each needs the others' internals, so they stay together.
+Size (~480 lines): `Tables`, `Trainer` and `run_rounds` are the training loop's state, its
+stop-and-resume and its rounds; each needs the others' internals (and tests and benchmarks
+patch `fused_loop` and `checked_actions` here), so they stay together.
 """
 
 from __future__ import annotations
@@ -35,6 +36,9 @@ from .engine.step import observe, step
 from .engine.world import Worlds, random_map
 from .learners import RobotStreams, TabularLearner, checked_actions
 from .learners.registry import get_learner, is_learner, learner_names, learner_params
+
+LOG_COLUMNS = ("seed", "round", "steps", "success", "return", "final_distance")
+"""A training log's columns: one row per round, by seed (in the order given) and round."""
 
 
 @dataclass
@@ -165,25 +169,32 @@ def run_rounds(
     on_round: Callable[[int], None] | None = None,
     on_step: Callable | None = None,
     first_round: int = 0,
-) -> tuple[pd.DataFrame, pd.DataFrame | None]:
+    frame: bool = True,
+    worlds: Worlds | None = None,
+) -> tuple[pd.DataFrame | dict[str, np.ndarray], pd.DataFrame | None]:
     """Run `rounds` rounds in each of the learner's worlds; the engine of train, evaluate and
     the renderer.
 
     Worlds run in lock-step; a world whose round ends starts its next one at once, and a
     world that has done all its rounds rests until the others finish. Returns the per-round
-    log and, if `trace_state` is given, the per-step trace. `on_step(worlds, actions, steps,
-    ended)` is called before the first push (actions None) and after every push, before
-    ended rounds restart (the renderer draws its frames there).
+    log (world, round, steps, success, return, final_distance; with ``frame=False`` those
+    columns as numpy arrays, what a `Trainer` keeps) and, if `trace_state` is given, the
+    per-step trace. `on_step(worlds, actions, steps, ended)` is called before the first push
+    (actions None) and after every push, before ended rounds restart (the renderer draws its
+    frames there).
 
     In the dynamic world (`Config.obstacle_turnover` > 0, `engine.dynamic`) obstacles turn
     over after every push, each world's round from child ``first_round`` + its round of its
     scene stream (`dynamic.turnover_stream`; a `Trainer` chunk passes the rounds done before
     it); the fused loop (`fused_loop`) then replaces an obstacle as the step-by-step loop does.
+
+    `worlds`, when given, are the Worlds to run in, new or just reset (`worlds_for`): a
+    `Trainer` keeps its own from chunk to chunk.
     """
     n_worlds = len(keys)
     scene_for = (lambda k: fixed_map) if fixed_map is not None else (lambda k: random_map(scene_rngs[k], config))
-    max_obs = len(fixed_map.obstacles) if fixed_map is not None else config.n_obstacles_train[1]
-    worlds = Worlds(config, n_worlds, max_obstacles=max_obs)
+    worlds = worlds_for(config, n_worlds, fixed_map) if worlds is None else worlds
+    max_obs = worlds.max_obstacles
     turnover = Turnover(config, n_worlds, max_obs) if config.obstacle_turnover > 0 else None
 
     def place(k: int, round_index: int) -> None:
@@ -199,7 +210,10 @@ def run_rounds(
     ret = np.zeros(n_worlds)
     active = np.ones(n_worlds, bool)
     ended = np.zeros(n_worlds, bool)
-    log_rows: list[tuple] = []
+    # every world runs exactly `rounds` rounds: round r of world k is row k·rounds + r, so the
+    # log is filled in place, already in (world, round) order (a DataFrame of tuples, sorted,
+    # cost ~0.9 ms a chunk: at batch 1 and one round a chunk, a quarter of the round)
+    log = empty_log(n_worlds, rounds)
     trace_rows: list[dict] = []
     n_active = n_worlds
     if on_step is not None:
@@ -235,12 +249,14 @@ def run_rounds(
         if n_ended:
             if loop is not None and on_step is not None:
                 on_step.rounds_ended(ended)
-            for k in np.flatnonzero(ended):
-                log_rows.append((k, int(done_rounds[k]), int(steps[k]), bool(goal[k]), float(ret[k]),
-                                 float(dist2[k])))
-                done_rounds[k] += 1
-                steps[k] = 0
-                ret[k] = 0.0
+            ks = np.flatnonzero(ended)
+            rows = ks * rounds + done_rounds[ks]
+            log["steps"][rows], log["success"][rows] = steps[ks], goal[ks]
+            log["return"][rows], log["final_distance"][rows] = ret[ks], dist2[ks]
+            done_rounds[ks] += 1
+            steps[ks] = 0
+            ret[ks] = 0.0
+            for k in ks:  # in world order: in one Space (version 1) the order of placing counts
                 if done_rounds[k] < rounds:
                     place(k, int(done_rounds[k]))
                 else:
@@ -254,10 +270,29 @@ def run_rounds(
                 seen = observe(worlds)  # worlds that did not restart observe what they did
             if on_round is not None:
                 on_round(n_ended)
-    log = pd.DataFrame(log_rows, columns=["world", "round", "steps", "success", "return", "final_distance"])
-    log = log.sort_values(["world", "round"], kind="stable").reset_index(drop=True)
     trace = pd.DataFrame(trace_rows) if trace_state is not None else None
-    return log, trace
+    return (pd.DataFrame(log) if frame else log), trace
+
+
+def worlds_for(config: Config, n_worlds: int, fixed_map: Map | None, reuse: Worlds | None = None) -> Worlds:
+    """Worlds for `run_rounds`: with as many obstacle slots as `fixed_map` has obstacles (else
+    the most a training scene has); `reuse` reset (`Worlds.reset`, the same to the bit as new
+    ones, at half the cost) when it has that shape, else new ones."""
+    max_obs = len(fixed_map.obstacles) if fixed_map is not None else config.n_obstacles_train[1]
+    if reuse is not None and reuse.config is config and (reuse.n, reuse.max_obstacles) == (n_worlds, max_obs):
+        reuse.reset()
+        return reuse
+    return Worlds(config, n_worlds, max_obstacles=max_obs)
+
+
+def empty_log(n_worlds: int, rounds: int) -> dict[str, np.ndarray]:
+    """The log of `rounds` rounds in each of n_worlds worlds as numpy columns (`run_rounds`'
+    columns), round r of world k in row k·rounds + r: world and round filled in, the outcomes
+    zero until the rounds end."""
+    n = n_worlds * rounds
+    return {"world": np.repeat(np.arange(n_worlds), rounds), "round": np.tile(np.arange(rounds), n_worlds),
+            "steps": np.zeros(n, np.int64), "success": np.zeros(n, bool), "return": np.zeros(n),
+            "final_distance": np.zeros(n)}
 
 
 def fused_loop(learner, worlds, learn, steps, ret, ended, trace_state, on_step,
@@ -297,9 +332,10 @@ class Trainer:
     """A training run that can stop and go on: one team per seed, trained in chunks.
 
     Every `Config.sync_rounds` rounds the worlds wait for each other and the pymunk Space is
-    built anew, so a run is a sequence of chunks whose boundaries are the same whether or
-    not it was stopped there. Between chunks the whole state of the run is `state()`:
-    the tables, the exploration state, every generator's state, and the log so far.
+    built anew (or reset to what a new one would be: `Worlds.reset`), so a run is a sequence
+    of chunks whose boundaries are the same whether or not it was stopped there. Between
+    chunks the whole state of the run is `state()`: the tables, the exploration state, every
+    generator's state, and the log so far.
     """
 
     def __init__(self, algo: str, seeds: Sequence[int], rounds: int | None = None,
@@ -319,7 +355,12 @@ class Trainer:
         self.learner = make_learner(config, len(self.seeds), (self.scene_rngs, self.streams),
                                     share_tables=share_tables)
         self.rounds_done = 0
-        self._logs: list[pd.DataFrame] = []
+        self.chunk_logs: list[dict[str, np.ndarray]] = []
+        """Each chunk's log as numpy columns (`LOG_COLUMNS`), what `log` joins: a DataFrame a
+        chunk cost more than the rest of a one-round chunk's bookkeeping."""
+        self._seed_of = np.asarray(self.seeds)
+        self.worlds: Worlds | None = None
+        """The Worlds its chunks run in: built for the first, reset for each next one (`worlds_for`)."""
         self._traces: list[pd.DataFrame] = []
 
     @property
@@ -330,15 +371,16 @@ class Trainer:
         """Train the next `sync_rounds` rounds (fewer at the end) in every world."""
         n = min(self.config.sync_rounds, self.rounds - self.rounds_done)
         self.streams.restart_block()
+        self.worlds = worlds_for(self.config, len(self.seeds), self.config.map, self.worlds)
         log, trace = run_rounds(self.config, self.learner, self.seeds, self.scene_rngs, n,
                                 fixed_map=self.config.map, trace_state=trace_state, on_round=on_round,
-                                first_round=self.rounds_done)
-        for df in (log, trace):
-            if df is not None:
-                df.insert(0, "seed", np.asarray(self.seeds)[df.pop("world").to_numpy()])
-                df["round"] += self.rounds_done
-        self._logs.append(log)
+                                first_round=self.rounds_done, frame=False, worlds=self.worlds)
+        log = {"seed": self._seed_of[log.pop("world")], **log}
+        log["round"] += self.rounds_done
+        self.chunk_logs.append(log)
         if trace is not None:
+            trace.insert(0, "seed", self._seed_of[trace.pop("world").to_numpy()])
+            trace["round"] += self.rounds_done
             self._traces.append(trace)
         self.rounds_done += n
 
@@ -355,13 +397,14 @@ class Trainer:
     @property
     def log(self) -> pd.DataFrame:
         """One row per finished round, ordered by seed (in the order given) and round."""
-        cols = ["seed", "round", "steps", "success", "return", "final_distance"]
-        if not self._logs:
-            return pd.DataFrame({c: [] for c in cols})
-        log = pd.concat(self._logs, ignore_index=True)
-        order = {s: i for i, s in enumerate(self.seeds)}
-        return log.sort_values(["seed", "round"], key=lambda c: c.map(order) if c.name == "seed" else c,
-                               kind="stable").reset_index(drop=True)
+        if not self.chunk_logs:
+            return pd.DataFrame({c: [] for c in LOG_COLUMNS})
+        log = {c: np.concatenate([chunk[c] for chunk in self.chunk_logs]) for c in LOG_COLUMNS}
+        order = {s: i for i, s in enumerate(self.seeds)}  # a seed given twice sorts as its last place
+        seeds, at = np.unique(log["seed"], return_inverse=True)
+        rank = np.array([order.get(s, len(order)) for s in seeds.tolist()])[at]
+        rows = np.lexsort((log["round"], rank))  # stable, as a stable sort by seed's place, then round
+        return pd.DataFrame({c: a[rows] for c, a in log.items()})
 
     def result(self, *, handover: bool = False) -> TrainResult:
         """The tables, log and trace so far; with `handover` the tables are the learner's own
@@ -389,7 +432,8 @@ class Trainer:
         for gens, sts in zip(self.streams.generators, state["robot_rngs"]):
             for g, st in zip(gens, sts):
                 g.bit_generator.state = st
-        self._logs = [state["log"]]
+        log = state["log"]
+        self.chunk_logs = [{c: log[c].to_numpy() for c in LOG_COLUMNS}] if len(log) else []
         self._traces = []
 
 

@@ -7,10 +7,9 @@ Physics (decisions, see ``DECISIONS.md``):
   ``max_bias = 0``; their ``max_force`` is the sliding friction c_f·m·g and the spin
   friction c_t·m·g·r (`Config.friction_force`, `Config.friction_torque`).
 * Robots are contact points (drawn as circles of radius 2). Action a_k of a robot is a push
-  of `push_force` along the inward normal of a face at a fixed contact point
-  (`ACTION_LAYOUT`); the sum of the pushes is applied to the box as a force at its centre
-  and a torque, which is what ``apply_force_at_local_point`` would do (`push_wrench` and
-  `rotate` are the formulas; `kernels.push_forces` computes them in the step).
+  of `push_force` along the inward normal of a face at a fixed contact point; the sum of
+  the pushes is applied to the box as a force at its centre and a torque (`actions`, whose
+  names this module re-exports, as it does `randommap.random_map`).
 * One paper step is one push of duration Δt (`Config.dt`). Pushes are quasi-static: the
   box starts each push at rest. A push is two pymunk steps of Δt: in the first the robots'
   force, less what friction holds, becomes velocity; in the second the box moves with it
@@ -35,126 +34,37 @@ neither changes what the physics computes. Training and test rounds make these s
 from compiled code (`boxpush.engine.fused`, `Worlds.c_calls`); `push` is the step-by-step form,
 which the renderer, traces and the env use.
 
-Size (~470 lines): the batched world, its scenes and its observation share the layout of
-the pymunk Space(s) (slots, offsets, bodies, batch records) under both results versions;
-the private pymunk calls stay in `engine.chipmunk`.
+Size (~440 lines): the batched world, its scenes, its reset and its observation share the
+layout of the pymunk Space(s) (slots, offsets, bodies, batch records) under both results
+versions; the actions' geometry (`actions`), the random scenes (`randommap`) and the private
+pymunk calls (`engine.chipmunk`) are modules of their own.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pymunk
 import pymunk.batch as pb
 
-from ..config import Config, ConfigError, Map, box_circle_gap
+from ..config import Config, Map
 from . import chipmunk, kernels
+from .actions import ACTION_LAYOUT as ACTION_LAYOUT  # re-exported: imported from here across the package
+from .actions import ACTION_NAMES as ACTION_NAMES
+from .actions import N_ACTIONS as N_ACTIONS
+from .actions import action_geometry as action_geometry
+from .actions import action_wrenches
+from .actions import push_wrench as push_wrench
+from .actions import rotate as rotate
 from .jitcache import njit
+from .randommap import MAX_START_GOAL_TRIES as MAX_START_GOAL_TRIES
+from .randommap import random_map as random_map
 from .version import ONE_SPACE_PER_WORLD
-
-N_ACTIONS = 6
-
-# One row per action a1..a6. Contact point in the box frame = (kL·L + kl·l, kW·W) with L, W
-# half the box length and width and l the paper's l; push direction (dx, dy), box frame.
-# With these six, two robots translate the box both ways along both axes (a1+a1, a2+a2,
-# a3+a4, a5+a6) and turn it both ways (a3+a6 counter-clockwise, a4+a5 clockwise).
-ACTION_LAYOUT = np.array(
-    [
-        # kL  kl  kW   dx  dy
-        [-1, 0, 0, +1, 0],  # a1: centre of the rear short face, pushes forward (+x)
-        [+1, 0, 0, -1, 0],  # a2: centre of the front short face, pushes back (-x)
-        [0, +1, -1, 0, +1],  # a3: lower long face, l right of centre, pushes +y (turns CCW)
-        [0, -1, -1, 0, +1],  # a4: lower long face, l left of centre, pushes +y (turns CW)
-        [0, +1, +1, 0, -1],  # a5: upper long face, l right of centre, pushes -y (turns CW)
-        [0, -1, +1, 0, -1],  # a6: upper long face, l left of centre, pushes -y (turns CCW)
-    ],
-    dtype=float,
-)
-ACTION_NAMES = tuple(f"a{k + 1}" for k in range(N_ACTIONS))
 
 WORLD_SPACING = 2048.0  # arena units between the origins of neighbouring worlds
 CONTACT_TOLERANCE = 0.5
 """A box closer than this to an obstacle disc is in contact with it (arena units): pymunk
 leaves a resting contact at a gap of a fraction of a unit (measured in tests/engine/test_world.py)."""
 _PARK_Y = -4096.0  # unused obstacle slots are parked here, far outside every arena
-MAX_START_GOAL_TRIES = 10_000
-"""Draws of a box start and goal before `random_map` gives up (the defaults need ~1.3)."""
-
-
-def action_geometry(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    """Contact points (6, 2) and unit push directions (6, 2) of the actions, box frame."""
-    half_l, half_w = config.box_size[0] / 2, config.box_size[1] / 2
-    k = ACTION_LAYOUT
-    points = np.stack([k[:, 0] * half_l + k[:, 1] * config.l, k[:, 2] * half_w], axis=1)
-    return points, k[:, 3:5].copy()
-
-
-def action_wrenches(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    """Force (6, 2) and torque (6,) about the box centre of each action's push, box frame."""
-    points, dirs = action_geometry(config)
-    f = dirs * config.push_force
-    return f, points[:, 0] * f[:, 1] - points[:, 1] * f[:, 0]
-
-
-def push_wrench(actions, config: Config, wrenches=None) -> tuple[np.ndarray, np.ndarray]:
-    """Net force (B, 2) and torque (B,) in the box frame of the robots' actions (B, n)."""
-    f, t = action_wrenches(config) if wrenches is None else wrenches
-    return f[actions].sum(axis=1), t[actions].sum(axis=1)
-
-
-def rotate(v, angle) -> np.ndarray:
-    """Rotate 2-vectors v (B, 2) by angles (B,)."""
-    c, s = np.cos(angle), np.sin(angle)
-    out = np.empty_like(v, dtype=float)
-    out[:, 0] = c * v[:, 0] - s * v[:, 1]
-    out[:, 1] = s * v[:, 0] + c * v[:, 1]
-    return out
-
-
-def random_map(rng: np.random.Generator, config: Config) -> Map:
-    """Draw a training scene (Sec. V: box, obstacles and goal chosen at random each round).
-
-    The box pose is uniform over the arena (whole box inside) and all angles; the goal is
-    uniform, at least `min_start_goal_distance` from the box; the obstacle count is uniform
-    in `n_obstacles_train`, each radius uniform in `obstacle_radius_train`. Obstacles do not
-    overlap each other, keep 5 units clear of the box, and leave the goal reachable (the
-    box centre can get within the goal tolerance). Rejection sampling, at most 100 tries
-    per obstacle; an obstacle that does not fit is dropped. A start and goal far enough
-    apart get at most `MAX_START_GOAL_TRIES` draws, then `ConfigError` (never a hang).
-    """
-    w, h = config.arena_size
-    rb = config.box_radius
-    margin = config.goal_tolerance
-    for _try in range(MAX_START_GOAL_TRIES):
-        box = (rng.uniform(rb, w - rb), rng.uniform(rb, h - rb))
-        goal = (rng.uniform(margin, w - margin), rng.uniform(margin, h - margin))
-        if math.dist(box, goal) >= config.min_start_goal_distance:
-            break
-    else:
-        raise ConfigError(
-            f"Config.min_start_goal_distance = {config.min_start_goal_distance:g}: no box start and goal that far "
-            f"apart in {MAX_START_GOAL_TRIES:,} draws (the arena allows at most {config.farthest_start_goal:.1f}, "
-            "but so far is rare); lower it")
-    angle = rng.uniform(0.0, 2 * math.pi)
-    lo, hi = config.n_obstacles_train
-    count = int(rng.integers(lo, hi + 1))
-    rlo, rhi = config.obstacle_radius_train
-    half_w = config.box_size[1] / 2
-    obstacles: list[tuple[float, float, float]] = []
-    for _ in range(count):
-        for _try in range(100):
-            r = rng.uniform(rlo, rhi)
-            x, y = rng.uniform(r, w - r), rng.uniform(r, h - r)
-            if box_circle_gap(box, angle, config.box_size, (x, y, r)) < 5.0:
-                continue
-            if math.dist((x, y), goal) < r + half_w + config.goal_tolerance:
-                continue
-            if any(math.dist((x, y), o[:2]) < r + o[2] for o in obstacles):
-                continue
-            obstacles.append((x, y, r))
-            break
-    return Map(box_xy=box, box_angle=angle, goal_xy=goal, obstacles=tuple(obstacles), name="random")
 
 
 @njit
@@ -204,22 +114,21 @@ class Worlds:
         self.offsets = np.zeros((n_worlds, 2))
         if not self.per_world:
             self.offsets[:, 0] = np.arange(n_worlds) * WORLD_SPACING
-        self.boxes: list[pymunk.Body] = []
-        self._parts: list[tuple] = []
-        self.obstacle_shapes: list[list[pymunk.Circle]] = []
-        # One `space.add` per Space for everything: it adds the bodies first (the boxes, in
-        # world order), then shapes and joints in list order, so the shapes' ids and their
-        # order in the spatial indexes are those of adding them one by one.
+        # One Space, or one per world; each world's static shapes (walls, then its obstacle
+        # slots) are made once, its box (body, shape, friction joints) anew by `_fill`
         self.spaces: list[pymunk.Space] = []
-        objects: list = []
+        self._walls: list[list[pymunk.Segment]] = []
+        self.obstacle_shapes: list[list[pymunk.Circle]] = []
+        w, h = config.arena_size
         for k in range(n_worlds):
             if self.per_world or k == 0:
                 self.spaces.append(pymunk.Space())
                 self.spaces[-1].iterations = 10
-            objects += self._world_objects(self.spaces[-1].static_body, float(self.offsets[k, 0]))
-            if self.per_world or k == n_worlds - 1:
-                self.spaces[-1].add(*objects)
-                objects = []
+            static, ox = self.spaces[-1].static_body, float(self.offsets[k, 0])
+            corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
+            self._walls.append([pymunk.Segment(static, a, b, 1.0) for a, b in zip(corners, corners[1:] + corners[:1])])
+            self.obstacle_shapes.append([pymunk.Circle(static, 1.0, self._parked(k, j)) for j in range(max_obstacles)])
+        self._fill()
         self.space = None if self.per_world else self.spaces[0]
         rows = [[row] for row in self.obstacle_shapes] if self.per_world else [self.obstacle_shapes]
         self._calls = [chipmunk.space_calls(space, r) for space, r in zip(self.spaces, rows)]
@@ -238,31 +147,73 @@ class Worlds:
         self._slot_records = self._slot_io = None
         self._c_calls = None
 
-    def _world_objects(self, static: pymunk.Body, ox: float) -> list:
-        """World k's walls, box (body, shape, friction joints) and obstacle slots, its arena's
-        corner at x = ox, in the order they are added to its Space."""
+    def _parked(self, k: int, j: int) -> tuple[float, float]:
+        """Where obstacle slot j of world k waits while unused: far below its arena."""
+        return float(self.offsets[k, 0]) + self.config.arena_size[0] / 2 + 4 * j, _PARK_Y
+
+    def _fill(self) -> None:
+        """Add every world's walls, a new box and its obstacle slots to its Space.
+
+        One `space.add` per Space for everything: it adds the bodies first (the boxes, in
+        world order), then shapes and joints in list order, so the shapes' ids and their
+        order in the spatial indexes are those of adding them one by one."""
         config = self.config
         w, h = config.arena_size
         bw, bh = config.box_size
-        corners = [(ox, 0), (ox + w, 0), (ox + w, h), (ox, h)]
-        objects: list = [pymunk.Segment(static, a, b, 1.0) for a, b in zip(corners, corners[1:] + corners[:1])]
-        body = pymunk.Body(config.box_mass, pymunk.moment_for_box(config.box_mass, (bw, bh)))
-        body.position = (ox + w / 2, h / 2)
-        shape = pymunk.Poly.create_box(body, (bw, bh))
-        pivot = pymunk.PivotJoint(static, body, (0, 0), (0, 0))
-        pivot.max_bias = 0  # friction only, no positional correction
-        pivot.max_force = config.friction_force
-        gear = pymunk.GearJoint(static, body, 0.0, 1.0)
-        gear.max_bias = 0
-        gear.max_force = config.friction_torque
-        # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
-        # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
-        pivot.error_bias = gear.error_bias = 0.0
-        self.boxes.append(body)
-        self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
-        slots = [pymunk.Circle(static, 1.0, (ox + w / 2 + 4 * j, _PARK_Y)) for j in range(self.max_obstacles)]
-        self.obstacle_shapes.append(slots)
-        return objects + [body, shape, pivot, gear] + slots
+        self.boxes: list[pymunk.Body] = []
+        self._parts: list[tuple] = []
+        objects: list = []
+        for k in range(self.n):
+            space = self.spaces[self._home(k)[0]]
+            body = pymunk.Body(config.box_mass, pymunk.moment_for_box(config.box_mass, (bw, bh)))
+            body.position = (float(self.offsets[k, 0]) + w / 2, h / 2)
+            shape = pymunk.Poly.create_box(body, (bw, bh))
+            pivot = pymunk.PivotJoint(space.static_body, body, (0, 0), (0, 0))
+            pivot.max_bias = 0  # friction only, no positional correction
+            pivot.max_force = config.friction_force
+            gear = pymunk.GearJoint(space.static_body, body, 0.0, 1.0)
+            gear.max_bias = 0
+            gear.max_force = config.friction_torque
+            # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
+            # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
+            pivot.error_bias = gear.error_bias = 0.0
+            self.boxes.append(body)
+            self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
+            objects += self._walls[k] + [body, shape, pivot, gear] + self.obstacle_shapes[k]
+            if self.per_world or k == self.n - 1:
+                space.add(*objects)
+                objects = []
+
+    def reset(self) -> None:
+        """Make these Worlds what new ones would be, to the bit, keeping their Spaces and static
+        shapes (building them was most of a one-round chunk's cost at batch 1).
+
+        Chipmunk keeps state from step to step: cached contacts (arbiters) and their
+        impulses, the joints' accumulated impulses, each body's bias velocity, and the
+        spatial indexes, whose trees and pair caches depend on the order shapes were added
+        and moved in. So everything leaves the Space, which drops the arbiters and empties
+        the indexes; the obstacle slots are parked again; and every world gets a new box
+        and new joints, added with its walls and slots in the order of a Space built anew
+        (`_fill`), which rebuilds the indexes as they were. What is left differs from a new
+        Space only in numbers no step reads as a value: the step and shape-id counters (which
+        stamps and hash keys are compared or looked up with, never computed with) and the
+        previous time step (which scales cached impulses, here all zero).
+        tests/engine/test_world.py compares a reset Worlds with new ones step by step."""
+        for k in range(self.n):
+            for j, circle in enumerate(self.obstacle_shapes[k]):
+                circle.unsafe_set_offset(self._parked(k, j))
+                circle.unsafe_set_radius(1.0)
+        for space in self.spaces:
+            space.remove(*space.shapes, *space.constraints, *space.bodies)
+            chipmunk.forget_removed(space)
+        self._fill()
+        for a in (self.box_xy, self.box_angle, self.goal_xy, self._records, self._poses):
+            a.fill(0.0)
+        self.obstacles.fill(np.nan)
+        self._slot[:] = self._world_at[:] = np.arange(self.n)
+        self._n_in = self.n
+        self._slot_records = self._slot_io = None
+        self._c_calls = None
 
     def _batch_io(self) -> None:
         """The pymunk.batch buffers: the pushes we write (`_records`) and the poses we read.
@@ -401,14 +352,13 @@ class Worlds:
         # Circle.unsafe_set_offset / unsafe_set_radius / Space.reindex_shape (their C calls:
         # `chipmunk`); every slot is reindexed, in order, as always (the static index's stamps
         # count reindexes, and the next step reads them)
-        half_w = self.config.arena_size[0] / 2
         move = self._calls[space].move_circle
         for j in range(self.max_obstacles):
             if j < n_obs:
                 x, y, r = scene.obstacles[j]
                 move(row, j, (ox + x, oy + y), r)
             else:
-                move(row, j, (ox + half_w + 4 * j, _PARK_Y), 1.0)
+                move(row, j, self._parked(k, j), 1.0)
         self.box_xy[k] = scene.box_xy
         self.box_angle[k] = scene.box_angle
         self.goal_xy[k] = scene.goal_xy
