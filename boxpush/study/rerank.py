@@ -8,6 +8,9 @@ mode, and the four best learners trained at 20 seeds.
 * `TOP_FOUR`, `more_seeds_plan`, `twenty_seeds`: the four best learners of the learning-on
   ranking, trained again with seeds 10–19 at their tuned settings (the committed 0–9 and 10
   more: seeds are independent, so 0–9 are the contest's own) and ranked by the same rule.
+* `plan`, `run`, `missing`, `STUDY`: both parts as the companion's "contest again" study,
+  planned under results version 2 only; `full_contest` joins the frozen-greedy rounds to
+  the contest's log.
 
 Disclosed beside the contest (`DISCLOSURE`): Team Q's default GLIE power was chosen on
 version-1 results, before the contest.
@@ -110,13 +113,6 @@ def run(scale: str = "paper", *, base: Config | None = None, store: TableStore |
     if not units:
         return pd.DataFrame()
     return run_plan(jobs, units, base=base, store=store, cache=cache, workers=workers, **run_kw)
-
-
-def run_more_seeds(scale: str = "paper", *, base: Config | None = None, store: TableStore | None = None,
-                   cache: ResultCache | str | None = None, workers: int | None = None, **run_kw) -> pd.DataFrame:
-    """The test log of `more_seeds_plan`, computing what is missing (`multiverse.run_plan`)."""
-    cache = cache if isinstance(cache, ResultCache) else ResultCache(cache or default_cache(scale))
-    return run_plan(*more_seeds_plan(scale), base=base, store=store, cache=cache, workers=workers, **run_kw)
 
 
 def missing(scale: str = "paper", cache: ResultCache | str | None = None, base: Config | None = None) -> list[str]:
