@@ -13,7 +13,9 @@ becomes the default, so version 1's answer is kept as a small snapshot, `data/re
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from statistics import NormalDist
 
 import pandas as pd
 
@@ -87,14 +89,28 @@ def _key_frame(table: pd.DataFrame) -> pd.DataFrame:
     return table.assign(**{k: table[k].fillna("").astype(str) for k in KEYS})
 
 
+def expected_shift(seeds_low, seeds_high, confidence: float = 0.95):
+    """The registered scale of a version-2 shift (docs/decisions.md, "Results version 2: what
+    is expected to move"): s = √2 × the standard error of the version-1 estimate, read off its
+    seeds-only interval (half its width over the normal quantile of `confidence`)."""
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
+    return math.sqrt(2) * (seeds_high - seeds_low) / (2 * z)
+
+
 def side_by_side(v1: pd.DataFrame, v2: pd.DataFrame) -> pd.DataFrame:
     """Every co-primary comparison's estimate, interval and verdict under version 1 and version
     2 (the test modes both have, `COMPARED_MODES`), one row each, and whether its verdict moved
-    (``fragile``). A comparison only one version has is kept, its other side empty (and
+    (``fragile``); with version 1's seeds-only interval, the registered scale ``s`` of a shift
+    (`expected_shift`) and the shift in units of it (``shift in s``, the prediction's "more than
+    3 s" refutes it). A comparison only one version has is kept, its other side empty (and
     counted as moved)."""
     cols = ["estimate", "ci_low", "ci_high", "verdict"]
-    both = _key_frame(v1)[KEYS + cols].merge(_key_frame(v2)[KEYS + cols], on=KEYS, how="outer",
-                                              suffixes=(" v1", " v2"), sort=False)
+    first = _key_frame(v1)
+    first = first.assign(s=expected_shift(first["seeds_low"], first["seeds_high"])) if "seeds_low" in first else first
+    both = first[KEYS + cols + [c for c in ("s",) if c in first]].merge(
+        _key_frame(v2)[KEYS + cols], on=KEYS, how="outer", suffixes=(" v1", " v2"), sort=False)
+    if "s" in both:
+        both["shift in s"] = (both["estimate v2"] - both["estimate v1"]) / both["s"]
     return both.assign(fragile=both["verdict v1"].ne(both["verdict v2"]))
 
 

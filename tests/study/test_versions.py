@@ -47,3 +47,16 @@ def test_a_damaged_snapshot_is_refused_by_name(tmp_path):
     (tmp_path / "coprimary.csv").unlink()
     with pytest.raises(InputError, match="coprimary.csv: cannot be read"):
         V.read_snapshot(tmp_path)
+
+
+def test_a_shift_is_measured_in_the_registered_units_of_s():
+    """s is sqrt(2) x the seeds-only standard error of version 1; an estimate moved by 2 s reads 2 in 'shift in s'."""
+    v1 = V.read_snapshot()["coprimary"]
+    row = v1[(v1["label"] == "C1") & v1["learn"]].iloc[0]
+    s = V.expected_shift(row["seeds_low"], row["seeds_high"])
+    assert s == pytest.approx(2 ** 0.5 * (row["seeds_high"] - row["seeds_low"]) / (2 * 1.959964), rel=1e-6)
+    v2 = v1.copy()
+    v2.loc[row.name, "estimate"] = row["estimate"] + 2 * s
+    both = V.side_by_side(v1, v2).set_index(["label", "test"])
+    assert both.loc[("C1", "learning on"), "shift in s"] == pytest.approx(2.0)
+    assert (both.drop(("C1", "learning on"))["shift in s"] == 0).all()
