@@ -80,10 +80,11 @@ def judged(monkeypatch):
     monkeypatch.setattr(M, "run_multiverse", lambda *a, **kw: rounds)
     monkeypatch.setattr(confirmatory, "missing", lambda scale: [])
     monkeypatch.setattr(confirmatory, "run", lambda *a, **kw: rounds)
-    monkeypatch.setattr(T, "coprimary", lambda test, max_steps: pd.DataFrame({"label": ["C1"], "effect": [0.5]}))
+    monkeypatch.setattr(T, "coprimary", lambda test, max_steps: pd.DataFrame({"label": ["C1"], "effect": [0.5],
+                                                                             "test": ["learning on"]}))
     monkeypatch.setattr(T, "dashboard", lambda *a, **kw: pd.DataFrame({"decision": [M.BASELINE], "worlds": [1]}))
     monkeypatch.setattr(T, "outcome_counts", lambda board: board)
-    monkeypatch.setattr(FV, "coprimary_table", lambda table, learn: table.assign(**{"test rounds": 2}))
+    monkeypatch.setattr(FV, "coprimary_table", lambda table, test: table.assign(**{"test rounds": 2}))
     return ["verdict", "--scale", "quick", "--force", "--out"]
 
 
@@ -112,4 +113,4 @@ def test_verdict_force_on_a_full_disk_keeps_the_old_set(tmp_path, judged, monkey
     assert [(tmp_path / n).read_text() for n in names] == [f"old {n}\n" for n in names]
     monkeypatch.setattr(os, "fsync", real)
     assert cli.main([*judged, str(tmp_path)]) == 0
-    assert [(tmp_path / n).read_text().splitlines()[0] for n in names] == ["label,effect", "decision,worlds"]
+    assert [(tmp_path / n).read_text().splitlines()[0] for n in names] == ["label,effect,test", "decision,worlds"]
