@@ -38,12 +38,9 @@ def in_mode(log: pd.DataFrame, mode: str) -> pd.DataFrame:
     alone would pool learning off with frozen-greedy (both have ``learn`` False); a log
     without a ``protocol`` column is the restart protocol's."""
     protocol, learn = TEST_MODES[mode]
-    keep = log["learn"] == learn
-    if "protocol" in log.columns:
-        keep &= log["protocol"] == protocol
-    elif protocol != "restart":
-        keep &= False
-    return log[keep]
+    if "protocol" not in log.columns:
+        return log[log["learn"] == learn] if protocol == "restart" else log.iloc[:0]
+    return log[(log["learn"] == learn) & (log["protocol"] == protocol)]
 
 
 def with_mode(log: pd.DataFrame) -> pd.DataFrame:
