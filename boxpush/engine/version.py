@@ -2,12 +2,14 @@
 
 ``BOXPUSH_RESULTS_VERSION`` in the environment, read once when the engine is first imported:
 
-* ``1`` (or unset, the default): every world of a batch in one pymunk Space, 2,048 units
-  apart (`world.WORLD_SPACING`). The committed results, the cache and the shipped tables
-  are of this version.
-* ``2``: one Space per world, at the origin, so that a seed's result is a function of its
-  seed and its config alone, never of the batch it ran in (docs/decisions.md, "Engine";
-  tests/test_batch_free.py).
+* ``2`` (or unset, the default): one Space per world, at the origin, so that a seed's result
+  is a function of its seed and its config alone, never of the batch it ran in
+  (docs/decisions.md, "Engine"; tests/test_batch_free.py). The committed results, the cache
+  and the shipped tables are of this version.
+* ``1``: every world of a batch in one pymunk Space, 2,048 units apart
+  (`world.WORLD_SPACING`), the companion's first results; still computed bit for bit (the
+  golden battery pins both), and its answer kept for comparison in ``data/results_v1``
+  (`boxpush.study.versions`).
 
 `boxpush.io.cache` keys every result by it, so the two versions never share a cache entry.
 """
@@ -21,12 +23,12 @@ VERSIONS = (1, 2)
 
 
 def read_version(environ=os.environ) -> int:
-    """The results version ``BOXPUSH_RESULTS_VERSION`` asks for: 1 when unset; anything but
+    """The results version ``BOXPUSH_RESULTS_VERSION`` asks for: 2 when unset; anything but
     1 or 2 is refused by name (ValueError, one line)."""
-    value = environ.get(SWITCH, "1").strip()
+    value = environ.get(SWITCH, "2").strip()
     if value not in ("1", "2"):
-        raise ValueError(f"{SWITCH} = {value!r} is invalid: must be 1 (the default: every world of a batch in one "
-                         "Space) or 2 (one Space per world)")
+        raise ValueError(f"{SWITCH} = {value!r} is invalid: must be 2 (the default: one Space per world) or 1 "
+                         "(every world of a batch in one Space)")
     return int(value)
 
 

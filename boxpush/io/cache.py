@@ -66,8 +66,8 @@ def default_cache(scale: str = "paper") -> Path:
 
 RESULTS_VERSION = ENGINE_RESULTS_VERSION
 """The version of the numbers the built-in engine and learners compute: the engine's
-(``BOXPUSH_RESULTS_VERSION``, 1 by default, 2 for one pymunk Space per world:
-`boxpush.engine.version`), so results of the two versions never share a key. Bump the
+(``BOXPUSH_RESULTS_VERSION``: 2 by default, one pymunk Space per world; 1, every world of a batch in one
+Space: `boxpush.engine.version`), so results of the two versions never share a key. Bump the
 engine's when a change alters any result: every cached result and stored table of the older version is then retired
 (`ResultCache.prune`). `tests/test_golden.py` pins the outputs of a battery of short runs of
 every built-in learner under every decision the studies vary, and fails on any change with

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import pandas as pd
 
-__all__ = ["CONTROLS", "FAILS_LEVEL", "FAILS_TOP", "INCONCLUSIVE", "LEARNS_GAIN", "NOISE_WORDS", "OPTIMISM_WORDS",
-           "PATTERN", "SEPARATION", "control_outcomes", "judge_boundary", "judge_correlated_noise", "judge_learning",
-           "judge_optimism", "judge_team_size", "outcomes", "pattern_share", "power_label", "separate",
+__all__ = ["CONTROLS", "FAILS_LEVEL", "FAILS_TOP", "INCONCLUSIVE", "LEARNS_GAIN", "NEITHER", "NOISE_WORDS",
+           "OPTIMISM_WORDS", "PATTERN", "PREDICTION_WORDS", "SEPARATION", "SHARED_WITHIN", "control_outcomes",
+           "judge_boundary", "judge_correlated_noise", "judge_learning", "judge_optimism", "judge_prediction",
+           "judge_shared_stream", "judge_team_size", "outcomes", "pattern_share", "power_label", "separate",
            "sweep_points", "within"]
 
 # --------------------------------------------------------------------------- learning outcomes
@@ -33,6 +34,28 @@ def judge_learning(gain: tuple[float, float, float], after: tuple[float, float, 
     if after[0] <= FAILS_LEVEL and after[2] < FAILS_TOP:
         return "fails"
     return "neither"
+
+
+PREDICTION_WORDS = {"learns": "supported", "fails": "refuted"}
+"""Predictions 3 and 4b (docs/decisions.md, "Predictions for the mechanism": "Team Q under p = 1
+learns; refuted if it still fails"): the word for the training's registered outcome; a
+training that neither learns nor fails leaves the prediction `NEITHER`."""
+NEITHER = "neither supported nor refuted"
+SHARED_WITHIN = 0.05
+"""Prediction 4a's registered margin: refuted if the shared stream's trained success is within
+0.05 of independent single-agent Q's, or higher."""
+
+
+def judge_prediction(judged: str) -> str:
+    """Prediction 3 or 4b's outcome from its training's `judge_learning` label."""
+    return PREDICTION_WORDS.get(judged, NEITHER)
+
+
+def judge_shared_stream(shared_after: float, independent_after: float) -> str:
+    """Prediction 4a (one shared stream of Boltzmann draws is a loss for single-agent Q) from
+    the two trainings' trained success: "refuted" if the shared stream's is within
+    `SHARED_WITHIN` of the independent one's or higher, else "supported"."""
+    return "refuted" if shared_after - independent_after >= -SHARED_WITHIN else "supported"
 
 
 def outcomes(log: pd.DataFrame, protocol: str = "restart") -> pd.DataFrame:

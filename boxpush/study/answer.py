@@ -39,102 +39,27 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import findings, findings_v1, findings_worlds
+from . import findings, findings_v1, findings_worlds, readme
 from .findings import LEARNER_NAMES
 from .numbers import MissingResults, Results, count, effect, interval, load, percent, power, share
+from .sentences import (
+    C4_CONJECTURE,
+    PAPER_C1,
+    against_size,
+    both_readings,
+    changes,
+    failed_rounds,
+    holds,
+    lifts,
+    multiplicity_mark,
+    three_times,
+    tuned,
+)
 
 __all__ = ["FRAGMENTS", "MissingResults", "Results", "count", "differing", "effect", "interval", "load", "main",
            "percent", "power", "render", "share", "splice", "wrapped"]
 
 # --------------------------------------------------------------------------- the fragments
-
-C4_CONJECTURE = "a conjecture of the paper, not a result it shows: Sec. V's \"two possible ways to improve\""
-"""What C4 is, said beside its verdict."""
-
-
-def _marked(r: pd.Series) -> str:
-    """" (changes under multiplicity)" where the row's Bonferroni verdict differs, else ""."""
-    return f" ({r['multiplicity']})" if r.get("multiplicity") else ""
-
-
-def _said(r: pd.Series) -> str:
-    """A co-primary row as its registered label and its effect with the interval."""
-    return f"{r['verdict']}, {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}{_marked(r)}"
-
-
-def _failed_rounds(res: Results, reading: str) -> tuple[int, int]:
-    """(successes, test rounds) of `reading`'s trained Team Q, learning on and off together."""
-    from ..judge.tables import in_mode
-
-    t = pd.concat([in_mode(res.test, mode) for mode in ("learning on", "learning off")])
-    t = t[(t["decision"] == reading) & t["after"]]
-    return int(t["success"].sum()), len(t)
-
-
-def readme_plain(res: Results) -> str:
-    """The README's answer in plain words."""
-    c1, c1_off = res.claim("single improves"), res.claim("single improves", test="learning off")
-    r1, r3 = _failed_rounds(res, "R1"), _failed_rounds(res, "R3")
-    c3, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", "learning off")
-    return (
-        f"**In plain words.** Single-agent Q learns: on 40 held-out maps "
-        f"{percent(res.success('single', after=False))} → {percent(res.success('single'))} of test rounds reach "
-        f"the goal (C1 *{c1['verdict']}*: {effect(c1['estimate'])} {interval(c1['ci_low'], c1['ci_high'])} of "
-        "the step cap, short of the paper's 0.8, straddling the margin 0.4). Whether Team Q fails depends on how "
-        "fast its ε decays. With ε = c/n(s) per robot (R1, not GLIE over joint actions) or per team (R3, GLIE) it "
-        f"succeeds in {count(r1[0] + r3[0])} of {count(r1[1] + r3[1])} test rounds (C3 "
-        f"{_both(res, 'single better')}); more exploration, the paper's conjectured remedy, lifts it to "
-        f"{percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))}. With c/n(s)^(1/3) per "
-        f"robot (R2) it learns ({percent(res.success('R2'))}) and leads (C3 *{c3['verdict']}*). Frozen tables "
-        f"shrink single-agent Q's gain ({effect(c1_off['estimate'])}, *{c1_off['verdict']}*) and widen Team Q's "
-        f"lead under R2 ({effect(c3['estimate'])} → {effect(c3_off['estimate'])}).")
-
-
-def readme_coprimary(res: Results) -> str:
-    """The README's table of registered labels, learning on in the test rounds."""
-    rows = ["| claim | R1 | R2 | R3 |", "|---|---|---|---|",
-            f"| C1 single-agent Q improves | {_said(res.claim('single improves'))} (all readings) | | |",
-            "| C2 Team Q never learns (Fig. 7) | " + " | ".join(
-                f"{f['verdict']}, {percent(f['success_after'])} success"
-                for f in (res.claim("team flat", r) for r in ("R1", "R2", "R3"))) + " |",
-            "| C3 single-agent Q does better | "
-            + " | ".join(_said(res.claim("single better", r)) for r in ("R1", "R2", "R3")) + " |",
-            "| C4 more exploration helps Team Q (the paper's conjecture; its 3× training dropped for compute) | "
-            + " | ".join(_said(res.claim("team improves", r)) for r in ("R1", "R2", "R3")) + " |"]
-    return "\n".join(rows)
-
-
-def readme_why(res: Results) -> str:
-    """The README's why: the mechanism study's registered outcomes for the at-rest reward and peer noise."""
-    from .why import AT_REST_SHIFT
-
-    shifted, noisy = res.mechanism("n=3 p=1 R'"), res.mechanism("n=3 p=1 + peer noise")
-    return (
-        "**Why (notebook 10).** Greedy by a state's 100th visit (ε ≤ 0.01), Team Q under c/n(s) keeps the box "
-        f"at rest, which pays {effect(-AT_REST_SHIFT)} a step, above an untried action's 0. Under "
-        f"R′ = R − {share(-AT_REST_SHIFT)}: {percent(shifted['success before'])} (zero tables) → "
-        f"{percent(shifted['success after'])}, {effect(shifted['gain'])} "
-        f"{interval(shifted['gain low'], shifted['gain high'])}, *{shifted['judged']}* (R′ also makes zero "
-        f"tables optimistic). With single-agent Q's {percent(res.noise)} random actions per robot: "
-        f"{percent(noisy['success before'])} → {percent(noisy['success after'])}, {effect(noisy['gain'])} "
-        f"{interval(noisy['gain low'], noisy['gain high'])}, *{noisy['judged']}* (below the rule's 0.1).")
-
-
-def _tuned(res: Results, learner: str, test: str = "learning on") -> pd.Series:
-    t = res.contest
-    return t[(t["family"] == "heldout") & (t["learner"] == learner) & (t["test"] == test)].iloc[0]
-
-
-def readme_contest(res: Results) -> str:
-    """The README's contest sentence."""
-    best = res.ranking["best"].iloc[0]
-    ahead = "ahead of all" if res.ranking["ahead"].all() else "tied with some"
-    held = res.contest[(res.contest["family"] == "heldout") & (res.contest["test"] == "learning on")]
-    last = held.sort_values("success").iloc[0]
-    return (f"Six tuned learners (held-out maps, learning on): {LEARNER_NAMES[best]} best by the registered "
-            f"rule ({percent(_tuned(res, best)['success'])}), {ahead}; {LEARNER_NAMES[last['learner']]} last "
-            f"({percent(last['success'])}).")
-
 
 def _c2_cell(r: pd.Series) -> str:
     level = f"trained success {percent(r['success_after'])} {interval(r['success_low'], r['success_high'], percent)}"
@@ -146,8 +71,8 @@ def _c2_cell(r: pd.Series) -> str:
 def _findings_cell(res: Results, claim: str, reading: str, test: str) -> str:
     r = res.claim(claim, reading, test)
     if claim == "team flat":
-        return _c2_cell(r) + _marked(r)
-    cell = f"**{r['verdict']}**{_marked(r)}: {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
+        return _c2_cell(r) + multiplicity_mark(r)
+    cell = f"**{r['verdict']}**{multiplicity_mark(r)}: {effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])}"
     if claim == "single improves":
         return cell + (f"; success {percent(res.success('single', False, test))} → "
                        f"{percent(res.success('single', True, test))}")
@@ -183,41 +108,74 @@ def findings_coprimary(res: Results) -> str:
     return "\n".join(rows)
 
 
-def _both(res: Results, claim: str) -> str:
-    """The labels of `claim` under R1 and R3 (learning on): one when they agree."""
-    r1, r3 = (res.claim(claim, r)["verdict"] for r in ("R1", "R3"))
-    return f"*{r1}* under both" if r1 == r3 else f"*{r1}* under R1 and *{r3}* under R3"
+def _all_shrink(res: Results) -> bool:
+    """Whether every co-primary effect is nearer 0 with learning off than with learning on."""
+    t = res.coprimary[res.coprimary["co_primary"] & (res.coprimary["metric"] != "success")]
+    on = t[t["test"] == "learning on"].set_index(["label", "reading"])["estimate"]
+    off = t[t["test"] == "learning off"].set_index(["label", "reading"])["estimate"]
+    return bool((off.abs() < on.abs()).all())
 
 
 def findings_answer(res: Results) -> str:
-    """docs/findings.md's answer paragraph."""
+    """docs/findings.md's answer paragraph; each comparative word computed, each premise checked (`holds`)."""
     c1 = res.claim("single improves")
-    r1, r3 = _failed_rounds(res, "R1"), _failed_rounds(res, "R3")
+    r1, r3 = failed_rounds(res, "R1"), failed_rounds(res, "R3")
     c3_on, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", "learning off")
     c4_on, c4_off = res.claim("team improves", "R2"), res.claim("team improves", "R2", "learning off")
-    return (
+    holds(c1["ci_low"] > 0, "Single-agent Q learns")
+    holds(lifts(res, "R1") and lifts(res, "R3"), "the paper's conjectured remedy ... lifts Team Q")
+    holds(c3_on["ci_high"] < 0, "[under R2] Team Q learns and ends ahead of single-agent Q")
+    holds(res.success("single", test="learning off") < res.success("single") / 2,
+          "much of what single-agent Q shows in a test round is learning within it")
+    margin = against_size(c1, c1["margin"], f"the project's registered margin of {c1['margin']:g}")
+    lead = changes(c3_on["estimate"], c3_off["estimate"], ("grows", "narrows"))
+    never = r1[0] + r3[0] == 0
+    reached = (f"never reaches the goal ({count(r1[0])} of {count(r1[1])} and {count(r3[0])} of {count(r3[1])} "
+               "test rounds, learning on and off)" if never else
+               f"reaches the goal in {count(r1[0])} of {count(r1[1])} and {count(r3[0])} of {count(r3[1])} test "
+               "rounds, learning on and off")
+    text = (
         f"**The answer.** Single-agent Q learns: with learning on, {percent(res.success('single', False))} → "
         f"{percent(res.success('single'))} of held-out rounds reach the goal, a gain of {effect(c1['estimate'])} "
         f"of the step cap {interval(c1['ci_low'], c1['ci_high'])} (C1 *{c1['verdict']}*). The paper's Figs. 6-7 "
-        "claim 5,000 → 1,000 steps, 0.8 of the cap, which the interval excludes; it straddles only the project's "
-        "registered margin of 0.4. Whether Team Q fails, the paper's central contrast, is decided by how fast its "
+        f"claim 5,000 → 1,000 steps, 0.8 of the cap: the interval is {against_size(c1, PAPER_C1, 'it')}, and "
+        f"{margin}. "
+        "Whether Team Q fails, the paper's central contrast, is decided by how fast its "
         "ε decays. R1 (ε = c/n(s) per robot, the textbook schedule) is not GLIE over the 216 joint actions "
         "(decision 4: a joint deviation is tried with probability of order ε³, whose sum converges); R3 (one "
         "ε = c/n(s) draw per step for the team, ε-greedy over joint actions, the literal reading) is GLIE; both "
-        f"decay as 1/n(s), and under both trained Team Q never reaches the goal ({count(r1[0])} of {count(r1[1])} "
-        f"and {count(r3[0])} of {count(r3[1])} test rounds, learning on and off): C2 {_both(res, 'team flat')}, C3 "
-        f"{_both(res, 'single better')}, and the paper's conjectured remedy, more exploration, lifts Team Q to "
+        f"decay as 1/n(s), and under both trained Team Q {reached}: C2 {both_readings(res, 'team flat')}, C3 "
+        f"{both_readings(res, 'single better')}, and the paper's conjectured remedy, more exploration, lifts Team Q to "
         f"{percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))} (C4 "
-        f"{_both(res, 'team improves')}). Under R2 (ε = c/n(s)^(1/3) per robot, "
+        f"{both_readings(res, 'team improves')}). Under R2 (ε = c/n(s)^(1/3) per robot, "
         f"which decays far more slowly), Team Q learns ({percent(res.success('R2'))}) and ends ahead of "
         f"single-agent Q (C3 *{c3_on['verdict']}*, {effect(c3_on['estimate'])}). With frozen tables in the test "
-        f"rounds the effects do not all shrink: trained single-agent Q succeeds in "
-        f"{percent(res.success('single', test='learning off'))} and Team Q under R2 in "
+        f"rounds {'every effect shrinks' if _all_shrink(res) else 'the effects do not all shrink'}: trained "
+        f"single-agent Q succeeds in {percent(res.success('single', test='learning off'))} and Team Q under R2 in "
         f"{percent(res.success('R2', test='learning off'))}, so much of what single-agent Q shows in a test round is "
-        f"learning within it; but Team Q's lead under R2 grows ({effect(c3_on['estimate'])} → "
-        f"{effect(c3_off['estimate'])} {interval(c3_off['ci_low'], c3_off['ci_high'])}), and R2's remedy goes from "
-        f"*{c4_on['verdict']}* ({effect(c4_on['estimate'])}) to *{c4_off['verdict']}* "
+        f"learning within it; Team Q's lead under R2 {lead} ({effect(c3_on['estimate'])} → "
+        f"{effect(c3_off['estimate'])} {interval(c3_off['ci_low'], c3_off['ci_high'])}), "
+        f"and R2's remedy goes from *{c4_on['verdict']}* ({effect(c4_on['estimate'])}) to *{c4_off['verdict']}* "
         f"({effect(c4_off['estimate'])} {interval(c4_off['ci_low'], c4_off['ci_high'])}).")
+    if "frozen-greedy" in res.modes():
+        g1 = res.claim("single improves", test="frozen-greedy")
+        g3, g4 = res.claim("single better", "R2", "frozen-greedy"), res.claim("team improves", "R2", "frozen-greedy")
+        text += (" With learning switched off entirely (frozen tables, greedy actions, the protocol registered in "
+                 "the second referee round) trained single-agent Q succeeds in "
+                 f"{percent(res.success('single', test='frozen-greedy'))} and Team Q under R2 in "
+                 f"{percent(res.success('R2', test='frozen-greedy'))}: C1 *{g1['verdict']}* "
+                 f"({effect(g1['estimate'])} {interval(g1['ci_low'], g1['ci_high'])}), C3 under R2 "
+                 f"*{g3['verdict']}* ({effect(g3['estimate'])}), C4 under R2 *{g4['verdict']}* "
+                 f"({effect(g4['estimate'])}).")
+    three = three_times(res)
+    if three is not None:
+        off = three_times(res, "learning off")
+        text += (f" The paper's other remedy, 3× the training rounds (R2 only, not co-primary, judged by C4's rule "
+                 f"against R2's own training): *{three['verdict']}* with learning on ({effect(three['estimate'])} "
+                 f"{interval(three['ci_low'], three['ci_high'])}, success {percent(res.success('R2 3x'))}) and "
+                 f"*{off['verdict']}* with learning off ({effect(off['estimate'])} "
+                 f"{interval(off['ci_low'], off['ci_high'])}).")
+    return text
 
 
 def findings_mechanism(res: Results) -> str:
@@ -232,15 +190,19 @@ def findings_mechanism(res: Results) -> str:
 
 
 def findings_contest(res: Results) -> str:
-    """docs/findings.md's contest table on the held-out family and the registered rule's ranking."""
-    rows = ["| learner | success, learning on | steps, learning on | success, learning off | MB per team |",
-            "|---|---|---|---|---|"]
+    """docs/findings.md's contest table on the held-out family (success under every test mode the
+    contest holds) and the registered rule's ranking."""
+    modes = [m for m in ("learning off", "frozen-greedy") if (res.contest["test"] == m).any()]
+    heads = " | ".join(f"success, {m}" for m in modes)
+    rows = [f"| learner | success, learning on | steps, learning on | {heads} | MB per team |",
+            "|---|---|---|" + "---|" * len(modes) + "---|"]
     for learner in LEARNER_NAMES:
-        on, off = _tuned(res, learner), _tuned(res, learner, "learning off")
+        on = tuned(res, learner)
+        cells = [tuned(res, learner, m) for m in modes]
         rows.append(f"| {LEARNER_NAMES[learner]} | {percent(on['success'])} "
                     f"{interval(on['success_low'], on['success_high'], percent)} | {count(on['steps'])} | "
-                    f"{percent(off['success'])} {interval(off['success_low'], off['success_high'], percent)} | "
-                    f"{on['MB per team']:.2f} |")
+                    + " | ".join(f"{percent(c['success'])} {interval(c['success_low'], c['success_high'], percent)}"
+                                 for c in cells) + f" | {on['MB per team']:.2f} |")
     best = LEARNER_NAMES[res.ranking["best"].iloc[0]]
     against = "; ".join(f"against {LEARNER_NAMES[r['against']]} {effect(r['estimate'])} "
                         f"{interval(r['ci_low'], r['ci_high'])} ({'ahead' if r['ahead'] else 'tied'})"
@@ -250,8 +212,7 @@ def findings_contest(res: Results) -> str:
 
 
 FRAGMENTS = {
-    "README.md": {"plain": readme_plain, "coprimary": readme_coprimary, "why": readme_why,
-                  "contest": readme_contest},
+    "README.md": readme.FRAGMENTS,
     "docs/findings.md": {"coprimary": findings_coprimary, "answer": findings_answer,
                          "mechanism": findings_mechanism, "contest": findings_contest, **findings.FRAGMENTS,
                          **findings_v1.FRAGMENTS, **findings_worlds.FRAGMENTS},

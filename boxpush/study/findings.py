@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .numbers import Results, count, effect, interval, percent
+from .numbers import Results, count, effect, interval, percent, share
+from .sentences import holds
 
 LEARNER_NAMES = {"single": "single-agent Q", "team": "Team Q", "distributed": "Distributed Q",
                  "hysteretic": "Hysteretic Q", "lenient": "Lenient Q", "sqkf": "SQKF"}
@@ -71,20 +72,48 @@ def findings_points(res: Results) -> str:
             + "; ".join(bits) + ".")
 
 
+def _prediction_1(res: Results) -> tuple[str, str]:
+    """Prediction 1's word over the team sizes (refuted if any size refutes it, supported if every
+    size supports it, else inconclusive) and the largest p that learns per n."""
+    from ..judge.mechanism import judge_boundary
+
+    b = judge_boundary(res.why)
+    words = set(b["prediction 1"])
+    word = "refuted" if "refuted" in words else "supported" if words == {"supported"} else "inconclusive"
+    return word, ", ".join(f"n = {r['n']}: {r['largest p that learns']}" for _, r in b.iterrows())
+
+
 def findings_answers(res: Results) -> str:
-    """The mechanism's answers, numbered as its predictions."""
+    """The mechanism's answers, numbered as its predictions, each prediction's word computed by its
+    registered rule (`judge.mechanism`)."""
+    from ..judge.mechanism import LEARNS_GAIN, judge_prediction, judge_shared_stream, judge_team_size
+
     cov = res.derived["coverage"].groupby("training", sort=False).mean(numeric_only=True)
     still = res.derived["stillness"]
     p1 = still[still["training"] == "n=3 p=1"]
     a, b = cov.loc["n=3 p=1"], cov.loc["n=3 p=1/3"]
-    greedy, shifted = "... at states with an untried pair", res.mechanism("n=3 p=1 R'")
+    greedy, shifted, noisy = "... at states with an untried pair", res.mechanism("n=3 p=1 R'"), res.mechanism(
+        "n=3 p=1 + peer noise")
+    shared, single = res.mechanism("single shared stream"), res.mechanism("single")
     held = res.pattern.set_index(["reading", "learning in tests"])
     on = held.loc[("R1", "on")]
+    word1, largest = _prediction_1(res)
+    size = judge_team_size(res.points)
+    two = res.mechanism("single n=2")
+    word3, word4b = judge_prediction(shifted["judged"]), judge_prediction(noisy["judged"])
+    word4a = judge_shared_stream(shared["success after"], single["success after"])
+    reading3 = (", the local maximum is the at-rest reward beating untried actions' 0" if word3 == "supported"
+                else "")
+    noise = ("no longer fails, but" if noisy["judged"] != "fails" else "still fails:")
+    below = (f"its gain over zero tables, which the noise alone lifts, stays below {share(LEARNS_GAIN)[:3]}"
+             if noisy["gain"] < LEARNS_GAIN else "its gain over zero tables")
+    hurt = "does not hurt it" if shared["success after"] >= single["success after"] else "hurts it"
     return (
-        "**Answers.** (1) Prediction 1 (p* = 1/n) is *refuted*: the boundary rises with team size (n = 4 learns at "
-        "p = 2/3, n = 2 at no p tried), and team size also changes the task (two robots move the box less; "
-        f"single-agent Q with two robots learns little, {percent(res.mechanism('single n=2')['success after'])}, "
-        f"*{res.mechanism('single n=2')['judged']}*). (2) Under p = 1 the team tried "
+        f"**Answers.** (1) Prediction 1 (p* = 1/n) is *{word1}* (the largest p that learns: {largest}); that the "
+        f"boundary rises with team size is *{size['rises with team size']}* by the paper-scale points' registered "
+        f"reading (n = 2 *{size['n = 2']}*), and team size also changes the task (two robots move the box less; "
+        f"single-agent Q with two robots: {percent(two['success after'])}, *{two['judged']}*, at the reduced "
+        f"scale). (2) Under p = 1 the team tried "
         f"{percent(1 - a['pairs never tried'])} of its (visited state, joint action) pairs and took "
         f"{percent(a[greedy])} of its training steps with ε < 0.01 at states with an untried pair; under p = 1/3, "
         f"{percent(1 - b['pairs never tried'])} and {percent(b[greedy])}. Every joint action of a state was tried "
@@ -93,16 +122,15 @@ def findings_answers(res: Results) -> str:
         "greedily, not in complete states. (3) The trained p = 1 team leaves the box at rest on "
         f"{percent(p1['at rest'].sum() / p1['steps'].sum())} of the traced steps "
         f"({percent(p1['at rest touching'].sum() / p1['steps'].sum())} touching an obstacle); with R' it "
-        f"*{shifted['judged']}*: prediction 3 *supported*, the local maximum is the "
-        "at-rest reward beating untried actions' 0 (R' also makes the zero start optimistic). (4) With "
-        f"single-agent Q's measured rate of non-greedy actions ({percent(res.noise)}) as noise per robot Team Q "
-        "under p = 1 no longer fails, but by the registered rule it is "
-        f"*{res.mechanism('n=3 p=1 + peer noise')['judged']}* (its gain over zero tables, which the noise alone "
-        "lifts, stays below 0.1): prediction 4b is neither supported nor refuted. Correlating single-agent Q's "
-        "draws does not hurt it (prediction 4a *refuted*), but the shared stream also makes the robots push the "
-        "same way: its zero tables already succeed far more often than independent single-agent Q's "
-        f"({percent(res.mechanism('single shared stream')['success before'])} against "
-        f"{percent(res.mechanism('single')['success before'])}), so it does not isolate the independence of the "
+        f"*{shifted['judged']}* ({percent(shifted['success before'])} → {percent(shifted['success after'])}): "
+        f"prediction 3 *{word3}*{reading3} (R' also makes the zero start optimistic). (4) With single-agent Q's "
+        f"measured rate of non-greedy actions ({percent(res.noise)}) as noise per robot Team Q under p = 1 {noise} "
+        f"by the registered rule it is *{noisy['judged']}* ({below}): prediction 4b is *{word4b}*. Correlating "
+        f"single-agent Q's draws {hurt} ({percent(shared['success after'])} against "
+        f"{percent(single['success after'])}: prediction 4a *{word4a}*), but the shared stream also makes the "
+        "robots push the same way: its zero tables succeed in "
+        f"{percent(shared['success before'])} against independent single-agent Q's "
+        f"{percent(single['success before'])}, so it does not isolate the independence of the "
         "noise. (5) On the held-out family the paper's whole Fig. 6-7 pattern shows on "
         f"{percent(on['share with the pattern'])} {interval(on['low'], on['high'], percent)} of (seed, map) cells "
         f"under R1 (R3: {percent(held.loc[('R3', 'on'), 'share with the pattern'])}) with learning on, "
@@ -169,10 +197,46 @@ def findings_modes(res: Results) -> str:
             + DISCLOSURE)
 
 
-def findings_exploratory(res: Results) -> str:
-    """The contest on the exploratory families and beside the confirmatory study's trainings."""
+def findings_twenty(res: Results) -> str:
+    """The registered ranking rule over 20 seeds for the contest's four best learners (seeds 0-9
+    the contest's, 10-19 added in the second referee round), under each test mode; empty
+    under results version 1, which has no such runs."""
+    from .rerank import MORE_SEEDS, TOP_FOUR
+
+    if res.twenty.empty:
+        return "The four best learners at 20 seeds: not computed under this results version."
+    bits = []
+    for mode, g in res.twenty.groupby("test", sort=False):
+        best = LEARNER_NAMES[g["best"].iloc[0]]
+        against = ", ".join(f"{'ahead of' if r['ahead'] else 'tied with'} {LEARNER_NAMES[r['against']]} "
+                            f"({effect(r['estimate'])} {interval(r['ci_low'], r['ci_high'])})" for _, r in g.iterrows())
+        bits.append(f"with {mode}, tuned {best} is best: {against}")
+    seeds = MORE_SEEDS["paper"]
+    return (f"**The four best at 20 seeds** ({', '.join(LEARNER_NAMES[a] for a in TOP_FOUR)}, the learning-on "
+            f"contest's four highest, trained again with seeds {seeds[0]}-{seeds[-1]} at their tuned settings and "
+            "tested alike; the same rule over all 20 seeds × 40 maps): " + "; ".join(bits) + ".")
+
+
+def _team_tuned(res: Results, held: pd.DataFrame) -> str:
+    """Tuned Team Q beside the confirmatory study's Team Q under R2 and its remedy: the same
+    training where its tuning kept the defaults, else where its tuned GLIE power lies."""
     from .contest import TUNED
 
+    team = TUNED["team"]
+    beside = (f"the confirmatory study's Team Q under R2 ({percent(res.success('R2'))}) and its remedy p = 1/6 "
+              f"({percent(res.success('R2 remedy'))})")
+    if not team:
+        return (f"Tuned Team Q ({percent(held.loc['team', 'success'])}) is the confirmatory study's Team Q under "
+                "R2, trained once: no tuning trial beat its defaults (per-robot GLIE power 1/3), so its contest "
+                f"training is R2's; beside it, R2's remedy p = 1/6 reaches {percent(res.success('R2 remedy'))}.")
+    p = team["glie_exponent"]
+    where = "between the two" if 1 / 6 < p < 1 / 3 else "outside the two"
+    return (f"Tuned Team Q ({percent(held.loc['team', 'success'])}) stands beside {beside}; its tuning chose "
+            f"per-robot GLIE power {p:.2f}, {where}, and learning rate {team['epsilon']:.2f}.")
+
+
+def findings_exploratory(res: Results) -> str:
+    """The contest on the exploratory families and beside the confirmatory study's trainings."""
     on = res.contest[res.contest["test"] == "learning on"]
     r11 = on[on["family"] == "random11"].sort_values("success", ascending=False, kind="stable")
     fig6 = on[on["family"] == "fig6"].set_index("learner")["success"]
@@ -181,15 +245,15 @@ def findings_exploratory(res: Results) -> str:
     off = res.contest[(res.contest["test"] == "learning off") & (res.contest["family"] == "heldout")].set_index(
         "learner")["success"]
     keep = [a for a in ("team", "distributed", "hysteretic") if a in off.index]
+    holds(fig6.max() < 0.1, "fig6's one map defeats every learner")
+    holds(max(off["single"], off["sqkf"]) < 0.05 < min(off[keep]),
+          "With learning off, only the learners whose greedy policy is the learned one keep their success")
     return (
         ("Team Q has the highest success on every exploratory family too" if best_everywhere
          else "On the exploratory families") + " (random11: "
         + ", ".join(f"{LEARNER_NAMES[r['learner']]} {percent(r['success'])}" for _, r in r11.iterrows())
-        + f"; fig6's one map defeats every learner, Team Q {percent(fig6['team'])}). Tuned Team Q "
-        f"({percent(held.loc['team', 'success'])}) is close to the confirmatory study's Team Q under R2 "
-        f"({percent(res.success('R2'))}) and its remedy p = 1/6 ({percent(res.success('R2 remedy'))}); its tuning "
-        f"chose per-robot GLIE power {TUNED['team']['glie_exponent']:.2f}, between the two, and learning rate "
-        f"{TUNED['team']['epsilon']:.2f}. Tuning moved single-agent Q from {percent(res.success('single'))} "
+        + f"; fig6's one map defeats every learner, Team Q {percent(fig6['team'])}). " + _team_tuned(res, held)
+        + f" Tuning moved single-agent Q from {percent(res.success('single'))} "
         f"(confirmatory) to {percent(held.loc['single', 'success'])} and SQKF from "
         f"{percent(res.success('sqkf'))} to "
         f"{percent(held.loc['sqkf', 'success'])}. With learning off, only the learners whose greedy policy is the "
@@ -218,7 +282,7 @@ def findings_coverage(res: Results) -> str:
 
 
 FRAGMENTS = {"coverage": findings_coverage, "multiplicity": findings_multiplicity, "secondary": findings_secondary,
-             "points": findings_points,
+             "points": findings_points, "twenty": findings_twenty,
              "answers": findings_answers, "sqkf": findings_sqkf, "tuning": findings_tuning,
              "modes": findings_modes, "exploratory": findings_exploratory}
 """docs/findings.md's fragments rendered here, by name (`answer.FRAGMENTS` adds them)."""

@@ -1,6 +1,6 @@
 """The results the answer quotes (`boxpush.study.answer`), read from the results cache, and the
 one function per kind of number that writes them (`percent`, `effect`, `interval`, `share`,
-`count`, `power`, `megabytes`): each number is rounded once, half up, from its shortest decimal form."""
+`count`, `power`, `megabytes`, `multiple`): each number is rounded once, half up, from its shortest decimal form."""
 
 from __future__ import annotations
 
@@ -25,10 +25,19 @@ def percent(x: float) -> str:
     return f"{_rounded(100 * x, '0.1')}%"
 
 
+def _signed(x: float, places: str) -> str:
+    d = _rounded(x, places)
+    return f"{'−' if d.is_signed() and x != 0 else '+'}{abs(d)}"  # −0.000: negative below the last place
+
+
 def effect(x: float) -> str:
     """An effect (a share of the step cap, or a gain in success) signed, three decimals: '+0.428'."""
-    d = _rounded(x, "0.001")
-    return f"{'−' if d.is_signed() and x != 0 else '+'}{abs(d)}"  # −0.000: negative below the last place
+    return _signed(x, "0.001")
+
+
+def multiple(x: float) -> str:
+    """A shift in units of a scale, signed, two decimals: '−1.98'."""
+    return _signed(x, "0.01")
 
 
 def interval(low: float, high: float, fmt=None) -> str:
