@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from ..config import Config
+from ..engine import RESULTS_VERSION
 from ..io.cache import ResultCache, default_cache
 from ..io.tablestore import TableStore
 from . import confirmatory
@@ -232,20 +233,40 @@ def tuned(table: pd.DataFrame) -> dict[str, dict]:
 
 # --------------------------------------------------------------------------- the contest
 
-TUNED: dict[str, dict] = {
-    "single": {"epsilon": 0.4315, "tau": 2.752, "tau_decay": 0.998771, "tau_min": 0.06453},
-    "team": {"epsilon": 0.814, "glie_c": 0.9936, "glie_exponent": 0.2094, "team_exploration": "robot"},
-    "distributed": {"distributed_q0": -0.3899, "glie_c": 0.7334, "glie_exponent": 0.2361},
-    "hysteretic": {"hysteretic_decrease": 0.3634, "hysteretic_increase": 0.7354, "tau": 0.3941,
-                   "tau_decay": 0.99967, "tau_min": 0.0204},
-    "lenient": {"lenient_alpha": 0.8267, "lenient_max_temp": 3.696, "lenient_min_temp": 0.0209,
-                "lenient_selection": 0.09912, "lenient_temp_decay": 0.998788, "lenient_theta": 0.2815},
-    "sqkf": {"epsilon": 0.3908, "sqkf_observe": "none", "sqkf_process_var": 0.4521, "tau": 3.94,
-             "tau_decay": 0.999056, "tau_min": 0.02516},
+TUNED_BY_VERSION: dict[int, dict[str, dict]] = {
+    1: {
+        "single": {"epsilon": 0.4315, "tau": 2.752, "tau_decay": 0.998771, "tau_min": 0.06453},
+        "team": {"epsilon": 0.814, "glie_c": 0.9936, "glie_exponent": 0.2094, "team_exploration": "robot"},
+        "distributed": {"distributed_q0": -0.3899, "glie_c": 0.7334, "glie_exponent": 0.2361},
+        "hysteretic": {"hysteretic_decrease": 0.3634, "hysteretic_increase": 0.7354, "tau": 0.3941,
+                       "tau_decay": 0.99967, "tau_min": 0.0204},
+        "lenient": {"lenient_alpha": 0.8267, "lenient_max_temp": 3.696, "lenient_min_temp": 0.0209,
+                    "lenient_selection": 0.09912, "lenient_temp_decay": 0.998788, "lenient_theta": 0.2815},
+        "sqkf": {"epsilon": 0.3908, "sqkf_observe": "none", "sqkf_process_var": 0.4521, "tau": 3.94,
+                 "tau_decay": 0.999056, "tau_min": 0.02516},
+    },
+    2: {
+        "single": {"epsilon": 0.2705, "tau": 0.7315, "tau_decay": 0.998606, "tau_min": 0.08369},
+        "team": {},
+        "distributed": {"distributed_q0": -0.3899, "glie_c": 0.7334, "glie_exponent": 0.2361},
+        "hysteretic": {"hysteretic_decrease": 0.3634, "hysteretic_increase": 0.7354, "tau": 0.3941,
+                       "tau_decay": 0.99967, "tau_min": 0.0204},
+        "lenient": {"lenient_alpha": 0.7647, "lenient_max_temp": 7.751, "lenient_min_temp": 3.711,
+                    "lenient_selection": 0.04487, "lenient_temp_decay": 0.995668, "lenient_theta": 0.1896},
+        "sqkf": {"epsilon": 0.3908, "sqkf_observe": "none", "sqkf_process_var": 0.4521, "tau": 3.94,
+                 "tau_decay": 0.999056, "tau_min": 0.02516},
+    },
 }
-"""Each learner's tuned setting at paper scale, as `tuned(tuning_table(run_tuning("paper")))`
-gives it from the cached tuning trials (a test checks the two agree). Written down so the
-contest's plan does not depend on what the cache holds; the quick scale uses it too."""
+"""Per results version, each learner's tuned setting at paper scale, as
+`tuned(tuning_table(run_tuning("paper")))` gives it from that version's cached tuning trials
+(a test checks the two agree). The tuning is a procedure, so each version's contest trains
+at the settings its own tuning chose: under version 2, Team Q's best trial is its defaults
+(trial 0; empty overrides, so its contest training is the confirmatory study's R2), and
+single-agent Q's and Lenient Q's best trials are others than version 1's; the other three
+are version 1's. Written down so the contest's plan does not depend on what the cache
+holds; the quick scale uses it too."""
+TUNED: dict[str, dict] = TUNED_BY_VERSION[RESULTS_VERSION]
+"""The tuned settings of the results version this process computes (`TUNED_BY_VERSION`)."""
 
 CONTEST_FAMILIES = {"paper": (HELDOUT, "fig6", "ladder", "random11", "obstacles"), "quick": (HELDOUT, "random11")}
 """Per scale, the families the contest tests on: the held-out family (the verdict's headline)
