@@ -11,39 +11,47 @@
 # %% [markdown]
 # # 10 · Why Team Q fails: the mechanism behind the paper's finding
 #
-# Notebook 07 found where the paper's result lives: under the textbook GLIE schedule
-# ε = c/n(s) (reading R1) Team Q never brings the box home, under c/n(s)^(1/3) (R2) it
-# learns. The paper explains its result without testing it (Sec. V): "some random actions
-# are necessary to solve the local maximum problem", Team Q's "probability of random action
-# is still too low", and single-agent Q's peers act as "random noise" that "can help the
-# robot team to escape from a local maximum". This notebook tests that explanation and the
-# project's own (`docs/decisions.md`, decision 4: robots exploring independently try a given
-# joint deviation with probability of order εⁿ, so only Σ εⁿ = ∞ tries every joint action
-# infinitely often, which needs p·n ≤ 1).
+# Notebook 07 found where the paper's result lives: under the textbook GLIE schedule ε =
+# c/n(s) (reading R1) Team Q does not improve with training, as the paper reports (claim C2
+# *reproduced* on the held-out maps, learning on), under c/n(s)^(1/3) (R2) it does (C2 *not
+# reproduced*). The paper explains its result without testing it (Sec. V): "some random
+# actions are necessary to solve the local maximum problem", Team Q's "probability of random
+# action is still too low", and single-agent Q's peers act as "random noise" that "can help
+# the robot team to escape from a local maximum". This notebook tests that explanation and
+# the project's own (`docs/decisions.md`, decision 4: robots exploring independently try a
+# given joint deviation with probability of order εⁿ, so only Σ εⁿ = ∞ tries every joint
+# action infinitely often, which needs p·n ≤ 1).
 #
 # **What was known when the predictions were written.** The predictions below were
 # registered in `docs/decisions.md` ("Predictions for the mechanism") on 2026-12-17, before
 # any of these experiments ran; the study's scale was registered after them and before its
 # results. The definition of the Fig. 6-7 pattern (question 5) was committed at 23:47 UTC
 # that day, after the held-out test rows it reads were in the repository (21:31 and 22:04):
-# a description written with those rows available, not a blind prediction.
-# Known then: at n = 3, Team Q under p = 1 fails on random11 and learns under p = 1/3 and
-# 1/6; single-agent Q learns only when τ restarts each round; a box at rest earns about
-# +0.255 a step. Nothing had been run at p = 2/3, 1/2 or 1/4, with 2 or 4 robots, with the
-# reward shifted, or with correlated or added exploration noise.
+# a description written with those rows available, not a blind prediction. Known then
+# (results version 1): at n = 3, Team Q under p = 1 fails on random11 and learns under p =
+# 1/3 and 1/6; single-agent Q learns only when τ restarts each round; a box at rest earns
+# about +0.255 a step. Nothing had been run at p = 2/3, 1/2 or 1/4, with 2 or 4 robots, with
+# the reward shifted, or with correlated or added exploration noise. The second referee
+# round's controls and points (`docs/decisions.md`, "The second referee round") were
+# registered on 2026-12-24 with every version-1 result of this notebook known and before any
+# result of results version 2; they exist under version 2 only. Every result below is
+# version 2's (one Chipmunk Space per world); where an outcome is not version 1's, the
+# reading at the end says so.
 #
 # **Scale (declared).** Every experiment trains 8 seeds x 2,000 rounds (a fifth of the
 # paper's 10,000) and tests on the 24 maps of random11, 2 rounds per map and seed, τ
-# restarting, learning on, trained tables against zero tables; intervals are 95% over
-# seeds x maps (`judge.stats.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds,
-# 5 test rounds per map) are version 1's n = 3 trainings of p = 1 and p = 1/3 and, for
-# n = 2 and 4, one training each at the predicted boundary p = 1/n, chosen after the first
-# sweep results had been seen: the git history shows them added at 23:59 UTC on 2026-12-17,
-# after the reduced-scale results for n = 3 and n = 2 (every p) were in the repository and
-# with the first n = 4 results, so they are a check of the reduced scale, not a prediction
-# (docs/decisions.md notes it beside the rule). The
-# learners `team_counted` and `single_probed` play Team Q and single-agent Q to the bit and
-# also count what they did (`boxpush.learners.ablations`).
+# restarting, learning on, trained tables against zero tables; intervals are 95% over seeds
+# x maps (`judge.stats.crossed_ci`). The paper-scale points (10 seeds x 10,000 rounds, 5
+# test rounds per map) are the exploratory multiverse's n = 3 trainings of p = 1 and p = 1/3
+# (notebook 07) and, for n = 2 and 4, one training each at the predicted boundary p = 1/n,
+# chosen after the first sweep results had been seen: the git history shows them added at
+# 23:59 UTC on 2026-12-17, after the reduced-scale results for n = 3 and n = 2 (every p)
+# were in the repository and with the first n = 4 results, so they are a check of the
+# reduced scale, not a prediction (docs/decisions.md notes it beside the rule); the second
+# referee round added Team Q at n = 4 with p = 1/2 and 2/3 and single-agent Q at n = 2,
+# registered before their results. The learners `team_counted` and `single_probed` play Team
+# Q and single-agent Q to the bit and also count what they did
+# (`boxpush.learners.ablations`).
 
 # %% tags=["parameters", "hide-input", "remove-cell"]
 import os
@@ -108,17 +116,33 @@ F.publish(MF.boundary_figure(table, points), "why_boundary", figures_dir)
 # Team size changes more than the joint space: fewer robots push the box less far per step,
 # and more robots explore more often per step (with n robots each exploring with probability
 # ε, some robot explores with probability 1 − (1 − ε)ⁿ ≈ n·ε). The control below, single-agent
-# Q with 2 and 4 robots, was added after the sweep's first results showed Team Q failing with
-# two robots at every p; it tells whether a team of that size learns the task at all.
+# Q with 2 and 4 robots, was added after the sweep's first results showed Team Q learning at
+# no p with two robots; it tells whether a team of that size learns the task at all. The
+# second referee round added single-agent Q with 2 robots at paper scale (the second table).
 
 # %% tags=["hide-input"]
 controls = ["single n=2", "single", "single n=4"]
 display(show(table.set_index("training").loc[[c for c in controls if c in set(table["training"])]].reset_index(),
              "control: single-agent Q by team size (random11, 95% over seeds x maps)"))
+control_points = paper_table[paper_table["training"].isin(controls)].reset_index(drop=True)
+if len(control_points):  # a paper-scale point of results version 2 only
+    display(show(control_points, "control at paper scale: 10 seeds x 10,000 rounds, 5 test rounds per map"))
 
 # %% tags=["hide-input"]
 boundary = mechanism.judge_boundary(table)
 F.table(boundary, caption="prediction 1, per team size")
+
+# %% [markdown]
+# The second referee round registered how the paper-scale points are read
+# (`docs/decisions.md`, "The second referee round"): "the boundary rises with team size" is
+# said only if at n = 4 some p ≥ 1/2 learns while at n = 3 p = 1 fails, and single-agent Q
+# at n = 2 learns (else the n = 2 comparison is confounded and says so).
+
+# %% tags=["hide-input"]
+if "single n=2" in set(paper_table["training"]):  # its points exist under results version 2 only
+    size = mechanism.judge_team_size(paper_table)
+    print(f"the boundary rises with team size: {size['rises with team size']} by the registered rule; "
+          f"the n = 2 comparison is {size['n = 2']}")
 
 # %% [markdown]
 # ## 2. How much of the joint space is ever tried
@@ -178,9 +202,41 @@ display(show(table.set_index("training").loc[[p for p in pick if p in set(table[
 F.publish(MF.ablation_figure(table, pick, "The reward ablation: R against R' (random11)"), "why_reward", figures_dir)
 judged = table.set_index("training")["judged"]
 if "n=3 p=1 R'" in judged:
-    shifted = judged["n=3 p=1 R'"]
-    print(f"prediction 3: Team Q under p = 1 with R' {shifted}: "
-          + {"learns": "supported", "fails": "refuted"}.get(shifted, "inconclusive"))
+    r = table.set_index("training").loc["n=3 p=1 R'"]
+    print(f"prediction 3: Team Q under p = 1 with R' {r['judged']}: "
+          + {"learns": "supported", "fails": "refuted"}.get(r["judged"], "neither supported nor refuted")
+          + f" (trained success {F.percent(r['success after'])}, zero tables {F.percent(r['success before'])}: "
+          f"gain {r['gain']:+.3f} [{r['gain low']:+.3f}, {r['gain high']:+.3f}])")
+
+# %% [markdown]
+# The optimism-matched control (the second referee round): the paper's R with every Q entry
+# starting at Q₀ = 0.255/(1 − β) = 2.55 instead of 0 (`Config.q_init`). Shifting every reward
+# by −0.255 shifts every Q-value by −0.255/(1 − β), so this control makes the same updates
+# and choices as R' from zero tables except at the goal, whose target has no bootstrap term.
+# Its registered separating outcome: "an optimistic start" if its trained success is within
+# 0.1 of R''s (the difference's interval inside [−0.1, 0.1]), "the at-rest reward" if
+# within 0.1 of R's, otherwise inconclusive.
+
+# %% tags=["hide-input"]
+separated = mechanism.control_outcomes(log)
+
+
+def show_controls(names, caption):  # the second round's controls (results version 2 only)
+    part = separated[separated["control"].isin(names)].reset_index(drop=True) if len(separated) else separated
+    if not len(part):
+        return
+    ci = {f"minus {w}{end}": part[f"{w} {side}"] for w in ("first", "second") for end, side in
+          (("_low", "low"), ("_high", "high"))}
+    display(F.table(part.drop(columns=[f"{w} {side}" for w in ("first", "second") for side in ("low", "high")])
+                    .assign(**ci), caption=caption))
+
+
+pick = ["single", "single R'", "single Q0", "n=3 p=1", "n=3 p=1 R'", "n=3 p=1 Q0"]
+if "single Q0" in set(table["training"]):
+    display(show(table.set_index("training").loc[[p for p in pick if p in set(table["training"])]].reset_index(),
+                 "the optimism-matched control (Q0) beside R and R' (random11, 95% over seeds x maps)"))
+show_controls(["optimism, single-agent Q", "optimism, Team Q (p = 1)"],
+              "the optimism-matched control: trained success against R' (first) and R (second)")
 
 # %% [markdown]
 # How often does the box stand still against an obstacle, and for how long? One traced test
@@ -244,6 +300,22 @@ if "n=3 p=1 + peer noise" in t.index:
           f"gain {r['gain']:+.3f} [{r['gain low']:+.3f}, {r['gain high']:+.3f}])")
 
 # %% [markdown]
+# The correlated-noise control (the second referee round, `single_shifted`): single-agent Q
+# whose robots draw from one uniform u per world and step, as in the shared stream, but
+# robot i uses (u + i/n) mod 1, so their draws are as dependent as there while robots whose
+# rows are equal pick different actions: their pushes are not aligned. Its registered
+# separating outcome, on zero-table success: within 0.1 of independent single-agent Q's,
+# "coordination"; within 0.1 of the shared stream's, "dependence"; otherwise inconclusive.
+
+# %% tags=["hide-input"]
+pick = ["single", "single shared stream", "single shifted stream"]
+if "single shifted stream" in set(table["training"]):
+    display(show(table.set_index("training").loc[pick].reset_index(),
+                 "the correlated-noise control beside the independent and shared streams (random11)"))
+show_controls(["correlated noise"],
+              "the correlated-noise control: zero-table success against independent (first) and shared (second)")
+
+# %% [markdown]
 # ## 5. How map-specific is the paper's Fig. 6-7 pattern?
 #
 # On the 40 held-out 11-obstacle maps of the confirmatory study (notebook 07; 10 seeds x
@@ -252,13 +324,29 @@ if "n=3 p=1 + peer noise" in t.index:
 # 1,500 trained, and Team Q at least 4,750 both untrained and trained (the registered
 # definition). That share is the chance that one run on one map, as the lost Fig. 6a shows,
 # displays the whole pattern. The definition was committed after the held-out rows it reads
-# were in the repository (2026-12-17, above), so it is descriptive, not blind to them.
+# were in the repository (2026-12-17, above), so it is descriptive, not blind to them. Per
+# protocol as registered (learning on, off) and, from results version 2, frozen-greedy too
+# (the second referee round; notebook 07).
 
 # %% tags=["hide-input"]
 held = confirmatory.run(scale)
 shares = mechanism.pattern_share(held)
 F.table(shares, caption="cells of the held-out family showing the Fig. 6-7 pattern")
 F.publish(MF.pattern_figure(shares), "why_pattern", figures_dir)
+
+# %% [markdown]
+# ## 6. With learning off entirely
+#
+# The second referee round tests the ablations, the new controls and their references also
+# under the frozen-greedy protocol: tables frozen, every action greedy, each robot's ties
+# broken at random from its own test stream, so zero tables are a team pushing uniformly at
+# random. The same rule judges each training; the predictions above are judged on the
+# headline protocol (learning on) only.
+
+# %% tags=["hide-input"]
+frozen = mechanism.outcomes(log, "frozen-greedy")
+if len(frozen):  # tested under results version 2 only
+    display(show(frozen, "learning off entirely (frozen-greedy; random11, 95% over seeds x maps)"))
 
 # %% [markdown]
 # ## What the evidence supports
@@ -270,36 +358,74 @@ F.publish(MF.pattern_figure(shares), "why_pattern", figures_dir)
 for line in mechanism.answers(table, boundary, by, results["probe"]):
     print("*", line)
 
+# %% tags=["hide-input"]
+moved = ["n=3 p=1/4", "n=3 p=1 R'"]  # judged "learns" under results version 1 (the reading below)
+display(show(table.set_index("training").loc[[m for m in moved if m in set(table["training"])]].reset_index(),
+             "the two rows judged learns under results version 1, as judged here"))
+
 # %% [markdown]
-# **Reading the evidence** (written after the results above were computed):
+# **Reading the evidence** (written on 2026-12-24 after the results-version-2 results above
+# were computed; version 1's numbers are this notebook's as executed under results version 1):
 #
-# * *The boundary does not fall as 1/n; it rises with n* (prediction 1 refuted): four robots
-#   learn at p = 2/3 and 1/2, three at 1/2, two at no p tried, and the paper-scale points
-#   agree with the reduced scale. Two things change with n besides the joint space: the
-#   chance per step that some robot explores (about n·ε), and the task itself (two robots
-#   move the box less far, and single-agent Q with two robots learns little: the control).
-#   The argument of decision 4, that Σ εⁿ = ∞ is needed to try every joint action infinitely
-#   often, is about the limit; within 2,000 to 10,000 rounds no schedule tried every joint
-#   action of more than a handful of states, the learning ones included.
-# * *Under c/n(s) Team Q is greedy on a table of zeros*: ε is below 0.01 after a state's
-#   hundredth visit, so almost every training step is greedy at states whose joint actions
-#   are mostly untried; under c/n(s)^(1/3) ε stays above 0.01 for a million visits.
-# * *The local maximum is the reward's*: the trained c/n(s) team leaves the box at rest on
-#   almost every step, mostly away from any obstacle, a policy that earns the at-rest
-#   +0.255 a step, more than the 0 an untried action promises. With R' standing still no
-#   longer beats the untried actions (and the zero start becomes optimistic), and Team Q
-#   under c/n(s) learns (prediction 3 supported).
+# * *Two judged rows and one prediction moved with the physics' last bits.* Under results
+#   version 1 Team Q under p = 1 with R' learned (33.9% → 52.1%, gain +0.182 [+0.016,
+#   +0.339]) and Team Q at n = 3 under p = 1/4 learned (71.6% → 83.9%, gain +0.122
+#   [+0.052, +0.201]); under version 2 both are *neither* (the table just above), so
+#   prediction 3, *supported* under version 1, is now *neither supported nor refuted*. On
+#   the held-out family the Fig. 6-7 pattern now shows in 0.25% of cells with learning off
+#   under R1 and R3 (version 1: 0%). Every other judged row, paper-scale point and
+#   prediction has version 1's word. A result that moves with the physics' last bits is
+#   fragile, and so is any reading that rests on it.
+# * *The boundary does not fall as 1/n; it rises with n* (prediction 1 *refuted* for n = 2
+#   and 4, *inconclusive* for n = 3, as under version 1; the second round's reading of the
+#   paper-scale points *supported*): at the reduced scale the largest p that learns is 2/3
+#   for four robots, 1/2 for three and none for two. At paper scale three robots fail under
+#   p = 1, four learn under p = 1/2 and single-agent Q with two robots learns, so the n = 2
+#   comparison is not confounded by the registered rule; but four robots under p = 2/3 are
+#   *neither* at paper scale, where the reduced scale has them learn. Two things change with
+#   n besides the joint space: the chance per step that some robot explores (about n·ε), and
+#   the task itself (two robots move the box less far, and single-agent Q with two robots is
+#   *neither* at the reduced scale and learns at paper scale only to a low success: the
+#   control's tables). The argument of decision 4, that Σ εⁿ = ∞ is needed to try every
+#   joint action infinitely often, is about the limit; within 2,000 rounds no training of
+#   the sweep at n = 3 or 4, the learning ones included, tried every joint action of more
+#   than a small share of its visited states (section 2's table).
+# * *Under c/n(s) Team Q is greedy on a table of zeros* (prediction 2 *supported*, as under
+#   version 1, though complete states are a handful under either schedule): ε is below 0.01
+#   after a state's hundredth visit, so almost every training step is greedy at states whose
+#   joint actions are mostly untried; under c/n(s)^(1/3) ε stays above 0.01 for a million
+#   visits.
+# * *The local maximum and the reward*: the trained c/n(s) team leaves the box at rest on
+#   almost every traced step, mostly away from any obstacle, a policy that earns the at-rest
+#   +0.255 a step, more than the 0 an untried action promises. With R' Team Q under c/n(s)
+#   no longer fails, but its gain over zero tables, which R' lifts as well, falls short of
+#   the 0.1 margin with an interval reaching below 0: *neither*, so prediction 3 is *neither
+#   supported nor refuted*. The optimism-matched control is *inconclusive* for both learners
+#   by its registered rule: for Team Q its zero tables do as R''s do but its trained success
+#   is far below R''s and near R's, the interval of that last difference reaching just past
+#   0.1; for single-agent Q it lies between the two, its interval against R''s reaching
+#   past −0.1. Whether R' acts through the at-rest
+#   reward or through its optimistic start is therefore not decided here.
 # * *Peer noise, by the registered rule*: Team Q with single-agent Q's measured rate of
 #   non-greedy actions per robot no longer fails, but its gain from learning stays below
-#   the 0.1 margin: the rule's *neither*, so prediction 4b is neither supported nor refuted
-#   (the noise alone lifts even zero tables). Correlating single-agent Q's robots' draws
-#   does not hurt it (prediction 4a refuted), but the shared stream also makes the robots
-#   push the same way, so it does not isolate the independence of the noise (a control
-#   that correlates the draws without aligning the pushes is registered in
-#   `docs/decisions.md`, "The second referee round"). That single-agent Q needs its peers'
-#   choices to be independent noise is not supported; that random actions help the team is
-#   not refuted.
+#   the 0.1 margin: the rule's *neither*, so prediction 4b is *neither supported nor
+#   refuted*, as under version 1 (the noise alone lifts even zero tables). Correlating
+#   single-agent Q's robots' draws does not hurt it (prediction 4a *refuted*, as under
+#   version 1), but the shared stream also makes the robots push the same way. The control
+#   that correlates the draws without aligning the pushes is *inconclusive* by its rule: its
+#   zero-table success is near independent single-agent Q's and far from the shared
+#   stream's, but the interval of the first difference reaches past −0.1. Trained, that
+#   control *fails* (a description: nothing was registered on its trained success). That
+#   single-agent Q needs its peers' choices to be independent noise is not supported; that
+#   random actions help the team is not refuted.
+# * *With learning off entirely* (section 6): no team brings the box home with zero tables;
+#   trained single-agent Q *fails*, as do Team Q under c/n(s) and the correlated-noise
+#   control, while Team Q under c/n(s)^(1/3), Team Q under c/n(s) with R' or with the peer
+#   noise, and the shared stream *learn*. Single-agent Q's trained tables, acted on
+#   greedily, bring no box home: its success with learning on needs what those test rounds
+#   add, exploration and learning.
 # * *The Fig. 6-7 pattern is rare map by map*: on the held-out family only a few percent of
-#   (seed, map) cells show the whole pattern (R1, R3, learning on), none under R2 or with
-#   learning off; a single map showing it, as Fig. 6a did, was the exception on random
+#   (seed, map) cells show the whole pattern under R1 and R3 with learning on or
+#   frozen-greedy, and a fraction of a percent with learning off; under R2 none with
+#   learning on or off. A single map showing it, as Fig. 6a did, was the exception on random
 #   11-obstacle maps.
