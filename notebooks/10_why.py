@@ -262,7 +262,8 @@ summary = still.groupby("training", sort=False).apply(lambda g: pd.Series({
     "longest spell (median)": g["longest spell"].median(), "longest spell (max)": g["longest spell"].max(),
     "GLIE ε (mean over steps)": per_step(g, "eps (mean)"), "steps with ε < 0.01": per_step(g, "eps < 0.01 (share)")}),
     include_groups=False).reset_index()
-F.table(summary, caption="the box at rest in traced test rounds of the trained teams")
+display(F.table(summary, digits={"rounds": 0, "steps (mean)": 0, "longest spell (max)": 0},
+                caption="the box at rest in traced test rounds of the trained teams"))
 F.publish(MF.stillness_figure(summary), "why_stillness", figures_dir)
 
 # %% [markdown]
@@ -331,7 +332,8 @@ show_controls(["correlated noise"],
 # %% tags=["hide-input"]
 held = confirmatory.run(scale)
 shares = mechanism.pattern_share(held)
-F.table(shares, caption="cells of the held-out family showing the Fig. 6-7 pattern")
+display(F.table(shares, digits={c: 4 for c in shares.columns if c.startswith("share") or c in ("low", "high")},
+                caption="cells of the held-out family showing the Fig. 6-7 pattern"))
 F.publish(MF.pattern_figure(shares), "why_pattern", figures_dir)
 
 # %% [markdown]
