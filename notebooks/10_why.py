@@ -371,13 +371,13 @@ display(show(table.set_index("training").loc[[m for m in moved if m in set(table
 #
 # * *Two judged rows and one prediction moved with the physics' last bits.* Under results
 #   version 1 Team Q under p = 1 with R' learned (33.9% → 52.1%, gain +0.182 [+0.016,
-#   +0.339]) and Team Q at n = 3 under p = 1/4 learned (71.6% → 83.9%, gain +0.122
-#   [+0.052, +0.201]); under version 2 both are *neither* (the table just above), so
-#   prediction 3, *supported* under version 1, is now *neither supported nor refuted*. On
-#   the held-out family the Fig. 6-7 pattern now shows in 0.25% of cells with learning off
-#   under R1 and R3 (version 1: 0%). Every other judged row, paper-scale point and
-#   prediction has version 1's word. A result that moves with the physics' last bits is
-#   fragile, and so is any reading that rests on it.
+#   +0.339]) and Team Q at n = 3 under p = 1/4 learned (71.6% → 83.9%, gain +0.122 [+0.052,
+#   +0.201]); under version 2 both are *neither* (the table just above), so prediction 3,
+#   *supported* under version 1, is now *neither supported nor refuted*. On the held-out
+#   family the Fig. 6-7 pattern now shows in 0.25% of cells with learning off under R1 and
+#   R3 (version 1: 0%). Every other judged row, paper-scale point and prediction has version
+#   1's word. A result that moves with the physics' last bits is fragile, and so is any
+#   reading that rests on it.
 # * *The boundary does not fall as 1/n; it rises with n* (prediction 1 *refuted* for n = 2
 #   and 4, *inconclusive* for n = 3, as under version 1; the second round's reading of the
 #   paper-scale points *supported*): at the reduced scale the largest p that learns is 2/3
@@ -398,28 +398,28 @@ display(show(table.set_index("training").loc[[m for m in moved if m in set(table
 #   joint actions are mostly untried; under c/n(s)^(1/3) ε stays above 0.01 for a million
 #   visits.
 # * *The local maximum and the reward*: the trained c/n(s) team leaves the box at rest on
-#   almost every traced step, mostly away from any obstacle, a policy that earns the at-rest
-#   +0.255 a step, more than the 0 an untried action promises. With R' Team Q under c/n(s)
-#   no longer fails, but its gain over zero tables, which R' lifts as well, falls short of
-#   the 0.1 margin with an interval reaching below 0: *neither*, so prediction 3 is *neither
-#   supported nor refuted*. The optimism-matched control is *inconclusive* for both learners
-#   by its registered rule: for Team Q its zero tables do as R''s do but its trained success
-#   is far below R''s and near R's, the interval of that last difference reaching just past
-#   0.1; for single-agent Q it lies between the two, its interval against R''s reaching
-#   past −0.1. Whether R' acts through the at-rest
-#   reward or through its optimistic start is therefore not decided here.
+#   almost every traced step, mostly away from any obstacle (section 3's stillness table), a
+#   policy that earns the at-rest +0.255 a step, more than the 0 an untried action promises.
+#   With R' Team Q under c/n(s) no longer fails, but its gain over zero tables, which R'
+#   lifts as well, falls short of the 0.1 margin with an interval reaching below 0:
+#   *neither*, so prediction 3 is *neither supported nor refuted*. The optimism-matched
+#   control is *inconclusive* for both learners by its registered rule: for Team Q its zero
+#   tables do as R''s do but its trained success is far below R''s and near R's, the
+#   interval of that last difference reaching just past 0.1; for single-agent Q it lies
+#   between the two, its interval against R''s reaching past −0.1. Whether R' acts through
+#   the at-rest reward or through its optimistic start is therefore not decided here.
 # * *Peer noise, by the registered rule*: Team Q with single-agent Q's measured rate of
-#   non-greedy actions per robot no longer fails, but its gain from learning stays below
-#   the 0.1 margin: the rule's *neither*, so prediction 4b is *neither supported nor
-#   refuted*, as under version 1 (the noise alone lifts even zero tables). Correlating
-#   single-agent Q's robots' draws does not hurt it (prediction 4a *refuted*, as under
-#   version 1), but the shared stream also makes the robots push the same way. The control
-#   that correlates the draws without aligning the pushes is *inconclusive* by its rule: its
-#   zero-table success is near independent single-agent Q's and far from the shared
-#   stream's, but the interval of the first difference reaches past −0.1. Trained, that
-#   control *fails* (a description: nothing was registered on its trained success). That
-#   single-agent Q needs its peers' choices to be independent noise is not supported; that
-#   random actions help the team is not refuted.
+#   non-greedy actions per robot no longer fails, but its gain from learning stays below the
+#   0.1 margin: the rule's *neither*, so prediction 4b is *neither supported nor refuted*,
+#   as under version 1 (the noise alone lifts even zero tables). Correlating single-agent
+#   Q's robots' draws does not hurt it (prediction 4a *refuted*, as under version 1), but
+#   the shared stream also makes the robots push the same way. The control that correlates
+#   the draws without aligning the pushes is *inconclusive* by its rule: its zero-table
+#   success is near independent single-agent Q's and far from the shared stream's, but the
+#   interval of the first difference reaches past −0.1. Trained, that control *fails* (a
+#   description: nothing was registered on its trained success). That single-agent Q needs
+#   its peers' choices to be independent noise is not supported; that random actions help
+#   the team is not refuted.
 # * *With learning off entirely* (section 6): no team brings the box home with zero tables;
 #   trained single-agent Q *fails*, as do Team Q under c/n(s) and the correlated-noise
 #   control, while Team Q under c/n(s)^(1/3), Team Q under c/n(s) with R' or with the peer
@@ -429,5 +429,5 @@ display(show(table.set_index("training").loc[[m for m in moved if m in set(table
 # * *The Fig. 6-7 pattern is rare map by map*: on the held-out family only a few percent of
 #   (seed, map) cells show the whole pattern under R1 and R3 with learning on or
 #   frozen-greedy, and a fraction of a percent with learning off; under R2 none with
-#   learning on or off. A single map showing it, as Fig. 6a did, was the exception on random
-#   11-obstacle maps.
+#   learning on or off (section 5's table). A single map showing it, as Fig. 6a did, was the
+#   exception on random 11-obstacle maps.
