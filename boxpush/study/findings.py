@@ -64,11 +64,14 @@ def findings_points(res: Results) -> str:
     """The mechanism's paper-scale points beside the reduced scale's trainings of the same n and p."""
     reduced = res.why.set_index("training")
     names = {"n=3 p=1": "n = 3, p = 1", "n=3 p=1/3": "p = 1/3", "n=2 p=1/2": "n = 2, p = 1/2",
-             "n=4 p=1/4": "n = 4, p = 1/4"}
+             "n=4 p=1/4": "n = 4, p = 1/4", "n=4 p=1/2": "n = 4, p = 1/2", "n=4 p=2/3": "n = 4, p = 2/3",
+             "single n=2": "single-agent Q with n = 2"}
     bits = [f"{names.get(r['training'], r['training'])} {percent(r['success after'])} (reduced "
             f"{percent(reduced.loc[r['training'], 'success after'])})" for _, r in res.points.iterrows()]
-    return ("Paper-scale points (10 seeds × 10,000 rounds, 5 rounds per map; the n = 2 and 4 points chosen after "
-            "the sweep's first results, docs/decisions.md) beside the reduced scale, trained success: "
+    return ("Paper-scale points (10 seeds × 10,000 rounds, 5 rounds per map; the first round's n = 2 and 4 points "
+            "chosen after the sweep's first results, the second referee round's n = 4 at p = 1/2 and 2/3 and "
+            "single-agent Q at n = 2 registered before theirs, docs/decisions.md) beside the reduced scale, trained "
+            "success: "
             + "; ".join(bits) + ".")
 
 
@@ -190,7 +193,8 @@ def findings_modes(res: Results) -> str:
                                                              else "ahead of every other learner"))
     off = res.contest[res.contest["test"] == "learning off"]
     leaders = off.loc[off.groupby("family", sort=False)["success"].idxmax()]
-    per_family = ", ".join(f"{r['family']} {LEARNER_NAMES[r['learner']]} ({percent(r['success'])})"
+    per_family = ", ".join(f"{r['family']} " + (f"{LEARNER_NAMES[r['learner']]} ({percent(r['success'])})"
+                                                 if r["success"] > 0 else "none (every learner 0.0%)")
                            for _, r in leaders.iterrows() if r["family"] != "heldout")
     return ("**The ranking under every test mode** (the same rule, registered for the second referee round): "
             + "; ".join(bits) + f". With learning off, the highest success per exploratory family: {per_family}. "
@@ -240,26 +244,26 @@ def findings_exploratory(res: Results) -> str:
     on = res.contest[res.contest["test"] == "learning on"]
     r11 = on[on["family"] == "random11"].sort_values("success", ascending=False, kind="stable")
     fig6 = on[on["family"] == "fig6"].set_index("learner")["success"]
-    best_everywhere = all(g.loc[g["success"].idxmax(), "learner"] == "team" for _, g in on.groupby("family"))
+    best_everywhere = all(g.loc[g["success"].idxmax(), "learner"] == "team"
+                          for family, g in on.groupby("family") if family != "heldout")
     held = on[on["family"] == "heldout"].set_index("learner")
     off = res.contest[(res.contest["test"] == "learning off") & (res.contest["family"] == "heldout")].set_index(
         "learner")["success"]
-    keep = [a for a in ("team", "distributed", "hysteretic") if a in off.index]
     holds(fig6.max() < 0.1, "fig6's one map defeats every learner")
-    holds(max(off["single"], off["sqkf"]) < 0.05 < min(off[keep]),
-          "With learning off, only the learners whose greedy policy is the learned one keep their success")
+    off = off.sort_values(ascending=False, kind="stable")
+    lost = [LEARNER_NAMES[a] for a, v in off.items() if v < 0.05]
     return (
-        ("Team Q has the highest success on every exploratory family too" if best_everywhere
-         else "On the exploratory families") + " (random11: "
+        ("Team Q has the highest success on every exploratory family" if best_everywhere
+         else "Success on the exploratory families, learning on") + " (random11: "
         + ", ".join(f"{LEARNER_NAMES[r['learner']]} {percent(r['success'])}" for _, r in r11.iterrows())
         + f"; fig6's one map defeats every learner, Team Q {percent(fig6['team'])}). " + _team_tuned(res, held)
         + f" Tuning moved single-agent Q from {percent(res.success('single'))} "
         f"(confirmatory) to {percent(held.loc['single', 'success'])} and SQKF from "
-        f"{percent(res.success('sqkf'))} to "
-        f"{percent(held.loc['sqkf', 'success'])}. With learning off, only the learners whose greedy policy is the "
-        "learned one keep their success (" + ", ".join(f"{LEARNER_NAMES[a]} {percent(off[a])}" for a in keep)
-        + f"; single-agent Q {percent(off['single'])}, SQKF {percent(off['sqkf'])}): single-agent Q and SQKF "
-        "succeed only while their Boltzmann exploration and their updates go on. Tuned SQKF takes "
+        f"{percent(res.success('sqkf'))} to {percent(held.loc['sqkf', 'success'])}. With learning off (held-out "
+        "maps): " + ", ".join(f"{LEARNER_NAMES[a]} {percent(v)}" for a, v in off.items())
+        + (f"; {' and '.join(lost)} {'succeeds' if len(lost) == 1 else 'succeed'} only while exploring and "
+           "updating" if lost else "")
+        + ". Tuned SQKF takes "
         f"{float(held.loc['sqkf', 'steps'] / held.loc['single', 'steps']):.1f} times single-agent Q's steps "
         f"({count(held.loc['sqkf', 'steps'])} against {count(held.loc['single', 'steps'])}).")
 
@@ -275,10 +279,27 @@ def findings_coverage(res: Results) -> str:
             f"a visited state has tried a median of {count(med['R1'])} of its 216 joint actions (R3: "
             f"{count(med['R3'])}; R2: {count(med['R2'])}; the remedies {count(med['R1 remedy'])} and "
             f"{count(med['R3 remedy'])}), and under {' and '.join(none) or 'neither R1 nor R3'} no visited state has "
-            "tried them all. Coverage alone does not separate learning from failing (in the mechanism study some "
-            "teams that learn have as few pairs tried as some that fail); the share of training steps taken with "
-            "ε < 0.01 does (below), and it is the measure the answer rests on (docs/decisions.md, \"The second "
-            "referee round\").")
+            f"tried them all. {_measure(res)}")
+
+
+def _measure(res: Results) -> str:
+    """The measure the answer rests on (`mechanism.ANSWER_MEASURE`, the share of training steps at
+    ε < 0.01) for n = 3 under p = 1 and 1/3, and its range over the sweep's trainings that learn
+    and that fail: whether it separates them is read off the numbers, not asserted."""
+    from .mechanism import ANSWER_MEASURE
+
+    cov = res.derived["coverage"].groupby("training", sort=False)[ANSWER_MEASURE].mean()
+    judged = res.why.set_index("training")["judged"]
+    sweep = [t for t in cov.index if t in judged.index and t.startswith("n=") and " " in t and t.count(" ") == 1]
+    learn = [cov[t] for t in sweep if judged[t] == "learns"]
+    fail = [cov[t] for t in sweep if judged[t] == "fails"]
+    apart = min(fail) > max(learn) if learn and fail else False
+    return (f"The measure the answer rests on (docs/decisions.md, \"The second referee round\"), the share of "
+            f"training steps taken with ε < 0.01, is {percent(cov['n=3 p=1'])} under p = 1 and "
+            f"{percent(cov['n=3 p=1/3'])} under p = 1/3 (n = 3); over the sweep it is {percent(min(learn))}-"
+            f"{percent(max(learn))} in the trainings that learn and {percent(min(fail))}-{percent(max(fail))} in "
+            f"those that fail, so it {'separates' if apart else 'does not cleanly separate'} them across team sizes "
+            "(coverage of the joint actions does not either: notebook 10).")
 
 
 FRAGMENTS = {"coverage": findings_coverage, "multiplicity": findings_multiplicity, "secondary": findings_secondary,

@@ -9,7 +9,7 @@ from __future__ import annotations
 import pandas as pd
 
 from .findings import LEARNER_NAMES
-from .numbers import Results, count, effect, interval, multiple, percent
+from .numbers import Results, count, effect, percent
 from .sentences import (
     PAPER_C1,
     against_size,
@@ -20,14 +20,13 @@ from .sentences import (
     lifts,
     said,
     three_times,
-    tuned,
 )
 
 __all__ = ["FRAGMENTS", "readme_contest", "readme_coprimary", "readme_fragile", "readme_plain", "readme_why"]
 
 def readme_plain(res: Results) -> str:
     """The README's answer in plain words; each comparative word computed, each premise checked (`holds`)."""
-    c1, c1_off = res.claim("single improves"), res.claim("single improves", test="learning off")
+    c1 = res.claim("single improves")
     r1, r3 = failed_rounds(res, "R1"), failed_rounds(res, "R3")
     c3, c3_off = res.claim("single better", "R2"), res.claim("single better", "R2", "learning off")
     holds(c1["ci_low"] > 0, "Single-agent Q learns")
@@ -41,23 +40,21 @@ def readme_plain(res: Results) -> str:
     text = (
         f"**In plain words.** Single-agent Q learns: on 40 held-out maps "
         f"{percent(res.success('single', after=False))} → {percent(res.success('single'))} of test rounds reach "
-        f"the goal (C1 *{c1['verdict']}*: {effect(c1['estimate'])} {interval(c1['ci_low'], c1['ci_high'])} of "
-        f"the step cap, {sizes}). Whether Team Q fails depends on how "
+        f"the goal (C1 *{c1['verdict']}*: {sizes}). Whether Team Q fails depends on how "
         "fast its ε decays. With ε = c/n(s) per robot (R1, not GLIE over joint actions) or per team (R3, GLIE) it "
         f"succeeds in {count(r1[0] + r3[0])} of {count(r1[1] + r3[1])} test rounds (C3 "
         f"{both_readings(res, 'single better')}); more exploration, the paper's conjectured remedy, lifts it to "
         f"{percent(res.success('R1 remedy'))} and {percent(res.success('R3 remedy'))}. With c/n(s)^(1/3) per "
         f"robot (R2) it learns ({percent(res.success('R2'))}) and leads (C3 *{c3['verdict']}*). Frozen tables "
-        f"{changes(c1['estimate'], c1_off['estimate'], ('grow', 'shrink'))} single-agent Q's gain "
-        f"({effect(c1_off['estimate'])}, *{c1_off['verdict']}*) and "
-        f"{changes(c3['estimate'], c3_off['estimate'], ('widen', 'narrow'))} Team Q's lead under R2 "
-        f"({effect(c3['estimate'])} → {effect(c3_off['estimate'])}).")
+        f"(learning off) leave {percent(res.success('single', test='learning off'))} and "
+        f"{percent(res.success('R2', test='learning off'))} (R2; Team Q's lead "
+        f"{changes(c3['estimate'], c3_off['estimate'], ('widening', 'narrowing'))} to {effect(c3_off['estimate'])}).")
     if "frozen-greedy" in res.modes():
         holds(all(res.success(t, test="frozen-greedy") < res.success(t) / 2 for t in ("single", "R2")),
               "most of what either shows in a test round is learned within the round")
         g1, g3 = res.claim("single improves", test="frozen-greedy"), res.claim("single better", "R2", "frozen-greedy")
-        text += (f" Frozen and greedy too: {percent(res.success('single', test='frozen-greedy'))} (C1 "
-                 f"*{g1['verdict']}*) and {percent(res.success('R2', test='frozen-greedy'))} (R2, C3 "
+        text += (f" Frozen and greedy: {percent(res.success('single', test='frozen-greedy'))} and "
+                 f"{percent(res.success('R2', test='frozen-greedy'))} (C1 *{g1['verdict']}*, C3 under R2 "
                  f"*{g3['verdict']}*): most success is learned within the test round.")
     return text
 
@@ -77,7 +74,7 @@ def readme_coprimary(res: Results) -> str:
             + ("" if three is not None else "; its 3× training dropped for compute") + ") | "
             + " | ".join(said(res.claim("team improves", r)) for r in ("R1", "R2", "R3")) + " |"]
     if three is not None:
-        rows.append(f"| C4′ 3× training helps Team Q (the other remedy; not co-primary) | | {said(three)} | |")
+        rows.append(f"| C4′ 3× training helps Team Q (not co-primary) | | {said(three)} | |")
     return "\n".join(rows)
 
 
@@ -88,12 +85,11 @@ def readme_why(res: Results) -> str:
     holds(p1["at rest"].sum() / p1["steps"].sum() > 0.5, "trained Team Q under c/n(s) leaves the box at rest")
     shifted, noisy = res.mechanism("n=3 p=1 R'"), res.mechanism("n=3 p=1 + peer noise")
     return (
-        "**Why (notebook 10).** Greedy by a state's 100th visit, Team Q under c/n(s) leaves the box at rest on "
-        f"{percent(p1['at rest'].sum() / p1['steps'].sum())} of traced steps, which pays more than an untried "
-        f"action's 0. Making rest earn at most 0 (R′): {percent(shifted['success before'])} → "
-        f"{percent(shifted['success after'])}, *{shifted['judged']}*; single-agent Q's {percent(res.noise)} random "
-        f"actions per robot: {percent(noisy['success before'])} → {percent(noisy['success after'])}, "
-        f"*{noisy['judged']}* (zero tables → trained).")
+        f"**Why (notebook 10).** Under c/n(s) Team Q turns greedy early and leaves the box at rest on "
+        f"{percent(p1['at rest'].sum() / p1['steps'].sum())} of traced steps. Zero tables → trained, making rest "
+        f"earn at most 0 (R′): {percent(shifted['success before'])} → {percent(shifted['success after'])}, "
+        f"*{shifted['judged']}*; adding single-agent Q's {percent(res.noise)} random actions: "
+        f"{percent(noisy['success before'])} → {percent(noisy['success after'])}, *{noisy['judged']}*.")
 
 
 MODE_PHRASES = {"learning on": "with learning on", "learning off": "with learning off"}
@@ -102,6 +98,14 @@ MODE_PHRASES = {"learning on": "with learning on", "learning off": "with learnin
 def _comparison(r: pd.Series) -> str:
     """A co-primary comparison named as the README names it: "C4 under R2 with learning off"."""
     return f"{r['label']}{' under ' + r['reading'] if r['reading'] else ''} {MODE_PHRASES[r['test']]}"
+
+
+def standing(ranking: pd.DataFrame, learn: bool) -> str:
+    """The registered rule's outcome of a contest ranking (`contest.best_learner`'s rows, column
+    ``learn``) in one protocol: the best learner, ahead of all or tied with whom."""
+    g = ranking[ranking["learn"].astype(bool) == learn]
+    tied = [LEARNER_NAMES[a] for a, ahead in zip(g["against"], g["ahead"].astype(bool)) if not ahead]
+    return f"{LEARNER_NAMES[g['best'].iloc[0]]} " + (f"tied with {', '.join(tied)}" if tied else "ahead of all")
 
 
 def readme_fragile(res: Results) -> str:
@@ -116,33 +120,28 @@ def readme_fragile(res: Results) -> str:
     ranks = res.rankings[res.rankings["test"].isin(versions.COMPARED_MODES)]
     ranked = versions.ranking_side_by_side(v1["contest"], ranks.assign(learn=ranks["test"] == "learning on"))
     moved = both[both["fragile"]]
-    big = both.loc[both["shift in s"].abs().idxmax()]
     verdicts = ("none moves" if moved.empty else "fragile: " + "; ".join(
         f"{_comparison(r)}, *{r['verdict v1']}* {effect(r['estimate v1'])} → *{r['verdict v2']}* "
         f"{effect(r['estimate v2'])}" for _, r in moved.iterrows()))
     over = int((both["shift in s"].abs() > 3).sum())
-    moves = ranked[ranked["moved"]]
-    ranking = "the contest's ranking stays" if moves.empty else "the contest's ranking moves: " + "; ".join(
-        f"with {'learning on' if r['learn'] else 'learning off'}, {LEARNER_NAMES[r['best v1']]} {r['word v1']} "
-        f"{LEARNER_NAMES[r['against']]} → {LEARNER_NAMES[r['best v2']]} {r['word v2']} {LEARNER_NAMES[r['against']]}"
-        for _, r in moves.iterrows())
-    over = {0: "none is", 1: "one is"}.get(over, f"{count(over)} are")
+    moved_modes = [learn for learn in (True, False) if ranked.loc[ranked["learn"] == learn, "moved"].any()]
+    ranking = "the contest's ranking stays" if not moved_modes else "the contest's ranking moves: " + "; ".join(
+        f"with {'learning on' if learn else 'learning off'}, {standing(v1['contest'], learn)} → "
+        f"{standing(ranks.assign(learn=ranks['test'] == 'learning on'), learn)}" for learn in moved_modes)
+    over = {0: "no shift", 1: "one shift"}.get(over, f"{count(over)} shifts")
     return (
-        f"**Robust to the physics' last bits?** Version 2 (one pymunk Space per world) beside version 1 "
-        f"(`data/results_v1`): of {count(len(both))} co-primary verdicts {verdicts}; {ranking}. Largest shift: "
-        f"{_comparison(big)}, {effect(big['estimate v1'])} → {effect(big['estimate v2'])} "
-        f"({multiple(big['shift in s'])} s; {over} over the registered 3 s).")
+        f"**Version 1 → 2** (one pymunk Space per world; `data/results_v1`): of {count(len(both))} co-primary "
+        f"verdicts {verdicts} ({over} over the registered 3 s); {ranking}.")
 
 
 def readme_contest(res: Results) -> str:
-    """The README's contest sentence."""
-    best = res.ranking["best"].iloc[0]
-    ahead = "ahead of all" if res.ranking["ahead"].all() else "tied with some"
+    """The README's contest sentence: the registered rule's outcome, learning on, and the last learner."""
     held = res.contest[(res.contest["family"] == "heldout") & (res.contest["test"] == "learning on")]
-    last = held.sort_values("success").iloc[0]
-    return (f"Six tuned learners (held-out maps, learning on): {LEARNER_NAMES[best]} best by the registered "
-            f"rule ({percent(tuned(res, best)['success'])}), {ahead}; {LEARNER_NAMES[last['learner']]} last "
-            f"({percent(last['success'])}).")
+    best, last = held.sort_values("success").iloc[-1], held.sort_values("success").iloc[0]
+    holds(best["learner"] == res.ranking["best"].iloc[0], "the registered rule's best has the highest success")
+    return (f"Six tuned learners (held-out maps, learning on), by the registered rule: "
+            f"{standing(res.ranking.assign(learn=True), True)} ({percent(best['success'])}); "
+            f"{LEARNER_NAMES[last['learner']]} last ({percent(last['success'])}).")
 
 
 FRAGMENTS = {"plain": readme_plain, "coprimary": readme_coprimary, "fragile": readme_fragile, "why": readme_why,

@@ -38,8 +38,8 @@ DISCLOSURE = ("Team Q's default GLIE power p = 1/3 was chosen on version-1 multi
               "decision 4), before the contest.")
 """The disclosure registered to stand beside the contest."""
 
-TOP_FOUR = ("team", "hysteretic", "single", "sqkf")
-"""The four learners with the highest held-out success in the learning-on contest, best first,
+TOP_FOUR = ("hysteretic", "team", "single", "sqkf")
+"""The four learners with the highest held-out success in results version 2's learning-on contest, best first,
 as `top(contest.run_contest("paper"))` gives them from the cached contest (a test checks the
 two agree); written down so the 20-seed plan does not depend on what the cache holds."""
 

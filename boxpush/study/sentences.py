@@ -46,8 +46,8 @@ class Unsupported(ValueError):
 def holds(premise: bool, sentence: str) -> None:
     """Refuse (`Unsupported`, naming `sentence`) to render a sentence whose premise is false."""
     if not premise:
-        raise Unsupported(f"the generated sentence {sentence!r} is not what these results support: rewrite it in "
-                          "boxpush/study/answer.py")
+        raise Unsupported(f"the generated sentence {sentence!r} is not what these results support: rewrite it "
+                          "where its fragment is rendered (boxpush/study: answer, readme, findings)")
 
 
 PAPER_C1 = 0.8

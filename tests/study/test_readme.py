@@ -18,7 +18,7 @@ def test_the_same_results_under_both_versions_move_nothing():
     v1 = versions.read_snapshot()
     text = readme.readme_fragile(_results(v1["coprimary"], v1["contest"]))
     assert "of 20 co-primary verdicts none moves" in text
-    assert "the contest's ranking stays" in text and "(+0.00 s)" in text and "none is over the registered 3 s" in text
+    assert "the contest's ranking stays" in text and "(no shift over the registered 3 s)" in text
 
 
 def test_a_moved_verdict_is_named_fragile_with_both_numbers():
