@@ -71,7 +71,7 @@ from boxpush.judge import tables as T
 from boxpush.judge import verdict_v2 as V
 from boxpush.judge import worlds as W
 from boxpush.judge.verdict import OUTCOMES, Rules
-from boxpush.study import confirmatory, multiverse
+from boxpush.study import confirmatory, multiverse, versions
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 rules = Rules()
@@ -212,6 +212,28 @@ def team_tables(label):
 cov = pd.concat([joint_coverage(team_tables(d), d) for d in ("R1", "R3", "R2", "R1 remedy", "R3 remedy")])
 F.table(cov.drop(columns="seed").groupby("training", sort=False).mean().reset_index(),
         caption="Team Q's trained tables: the joint actions tried per visited state (mean over seeds)")
+
+# %% [markdown]
+# ## Results version 1 beside results version 2: every co-primary verdict
+#
+# Results version 2 (one pymunk Space per world, so that a seed's result never depends on
+# the batch it ran in) recomputed every number of this notebook with the same rules, maps
+# and seeds. Version 1's co-primary table is kept in `data/results_v1`
+# (`boxpush.study.versions`). Registered before the version-2 results (docs/decisions.md,
+# "Results version 2: what is expected to move"): version 2 acts like a new draw of the
+# seeds; about 0.7 of the 20 verdicts (learning on and off) were expected to move, all three
+# candidates C4 with learning off; a shift over 3 s (s: √2 × version 1's seeds-only standard
+# error) would refute it. Each comparison under both versions, with its shift in units of s:
+
+# %% tags=["hide-input"]
+if scale == "paper":
+    both = versions.side_by_side(versions.read_snapshot()["coprimary"], table[table["metric"] != "success"])
+    F.table(both[["label", "reading", "test", "estimate v1", "verdict v1", "estimate v2", "verdict v2", "s",
+                  "shift in s", "fragile"]], 3, caption="the co-primary verdicts under results version 1 and 2")
+    print(f"verdicts that moved: {int(both['fragile'].sum())} of {len(both)}; largest shift "
+          f"{both['shift in s'].abs().max():.2f} s; shifts over 3 s: {int((both['shift in s'].abs() > 3).sum())}")
+else:
+    print("At the quick scale there is no version-1 table to compare with.")
 
 # %% [markdown]
 # ## Version 2 on the exploratory families: a dashboard of distinct worlds

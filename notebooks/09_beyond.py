@@ -52,7 +52,7 @@ from boxpush import Config
 from boxpush import figures as F
 from boxpush.figures import contest as CF
 from boxpush.figures import verdict as VF
-from boxpush.study import beyond, confirmatory, contest, experiments, lenient, rerank
+from boxpush.study import beyond, confirmatory, contest, experiments, lenient, rerank, versions
 
 scale, figures_dir = F.resolve_parameters(scale, figures_dir)
 max_steps = Config().max_steps
@@ -145,16 +145,18 @@ for cause, probe in names.items():
           f"{'supported' if holds else 'not supported'}")
 
 # %% [markdown]
-# **Reading the diagnosis** (written after its results): the fall goes with the states that
-# cool below MinTemp and turn greedy. They are few (under a tenth of the rows Lenient Q
-# updated) but they are the states the team visits most. Keeping every state Boltzmann
-# removes the fall; applying every negative update (no leniency) does not. At ω = 0.02 the
-# early success does not drop, so (c) is not supported as stated: the early rounds' success
-# is not exploration's alone. But the Boltzmann scale matched to the rewards is the best
-# setting probed, high from the start and with no fall, and a documented fix
-# (`lenient_selection = 0.02`). The tuning budget found its own cure: its best trial cools
-# from MaxTemp 3.7 with ω ≈ 0.1, a Boltzmann scale near the rewards'.
-
+# **Reading the diagnosis** (written on 2026-12-24 after the results-version-2 rounds above;
+# the first reading, on version 1's, said the same of (a) and (b)): the fall goes with the
+# states that cool below MinTemp and turn greedy. They are few (under a tenth of the rows
+# Lenient Q updated) but they are the states the team visits most. Keeping every state
+# Boltzmann removes the fall; applying every negative update (no leniency) does not. At
+# ω = 0.02 the early success does not drop, so (c) is not supported as stated: the early
+# rounds' success is not exploration's alone. The Boltzmann scale matched to the rewards is
+# still the best setting probed, high from the start, but under version 2 it keeps a small
+# fall, just over the registered 0.05 (under version 1 it had none), so "a documented fix"
+# (`lenient_selection = 0.02`) is too strong: it is the best of the probes, not a cure. The
+# tuning budget's best trial (4 seeds x 1,000 rounds) cools from MaxTemp 7.8 to 3.7 with
+# ω ≈ 0.045; trained for 10,000 rounds in the contest below it unlearns, as the defaults do.
 # %% [markdown]
 # ## The contest: the tuned learners on the held-out family
 #
@@ -168,7 +170,9 @@ for cause, probe in names.items():
 # keeps, measured from the learner's arrays at its tuned setting.
 
 # %% tags=["hide-input"]
-contest_log = contest.run_contest(scale)
+first_round = contest.run_contest(scale)
+again = rerank.run(scale)  # the second round's frozen-greedy rounds and added seeds (results version 2 on)
+contest_log = rerank.full_contest(first_round, again)
 table = contest.contest_table(contest_log)
 held_table = table[table["family"] == "heldout"].assign(
     learner=lambda t: t["learner"].map(F.ALGO_LABELS), **{"test rounds": lambda t: t["test"]})
@@ -280,17 +284,55 @@ F.table(per_family.groupby(["family", "test"], sort=False)["best"].first().map(F
         caption="the rule's best learner per exploratory family and test mode")
 
 # %% [markdown]
-# **Reading the contest** (written after its results): tuned alike and tested on the same
-# held-out maps, the learner the paper rejects wins. Team Q is ahead of every other learner,
-# and its tuning chose a per-robot GLIE power of about 1/5, close to the schedule under
-# which the confirmatory study's Team Q learns (notebook 07): the paper's finding that Team
-# Q fails among many obstacles belongs to two of the three readings of its unstated
-# exploration schedule (R1 and R3, whose ε decays as 1/n(s); R3, the literal reading, is
-# GLIE), not to Team Q. The paper's authors wanted small, separate tables and no communication;
-# Team Q gives neither (13.6 MB per team, and every robot must see the others' actions). Of
-# the learners that do, single-agent Q, Hysteretic Q and SQKF are within a few points of
-# each other and of Team Q; of the three, Hysteretic Q alone keeps about half its success
-# when learning stops (48%, against 0.6% and 0%), so its greedy policy is the learned one.
-# It is the learner that best fits what the authors asked for. SQKF's filtered reward
-# reaches single-agent Q's success at 1.4 times its steps, so the authors' own successor
-# does not beat the learner it was built to improve on.
+# **The four best at 20 seeds** (registered in the second referee round): the learning-on
+# contest's four highest, trained again with 10 more seeds at their tuned settings and
+# tested alike; the same rule over all the seeds.
+
+# %% tags=["hide-input"]
+twenty = rerank.twenty_seeds(first_round, again, max_steps)
+if len(twenty):
+    F.table(twenty.assign(against=twenty["against"].map(F.ALGO_LABELS), best=twenty["best"].map(F.ALGO_LABELS))[
+        ["test", "best", "against", "estimate", "ci_low", "ci_high", "ahead"]],
+        caption="the registered ranking rule over every seed of the four best (held-out family)")
+else:
+    print("no second round under this results version")
+
+# %% [markdown]
+# **Results version 1 beside version 2** (`boxpush.study.versions`; the contest's rankings of
+# version 1 are kept in `data/results_v1`): per protocol, each learner's standing against the
+# best under both versions, and whether it moved. At the quick scale there is nothing to
+# compare.
+
+# %% tags=["hide-input"]
+if scale == "paper":
+    ranks = modes[modes["test"].isin(versions.COMPARED_MODES)]
+    both = versions.ranking_side_by_side(versions.read_snapshot()["contest"],
+                                         ranks.assign(learn=ranks["test"] == "learning on"))
+    F.table(both.assign(**{c: both[c].map(F.ALGO_LABELS) for c in ("against", "best v1", "best v2")}),
+            caption="the contest's ranking under results version 1 and 2 (held-out family)")
+
+# %% [markdown]
+# **Reading the contest** (written on 2026-12-24 after the results-version-2 contest above;
+# the first reading, on version 1's, is in the git history). Tuned alike and tested on the
+# same held-out maps, no learner of the top four is ahead of the others with learning on:
+# Hysteretic Q has the highest mean success, tied with single-agent Q, Team Q and SQKF, and
+# at 20 seeds still tied with single-agent Q and Team Q. Under version 1 Team Q was ahead of
+# every other learner; that outcome is fragile: it moved with the physics' last bits and the
+# tuning choices that followed them (version 2's tuning kept Team Q's defaults, under which
+# it is the confirmatory study's R2, and chose other settings for single-agent Q and Lenient
+# Q). The expectation registered before the version-2 results (docs/decisions.md, "Results
+# version 2: what is expected to move") was that Team Q would stay first with at least one of
+# its leads becoming a tie; Team Q is no longer first by mean success, though tied with the
+# learner that is, and that expectation did not foresee the tuning choosing other settings.
+# What holds in both versions: the paper's finding that Team Q fails among many obstacles
+# belongs to two of the three readings of its unstated exploration schedule (R1 and R3, whose
+# ε decays as 1/n(s); R3, the literal reading, is GLIE), not to Team Q, which learns under
+# c/n(s)^(1/3) as well as the best learners of the contest. The paper's authors wanted small,
+# separate tables and no communication; Team Q gives neither (its tables are the largest, and
+# every robot must see the others' actions), while Hysteretic Q and single-agent Q, at the
+# top with it, give both. When learning stops (learning off, or frozen-greedy) Distributed
+# Q, whose optimistic updates make its greedy policy the learned one, is ahead of every
+# other learner, though with learning on it trails the top four. SQKF reaches single-agent
+# Q's success at about twice its steps, so the authors' own successor does not beat the
+# learner it was built to improve on. Lenient Q at its tuned setting unlearns over the
+# contest's 10,000 rounds (above).
