@@ -308,7 +308,7 @@ if scale == "paper":
     ranks = modes[modes["test"].isin(versions.COMPARED_MODES)]
     both = versions.ranking_side_by_side(versions.read_snapshot()["contest"],
                                          ranks.assign(learn=ranks["test"] == "learning on"))
-    F.table(both.assign(**{c: both[c].map(F.ALGO_LABELS) for c in ("against", "best v1", "best v2")}),
+    F.table(both.assign(**{c: both[c].map(F.ALGO_LABELS, na_action="ignore") for c in ("against", "best v1", "best v2")}),
             caption="the contest's ranking under results version 1 and 2 (held-out family)")
 
 # %% [markdown]

@@ -5,6 +5,7 @@ import pandas as pd
 import pytest
 
 from boxpush import Config, ConfigError, Map, Tables, Trainer, train
+from boxpush.engine import RESULTS_VERSION
 from boxpush.training import seed_streams
 
 SMALL = Config(max_steps=150, sync_rounds=2)
@@ -95,14 +96,20 @@ def test_tau_persists_across_rounds_unless_reset():
     assert reset.tables.tau[0] == pytest.approx(max(0.9 * 0.999**last, SMALL.tau_min))
 
 
-# Hashes of a short run computed with the code of main before the learners became a package
-# (commit a71b900): the refactor and every later learner must leave them unchanged.
-PINNED = {
-    "single": {"q": "e76b85b22fa7ae72", "ex": "53406f696b20ad20", "log": "3859bbb7977ed80d",
-               "eval": "9b92934223d180d2"},
-    "team": {"q": "29a23c4c15738a9c", "ex": "2188195ccfa8faf3", "log": "5902c4d498851e76",
-             "eval": "9675fed053c46d05"},
+# Hashes of a short run per results version: version 1's computed with the code of main before
+# the learners became a package (commit a71b900), version 2's with the code that made it the
+# default; the refactors and every later learner must leave them unchanged.
+PINNED_BY_VERSION = {
+    1: {"single": {"q": "e76b85b22fa7ae72", "ex": "53406f696b20ad20", "log": "3859bbb7977ed80d",
+                   "eval": "9b92934223d180d2"},
+        "team": {"q": "29a23c4c15738a9c", "ex": "2188195ccfa8faf3", "log": "5902c4d498851e76",
+                 "eval": "9675fed053c46d05"}},
+    2: {"single": {"q": "e6a9dfc4d584328a", "ex": "53406f696b20ad20", "log": "74eb2a14674c3694",
+                   "eval": "45e09a124dd77827"},
+        "team": {"q": "12e0ed8f68477ac2", "ex": "2188195ccfa8faf3", "log": "7a32aa6187e4c224",
+                 "eval": "9417a099673a18b9"}},
 }
+PINNED = PINNED_BY_VERSION[RESULTS_VERSION]
 
 
 def _digest(*arrays) -> str:
@@ -116,7 +123,7 @@ def _digest(*arrays) -> str:
 
 @pytest.mark.parametrize("algo", ["single", "team"])
 def test_short_run_is_bit_identical_to_the_pinned_main_results(algo):
-    """2 seeds x 3 rounds of 300 steps, then 2 test rounds: tables, log and test returns hash as on main."""
+    """2 seeds x 3 rounds of 300 steps, then 2 test rounds: tables, log and test returns hash as pinned."""
     from boxpush import evaluate
 
     cfg = Config(max_steps=300, sync_rounds=2)

@@ -339,7 +339,9 @@ def findings_lenient(res: Results) -> str:
         "record). "
         f"Applying every negative update (θ = 10⁻⁶, no leniency) {removes(lenient)} ({span(lenient)}). With "
         f"ω = 0.02 (the Boltzmann scale at the rewards') success is {span(scale)} (fall {effect(scale['fall'])}): "
-        f"it {removes(scale)}, a documented fix (`lenient_selection = 0.02`). {early} Figure: "
+        f"it {removes(scale)}" + (", a documented fix (`lenient_selection = 0.02`)" if scale["fall gone"] else
+                                   " (the setting is documented as `lenient_selection = 0.02`)")
+        + f". {early} Figure: "
         "`figures/lenient_diagnosis.png`.")
 
 
