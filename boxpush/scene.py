@@ -138,6 +138,9 @@ def _bounded(v, what: str, limit: float) -> float:
 
 
 def _pair(v, name: str, map_name: str = "map") -> tuple[float, float]:
+    if type(v) is tuple and len(v) == 2 and type(v[0]) is type(v[1]) is float \
+            and abs(v[0]) <= MAX_COORD and abs(v[1]) <= MAX_COORD:
+        return v  # the common case (every random scene; abs(nan) <= x is False), as for obstacles
     pair = as_sequence(v, 2)
     if pair is None:
         raise ConfigError(f"map {map_name!r}: {name} = {short(v)} is invalid: expected two numbers")

@@ -145,7 +145,7 @@ class Worlds:
         self._world_at = np.arange(n_worlds)
         self._n_in = n_worlds
         self._slot_records = self._slot_io = None
-        self._c_calls = None
+        self._c_calls = self._bodies = None
 
     def _parked(self, k: int, j: int) -> tuple[float, float]:
         """Where obstacle slot j of world k waits while unused: far below its arena."""
@@ -212,8 +212,10 @@ class Worlds:
         self.obstacles.fill(np.nan)
         self._slot[:] = self._world_at[:] = np.arange(self.n)
         self._n_in = self.n
+        if self._slot_io is not None:  # the pointer table names the body-order I/O, which goes
+            self._c_calls = None
         self._slot_records = self._slot_io = None
-        self._c_calls = None
+        self._bodies = None  # new boxes: `c_calls` reads their pointers again
 
     def _batch_io(self) -> None:
         """The pymunk.batch buffers: the pushes we write (`_records`) and the poses we read.
@@ -288,12 +290,15 @@ class Worlds:
         """What `fused` needs to make `push`'s C calls from compiled code (`chipmunk.push_in_c`):
         the pointer tables `chipmunk.c_calls`, one row per Space (S, 16), and the pose buffers
         of the world-order and body-order reads. Valid while these Worlds live; only with the
-        compiled loop on (`chipmunk.FUSED`)."""
+        compiled loop on (`chipmunk.FUSED`). The table outlives a `reset` (the Spaces and
+        their I/O stay), unless it named the body-order I/O, which a reset drops; the boxes'
+        pointers are read anew after one."""
         if self._c_calls is None or (self._slot_io is not None and not self._c_calls[0][0, chipmunk.IO_SLOTS]):
             slot_io = self._slot_io
             ptrs = np.stack([chipmunk.c_calls(calls, io, slot_io) for calls, io in zip(self._calls, self._ios)])
             poses = self._poses if self.per_world else self._ios[0].buffer
             self._c_calls = (ptrs, poses, slot_io.buffer if slot_io is not None else poses)
+        if self._bodies is None:
             self._bodies, self._rotation = chipmunk.body_addresses(self.boxes), np.zeros((self.n, 2))
         return self._c_calls
 
