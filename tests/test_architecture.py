@@ -342,7 +342,6 @@ MAX_LINES = 400
 LONG_MODULES = {
     "training.py": "being reworked for per-round cost; split after",
     "engine/world.py": "being reworked for per-round cost; split after",
-    "engine/fused.py": "being reworked for per-round cost; split after",
 }
 """Modules of boxpush kept over `MAX_LINES` on purpose (path under boxpush/ -> the reason); an entry
 leaves once its module is split."""

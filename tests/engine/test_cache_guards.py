@@ -1,4 +1,4 @@
-"""Generated and cached compiled code is verified before use (boxpush.engine.fused.generated_module,
+"""Generated and cached compiled code is verified before use (boxpush.engine.loops.generated_module,
 boxpush.engine.jitcache.guarded_index_class)."""
 
 import os
@@ -49,9 +49,9 @@ TRAIN = """
 import hashlib, inspect
 import numpy as np
 from boxpush import Config, train
-from boxpush.engine import fused
+from boxpush.engine import loops
 res = train("single", [0], 3, Config(max_steps=60))
-(advance,) = fused._LOOPS.values()
+(advance,) = loops._LOOPS.values()
 print(hashlib.sha256(np.ascontiguousarray(res.tables.q).tobytes()).hexdigest(), inspect.getfile(advance.py_func))
 """
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numba
 
-from boxpush.engine import fused, jitcache
+from boxpush.engine import fused, jitcache, loops
 from boxpush.learners import single_q
 
 
@@ -67,9 +67,9 @@ def test_fused_loops_are_cached_in_this_versions_folder():
 
 LOAD = """
 from boxpush import Config, train
-from boxpush.engine import fused
+from boxpush.engine import loops
 train("lenient", [0], 1, Config(max_steps=20))
-print(len(fused._LOOPS), [dict(f.stats.cache_misses) for f in fused._LOOPS.values()])
+print(len(loops._LOOPS), [dict(f.stats.cache_misses) for f in loops._LOOPS.values()])
 """
 
 
@@ -84,10 +84,10 @@ def test_a_changed_kernel_gets_a_new_loop_file(tmp_path, monkeypatch):
     """The generated module's name changes with the text of a kernel's source file (a plugin's edit is seen)."""
     k = single_q.KERNELS
     _, before = fused.loop_source(k, 7)
-    real = fused.inspect.getfile
+    real = loops.inspect.getfile
     copy = tmp_path / "single_q.py"
     copy.write_text(Path(real(k.act.py_func)).read_text() + "\n# changed\n")
-    monkeypatch.setattr(fused.inspect, "getfile", lambda f: str(copy) if f is k.act.py_func else real(f))
+    monkeypatch.setattr(loops.inspect, "getfile", lambda f: str(copy) if f is k.act.py_func else real(f))
     assert fused.loop_source(k, 7)[1] != before
 
 
