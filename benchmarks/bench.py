@@ -23,7 +23,7 @@ round limit, not the paper's 5,000. ``--sync-rounds 1`` (the default) rebuilds t
 every round, as a 400-step benchmark round of the old protocol did; the study's own runs
 rebuild it every `Config.sync_rounds` (100) rounds.
 
-``--step-by-step`` times the step-by-step loop of `training.run_rounds` instead of the fused
+``--step-by-step`` times the step-by-step loop of `rounds.run_rounds` instead of the fused
 one (what a learner without a fused form, a trace or a greedy evaluation runs), and
 ``--unchecked`` takes the check of every action a learner returns out of it
 (`learners.checked_actions`): the two together measure what that check costs.
@@ -69,13 +69,13 @@ def measure(algo: str, batch: int, repeats: int, n_robots: int, seconds: float, 
 
     import boxpush
     import boxpush.learners
-    import boxpush.training
+    import boxpush.rounds
     from boxpush.config import INT_RANGES
 
     if step_by_step:
-        boxpush.training.fused_loop = lambda *args: None
+        boxpush.rounds.fused_loop = lambda *args: None
     if unchecked:
-        boxpush.training.checked_actions = lambda learner, a, *shape: a
+        boxpush.rounds.checked_actions = lambda learner, a, *shape: a
 
     config = boxpush.Config(max_steps=400, sync_rounds=sync_rounds, n_robots=n_robots)
     trainer = boxpush.Trainer(algo, list(range(batch)), INT_RANGES["rounds"], config)  # the most allowed

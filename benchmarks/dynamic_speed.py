@@ -2,8 +2,8 @@
 
 The dynamic world (`Config.obstacle_turnover` = λ, `boxpush.engine.dynamic`) trains with the
 fused loop (`boxpush.engine.fused`, `DYNAMIC_TEMPLATE`), which returns to Python after each
-push that ends an obstacle's lifetime; the step-by-step loop of `training.run_rounds` is the
-other way (`training.fused_loop` switched off, the physics the same). Each cell is a fresh
+push that ends an obstacle's lifetime; the step-by-step loop of `rounds.run_rounds` is the
+other way (`rounds.fused_loop` switched off, the physics the same). Each cell is a fresh
 subprocess at the paper's protocol (`Config()`: rounds of up to 5,000 steps, random scenes,
 the Space rebuilt every `Config.sync_rounds` rounds) after a short warm-up that compiles the
 kernels; cells interleaved, the median of `--repeats`. λ = 0 (the static world) runs fused
@@ -26,10 +26,10 @@ ROOT = Path(__file__).resolve().parent.parent
 
 RUN = """
 import sys, time
-from boxpush import Config, train, training
+from boxpush import Config, rounds, train
 algo, batch, rounds, rate, fused = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4]), sys.argv[5]
 if fused == "0":
-    training.fused_loop = lambda *a: None  # the step-by-step loop
+    rounds.fused_loop = lambda *a: None  # the step-by-step loop
 config = Config(obstacle_turnover=rate)
 train(algo, list(range(batch)), rounds=2, config=config.replace(max_steps=200))  # compile, warm up
 t0 = time.process_time()

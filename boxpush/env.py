@@ -1,6 +1,6 @@
 """A PettingZoo `ParallelEnv` over the box-pushing engine: one world, one robot per agent.
 
-The step is `step.step`, the one `training.run_rounds` calls (push → ψ → reward → goal
+The step is `step.step`, the one `rounds.run_rounds` calls (push → ψ → reward → goal
 test → observe), on a `world.Worlds` of a single world, so an agent that drives this env
 with the learners' random streams follows the same trajectory as the batched engine does
 on a fixed map (a test checks it). Frames are drawn by `boxpush.engine.drawing` (the env's

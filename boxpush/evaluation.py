@@ -45,7 +45,7 @@ def team_stream_ids(tables: Tables, teams, version: int = RESULTS_VERSION) -> li
 
 
 class ContactCounter:
-    """An `on_step` hook of `training.run_rounds` that counts, per world and round, the steps
+    """An `on_step` hook of `rounds.run_rounds` that counts, per world and round, the steps
     after which the box touches an obstacle."""
 
     def __init__(self):

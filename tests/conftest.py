@@ -99,12 +99,12 @@ def pytest_runtest_setup(item):
 def both_loops(monkeypatch):
     """both_loops(run): run() with the fused loop, then with the step-by-step one (the fused loop
     switched off for the second call), as (fused, plain)."""
-    from boxpush import training
+    from boxpush import rounds
 
     def both(run):
         fused = run()
         with monkeypatch.context() as m:
-            m.setattr(training, "fused_loop", lambda *a: None)
+            m.setattr(rounds, "fused_loop", lambda *a: None)
             plain = run()
         return fused, plain
     return both

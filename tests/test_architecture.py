@@ -27,7 +27,7 @@ FLOORS = (
     ("checks", "safeio", "arguments", "scene", "config", "config_checks"),
     ("engine",),
     ("learners",),
-    ("training", "evaluation", "env", "env_spaces", "env_render"),
+    ("rounds", "training", "evaluation", "env", "env_spaces", "env_render"),
     ("io",),
     ("judge", "study"),
     ("figures",),
@@ -44,7 +44,7 @@ floor may import each other (no cycle: `test_no_import_cycle_but_the_declared_pl
    checked when a learner is made).
 1. ``engine``: the worlds, pymunk behind one door, the state code, the reward, the fused loop.
 2. ``learners``: the protocol, the registry and one module per learner, each on the engine.
-3. ``training``, ``evaluation``, ``env`` (with ``env_spaces`` and ``env_render``): the rounds of Sec. V
+3. ``rounds``, ``training``, ``evaluation``, ``env`` (with ``env_spaces`` and ``env_render``): the rounds of Sec. V
    (training, testing) and the PettingZoo environment, each a user of the engine and the learners; none
    writes files.
 4. ``io``: file formats, run folders, the results cache and the table store; they read and
@@ -222,7 +222,7 @@ def test_no_import_climbs_a_floor():
                               f"(floor {floor_of(part_of(target))}) {where}")
     assert not climbs, "\n".join(sorted(set(climbs)))
     assert floor_of(part_of("boxpush.training")) > floor_of("engine")  # the test sees what it should
-    assert "boxpush.engine.fused" in {t for t, _, _ in imports_of("boxpush.training")}
+    assert "boxpush.engine.fused" in {t for t, _, _ in imports_of("boxpush.rounds")}
 
 
 def loaded_by(statement: str) -> list[str]:
@@ -340,7 +340,6 @@ def test_each_folder_is_a_documented_package(folder):
 MAX_LINES = 400
 """The house's limit on a module's length (CONTRIBUTING.md), in lines as ``wc -l`` counts them."""
 LONG_MODULES = {
-    "training.py": "being reworked for per-round cost; split after",
     "engine/world.py": "being reworked for per-round cost; split after",
 }
 """Modules of boxpush kept over `MAX_LINES` on purpose (path under boxpush/ -> the reason); an entry

@@ -357,7 +357,7 @@ def test_a_non_finite_pose_stops_the_run_instead_of_indexing_out_of_bounds(monke
         return force
 
     monkeypatch.setattr(bw.Worlds, "push", push)
-    monkeypatch.setattr("boxpush.training.fused_loop", lambda *a: None)  # the loop that calls Worlds.push
+    monkeypatch.setattr("boxpush.rounds.fused_loop", lambda *a: None)  # the loop that calls Worlds.push
     tr = Trainer("single", [0, 1], 2, SMALL)
     before = tr.learner.q.copy()
     with pytest.raises(SimulationError, match="world 1"):
@@ -380,7 +380,7 @@ def test_non_finite_pose_in_train_keeps_the_checkpoint(tmp_path, capsys, monkeyp
         return force
 
     monkeypatch.setattr(bw.Worlds, "push", push)
-    monkeypatch.setattr("boxpush.training.fused_loop", lambda *a: None)  # the loop that calls Worlds.push
+    monkeypatch.setattr("boxpush.rounds.fused_loop", lambda *a: None)  # the loop that calls Worlds.push
     status, lines = run_cli(capsys, "train", "--algo", "single", "--rounds", "6", "--max-steps", "20",
                             "--checkpoint-every", "2", "--out", "o", cwd=tmp_path)
     assert status == 2 and len(lines) == 1 and "non-finite" in lines[0] and "checkpoint" in lines[0], lines

@@ -18,7 +18,7 @@ The switch: ``BOXPUSH_FUSED=0`` in the environment (read once, when this module 
 imported) turns all of it off. The engine then uses pymunk's public API only
 (`PublicBodyIO`: `pymunk.batch.set_space_bodies` / `get_space_bodies`; `PublicSpaceCalls`:
 `Space.step`, `Circle.unsafe_set_offset` / `unsafe_set_radius`, `Space.reindex_shape`) and
-the step-by-step loop of `training.run_rounds`, and never imports ``pymunk._chipmunk_cffi``.
+the step-by-step loop of `rounds.run_rounds`, and never imports ``pymunk._chipmunk_cffi``.
 The C functions called are the same, in the same order, so the numbers are the same to the
 bit (tests/engine/test_chipmunk.py runs every built-in learner both ways); it is just slower.
 ``BOXPUSH_FUSED=1`` (or unset) is the default. Under either results version

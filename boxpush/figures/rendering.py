@@ -66,7 +66,7 @@ def render_round(
     from team `team`'s tables and exploration state, their random streams come from
     ``SeedSequence([seed, id, 0])`` (the team's id of `evaluation.team_stream_ids`), and
     they go on learning unless ``learn=False``. The round runs in the engine itself
-    (`training.run_rounds`, one `step.step` per push), and each frame shows the robots'
+    (`rounds.run_rounds`, one `step.step` per push), and each frame shows the robots'
     actual pushes and the obstacles as they are then (in the dynamic world,
     `Config.obstacle_turnover` > 0, they come and go).
 

@@ -120,7 +120,7 @@ def keyed(keys: Sequence[str], checks: Iterable[Check]) -> list[Check]:
 
 
 def round_checks(max_steps: int, goal_tolerance: float, columns: Iterable[str]) -> list[Check]:
-    """What every row of a log of rounds satisfies (`training.run_rounds`), for the `columns`
+    """What every row of a log of rounds satisfies (`rounds.run_rounds`), for the `columns`
     it logs: steps in [1, max_steps]; success exactly when the final distance is within the
     goal tolerance, and a round that failed ran to the step limit; the final distance finite
     and non-negative; the return (where logged) finite; contact steps (where logged) in

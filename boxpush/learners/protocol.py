@@ -65,7 +65,7 @@ def checked_actions(learner, a, n_worlds: int, n_robots: int, n_actions: int = N
     numba's typing. The engine calls this on every `act` it makes itself (`run_rounds`' step
     by step loop, `fused.FusedLoop`'s single steps); a fused loop computes its actions in
     the package's own kernels and is used only for the package's own loops
-    (`training.fused_loop`). The common case costs two comparisons and one compiled call.
+    (`rounds.fused_loop`). The common case costs two comparisons and one compiled call.
     """
     if (type(a) is np.ndarray and a.dtype == np.int64 and a.shape == (n_worlds, n_robots)
             and actions_in_range(a, n_actions)):
@@ -104,7 +104,7 @@ class Learner(Protocol):
     Optional, for speed: ``fused_step() -> (fused.Kernels, arrays) | None``, the compiled
     act and learn kernels that the engine's one fused loop runs step after step inside one
     call (`boxpush.engine.fused`); without it the engine calls `act` and `update` every step, which
-    computes the same. Only the package's own kernels are run fused (`training._own_loop`);
+    computes the same. Only the package's own kernels are run fused (`rounds.fused_loop`);
     every `act` the engine calls is checked (`checked_actions`).
     """
 

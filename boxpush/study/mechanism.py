@@ -142,7 +142,7 @@ three robots moves it up to 4 a step) and turns it less than 1e-4 rad."""
 
 
 class StillnessTracker:
-    """An `on_step` hook of `training.run_rounds`: per world and round, the steps at rest, the
+    """An `on_step` hook of `rounds.run_rounds`: per world and round, the steps at rest, the
     steps at rest while the box touches an obstacle (`Worlds.count_contacts`), and the longest
     such spell. The first step of a round after the first is counted as moving (its start
     pose is placed after the hook runs)."""
