@@ -339,9 +339,7 @@ def test_each_folder_is_a_documented_package(folder):
 
 MAX_LINES = 400
 """The house's limit on a module's length (CONTRIBUTING.md), in lines as ``wc -l`` counts them."""
-LONG_MODULES = {
-    "engine/world.py": "being reworked for per-round cost; split after",
-}
+LONG_MODULES: dict[str, str] = {}
 """Modules of boxpush kept over `MAX_LINES` on purpose (path under boxpush/ -> the reason); an entry
 leaves once its module is split."""
 

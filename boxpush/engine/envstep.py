@@ -10,7 +10,7 @@ increment and decrement of each at every call and more at every use of a field
 (tests/engine/test_envstep.py pins how few are left). So they allocate nothing: copies go
 element by element.
 
-They compute exactly what the step-by-step loop of `training.run_rounds` computes (the same
+They compute exactly what the step-by-step loop of `rounds.run_rounds` computes (the same
 kernels of `kernels`, in the same order, on the same arrays: `world.Worlds.push`, then
 `step.step`'s observation and reward).
 """
@@ -22,7 +22,7 @@ from collections import namedtuple
 from . import kernels
 from .chipmunk import IO_MAIN, IO_SLOTS, push_in_c, rotations
 from .jitcache import unrefcounted
-from .world import to_slots, unpack
+from .layout import to_slots, unpack
 
 Env = namedtuple("Env", "ptrs bodies rotation records force torque slot_records world_at poses slot_poses offsets slot "
                         "box_xy box_angle goal_xy obstacles wrench_force wrench_torque angle_old push "

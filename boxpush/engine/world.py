@@ -2,10 +2,8 @@
 
 Physics (decisions, see ``DECISIONS.md``):
 
-* The box is a 120×80 pymunk body. Planar friction with the floor uses pymunk's top-down
-  idiom: a `PivotJoint` and a `GearJoint` from the static body to the box with
-  ``max_bias = 0``; their ``max_force`` is the sliding friction c_f·m·g and the spin
-  friction c_t·m·g·r (`Config.friction_force`, `Config.friction_torque`).
+* The box is a 120×80 pymunk body, held by planar friction with the floor: a pivot and a
+  gear joint to the static body (`layout.new_box`).
 * Robots are contact points (drawn as circles of radius 2). Action a_k of a robot is a push
   of `push_force` along the inward normal of a face at a fixed contact point; the sum of
   the pushes is applied to the box as a force at its centre and a torque (`actions`, whose
@@ -34,20 +32,21 @@ neither changes what the physics computes. Training and test rounds make these s
 from compiled code (`boxpush.engine.fused`, `Worlds.c_calls`); `push` is the step-by-step form,
 which the renderer, traces and the env use.
 
-Size (~440 lines): the batched world, its scenes, its reset and its observation share the
-layout of the pymunk Space(s) (slots, offsets, bodies, batch records) under both results
-versions; the actions' geometry (`actions`), the random scenes (`randommap`) and the private
-pymunk calls (`engine.chipmunk`) are modules of their own.
+The batched world, its scenes, its reset and its observation share the layout of the pymunk
+Space(s) (slots, offsets, bodies, batch records) under both results versions, so they stay
+together; what a world is made of (its box and joints, the batch buffers and the compiled
+unpacking of the reads: `layout`, whose `unpack` and `to_slots` this module re-exports), the
+actions' geometry (`actions`), the random scenes (`randommap`) and the private pymunk calls
+(`engine.chipmunk`) are modules of their own.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pymunk
-import pymunk.batch as pb
 
 from ..config import Config, Map
-from . import chipmunk, kernels
+from . import chipmunk, kernels, layout
 from .actions import ACTION_LAYOUT as ACTION_LAYOUT  # re-exported: imported from here across the package
 from .actions import ACTION_NAMES as ACTION_NAMES
 from .actions import N_ACTIONS as N_ACTIONS
@@ -55,7 +54,8 @@ from .actions import action_geometry as action_geometry
 from .actions import action_wrenches
 from .actions import push_wrench as push_wrench
 from .actions import rotate as rotate
-from .jitcache import njit
+from .layout import to_slots as to_slots
+from .layout import unpack as unpack
 from .randommap import MAX_START_GOAL_TRIES as MAX_START_GOAL_TRIES
 from .randommap import random_map as random_map
 from .version import ONE_SPACE_PER_WORLD
@@ -65,32 +65,6 @@ CONTACT_TOLERANCE = 0.5
 """A box closer than this to an obstacle disc is in contact with it (arena units): pymunk
 leaves a resting contact at a gap of a fraction of a unit (measured in tests/engine/test_world.py)."""
 _PARK_Y = -4096.0  # unused obstacle slots are parked here, far outside every arena
-
-
-@njit
-def unpack(poses, off_angle, off_pos, offsets, slot, records_force, old_xy, old_angle, box_xy, box_angle, force):
-    """World-local poses from the batch read, and a copy of the pushes: into box_xy (B, 2),
-    box_angle (B,) and force (B, 2). World b's pose is row slot[b] of the read; a retired
-    world (slot -1) keeps its pose (old_xy, old_angle)."""
-    for b in range(box_xy.shape[0]):
-        s = slot[b]
-        if s >= 0:
-            box_angle[b] = poses[s, off_angle]
-            box_xy[b, 0] = poses[s, off_pos] - offsets[b, 0]
-            box_xy[b, 1] = poses[s, off_pos + 1] - offsets[b, 1]
-        else:
-            box_angle[b] = old_angle[b]
-            box_xy[b, 0] = old_xy[b, 0]
-            box_xy[b, 1] = old_xy[b, 1]
-        force[b, 0] = records_force[b, 0]
-        force[b, 1] = records_force[b, 1]
-
-
-@njit
-def to_slots(records, world_at, n_in, out):
-    """out[i] = records[world_at[i]] for the first n_in rows: the pushes in the Space's body order."""
-    for i in range(n_in):
-        out[i, :] = records[world_at[i], :]
 
 
 class Worlds:
@@ -159,24 +133,12 @@ class Worlds:
         order in the spatial indexes are those of adding them one by one."""
         config = self.config
         w, h = config.arena_size
-        bw, bh = config.box_size
         self.boxes: list[pymunk.Body] = []
         self._parts: list[tuple] = []
         objects: list = []
         for k in range(self.n):
             space = self.spaces[self._home(k)[0]]
-            body = pymunk.Body(config.box_mass, pymunk.moment_for_box(config.box_mass, (bw, bh)))
-            body.position = (float(self.offsets[k, 0]) + w / 2, h / 2)
-            shape = pymunk.Poly.create_box(body, (bw, bh))
-            pivot = pymunk.PivotJoint(space.static_body, body, (0, 0), (0, 0))
-            pivot.max_bias = 0  # friction only, no positional correction
-            pivot.max_force = config.friction_force
-            gear = pymunk.GearJoint(space.static_body, body, 0.0, 1.0)
-            gear.max_bias = 0
-            gear.max_force = config.friction_torque
-            # preStep clamps the bias 1 - pow(error_bias, dt) scales to max_bias = 0, so no number
-            # changes (docs/speed.md); at 0 glibc's pow returns at once: 4 pows a world-step less
-            pivot.error_bias = gear.error_bias = 0.0
+            body, shape, pivot, gear = layout.new_box(config, space, (float(self.offsets[k, 0]) + w / 2, h / 2))
             self.boxes.append(body)
             self._parts.append((shape, gear, pivot, body))  # the order `retire` removes them in
             objects += self._walls[k] + [body, shape, pivot, gear] + self.obstacle_shapes[k]
@@ -218,35 +180,13 @@ class Worlds:
         self._bodies = None  # new boxes: `c_calls` reads their pointers again
 
     def _batch_io(self) -> None:
-        """The pymunk.batch buffers: the pushes we write (`_records`) and the poses we read.
-
-        pymunk.batch walks a Space's dynamic bodies (the boxes, in the order added) and then
-        its static body, so a Space's records hold one record more than it has boxes. One
-        Space: rows 0..B-1 are the boxes, row B the static body. One Space per world: row b
-        holds world b's two records (its box's, then its static body's) side by side, and
-        its pose reads land in row b of one array, so both are indexed by world."""
+        """The pymunk.batch buffers: the pushes we write (`_records`) and the poses we read, both
+        indexed by world (`layout.batch_buffers`)."""
         n = self.n
-        self._set_fields = (pb.BodyFields.VELOCITY | pb.BodyFields.ANGULAR_VELOCITY
-                            | pb.BodyFields.FORCE | pb.BodyFields.TORQUE)
-        lay = pb.get_body_layout(self._set_fields)
-        stride = lay.float_stride
-        self._off_f = lay[pb.BodyFields.FORCE][0]
-        self._off_t = lay[pb.BodyFields.TORQUE][0]
-        self._get_fields = pb.BodyFields.ANGLE | pb.BodyFields.POSITION
-        lay = pb.get_body_layout(self._get_fields)
-        self._off_a = lay[pb.BodyFields.ANGLE][0]
-        self._off_p = lay[pb.BodyFields.POSITION][0]
-        if self.per_world:
-            get_stride = lay.float_stride
-            self._records = np.zeros((n, 2 * stride))
-            self._poses = np.zeros((n, 3 * get_stride))  # each world's 2 records and pymunk's spare one
-            self._ios = [chipmunk.body_io(space, self._set_fields, self._records[k], self._get_fields, 2,
-                                          self._poses[k].reshape(3, get_stride))
-                         for k, space in enumerate(self.spaces)]
-        else:
-            self._records = np.zeros((n + 1, stride))
-            self._ios = [chipmunk.body_io(self.space, self._set_fields, self._records, self._get_fields, n + 1)]
-            self._poses = self._ios[0].poses
+        io = layout.batch_buffers(self.spaces, n, self.per_world)
+        self._records, self._poses, self._ios = io.records, io.poses, io.ios
+        self._set_fields, self._get_fields = io.set_fields, io.get_fields
+        self._off_f, self._off_t, self._off_a, self._off_p = io.off_force, io.off_torque, io.off_angle, io.off_pos
         self._force = self._records[:n, self._off_f:self._off_f + 2]  # views the kernel fills
         self._torque = self._records[:n, self._off_t]
 
