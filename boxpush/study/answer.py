@@ -19,8 +19,11 @@ Sources (read from the cache by `numbers.load`, never computed; it refuses when 
   both versions' rules (`multiverse.verdicts`, `judge.tables.judge_grid`), the sensitivity
   study's logs and the learners at their defaults (`experiments.run`, `beyond.after_training`).
 
-Each outcome word is the registered rule's own label (`verdict_v2.judge_claim`,
-`mechanism.judge_learning`, version 1's `verdict.judge_world`); each number is written by
+The README's fragments are `boxpush.study.readme`'s; the pieces every sentence is made of, and
+the comparative words computed or premises checked (`sentences.holds` stops the generator on a
+premise the results no longer support), are `boxpush.study.sentences`'. Each outcome word is
+the registered rule's own label (`verdict_v2.judge_claim`, `mechanism.judge_learning`,
+version 1's `verdict.judge_world`); each number is written by
 one of `numbers`' formatters (`percent`, `effect`, `interval`, `share`, `count`, ...), once,
 from the unrounded value.
 

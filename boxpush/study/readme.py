@@ -22,7 +22,9 @@ from .sentences import (
     three_times,
 )
 
-__all__ = ["FRAGMENTS", "readme_contest", "readme_coprimary", "readme_fragile", "readme_plain", "readme_why"]
+__all__ = ["FRAGMENTS", "readme_contest", "readme_coprimary", "readme_fragile", "readme_plain", "readme_why",
+           "standing"]
+
 
 def readme_plain(res: Results) -> str:
     """The README's answer in plain words; each comparative word computed, each premise checked (`holds`)."""
@@ -51,7 +53,7 @@ def readme_plain(res: Results) -> str:
         f"{changes(c3['estimate'], c3_off['estimate'], ('widening', 'narrowing'))} to {effect(c3_off['estimate'])}).")
     if "frozen-greedy" in res.modes():
         holds(all(res.success(t, test="frozen-greedy") < res.success(t) / 2 for t in ("single", "R2")),
-              "most of what either shows in a test round is learned within the round")
+              "most success is learned within the test round")
         g1, g3 = res.claim("single improves", test="frozen-greedy"), res.claim("single better", "R2", "frozen-greedy")
         text += (f" Frozen and greedy: {percent(res.success('single', test='frozen-greedy'))} and "
                  f"{percent(res.success('R2', test='frozen-greedy'))} (C1 *{g1['verdict']}*, C3 under R2 "
@@ -111,14 +113,15 @@ def standing(ranking: pd.DataFrame, learn: bool) -> str:
 def readme_fragile(res: Results) -> str:
     """The README's robustness to the physics' last bits: every co-primary verdict and the
     contest's ranking under results version 1 (`versions.read_snapshot`) beside version 2's,
-    each verdict that moved named as fragile with its two numbers, and the largest shift in
-    the registered units of s (`versions.side_by_side`)."""
+    each verdict that moved named as fragile with its two numbers, and how many shifts exceed
+    the registered 3 s (`versions.side_by_side`)."""
     from . import versions
 
     v1 = versions.read_snapshot()
     both = versions.side_by_side(v1["coprimary"], res.coprimary)
     ranks = res.rankings[res.rankings["test"].isin(versions.COMPARED_MODES)]
-    ranked = versions.ranking_side_by_side(v1["contest"], ranks.assign(learn=ranks["test"] == "learning on"))
+    ranks = ranks.assign(learn=ranks["test"] == "learning on")
+    ranked = versions.ranking_side_by_side(v1["contest"], ranks)
     moved = both[both["fragile"]]
     verdicts = ("none moves" if moved.empty else "fragile: " + "; ".join(
         f"{_comparison(r)}, *{r['verdict v1']}* {effect(r['estimate v1'])} → *{r['verdict v2']}* "
@@ -127,7 +130,7 @@ def readme_fragile(res: Results) -> str:
     moved_modes = [learn for learn in (True, False) if ranked.loc[ranked["learn"] == learn, "moved"].any()]
     ranking = "the contest's ranking stays" if not moved_modes else "the contest's ranking moves: " + "; ".join(
         f"with {'learning on' if learn else 'learning off'}, {standing(v1['contest'], learn)} → "
-        f"{standing(ranks.assign(learn=ranks['test'] == 'learning on'), learn)}" for learn in moved_modes)
+        f"{standing(ranks, learn)}" for learn in moved_modes)
     over = {0: "no shift", 1: "one shift"}.get(over, f"{count(over)} shifts")
     return (
         f"**Version 1 → 2** (one pymunk Space per world; `data/results_v1`): of {count(len(both))} co-primary "

@@ -40,7 +40,7 @@ def failed_rounds(res: Results, reading: str) -> tuple[int, int]:
 
 class Unsupported(ValueError):
     """A hand-written premise of a generated sentence that the results no longer support: the
-    sentence must be rewritten (here), not printed."""
+    sentence must be rewritten where its fragment is rendered, not printed."""
 
 
 def holds(premise: bool, sentence: str) -> None:
@@ -66,6 +66,7 @@ def changes(first: float, second: float, words: tuple[str, str]) -> str:
 
 
 def lifts(res: Results, reading: str) -> bool:
+    """Whether `reading`'s remedy (the GLIE power halved) succeeds more often than its own training, learning on."""
     return res.success(f"{reading} remedy") > res.success(reading)
 
 
@@ -73,12 +74,14 @@ def three_times(res: Results, test: str = "learning on") -> pd.Series | None:
     """R2's "3x training" against R2's own training (the paper's other remedy, Sec. V; not
     co-primary) in test mode `test`, or None where the results do not hold it (results version 1)."""
     t = res.coprimary
-    rows = t[(t.get("remedy", pd.Series("", index=t.index)) == THREE_X) & (t["test"] == test)
-             & (t["metric"] == "steps")] if "remedy" in t else t.iloc[:0]
+    if "remedy" not in t:
+        return None
+    rows = t[(t["remedy"] == THREE_X) & (t["test"] == test) & (t["metric"] == "steps")]
     return rows.iloc[0] if len(rows) else None
 
 
 def tuned(res: Results, learner: str, test: str = "learning on") -> pd.Series:
+    """The contest table's row of tuned `learner` on the held-out family in test mode `test`."""
     t = res.contest
     return t[(t["family"] == "heldout") & (t["learner"] == learner) & (t["test"] == test)].iloc[0]
 
