@@ -83,15 +83,17 @@ def test_missing_names_what_run_all_would_compute(tmp_path):
     assert companion.missing("paper") == []
     gaps = companion.missing("quick", cache=tmp_path / "empty")
     jobs = experiments.all_jobs("quick")
-    from boxpush.study import confirmatory, contest, lenient, why
+    from boxpush.study import confirmatory, contest, lenient, rerank, why
 
     units = confirmatory.plan("quick")[1]
     mechanism_gaps = why.missing("quick", cache=tmp_path / "empty")
     sqkf_gaps = contest.missing("quick", cache=tmp_path / "empty")
     tuning_gaps = contest.tuning_missing("quick", cache=tmp_path / "empty")
     contest_gaps = contest.contest_missing("quick", cache=tmp_path / "empty")
+    again_gaps = rerank.missing("quick", tmp_path / "empty")  # none under results version 1
     assert len(gaps) == (len(jobs) + len(multiverse.available_decisions()) + len(units) + len(mechanism_gaps)
-                         + len(sqkf_gaps) + len(tuning_gaps) + len(lenient.LENIENT_PROBES) + len(contest_gaps))
+                         + len(sqkf_gaps) + len(tuning_gaps) + len(lenient.LENIENT_PROBES) + len(contest_gaps)
+                         + len(again_gaps))
     assert gaps[-1].startswith("the contest's") and len(mechanism_gaps) > 2 * 21
     assert len(sqkf_gaps) == 2 and len(tuning_gaps) == 6 * 3 and len(contest_gaps) == 6 * 2 * 2
 

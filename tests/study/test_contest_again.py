@@ -49,8 +49,9 @@ def test_the_twenty_seed_plan_adds_seeds_ten_to_nineteen_at_the_tuned_settings()
     jobs, units = rerank.more_seeds_plan("paper")
     assert [j.label for j in jobs] == [contest.tuned_label(a) for a in rerank.TOP_FOUR]
     assert all(j.seeds == tuple(range(10, 20)) and j.rounds == 10_000 for j in jobs)
-    assert set(contest.contest_job("team").seeds) | set(jobs[0].seeds) == set(range(20))
-    assert jobs[0].overrides == contest.contest_job("team").overrides
+    best = rerank.TOP_FOUR[0]
+    assert set(contest.contest_job(best).seeds) | set(jobs[0].seeds) == set(range(20))
+    assert jobs[0].overrides == contest.contest_job(best).overrides
     assert {(u.family, u.learn) for u in units} == {("heldout", True), ("heldout", False)} and len(units) == 8
 
 
