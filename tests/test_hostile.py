@@ -26,6 +26,7 @@ import boxpush.io.files as bf
 import boxpush.io.logs as bl
 from boxpush import Config, ConfigError, Map, Tables, Trainer, evaluate, fig6_map, train
 from boxpush.cli.app import main
+from boxpush.engine import RESULTS_VERSION
 from boxpush.engine.kernels import SimulationError
 from boxpush.engine.world import random_map
 from boxpush.io.cache import RESULT_FORMAT, ResultCache
@@ -38,9 +39,11 @@ REFUSED_WITHIN = 120.0
 
 SMALL = Config(max_steps=30)
 EASY = {"name": "easy", "box_xy": [300, 350], "box_angle": 0.0, "goal_xy": [360, 350], "obstacles": []}
-PIN = "a555af8cef7211a88d199a43206105ac0b7f17bd2449088059276845aa0886bb"
-"""sha256 of `short_run_digest()` computed with main's code before issue 12 (commit a71b900), on
-conftest.RECORDED_ON (skipped elsewhere)."""
+PIN_BY_VERSION = {1: "a555af8cef7211a88d199a43206105ac0b7f17bd2449088059276845aa0886bb",
+                  2: "3f66f604f22aba361effb8dc8160706679a31bbec7be0b775ad892ab262d01f3"}
+"""Per results version, sha256 of `short_run_digest()` on conftest.RECORDED_ON (skipped elsewhere):
+version 1's computed with main's code before the checks at the edge (commit a71b900), version 2's
+with the code that made it the default."""
 
 
 def short_run_digest() -> str:
@@ -60,7 +63,7 @@ def short_run_digest() -> str:
 @pytest.mark.digest
 def test_validation_leaves_valid_runs_bit_identical():
     """The checks at the edge and in the kernels change nothing for valid input: same bits as before them."""
-    assert short_run_digest() == PIN
+    assert short_run_digest() == PIN_BY_VERSION[RESULTS_VERSION]
 
 
 # --------------------------------------------------------------------------- inputs
