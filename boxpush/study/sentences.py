@@ -61,7 +61,8 @@ def against_size(r: pd.Series, size: float, what: str) -> str:
 
 
 def changes(first: float, second: float, words: tuple[str, str]) -> str:
-    """`words`[0] when `second` is further from 0 than `first` (a gain grows, a lead widens), else `words`[1]."""
+    """The first of `words` when `second` is further from 0 than `first` (a gain grows, a lead widens), else
+    the second."""
     return words[0] if abs(second) > abs(first) else words[1]
 
 
