@@ -113,10 +113,10 @@ def test_under_version_1_a_seed_depends_on_its_batch():
 
 @pytest.mark.parametrize("value", ["3", "0", "two", ""])
 def test_an_invalid_results_version_is_refused_by_name(value):
-    """BOXPUSH_RESULTS_VERSION other than 1 or 2 is refused with one line naming it; unset means 1."""
+    """BOXPUSH_RESULTS_VERSION other than 1 or 2 is refused with one line naming it; unset means 2."""
     with pytest.raises(ValueError, match=f"BOXPUSH_RESULTS_VERSION = {re.escape(repr(value))} is invalid"):
         version.read_version({"BOXPUSH_RESULTS_VERSION": value})
-    assert version.read_version({}) == 1 and version.read_version({"BOXPUSH_RESULTS_VERSION": " 2 "}) == 2
+    assert version.read_version({}) == 2 and version.read_version({"BOXPUSH_RESULTS_VERSION": " 1 "}) == 1
 
 
 FINGERPRINT = """
@@ -126,7 +126,7 @@ print(cache.RESULTS_VERSION, cache.results_fingerprint("single"), cache.results_
 
 
 def test_the_results_version_keys_the_cache():
-    """The cache's RESULTS_VERSION follows the engine's: unset and 1 give version 1's keys, 2 gives others."""
+    """The cache's RESULTS_VERSION follows the engine's: unset and 2 give version 2's keys, 1 gives others."""
     got = {}
     for value in (None, "1", "2"):
         env = {k: v for k, v in os.environ.items() if k != "BOXPUSH_RESULTS_VERSION"}
@@ -136,5 +136,5 @@ def test_the_results_version_keys_the_cache():
                              timeout=HANG)
         assert out.returncode == 0, out.stderr
         got[value] = out.stdout.split()
-    assert got[None] == got["1"] and got[None][0] == "1"
-    assert got["2"][0] == "2" and not set(got["2"][1:]) & set(got["1"][1:])
+    assert got[None] == got["2"] and got[None][0] == "2"
+    assert got["1"][0] == "1" and not set(got["2"][1:]) & set(got["1"][1:])

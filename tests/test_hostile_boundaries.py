@@ -393,8 +393,10 @@ def test_committed_cache_entries_all_pass_their_jobs_schema():
     assert all(cache.is_valid(key, schema) for key, schema in analyses.items() if cache.path(key).exists())
     read = {cache.path(key).name for key in analyses if cache.path(key).exists()}
     read |= {cache.path(lenient.lenient_key(setting)[0]).name for setting in lenient.LENIENT_PROBES.values()}
+    from boxpush.study import rerank
+
     for c_jobs, c_units in (contest.sqkf_plan("paper"), contest.tuning_plan("paper"),
-                           contest.contest_plan("paper")):  # computed piece by piece
+                           contest.contest_plan("paper"), rerank.plan("paper")):  # computed piece by piece
         jobs += c_jobs
         for u in c_units:
             if cache.path(u.key(base)).exists():

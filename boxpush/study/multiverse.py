@@ -261,12 +261,18 @@ def run_plan(jobs: Sequence[Job], units: Sequence[TestUnit], *, base: Config | N
     def run(piece: tuple) -> tuple:
         return (_train_worker if piece[0] == "train" else _test_worker), (piece[1], base, *folders)
 
+    unfinished = {item for kind, item in work if kind == "train" and item in whole_of}
+
     def store_piece(piece: tuple, out) -> None:
         kind, item = piece
         if kind == "test":
             cache.put(keys[item], {"test": out}, {"unit": keys[item]}, item.test_config(base).to_dict())
-        elif item in whole_of and all(store.has(tables_key(p, base)) for p in split_job(whole_of[item])):
-            merge_training(cache, whole_of[item], base, store)  # its last piece: the job's tables and log
+        elif item in whole_of:
+            # merged when its job's last piece has ended, not when the pieces' tables exist: a piece
+            # still running may have written its tables and not yet its log
+            unfinished.discard(item)
+            if not unfinished & set(split_job(whole_of[item])):
+                merge_training(cache, whole_of[item], base, store)  # the job's tables and log
 
     def report(piece: tuple, how: str, timing: dict | None) -> None:
         if progress is not None:

@@ -35,7 +35,7 @@ def _rounds(decision, algo, after, steps, *, learn=True, protocol="restart", fam
 def test_plan_tests_every_training_with_learning_on_and_off_and_zero_tables_for_the_baselines():
     """Each training is tested after training with learning on and off; the four baselines also
     with zero tables; every unit is on the chosen family under the restart protocol."""
-    jobs, units = C.plan("quick", "random11")
+    jobs, units = C.plan("quick", "random11", version=1)
     assert [j.label for j in jobs] == list(C.TRAININGS)
     befores = {u.job.label for u in units if not u.after}
     assert befores == set(C.BASELINES) and len(units) == 2 * len(jobs) + 2 * len(C.BASELINES)
@@ -115,10 +115,12 @@ def test_the_study_runs_at_quick_scale_on_an_exploratory_family(tmp_path):
     """The quick confirmatory study on random11 trains, tests and gives a co-primary table with
     C1, C2-C4 per reading, learning on and off, each with an outcome of version 2."""
     log = C.run("quick", "random11", workers=0, store=TableStore(tmp_path / "t"), cache=tmp_path / "c")
-    assert set(log["decision"]) == set(C.TRAININGS) and set(log["family"]) == {"random11"}
+    three = {C.THREE_TIMES} if C.RESULTS_VERSION >= C.SECOND_ROUND else set()  # R2's 3x, planned from version 2
+    assert set(log["decision"]) == set(C.TRAININGS) | three and set(log["family"]) == {"random11"}
     table = T.coprimary(log, CAP)
-    assert len(table) == 2 * (1 + 3 * 3) and set(table["verdict"]) <= set(V.OUTCOMES)
-    assert table["co_primary"].all()
+    on_off = table[table["co_primary"] & table["test"].isin(["learning on", "learning off"])]
+    assert len(on_off) == 2 * (1 + 3 * 3) and set(table["verdict"]) <= set(V.OUTCOMES)
+    assert (~table["co_primary"]).sum() == 2 * len(three)  # R2's 3x against R2, learning on and off
     again = C.run("quick", "random11", workers=0, store=TableStore(tmp_path / "t"), cache=tmp_path / "c")
     pd.testing.assert_frame_equal(log, again)  # from the cache, the same rows
 

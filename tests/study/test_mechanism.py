@@ -118,7 +118,7 @@ def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_pat
     from boxpush.io.tablestore import TableStore
 
     empty = TableStore(tmp_path / "tables"), ResultCache(tmp_path / "cache")
-    jobs, units = why.plan("quick", store=empty[0], cache=empty[1])
+    jobs, units = why.plan("quick", store=empty[0], cache=empty[1], version=1)  # the first round's plan
     assert len(jobs) == 15 + 1 + 3 + 2 + 1 and len(units) == 2 * len(jobs)
     assert not any(j.algo == "team_noisy" for j in jobs) and why.measured_noise(*empty, "quick") is None
     cache = ResultCache(default_cache("quick"))
@@ -128,7 +128,8 @@ def test_the_study_plans_the_noisy_team_only_once_single_q_gave_its_rate(tmp_pat
     assert why.missing("quick", store=TableStore(tmp_path / "empty"), cache=cache) == []  # (the rate is cached)
     assert set(mechanism.outcomes(log)["judged"]) <= {"learns", "fails", "neither"}
     got = why.derived("quick", store=TableStore(tmp_path / "empty"), cache=cache, needed=False)  # from the cache alone
-    counted = {j.label for j in jobs if j.algo == "team_counted"}
+    counted = {j.label for j in why.plan("quick", store=TableStore(tmp_path / "empty"), cache=cache)[0]
+               if j.algo == "team_counted"}  # this version's plan (version 2 adds the second round's controls)
     assert set(got["coverage"]["training"]) == counted | {"n=3 p=1 + peer noise"}
     assert set(got["stillness"]["training"]) == set(why.TRACED) and len(got["probe"]) == 2
 

@@ -137,7 +137,7 @@ def test_jobs_sharing_a_training_train_once_and_test_its_stored_tables(tmp_path,
     with cf.ThreadPoolExecutor(2) as ex:
         out = run_sweep([a, b], base=BASE, cache=ResultCache(tmp_path / "c"), executor=ex,
                         tables=str(tmp_path / "t"))
-    assert calls == ["single"]
+    assert calls == ["single"] * (len(a.seeds) if sweep.RESULTS_VERSION >= 2 else 1)  # version 2: a piece per seed
     tables = train("single", [0, 1], 2, BASE).tables
     want = evaluate(tables, None, 2, BASE, learn=False)
     got = out["test"].iloc[2:].reset_index(drop=True)  # rows of a (2 seeds x 1 round), then of b
