@@ -611,11 +611,12 @@ def test_sigint_at_any_moment_is_one_line_and_exit_130(tmp_path, delay):
 
 def test_a_second_process_is_refused_while_a_run_holds_the_folder(tmp_path):
     """A second `train --resume` or a `train --force` into a live run's folder is refused; the run goes on."""
-    proc = start(*LONG, "--seed", "1", "--out", "o", cwd=tmp_path)
+    endless = [*LONG[:4], "100000", *LONG[5:]]  # still running after two refused starts on a slow machine
+    proc = start(*endless, "--seed", "1", "--out", "o", cwd=tmp_path)
     try:
         wait_for_checkpoint(tmp_path / "o", proc, 2)
         for extra in (["--resume"], ["--force"]):
-            r = boxpush(*LONG, "--seed", "1", "--out", "o", *extra, cwd=tmp_path)
+            r = boxpush(*endless, "--seed", "1", "--out", "o", *extra, cwd=tmp_path)
             assert r.returncode == 2 and "another boxpush process" in r.stderr and len(r.stderr.splitlines()) == 1
         assert proc.poll() is None
         proc.send_signal(signal.SIGTERM)
