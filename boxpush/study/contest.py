@@ -245,17 +245,6 @@ TUNED_BY_VERSION: dict[int, dict[str, dict]] = {
         "sqkf": {"epsilon": 0.3908, "sqkf_observe": "none", "sqkf_process_var": 0.4521, "tau": 3.94,
                  "tau_decay": 0.999056, "tau_min": 0.02516},
     },
-    2: {
-        "single": {"epsilon": 0.2705, "tau": 0.7315, "tau_decay": 0.998606, "tau_min": 0.08369},
-        "team": {},
-        "distributed": {"distributed_q0": -0.3899, "glie_c": 0.7334, "glie_exponent": 0.2361},
-        "hysteretic": {"hysteretic_decrease": 0.3634, "hysteretic_increase": 0.7354, "tau": 0.3941,
-                       "tau_decay": 0.99967, "tau_min": 0.0204},
-        "lenient": {"lenient_alpha": 0.7647, "lenient_max_temp": 7.751, "lenient_min_temp": 3.711,
-                    "lenient_selection": 0.04487, "lenient_temp_decay": 0.995668, "lenient_theta": 0.1896},
-        "sqkf": {"epsilon": 0.3908, "sqkf_observe": "none", "sqkf_process_var": 0.4521, "tau": 3.94,
-                 "tau_decay": 0.999056, "tau_min": 0.02516},
-    },
 }
 """Per results version, each learner's tuned setting at paper scale, as
 `tuned(tuning_table(run_tuning("paper")))` gives it from that version's cached tuning trials
@@ -265,6 +254,12 @@ at the settings its own tuning chose: under version 2, Team Q's best trial is it
 single-agent Q's and Lenient Q's best trials are others than version 1's; the other three
 are version 1's. Written down so the contest's plan does not depend on what the cache
 holds; the quick scale uses it too."""
+TUNED_BY_VERSION[2] = {**TUNED_BY_VERSION[1],  # version 2's tuning kept the other three learners' best trials
+                       "single": {"epsilon": 0.2705, "tau": 0.7315, "tau_decay": 0.998606, "tau_min": 0.08369},
+                       "team": {},
+                       "lenient": {"lenient_alpha": 0.7647, "lenient_max_temp": 7.751, "lenient_min_temp": 3.711,
+                                   "lenient_selection": 0.04487, "lenient_temp_decay": 0.995668,
+                                   "lenient_theta": 0.1896}}
 TUNED: dict[str, dict] = TUNED_BY_VERSION[RESULTS_VERSION]
 """The tuned settings of the results version this process computes (`TUNED_BY_VERSION`)."""
 
